@@ -1,0 +1,256 @@
+"""Cable kinematics: vectors, lengths, Jacobian, structure matrix, IK/FK, wrench closure.
+
+All functions accept one pose or a batch (leading axis) and are vectorised.
+Cable i runs from the platform point ``p + R b_i`` to the base anchor ``a_i``;
+``u_i`` points from the platform toward the anchor.  ``J = dl/dX`` has rows
+``-[u_i^T, ((R b_i) x u_i)^T]`` (paper eq. 1 with the opposite unit vector) and the
+structure matrix is ``A^T = -J^T`` (paper eq. 6, ``S``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+from scipy.optimize import least_squares, linprog
+
+from .robot import CableRobot, Pose, perturb_pose, pose_arrays, pose_coordinates
+
+__all__ = [
+    "CableGeometry",
+    "cable_geometry",
+    "cable_vectors",
+    "cable_lengths",
+    "unit_vectors",
+    "jacobian",
+    "structure_matrix",
+    "inverse_kinematics",
+    "forward_kinematics",
+    "ForwardKinematicsResult",
+    "wrench_closure",
+    "WrenchClosureResult",
+]
+
+
+def cross2(a: NDArray[np.float64], b: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Planar cross product ``a_x b_y - a_y b_x`` over the last axis."""
+    return a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
+
+
+def cross3(a: NDArray[np.float64], b: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Spatial cross product over the last axis (faster than ``np.cross`` for small batches)."""
+    return np.stack(
+        [
+            a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1],
+            a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2],
+            a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0],
+        ],
+        axis=-1,
+    )
+
+
+@dataclass(frozen=True)
+class CableGeometry:
+    """Cable geometry at a batch of N poses (n cables, d dimensions).
+
+    ``r`` (N, n, d): attachment offsets ``R b_i`` in the base frame, m.
+    ``vectors`` (N, n, d): ``a_i - p - R b_i``, m.  ``lengths`` (N, n), m.
+    ``units`` (N, n, d): unit vectors toward the anchors.
+    """
+
+    r: NDArray[np.float64]
+    vectors: NDArray[np.float64]
+    lengths: NDArray[np.float64]
+    units: NDArray[np.float64]
+
+
+def _geometry_arrays(robot: CableRobot, p: NDArray, R: NDArray) -> CableGeometry:
+    r = np.einsum("kij,nj->kni", R, robot.attachments)
+    c = robot.anchors[None, :, :] - p[:, None, :] - r
+    lengths = np.sqrt(np.einsum("kni,kni->kn", c, c))
+    if np.any(lengths <= 1e-12):
+        raise ValueError("a cable has zero length at this pose (attachment on its anchor)")
+    u = c / lengths[..., None]
+    return CableGeometry(r, c, lengths, u)
+
+
+def cable_geometry(robot: CableRobot, pose: Pose | ArrayLike) -> CableGeometry:
+    """Cable geometry for a batch of poses (always batched, N >= 1)."""
+    p, R, _ = pose_arrays(robot, pose)
+    return _geometry_arrays(robot, p, R)
+
+
+def _unbatch(x: NDArray, batched: bool) -> NDArray:
+    return x if batched else x[0]
+
+
+def cable_vectors(robot: CableRobot, pose: Pose | ArrayLike) -> NDArray[np.float64]:
+    """Cable vectors ``a_i - p - R b_i`` (n, d) or (N, n, d), m."""
+    p, R, batched = pose_arrays(robot, pose)
+    return _unbatch(_geometry_arrays(robot, p, R).vectors, batched)
+
+
+def cable_lengths(robot: CableRobot, pose: Pose | ArrayLike) -> NDArray[np.float64]:
+    """Cable lengths (n,) or (N, n), m."""
+    p, R, batched = pose_arrays(robot, pose)
+    r = np.einsum("kij,nj->kni", R, robot.attachments)
+    c = robot.anchors[None, :, :] - p[:, None, :] - r
+    return _unbatch(np.sqrt(np.einsum("kni,kni->kn", c, c)), batched)
+
+
+def unit_vectors(robot: CableRobot, pose: Pose | ArrayLike) -> NDArray[np.float64]:
+    """Unit cable vectors toward the anchors (n, d) or (N, n, d)."""
+    p, R, batched = pose_arrays(robot, pose)
+    return _unbatch(_geometry_arrays(robot, p, R).units, batched)
+
+
+def structure_from_geometry(robot: CableRobot, g: CableGeometry) -> NDArray[np.float64]:
+    """Structure matrix ``A^T`` (N, m, n) from a :class:`CableGeometry`."""
+    mp = robot.motion
+    u = g.units
+    if mp.is_point:
+        cols = u
+    elif mp.dim == 2:
+        cols = np.concatenate([u, cross2(g.r, u)[..., None]], axis=-1)
+    else:
+        cols = np.concatenate([u, cross3(g.r, u)], axis=-1)
+    return np.swapaxes(cols, -1, -2)
+
+
+def structure_matrix(robot: CableRobot, pose: Pose | ArrayLike) -> NDArray[np.float64]:
+    """Structure matrix ``A^T = -J^T`` (m, n) or (N, m, n); the cable wrench is ``A^T t``."""
+    p, R, batched = pose_arrays(robot, pose)
+    return _unbatch(structure_from_geometry(robot, _geometry_arrays(robot, p, R)), batched)
+
+
+def jacobian(robot: CableRobot, pose: Pose | ArrayLike) -> NDArray[np.float64]:
+    """Jacobian ``J = dl/dX`` (n, m) or (N, n, m), paper eq. (1)."""
+    return -np.swapaxes(structure_matrix(robot, pose), -1, -2)
+
+
+def inverse_kinematics(robot: CableRobot, poses: Pose | ArrayLike) -> NDArray[np.float64]:
+    """Cable lengths along a trajectory: poses (N, m) or a batched Pose -> lengths (N, n)."""
+    p, R, _ = pose_arrays(robot, poses)
+    r = np.einsum("kij,nj->kni", R, robot.attachments)
+    c = robot.anchors[None, :, :] - p[:, None, :] - r
+    return np.sqrt(np.einsum("kni,kni->kn", c, c))
+
+
+@dataclass(frozen=True)
+class ForwardKinematicsResult:
+    """Result of :func:`forward_kinematics`.
+
+    ``pose`` (m,) array form; ``success``; ``residual`` (n,) m, lengths minus
+    measured; ``message``; ``nfev`` function evaluations.
+    """
+
+    pose: NDArray[np.float64]
+    success: bool
+    residual: NDArray[np.float64]
+    message: str
+    nfev: int
+
+
+def forward_kinematics(
+    robot: CableRobot,
+    lengths: ArrayLike,
+    guess: Pose | ArrayLike | None = None,
+    *,
+    tol: float = 1e-9,
+    max_nfev: int = 200,
+) -> ForwardKinematicsResult:
+    """Pose from cable lengths by nonlinear least squares (``scipy.optimize.least_squares``).
+
+    The search moves in the local coordinates of DESIGN.md section 1 (rotations
+    ``expm(skew(dtheta)) R``) with the analytic Jacobian.  ``success`` is True when
+    the solver converged and the largest length residual is below ``tol`` * 1e3 m
+    (i.e. consistent lengths were reproduced).  An inconsistent set of lengths gives
+    ``success=False`` and the least-squares pose.
+    """
+    L = np.asarray(lengths, dtype=float)
+    if L.shape != (robot.n_cables,) or not np.all(np.isfinite(L)):
+        raise ValueError(f"lengths must be {robot.n_cables} finite numbers; got shape {L.shape}")
+    x0 = robot.home() if guess is None else pose_coordinates(robot.motion, *pose_arrays(robot, guess)[:2])[0]
+    base = Pose(*[a[0] for a in pose_arrays(robot, x0)[:2]])
+
+    def pose_of(dx: NDArray) -> Pose:
+        return perturb_pose(robot.motion, base, dx)
+
+    def fun(dx: NDArray) -> NDArray:
+        return cable_lengths(robot, pose_of(dx)) - L
+
+    def jac(dx: NDArray) -> NDArray:
+        J = jacobian(robot, pose_of(dx))
+        if robot.motion.name == "3R3T":
+            # rotations compose as expm(skew(theta)) R0: chain rule through the left
+            # Jacobian of SO(3), omega = J_l(theta) dtheta.
+            J = J.copy()
+            J[:, 3:] = J[:, 3:] @ _so3_left_jacobian(dx[3:])
+        return J
+
+    sol = least_squares(fun, np.zeros(robot.dof), jac=jac, xtol=tol, ftol=tol, gtol=tol, max_nfev=max_nfev)
+    final = pose_of(sol.x)
+    res = fun(sol.x)
+    ok = bool(sol.success and np.max(np.abs(res)) < 1e3 * tol)
+    msg = sol.message if ok else f"lengths not reproduced (max residual {np.max(np.abs(res)):.3g} m): {sol.message}"
+    coords = pose_coordinates(robot.motion, final.position, final.rotation)[0]
+    return ForwardKinematicsResult(coords, ok, res, msg, int(sol.nfev))
+
+
+def _so3_left_jacobian(theta: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Left Jacobian of SO(3): base-frame angular velocity per rate of the rotation vector."""
+    a = float(np.linalg.norm(theta))
+    S = np.array([[0, -theta[2], theta[1]], [theta[2], 0, -theta[0]], [-theta[1], theta[0], 0]])
+    if a < 1e-8:
+        return np.eye(3) + 0.5 * S
+    return np.eye(3) + (1 - np.cos(a)) / a**2 * S + (a - np.sin(a)) / a**3 * (S @ S)
+
+
+@dataclass(frozen=True)
+class WrenchClosureResult:
+    """Result of :func:`wrench_closure`.
+
+    ``closure``: the pose is wrench-closure (``A^T`` has rank m and a strictly positive
+    null vector); ``rank``; ``null_vector`` (n,) the positive null vector found, scaled
+    to ``sum = 1`` (None if none); ``margin`` its smallest entry (> 0 for closure).
+    """
+
+    closure: bool
+    rank: int
+    null_vector: NDArray[np.float64] | None
+    margin: float
+    message: str
+
+
+def wrench_closure(robot: CableRobot, pose: Pose | ArrayLike, *, tol: float = 1e-9) -> WrenchClosureResult:
+    """Wrench closure test at one pose: maximise ``s`` s.t. ``A^T t = 0, t >= s, sum t = 1``."""
+    AT = structure_matrix(robot, pose)
+    if AT.ndim != 2:
+        raise ValueError("wrench_closure takes one pose, not a batch")
+    m, n = AT.shape
+    rank = int(np.linalg.matrix_rank(AT, tol=1e-10 * max(1.0, np.abs(AT).max())))
+    if rank < m:
+        return WrenchClosureResult(False, rank, None, 0.0, f"structure matrix has rank {rank} < {m}: singular pose")
+    if n == m:
+        return WrenchClosureResult(False, rank, None, 0.0, "n = m: no redundancy, no positive null vector")
+    # variables (t_1..t_n, s); maximise s
+    c = np.zeros(n + 1)
+    c[-1] = -1.0
+    A_eq = np.zeros((m + 1, n + 1))
+    A_eq[:m, :n] = AT
+    A_eq[m, :n] = 1.0
+    b_eq = np.zeros(m + 1)
+    b_eq[m] = 1.0
+    A_ub = np.hstack([-np.eye(n), np.ones((n, 1))])  # s - t_i <= 0
+    sol = linprog(c, A_ub=A_ub, b_ub=np.zeros(n), A_eq=A_eq, b_eq=b_eq,
+                  bounds=[(0, None)] * n + [(None, None)], method="highs")
+    if sol.status == 2:  # infeasible: no non-negative null vector at all
+        return WrenchClosureResult(False, rank, None, 0.0, "no non-negative null vector: not wrench closure")
+    if not sol.success:
+        return WrenchClosureResult(False, rank, None, 0.0, f"LP failed: {sol.message}")
+    t = sol.x[:n]
+    s = float(sol.x[-1])
+    ok = s > tol
+    msg = "wrench closure" if ok else "no strictly positive null vector: not wrench closure"
+    return WrenchClosureResult(ok, rank, t if ok else None, s, msg)

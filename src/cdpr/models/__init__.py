@@ -1,0 +1,54 @@
+"""The model zoo: robot files shipped with cdpr.
+
+``cdpr.models.list_models()`` lists them; ``cdpr.models.load("paper_planar")`` or
+``cdpr.models.paper_planar()`` loads one; ``cdpr.models.path("ipanema2")`` gives the file.
+"""
+
+from __future__ import annotations
+
+from importlib import resources
+from pathlib import Path
+
+from ..robot import CableRobot
+from ..robot_file import load_robot
+
+__all__ = ["list_models", "load", "path", "describe"]
+
+
+def _dir() -> Path:
+    return Path(str(resources.files(__package__)))
+
+
+def list_models() -> list[str]:
+    """Names of the shipped models (file stems), sorted."""
+    return sorted(p.stem for p in _dir().glob("*.yaml"))
+
+
+def path(name: str) -> Path:
+    """Path of a shipped model file; ``ValueError`` naming the known models if unknown."""
+    p = _dir() / f"{name}.yaml"
+    if not p.is_file():
+        raise ValueError(f"unknown model {name!r}; known models: {', '.join(list_models())}")
+    return p
+
+
+def load(name: str) -> CableRobot:
+    """Load a shipped model by name."""
+    return load_robot(path(name))
+
+
+def describe() -> list[tuple[str, str, int, str]]:
+    """(name, motion, n_cables, first line of description) for each model."""
+    rows = []
+    for name in list_models():
+        r = load(name)
+        rows.append((name, r.motion.name, r.n_cables, r.description.strip().split(". ")[0]))
+    return rows
+
+
+def __getattr__(name: str) -> CableRobot:  # cdpr.models.paper_planar() etc.
+    if name.startswith("_"):
+        raise AttributeError(name)
+    if (_dir() / f"{name}.yaml").is_file():
+        return lambda: load(name)  # type: ignore[return-value]
+    raise AttributeError(f"module 'cdpr.models' has no attribute {name!r}")

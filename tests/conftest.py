@@ -1,0 +1,65 @@
+"""Shared test helpers: seeded random robots and poses of every motion pattern."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import cdpr
+from cdpr.robot import MOTION_PATTERNS, CableRobot
+
+MOTIONS = ["2T", "1R2T", "3T", "3R3T"]
+
+
+def random_robot(rng: np.random.Generator, motion: str, n: int | None = None, *,
+                 gravity: bool = True) -> CableRobot:
+    """A random robot: anchors on a 2 m box around the origin, small platform, random COM/inertia."""
+    mp = MOTION_PATTERNS[motion]
+    d = mp.dim
+    if n is None:
+        n = mp.dof + int(rng.integers(1, 4))
+    anchors = rng.uniform(-1.0, 1.0, (n, d))
+    anchors /= np.linalg.norm(anchors, axis=1, keepdims=True)  # on a unit sphere/circle
+    anchors *= rng.uniform(1.5, 2.5, (n, 1))
+    attachments = np.zeros((n, d)) if mp.is_point else rng.uniform(-0.2, 0.2, (n, d))
+    if mp.rot_dof == 3:
+        Q = np.linalg.qr(rng.normal(size=(3, 3)))[0]
+        inertia = Q @ np.diag(rng.uniform(0.05, 0.5, 3)) @ Q.T
+    elif mp.rot_dof == 1:
+        inertia = np.array([[rng.uniform(0.01, 0.1)]])
+    else:
+        inertia = np.zeros((0, 0))
+    com = np.zeros(d) if mp.is_point else rng.uniform(-0.1, 0.1, d)
+    return CableRobot(
+        name=f"random-{motion}-{n}", motion=mp, anchors=anchors, attachments=attachments,
+        cable_stiffness=rng.uniform(100.0, 5000.0, n), tension_min=np.full(n, 1.0),
+        tension_max=np.full(n, 1000.0), mass=float(rng.uniform(0.5, 5.0)), inertia=inertia,
+        center_of_mass=com, gravity=rng.normal(size=d) * 5 if gravity else np.zeros(d),
+    )
+
+
+def random_pose(rng: np.random.Generator, robot: CableRobot) -> np.ndarray:
+    """A random array-form pose near the origin (rotations up to about 0.5 rad)."""
+    mp = robot.motion
+    x = np.zeros(mp.dof)
+    x[: mp.dim] = rng.uniform(-0.3, 0.3, mp.dim)
+    if mp.rot_dof == 1:
+        x[2] = rng.uniform(-0.5, 0.5)
+    elif mp.rot_dof == 3:
+        x[3:] = rng.uniform(-0.3, 0.3, 3)
+    return x
+
+
+def robot_cases(seed: int, count: int):
+    """``count`` (robot, pose) pairs over every motion pattern, seeded."""
+    rng = np.random.default_rng(seed)
+    out = []
+    for k in range(count):
+        r = random_robot(rng, MOTIONS[k % 4])
+        out.append((r, random_pose(rng, r)))
+    return out
+
+
+@pytest.fixture
+def paper_robot() -> CableRobot:
+    return cdpr.models.load("paper_planar")
