@@ -30,9 +30,12 @@ from .stiffness import (
     symmetric_eigenvalues,
 )
 
+from .tensions import METHODS, NullSpaceTracker, Status, TensionResult, distribute_tensions, lbsc
+
 __version__ = "0.1.0"
 
 __all__ = [
+    "METHODS", "NullSpaceTracker", "Status", "TensionResult", "distribute_tensions", "lbsc",
     "AffineStiffness", "CableRobot", "MOTION_PATTERNS", "MotionPattern", "Pose", "RobotFileError",
     "StiffnessResult", "affine_stiffness", "cable_lengths", "cable_vectors", "coriolis",
     "dump_robot", "forward_dynamics", "forward_kinematics", "gravity_term", "inverse_dynamics",

@@ -1,0 +1,89 @@
+"""Direct methods: minimum-norm (pinv, eq. 7) and Pott's closed-form force distributions.
+
+Closed form (Pott, Bruckmann, Mikelsons 2009): ``t = t_m + A^T# (w - A^T t_m)`` with the
+mean tension ``t_m = (t_min + t_max)/2``.  Improved closed form (Pott 2014): while a
+tension breaks a limit, fix the worst cable at that limit, move its wrench to the right
+hand side and repeat the closed form on the remaining cables; fail when fewer than m
+cables (or a rank-deficient set) remain.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ._fallback import singular_result, wrench_infeasible_result
+from ._problem import TensionProblem
+from ._result import Status, TensionResult
+
+
+def solve_pinv(problem: TensionProblem) -> TensionResult:
+    """Minimum-norm solution ``t = A^T# w``; a failure when it breaks a limit."""
+    if problem.singular:
+        return singular_result(problem, "pinv")
+    t = problem.particular.copy()
+    if problem.within_limits(t):
+        return problem.result("pinv", t, Status.OPTIMAL, "minimum-norm tensions are within the limits",
+                              alpha=np.zeros(problem.r))
+    i = int(np.argmax(np.maximum(problem.tmin - t, t - problem.tmax)))
+    return problem.result(
+        "pinv", t, Status.INFEASIBLE,
+        f"minimum-norm tensions break the limits (cable {i}: {t[i]:.4g} N outside "
+        f"[{problem.tmin[i]:.4g}, {problem.tmax[i]:.4g}]); use 'lp', 'qp' or a closed form",
+        alpha=np.zeros(problem.r))
+
+
+def _closed_form_step(AT, w, tm):
+    pinv = np.linalg.pinv(AT)
+    return tm + pinv @ (w - AT @ tm)
+
+
+def _require_finite_max(problem: TensionProblem, method: str) -> None:
+    if not np.all(np.isfinite(problem.tmax)):
+        raise ValueError(f"method {method!r} needs finite maximum tensions (it uses the mean of the limits)")
+
+
+def solve_closed_form(problem: TensionProblem) -> TensionResult:
+    """Pott's closed-form force distribution."""
+    _require_finite_max(problem, "closed-form")
+    if problem.singular:
+        return singular_result(problem, "closed-form")
+    tm = 0.5 * (problem.tmin + problem.tmax)
+    t = _closed_form_step(problem.AT, problem.wrench, tm)
+    if problem.within_limits(t):
+        return problem.result("closed-form", t, Status.OPTIMAL, "closed-form tensions within the limits")
+    return problem.result("closed-form", np.clip(t, problem.tmin, problem.tmax), Status.INFEASIBLE,
+                          "closed-form tensions break the limits (returned clipped to the limits, "
+                          "which does not produce the wrench); try 'improved-closed-form' or 'lp'")
+
+
+def solve_improved_closed_form(problem: TensionProblem) -> TensionResult:
+    """Pott's improved closed form: fix violating cables at their limits and repeat."""
+    _require_finite_max(problem, "improved-closed-form")
+    if problem.singular:
+        return singular_result(problem, "improved-closed-form")
+    n, m = problem.n, problem.m
+    lo, hi = problem.tmin, problem.tmax
+    t = np.empty(n)
+    free = np.ones(n, dtype=bool)
+    w = problem.wrench.copy()
+    fixed = 0
+    while True:
+        ATf = problem.AT[:, free]
+        if free.sum() < m or np.linalg.matrix_rank(ATf) < m:
+            return wrench_infeasible_result(problem, "improved-closed-form",
+                                            f" (after fixing {fixed} cables at their limits too few remain)")
+        tm = 0.5 * (lo[free] + hi[free])
+        tf = _closed_form_step(ATf, w, tm)
+        span = hi[free] - lo[free]
+        viol = np.maximum(lo[free] - tf, tf - hi[free]) / np.where(span > 0, span, 1.0)
+        if viol.max() <= 1e-12:
+            t[free] = tf
+            return problem.result("improved-closed-form", t, Status.OPTIMAL,
+                                  f"improved closed form: {fixed} cables fixed at their limits",
+                                  iterations=fixed)
+        k_local = int(np.argmax(viol))
+        k = int(np.flatnonzero(free)[k_local])
+        t[k] = lo[k] if tf[k_local] < lo[k] else hi[k]
+        w = w - problem.AT[:, k] * t[k]
+        free[k] = False
+        fixed += 1

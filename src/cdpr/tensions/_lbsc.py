@@ -1,0 +1,170 @@
+"""Lower-bound stiffness control (LBSC, paper eq. 25 as intended; DESIGN.md section 4).
+
+``min c^T t`` s.t. ``t_min <= t <= t_max`` and ``lambda_min(W sym(K(alpha)) W) >= sigma``,
+with ``t = t_p + N alpha`` and ``K(alpha) = K0 + sum alpha_k Kk`` affine.  The paper prints
+"minimise sigma_min(K) - sigma_d", which would drive the stiffness to its bound from
+either side; what its text and results mean is "meet the bound at least cost".
+
+* Degree of redundancy 1: ``S(alpha) - sigma I = (S0 - sigma I) + alpha S1`` is PSD on an
+  interval of alpha whose ends are real generalised eigenvalues of the pencil
+  ``(S0 - sigma I, -S1)``; intersect it with the tension interval and take the cheaper end.
+  Exact, no iteration.
+* Higher degrees: a linear matrix inequality, solved by Clarabel (PSD cone).
+* Unreachable bound: ``success=False`` and the tensions within the limits that maximise
+  ``lambda_min`` (golden-section/Brent for r = 1, which is exact for the concave
+  ``lambda_min``; Clarabel otherwise).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.linalg import eigvals
+from scipy.optimize import minimize_scalar
+
+from ._backends import clarabel_solve, svec
+from ._fallback import singular_result, wrench_infeasible_result
+from ._linear import pick_alpha_1d, tension_cost
+from ._problem import TensionProblem
+from ._result import Status, TensionResult
+
+
+def _sym_pencil(problem: TensionProblem, weights):
+    K0, Kk = problem.affine_stiffness()
+    if weights is not None:
+        w = np.asarray(weights, dtype=float)
+        if w.shape != (problem.m,) or not np.all(np.isfinite(w)) or np.any(w <= 0):
+            raise ValueError(f"weights must be {problem.m} positive finite numbers; got {weights!r}")
+        K0 = w[:, None] * K0 * w[None, :]
+        Kk = w[None, :, None] * Kk * w[None, None, :]
+    S0 = 0.5 * (K0 + K0.T)
+    Sk = 0.5 * (Kk + np.swapaxes(Kk, -1, -2))
+    return S0, Sk
+
+
+def _lam_min(S: np.ndarray) -> float:
+    return float(np.linalg.eigvalsh(S)[0])
+
+
+def psd_interval(A: np.ndarray, B: np.ndarray) -> tuple[float, float]:
+    """The interval ``{alpha : A + alpha B >= 0}`` (A, B symmetric); (inf, -inf) if empty.
+
+    Its ends are real generalised eigenvalues of ``(A, -B)``; the feasible set is convex,
+    so it is the union of the consecutive sub-intervals where a midpoint is PSD.
+    """
+    scale = max(1.0, float(np.abs(A).max()), float(np.abs(B).max()))
+    ev = eigvals(A, -B)
+    cand = np.sort(np.real(ev[np.isfinite(ev) & (np.abs(np.imag(ev)) <= 1e-9 * np.maximum(1.0, np.abs(ev)))]))
+    tol = -1e-10 * scale
+    if cand.size == 0:
+        return (-np.inf, np.inf) if _lam_min(A) >= tol else (np.inf, -np.inf)
+    pad = 1.0 + np.abs(cand).max()
+    edges = np.concatenate([[-np.inf], cand, [np.inf]])
+    probes = np.concatenate([[cand[0] - pad], 0.5 * (cand[:-1] + cand[1:]), [cand[-1] + pad]])
+    ok = np.array([_lam_min(A + a * B) >= tol for a in probes])
+    if not ok.any():
+        # possibly a single touching point
+        at = [c for c in cand if _lam_min(A + c * B) >= tol]
+        return (at[0], at[0]) if at else (np.inf, -np.inf)
+    first, last = int(np.argmax(ok)), int(len(ok) - 1 - np.argmax(ok[::-1]))
+    return float(edges[first]), float(edges[last + 1])
+
+
+def _maximise_lambda_1d(S0, S1, lo, hi) -> float:
+    if not np.isfinite(lo) or not np.isfinite(hi):
+        span = 1e6 * (1.0 + np.abs([x for x in (lo, hi) if np.isfinite(x)] or [0.0]).max())
+        lo = lo if np.isfinite(lo) else (hi - span)
+        hi = hi if np.isfinite(hi) else (lo + span)
+    if hi - lo <= 0:
+        return lo
+    res = minimize_scalar(lambda a: -_lam_min(S0 + a * S1), bounds=(lo, hi), method="bounded",
+                          options={"xatol": 1e-12 * max(1.0, abs(lo), abs(hi))})
+    cands = [lo, hi, float(res.x)]
+    return max(cands, key=lambda a: _lam_min(S0 + a * S1))
+
+
+def solve_lbsc(problem: TensionProblem, sigma_min=None, weights=None, cost=None, beta=None) -> TensionResult:
+    """Least-cost tensions within limits whose stiffness has ``lambda_min >= sigma_min``."""
+    method = "lbsc"
+    if sigma_min is None:
+        raise ValueError("method 'lbsc' needs sigma_min (the lower bound on the stiffness eigenvalues, N/m)")
+    sigma = float(sigma_min)
+    if not np.isfinite(sigma) or sigma < 0:
+        raise ValueError(f"sigma_min must be a finite number >= 0; got {sigma_min!r}")
+    if problem.singular:
+        return singular_result(problem, method)
+    c = tension_cost(problem, cost, beta)
+    S0, Sk = _sym_pencil(problem, weights)
+    m, r = problem.m, problem.r
+    I = np.eye(m)
+
+    def finish(alpha, status, msg, iters=0):
+        if r:
+            alpha = problem.polish(alpha)
+        t = np.clip(problem.tension_of(alpha), problem.tmin, problem.tmax)
+        lam = _lam_min(S0 + np.tensordot(alpha, Sk, axes=1)) if r else _lam_min(S0)
+        return problem.result(method, t, status, msg, alpha=alpha, iterations=iters, min_eigenvalue=lam)
+
+    if r == 0:
+        t = problem.particular
+        if not problem.within_limits(t):
+            return wrench_infeasible_result(problem, method, " (no redundancy)")
+        lam = _lam_min(S0)
+        ok = lam >= sigma - 1e-9 * max(1.0, sigma)
+        return finish(np.zeros(0), Status.OPTIMAL if ok else Status.INFEASIBLE,
+                      "no redundancy: unique tensions" + ("" if ok else f"; stiffness bound not met (lambda_min {lam:.4g} < {sigma:.4g})"))
+    if r == 1:
+        lo_t, hi_t = problem.alpha_bounds_1d()
+        if lo_t > hi_t + 1e-12 * max(1.0, abs(lo_t), abs(hi_t)):
+            return wrench_infeasible_result(problem, method)
+        hi_t = max(lo_t, hi_t)
+        lo_k, hi_k = psd_interval(S0 - sigma * I, Sk[0])
+        lo, hi = max(lo_t, lo_k), min(hi_t, hi_k)
+        if lo <= hi + 1e-12 * max(1.0, abs(lo), abs(hi)):
+            hi = max(lo, hi)
+            a = pick_alpha_1d(lo, hi, float(problem.null_space[:, 0] @ c))
+            if a is None:
+                return problem.result(method, None, Status.UNBOUNDED, "unbounded: the cost decreases without limit")
+            return finish(np.array([a]), Status.OPTIMAL, "optimal (exact, matrix pencil, degree of redundancy 1)")
+        a = _maximise_lambda_1d(S0, Sk[0], lo_t, hi_t)
+        res = finish(np.array([a]), Status.INFEASIBLE, "")
+        res.message = (f"infeasible: stiffness bound {sigma:.4g} unreachable within the tension limits; "
+                       f"returned the tensions that maximise lambda_min ({res.min_eigenvalue:.4g})")
+        return res
+    return _lbsc_conic(problem, sigma, S0, Sk, c, finish)
+
+
+def _lbsc_conic(problem, sigma, S0, Sk, c, finish) -> TensionResult:
+    import clarabel
+
+    m, r = problem.m, problem.r
+    Nn = problem.null_space
+    fin = np.isfinite(problem.tmax)
+    A_lim = np.vstack([Nn[fin], -Nn])
+    b_lim = np.concatenate([(problem.tmax - problem.particular)[fin], problem.particular - problem.tmin])
+    sv_k = np.array([svec(S) for S in Sk]).T  # (m(m+1)/2, r)
+    sv_I = svec(np.eye(m))
+    cones = [clarabel.NonnegativeConeT(len(b_lim)), clarabel.PSDTriangleConeT(m)]
+    q = Nn.T @ c
+    A = np.vstack([A_lim, -sv_k])
+    b = np.concatenate([b_lim, svec(S0) - sigma * sv_I])
+    status, x, iters, msg = clarabel_solve(np.zeros((r, r)), q, A, b, cones)
+    if status == Status.OPTIMAL:
+        return finish(x, status, f"optimal (Clarabel LMI, {iters} iterations)", iters)
+    if status == Status.UNBOUNDED:
+        return problem.result("lbsc", None, status, "unbounded: the cost decreases without limit")
+    if status != Status.INFEASIBLE:
+        return problem.result("lbsc", None, status, f"Clarabel: {msg}", iterations=iters)
+    # is the wrench itself out of reach, or only the bound?
+    st2, x2, it2, _ = clarabel_solve(np.zeros((r + 1, r + 1)), np.r_[np.zeros(r), -1.0],
+                                     np.vstack([np.hstack([A_lim, np.zeros((len(b_lim), 1))]),
+                                                np.hstack([-sv_k, sv_I[:, None]])]),
+                                     np.concatenate([b_lim, svec(S0)]), cones)
+    if st2 == Status.INFEASIBLE:
+        return wrench_infeasible_result(problem, "lbsc")
+    if st2 != Status.OPTIMAL:
+        return problem.result("lbsc", None, Status.SOLVER_ERROR, "Clarabel could not maximise lambda_min",
+                              iterations=iters + it2)
+    res = finish(x2[:r], Status.INFEASIBLE, "", iters + it2)
+    res.message = (f"infeasible: stiffness bound {sigma:.4g} unreachable within the tension limits; "
+                   f"returned the tensions that maximise lambda_min ({res.min_eigenvalue:.4g})")
+    return res

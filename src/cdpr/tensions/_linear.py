@@ -1,0 +1,128 @@
+"""Linear programmes: tension optimisation (paper eqs. 9-10) and stiffness equality (22-24).
+
+``lp``: ``min c^T t`` s.t. ``A^T t = w``, ``t_min <= t <= t_max`` (c defaults to ones: the
+sum of tensions; the paper's ``beta^T alpha`` objective is ``c = N beta``).  For degree
+of redundancy 0 or 1 the optimum is found exactly (an end of the feasible alpha
+interval); otherwise HiGHS solves it.
+
+``stiffness-equality``: the tensions must also give ``K(alpha) = K_d`` (all m x m
+entries).  The equality is linear in alpha; its solution set is found by least squares
+and an SVD, then the limits and the objective are handled over that set.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ._backends import highs_lp
+from ._fallback import singular_result, wrench_infeasible_result
+from ._problem import TensionProblem
+from ._result import Status, TensionResult
+
+
+def tension_cost(problem: TensionProblem, cost=None, beta=None) -> np.ndarray:
+    """Objective on tensions (n,) from ``cost`` (on t) or ``beta`` (on alpha, the paper's)."""
+    if cost is not None and beta is not None:
+        raise ValueError("give either 'cost' (weights on tensions) or 'beta' (weights on alpha), not both")
+    if beta is not None:
+        b = np.asarray(beta, dtype=float)
+        if b.shape != (problem.r,) or not np.all(np.isfinite(b)):
+            raise ValueError(f"beta must have shape ({problem.r},) (one weight per null-space direction); got {b.shape}")
+        return problem.null_space @ b
+    if cost is None:
+        return np.ones(problem.n)
+    c = np.asarray(cost, dtype=float)
+    if c.shape != (problem.n,) or not np.all(np.isfinite(c)):
+        raise ValueError(f"cost must have shape ({problem.n},) with finite entries; got {c.shape}")
+    return c
+
+
+def pick_alpha_1d(lo: float, hi: float, slope: float) -> float | None:
+    """Minimiser of ``slope * alpha`` over [lo, hi]; None when unbounded."""
+    if abs(slope) <= 1e-14:
+        if np.isfinite(lo):
+            return lo
+        return hi if np.isfinite(hi) else 0.0
+    a = lo if slope > 0 else hi
+    return a if np.isfinite(a) else None
+
+
+def solve_lp(problem: TensionProblem, cost=None, beta=None) -> TensionResult:
+    """Tension optimisation: the least-cost tensions within the limits."""
+    if problem.singular:
+        return singular_result(problem, "lp")
+    c = tension_cost(problem, cost, beta)
+    if problem.r == 0:
+        t = problem.particular
+        if problem.within_limits(t):
+            return problem.result("lp", t.copy(), Status.OPTIMAL, "unique tensions (no redundancy) within the limits")
+        return wrench_infeasible_result(problem, "lp", " (no redundancy: the unique tensions break them)")
+    if problem.r == 1:
+        lo, hi = problem.alpha_bounds_1d()
+        if lo > hi + 1e-12 * max(1.0, abs(lo), abs(hi)):
+            return wrench_infeasible_result(problem, "lp")
+        hi = max(lo, hi)
+        a = pick_alpha_1d(lo, hi, float(problem.null_space[:, 0] @ c))
+        if a is None:
+            return problem.result("lp", None, Status.UNBOUNDED, "unbounded: the cost decreases without limit")
+        alpha = np.array([a])
+        t = np.clip(problem.tension_of(alpha), problem.tmin, problem.tmax)
+        return problem.result("lp", t, Status.OPTIMAL, "optimal (exact, degree of redundancy 1)", alpha=alpha)
+    status, x, iters, msg = highs_lp(c, problem.AT, problem.wrench, problem.wrench, problem.tmin, problem.tmax)
+    if status == Status.OPTIMAL:
+        return problem.result("lp", x, status, f"optimal (HiGHS, {iters} iterations)", iterations=iters)
+    if status == Status.INFEASIBLE:
+        return wrench_infeasible_result(problem, "lp")
+    return problem.result("lp", None, status, f"HiGHS: {msg}", iterations=iters)
+
+
+def solve_stiffness_equality(problem: TensionProblem, desired_stiffness=None, cost=None, beta=None,
+                             tol: float = 1e-6) -> TensionResult:
+    """Tensions within limits with ``K(alpha) = K_d`` (paper eqs. 22-24), least cost."""
+    method = "stiffness-equality"
+    if desired_stiffness is None:
+        raise ValueError("method 'stiffness-equality' needs desired_stiffness (an m x m matrix)")
+    Kd = np.asarray(desired_stiffness, dtype=float)
+    m = problem.m
+    if Kd.shape != (m, m) or not np.all(np.isfinite(Kd)):
+        raise ValueError(f"desired_stiffness must be a finite ({m}, {m}) matrix; got shape {Kd.shape}")
+    if problem.singular:
+        return singular_result(problem, method)
+    c = tension_cost(problem, cost, beta)
+    K0, Kk = problem.affine_stiffness()
+    G = Kk.reshape(problem.r, -1).T  # (m*m, r)
+    rhs = (Kd - K0).reshape(-1)
+    scale = max(1.0, float(np.abs(Kd).max()), float(np.abs(K0).max()))
+    if problem.r:
+        a_ls, *_ = np.linalg.lstsq(G, rhs, rcond=None)
+    else:
+        a_ls = np.zeros(0)
+    resid = float(np.abs(G @ a_ls - rhs).max()) if rhs.size else 0.0
+    if resid > tol * scale:
+        return problem.result(method, None, Status.INFEASIBLE,
+                              f"infeasible: no tensions give the desired stiffness (the closest differs by "
+                              f"{resid:.3g} in some entry; {problem.r} free parameter(s) against {m * m} entries)")
+    # the solution set alpha = a_ls + Z gamma
+    if problem.r:
+        _, s, Vt = np.linalg.svd(G)
+        rank = int(np.sum(s > 1e-10 * max(s[0], 1e-300)))
+        Z = Vt[rank:].T
+    else:
+        Z = np.zeros((0, 0))
+    t0 = problem.tension_of(a_ls) if problem.r else problem.particular
+    if Z.shape[1] == 0:
+        if problem.within_limits(t0):
+            return problem.result(method, t0, Status.OPTIMAL, "the desired stiffness fixes the tensions; within the limits")
+        return problem.result(method, np.clip(t0, problem.tmin, problem.tmax), Status.INFEASIBLE,
+                              "infeasible: the tensions that give the desired stiffness break the limits "
+                              "(returned clipped, which meets neither)")
+    B = problem.null_space @ Z
+    status, g, iters, msg = highs_lp(B.T @ c, B, problem.tmin - t0, problem.tmax - t0,
+                                     np.full(Z.shape[1], -np.inf), np.full(Z.shape[1], np.inf))
+    if status == Status.OPTIMAL:
+        t = t0 + B @ g
+        return problem.result(method, t, status, "optimal: desired stiffness met within the limits", iterations=iters)
+    if status == Status.INFEASIBLE:
+        return problem.result(method, None, status,
+                              "infeasible: the desired stiffness needs tensions outside the limits")
+    return problem.result(method, None, status, f"HiGHS: {msg}", iterations=iters)

@@ -1,0 +1,189 @@
+"""The tension problem at one pose: structure matrix, particular solution, null space.
+
+``A^T t = w`` is solved as ``t = t_p + N alpha`` (paper eqs. 7-8) with the minimum-norm
+particular solution ``t_p = A^T# w`` and an orthonormal basis N of the null space of
+``A^T``, both from one SVD.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import cached_property
+from typing import TYPE_CHECKING
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from ..kinematics import _geometry_arrays, structure_from_geometry
+from ..robot import CableRobot, Pose, pose_arrays
+from ._result import Status, TensionResult
+
+if TYPE_CHECKING:
+    from .nullspace import NullSpaceTracker
+
+RANK_TOL = 1e-9
+
+
+def check_wrench(robot: CableRobot, wrench: ArrayLike) -> NDArray[np.float64]:
+    """A wrench of shape (m,), finite; ``ValueError`` saying what arrived otherwise."""
+    w = np.asarray(wrench, dtype=float)
+    if w.shape != (robot.dof,):
+        raise ValueError(f"wrench must have shape ({robot.dof},) for {robot.motion.name}; got {w.shape}")
+    if not np.all(np.isfinite(w)):
+        raise ValueError(f"wrench contains NaN or infinite values: {w}")
+    return w
+
+
+def check_limits(robot: CableRobot, tmin: ArrayLike | None, tmax: ArrayLike | None) -> tuple[NDArray, NDArray]:
+    """Tension limits (n,) each, from the robot unless given; refuses min > max or min < 0."""
+    n = robot.n_cables
+    lo = robot.tension_min if tmin is None else np.asarray(tmin, dtype=float)
+    hi = robot.tension_max if tmax is None else np.asarray(tmax, dtype=float)
+    try:
+        lo = np.broadcast_to(lo, (n,)).astype(float)
+        hi = np.broadcast_to(hi, (n,)).astype(float)
+    except ValueError:
+        raise ValueError(f"tension limits must be scalars or have shape ({n},); got {np.shape(lo)} and {np.shape(hi)}") from None
+    if np.any(np.isnan(lo)) or np.any(np.isnan(hi)) or np.any(~np.isfinite(lo)):
+        raise ValueError("tension limits contain NaN (or an infinite minimum)")
+    if np.any(lo < 0):
+        raise ValueError(f"minimum tensions must be >= 0 (cables only pull); got {lo}")
+    if np.any(lo > hi):
+        i = int(np.argmax(lo > hi))
+        raise ValueError(f"tension limits of cable {i}: min {lo[i]} > max {hi[i]}")
+    return lo, hi
+
+
+@dataclass
+class TensionProblem:
+    """Everything a method needs at one pose; built once per call."""
+
+    robot: CableRobot
+    p: NDArray[np.float64]
+    R: NDArray[np.float64]
+    wrench: NDArray[np.float64]
+    tmin: NDArray[np.float64]
+    tmax: NDArray[np.float64]
+    AT: NDArray[np.float64]
+    particular: NDArray[np.float64]
+    null_space: NDArray[np.float64]
+    singular_values: NDArray[np.float64]
+
+    @property
+    def n(self) -> int:
+        return self.AT.shape[1]
+
+    @property
+    def m(self) -> int:
+        return self.AT.shape[0]
+
+    @property
+    def r(self) -> int:
+        return self.null_space.shape[1]
+
+    @property
+    def singular(self) -> bool:
+        s = self.singular_values
+        return bool(s[-1] <= RANK_TOL * max(s[0], 1e-300))
+
+    def tension_of(self, alpha: NDArray[np.float64]) -> NDArray[np.float64]:
+        return self.particular + self.null_space @ alpha
+
+    def alpha_of(self, t: NDArray[np.float64]) -> NDArray[np.float64]:
+        return self.null_space.T @ (t - self.particular)
+
+    def polish(self, alpha: NDArray[np.float64], tol: float = 1e-6) -> NDArray[np.float64]:
+        """Move an interior-point alpha onto the limits it (nearly) touches, wrench kept exact.
+
+        Tensions within ``tol`` (relative) of a limit, or past it, are put exactly on it
+        by the least change of alpha; ``t = t_p + N alpha`` keeps ``A^T t = w``.
+        """
+        t = self.tension_of(alpha)
+        span = np.where(np.isfinite(self.tmax), self.tmax - self.tmin, np.abs(t) + 1.0)
+        eps = tol * np.maximum(span, 1.0)
+        low, high = t < self.tmin + eps, t > self.tmax - eps
+        act = low | high
+        if not act.any():
+            return alpha
+        target = np.where(low, self.tmin, self.tmax)[act]
+        Na = self.null_space[act]
+        step = np.linalg.lstsq(Na, target - t[act], rcond=None)[0]
+        new = alpha + step
+        return new if self.within_limits(self.tension_of(new), 1e-12) else alpha
+
+    def residual(self, t: NDArray[np.float64]) -> float:
+        return float(np.linalg.norm(self.AT @ t - self.wrench))
+
+    def within_limits(self, t: NDArray[np.float64], tol: float = 1e-9) -> bool:
+        scale = tol * max(1.0, float(np.max(np.abs(t))))
+        return bool(np.all(t >= self.tmin - scale) and np.all(t <= self.tmax + scale))
+
+    def alpha_bounds_1d(self) -> tuple[float, float]:
+        """For r = 1: the interval of alpha with every tension within its limits."""
+        Nv = self.null_space[:, 0]
+        lo_t = self.tmin - self.particular
+        hi_t = self.tmax - self.particular
+        with np.errstate(divide="ignore", invalid="ignore"):
+            a1 = lo_t / Nv
+            a2 = hi_t / Nv
+        pos, neg = Nv > 1e-14, Nv < -1e-14
+        lo = max(np.max(a1[pos], initial=-np.inf), np.max(a2[neg], initial=-np.inf))
+        hi = min(np.min(a2[pos], initial=np.inf), np.min(a1[neg], initial=np.inf))
+        flat = ~(pos | neg)
+        if np.any((self.particular[flat] < self.tmin[flat] - 1e-9) | (self.particular[flat] > self.tmax[flat] + 1e-9)):
+            return np.inf, -np.inf
+        return float(lo), float(hi)
+
+    @cached_property
+    def derivative_blocks(self) -> NDArray[np.float64]:
+        """``d a_i / dX`` (n, m, m) for the stiffness methods."""
+        from ..stiffness import _derivative_blocks
+
+        return _derivative_blocks(self.robot, self.p[None], self.R[None])[1][0]
+
+    def affine_stiffness(self, cable_stiffness: NDArray | None = None) -> tuple[NDArray, NDArray]:
+        """``K0`` (m, m) and ``Kk`` (r, m, m): ``K(alpha) = K0 + sum alpha_k Kk``."""
+        k = self.robot.cable_stiffness if cable_stiffness is None else cable_stiffness
+        D = self.derivative_blocks
+        K0 = (self.AT * k) @ self.AT.T - np.tensordot(self.particular, D, axes=1)
+        Kk = -np.tensordot(self.null_space.T, D, axes=1)
+        return K0, Kk
+
+    def result(self, method: str, t: NDArray | None, status: Status, message: str, *,
+               alpha: NDArray | None = None, iterations: int = 0, **extra) -> TensionResult:
+        res = None if t is None else self.residual(t)
+        if alpha is None and t is not None and self.r:
+            alpha = self.alpha_of(t)
+        min_eig = extra.pop("min_eigenvalue", None)
+        return TensionResult(
+            tensions=t, success=status == Status.OPTIMAL, status=status, message=message, method=method,
+            alpha=alpha, null_space=self.null_space, particular=self.particular,
+            min_eigenvalue=min_eig, wrench_residual=res, iterations=iterations, extra=extra,
+        )
+
+
+def build_problem(
+    robot: CableRobot,
+    pose: Pose | ArrayLike,
+    wrench: ArrayLike,
+    tension_min: ArrayLike | None = None,
+    tension_max: ArrayLike | None = None,
+    tracker: "NullSpaceTracker | None" = None,
+) -> TensionProblem:
+    """Validate the inputs and factor the structure matrix at one pose."""
+    p, R, batched = pose_arrays(robot, pose)
+    if batched and p.shape[0] != 1:
+        raise ValueError(f"tension distribution takes one pose; got a batch of {p.shape[0]}")
+    w = check_wrench(robot, wrench)
+    lo, hi = check_limits(robot, tension_min, tension_max)
+    AT = structure_from_geometry(robot, _geometry_arrays(robot, p, R))[0]
+    m = robot.dof
+    U, s, Vt = np.linalg.svd(AT)
+    if s[-1] > RANK_TOL * max(s[0], 1e-300):
+        tp = Vt[:m].T @ ((U.T @ w) / s)
+    else:
+        tp = np.linalg.pinv(AT) @ w
+    N = Vt[m:].T
+    if tracker is not None:
+        N = tracker.align(N)
+    return TensionProblem(robot, p[0], R[0], w, lo, hi, AT, tp, N, s)

@@ -1,0 +1,64 @@
+"""The result type and status vocabulary shared by every tension method."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from enum import IntEnum
+
+import numpy as np
+from numpy.typing import NDArray
+
+__all__ = ["Status", "TensionResult"]
+
+
+class Status(IntEnum):
+    """Outcome of a tension computation (one vocabulary for all methods).
+
+    ``OPTIMAL`` (0): the request is met. ``INFEASIBLE`` (1): no tensions within the
+    limits meet it (the wrench, the stiffness bound or the desired stiffness is out of
+    reach); the result carries the best effort the method defines. ``SINGULAR`` (2): the
+    structure matrix is rank-deficient at this pose. ``UNBOUNDED`` (3): the objective
+    has no minimum (infinite upper limits with a cost that rewards tension).
+    ``SOLVER_ERROR`` (4): the numerical solver stopped without an answer.
+    """
+
+    OPTIMAL = 0
+    INFEASIBLE = 1
+    SINGULAR = 2
+    UNBOUNDED = 3
+    SOLVER_ERROR = 4
+
+
+@dataclass
+class TensionResult:
+    """Cable tensions for a requested wrench, in the manner of ``scipy.optimize.OptimizeResult``.
+
+    * ``tensions`` (n,) N: the answer when ``success``; otherwise the method's best
+      effort (always within the limits where the method can guarantee it; ``None`` for a
+      singular pose).
+    * ``success``, ``status`` (:class:`Status`), ``message``, ``method``.
+    * ``alpha`` (r,): null-space coordinates ``t = t_p + N alpha`` (paper eq. 8).
+    * ``null_space`` (n, r), ``particular`` (n,) the minimum-norm solution (eq. 7).
+    * ``min_eigenvalue``: smallest eigenvalue of the (weighted) symmetric stiffness
+      at the returned tensions, where the method involves stiffness.
+    * ``wrench_residual``: ``|A^T t - w|`` at the returned tensions, N.
+    * ``iterations``: solver iterations (or cables fixed, for the closed forms).
+    """
+
+    tensions: NDArray[np.float64] | None
+    success: bool
+    status: Status
+    message: str
+    method: str
+    alpha: NDArray[np.float64] | None = None
+    null_space: NDArray[np.float64] | None = None
+    particular: NDArray[np.float64] | None = None
+    min_eigenvalue: float | None = None
+    wrench_residual: float | None = None
+    iterations: int = 0
+    extra: dict = field(default_factory=dict)
+
+    def __repr__(self) -> str:
+        t = None if self.tensions is None else np.array2string(self.tensions, precision=4)
+        return (f"TensionResult(method={self.method!r}, success={self.success}, "
+                f"status={self.status.name}, tensions={t}, message={self.message!r})")

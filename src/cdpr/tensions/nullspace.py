@@ -1,0 +1,57 @@
+"""A null-space basis kept continuous along a trajectory (paper Section III.A).
+
+An SVD gives an orthonormal basis N (n x r) of the null space of ``A^T`` at each pose,
+but its signs and, for r > 1, its rotation within the null space are arbitrary and may
+jump between consecutive poses.  :class:`NullSpaceTracker` removes the jumps: each new
+basis is rotated by the orthogonal r x r matrix closest to the previous one
+(orthogonal Procrustes), which for r = 1 is a sign choice.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from ..robot import CableRobot, Pose
+
+__all__ = ["NullSpaceTracker", "null_space_basis"]
+
+
+def null_space_basis(structure: ArrayLike) -> NDArray[np.float64]:
+    """Orthonormal null-space basis (n, n - m) of a structure matrix ``A^T`` (m, n) by SVD."""
+    AT = np.asarray(structure, dtype=float)
+    m = AT.shape[0]
+    return np.linalg.svd(AT)[2][m:].T
+
+
+class NullSpaceTracker:
+    """Stateful null-space basis: ``align(N)`` returns N rotated to follow the last one.
+
+    The controller carries one tracker and passes it to
+    :func:`cdpr.distribute_tensions` (``tracker=``) at every step.
+    """
+
+    def __init__(self) -> None:
+        self.previous: NDArray[np.float64] | None = None
+
+    def reset(self) -> None:
+        """Forget the previous basis (start of a new trajectory)."""
+        self.previous = None
+
+    def align(self, N: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Rotate the basis N (n, r) to be closest to the previous basis; remember it."""
+        N = np.asarray(N, dtype=float)
+        prev = self.previous
+        if prev is not None and prev.shape == N.shape and N.shape[1] > 0:
+            if N.shape[1] == 1:
+                if float(N[:, 0] @ prev[:, 0]) < 0:
+                    N = -N
+            else:
+                U, _, Vt = np.linalg.svd(N.T @ prev)
+                N = N @ (U @ Vt)
+        self.previous = N
+        return N
+
+    def update(self, robot: CableRobot, pose: Pose | ArrayLike) -> NDArray[np.float64]:
+        """Basis at a new pose, aligned with the previous one."""
+        return self.align(null_space_basis(robot.structure_matrix(pose)))
