@@ -11,15 +11,15 @@ either side; what its text and results mean is "meet the bound at least cost".
   Exact, no iteration.
 * Higher degrees: a linear matrix inequality, solved by Clarabel (PSD cone).
 * Unreachable bound: ``success=False`` and the tensions within the limits that maximise
-  ``lambda_min`` (golden-section/Brent for r = 1, which is exact for the concave
+  ``lambda_min`` (golden section for r = 1, exact to 1e-13 for the concave
   ``lambda_min``; Clarabel otherwise).
 """
 
 from __future__ import annotations
 
 import numpy as np
-from scipy.linalg import eigvals
-from scipy.optimize import minimize_scalar
+
+from .. import _kernels
 
 from ._backends import clarabel_solve, svec
 from ._fallback import singular_result, wrench_infeasible_result
@@ -28,17 +28,18 @@ from ._problem import TensionProblem
 from ._result import Status, TensionResult
 
 
+def _check_weights(problem: TensionProblem, weights) -> np.ndarray:
+    w = np.asarray(weights, dtype=float)
+    if w.shape != (problem.m,) or not np.all(np.isfinite(w)) or np.any(w <= 0):
+        raise ValueError(f"weights must be {problem.m} positive finite numbers; got {weights!r}")
+    return w
+
+
 def _sym_pencil(problem: TensionProblem, weights):
-    K0, Kk = problem.affine_stiffness()
-    if weights is not None:
-        w = np.asarray(weights, dtype=float)
-        if w.shape != (problem.m,) or not np.all(np.isfinite(w)) or np.any(w <= 0):
-            raise ValueError(f"weights must be {problem.m} positive finite numbers; got {weights!r}")
-        K0 = w[:, None] * K0 * w[None, :]
-        Kk = w[None, :, None] * Kk * w[None, None, :]
-    S0 = 0.5 * (K0 + K0.T)
-    Sk = 0.5 * (Kk + np.swapaxes(Kk, -1, -2))
-    return S0, Sk
+    """Symmetric parts of the (weighted) affine stiffness: S0 (m, m), Sk (r, m, m)."""
+    w = np.ones(problem.m) if weights is None else _check_weights(problem, weights)
+    return _kernels.affine_symmetric(problem.AT, problem.robot.cable_stiffness, problem.derivative_blocks,
+                                     problem.particular, problem.null_space, w)
 
 
 def _lam_min(S: np.ndarray) -> float:
@@ -48,38 +49,10 @@ def _lam_min(S: np.ndarray) -> float:
 def psd_interval(A: np.ndarray, B: np.ndarray) -> tuple[float, float]:
     """The interval ``{alpha : A + alpha B >= 0}`` (A, B symmetric); (inf, -inf) if empty.
 
-    Its ends are real generalised eigenvalues of ``(A, -B)``; the feasible set is convex,
-    so it is the union of the consecutive sub-intervals where a midpoint is PSD.
+    Its ends are real generalised eigenvalues of the pencil ``(A, -B)``.
     """
     scale = max(1.0, float(np.abs(A).max()), float(np.abs(B).max()))
-    ev = eigvals(A, -B)
-    cand = np.sort(np.real(ev[np.isfinite(ev) & (np.abs(np.imag(ev)) <= 1e-9 * np.maximum(1.0, np.abs(ev)))]))
-    tol = -1e-10 * scale
-    if cand.size == 0:
-        return (-np.inf, np.inf) if _lam_min(A) >= tol else (np.inf, -np.inf)
-    pad = 1.0 + np.abs(cand).max()
-    edges = np.concatenate([[-np.inf], cand, [np.inf]])
-    probes = np.concatenate([[cand[0] - pad], 0.5 * (cand[:-1] + cand[1:]), [cand[-1] + pad]])
-    ok = np.array([_lam_min(A + a * B) >= tol for a in probes])
-    if not ok.any():
-        # possibly a single touching point
-        at = [c for c in cand if _lam_min(A + c * B) >= tol]
-        return (at[0], at[0]) if at else (np.inf, -np.inf)
-    first, last = int(np.argmax(ok)), int(len(ok) - 1 - np.argmax(ok[::-1]))
-    return float(edges[first]), float(edges[last + 1])
-
-
-def _maximise_lambda_1d(S0, S1, lo, hi) -> float:
-    if not np.isfinite(lo) or not np.isfinite(hi):
-        span = 1e6 * (1.0 + np.abs([x for x in (lo, hi) if np.isfinite(x)] or [0.0]).max())
-        lo = lo if np.isfinite(lo) else (hi - span)
-        hi = hi if np.isfinite(hi) else (lo + span)
-    if hi - lo <= 0:
-        return lo
-    res = minimize_scalar(lambda a: -_lam_min(S0 + a * S1), bounds=(lo, hi), method="bounded",
-                          options={"xatol": 1e-12 * max(1.0, abs(lo), abs(hi))})
-    cands = [lo, hi, float(res.x)]
-    return max(cands, key=lambda a: _lam_min(S0 + a * S1))
+    return _kernels.psd_interval_1d(np.ascontiguousarray(A, float), np.ascontiguousarray(B, float), 1e-10 * scale)
 
 
 def solve_lbsc(problem: TensionProblem, sigma_min=None, weights=None, cost=None, beta=None) -> TensionResult:
@@ -93,17 +66,17 @@ def solve_lbsc(problem: TensionProblem, sigma_min=None, weights=None, cost=None,
     if problem.singular:
         return singular_result(problem, method)
     c = tension_cost(problem, cost, beta)
-    S0, Sk = _sym_pencil(problem, weights)
     m, r = problem.m, problem.r
-    I = np.eye(m)
 
     def finish(alpha, status, msg, iters=0):
         if r:
             alpha = problem.polish(alpha)
         t = np.clip(problem.tension_of(alpha), problem.tmin, problem.tmax)
-        lam = _lam_min(S0 + np.tensordot(alpha, Sk, axes=1)) if r else _lam_min(S0)
+        lam = float(_kernels.lam_min(S0 + np.tensordot(alpha, Sk, axes=1))) if r else _lam_min(S0)
         return problem.result(method, t, status, msg, alpha=alpha, iterations=iters, min_eigenvalue=lam)
 
+    if r != 1:
+        S0, Sk = _sym_pencil(problem, weights)
     if r == 0:
         t = problem.particular
         if not problem.within_limits(t):
@@ -113,23 +86,22 @@ def solve_lbsc(problem: TensionProblem, sigma_min=None, weights=None, cost=None,
         return finish(np.zeros(0), Status.OPTIMAL if ok else Status.INFEASIBLE,
                       "no redundancy: unique tensions" + ("" if ok else f"; stiffness bound not met (lambda_min {lam:.4g} < {sigma:.4g})"))
     if r == 1:
-        lo_t, hi_t = problem.alpha_bounds_1d()
-        if lo_t > hi_t + 1e-12 * max(1.0, abs(lo_t), abs(hi_t)):
+        w = np.ones(m) if weights is None else _check_weights(problem, weights)
+        code, a, lam = _kernels.lbsc_1d(problem.AT, problem.derivative_blocks, problem.robot.cable_stiffness,
+                                        problem.particular, problem.null_space, problem.tmin, problem.tmax,
+                                        w, sigma, float(problem.null_space[:, 0] @ c))
+        if code == 2:
             return wrench_infeasible_result(problem, method)
-        hi_t = max(lo_t, hi_t)
-        lo_k, hi_k = psd_interval(S0 - sigma * I, Sk[0])
-        lo, hi = max(lo_t, lo_k), min(hi_t, hi_k)
-        if lo <= hi + 1e-12 * max(1.0, abs(lo), abs(hi)):
-            hi = max(lo, hi)
-            a = pick_alpha_1d(lo, hi, float(problem.null_space[:, 0] @ c))
-            if a is None:
-                return problem.result(method, None, Status.UNBOUNDED, "unbounded: the cost decreases without limit")
-            return finish(np.array([a]), Status.OPTIMAL, "optimal (exact, matrix pencil, degree of redundancy 1)")
-        a = _maximise_lambda_1d(S0, Sk[0], lo_t, hi_t)
-        res = finish(np.array([a]), Status.INFEASIBLE, "")
-        res.message = (f"infeasible: stiffness bound {sigma:.4g} unreachable within the tension limits; "
-                       f"returned the tensions that maximise lambda_min ({res.min_eigenvalue:.4g})")
-        return res
+        if code == 3:
+            return problem.result(method, None, Status.UNBOUNDED, "unbounded: the cost decreases without limit")
+        alpha = np.array([a])
+        t = np.clip(problem.tension_of(alpha), problem.tmin, problem.tmax)
+        if code == 0:
+            msg = "optimal (exact: tension interval and matrix pencil, degree of redundancy 1)"
+            return problem.result(method, t, Status.OPTIMAL, msg, alpha=alpha, min_eigenvalue=float(lam))
+        msg = (f"infeasible: stiffness bound {sigma:.4g} unreachable within the tension limits; "
+               f"returned the tensions that maximise lambda_min ({lam:.4g})")
+        return problem.result(method, t, Status.INFEASIBLE, msg, alpha=alpha, min_eigenvalue=float(lam))
     return _lbsc_conic(problem, sigma, S0, Sk, c, finish)
 
 

@@ -14,7 +14,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ..kinematics import _geometry_arrays, structure_from_geometry
+from .. import _kernels
+from .._spatial import lift_rotations, lift_vectors
 from ..robot import CableRobot, Pose, pose_arrays
 from ._result import Status, TensionResult
 
@@ -59,8 +60,8 @@ class TensionProblem:
     """Everything a method needs at one pose; built once per call."""
 
     robot: CableRobot
-    p: NDArray[np.float64]
-    R: NDArray[np.float64]
+    p: NDArray[np.float64]  # (3,) reference point, lifted to 3-D
+    R: NDArray[np.float64]  # (3, 3) rotation, lifted to 3-D
     wrench: NDArray[np.float64]
     tmin: NDArray[np.float64]
     tmax: NDArray[np.float64]
@@ -119,27 +120,15 @@ class TensionProblem:
         return bool(np.all(t >= self.tmin - scale) and np.all(t <= self.tmax + scale))
 
     def alpha_bounds_1d(self) -> tuple[float, float]:
-        """For r = 1: the interval of alpha with every tension within its limits."""
-        Nv = self.null_space[:, 0]
-        lo_t = self.tmin - self.particular
-        hi_t = self.tmax - self.particular
-        with np.errstate(divide="ignore", invalid="ignore"):
-            a1 = lo_t / Nv
-            a2 = hi_t / Nv
-        pos, neg = Nv > 1e-14, Nv < -1e-14
-        lo = max(np.max(a1[pos], initial=-np.inf), np.max(a2[neg], initial=-np.inf))
-        hi = min(np.min(a2[pos], initial=np.inf), np.min(a1[neg], initial=np.inf))
-        flat = ~(pos | neg)
-        if np.any((self.particular[flat] < self.tmin[flat] - 1e-9) | (self.particular[flat] > self.tmax[flat] + 1e-9)):
-            return np.inf, -np.inf
-        return float(lo), float(hi)
+        """For r = 1: the interval of alpha with every tension within its limits (lo > hi if empty)."""
+        return _kernels.alpha_interval(self.particular, self.null_space[:, 0], self.tmin, self.tmax)
 
     @cached_property
     def derivative_blocks(self) -> NDArray[np.float64]:
         """``d a_i / dX`` (n, m, m) for the stiffness methods."""
-        from ..stiffness import _derivative_blocks
-
-        return _derivative_blocks(self.robot, self.p[None], self.R[None])[1][0]
+        lr = _kernels.lifted(self.robot)
+        r, u, L = _kernels.cable_geometry(lr.anchors, lr.attachments, self.p, self.R)
+        return _kernels.derivative_blocks(lr.idx, r, u, L)
 
     def affine_stiffness(self, cable_stiffness: NDArray | None = None) -> tuple[NDArray, NDArray]:
         """``K0`` (m, m) and ``Kk`` (r, m, m): ``K(alpha) = K0 + sum alpha_k Kk``."""
@@ -171,19 +160,37 @@ def build_problem(
     tracker: "NullSpaceTracker | None" = None,
 ) -> TensionProblem:
     """Validate the inputs and factor the structure matrix at one pose."""
-    p, R, batched = pose_arrays(robot, pose)
-    if batched and p.shape[0] != 1:
-        raise ValueError(f"tension distribution takes one pose; got a batch of {p.shape[0]}")
-    w = check_wrench(robot, wrench)
-    lo, hi = check_limits(robot, tension_min, tension_max)
-    AT = structure_from_geometry(robot, _geometry_arrays(robot, p, R))[0]
     m = robot.dof
-    U, s, Vt = np.linalg.svd(AT)
-    if s[-1] > RANK_TOL * max(s[0], 1e-300):
-        tp = Vt[:m].T @ ((U.T @ w) / s)
+    lr = _kernels.lifted(robot)
+    w = np.asarray(wrench, dtype=float)
+    if w.shape != (m,) or not _kernels.all_finite(w):
+        w = check_wrench(robot, wrench)
+    if isinstance(pose, Pose):
+        p, R, batched = pose_arrays(robot, pose)
+        if batched and p.shape[0] != 1:
+            raise ValueError(f"tension distribution takes one pose; got a batch of {p.shape[0]}")
+        x = np.zeros(m)  # placeholder coordinates; geometry from p, R below
+        p3, R3 = lift_vectors(p[0]), lift_rotations(R[0])
+        r, u, L = _kernels.cable_geometry(lr.anchors, lr.attachments, p3, R3)
+        AT = _kernels.structure(lr.idx, r, u)
+        tp, N, s = _kernels.factor_structure(AT, w, RANK_TOL)
+        lmin = L.min()
     else:
-        tp = np.linalg.pinv(AT) @ w
-    N = Vt[m:].T
+        x = np.asarray(pose, dtype=float)
+        if x.shape != (m,):
+            if x.ndim == 2 and x.shape[1] == m:
+                raise ValueError(f"tension distribution takes one pose; got a batch of {x.shape[0]}")
+            raise ValueError(f"a {robot.motion.name} pose array must have shape ({m},); got {x.shape}")
+        if not _kernels.all_finite(x):
+            raise ValueError(f"pose contains NaN or infinite values: {x}")
+        p3, R3, AT, tp, N, s, lmin = _kernels.problem_from_coords(
+            lr.code, lr.idx, lr.anchors, lr.attachments, x, w, RANK_TOL)
+    if lmin <= 1e-12:
+        raise ValueError("a cable has zero length at this pose (attachment on its anchor)")
+    if tension_min is None and tension_max is None:
+        lo, hi = robot.tension_min, robot.tension_max
+    else:
+        lo, hi = check_limits(robot, tension_min, tension_max)
     if tracker is not None:
         N = tracker.align(N)
-    return TensionProblem(robot, p[0], R[0], w, lo, hi, AT, tp, N, s)
+    return TensionProblem(robot, p3, R3, w, lo, hi, AT, tp, N, s)

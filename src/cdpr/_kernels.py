@@ -1,0 +1,425 @@
+"""Compiled single-pose kernels (numba) for the real-time paths: controller and plant.
+
+The batched NumPy functions of :mod:`cdpr.kinematics`, :mod:`cdpr.dynamics` and
+:mod:`cdpr.stiffness` are the reference; these kernels compute the same quantities for
+one pose with no Python overhead and are tested against them.  Everything is done in
+3-D with the robot's coordinates picked out by ``idx`` (see ``MotionPattern.wrench_index3d``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import numpy as np
+from numba import njit
+
+if TYPE_CHECKING:
+    from .robot import CableRobot
+
+MOTION_CODE = {"2T": 0, "1R2T": 1, "3T": 2, "3R3T": 3}
+
+
+@dataclass(frozen=True)
+class LiftedRobot:
+    """A robot's data in 3-D arrays, as the kernels take them."""
+
+    code: int
+    idx: np.ndarray
+    anchors: np.ndarray
+    attachments: np.ndarray
+    stiffness: np.ndarray
+    mass: float
+    com: np.ndarray
+    inertia: np.ndarray
+    gravity: np.ndarray
+
+
+def lifted(robot: "CableRobot") -> LiftedRobot:
+    """The robot in 3-D kernel form (cached on the robot object)."""
+    cached = getattr(robot, "_lifted_cache", None)
+    key = (robot.anchors.tobytes(), robot.attachments.tobytes(), robot.cable_stiffness.tobytes(),
+           robot.mass, robot.center_of_mass.tobytes(), robot.inertia.tobytes(), robot.gravity.tobytes())
+    if cached is not None and cached[0] == key:
+        return cached[1]
+    from ._spatial import lift_inertia, lift_vectors
+
+    lr = LiftedRobot(
+        code=MOTION_CODE[robot.motion.name],
+        idx=np.asarray(robot.motion.wrench_index3d, dtype=np.int64),
+        anchors=np.ascontiguousarray(lift_vectors(robot.anchors)),
+        attachments=np.ascontiguousarray(lift_vectors(robot.attachments)),
+        stiffness=np.ascontiguousarray(robot.cable_stiffness, dtype=float),
+        mass=float(robot.mass),
+        com=np.ascontiguousarray(lift_vectors(robot.center_of_mass)),
+        inertia=np.ascontiguousarray(lift_inertia(robot)),
+        gravity=np.ascontiguousarray(lift_vectors(robot.gravity)),
+    )
+    object.__setattr__(robot, "_lifted_cache", (key, lr))
+    return lr
+
+
+@njit(cache=True)
+def rotation_from_coords(code, x):
+    """3-D rotation matrix of an array-form pose."""
+    R = np.eye(3)
+    if code == 1:
+        c, s = np.cos(x[2]), np.sin(x[2])
+        R[0, 0], R[0, 1], R[1, 0], R[1, 1] = c, -s, s, c
+    elif code == 3:
+        th = x[3:6]
+        a = np.sqrt(th[0] ** 2 + th[1] ** 2 + th[2] ** 2)
+        K = np.zeros((3, 3))
+        K[0, 1], K[0, 2], K[1, 0], K[1, 2], K[2, 0], K[2, 1] = -th[2], th[1], th[2], -th[0], -th[1], th[0]
+        if a < 1e-12:
+            R = R + K
+        else:
+            R = R + np.sin(a) / a * K + (1.0 - np.cos(a)) / (a * a) * (K @ K)
+    return R
+
+
+@njit(cache=True)
+def position_from_coords(code, x):
+    p = np.zeros(3)
+    if code == 0 or code == 1:
+        p[0], p[1] = x[0], x[1]
+    else:
+        p[0], p[1], p[2] = x[0], x[1], x[2]
+    return p
+
+
+@njit(cache=True)
+def skew3(v):
+    S = np.zeros((3, 3))
+    S[0, 1], S[0, 2], S[1, 0], S[1, 2], S[2, 0], S[2, 1] = -v[2], v[1], v[2], -v[0], -v[1], v[0]
+    return S
+
+
+@njit(cache=True)
+def cable_geometry(anchors, attachments, p, R):
+    """r (n,3) = R b, u (n,3) unit vectors toward the anchors, l (n,) lengths."""
+    n = anchors.shape[0]
+    r = np.empty((n, 3))
+    u = np.empty((n, 3))
+    L = np.empty(n)
+    for i in range(n):
+        for k in range(3):
+            r[i, k] = R[k, 0] * attachments[i, 0] + R[k, 1] * attachments[i, 1] + R[k, 2] * attachments[i, 2]
+        c0 = anchors[i, 0] - p[0] - r[i, 0]
+        c1 = anchors[i, 1] - p[1] - r[i, 1]
+        c2 = anchors[i, 2] - p[2] - r[i, 2]
+        li = np.sqrt(c0 * c0 + c1 * c1 + c2 * c2)
+        L[i] = li
+        u[i, 0], u[i, 1], u[i, 2] = c0 / li, c1 / li, c2 / li
+    return r, u, L
+
+
+@njit(cache=True)
+def structure(idx, r, u):
+    """A^T (m, n): columns (u_i, r_i x u_i) restricted to the robot's coordinates."""
+    n = r.shape[0]
+    m = idx.shape[0]
+    AT = np.empty((m, n))
+    for i in range(n):
+        col = np.empty(6)
+        col[0], col[1], col[2] = u[i, 0], u[i, 1], u[i, 2]
+        col[3] = r[i, 1] * u[i, 2] - r[i, 2] * u[i, 1]
+        col[4] = r[i, 2] * u[i, 0] - r[i, 0] * u[i, 2]
+        col[5] = r[i, 0] * u[i, 1] - r[i, 1] * u[i, 0]
+        for a in range(m):
+            AT[a, i] = col[idx[a]]
+    return AT
+
+
+@njit(cache=True)
+def derivative_blocks(idx, r, u, L):
+    """d a_i / dX (n, m, m); see :func:`cdpr.stiffness._derivative_blocks` for the formulas."""
+    n = r.shape[0]
+    m = idx.shape[0]
+    D = np.empty((n, m, m))
+    D6 = np.empty((6, 6))
+    for i in range(n):
+        P = np.eye(3)
+        for a in range(3):
+            for b in range(3):
+                P[a, b] -= u[i, a] * u[i, b]
+        Pl = P / L[i]
+        Sr = skew3(r[i])
+        Su = skew3(u[i])
+        PlSr = Pl @ Sr
+        D6[:3, :3] = -Pl
+        D6[:3, 3:] = PlSr
+        D6[3:, :3] = -(Sr @ Pl)
+        D6[3:, 3:] = Su @ Sr + Sr @ PlSr
+        for a in range(m):
+            for b in range(m):
+                D[i, a, b] = D6[idx[a], idx[b]]
+    return D
+
+
+@njit(cache=True)
+def pose_data(code, idx, anchors, attachments, x):
+    """(AT, D, L, u) at one array-form pose."""
+    p = position_from_coords(code, x)
+    R = rotation_from_coords(code, x)
+    r, u, L = cable_geometry(anchors, attachments, p, R)
+    return structure(idx, r, u), derivative_blocks(idx, r, u, L), L, u
+
+
+@njit(cache=True)
+def pose_structure(code, idx, anchors, attachments, x):
+    """(AT, L) at one array-form pose."""
+    p = position_from_coords(code, x)
+    R = rotation_from_coords(code, x)
+    r, u, L = cable_geometry(anchors, attachments, p, R)
+    return structure(idx, r, u), L
+
+
+@njit(cache=True)
+def dynamics_terms(idx, mass, com, inertia, gravity, R, twist6):
+    """M (m, m) and the bias C + g (m,) at one pose (R 3x3, twist in 3-D form)."""
+    rc = R @ com
+    Ib = R @ inertia @ R.T
+    S = skew3(rc)
+    M6 = np.zeros((6, 6))
+    for a in range(3):
+        M6[a, a] = mass
+    M6[:3, 3:] = -mass * S
+    M6[3:, :3] = mass * S
+    M6[3:, 3:] = Ib - mass * (S @ S)
+    w = twist6[3:]
+    wr = np.cross(w, rc)
+    wwr = np.cross(w, wr)
+    bias6 = np.empty(6)
+    Iw = Ib @ w
+    bias6[:3] = mass * wwr - mass * gravity
+    bias6[3:] = np.cross(w, Iw) + mass * np.cross(rc, wwr) - mass * np.cross(rc, gravity)
+    m = idx.shape[0]
+    M = np.empty((m, m))
+    bias = np.empty(m)
+    for a in range(m):
+        bias[a] = bias6[idx[a]]
+        for b in range(m):
+            M[a, b] = M6[idx[a], idx[b]]
+    return M, bias
+
+
+@njit(cache=True)
+def factor_structure(AT, w, rank_tol):
+    """SVD of A^T: minimum-norm particular solution, null-space basis, singular values."""
+    m, n = AT.shape
+    U, s, Vt = np.linalg.svd(AT)
+    tp = np.zeros(n)
+    if s[m - 1] > rank_tol * max(s[0], 1e-300):
+        c = (U.T @ w) / s
+        for k in range(m):
+            for i in range(n):
+                tp[i] += Vt[k, i] * c[k]
+    else:
+        tp = np.linalg.pinv(AT) @ w
+    N = np.ascontiguousarray(Vt[m:].T)
+    return tp, N, s
+
+
+@njit(cache=True)
+def problem_from_coords(code, idx, anchors, attachments, x, w, rank_tol):
+    """Everything the tension methods need at an array-form pose, in one call."""
+    p = position_from_coords(code, x)
+    R = rotation_from_coords(code, x)
+    r, u, L = cable_geometry(anchors, attachments, p, R)
+    AT = structure(idx, r, u)
+    tp, N, s = factor_structure(AT, w, rank_tol)
+    return p, R, AT, tp, N, s, L.min()
+
+
+@njit(cache=True)
+def all_finite(x):
+    for v in x.ravel():
+        if not np.isfinite(v):
+            return False
+    return True
+
+
+@njit(cache=True)
+def alpha_interval(tp, Nv, tmin, tmax):
+    """For one null-space direction Nv: the alpha interval keeping tp + alpha Nv within limits.
+
+    Returns (lo, hi); lo > hi when empty.
+    """
+    lo, hi = -np.inf, np.inf
+    for i in range(tp.shape[0]):
+        a, b = tmin[i] - tp[i], tmax[i] - tp[i]
+        if Nv[i] > 1e-14:
+            lo = max(lo, a / Nv[i])
+            hi = min(hi, b / Nv[i])
+        elif Nv[i] < -1e-14:
+            lo = max(lo, b / Nv[i])
+            hi = min(hi, a / Nv[i])
+        elif a > 1e-9 or b < -1e-9:
+            return np.inf, -np.inf
+    return lo, hi
+
+
+@njit(cache=True)
+def affine_symmetric(AT, k, D, tp, N, weights):
+    """Symmetric parts of the weighted affine stiffness: S0 (m, m), Sk (r, m, m)."""
+    m, n = AT.shape
+    r = N.shape[1]
+    K0 = np.zeros((m, m))
+    Kk = np.zeros((r, m, m))
+    for i in range(n):
+        for a in range(m):
+            for b in range(m):
+                K0[a, b] += k[i] * AT[a, i] * AT[b, i] - tp[i] * D[i, a, b]
+                for j in range(r):
+                    Kk[j, a, b] -= N[i, j] * D[i, a, b]
+    S0 = np.empty((m, m))
+    Sk = np.empty((r, m, m))
+    for a in range(m):
+        for b in range(m):
+            wab = weights[a] * weights[b]
+            S0[a, b] = 0.5 * wab * (K0[a, b] + K0[b, a])
+            for j in range(r):
+                Sk[j, a, b] = 0.5 * wab * (Kk[j, a, b] + Kk[j, b, a])
+    return S0, Sk
+
+
+@njit(cache=True)
+def lam_min(S):
+    return np.linalg.eigvalsh(S)[0]
+
+
+@njit(cache=True)
+def psd_interval_1d(A, B, tol):
+    """{alpha : A + alpha B >= -tol I} for symmetric A, B: (lo, hi), lo > hi when empty.
+
+    The ends are where ``det(A + alpha B) = 0``: with a shift mu at which ``A + mu B`` is
+    invertible they are ``alpha = mu - 1/nu`` for the non-zero eigenvalues nu of
+    ``(A + mu B)^-1 B`` (the pencil's real generalised eigenvalues).  The feasible set is
+    an interval (lambda_min is concave in alpha); probes between consecutive ends find it.
+    """
+    m = A.shape[0]
+    scale = max(1.0, np.abs(A).max(), np.abs(B).max())
+    mu = 0.0
+    for trial in range(8):
+        M = A + mu * B
+        if abs(np.linalg.det(M)) > 1e-10 * scale ** m:
+            break
+        mu = 0.37 * (trial + 1) * scale / max(np.abs(B).max(), 1e-300)
+    nu = np.linalg.eigvals(np.linalg.solve(A + mu * B, B).astype(np.complex128))
+    cand = []
+    for v in nu:
+        if abs(v) > 1e-13 and abs(v.imag) <= 1e-9 * max(1.0, abs(v)):
+            cand.append(mu - 1.0 / v.real)
+    if len(cand) == 0:
+        if lam_min(A) >= -tol:
+            return -np.inf, np.inf
+        return np.inf, -np.inf
+    c = np.sort(np.array(cand))
+    k = c.shape[0]
+    pad = 1.0 + np.abs(c).max()
+    first, last = -1, -1
+    for j in range(k + 1):
+        if j == 0:
+            probe = c[0] - pad
+        elif j == k:
+            probe = c[k - 1] + pad
+        else:
+            probe = 0.5 * (c[j - 1] + c[j])
+        if lam_min(A + probe * B) >= -tol:
+            if first < 0:
+                first = j
+            last = j
+    if first < 0:
+        for j in range(k):
+            if lam_min(A + c[j] * B) >= -tol:
+                return c[j], c[j]
+        return np.inf, -np.inf
+    lo = -np.inf if first == 0 else c[first - 1]
+    hi = np.inf if last == k else c[last]
+    return lo, hi
+
+
+@njit(cache=True)
+def maximise_lam_1d(S0, S1, lo, hi):
+    """Maximiser of the concave lambda_min(S0 + a S1) on [lo, hi] (golden section)."""
+    g = 0.5 * (np.sqrt(5.0) - 1.0)
+    a, b = lo, hi
+    c = b - g * (b - a)
+    d = a + g * (b - a)
+    fc, fd = lam_min(S0 + c * S1), lam_min(S0 + d * S1)
+    tol = 1e-13 * max(1.0, abs(lo), abs(hi))
+    for _ in range(200):
+        if b - a <= tol:
+            break
+        if fc > fd:
+            b, d, fd = d, c, fc
+            c = b - g * (b - a)
+            fc = lam_min(S0 + c * S1)
+        else:
+            a, c, fc = c, d, fd
+            d = a + g * (b - a)
+            fd = lam_min(S0 + d * S1)
+    best = 0.5 * (a + b)
+    fbest = lam_min(S0 + best * S1)
+    for e in (lo, hi):
+        fe = lam_min(S0 + e * S1)
+        if fe > fbest:
+            best, fbest = e, fe
+    return best, fbest
+
+
+@njit(cache=True)
+def _pick(lo, hi, slope):
+    if abs(slope) <= 1e-14:
+        if np.isfinite(lo):
+            return lo, True
+        return (hi if np.isfinite(hi) else 0.0), True
+    a = lo if slope > 0 else hi
+    return a, np.isfinite(a)
+
+
+@njit(cache=True)
+def lbsc_1d(AT, D, k, tp, N, tmin, tmax, weights, sigma, slope):
+    """LBSC for degree of redundancy 1, end to end.
+
+    Returns (code, alpha, lambda_min): code 0 optimal, 1 bound unreachable (alpha
+    maximises lambda_min within the limits), 2 wrench infeasible, 3 unbounded.
+    """
+    lo_t, hi_t = alpha_interval(tp, N[:, 0], tmin, tmax)
+    if lo_t > hi_t + 1e-12 * max(1.0, abs(lo_t), abs(hi_t)):
+        return 2, 0.0, np.nan
+    hi_t = max(lo_t, hi_t)
+    S0, Sk = affine_symmetric(AT, k, D, tp, N, weights)
+    S1 = Sk[0]
+    a_lp, ok = _pick(lo_t, hi_t, slope)
+    if ok:
+        lam = lam_min(S0 + a_lp * S1)
+        if lam >= sigma:
+            return 0, a_lp, lam
+    m = S0.shape[0]
+    A = S0 - sigma * np.eye(m)
+    scale = max(1.0, np.abs(A).max(), np.abs(S1).max())
+    lo_k, hi_k = psd_interval_1d(A, S1, 1e-10 * scale)
+    lo, hi = max(lo_t, lo_k), min(hi_t, hi_k)
+    if lo <= hi + 1e-12 * max(1.0, abs(lo), abs(hi)):
+        hi = max(lo, hi)
+        a, ok = _pick(lo, hi, slope)
+        if not ok:
+            return 3, 0.0, np.nan
+        return 0, a, lam_min(S0 + a * S1)
+    if not (np.isfinite(lo_t) and np.isfinite(hi_t)):
+        ref = 0.0
+        if np.isfinite(lo_t):
+            ref = abs(lo_t)
+        if np.isfinite(hi_t):
+            ref = max(ref, abs(hi_t))
+        span = 1e6 * (1.0 + ref)
+        if not np.isfinite(lo_t) and not np.isfinite(hi_t):
+            lo_t, hi_t = -span, span
+        elif not np.isfinite(lo_t):
+            lo_t = hi_t - span
+        else:
+            hi_t = lo_t + span
+    a, lam = maximise_lam_1d(S0, S1, lo_t, hi_t)
+    return 1, a, lam
