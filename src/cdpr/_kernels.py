@@ -423,3 +423,130 @@ def lbsc_1d(AT, D, k, tp, N, tmin, tmax, weights, sigma, slope):
             hi_t = lo_t + span
     a, lam = maximise_lam_1d(S0, S1, lo_t, hi_t)
     return 1, a, lam
+
+
+@njit(cache=True)
+def stiffness_matrix(AT, D, k, t):
+    """K = A^T diag(k) A - sum_i t_i D_i at one pose (physical sign)."""
+    m, n = AT.shape
+    K = np.zeros((m, m))
+    for i in range(n):
+        for a in range(m):
+            for b in range(m):
+                K[a, b] += k[i] * AT[a, i] * AT[b, i] - t[i] * D[i, a, b]
+    return K
+
+
+@njit(cache=True)
+def sym_eig_extremes(K):
+    """(lambda_min, lambda_max) of sym(K)."""
+    ev = np.linalg.eigvalsh(0.5 * (K + K.T))
+    return ev[0], ev[-1]
+
+
+@njit(cache=True)
+def _state_pose(code, y):
+    """p (3,), R (3, 3), twist6 (6,) from a plant state vector."""
+    p = np.zeros(3)
+    R = np.eye(3)
+    tw = np.zeros(6)
+    if code == 0:
+        p[0], p[1] = y[0], y[1]
+        tw[0], tw[1] = y[2], y[3]
+    elif code == 1:
+        p[0], p[1] = y[0], y[1]
+        c, s = np.cos(y[2]), np.sin(y[2])
+        R[0, 0], R[0, 1], R[1, 0], R[1, 1] = c, -s, s, c
+        tw[0], tw[1], tw[5] = y[3], y[4], y[5]
+    elif code == 2:
+        p[:] = y[0:3]
+        tw[0:3] = y[3:6]
+    else:
+        p[:] = y[0:3]
+        w, x, yy, z = y[3], y[4], y[5], y[6]
+        R[0, 0] = 1 - 2 * (yy * yy + z * z)
+        R[0, 1] = 2 * (x * yy - z * w)
+        R[0, 2] = 2 * (x * z + yy * w)
+        R[1, 0] = 2 * (x * yy + z * w)
+        R[1, 1] = 1 - 2 * (x * x + z * z)
+        R[1, 2] = 2 * (yy * z - x * w)
+        R[2, 0] = 2 * (x * z - yy * w)
+        R[2, 1] = 2 * (yy * z + x * w)
+        R[2, 2] = 1 - 2 * (x * x + yy * yy)
+        tw[:] = y[7:13]
+    return p, R, tw
+
+
+@njit(cache=True)
+def plant_tensions(mode, k, L, command):
+    """Cable tensions: force mode the (non-negative) command; length mode k (l - l0)^+."""
+    n = L.shape[0]
+    t = np.empty(n)
+    for i in range(n):
+        if mode == 0:
+            t[i] = max(command[i], 0.0)
+        else:
+            t[i] = k[i] * max(L[i] - command[i], 0.0)
+    return t
+
+
+@njit(cache=True)
+def plant_rhs(code, idx, anchors, attachments, k, mass, com, inertia, gravity, mode, command, wext, y):
+    """Time derivative of the plant state under cable tensions and an external wrench."""
+    p, R, tw = _state_pose(code, y)
+    r, u, L = cable_geometry(anchors, attachments, p, R)
+    AT = structure(idx, r, u)
+    t = plant_tensions(mode, k, L, command)
+    M, bias = dynamics_terms(idx, mass, com, inertia, gravity, R, tw)
+    acc = np.linalg.solve(M, AT @ t + wext - bias)
+    dy = np.empty_like(y)
+    m = idx.shape[0]
+    if code == 3:
+        dy[0:3] = tw[0:3]
+        w = tw[3:6]
+        qw, qx, qy, qz = y[3], y[4], y[5], y[6]
+        # q' = 0.5 [0, w] (x) q, w in the base frame
+        dy[3] = 0.5 * (-w[0] * qx - w[1] * qy - w[2] * qz)
+        dy[4] = 0.5 * (w[0] * qw + w[1] * qz - w[2] * qy)
+        dy[5] = 0.5 * (-w[0] * qz + w[1] * qw + w[2] * qx)
+        dy[6] = 0.5 * (w[0] * qy - w[1] * qx + w[2] * qw)
+        dy[7:13] = acc
+    else:
+        dy[0:m] = y[m:2 * m]
+        dy[m:2 * m] = acc
+    return dy
+
+
+@njit(cache=True)
+def rk4_integrate(code, idx, anchors, attachments, k, mass, com, inertia, gravity, mode, command,
+                  wext_stages, y0, h):
+    """Classical RK4 (order 4) over len(wext_stages) steps of size h.
+
+    ``wext_stages`` (steps, 3, m): the external wrench at t, t + h/2 and t + h of each step.
+    Quaternions are renormalised after each step.  Returns the final state, or a state
+    holding NaN as soon as one appears.
+    """
+    y = y0.copy()
+    for s in range(wext_stages.shape[0]):
+        k1 = plant_rhs(code, idx, anchors, attachments, k, mass, com, inertia, gravity, mode, command,
+                       wext_stages[s, 0], y)
+        k2 = plant_rhs(code, idx, anchors, attachments, k, mass, com, inertia, gravity, mode, command,
+                       wext_stages[s, 1], y + 0.5 * h * k1)
+        k3 = plant_rhs(code, idx, anchors, attachments, k, mass, com, inertia, gravity, mode, command,
+                       wext_stages[s, 1], y + 0.5 * h * k2)
+        k4 = plant_rhs(code, idx, anchors, attachments, k, mass, com, inertia, gravity, mode, command,
+                       wext_stages[s, 2], y + h * k3)
+        y = y + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+        if code == 3:
+            nq = np.sqrt(y[3] ** 2 + y[4] ** 2 + y[5] ** 2 + y[6] ** 2)
+            y[3:7] = y[3:7] / nq
+        if not np.all(np.isfinite(y)):
+            return y
+    return y
+
+
+@njit(cache=True)
+def state_lengths(code, anchors, attachments, y):
+    p, R, tw = _state_pose(code, y)
+    r, u, L = cable_geometry(anchors, attachments, p, R)
+    return L

@@ -5,6 +5,9 @@ Kept in one place so every method shares the same status mapping.
 
 from __future__ import annotations
 
+import contextlib
+import os
+import sys
 import threading
 
 import numpy as np
@@ -17,12 +20,32 @@ from ._result import Status
 _local = threading.local()
 
 
+@contextlib.contextmanager
+def _quiet_stdout():
+    """Silence the C-level standard output (file descriptor 1) for a moment."""
+    try:
+        fd = sys.stdout.fileno()
+    except (AttributeError, OSError, ValueError):
+        yield
+        return
+    sys.stdout.flush()
+    saved = os.dup(fd)
+    try:
+        with open(os.devnull, "w") as null:
+            os.dup2(null.fileno(), fd)
+        yield
+    finally:
+        os.dup2(saved, fd)
+        os.close(saved)
+
+
 def _highs():
     h = getattr(_local, "highs", None)
     if h is None:
         import highspy
 
-        h = highspy.Highs()
+        with _quiet_stdout():  # HiGHS prints a banner from C when constructed
+            h = highspy.Highs()
         h.setOptionValue("output_flag", False)
         h.setOptionValue("log_to_console", False)
         _local.highs = h

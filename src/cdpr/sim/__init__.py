@@ -1,0 +1,31 @@
+"""Plants and co-simulation: the own plant, the MuJoCo virtual prototype, the runner."""
+
+from .disturbance import ConstantDisturbance, Disturbance, NoDisturbance, SinusoidDisturbance, disturbance_from_dict
+from .mjcf import robot_to_mjcf
+from .plant import OwnPlant, Plant, PlantDiverged
+from .result import SimulationResult
+from .runner import simulate
+
+__all__ = [
+    "ConstantDisturbance", "Disturbance", "MujocoPlant", "NoDisturbance", "OwnPlant", "Plant", "PlantDiverged",
+    "SimulationResult", "SinusoidDisturbance", "disturbance_from_dict", "make_plant", "robot_to_mjcf", "simulate",
+]
+
+
+def __getattr__(name):
+    if name == "MujocoPlant":  # imported on demand: MuJoCo loads a native library
+        from .mujoco_plant import MujocoPlant
+
+        return MujocoPlant
+    raise AttributeError(name)
+
+
+def make_plant(kind: str, robot, winch_mode: str = "force", step: float = 1e-4, disturbance=None) -> Plant:
+    """A plant by name: ``own`` or ``mujoco``."""
+    if kind == "own":
+        return OwnPlant(robot, winch_mode, step, disturbance)
+    if kind == "mujoco":
+        from .mujoco_plant import MujocoPlant
+
+        return MujocoPlant(robot, winch_mode, step, disturbance)
+    raise ValueError(f"unknown plant {kind!r}; expected 'own' or 'mujoco'")

@@ -1,0 +1,153 @@
+"""Plants: the project's own rigid-body integrator with elastic, pull-only cables.
+
+A plant holds the platform state and advances it over one control period under a held
+command (zero-order hold) and an external disturbance, with its own step size.  It
+exchanges only what a real system would: :meth:`Plant.state` (measured pose and twist)
+out, a :class:`~cdpr.control.Command` in.
+
+Cable model.  ``force`` mode: each winch is an ideal tension source, ``t_i = max(c_i, 0)``
+(the paper's eq. 3 assumption).  ``length`` mode: the winch holds a rest length ``l0_i``
+and the cable is a pull-only spring, ``t_i = k_i max(l_i - l0_i, 0)``: a slack cable
+pushes nothing and contributes no stiffness.
+
+Integrator.  Classical Runge-Kutta, order 4, fixed step (``step`` s), with the
+disturbance evaluated at the stage times; for ``3R3T`` the orientation is a unit
+quaternion (renormalised each step) and angular velocity is in the base frame.  Step
+halving is checked in the tests (the error falls by about 2^4).
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+from scipy.spatial.transform import Rotation
+
+from .. import _kernels
+from ..control.controller import WINCH_MODES, Command, MeasuredState
+from ..robot import CableRobot
+from .disturbance import Disturbance, NoDisturbance
+
+__all__ = ["Plant", "OwnPlant", "PlantDiverged"]
+
+
+class PlantDiverged(RuntimeError):
+    """The plant's state became NaN or physically impossible; the message says which."""
+
+
+class Plant(ABC):
+    """Common interface of the plants."""
+
+    robot: CableRobot
+    winch_mode: str
+    step: float
+    time: float
+
+    @abstractmethod
+    def reset(self, pose: ArrayLike, twist: ArrayLike | None = None, time: float = 0.0) -> None:
+        """Place the platform at ``pose`` (array form) with ``twist`` (default rest)."""
+
+    @abstractmethod
+    def state(self) -> MeasuredState:
+        """Current pose (array form) and twist."""
+
+    @abstractmethod
+    def advance(self, duration: float, command: Command) -> None:
+        """Integrate ``duration`` s under the held command; raises :class:`PlantDiverged`."""
+
+    @abstractmethod
+    def cable_tensions(self) -> NDArray[np.float64]:
+        """Actual cable tensions (n,) N at the current state under the last command."""
+
+    def _check_mode(self, command: Command) -> NDArray[np.float64]:
+        if command.mode != self.winch_mode:
+            raise ValueError(f"plant runs in {self.winch_mode!r} mode but the command is for {command.mode!r}")
+        if self.winch_mode == "length":
+            if command.rest_lengths is None:
+                raise ValueError("length mode needs rest lengths in the command")
+            return np.asarray(command.rest_lengths, dtype=float)
+        return np.asarray(command.tensions, dtype=float)
+
+    def _limit_length(self) -> float:
+        a = self.robot.anchors
+        span = float(np.max(np.linalg.norm(a[:, None] - a[None], axis=-1))) if len(a) > 1 else 1.0
+        return 10.0 * (span + float(np.max(np.linalg.norm(self.robot.attachments, axis=1), initial=0.0)) + 1.0)
+
+
+def _steps(duration: float, step: float) -> int:
+    k = int(round(duration / step))
+    if k < 1 or abs(k * step - duration) > 1e-9 * max(1.0, duration):
+        raise ValueError(f"the control period {duration} s must be a whole number of plant steps of {step} s")
+    return k
+
+
+class OwnPlant(Plant):
+    """The project's rigid-body plant (compiled RK4, see the module docstring).
+
+    ``robot``; ``winch_mode`` ``force`` | ``length``; ``step`` s; ``disturbance`` a
+    :class:`~cdpr.sim.disturbance.Disturbance` (default none).
+    """
+
+    def __init__(self, robot: CableRobot, winch_mode: str = "force", step: float = 1e-4,
+                 disturbance: Disturbance | None = None) -> None:
+        if winch_mode not in WINCH_MODES:
+            raise ValueError(f"winch_mode must be one of {WINCH_MODES}; got {winch_mode!r}")
+        if not step > 0:
+            raise ValueError(f"plant step must be positive; got {step}")
+        self.robot = robot
+        self.winch_mode = winch_mode
+        self.step = float(step)
+        self.disturbance = disturbance if disturbance is not None else NoDisturbance(robot.dof)
+        self._lr = _kernels.lifted(robot)
+        self._mode = 0 if winch_mode == "force" else 1
+        self._cmd = np.zeros(robot.n_cables) if winch_mode == "force" else np.full(robot.n_cables, np.inf)
+        self._max_len = self._limit_length()
+        self.time = 0.0
+        self.reset(robot.home())
+
+    def reset(self, pose, twist=None, time=0.0):
+        m = self.robot.dof
+        x = np.asarray(pose, dtype=float).reshape(m)
+        v = np.zeros(m) if twist is None else np.asarray(twist, dtype=float).reshape(m)
+        if self.robot.motion.name == "3R3T":
+            q = Rotation.from_rotvec(x[3:]).as_quat()  # x, y, z, w
+            self._y = np.concatenate([x[:3], [q[3], q[0], q[1], q[2]], v])
+        else:
+            self._y = np.concatenate([x, v])
+        self.time = float(time)
+
+    def state(self):
+        y = self._y
+        m = self.robot.dof
+        if self.robot.motion.name == "3R3T":
+            rv = Rotation.from_quat([y[4], y[5], y[6], y[3]]).as_rotvec()
+            return MeasuredState(np.concatenate([y[:3], rv]), y[7:13].copy())
+        return MeasuredState(y[:m].copy(), y[m:].copy())
+
+    def advance(self, duration, command):
+        cmd = self._check_mode(command)
+        k = _steps(duration, self.step)
+        h = self.step
+        t0 = self.time
+        ts = t0 + h * np.arange(k)
+        stage_t = np.stack([ts, ts + 0.5 * h, ts + h], axis=1).reshape(-1)
+        wext = self.disturbance.at(stage_t).reshape(k, 3, self.robot.dof)
+        lr = self._lr
+        y = _kernels.rk4_integrate(lr.code, lr.idx, lr.anchors, lr.attachments, lr.stiffness, lr.mass, lr.com,
+                                   lr.inertia, lr.gravity, self._mode, cmd, wext, self._y, h)
+        if not np.all(np.isfinite(y)):
+            raise PlantDiverged(f"own plant state became NaN or infinite between t = {t0:.6g} s and {t0 + duration:.6g} s")
+        L = _kernels.state_lengths(lr.code, lr.anchors, lr.attachments, y)
+        if L.max() > self._max_len:
+            i = int(np.argmax(L))
+            raise PlantDiverged(f"cable {i} is {L[i]:.3g} m long at t = {t0 + duration:.6g} s, longer than "
+                                f"physically possible here ({self._max_len:.3g} m): the platform has escaped")
+        self._y = y
+        self._cmd = cmd
+        self.time = t0 + k * h
+
+    def cable_tensions(self):
+        lr = self._lr
+        L = _kernels.state_lengths(lr.code, lr.anchors, lr.attachments, self._y)
+        return _kernels.plant_tensions(self._mode, lr.stiffness, L, self._cmd)

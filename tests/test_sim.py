@@ -1,0 +1,219 @@
+"""Co-simulation: own plant against MuJoCo, closed loop against eq. (5), slack, integrator order."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+import cdpr
+from cdpr import _kernels
+from cdpr.control import Command, FeedbackLinearizationController, LinearTrajectory, QuinticTrajectory
+from cdpr.sim import ConstantDisturbance, OwnPlant, SimulationResult, SinusoidDisturbance, make_plant, simulate
+from conftest import robot_cases
+
+
+def recorded_commands(robot, mode, steps, period, disturbance, x0):
+    """A command sequence from a closed-loop run on the own plant (then replayed open loop)."""
+    traj = QuinticTrajectory(robot.motion, x0, x0 + np.r_[0.02 * np.ones(robot.motion.dim),
+                                                          0.02 * np.ones(robot.motion.rot_dof)], steps * period)
+    # the commands come from the trajectory; the plant that produces them is the own one
+    ctl = FeedbackLinearizationController(robot, traj, kp=100, kd=20, winch_mode=mode)
+    plant = OwnPlant(robot, mode, 1e-4, disturbance)
+    plant.reset(x0)
+    cmds = []
+    for k in range(steps):
+        c = ctl.step(k * period, plant.state())
+        cmds.append(c)
+        plant.advance(period, c)
+    return cmds
+
+
+def replay(robot, mode, cmds, step, dist, x0):
+    """Largest pose difference between the two plants on one command sequence."""
+    plants = [make_plant(k, robot, mode, step, dist) for k in ("own", "mujoco")]
+    for p in plants:
+        p.reset(x0)
+    worst = 0.0
+    for c in cmds:
+        for p in plants:
+            p.advance(1e-3, c)
+        worst = max(worst, np.abs(plants[0].state().pose - plants[1].state().pose).max())
+        np.testing.assert_allclose(plants[0].cable_tensions(), plants[1].cable_tensions(),
+                                   atol=1e-4 * robot.cable_stiffness.max() + 1e-9)
+    assert np.abs(plants[0].state().pose - x0).max() > 1e-2  # they really moved
+    return worst
+
+
+@pytest.mark.parametrize("name", ["paper_planar", "ipanema2"])
+@pytest.mark.parametrize("mode", ["force", "length"])
+def test_own_plant_and_mujoco_agree_on_the_same_commands(name, mode):
+    """Both plants, open loop on one command sequence (0.3 s), with and without a disturbance.
+
+    Without a disturbance they integrate the same equations with the same RK4 and agree to
+    rounding (1e-9 m).  With one, MuJoCo holds ``xfrc_applied`` over each step while the own
+    plant evaluates the disturbance at the RK stages: a first-order difference, shown by its
+    scaling with the step (a quarter of the step, a quarter of the difference), and below
+    5e-5 m at the 1e-4 s step used in the case studies (1% of the paper's 6e-3 m error).
+    """
+    robot = cdpr.models.load(name)
+    x0 = np.array([0.55, 0.55, 0.0]) if name == "paper_planar" else robot.home()
+    amp = np.zeros(robot.dof)
+    amp[1] = 5.0
+    dist = SinusoidDisturbance(amp, 2.0, 0.0, 10.0)
+    cmds = recorded_commands(robot, mode, 300, 1e-3, dist, x0)
+    assert replay(robot, mode, cmds, 1e-4, None, x0) < 1e-9
+    d1 = replay(robot, mode, cmds, 1e-4, dist, x0)
+    d4 = replay(robot, mode, cmds, 2.5e-5, dist, x0)
+    assert d1 < 5e-5, d1
+    assert 3.0 < d1 / d4 < 5.0, (d1, d4)
+
+
+@pytest.mark.parametrize("name,kp,kd", [("paper_planar", 25.0, 10.0), ("paper_planar", 100.0, 4.0),
+                                         ("ipanema2", 64.0, 16.0)])
+def test_closed_loop_error_follows_equation_5(name, kp, kd):
+    """Ideal force actuation, fast loop: e(t) is the solution of e'' + Kd e' + Kp e = 0."""
+    robot = cdpr.models.load(name)
+    x0 = robot.home()
+    v = np.zeros(robot.dof)
+    v[1] = 0.1
+    traj = LinearTrajectory(robot.motion, x0, v)
+    e0 = np.zeros(robot.dof)
+    e0[0], e0[-1] = 0.02, 0.01  # start off the reference in x and in the last rotation/coordinate
+    ctl = FeedbackLinearizationController(robot, traj, kp=kp, kd=kd, winch_mode="force")
+    plant = OwnPlant(robot, "force", 2e-5)
+    res = simulate(ctl, plant, 1.0, 2e-4, initial_pose=x0 - e0)
+    assert res.completed and res.solver_failures == 0
+    t = res.time
+    # analytic solution per coordinate, e(0) = e0, e'(0) = v (the platform starts at rest)
+    lam = np.roots([1.0, kd, kp])
+    for j in range(robot.dof):
+        a0, b0 = e0[j], v[j]
+        if np.isclose(lam[0], lam[1]):
+            s = lam[0].real
+            e = (a0 + (b0 - s * a0) * t) * np.exp(s * t)
+        else:
+            c2 = (b0 - lam[0] * a0) / (lam[1] - lam[0])
+            c1 = a0 - c2
+            e = np.real(c1 * np.exp(lam[0] * t) + c2 * np.exp(lam[1] * t))
+        # zero-order hold at 5 kHz delays the loop by ~1e-4 s: a 1e-3 relative effect
+        np.testing.assert_allclose(res.error[:, j], e, atol=2e-2 * max(abs(a0), abs(b0) / np.sqrt(kp), 1e-3))
+
+
+@pytest.mark.parametrize("kind", ["own", "mujoco"])
+def test_slack_cable_gives_no_force(kind):
+    robot = cdpr.models.load("paper_planar")
+    x = np.array([0.5, 0.5, 0.0])
+    plant = make_plant(kind, robot, "length", 1e-4, ConstantDisturbance(np.array([-60.0, -60.0, 0.0])))
+    plant.reset(x)
+    L = robot.cable_lengths(x)
+    rest = L - 5.0 / robot.cable_stiffness  # 5 N pretension at the start
+    cmd = Command(np.full(4, 5.0), rest, "length")
+    plant.advance(0.05, cmd)  # a large push toward anchor 1 (0, 0)
+    t = plant.cable_tensions()
+    Lnow = robot.cable_lengths(plant.state().pose)
+    assert Lnow[0] < rest[0]  # cable 1 shorter than its rest length: slack
+    assert t[0] == 0.0
+    assert t[2] > 5.0  # the opposite cable is stretched
+    np.testing.assert_allclose(t[1:], robot.cable_stiffness[1:] * np.maximum(Lnow[1:] - rest[1:], 0), rtol=1e-9)
+
+
+def test_rk4_order_by_step_halving():
+    robot = cdpr.models.load("ipanema2")
+    x0 = robot.home()
+    x0[:3] += [0.0003, -0.0002, 0.0003]
+    x0[3:] = [0.0002, -0.0001, 0.0003]
+    # stiff elastic cables (20 kN/m), pretensioned so that none goes slack (a kink in the
+    # force law would lower the order): the smooth case the order statement is about
+    eq = cdpr.distribute_tensions(robot, robot.home(), -cdpr.gravity_term(robot, robot.home()),
+                                  tension_min=150.0)  # equilibrium tensions, all at least 150 N
+    rest = robot.cable_lengths(robot.home()) - eq.tensions / robot.cable_stiffness
+    cmd = Command(eq.tensions, rest, "length")
+    finals = []
+    for h in [4e-4, 2e-4, 1e-4, 5e-5]:
+        p = OwnPlant(robot, "length", h, SinusoidDisturbance(np.array([3.0, 0, 0, 0, 0, 0.5]), 3.0))
+        p.reset(x0)
+        for _ in range(20):
+            p.advance(0.01, cmd)
+            assert p.cable_tensions().min() > 0
+        s = p.state()
+        finals.append(np.concatenate([s.pose, s.twist]))
+    d1 = np.abs(finals[0] - finals[1]).max()
+    d2 = np.abs(finals[1] - finals[2]).max()
+    d3 = np.abs(finals[2] - finals[3]).max()
+    assert 10 < d1 / d2 < 24 and 10 < d2 / d3 < 24, (d1, d2, d3)
+
+
+@pytest.mark.parametrize("name", cdpr.models.list_models())
+@pytest.mark.parametrize("kind", ["own", "mujoco"])
+def test_every_model_runs_closed_loop_on_both_plants(name, kind):
+    robot = cdpr.models.load(name)
+    x0 = robot.home()
+    end = x0.copy()
+    end[: robot.motion.dim] += 0.02
+    traj = QuinticTrajectory(robot.motion, x0, end, 0.2)
+    ctl = FeedbackLinearizationController(robot, traj, kp=100, kd=20, tension_method="lp")
+    res = simulate(ctl, make_plant(kind, robot, "force", 1e-4), 0.3, 1e-3)
+    assert res.completed, res.message
+    assert res.solver_failures == 0, res.messages
+    assert res.position_error.max() < 2e-3
+
+
+def test_result_save_load_and_plot(tmp_path):
+    robot = cdpr.models.load("paper_planar")
+    traj = LinearTrajectory(robot.motion, np.array([0.55, 0.5, 0.0]), np.array([0.0, 0.1, 0.0]))
+    ctl = FeedbackLinearizationController(robot, traj, kp=25, kd=10, tension_method="lbsc",
+                                          tension_options={"sigma_min": 50.0}, winch_mode="length")
+    res = simulate(ctl, OwnPlant(robot, "length", 1e-4), 0.1, 1e-3, initial_pose=[0.5, 0.5, 0.0],
+                   metadata={"sigma_min": 50.0})
+    assert res.lam_min.min() >= 50.0 - 1e-6
+    res.save(tmp_path, "case")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["case.csv", "case.json"]  # no temporary left
+    back = SimulationResult.load(tmp_path, "case")
+    np.testing.assert_array_equal(back.pose, res.pose)
+    np.testing.assert_array_equal(back.commanded, res.commanded)
+    assert back.metadata == {"sigma_min": 50.0}
+    header = (tmp_path / "case.csv").read_text().splitlines()[0].split(",")
+    assert header[:7] == ["t", "x", "y", "phi", "x_ref", "y_ref", "phi_ref"]
+    fig = res.plot(title="x")
+    assert len(fig.axes) == 4
+    json.loads((tmp_path / "case.json").read_text())
+
+
+def test_diverging_plant_stops_with_message_and_keeps_log():
+    robot = cdpr.models.load("paper_planar")
+    traj = LinearTrajectory(robot.motion, np.array([0.5, 0.5, 0.0]), np.zeros(3))
+    ctl = FeedbackLinearizationController(robot, traj, kp=25, kd=10)
+    plant = OwnPlant(robot, "force", 1e-4, ConstantDisturbance(np.array([1e5, 0.0, 0.0]), start=0.05))
+    res = simulate(ctl, plant, 1.0, 1e-3)
+    assert not res.completed
+    assert "longer than physically possible" in res.message or "NaN" in res.message
+    assert 40 < len(res.time) < 1000
+
+
+def test_controller_failure_gives_safe_command_and_is_logged():
+    robot = cdpr.models.load("paper_planar")
+    traj = LinearTrajectory(robot.motion, np.array([0.55, 0.5, 0.0]), np.array([0.0, 0.1, 0.0]))
+    ctl = FeedbackLinearizationController(robot, traj, kp=1e6, kd=10)  # huge gain: infeasible wrench
+    from cdpr.control import MeasuredState
+
+    cmd = ctl.step(0.0, MeasuredState(np.array([0.3, 0.5, 0.0]), np.zeros(3)))
+    assert np.all(cmd.tensions >= robot.tension_min) and np.all(cmd.tensions <= robot.tension_max)
+    assert ctl.log.status[0] != 0 and "infeasible" in ctl.log.messages[0]
+
+
+@pytest.mark.parametrize("robot,x", robot_cases(seed=21, count=24), ids=lambda v: getattr(v, "name", ""))
+def test_kernels_match_reference_functions(robot, x):
+    lr = _kernels.lifted(robot)
+    AT, D, L, _ = _kernels.pose_data(lr.code, lr.idx, lr.anchors, lr.attachments, x)
+    np.testing.assert_allclose(AT, robot.structure_matrix(x), atol=1e-13)
+    np.testing.assert_allclose(L, robot.cable_lengths(x), atol=1e-13)
+    np.testing.assert_allclose(np.moveaxis(D, 0, -1), cdpr.structure_matrix_derivative(robot, x), atol=1e-12)
+    v = np.linspace(-1, 1, robot.dof)
+    tw = np.zeros(6)
+    tw[lr.idx] = v
+    M, bias = _kernels.dynamics_terms(lr.idx, lr.mass, lr.com, lr.inertia, lr.gravity,
+                                      _kernels.rotation_from_coords(lr.code, x), tw)
+    np.testing.assert_allclose(M, cdpr.mass_matrix(robot, x), atol=1e-12)
+    np.testing.assert_allclose(bias, cdpr.coriolis(robot, x, v) + cdpr.gravity_term(robot, x), atol=1e-11)
