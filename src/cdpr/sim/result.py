@@ -77,11 +77,11 @@ class SimulationResult:
     def _columns(self) -> tuple[list[str], NDArray]:
         names = self.coordinate_names
         n = len(self.cable_names)
-        cols = (["t"] + names + [f"{c}_ref" for c in names] + [f"e_{c}" for c in names]
-                + [f"v_{c}" for c in names] + [f"t{i + 1}" for i in range(n)]
+        cols = (["t"] + names + [f"{c}_ref" for c in names] + [f"t{i + 1}" for i in range(n)]
+                + [f"e_{c}" for c in names] + [f"v_{c}" for c in names]
                 + [f"t{i + 1}_actual" for i in range(n)] + [f"slack{i + 1}" for i in range(n)]
                 + ["lam_min", "lam_max", "status"])
-        data = np.column_stack([self.time, self.pose, self.reference, self.error, self.twist, self.commanded,
+        data = np.column_stack([self.time, self.pose, self.reference, self.commanded, self.error, self.twist,
                                 self.actual, self.slack.astype(float), self.lam_min, self.lam_max,
                                 self.status.astype(float)])
         return cols, data
