@@ -46,11 +46,14 @@ def plot_result(res: "SimulationResult", title: str | None = None, stiffness: bo
     if stiffness:
         ax = axes[3]
         ax.plot(res.time, res.lam_max, "C3", label="max eigenvalue")
-        ax.plot(res.time, res.lam_min, "C2", label="min eigenvalue")
+        ax.plot(res.time, res.lam_min, "C2", lw=2, label="min eigenvalue")
         bound = res.metadata.get("sigma_min")
         if bound is not None:
-            ax.axhline(bound, color="k", ls=":", label=f"bound {bound:g}")
-        ax.set_yscale("symlog", linthresh=1.0)
+            ax.axhline(bound, color="k", ls=":", lw=1, label=f"bound {bound:g}")
+        if min(np.min(res.lam_min), np.min(res.lam_max)) > 0:
+            ax.set_yscale("log")
+        else:
+            ax.set_yscale("symlog", linthresh=1.0)
         ax.set_xlabel("t [s]")
         ax.set_title("(d) stiffness eigenvalues of sym(K)")
         ax.legend(fontsize=8)

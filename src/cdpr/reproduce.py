@@ -162,7 +162,7 @@ def _sweep(case: Case, bounds: list[float], plant: str | None, duration: float, 
     out: dict[str, dict[str, list]] = {}
     for mode in ("length", "force"):
         rows: dict[str, list] = {"max_error_m": [], "mean_tension_n": [], "min_stiffness_eig": [],
-                                 "solver_failures": []}
+                                 "solver_failures": [], "slack_fraction": []}
         for b in bounds:
             res = run_case(case, plant=plant, winch_mode=mode, duration=duration,
                            tension_options={"sigma_min": float(b)}, progress=bar.runner(f"sweep {mode} {b:g}"))
@@ -200,7 +200,8 @@ def _report(metrics: dict, cases: dict[str, Case], bounds: list[float]) -> str:
         ("tracking", "error converges to zero (final error, m)", "yes", lambda m: m["final_error_m"]),
         ("tracking_lbsc", "tensions always positive", "yes", lambda m: m["min_tension_n"] > 0),
         ("tracking_lbsc", "smallest stiffness eigenvalue over the run", ">= 50 N/m", lambda m: m["min_stiffness_eig"]),
-        ("tracking_lbsc", "tensions higher than without LBSC (mean, N)", "yes", lambda m: m["mean_tension_n"]),
+        ("tracking", "mean tension (N)", "-", lambda m: m["mean_tension_n"]),
+        ("tracking_lbsc", "mean tension (N): higher than without LBSC", "yes", lambda m: m["mean_tension_n"]),
         ("disturbance", "peak position error, 0.5-1.7 s (m)", "6e-3", lambda m: m["max_error_m"]),
         ("disturbance", "tensions always positive", "yes", lambda m: m["min_tension_n"] > 0),
         ("disturbance_lbsc", "peak position error, 0.5-1.7 s (m)", "2.3e-3", lambda m: m["max_error_m"]),
@@ -242,13 +243,22 @@ def _report(metrics: dict, cases: dict[str, Case], bounds: list[float]) -> str:
     a("## Beyond the paper: the LBSC bound swept\n")
     a("Peak position error in the disturbance window and mean tension against the bound "
       "(`sweep.png`, `sweep.json`):\n")
-    a("| bound | length: peak error (mm) | length: mean tension (N) | force: peak error (mm) | failures |")
-    a("|---|---|---|---|---|")
+    a("| bound | length: peak error (mm) | length: slack (%) | length: mean tension (N) | force: peak error (mm) | failures |")
+    a("|---|---|---|---|---|---|")
     sw = metrics["sweep"]
     for i, b in enumerate(bounds):
-        a(f"| {b:g} | {sw['length']['max_error_m'][i] * 1e3:.2f} | {sw['length']['mean_tension_n'][i]:.1f} | "
-          f"{sw['force']['max_error_m'][i] * 1e3:.2f} | {sw['length']['solver_failures'][i]} |")
-    a("\nA bound the limits cannot reach at some step is reported by the solver (failures column) and "
+        a(f"| {b:g} | {sw['length']['max_error_m'][i] * 1e3:.2f} | {sw['length']['slack_fraction'][i] * 100:.0f} | "
+          f"{sw['length']['mean_tension_n'][i]:.1f} | {sw['force']['max_error_m'][i] * 1e3:.2f} | "
+          f"{sw['length']['solver_failures'][i]} |")
+    errs = np.array(sw["length"]["max_error_m"])
+    ok = int(np.argmax(errs <= 1.05 * errs.min()))
+    a(f"\nWith length winches the peak error falls to within 5% of its best "
+      f"({errs.min() * 1e3:.2f} mm) already at a bound of {bounds[ok]:g}, for a mean tension of "
+      f"{sw['length']['mean_tension_n'][ok]:.1f} N: what helps is that no cable goes slack, and a higher "
+      f"bound buys stiffness the disturbance does not use, at a tension cost that grows linearly. "
+      f"With force winches the bound changes the error by less than "
+      f"{(max(sw['force']['max_error_m']) - min(sw['force']['max_error_m'])) * 1e3:.2f} mm. "
+      "A bound the limits cannot reach at some step is reported by the solver (failures column) and "
       "that step uses the tensions that maximise the smallest eigenvalue.\n")
     a("## Case studies the paper ran but does not show\n")
     a("| case | peak error (m) | final error (m) | tensions (N) | smallest eigenvalue | failures |")

@@ -1,0 +1,5 @@
+"""``python -m cdpr``: the command line."""
+
+from .cli import main
+
+main()
