@@ -217,3 +217,28 @@ def test_kernels_match_reference_functions(robot, x):
                                       _kernels.rotation_from_coords(lr.code, x), tw)
     np.testing.assert_allclose(M, cdpr.mass_matrix(robot, x), atol=1e-12)
     np.testing.assert_allclose(bias, cdpr.coriolis(robot, x, v) + cdpr.gravity_term(robot, x), atol=1e-11)
+
+
+@pytest.mark.parametrize("method,opts", [("lp", {}), ("lbsc", {"sigma_min": 50.0}), ("lbsc", {"sigma_min": 80.0})])
+@pytest.mark.parametrize("mode", ["force", "length"])
+def test_compiled_loop_gives_the_same_log_as_the_python_loop(method, opts, mode):
+    """Including steps the compiled solver hands back (an unreachable bound, infeasible wrenches)."""
+    robot = cdpr.models.load("paper_planar")
+    robot.tension_max[:] = 60.0  # makes some steps infeasible under the disturbance
+    traj = LinearTrajectory(robot.motion, np.array([0.55, 0.5, 0.0]), np.array([0.0, 0.1, 0.0]))
+    dist = SinusoidDisturbance(np.array([0.0, 40.0, 0.0]), 2.0, 0.2, 0.6)
+    logs = []
+    for compiled in (True, False):
+        ctl = FeedbackLinearizationController(robot, traj, kp=100, kd=20, tension_method=method,
+                                              tension_options=opts, winch_mode=mode)
+        res = simulate(ctl, OwnPlant(robot, mode, 1e-4, dist), 0.8, 1e-3, initial_pose=[0.5, 0.5, 0.0],
+                       compiled=compiled)
+        logs.append(res)
+    a, b = logs
+    assert a.completed and b.completed
+    np.testing.assert_array_equal(a.status, b.status)
+    assert a.messages == b.messages
+    for name in ["pose", "twist", "commanded", "actual", "error", "lam_min", "lam_max"]:
+        np.testing.assert_allclose(getattr(a, name), getattr(b, name), atol=1e-9, err_msg=name)
+    if method == "lbsc" and opts["sigma_min"] == 80.0:
+        assert a.solver_failures > 0  # the hand-back path was exercised

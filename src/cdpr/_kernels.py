@@ -491,62 +491,365 @@ def plant_tensions(mode, k, L, command):
 
 
 @njit(cache=True)
-def plant_rhs(code, idx, anchors, attachments, k, mass, com, inertia, gravity, mode, command, wext, y):
-    """Time derivative of the plant state under cable tensions and an external wrench."""
+def state_lengths(code, anchors, attachments, y):
     p, R, tw = _state_pose(code, y)
     r, u, L = cable_geometry(anchors, attachments, p, R)
-    AT = structure(idx, r, u)
-    t = plant_tensions(mode, k, L, command)
-    M, bias = dynamics_terms(idx, mass, com, inertia, gravity, R, tw)
-    acc = np.linalg.solve(M, AT @ t + wext - bias)
-    dy = np.empty_like(y)
+    return L
+
+
+@njit(cache=True)
+def rotation_log(R):
+    """Rotation vector of a rotation matrix (the inverse of Rodrigues' formula)."""
+    c = 0.5 * (R[0, 0] + R[1, 1] + R[2, 2] - 1.0)
+    c = min(1.0, max(-1.0, c))
+    ang = np.arccos(c)
+    v = np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]])
+    if ang < 1e-7:
+        return 0.5 * v
+    if np.pi - ang < 1e-6:
+        # near pi: axis from the largest diagonal of (R + I) / 2
+        B = 0.5 * (R + np.eye(3))
+        k = 0
+        for j in range(1, 3):
+            if B[j, j] > B[k, k]:
+                k = j
+        axis = B[:, k] / np.sqrt(max(B[k, k], 1e-300))
+        if axis @ v < 0:
+            axis = -axis
+        return ang * axis / np.linalg.norm(axis)
+    return ang / (2.0 * np.sin(ang)) * v
+
+
+@njit(cache=True)
+def pose_error_kernel(code, xd, x):
+    """e = X_d - X, angles wrapped (1R2T), rotations as rotvec(R_d R^T) (3R3T)."""
+    e = xd - x
+    if code == 1:
+        e[2] = (e[2] + np.pi) % (2.0 * np.pi) - np.pi
+    elif code == 3:
+        Rd = rotation_from_coords(code, xd)
+        R = rotation_from_coords(code, x)
+        e[3:6] = rotation_log(Rd @ R.T)
+    return e
+
+
+@njit(cache=True)
+def control_step_1d(code, idx, anchors, attachments, k, mass, com, inertia, gravity, x, v, xd, vd, ad,
+                    kp, kd, tmin, tmax, method, sigma, weights, cost, prevN, rank_tol):
+    """One feedback-linearisation step with an r = 1 tension method (0 lp, 1 lbsc), compiled.
+
+    Returns (code, tensions, N, lam_min, lam_max); code 0 means optimal, anything else
+    asks the caller to redo the step on the general path (for its message and fallback).
+    """
     m = idx.shape[0]
-    if code == 3:
-        dy[0:3] = tw[0:3]
-        w = tw[3:6]
-        qw, qx, qy, qz = y[3], y[4], y[5], y[6]
-        # q' = 0.5 [0, w] (x) q, w in the base frame
-        dy[3] = 0.5 * (-w[0] * qx - w[1] * qy - w[2] * qz)
-        dy[4] = 0.5 * (w[0] * qw + w[1] * qz - w[2] * qy)
-        dy[5] = 0.5 * (-w[0] * qz + w[1] * qw + w[2] * qx)
-        dy[6] = 0.5 * (w[0] * qy - w[1] * qx + w[2] * qw)
-        dy[7:13] = acc
+    e = pose_error_kernel(code, xd, x)
+    a = ad + kd * (vd - v) + kp * e
+    R = rotation_from_coords(code, x)
+    tw = np.zeros(6)
+    for j in range(m):
+        tw[idx[j]] = v[j]
+    M, bias = dynamics_terms(idx, mass, com, inertia, gravity, R, tw)
+    w = M @ a + bias
+    p = position_from_coords(code, x)
+    r, u, L = cable_geometry(anchors, attachments, p, R)
+    AT = structure(idx, r, u)
+    tp, N, s = factor_structure(AT, w, rank_tol)
+    n = tp.shape[0]
+    t = np.zeros(n)
+    if s[m - 1] <= rank_tol * max(s[0], 1e-300) or L.min() <= 1e-12:
+        return 2, t, N, 0.0, 0.0
+    dot, slope = 0.0, 0.0
+    for i in range(N.shape[0]):
+        dot += prevN[i, 0] * N[i, 0]
+    if dot < 0:
+        N = -N
+    for i in range(N.shape[0]):
+        slope += N[i, 0] * cost[i]
+    D = derivative_blocks(idx, r, u, L)
+    if method == 0:
+        lo, hi = alpha_interval(tp, N[:, 0], tmin, tmax)
+        if lo > hi + 1e-12 * max(1.0, abs(lo), abs(hi)):
+            return 1, t, N, 0.0, 0.0
+        hi = max(lo, hi)
+        al, ok = _pick(lo, hi, slope)
+        if not ok:
+            return 3, t, N, 0.0, 0.0
+        res = 0
     else:
-        dy[0:m] = y[m:2 * m]
-        dy[m:2 * m] = acc
-    return dy
+        res, al, lam = lbsc_1d(AT, D, k, tp, N, tmin, tmax, weights, sigma, slope)
+        if res != 0:
+            return res, t, N, 0.0, 0.0
+    for i in range(n):
+        t[i] = min(max(tp[i] + al * N[i, 0], tmin[i]), tmax[i])
+    lo_e, hi_e = sym_eig_extremes(stiffness_matrix(AT, D, k, t))
+    return 0, t, N, lo_e, hi_e
+
+
+@njit(cache=True)
+def _chol_solve(A, b, m):
+    """Solve A x = b for a small symmetric positive definite A (m x m), in place of b."""
+    L = np.zeros((6, 6))
+    for j in range(m):
+        s = A[j, j]
+        for q in range(j):
+            s -= L[j, q] * L[j, q]
+        L[j, j] = np.sqrt(s)
+        for i in range(j + 1, m):
+            s = A[i, j]
+            for q in range(j):
+                s -= L[i, q] * L[j, q]
+            L[i, j] = s / L[j, j]
+    for i in range(m):
+        s = b[i]
+        for q in range(i):
+            s -= L[i, q] * b[q]
+        b[i] = s / L[i, i]
+    for i in range(m - 1, -1, -1):
+        s = b[i]
+        for q in range(i + 1, m):
+            s -= L[q, i] * b[q]
+        b[i] = s / L[i, i]
+
+
+@njit(cache=True)
+def _dynamics_into(code, idx, mass, com, inertia, gravity, R, tw, M, bias):
+    """M and bias (C + g) into preallocated arrays; closed forms for 2T, 1R2T and 3T."""
+    if code == 0 or code == 2:
+        d = 2 if code == 0 else 3
+        for a in range(d):
+            for b in range(d):
+                M[a, b] = mass if a == b else 0.0
+            bias[a] = -mass * gravity[a]
+        return
+    if code == 1:
+        rx = R[0, 0] * com[0] + R[0, 1] * com[1]
+        ry = R[1, 0] * com[0] + R[1, 1] * com[1]
+        w = tw[5]
+        M[0, 0], M[0, 1], M[0, 2] = mass, 0.0, -mass * ry
+        M[1, 0], M[1, 1], M[1, 2] = 0.0, mass, mass * rx
+        M[2, 0], M[2, 1], M[2, 2] = -mass * ry, mass * rx, inertia[2, 2] + mass * (rx * rx + ry * ry)
+        bias[0] = -mass * w * w * rx - mass * gravity[0]
+        bias[1] = -mass * w * w * ry - mass * gravity[1]
+        bias[2] = -mass * (rx * gravity[1] - ry * gravity[0])
+        return
+    Mf, bf = dynamics_terms(idx, mass, com, inertia, gravity, R, tw)
+    M[:, :] = Mf
+    bias[:] = bf
+
+
+@njit(cache=True)
+def plant_rhs(code, idx, anchors, attachments, k, mass, com, inertia, gravity, mode, command, wext, y, dy,
+                   R, tw, w6, M, acc):
+    """Time derivative of the plant state under cable tensions and an external wrench.
+
+    Writes into ``dy``; ``R`` (3, 3), ``tw`` (6,), ``w6`` (6,), ``M`` (m, m), ``acc`` (m,)
+    are work arrays (no allocation in the integrator's inner loop).
+    """
+    m = idx.shape[0]
+    p0 = p1 = p2 = 0.0
+    for a in range(3):
+        for b in range(3):
+            R[a, b] = 1.0 if a == b else 0.0
+    for j in range(6):
+        tw[j] = 0.0
+        w6[j] = 0.0
+    if code == 0:
+        p0, p1 = y[0], y[1]
+        tw[0], tw[1] = y[2], y[3]
+    elif code == 1:
+        p0, p1 = y[0], y[1]
+        c, s = np.cos(y[2]), np.sin(y[2])
+        R[0, 0], R[0, 1], R[1, 0], R[1, 1] = c, -s, s, c
+        tw[0], tw[1], tw[5] = y[3], y[4], y[5]
+    elif code == 2:
+        p0, p1, p2 = y[0], y[1], y[2]
+        tw[0], tw[1], tw[2] = y[3], y[4], y[5]
+    else:
+        p0, p1, p2 = y[0], y[1], y[2]
+        qw, qx, qy, qz = y[3], y[4], y[5], y[6]
+        R[0, 0] = 1 - 2 * (qy * qy + qz * qz)
+        R[0, 1] = 2 * (qx * qy - qz * qw)
+        R[0, 2] = 2 * (qx * qz + qy * qw)
+        R[1, 0] = 2 * (qx * qy + qz * qw)
+        R[1, 1] = 1 - 2 * (qx * qx + qz * qz)
+        R[1, 2] = 2 * (qy * qz - qx * qw)
+        R[2, 0] = 2 * (qx * qz - qy * qw)
+        R[2, 1] = 2 * (qy * qz + qx * qw)
+        R[2, 2] = 1 - 2 * (qx * qx + qy * qy)
+        for j in range(6):
+            tw[j] = y[7 + j]
+    for i in range(anchors.shape[0]):
+        b0, b1, b2 = attachments[i, 0], attachments[i, 1], attachments[i, 2]
+        r0 = R[0, 0] * b0 + R[0, 1] * b1 + R[0, 2] * b2
+        r1 = R[1, 0] * b0 + R[1, 1] * b1 + R[1, 2] * b2
+        r2 = R[2, 0] * b0 + R[2, 1] * b1 + R[2, 2] * b2
+        c0 = anchors[i, 0] - p0 - r0
+        c1 = anchors[i, 1] - p1 - r1
+        c2 = anchors[i, 2] - p2 - r2
+        li = np.sqrt(c0 * c0 + c1 * c1 + c2 * c2)
+        if mode == 0:
+            ti = max(command[i], 0.0)
+        else:
+            ti = k[i] * max(li - command[i], 0.0)
+        f = ti / li
+        u0, u1, u2 = c0 * f, c1 * f, c2 * f
+        w6[0] += u0
+        w6[1] += u1
+        w6[2] += u2
+        w6[3] += r1 * u2 - r2 * u1
+        w6[4] += r2 * u0 - r0 * u2
+        w6[5] += r0 * u1 - r1 * u0
+    _dynamics_into(code, idx, mass, com, inertia, gravity, R, tw, M, acc)
+    for j in range(m):
+        acc[j] = w6[idx[j]] + wext[j] - acc[j]
+    _chol_solve(M, acc, m)
+    if code == 3:
+        dy[0], dy[1], dy[2] = tw[0], tw[1], tw[2]
+        w0, w1, w2 = tw[3], tw[4], tw[5]
+        qw, qx, qy, qz = y[3], y[4], y[5], y[6]
+        dy[3] = 0.5 * (-w0 * qx - w1 * qy - w2 * qz)
+        dy[4] = 0.5 * (w0 * qw + w1 * qz - w2 * qy)
+        dy[5] = 0.5 * (-w0 * qz + w1 * qw + w2 * qx)
+        dy[6] = 0.5 * (w0 * qy - w1 * qx + w2 * qw)
+        for j in range(6):
+            dy[7 + j] = acc[j]
+    else:
+        for j in range(m):
+            dy[j] = y[m + j]
+            dy[m + j] = acc[j]
 
 
 @njit(cache=True)
 def rk4_integrate(code, idx, anchors, attachments, k, mass, com, inertia, gravity, mode, command,
-                  wext_stages, y0, h):
-    """Classical RK4 (order 4) over len(wext_stages) steps of size h.
-
-    ``wext_stages`` (steps, 3, m): the external wrench at t, t + h/2 and t + h of each step.
-    Quaternions are renormalised after each step.  Returns the final state, or a state
-    holding NaN as soon as one appears.
-    """
+                       wext_stages, y0, h):
+    """:func:`rk4_integrate` on :func:`plant_rhs_lean` with preallocated stages."""
     y = y0.copy()
+    nY = y.shape[0]
+    m = idx.shape[0]
+    k1 = np.empty(nY)
+    k2 = np.empty(nY)
+    k3 = np.empty(nY)
+    k4 = np.empty(nY)
+    tmp = np.empty(nY)
+    R = np.empty((3, 3))
+    tw = np.empty(6)
+    w6 = np.empty(6)
+    M = np.empty((m, m))
+    acc = np.empty(m)
     for s in range(wext_stages.shape[0]):
-        k1 = plant_rhs(code, idx, anchors, attachments, k, mass, com, inertia, gravity, mode, command,
-                       wext_stages[s, 0], y)
-        k2 = plant_rhs(code, idx, anchors, attachments, k, mass, com, inertia, gravity, mode, command,
-                       wext_stages[s, 1], y + 0.5 * h * k1)
-        k3 = plant_rhs(code, idx, anchors, attachments, k, mass, com, inertia, gravity, mode, command,
-                       wext_stages[s, 1], y + 0.5 * h * k2)
-        k4 = plant_rhs(code, idx, anchors, attachments, k, mass, com, inertia, gravity, mode, command,
-                       wext_stages[s, 2], y + h * k3)
-        y = y + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+        plant_rhs(code, idx, anchors, attachments, k, mass, com, inertia, gravity, mode, command,
+                       wext_stages[s, 0], y, k1, R, tw, w6, M, acc)
+        for j in range(nY):
+            tmp[j] = y[j] + 0.5 * h * k1[j]
+        plant_rhs(code, idx, anchors, attachments, k, mass, com, inertia, gravity, mode, command,
+                       wext_stages[s, 1], tmp, k2, R, tw, w6, M, acc)
+        for j in range(nY):
+            tmp[j] = y[j] + 0.5 * h * k2[j]
+        plant_rhs(code, idx, anchors, attachments, k, mass, com, inertia, gravity, mode, command,
+                       wext_stages[s, 1], tmp, k3, R, tw, w6, M, acc)
+        for j in range(nY):
+            tmp[j] = y[j] + h * k3[j]
+        plant_rhs(code, idx, anchors, attachments, k, mass, com, inertia, gravity, mode, command,
+                       wext_stages[s, 2], tmp, k4, R, tw, w6, M, acc)
+        finite = True
+        for j in range(nY):
+            y[j] += (h / 6.0) * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j])
+            if not np.isfinite(y[j]):
+                finite = False
         if code == 3:
             nq = np.sqrt(y[3] ** 2 + y[4] ** 2 + y[5] ** 2 + y[6] ** 2)
-            y[3:7] = y[3:7] / nq
-        if not np.all(np.isfinite(y)):
+            for j in range(3, 7):
+                y[j] /= nq
+        if not finite:
             return y
     return y
 
 
 @njit(cache=True)
-def state_lengths(code, anchors, attachments, y):
-    p, R, tw = _state_pose(code, y)
-    r, u, L = cable_geometry(anchors, attachments, p, R)
-    return L
+def com_wrench(code, idx, qpos, com, w):
+    """A wrench about the reference point, (m,) in robot coordinates, as MuJoCo's
+    ``xfrc_applied`` (6,): the same force and the moment about the centre of mass,
+    ``tau_c = tau_p - r_c x F`` with ``r_c = R c`` (``qpos`` in MuJoCo's layout)."""
+    R = np.eye(3)
+    if code == 1:
+        c, s = np.cos(qpos[2]), np.sin(qpos[2])
+        R[0, 0], R[0, 1], R[1, 0], R[1, 1] = c, -s, s, c
+    elif code == 3:
+        qw, qx, qy, qz = qpos[3], qpos[4], qpos[5], qpos[6]
+        R[0, 0] = 1 - 2 * (qy * qy + qz * qz)
+        R[0, 1] = 2 * (qx * qy - qz * qw)
+        R[0, 2] = 2 * (qx * qz + qy * qw)
+        R[1, 0] = 2 * (qx * qy + qz * qw)
+        R[1, 1] = 1 - 2 * (qx * qx + qz * qz)
+        R[1, 2] = 2 * (qy * qz - qx * qw)
+        R[2, 0] = 2 * (qx * qz - qy * qw)
+        R[2, 1] = 2 * (qy * qz + qx * qw)
+        R[2, 2] = 1 - 2 * (qx * qx + qy * qy)
+    rc = R @ com
+    out = np.zeros(6)
+    for j in range(idx.shape[0]):
+        out[idx[j]] = w[j]
+    F = out[:3].copy()
+    out[3] -= rc[1] * F[2] - rc[2] * F[1]
+    out[4] -= rc[2] * F[0] - rc[0] * F[2]
+    out[5] -= rc[0] * F[1] - rc[1] * F[0]
+    return out
+
+
+@njit(cache=True)
+def state_coords(code, y):
+    """Array-form pose and twist from a plant state vector."""
+    if code == 3:
+        p, R, tw = _state_pose(code, y)
+        x = np.empty(6)
+        x[:3] = y[:3]
+        x[3:] = rotation_log(R)
+        return x, y[7:13].copy()
+    m = y.shape[0] // 2
+    return y[:m].copy(), y[m:].copy()
+
+
+@njit(cache=True)
+def closed_loop_1d(code, idx, anchors, attachments, k, mass, com, inertia, gravity, kp, kd, tmin, tmax,
+                   method, sigma, weights, cost, prevN, rank_tol, mode, h, max_len,
+                   y0, k0, k1, refs, wext, poses, twists, commanded, actual, lam_lo, lam_hi, cmd0):
+    """Controller (r = 1 fast path) and own plant in one compiled loop, control steps k0 .. k1-1.
+
+    ``refs`` (steps, 3, m): reference pose, twist, acceleration per control step; ``wext``
+    (steps, substeps, 3, m): disturbance at the RK stages.  Fills the log arrays in place.
+    Returns (next step, state, null-space basis, last plant command, reason): reason 0 done,
+    1 the tension step needs the general path at ``next step``, 2 NaN state, 3 a cable
+    longer than ``max_len``.
+    """
+    y = y0.copy()
+    N = prevN.copy()
+    cmd = cmd0.copy()
+    n = anchors.shape[0]
+    for s in range(k0, k1):
+        x, v = state_coords(code, y)
+        poses[s] = x
+        twists[s] = v
+        L = state_lengths(code, anchors, attachments, y)
+        actual[s] = plant_tensions(mode, k, L, cmd)
+        res, t, Nn, lo, hi = control_step_1d(code, idx, anchors, attachments, k, mass, com, inertia, gravity,
+                                             x, v, refs[s, 0], refs[s, 1], refs[s, 2], kp, kd, tmin, tmax,
+                                             method, sigma, weights, cost, N, rank_tol)
+        if res != 0:
+            return s, y, N, cmd, 1
+        N = Nn
+        commanded[s] = t
+        lam_lo[s] = lo
+        lam_hi[s] = hi
+        if mode == 0:
+            cmd = t.copy()
+        else:
+            _, Ld = pose_structure(code, idx, anchors, attachments, refs[s, 0])
+            for i in range(n):
+                cmd[i] = Ld[i] - t[i] / k[i]
+        y = rk4_integrate(code, idx, anchors, attachments, k, mass, com, inertia, gravity, mode, cmd,
+                          wext[s], y, h)
+        if not np.all(np.isfinite(y)):
+            return s + 1, y, N, cmd, 2
+        if state_lengths(code, anchors, attachments, y).max() > max_len:
+            return s + 1, y, N, cmd, 3
+    return k1, y, N, cmd, 0

@@ -26,7 +26,7 @@ __all__ = ["PAPER_CASES", "EXTRA_CASES", "case_metrics", "reproduce_paper", "DEF
 
 PAPER_CASES = ["tracking", "tracking_lbsc", "disturbance", "disturbance_lbsc"]
 EXTRA_CASES = ["spatial_lbsc", "point_mass_lbsc"]
-DEFAULT_SWEEP = [0.0, 10.0, 20.0, 30.0, 40.0, 50.0, 60.0, 70.0, 80.0]
+DEFAULT_SWEEP = [0.0, 5.0, 10.0, 15.0, 20.0, 25.0, 30.0, 40.0, 50.0, 60.0, 70.0, 80.0]
 PAPER_VALUES = {
     "tracking": {"tensions_positive": True, "error_converges": True},
     "tracking_lbsc": {"tensions_positive": True, "min_stiffness_eig": ">= 50 (bound met all along)"},

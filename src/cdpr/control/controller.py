@@ -109,18 +109,54 @@ class FeedbackLinearizationController:
         self.compensate = compensate
         self.tracker = NullSpaceTracker()
         self.log = StepLog()
+        self.last_reference: NDArray[np.float64] | None = None
+        self.fast = self._fast_path_eligible()
+        self._fast_args: tuple | None = None
+        self._ones_basis = np.ones((robot.n_cables, 1))
         self._last = robot.tension_min.copy()  # the safe command before any solution
         self._lr = _kernels.lifted(robot)
+
+    def _fast_path_eligible(self) -> bool:
+        """The compiled step serves lp and lbsc at degree of redundancy 1 with plain options."""
+        opts = set(self.tension_options)
+        if self.robot.redundancy != 1 or self.tension_method not in ("lp", "lbsc"):
+            return False
+        allowed = {"cost"} | ({"sigma_min", "weights"} if self.tension_method == "lbsc" else set())
+        return opts <= allowed
+
+    def fast_arguments(self) -> tuple:
+        """The constant arguments of the compiled step: (method code, sigma, weights, cost)."""
+        if self._fast_args is None:
+            n, m = self.robot.n_cables, self.robot.dof
+            opts = self.tension_options
+            cost = np.ones(n) if opts.get("cost") is None else np.asarray(opts["cost"], dtype=float)
+            weights = np.ones(m) if opts.get("weights") is None else np.asarray(opts["weights"], dtype=float)
+            self._fast_args = (0 if self.tension_method == "lp" else 1, float(opts.get("sigma_min", 0.0)),
+                               weights, cost)
+        return self._fast_args
+
+    def _fast_step(self, t: float, state: MeasuredState, xd, vd, ad):
+        lr = self._lr
+        method, sigma, weights, cost = self.fast_arguments()
+        prev = self.tracker.previous if self.tracker.previous is not None else self._ones_basis
+        code, tens, N, lo, hi = _kernels.control_step_1d(
+            lr.code, lr.idx, lr.anchors, lr.attachments, lr.stiffness, lr.mass, lr.com, lr.inertia,
+            lr.gravity, state.pose, state.twist, xd, vd, ad, self.kp, self.kd, self.robot.tension_min,
+            self.robot.tension_max, method, sigma, weights, cost, prev, 1e-9)
+        if code != 0:
+            return None
+        self.tracker.previous = N
+        return tens, lo, hi
 
     def reset(self) -> None:
         """Forget the past (null-space basis, log, last command)."""
         self.tracker.reset()
         self.log = StepLog()
 
-    def wrench(self, t: float, state: MeasuredState) -> tuple[NDArray, NDArray]:
+    def wrench(self, t: float, state: MeasuredState, reference=None) -> tuple[NDArray, NDArray]:
         """The task-space wrench (m,) the cables must produce, and the reference pose."""
         lr = self._lr
-        xd, vd, ad = self.trajectory.evaluate(t)
+        xd, vd, ad = self.trajectory.evaluate(t) if reference is None else reference
         x, v = state.pose, state.twist
         e = pose_error(self.robot.motion.name, xd, x)
         a = ad + self.kd * (vd - v) + self.kp * e
@@ -134,21 +170,29 @@ class FeedbackLinearizationController:
 
     def step(self, t: float, state: MeasuredState) -> Command:
         """One control step at time t (s) from the measured state."""
-        w, xd = self.wrench(t, state)
-        res = distribute_tensions(self.robot, state.pose, w, method=self.tension_method,
-                                  tracker=self.tracker, **self.tension_options)
-        k = len(self.log.status)
-        self.log.status.append(int(res.status))
-        if res.success:
-            tens = res.tensions
-        else:
-            self.log.messages[k] = res.message
-            tens = res.tensions if res.tensions is not None else self._last
-        tens = np.clip(tens, self.robot.tension_min, self.robot.tension_max)
-        self._last = tens
+        ref = self.trajectory.evaluate(t)
+        xd = ref[0]
+        self.last_reference = xd
+        fast = self._fast_step(t, state, *ref) if self.fast else None
         lr = self._lr
-        AT, D, _, _ = _kernels.pose_data(lr.code, lr.idx, lr.anchors, lr.attachments, state.pose)
-        lo, hi = _kernels.sym_eig_extremes(_kernels.stiffness_matrix(AT, D, lr.stiffness, tens))
+        if fast is not None:
+            tens, lo, hi = fast
+            self.log.status.append(int(Status.OPTIMAL))
+        else:
+            w, _ = self.wrench(t, state, ref)
+            res = distribute_tensions(self.robot, state.pose, w, method=self.tension_method,
+                                      tracker=self.tracker, **self.tension_options)
+            k = len(self.log.status)
+            self.log.status.append(int(res.status))
+            if res.success:
+                tens = res.tensions
+            else:
+                self.log.messages[k] = res.message
+                tens = res.tensions if res.tensions is not None else self._last
+            tens = np.clip(tens, self.robot.tension_min, self.robot.tension_max)
+            AT, D, _, _ = _kernels.pose_data(lr.code, lr.idx, lr.anchors, lr.attachments, state.pose)
+            lo, hi = _kernels.sym_eig_extremes(_kernels.stiffness_matrix(AT, D, lr.stiffness, tens))
+        self._last = tens
         self.log.lam_min.append(float(lo))
         self.log.lam_max.append(float(hi))
         rest = None

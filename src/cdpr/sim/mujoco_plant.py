@@ -14,6 +14,7 @@ import mujoco
 import numpy as np
 from scipy.spatial.transform import Rotation
 
+from .. import _kernels
 from .._spatial import lift_vectors
 from ..control.controller import WINCH_MODES, Command, MeasuredState
 from ..robot import CableRobot
@@ -39,22 +40,14 @@ class MujocoPlant(Plant):
         self.model = mujoco.MjModel.from_xml_string(self.xml)
         self.data = mujoco.MjData(self.model)
         self._body = self.model.body("platform").id
-        self._com = lift_vectors(robot.center_of_mass)
-        self._idx = np.asarray(robot.motion.wrench_index3d)
+        self._com = np.ascontiguousarray(lift_vectors(robot.center_of_mass), dtype=float)
+        self._idx = np.asarray(robot.motion.wrench_index3d, dtype=np.int64)
+        self._code = _kernels.MOTION_CODE[robot.motion.name]
         self._max_len = self._limit_length()
         self.time = 0.0
         if winch_mode == "length":
             self.data.ctrl[:] = 1e6  # rest lengths far beyond reach: slack until commanded
         self.reset(robot.home())
-
-    def _rotation(self) -> np.ndarray:
-        q = self.data.qpos
-        mp = self.robot.motion
-        if mp.name == "3R3T":
-            return Rotation.from_quat([q[4], q[5], q[6], q[3]]).as_matrix()
-        if mp.name == "1R2T":
-            return Rotation.from_rotvec([0.0, 0.0, q[2]]).as_matrix()
-        return np.eye(3)
 
     def reset(self, pose, twist=None, time=0.0):
         m = self.robot.dof
@@ -91,17 +84,14 @@ class MujocoPlant(Plant):
         d.ctrl[:] = cmd
         times = self.time + self.step * np.arange(k)
         wext = self.disturbance.at(times)
-        any_w = bool(np.any(wext))
-        for s in range(k):
-            if any_w:
-                w6 = np.zeros(6)
-                w6[self._idx] = wext[s]
-                rc = self._rotation() @ self._com
-                d.xfrc_applied[self._body, :3] = w6[:3]
-                d.xfrc_applied[self._body, 3:] = w6[3:] - np.cross(rc, w6[:3])
-            elif s == 0:
-                d.xfrc_applied[self._body] = 0.0
-            mujoco.mj_step(self.model, d)
+        if not np.any(wext):
+            d.xfrc_applied[self._body] = 0.0
+            mujoco.mj_step(self.model, d, nstep=k)
+        else:
+            code, idx, com, body = self._code, self._idx, self._com, self._body
+            for s in range(k):
+                d.xfrc_applied[body] = _kernels.com_wrench(code, idx, d.qpos, com, wext[s])
+                mujoco.mj_step(self.model, d)
         self.time += k * self.step
         if not (np.all(np.isfinite(d.qpos)) and np.all(np.isfinite(d.qvel))):
             raise PlantDiverged(f"MuJoCo state became NaN or infinite before t = {self.time:.6g} s")

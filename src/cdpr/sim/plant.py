@@ -103,6 +103,7 @@ class OwnPlant(Plant):
         self._mode = 0 if winch_mode == "force" else 1
         self._cmd = np.zeros(robot.n_cables) if winch_mode == "force" else np.full(robot.n_cables, np.inf)
         self._max_len = self._limit_length()
+        self._stage_offsets: np.ndarray | None = None
         self.time = 0.0
         self.reset(robot.home())
 
@@ -130,9 +131,10 @@ class OwnPlant(Plant):
         k = _steps(duration, self.step)
         h = self.step
         t0 = self.time
-        ts = t0 + h * np.arange(k)
-        stage_t = np.stack([ts, ts + 0.5 * h, ts + h], axis=1).reshape(-1)
-        wext = self.disturbance.at(stage_t).reshape(k, 3, self.robot.dof)
+        if self._stage_offsets is None or len(self._stage_offsets) != 3 * k:
+            ts = h * np.arange(k)
+            self._stage_offsets = np.stack([ts, ts + 0.5 * h, ts + h], axis=1).reshape(-1)
+        wext = self.disturbance.at(t0 + self._stage_offsets).reshape(k, 3, self.robot.dof)
         lr = self._lr
         y = _kernels.rk4_integrate(lr.code, lr.idx, lr.anchors, lr.attachments, lr.stiffness, lr.mass, lr.com,
                                    lr.inertia, lr.gravity, self._mode, cmd, wext, self._y, h)
