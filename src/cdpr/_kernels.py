@@ -74,7 +74,7 @@ def rotation_from_coords(code, x):
         if a < 1e-12:
             R = R + K
         else:
-            R = R + np.sin(a) / a * K + (1.0 - np.cos(a)) / (a * a) * (K @ K)
+            R = R + np.sin(a) / a * K + (1.0 - np.cos(a)) / (a * a) * mat3(K, K)
     return R
 
 
@@ -93,6 +93,55 @@ def skew3(v):
     S = np.zeros((3, 3))
     S[0, 1], S[0, 2], S[1, 0], S[1, 2], S[2, 0], S[2, 1] = -v[2], v[1], v[2], -v[0], -v[1], v[0]
     return S
+
+
+@njit(cache=True)
+def mat3(A, B):
+    """A @ B for 3x3 matrices (explicit loops: small, and quick to compile)."""
+    C = np.empty((3, 3))
+    for i in range(3):
+        for j in range(3):
+            C[i, j] = A[i, 0] * B[0, j] + A[i, 1] * B[1, j] + A[i, 2] * B[2, j]
+    return C
+
+
+@njit(cache=True)
+def mat3_abt(A, B):
+    """A @ B.T for 3x3 matrices."""
+    C = np.empty((3, 3))
+    for i in range(3):
+        for j in range(3):
+            C[i, j] = A[i, 0] * B[j, 0] + A[i, 1] * B[j, 1] + A[i, 2] * B[j, 2]
+    return C
+
+
+@njit(cache=True)
+def mat3vec(A, v):
+    """A @ v for a 3x3 matrix and a 3-vector."""
+    out = np.empty(3)
+    for i in range(3):
+        out[i] = A[i, 0] * v[0] + A[i, 1] * v[1] + A[i, 2] * v[2]
+    return out
+
+
+@njit(cache=True)
+def cross(a, b):
+    """a x b for 3-vectors."""
+    out = np.empty(3)
+    out[0] = a[1] * b[2] - a[2] * b[1]
+    out[1] = a[2] * b[0] - a[0] * b[2]
+    out[2] = a[0] * b[1] - a[1] * b[0]
+    return out
+
+
+@njit(cache=True)
+def matvec(A, v):
+    """A @ v for a small dense matrix."""
+    out = np.zeros(A.shape[0])
+    for i in range(A.shape[0]):
+        for j in range(A.shape[1]):
+            out[i] += A[i, j] * v[j]
+    return out
 
 
 @njit(cache=True)
@@ -146,11 +195,11 @@ def derivative_blocks(idx, r, u, L):
         Pl = P / L[i]
         Sr = skew3(r[i])
         Su = skew3(u[i])
-        PlSr = Pl @ Sr
+        PlSr = mat3(Pl, Sr)
         D6[:3, :3] = -Pl
         D6[:3, 3:] = PlSr
-        D6[3:, :3] = -(Sr @ Pl)
-        D6[3:, 3:] = Su @ Sr + Sr @ PlSr
+        D6[3:, :3] = -mat3(Sr, Pl)
+        D6[3:, 3:] = mat3(Su, Sr) + mat3(Sr, PlSr)
         for a in range(m):
             for b in range(m):
                 D[i, a, b] = D6[idx[a], idx[b]]
@@ -178,22 +227,22 @@ def pose_structure(code, idx, anchors, attachments, x):
 @njit(cache=True)
 def dynamics_terms(idx, mass, com, inertia, gravity, R, twist6):
     """M (m, m) and the bias C + g (m,) at one pose (R 3x3, twist in 3-D form)."""
-    rc = R @ com
-    Ib = R @ inertia @ R.T
+    rc = mat3vec(R, com)
+    Ib = mat3_abt(mat3(R, inertia), R)
     S = skew3(rc)
     M6 = np.zeros((6, 6))
     for a in range(3):
         M6[a, a] = mass
     M6[:3, 3:] = -mass * S
     M6[3:, :3] = mass * S
-    M6[3:, 3:] = Ib - mass * (S @ S)
-    w = twist6[3:]
-    wr = np.cross(w, rc)
-    wwr = np.cross(w, wr)
+    M6[3:, 3:] = Ib - mass * mat3(S, S)
+    w = twist6[3:].copy()
+    wr = cross(w, rc)
+    wwr = cross(w, wr)
     bias6 = np.empty(6)
-    Iw = Ib @ w
+    Iw = mat3vec(Ib, w)
     bias6[:3] = mass * wwr - mass * gravity
-    bias6[3:] = np.cross(w, Iw) + mass * np.cross(rc, wwr) - mass * np.cross(rc, gravity)
+    bias6[3:] = cross(w, Iw) + mass * cross(rc, wwr) - mass * cross(rc, gravity)
     m = idx.shape[0]
     M = np.empty((m, m))
     bias = np.empty(m)
@@ -210,13 +259,16 @@ def factor_structure(AT, w, rank_tol):
     m, n = AT.shape
     U, s, Vt = np.linalg.svd(AT)
     tp = np.zeros(n)
-    if s[m - 1] > rank_tol * max(s[0], 1e-300):
-        c = (U.T @ w) / s
-        for k in range(m):
-            for i in range(n):
-                tp[i] += Vt[k, i] * c[k]
-    else:
-        tp = np.linalg.pinv(AT) @ w
+    cut = rank_tol * max(s[0], 1e-300)
+    for k in range(m):
+        if s[k] <= cut:  # rank-deficient: the pseudo-inverse drops these directions
+            continue
+        ck = 0.0
+        for j in range(m):
+            ck += U[j, k] * w[j]
+        ck /= s[k]
+        for i in range(n):
+            tp[i] += Vt[k, i] * ck
     N = np.ascontiguousarray(Vt[m:].T)
     return tp, N, s
 
@@ -303,7 +355,7 @@ def psd_interval_1d(A, B, tol):
     mu = 0.0
     for trial in range(8):
         M = A + mu * B
-        if abs(np.linalg.det(M)) > 1e-10 * scale ** m:
+        if np.abs(np.linalg.eigvalsh(M)).min() > 1e-10 * scale:
             break
         mu = 0.37 * (trial + 1) * scale / max(np.abs(B).max(), 1e-300)
     nu = np.linalg.eigvals(np.linalg.solve(A + mu * B, B).astype(np.complex128))
@@ -514,9 +566,9 @@ def rotation_log(R):
             if B[j, j] > B[k, k]:
                 k = j
         axis = B[:, k] / np.sqrt(max(B[k, k], 1e-300))
-        if axis @ v < 0:
+        if axis[0] * v[0] + axis[1] * v[1] + axis[2] * v[2] < 0:
             axis = -axis
-        return ang * axis / np.linalg.norm(axis)
+        return ang * axis / np.sqrt(axis[0] ** 2 + axis[1] ** 2 + axis[2] ** 2)
     return ang / (2.0 * np.sin(ang)) * v
 
 
@@ -529,7 +581,7 @@ def pose_error_kernel(code, xd, x):
     elif code == 3:
         Rd = rotation_from_coords(code, xd)
         R = rotation_from_coords(code, x)
-        e[3:6] = rotation_log(Rd @ R.T)
+        e[3:6] = rotation_log(mat3_abt(Rd, R))
     return e
 
 
@@ -549,7 +601,7 @@ def control_step_1d(code, idx, anchors, attachments, k, mass, com, inertia, grav
     for j in range(m):
         tw[idx[j]] = v[j]
     M, bias = dynamics_terms(idx, mass, com, inertia, gravity, R, tw)
-    w = M @ a + bias
+    w = matvec(M, a) + bias
     p = position_from_coords(code, x)
     r, u, L = cable_geometry(anchors, attachments, p, R)
     AT = structure(idx, r, u)
@@ -785,7 +837,7 @@ def com_wrench(code, idx, qpos, com, w):
         R[2, 0] = 2 * (qx * qz - qy * qw)
         R[2, 1] = 2 * (qy * qz + qx * qw)
         R[2, 2] = 1 - 2 * (qx * qx + qy * qy)
-    rc = R @ com
+    rc = mat3vec(R, com)
     out = np.zeros(6)
     for j in range(idx.shape[0]):
         out[idx[j]] = w[j]
