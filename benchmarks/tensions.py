@@ -2,8 +2,9 @@
 
 Run: ``python benchmarks/tensions.py`` (``--quick`` for fewer repetitions).
 
-Robots: the paper's planar 4-cable robot (degree of redundancy 1) and IPAnema 2
-(8 cables, 3R3T, degree 2).  Every timing is the median per call from the pose and
+Robots: the paper's planar 4-cable robot (degree of redundancy 1), IPAnema 2 and CoGiRo
+(8 cables, 3R3T, degree 2; on IPAnema 2 tension only lowers the smallest eigenvalue, so
+its bound is met at the least tensions; on CoGiRo it is active).  Every timing is the median per call from the pose and
 the wrench to the tensions, on the same list of poses along a trajectory.  Baselines:
 
 * ``linprog``: ``scipy.optimize.linprog(method="highs")`` on the same LP.
@@ -58,20 +59,24 @@ def cvxpy_lbsc(robot: cdpr.CableRobot, sigma: float):
     a = cp.Variable(r)
     t = tp + N @ a
     S = K0 + sum(a[k] * Kk[k] for k in range(r))
+    # the LMI is scaled by sigma (S / sigma - I >= 0): the same set, better conditioned for Clarabel
     prob = cp.Problem(cp.Minimize(cp.sum(t)),
-                      [t >= robot.tension_min, t <= robot.tension_max, S - sigma * np.eye(m) >> 0])
+                      [t >= robot.tension_min, t <= robot.tension_max, S - np.eye(m) >> 0])
 
     def solve(item):
         x, w = item
         pb = build_problem(robot, x, w)
         K0v, Kkv = pb.affine_stiffness()
-        K0.value = 0.5 * (K0v + K0v.T)
+        K0.value = 0.5 * (K0v + K0v.T) / sigma
         for k in range(r):
-            Kk[k].value = 0.5 * (Kkv[k] + Kkv[k].T)
+            Kk[k].value = 0.5 * (Kkv[k] + Kkv[k].T) / sigma
         tp.value = pb.particular
         N.value = pb.null_space
-        prob.solve(solver=cp.CLARABEL)
-        return pb.tension_of(a.value), prob.status
+        try:
+            prob.solve(solver=cp.CLARABEL)
+        except cp.error.SolverError:
+            return None, "solver_error"
+        return (None if a.value is None else pb.tension_of(a.value)), prob.status
 
     return solve
 
@@ -81,14 +86,14 @@ def main() -> None:
     ap.add_argument("--quick", action="store_true", help="fewer poses and repetitions")
     args = ap.parse_args()
     count, repeat = (20, 2) if args.quick else (100, 3)
-    setups = {"paper_planar": 20.0, "ipanema2": None}
+    setups = ["paper_planar", "ipanema2", "cogiro"]
     print(f"{'robot':13s} {'method':22s} {'median/call':>12s} {'baseline':>24s} {'ratio':>7s}  check")
     for name in setups:
         robot = cdpr.models.load(name)
         xs = trajectory(robot, count)
         items = []
         for x in xs:
-            w = -cdpr.gravity_term(robot, x) + np.r_[np.ones(robot.motion.dim), np.zeros(robot.motion.rot_dof)]
+            w = cdpr.gravity_term(robot, x) + np.r_[np.ones(robot.motion.dim), np.zeros(robot.motion.rot_dof)]
             items.append((x, w))
         # an LBSC bound that is active along the path: halfway between the LP stiffness and the best
         lam_lp, lam_best = [], []
@@ -96,7 +101,11 @@ def main() -> None:
             lp = cdpr.distribute_tensions(robot, x, w, method="lp")
             lam_lp.append(float(cdpr.stiffness(robot, x, lp.tensions).min_eigenvalue))
             lam_best.append(cdpr.lbsc(robot, x, w, 1e12).min_eigenvalue)
-        sigma = float(np.median(lam_lp) + 0.5 * (np.min(lam_best) - np.median(lam_lp)))
+        lam_lp, lam_best = np.array(lam_lp), np.array(lam_best)
+        if np.all(lam_best > lam_lp + 1e-6):  # the bound can be made active everywhere
+            sigma = float(np.min(lam_lp + 0.5 * (lam_best - lam_lp)))
+        else:  # tension only lowers the stiffness here: a bound met at the least tensions
+            sigma = float(0.95 * np.min(lam_best))
 
         def lp_baseline(item):
             x, w = item
@@ -120,8 +129,11 @@ def main() -> None:
             ref, status = cvx((x, w))
             ok.append(ours.success == (status == "optimal") and
                       (not ours.success or abs(ours.tensions.sum() - ref.sum()) <= 1e-6 * abs(ref.sum())))
-        print(f"{name:13s} {'lbsc (r=' + str(robot.redundancy) + f', {sigma:.3g})':22s} {t_lb * 1e6:9.1f} us "
-              f"{'cvxpy+Clarabel ' + f'{t_cvx * 1e6:.0f} us':>24s} {t_cvx / t_lb:7.1f}  same optimum: {all(ok)}")
+        active = sum(abs(cdpr.lbsc(robot, x, w, sigma).min_eigenvalue - sigma) < 1e-6 * max(1.0, sigma)
+                     for x, w in items)
+        print(f"{name:13s} {'lbsc (r=' + str(robot.redundancy) + f', {sigma:.4g})':22s} {t_lb * 1e6:9.1f} us "
+              f"{'cvxpy+Clarabel ' + f'{t_cvx * 1e6:.0f} us':>24s} {t_cvx / t_lb:7.1f}  same optimum: {all(ok)}; "
+              f"bound active at {active}/{len(items)} poses")
         for method in ["pinv", "closed-form", "improved-closed-form", "qp"]:
             t_m = median_time(lambda it: cdpr.distribute_tensions(robot, it[0], it[1], method=method), items, repeat)
             print(f"{name:13s} {method:22s} {t_m * 1e6:9.1f} us")

@@ -126,7 +126,7 @@ def test_rk4_order_by_step_halving():
     x0[3:] = [0.0002, -0.0001, 0.0003]
     # stiff elastic cables (20 kN/m), pretensioned so that none goes slack (a kink in the
     # force law would lower the order): the smooth case the order statement is about
-    eq = cdpr.distribute_tensions(robot, robot.home(), -cdpr.gravity_term(robot, robot.home()),
+    eq = cdpr.distribute_tensions(robot, robot.home(), cdpr.gravity_term(robot, robot.home()),
                                   tension_min=150.0)  # equilibrium tensions, all at least 150 N
     rest = robot.cable_lengths(robot.home()) - eq.tensions / robot.cable_stiffness
     cmd = Command(eq.tensions, rest, "length")

@@ -905,3 +905,258 @@ def closed_loop_1d(code, idx, anchors, attachments, k, mass, com, inertia, gravi
         if state_lengths(code, anchors, attachments, y).max() > max_len:
             return s + 1, y, N, cmd, 3
     return k1, y, N, cmd, 0
+
+
+@njit(cache=True)
+def _solve_small(G, h):
+    """Gaussian elimination with partial pivoting for a small square system; (ok, x)."""
+    r = G.shape[0]
+    A = G.copy()
+    b = h.copy()
+    scale = max(np.abs(A).max(), 1e-300)
+    for c in range(r):
+        piv = c
+        for i in range(c + 1, r):
+            if abs(A[i, c]) > abs(A[piv, c]):
+                piv = i
+        if abs(A[piv, c]) <= 1e-12 * scale:
+            return False, b
+        if piv != c:
+            for j in range(r):
+                A[c, j], A[piv, j] = A[piv, j], A[c, j]
+            b[c], b[piv] = b[piv], b[c]
+        for i in range(c + 1, r):
+            f = A[i, c] / A[c, c]
+            for j in range(c, r):
+                A[i, j] -= f * A[c, j]
+            b[i] -= f * b[c]
+    for i in range(r - 1, -1, -1):
+        s = b[i]
+        for j in range(i + 1, r):
+            s -= A[i, j] * b[j]
+        b[i] = s / A[i, i]
+    return True, b
+
+
+@njit(cache=True)
+def lp_vertices(tp, N, tmin, tmax, cost):
+    """Exact LP ``min cost^T (tp + N a)`` s.t. ``tmin <= tp + N a <= tmax`` by vertex enumeration.
+
+    For a bounded polytope (finite ``tmax``) in few dimensions r: every vertex lies on r
+    active limits; all C(2n, r) choices are solved and checked.  Returns (found, alpha,
+    centroid): the optimal vertex and the mean of all vertices (an interior point when the
+    polytope is full-dimensional, used to start the LBSC interior-point method).
+    """
+    n, r = N.shape
+    q = np.zeros(r)
+    for i in range(n):
+        for k in range(r):
+            q[k] += N[i, k] * cost[i]
+    scale = 1.0
+    for i in range(n):
+        scale = max(scale, abs(tmin[i]), abs(tmax[i]), abs(tp[i]))
+    tol = 1e-9 * scale
+    idx = np.arange(r)
+    best = np.inf
+    best_a = np.zeros(r)
+    found = False
+    centroid = np.zeros(r)
+    count = 0
+    G = np.empty((r, r))
+    h = np.empty(r)
+    M = 2 * n
+    while True:
+        for k in range(r):
+            j = idx[k]
+            row = j if j < n else j - n
+            for c in range(r):
+                G[k, c] = N[row, c]
+            h[k] = (tmin[row] if j < n else tmax[row]) - tp[row]
+        ok, a = _solve_small(G, h)
+        if ok:
+            feasible = True
+            for i in range(n):
+                ti = tp[i]
+                for c in range(r):
+                    ti += N[i, c] * a[c]
+                if ti < tmin[i] - tol or ti > tmax[i] + tol:
+                    feasible = False
+                    break
+            if feasible:
+                centroid += a
+                count += 1
+                obj = 0.0
+                for c in range(r):
+                    obj += q[c] * a[c]
+                if obj < best:
+                    best = obj
+                    best_a[:] = a
+                    found = True
+        # next combination of r indices out of M
+        k = r - 1
+        while k >= 0 and idx[k] == M - r + k:
+            k -= 1
+        if k < 0:
+            break
+        idx[k] += 1
+        for j in range(k + 1, r):
+            idx[j] = idx[j - 1] + 1
+    if count:
+        centroid /= count
+    return found, best_a, centroid
+
+
+@njit(cache=True)
+def _cholesky(A):
+    """(ok, L) with A = L L^T for a small symmetric matrix; ok False if not positive definite."""
+    m = A.shape[0]
+    L = np.zeros((m, m))
+    for j in range(m):
+        s = A[j, j]
+        for q in range(j):
+            s -= L[j, q] * L[j, q]
+        if not s > 0.0:
+            return False, L
+        L[j, j] = np.sqrt(s)
+        for i in range(j + 1, m):
+            s = A[i, j]
+            for q in range(j):
+                s -= L[i, q] * L[j, q]
+            L[i, j] = s / L[j, j]
+    return True, L
+
+
+@njit(cache=True)
+def _chol_inverse(L):
+    """(L L^T)^-1 from a Cholesky factor."""
+    m = L.shape[0]
+    Linv = np.zeros((m, m))
+    for j in range(m):
+        Linv[j, j] = 1.0 / L[j, j]
+        for i in range(j + 1, m):
+            s = 0.0
+            for q in range(j, i):
+                s -= L[i, q] * Linv[q, j]
+            Linv[i, j] = s / L[i, i]
+    out = np.zeros((m, m))
+    for i in range(m):
+        for j in range(m):
+            s = 0.0
+            for q in range(max(i, j), m):
+                s += Linv[q, i] * Linv[q, j]
+            out[i, j] = s
+    return out
+
+
+@njit(cache=True)
+def _barrier(F0, Fj, G, h, z, want_derivatives):
+    """Log barrier of {z : G z < h, F0 + sum z_j Fj > 0}: (ok, value, gradient, Hessian)."""
+    d = z.shape[0]
+    m = F0.shape[0]
+    g = np.zeros(d)
+    H = np.zeros((d, d))
+    val = 0.0
+    for i in range(G.shape[0]):
+        s = h[i]
+        for j in range(d):
+            s -= G[i, j] * z[j]
+        if not s > 0.0:
+            return False, np.inf, g, H
+        val -= np.log(s)
+        if want_derivatives:
+            for j in range(d):
+                g[j] += G[i, j] / s
+                for k in range(d):
+                    H[j, k] += G[i, j] * G[i, k] / (s * s)
+    F = F0.copy()
+    for j in range(d):
+        F += z[j] * Fj[j]
+    ok, L = _cholesky(F)
+    if not ok:
+        return False, np.inf, g, H
+    for a in range(m):
+        val -= 2.0 * np.log(L[a, a])
+    if want_derivatives:
+        Finv = _chol_inverse(L)
+        B = np.zeros((d, m, m))
+        for j in range(d):
+            for a in range(m):
+                for b in range(m):
+                    acc = 0.0
+                    for q in range(m):
+                        acc += Finv[a, q] * Fj[j, q, b]
+                    B[j, a, b] = acc
+            tr = 0.0
+            for a in range(m):
+                tr += B[j, a, a]
+            g[j] -= tr
+        for j in range(d):
+            for k in range(j, d):
+                tr = 0.0
+                for a in range(m):
+                    for b in range(m):
+                        tr += B[j, a, b] * B[k, b, a]
+                H[j, k] += tr
+                if k != j:
+                    H[k, j] += tr
+    return True, val, g, H
+
+
+@njit(cache=True)
+def barrier_lmi(c, F0, Fj, G, h, z0, gap_tol, stop_index, stop_above, gap0):
+    """Minimise ``c^T z`` s.t. ``G z <= h`` and ``F0 + sum z_j Fj >= 0`` by a log-barrier
+    interior-point method (Newton centring, t *= 20), from a strictly feasible ``z0``.
+
+    Stops when the duality gap bound ``nu / t`` is below ``gap_tol`` (nu = rows + m), or,
+    when ``stop_index >= 0``, as soon as ``z[stop_index] > stop_above`` after a centring.
+    ``gap0`` estimates the initial suboptimality (it sets the first t = nu / gap0).  When
+    rounding stalls the line search before ``gap_tol``, a gap below 100 ``gap_tol`` is
+    accepted.  Returns (status, z, Newton steps): 0 converged (or stopped), 1 start
+    infeasible, 2 no convergence.
+    """
+    d = z0.shape[0]
+    z = z0.copy()
+    ok, val, g, H = _barrier(F0, Fj, G, h, z, False)
+    if not ok:
+        return 1, z, 0
+    nu = G.shape[0] + F0.shape[0]
+    t = nu / max(gap0, 1e-300)
+    steps = 0
+    for outer in range(60):
+        stalled = False
+        for it in range(50):
+            ok, val, g, H = _barrier(F0, Fj, G, h, z, True)
+            grad = t * c + g
+            okc, dz = _solve_small(H, -grad)
+            steps += 1
+            if not okc:
+                stalled = True
+                break
+            dec = 0.0
+            for j in range(d):
+                dec -= grad[j] * dz[j]
+            if dec * 0.5 <= 1e-8:
+                break
+            cdz = c @ dz
+            a = 1.0
+            accepted = False
+            for ls in range(30):
+                zn = z + a * dz
+                okn, vn, gn, Hn = _barrier(F0, Fj, G, h, zn, False)
+                # the change of t c^T z + barrier, without forming the (large) values themselves
+                if okn and t * a * cdz + (vn - val) <= -0.25 * a * dec:
+                    accepted = True
+                    break
+                a *= 0.5
+            if not accepted:
+                stalled = True
+                break
+            z = zn
+        if stop_index >= 0 and z[stop_index] > stop_above:
+            return 0, z, steps
+        if nu / t < gap_tol:
+            return 0, z, steps
+        if stalled:
+            return (0 if nu / t < 100.0 * gap_tol else 2), z, steps
+        t *= 20.0
+    return 2, z, steps

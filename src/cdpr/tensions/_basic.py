@@ -48,7 +48,8 @@ def solve_closed_form(problem: TensionProblem) -> TensionResult:
     if problem.singular:
         return singular_result(problem, "closed-form")
     tm = 0.5 * (problem.tmin + problem.tmax)
-    t = _closed_form_step(problem.AT, problem.wrench, tm)
+    # t_m + A^T# (w - A^T t_m) = t_p + N N^T t_m: the particular solution plus the mean's null part
+    t = problem.particular + problem.null_space @ (problem.null_space.T @ tm)
     if problem.within_limits(t):
         return problem.result("closed-form", t, Status.OPTIMAL, "closed-form tensions within the limits")
     return problem.result("closed-form", np.clip(t, problem.tmin, problem.tmax), Status.INFEASIBLE,

@@ -9,7 +9,10 @@ either side; what its text and results mean is "meet the bound at least cost".
   interval of alpha whose ends are real generalised eigenvalues of the pencil
   ``(S0 - sigma I, -S1)``; intersect it with the tension interval and take the cheaper end.
   Exact, no iteration.
-* Higher degrees: a linear matrix inequality, solved by Clarabel (PSD cone).
+* Higher degrees: a linear matrix inequality.  With finite limits and few vertices, a
+  compiled log-barrier interior-point method started from the tension polytope's
+  vertices (:func:`_lbsc_barrier`); otherwise, or if it does not converge, Clarabel
+  (PSD cone).
 * Unreachable bound: ``success=False`` and the tensions within the limits that maximise
   ``lambda_min`` (golden section for r = 1, exact to 1e-13 for the concave
   ``lambda_min``; Clarabel otherwise).
@@ -23,7 +26,7 @@ from .. import _kernels
 
 from ._backends import clarabel_solve, svec
 from ._fallback import singular_result, wrench_infeasible_result
-from ._linear import pick_alpha_1d, tension_cost
+from ._linear import pick_alpha_1d, tension_cost, vertex_enumeration_applies
 from ._problem import TensionProblem
 from ._result import Status, TensionResult
 
@@ -105,10 +108,74 @@ def solve_lbsc(problem: TensionProblem, sigma_min=None, weights=None, cost=None,
     return _lbsc_conic(problem, sigma, S0, Sk, c, finish)
 
 
+def _lbsc_barrier(problem: TensionProblem, sigma: float, S0, Sk, c) -> TensionResult | None:
+    """LBSC for r >= 2 by the compiled interior-point method; None hands over to Clarabel.
+
+    1. The least-cost vertex of the tension polytope (exact enumeration): if it meets the
+       bound it is the answer.
+    2. Phase I from the vertices' centroid: maximise lambda over (alpha, lambda) with
+       ``S(alpha) - lambda I >= 0`` within the limits, stopping once lambda > sigma.  If the
+       maximum stays below sigma the bound is unreachable: return that maximiser.
+    3. From there, minimise the cost with ``S(alpha) - sigma I >= 0`` (duality gap below
+       1e-9 of the tension cost).
+    """
+    m, r = problem.m, problem.r
+    Nn, tp = problem.null_space, problem.particular
+    found, a_lp, centre = _kernels.lp_vertices(tp, Nn, problem.tmin, problem.tmax, c)
+    if not found:
+        return wrench_infeasible_result(problem, "lbsc")
+    lam_lp = float(_kernels.lam_min(S0 + np.tensordot(a_lp, Sk, axes=1)))
+    if lam_lp >= sigma:
+        t = np.clip(problem.tension_of(a_lp), problem.tmin, problem.tmax)
+        return problem.result("lbsc", t, Status.OPTIMAL, "optimal (bound inactive at the least-cost tensions)",
+                              alpha=a_lp, min_eigenvalue=lam_lp)
+    G = np.vstack([Nn, -Nn])
+    h = np.concatenate([problem.tmax - tp, tp - problem.tmin])
+    scale = max(1.0, abs(sigma), float(np.abs(S0).max()))
+    # phase I: z = (alpha, lambda), minimise -lambda
+    G1 = np.hstack([G, np.zeros((2 * problem.n, 1))])
+    F1 = np.concatenate([Sk, -np.eye(m)[None]], axis=0)
+    lam0 = float(_kernels.lam_min(S0 + np.tensordot(centre, Sk, axes=1))) - 1e-3 * scale
+    c1 = np.zeros(r + 1)
+    c1[-1] = -1.0
+    margin = 1e-7 * scale
+    st, z, it1 = _kernels.barrier_lmi(c1, S0, F1, G1, h, np.r_[centre, lam0], 1e-11 * scale, r, sigma + margin,
+                                      max(abs(sigma - lam0), 1e-6 * scale))
+    if st != 0:
+        return None
+    alpha0 = z[:r]
+    lam_best = float(_kernels.lam_min(S0 + np.tensordot(alpha0, Sk, axes=1)))
+    if z[r] <= sigma + margin:
+        if lam_best < sigma - 1e-9 * scale:
+            t = np.clip(problem.tension_of(alpha0), problem.tmin, problem.tmax)
+            msg = (f"infeasible: stiffness bound {sigma:.4g} unreachable within the tension limits; "
+                   f"returned the tensions that maximise lambda_min ({lam_best:.4g})")
+            return problem.result("lbsc", t, Status.INFEASIBLE, msg, alpha=alpha0, min_eigenvalue=lam_best,
+                                  iterations=it1)
+        return None  # the feasible set is (nearly) a point: leave it to the conic solver
+    q = Nn.T @ c
+    cost0 = float(c @ problem.tension_of(alpha0))
+    # the least-cost vertex bounds the optimum from below: the gap to start from
+    gap0 = max(float(q @ (alpha0 - a_lp)), 1e-9 * max(1.0, abs(cost0)))
+    st, a, it2 = _kernels.barrier_lmi(q, S0 - sigma * np.eye(m), Sk, G, h, alpha0,
+                                      1e-9 * max(1.0, abs(cost0)), -1, 0.0, gap0)
+    if st != 0:
+        return None
+    t = np.clip(problem.tension_of(a), problem.tmin, problem.tmax)
+    lam = float(_kernels.lam_min(S0 + np.tensordot(a, Sk, axes=1)))
+    return problem.result("lbsc", t, Status.OPTIMAL,
+                          f"optimal (compiled interior-point method, {it1 + it2} Newton steps)",
+                          alpha=a, min_eigenvalue=lam, iterations=it1 + it2)
+
+
 def _lbsc_conic(problem, sigma, S0, Sk, c, finish) -> TensionResult:
     import clarabel
 
     m, r = problem.m, problem.r
+    if vertex_enumeration_applies(problem):
+        done = _lbsc_barrier(problem, sigma, S0, Sk, c)
+        if done is not None:
+            return done
     Nn = problem.null_space
     fin = np.isfinite(problem.tmax)
     A_lim = np.vstack([Nn[fin], -Nn])

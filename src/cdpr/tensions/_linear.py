@@ -3,7 +3,8 @@
 ``lp``: ``min c^T t`` s.t. ``A^T t = w``, ``t_min <= t <= t_max`` (c defaults to ones: the
 sum of tensions; the paper's ``beta^T alpha`` objective is ``c = N beta``).  For degree
 of redundancy 0 or 1 the optimum is found exactly (an end of the feasible alpha
-interval); otherwise HiGHS solves it.
+interval); for small degrees with finite limits by exact enumeration of the vertices of
+the alpha polytope (compiled); otherwise HiGHS solves it.
 
 ``stiffness-equality``: the tensions must also give ``K(alpha) = K_d`` (all m x m
 entries).  The equality is linear in alpha; its solution set is found by least squares
@@ -12,7 +13,11 @@ and an SVD, then the limits and the objective are handled over that set.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
+
+from .. import _kernels
 
 from ._backends import highs_lp
 from ._fallback import singular_result, wrench_infeasible_result
@@ -35,6 +40,14 @@ def tension_cost(problem: TensionProblem, cost=None, beta=None) -> np.ndarray:
     if c.shape != (problem.n,) or not np.all(np.isfinite(c)):
         raise ValueError(f"cost must have shape ({problem.n},) with finite entries; got {c.shape}")
     return c
+
+
+VERTEX_LIMIT = 5000
+
+
+def vertex_enumeration_applies(problem: TensionProblem) -> bool:
+    """Exact vertex enumeration is used for bounded tensions and at most VERTEX_LIMIT vertices."""
+    return bool(np.all(np.isfinite(problem.tmax))) and math.comb(2 * problem.n, problem.r) <= VERTEX_LIMIT
 
 
 def pick_alpha_1d(lo: float, hi: float, slope: float) -> float | None:
@@ -68,6 +81,13 @@ def solve_lp(problem: TensionProblem, cost=None, beta=None) -> TensionResult:
         alpha = np.array([a])
         t = np.clip(problem.tension_of(alpha), problem.tmin, problem.tmax)
         return problem.result("lp", t, Status.OPTIMAL, "optimal (exact, degree of redundancy 1)", alpha=alpha)
+    if vertex_enumeration_applies(problem):
+        found, alpha, _ = _kernels.lp_vertices(problem.particular, problem.null_space, problem.tmin, problem.tmax, c)
+        if not found:
+            return wrench_infeasible_result(problem, "lp")
+        t = np.clip(problem.tension_of(alpha), problem.tmin, problem.tmax)
+        return problem.result("lp", t, Status.OPTIMAL,
+                              f"optimal (exact vertex enumeration, degree of redundancy {problem.r})", alpha=alpha)
     status, x, iters, msg = highs_lp(c, problem.AT, problem.wrench, problem.wrench, problem.tmin, problem.tmax)
     if status == Status.OPTIMAL:
         return problem.result("lp", x, status, f"optimal (HiGHS, {iters} iterations)", iterations=iters)
