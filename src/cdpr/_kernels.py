@@ -497,36 +497,51 @@ def sym_eig_extremes(K):
 
 
 @njit(cache=True)
-def _state_pose(code, y):
-    """p (3,), R (3, 3), twist6 (6,) from a plant state vector."""
-    p = np.zeros(3)
-    R = np.eye(3)
-    tw = np.zeros(6)
+def quat_rotation_into(qw, qx, qy, qz, R):
+    """Rotation matrix of a unit quaternion (w, x, y, z), written into R (3, 3)."""
+    R[0, 0] = 1 - 2 * (qy * qy + qz * qz)
+    R[0, 1] = 2 * (qx * qy - qz * qw)
+    R[0, 2] = 2 * (qx * qz + qy * qw)
+    R[1, 0] = 2 * (qx * qy + qz * qw)
+    R[1, 1] = 1 - 2 * (qx * qx + qz * qz)
+    R[1, 2] = 2 * (qy * qz - qx * qw)
+    R[2, 0] = 2 * (qx * qz - qy * qw)
+    R[2, 1] = 2 * (qy * qz + qx * qw)
+    R[2, 2] = 1 - 2 * (qx * qx + qy * qy)
+
+
+@njit(cache=True)
+def _unpack_state(code, y, R, tw):
+    """Reference point (p0, p1, p2) of a plant state; rotation and 3-D twist into R and tw."""
+    for a in range(3):
+        for b in range(3):
+            R[a, b] = 1.0 if a == b else 0.0
+    for j in range(6):
+        tw[j] = 0.0
     if code == 0:
-        p[0], p[1] = y[0], y[1]
         tw[0], tw[1] = y[2], y[3]
-    elif code == 1:
-        p[0], p[1] = y[0], y[1]
+        return y[0], y[1], 0.0
+    if code == 1:
         c, s = np.cos(y[2]), np.sin(y[2])
         R[0, 0], R[0, 1], R[1, 0], R[1, 1] = c, -s, s, c
         tw[0], tw[1], tw[5] = y[3], y[4], y[5]
-    elif code == 2:
-        p[:] = y[0:3]
-        tw[0:3] = y[3:6]
-    else:
-        p[:] = y[0:3]
-        w, x, yy, z = y[3], y[4], y[5], y[6]
-        R[0, 0] = 1 - 2 * (yy * yy + z * z)
-        R[0, 1] = 2 * (x * yy - z * w)
-        R[0, 2] = 2 * (x * z + yy * w)
-        R[1, 0] = 2 * (x * yy + z * w)
-        R[1, 1] = 1 - 2 * (x * x + z * z)
-        R[1, 2] = 2 * (yy * z - x * w)
-        R[2, 0] = 2 * (x * z - yy * w)
-        R[2, 1] = 2 * (yy * z + x * w)
-        R[2, 2] = 1 - 2 * (x * x + yy * yy)
-        tw[:] = y[7:13]
-    return p, R, tw
+        return y[0], y[1], 0.0
+    if code == 2:
+        tw[0], tw[1], tw[2] = y[3], y[4], y[5]
+        return y[0], y[1], y[2]
+    quat_rotation_into(y[3], y[4], y[5], y[6], R)
+    for j in range(6):
+        tw[j] = y[7 + j]
+    return y[0], y[1], y[2]
+
+
+@njit(cache=True)
+def _state_pose(code, y):
+    """p (3,), R (3, 3), twist6 (6,) from a plant state vector."""
+    R = np.empty((3, 3))
+    tw = np.empty(6)
+    p0, p1, p2 = _unpack_state(code, y, R, tw)
+    return np.array([p0, p1, p2]), R, tw
 
 
 @njit(cache=True)
@@ -698,38 +713,9 @@ def plant_rhs(code, idx, anchors, attachments, k, mass, com, inertia, gravity, m
     are work arrays (no allocation in the integrator's inner loop).
     """
     m = idx.shape[0]
-    p0 = p1 = p2 = 0.0
-    for a in range(3):
-        for b in range(3):
-            R[a, b] = 1.0 if a == b else 0.0
+    p0, p1, p2 = _unpack_state(code, y, R, tw)
     for j in range(6):
-        tw[j] = 0.0
         w6[j] = 0.0
-    if code == 0:
-        p0, p1 = y[0], y[1]
-        tw[0], tw[1] = y[2], y[3]
-    elif code == 1:
-        p0, p1 = y[0], y[1]
-        c, s = np.cos(y[2]), np.sin(y[2])
-        R[0, 0], R[0, 1], R[1, 0], R[1, 1] = c, -s, s, c
-        tw[0], tw[1], tw[5] = y[3], y[4], y[5]
-    elif code == 2:
-        p0, p1, p2 = y[0], y[1], y[2]
-        tw[0], tw[1], tw[2] = y[3], y[4], y[5]
-    else:
-        p0, p1, p2 = y[0], y[1], y[2]
-        qw, qx, qy, qz = y[3], y[4], y[5], y[6]
-        R[0, 0] = 1 - 2 * (qy * qy + qz * qz)
-        R[0, 1] = 2 * (qx * qy - qz * qw)
-        R[0, 2] = 2 * (qx * qz + qy * qw)
-        R[1, 0] = 2 * (qx * qy + qz * qw)
-        R[1, 1] = 1 - 2 * (qx * qx + qz * qz)
-        R[1, 2] = 2 * (qy * qz - qx * qw)
-        R[2, 0] = 2 * (qx * qz - qy * qw)
-        R[2, 1] = 2 * (qy * qz + qx * qw)
-        R[2, 2] = 1 - 2 * (qx * qx + qy * qy)
-        for j in range(6):
-            tw[j] = y[7 + j]
     for i in range(anchors.shape[0]):
         b0, b1, b2 = attachments[i, 0], attachments[i, 1], attachments[i, 2]
         r0 = R[0, 0] * b0 + R[0, 1] * b1 + R[0, 2] * b2
@@ -827,16 +813,7 @@ def com_wrench(code, idx, qpos, com, w):
         c, s = np.cos(qpos[2]), np.sin(qpos[2])
         R[0, 0], R[0, 1], R[1, 0], R[1, 1] = c, -s, s, c
     elif code == 3:
-        qw, qx, qy, qz = qpos[3], qpos[4], qpos[5], qpos[6]
-        R[0, 0] = 1 - 2 * (qy * qy + qz * qz)
-        R[0, 1] = 2 * (qx * qy - qz * qw)
-        R[0, 2] = 2 * (qx * qz + qy * qw)
-        R[1, 0] = 2 * (qx * qy + qz * qw)
-        R[1, 1] = 1 - 2 * (qx * qx + qz * qz)
-        R[1, 2] = 2 * (qy * qz - qx * qw)
-        R[2, 0] = 2 * (qx * qz - qy * qw)
-        R[2, 1] = 2 * (qy * qz + qx * qw)
-        R[2, 2] = 1 - 2 * (qx * qx + qy * qy)
+        quat_rotation_into(qpos[3], qpos[4], qpos[5], qpos[6], R)
     rc = mat3vec(R, com)
     out = np.zeros(6)
     for j in range(idx.shape[0]):

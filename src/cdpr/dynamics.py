@@ -81,29 +81,30 @@ def gravity_term(robot: CableRobot, pose: Pose | ArrayLike) -> NDArray[np.float6
     return _out(G6[:, select(robot)], batched)
 
 
+def _terms(robot: CableRobot, pose, twist, name: str, vector: ArrayLike):
+    """M, C + g and a checked (N, m) vector argument, with the batched flag."""
+    M = mass_matrix(robot, pose)
+    bias = coriolis(robot, pose, twist) + gravity_term(robot, pose)
+    batched = bias.ndim == 2
+    v = _check_vec(name, vector, robot.dof, bias.shape[0] if batched else 1)
+    return M, bias, v, batched
+
+
 def inverse_dynamics(
     robot: CableRobot, pose: Pose | ArrayLike, twist: ArrayLike, acceleration: ArrayLike
 ) -> NDArray[np.float64]:
     """Wrench about p needed for an acceleration: ``M Xdd + C + g`` (m,) or (N, m)."""
-    M = mass_matrix(robot, pose)
-    C = coriolis(robot, pose, twist)
-    G = gravity_term(robot, pose)
-    batched = C.ndim == 2
-    a = _check_vec("acceleration", acceleration, robot.dof, C.shape[0] if batched else 1)
+    M, bias, a, batched = _terms(robot, pose, twist, "acceleration", acceleration)
     if batched:
-        return np.einsum("kij,kj->ki", M, a) + C + G
-    return M @ a[0] + C + G
+        return np.einsum("kij,kj->ki", M, a) + bias
+    return M @ a[0] + bias
 
 
 def forward_dynamics(
     robot: CableRobot, pose: Pose | ArrayLike, twist: ArrayLike, wrench: ArrayLike
 ) -> NDArray[np.float64]:
     """Acceleration ``Xdd = M^-1 (w - C - g)`` for the total applied wrench ``w`` (cables + external)."""
-    M = mass_matrix(robot, pose)
-    C = coriolis(robot, pose, twist)
-    G = gravity_term(robot, pose)
-    batched = C.ndim == 2
-    w = _check_vec("wrench", wrench, robot.dof, C.shape[0] if batched else 1)
+    M, bias, w, batched = _terms(robot, pose, twist, "wrench", wrench)
     if batched:
-        return np.linalg.solve(M, (w - C - G)[..., None])[..., 0]
-    return np.linalg.solve(M, w[0] - C - G)
+        return np.linalg.solve(M, (w - bias)[..., None])[..., 0]
+    return np.linalg.solve(M, w[0] - bias)

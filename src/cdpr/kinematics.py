@@ -15,7 +15,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.optimize import least_squares, linprog
 
-from .robot import CableRobot, Pose, perturb_pose, pose_arrays, pose_coordinates
+from .robot import CableRobot, Pose, perturb_pose, pose_arrays, pose_coordinates, so3_left_jacobian
 
 __all__ = [
     "CableGeometry",
@@ -186,7 +186,7 @@ def forward_kinematics(
             # rotations compose as expm(skew(theta)) R0: chain rule through the left
             # Jacobian of SO(3), omega = J_l(theta) dtheta.
             J = J.copy()
-            J[:, 3:] = J[:, 3:] @ _so3_left_jacobian(dx[3:])
+            J[:, 3:] = J[:, 3:] @ so3_left_jacobian(dx[3:])
         return J
 
     sol = least_squares(fun, np.zeros(robot.dof), jac=jac, xtol=tol, ftol=tol, gtol=tol, max_nfev=max_nfev)
@@ -196,15 +196,6 @@ def forward_kinematics(
     msg = sol.message if ok else f"lengths not reproduced (max residual {np.max(np.abs(res)):.3g} m): {sol.message}"
     coords = pose_coordinates(robot.motion, final.position, final.rotation)[0]
     return ForwardKinematicsResult(coords, ok, res, msg, int(sol.nfev))
-
-
-def _so3_left_jacobian(theta: NDArray[np.float64]) -> NDArray[np.float64]:
-    """Left Jacobian of SO(3): base-frame angular velocity per rate of the rotation vector."""
-    a = float(np.linalg.norm(theta))
-    S = np.array([[0, -theta[2], theta[1]], [theta[2], 0, -theta[0]], [-theta[1], theta[0], 0]])
-    if a < 1e-8:
-        return np.eye(3) + 0.5 * S
-    return np.eye(3) + (1 - np.cos(a)) / a**2 * S + (a - np.sin(a)) / a**3 * (S @ S)
 
 
 @dataclass(frozen=True)

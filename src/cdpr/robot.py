@@ -31,6 +31,7 @@ __all__ = [
     "pose_coordinates",
     "perturb_pose",
     "planar_rotation",
+    "so3_left_jacobian",
 ]
 
 
@@ -170,6 +171,16 @@ def pose_coordinates(motion: MotionPattern | str, p: ArrayLike, R: ArrayLike) ->
     if mp.name == "3R3T":
         return np.column_stack([p, Rotation.from_matrix(R).as_rotvec().reshape(-1, 3)])
     return p.copy()
+
+
+def so3_left_jacobian(theta: ArrayLike) -> NDArray[np.float64]:
+    """Left Jacobian of SO(3): base-frame angular velocity per rate of the rotation vector."""
+    theta = np.asarray(theta, dtype=float)
+    a = float(np.linalg.norm(theta))
+    S = np.array([[0, -theta[2], theta[1]], [theta[2], 0, -theta[0]], [-theta[1], theta[0], 0]])
+    if a < 1e-8:
+        return np.eye(3) + 0.5 * S
+    return np.eye(3) + (1 - np.cos(a)) / a**2 * S + (a - np.sin(a)) / a**3 * (S @ S)
 
 
 def _expm_skew(theta: NDArray[np.float64]) -> NDArray[np.float64]:

@@ -139,12 +139,16 @@ def case_from_dict(data: Any, source: str = "", base: Path | None = None) -> Cas
         init = np.array([_num(fail, f"initial_pose[{i}]", v) for i, v in enumerate(x0)])
     duration = _num(fail, "duration", data["duration"], positive=True)
     period = _num(fail, "control_period", data["control_period"], positive=True)
-    plant = data["plant"]
-    if not isinstance(plant, dict):
-        raise fail("plant", "a mapping with type, step, winch_mode", plant)
-    bad = sorted(set(plant) - _PLANT_KEYS)
-    if bad:
-        raise fail(f"plant.{bad[0]}", f"no such key (allowed: {', '.join(sorted(_PLANT_KEYS))})")
+    def section(name: str, allowed: set[str]) -> dict:
+        value = data[name]
+        if not isinstance(value, dict):
+            raise fail(name, f"a mapping with keys among {', '.join(sorted(allowed))}", value)
+        bad = sorted(set(value) - allowed)
+        if bad:
+            raise fail(f"{name}.{bad[0]}", f"no such key (allowed: {', '.join(sorted(allowed))})")
+        return value
+
+    plant = section("plant", _PLANT_KEYS)
     kind = plant.get("type", "own")
     if kind not in ("own", "mujoco"):
         raise fail("plant.type", "own or mujoco", kind)
@@ -155,12 +159,7 @@ def case_from_dict(data: Any, source: str = "", base: Path | None = None) -> Cas
     mode = plant.get("winch_mode", "force")
     if mode not in ("force", "length"):
         raise fail("plant.winch_mode", "force or length", mode)
-    ctrl = data["controller"]
-    if not isinstance(ctrl, dict):
-        raise fail("controller", "a mapping", ctrl)
-    bad = sorted(set(ctrl) - _CTRL_KEYS)
-    if bad:
-        raise fail(f"controller.{bad[0]}", f"no such key (allowed: {', '.join(sorted(_CTRL_KEYS))})")
+    ctrl = section("controller", _CTRL_KEYS)
     gains = {}
     for g in ("kp", "kd"):
         if g not in ctrl:

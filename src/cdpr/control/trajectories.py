@@ -20,21 +20,12 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ..robot import MOTION_PATTERNS, MotionPattern
+from ..robot import MOTION_PATTERNS, MotionPattern, so3_left_jacobian
 
 __all__ = [
     "Trajectory", "LinearTrajectory", "QuinticTrajectory", "CircleTrajectory", "WaypointTrajectory",
     "trajectory_from_dict", "so3_left_jacobian",
 ]
-
-
-def so3_left_jacobian(theta: NDArray[np.float64]) -> NDArray[np.float64]:
-    """Left Jacobian of SO(3): base-frame angular velocity per rotation-vector rate."""
-    a = float(np.linalg.norm(theta))
-    S = np.array([[0, -theta[2], theta[1]], [theta[2], 0, -theta[0]], [-theta[1], theta[0], 0]])
-    if a < 1e-8:
-        return np.eye(3) + 0.5 * S
-    return np.eye(3) + (1 - np.cos(a)) / a**2 * S + (a - np.sin(a)) / a**3 * (S @ S)
 
 
 def _vec(name: str, x: ArrayLike, size: int) -> NDArray[np.float64]:
