@@ -242,3 +242,23 @@ def test_compiled_loop_gives_the_same_log_as_the_python_loop(method, opts, mode)
         np.testing.assert_allclose(getattr(a, name), getattr(b, name), atol=1e-9, err_msg=name)
     if method == "lbsc" and opts["sigma_min"] == 80.0:
         assert a.solver_failures > 0  # the hand-back path was exercised
+
+
+def test_measurement_noise_and_delay():
+    robot = cdpr.models.load("paper_planar")
+    traj = LinearTrajectory(robot.motion, np.array([0.55, 0.5, 0.0]), np.array([0.0, 0.1, 0.0]))
+
+    def run(**kw):
+        ctl = FeedbackLinearizationController(robot, traj, kp=100, kd=20, winch_mode="length")
+        return simulate(ctl, OwnPlant(robot, "length", 1e-4), 0.5, 1e-3, initial_pose=[0.55, 0.5, 0.0], **kw)
+
+    clean = run()
+    noisy = run(noise_std=1e-4, seed=3)
+    again = run(noise_std=1e-4, seed=3)
+    delayed = run(delay_steps=5)
+    np.testing.assert_array_equal(noisy.pose, again.pose)  # seeded: reproducible
+    assert 1e-6 < np.abs(noisy.pose - clean.pose).max() < 1e-2
+    assert np.abs(delayed.pose - clean.pose).max() > 1e-7
+    assert noisy.completed and delayed.completed
+    with pytest.raises(ValueError, match="delay_steps must be >= 0"):
+        run(delay_steps=-1)
