@@ -337,7 +337,40 @@ def affine_symmetric(AT, k, D, tp, N, weights):
 
 
 @njit(cache=True)
+def sym_eigvals3(S):
+    """Ascending eigenvalues of a symmetric 3x3 matrix in closed form (Smith 1961)."""
+    p1 = S[0, 1] ** 2 + S[0, 2] ** 2 + S[1, 2] ** 2
+    q = (S[0, 0] + S[1, 1] + S[2, 2]) / 3.0
+    out = np.empty(3)
+    d0, d1, d2 = S[0, 0] - q, S[1, 1] - q, S[2, 2] - q
+    p2 = d0 * d0 + d1 * d1 + d2 * d2 + 2.0 * p1
+    if p2 <= 1e-300 or p1 <= 1e-30 * p2:
+        a, b, c = S[0, 0], S[1, 1], S[2, 2]
+        if a > b:
+            a, b = b, a
+        if b > c:
+            b, c = c, b
+        if a > b:
+            a, b = b, a
+        out[0], out[1], out[2] = a, b, c
+        return out
+    p = np.sqrt(p2 / 6.0)
+    b00, b11, b22 = d0 / p, d1 / p, d2 / p
+    b01, b02, b12 = S[0, 1] / p, S[0, 2] / p, S[1, 2] / p
+    r = 0.5 * (b00 * (b11 * b22 - b12 * b12) - b01 * (b01 * b22 - b12 * b02) + b02 * (b01 * b12 - b11 * b02))
+    r = min(1.0, max(-1.0, r))
+    phi = np.arccos(r) / 3.0
+    e_hi = q + 2.0 * p * np.cos(phi)
+    e_lo = q + 2.0 * p * np.cos(phi + 2.0 * np.pi / 3.0)
+    out[0], out[1], out[2] = e_lo, 3.0 * q - e_lo - e_hi, e_hi
+    return out
+
+
+@njit(cache=True)
 def lam_min(S):
+    """Smallest eigenvalue of a symmetric matrix (closed form for 3x3)."""
+    if S.shape[0] == 3:
+        return sym_eigvals3(S)[0]
     return np.linalg.eigvalsh(S)[0]
 
 
@@ -492,7 +525,11 @@ def stiffness_matrix(AT, D, k, t):
 @njit(cache=True)
 def sym_eig_extremes(K):
     """(lambda_min, lambda_max) of sym(K)."""
-    ev = np.linalg.eigvalsh(0.5 * (K + K.T))
+    Ks = 0.5 * (K + K.T)
+    if K.shape[0] == 3:
+        ev = sym_eigvals3(Ks)
+    else:
+        ev = np.linalg.eigvalsh(Ks)
     return ev[0], ev[-1]
 
 
@@ -1137,3 +1174,23 @@ def barrier_lmi(c, F0, Fj, G, h, z0, gap_tol, stop_index, stop_above, gap0):
             return (0 if nu / t < 100.0 * gap_tol else 2), z, steps
         t *= 20.0
     return 2, z, steps
+
+
+@njit(cache=True)
+def lbsc_1d_from_coords(code, idx, anchors, attachments, k, x, w, tmin, tmax, weights, sigma, cost, rank_tol):
+    """LBSC at degree of redundancy 1 from an array-form pose, in one call.
+
+    Returns (res, alpha, lambda_min, p, R, AT, tp, N, s, min length) with ``res`` as in
+    :func:`lbsc_1d` (and -1 for a singular pose, where nothing was solved).
+    """
+    p, R, AT, tp, N, s, lmin = problem_from_coords(code, idx, anchors, attachments, x, w, rank_tol)
+    m = AT.shape[0]
+    if s[m - 1] <= rank_tol * max(s[0], 1e-300) or lmin <= 1e-12:
+        return -1, 0.0, np.nan, p, R, AT, tp, N, s, lmin
+    r, u, L = cable_geometry(anchors, attachments, p, R)
+    D = derivative_blocks(idx, r, u, L)
+    slope = 0.0
+    for i in range(N.shape[0]):
+        slope += N[i, 0] * cost[i]
+    res, a, lam = lbsc_1d(AT, D, k, tp, N, tmin, tmax, weights, sigma, slope)
+    return res, a, lam, p, R, AT, tp, N, s, lmin

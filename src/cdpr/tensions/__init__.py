@@ -29,7 +29,7 @@ from numpy.typing import ArrayLike
 
 from ..robot import CableRobot, Pose
 from ._basic import solve_closed_form, solve_improved_closed_form, solve_pinv
-from ._lbsc import psd_interval, solve_lbsc
+from ._lbsc import lbsc_1d_direct, psd_interval, solve_lbsc
 from ._linear import solve_lp, solve_stiffness_equality
 from ._problem import TensionProblem, build_problem
 from ._quadratic import solve_qp
@@ -93,6 +93,10 @@ def distribute_tensions(
     if unknown:
         allowed = ", ".join(spec.options + _COMMON)
         raise ValueError(f"unknown option {unknown[0]!r} for method {method!r} (accepted: {allowed})")
+    if method == "lbsc" and robot.redundancy == 1:
+        fast = lbsc_1d_direct(robot, pose, wrench, **options)
+        if fast is not None:
+            return fast
     problem = build_problem(robot, pose, wrench, options.pop("tension_min", None),
                             options.pop("tension_max", None), options.pop("tracker", None))
     return spec.solve(problem, **options)
