@@ -375,32 +375,98 @@ def lam_min(S):
 
 
 @njit(cache=True)
-def psd_interval_1d(A, B, tol):
-    """{alpha : A + alpha B >= -tol I} for symmetric A, B: (lo, hi), lo > hi when empty.
+def _det3(M):
+    return (M[0, 0] * (M[1, 1] * M[2, 2] - M[1, 2] * M[2, 1])
+            - M[0, 1] * (M[1, 0] * M[2, 2] - M[1, 2] * M[2, 0])
+            + M[0, 2] * (M[1, 0] * M[2, 1] - M[1, 1] * M[2, 0]))
 
-    The ends are where ``det(A + alpha B) = 0``: with a shift mu at which ``A + mu B`` is
-    invertible they are ``alpha = mu - 1/nu`` for the non-zero eigenvalues nu of
-    ``(A + mu B)^-1 B`` (the pencil's real generalised eigenvalues).  The feasible set is
-    an interval (lambda_min is concave in alpha); probes between consecutive ends find it.
+
+@njit(cache=True)
+def _mixed_det3(A, B):
+    """Sum of det(A with column j taken from B) over j: the alpha coefficient of det(A + alpha B)."""
+    total = 0.0
+    M = np.empty((3, 3))
+    for j in range(3):
+        M[:, :] = A
+        M[:, j] = B[:, j]
+        total += _det3(M)
+    return total
+
+
+@njit(cache=True)
+def pencil_roots3(A, B):
+    """Real roots of det(A + alpha B) for 3x3 matrices (the pencil's real eigenvalues).
+
+    The determinant is the cubic det(A) + c1 alpha + c2 alpha^2 + det(B) alpha^3; its real
+    roots come from the trigonometric or Cardano formula (both branches near a double
+    root) and are polished by Newton's method on the cubic.
     """
-    m = A.shape[0]
-    scale = max(1.0, np.abs(A).max(), np.abs(B).max())
-    mu = 0.0
-    for trial in range(8):
-        M = A + mu * B
-        if np.abs(np.linalg.eigvalsh(M)).min() > 1e-10 * scale:
-            break
-        mu = 0.37 * (trial + 1) * scale / max(np.abs(B).max(), 1e-300)
-    nu = np.linalg.eigvals(np.linalg.solve(A + mu * B, B).astype(np.complex128))
-    cand = []
-    for v in nu:
-        if abs(v) > 1e-13 and abs(v.imag) <= 1e-9 * max(1.0, abs(v)):
-            cand.append(mu - 1.0 / v.real)
-    if len(cand) == 0:
+    c0, c1, c2, c3 = _det3(A), _mixed_det3(A, B), _mixed_det3(B, A), _det3(B)
+    big = max(abs(c0), abs(c1), abs(c2), abs(c3))
+    out = np.empty(6)
+    k = 0
+    if big == 0.0:
+        return out[:0]
+    if abs(c3) > 1e-13 * big:
+        b, c, d = c2 / c3, c1 / c3, c0 / c3
+        p = c - b * b / 3.0
+        q = 2.0 * b ** 3 / 27.0 - b * c / 3.0 + d
+        disc = (q / 2.0) ** 2 + (p / 3.0) ** 3
+        shift = -b / 3.0
+        near = abs(disc) <= 1e-10 * max((q / 2.0) ** 2, abs(p / 3.0) ** 3, 1e-300)
+        if disc > 0.0 or near:
+            sd = np.sqrt(max(disc, 0.0))
+            u = np.cbrt(-q / 2.0 + sd)
+            v = np.cbrt(-q / 2.0 - sd)
+            out[k] = u + v + shift
+            k += 1
+            if near:
+                out[k] = -0.5 * (u + v) + shift
+                k += 1
+        if disc <= 0.0 or near:
+            if p < 0.0:
+                m2 = 2.0 * np.sqrt(-p / 3.0)
+                arg = min(1.0, max(-1.0, 3.0 * q / (p * m2)))
+                th = np.arccos(arg) / 3.0
+                for j in range(3):
+                    out[k] = m2 * np.cos(th - 2.0 * np.pi * j / 3.0) + shift
+                    k += 1
+            else:
+                out[k] = shift
+                k += 1
+    elif abs(c2) > 1e-13 * big:
+        disc = c1 * c1 - 4.0 * c2 * c0
+        if disc >= 0.0:
+            sq = np.sqrt(disc)
+            qq = -0.5 * (c1 + (sq if c1 >= 0.0 else -sq))
+            out[k] = qq / c2
+            k += 1
+            if qq != 0.0:
+                out[k] = c0 / qq
+                k += 1
+    elif abs(c1) > 1e-13 * big:
+        out[k] = -c0 / c1
+        k += 1
+    for j in range(k):  # Newton polish on the cubic
+        x = out[j]
+        for _ in range(3):
+            f = ((c3 * x + c2) * x + c1) * x + c0
+            df = (3.0 * c3 * x + 2.0 * c2) * x + c1
+            if df == 0.0:
+                break
+            x -= f / df
+        out[j] = x
+    return out[:k]
+
+
+@njit(cache=True)
+def _interval_from_candidates(A, B, cand, tol):
+    """The PSD interval of A + alpha B given candidate ends (sorted inside); see psd_interval_1d."""
+    if cand.shape[0] == 0:
         if lam_min(A) >= -tol:
             return -np.inf, np.inf
         return np.inf, -np.inf
-    c = np.sort(np.array(cand))
+    c = np.sort(cand)
     k = c.shape[0]
     pad = 1.0 + np.abs(c).max()
     first, last = -1, -1
@@ -423,6 +489,44 @@ def psd_interval_1d(A, B, tol):
     lo = -np.inf if first == 0 else c[first - 1]
     hi = np.inf if last == k else c[last]
     return lo, hi
+
+
+@njit(cache=True)
+def psd_interval_1d(A, B, tol):
+    """{alpha : A + alpha B >= -tol I} for symmetric A, B: (lo, hi), lo > hi when empty.
+
+    The ends are where ``det(A + alpha B) = 0``, the pencil's real generalised
+    eigenvalues: for 3x3 the real roots of the determinant's cubic (checked: an end must
+    make lambda_min vanish, else the general route is taken); otherwise, with a shift mu
+    at which ``A + mu B`` is invertible, ``alpha = mu - 1/nu`` for the non-zero
+    eigenvalues nu of ``(A + mu B)^-1 B``.  The feasible set is an interval (lambda_min
+    is concave in alpha); probes between consecutive candidates find it.
+    """
+    m = A.shape[0]
+    scale = max(1.0, np.abs(A).max(), np.abs(B).max())
+    if m == 3:
+        lo, hi = _interval_from_candidates(A, B, pencil_roots3(A, B), tol)
+        ok = True
+        for e in (lo, hi):
+            if np.isfinite(e) and abs(lam_min(A + e * B)) > 1e-8 * scale * (1.0 + abs(e)):
+                ok = False
+        if ok:
+            return lo, hi
+    mu = 0.0
+    for trial in range(8):
+        M = A + mu * B
+        if np.abs(np.linalg.eigvalsh(M)).min() > 1e-10 * scale:
+            break
+        mu = 0.37 * (trial + 1) * scale / max(np.abs(B).max(), 1e-300)
+    nu = np.linalg.eigvals(np.linalg.solve(A + mu * B, B).astype(np.complex128))
+    cand = []
+    for v in nu:
+        if abs(v) > 1e-13 and abs(v.imag) <= 1e-9 * max(1.0, abs(v)):
+            cand.append(mu - 1.0 / v.real)
+    arr = np.empty(len(cand))
+    for j in range(len(cand)):
+        arr[j] = cand[j]
+    return _interval_from_candidates(A, B, arr, tol)
 
 
 @njit(cache=True)
