@@ -1284,17 +1284,70 @@ def barrier_lmi(c, F0, Fj, G, h, z0, gap_tol, stop_index, stop_above, gap0):
 def lbsc_1d_from_coords(code, idx, anchors, attachments, k, x, w, tmin, tmax, weights, sigma, cost, rank_tol):
     """LBSC at degree of redundancy 1 from an array-form pose, in one call.
 
-    Returns (res, alpha, lambda_min, p, R, AT, tp, N, s, min length) with ``res`` as in
-    :func:`lbsc_1d` (and -1 for a singular pose, where nothing was solved).
+    Returns (res, alpha, lambda_min, tensions, wrench residual, p, R, AT, tp, N, s) with
+    ``res`` as in :func:`lbsc_1d`, or -1 when nothing was solved (singular pose, a cable of
+    zero length, NaN or infinite input).
     """
+    n = anchors.shape[0]
+    t = np.zeros(n)
+    if not (all_finite(x) and all_finite(w)):
+        m = idx.shape[0]
+        return -1, 0.0, np.nan, t, np.nan, np.zeros(3), np.eye(3), np.zeros((m, n)), t, np.zeros((n, 1)), np.zeros(m)
     p, R, AT, tp, N, s, lmin = problem_from_coords(code, idx, anchors, attachments, x, w, rank_tol)
     m = AT.shape[0]
     if s[m - 1] <= rank_tol * max(s[0], 1e-300) or lmin <= 1e-12:
-        return -1, 0.0, np.nan, p, R, AT, tp, N, s, lmin
+        return -1, 0.0, np.nan, t, np.nan, p, R, AT, tp, N, s
     r, u, L = cable_geometry(anchors, attachments, p, R)
     D = derivative_blocks(idx, r, u, L)
     slope = 0.0
-    for i in range(N.shape[0]):
+    for i in range(n):
         slope += N[i, 0] * cost[i]
     res, a, lam = lbsc_1d(AT, D, k, tp, N, tmin, tmax, weights, sigma, slope)
-    return res, a, lam, p, R, AT, tp, N, s, lmin
+    for i in range(n):
+        t[i] = min(max(tp[i] + a * N[i, 0], tmin[i]), tmax[i])
+    resid = 0.0
+    for j in range(m):
+        e = -w[j]
+        for i in range(n):
+            e += AT[j, i] * t[i]
+        resid += e * e
+    return res, a, lam, t, np.sqrt(resid), p, R, AT, tp, N, s
+
+
+@njit(cache=True)
+def closed_form_from_coords(code, idx, anchors, attachments, x, w, tmin, tmax, rank_tol):
+    """Pott's closed form ``t = t_p + N N^T t_m`` from an array-form pose, in one call.
+
+    Returns (res, tensions, residual, AT, tp, N): res 0 within the limits, 1 outside them,
+    -1 nothing solved (singular pose, zero-length cable, NaN or infinite input).
+    """
+    n = anchors.shape[0]
+    m = idx.shape[0]
+    t = np.zeros(n)
+    if not (all_finite(x) and all_finite(w)):
+        return -1, t, np.nan, np.zeros((m, n)), t, np.zeros((n, n - m))
+    p, R, AT, tp, N, s, lmin = problem_from_coords(code, idx, anchors, attachments, x, w, rank_tol)
+    if s[m - 1] <= rank_tol * max(s[0], 1e-300) or lmin <= 1e-12:
+        return -1, t, np.nan, AT, tp, N
+    r = N.shape[1]
+    coef = np.zeros(r)
+    for k in range(r):
+        for i in range(n):
+            coef[k] += N[i, k] * 0.5 * (tmin[i] + tmax[i])
+    res = 0
+    scale = 1.0
+    for i in range(n):
+        t[i] = tp[i]
+        for k in range(r):
+            t[i] += N[i, k] * coef[k]
+        scale = max(scale, abs(t[i]))
+    for i in range(n):
+        if t[i] < tmin[i] - 1e-9 * scale or t[i] > tmax[i] + 1e-9 * scale:
+            res = 1
+    resid = 0.0
+    for j in range(m):
+        e = -w[j]
+        for i in range(n):
+            e += AT[j, i] * t[i]
+        resid += e * e
+    return res, t, np.sqrt(resid), AT, tp, N

@@ -28,7 +28,7 @@ from typing import Any, Callable
 from numpy.typing import ArrayLike
 
 from ..robot import CableRobot, Pose
-from ._basic import solve_closed_form, solve_improved_closed_form, solve_pinv
+from ._basic import closed_form_direct, solve_closed_form, solve_improved_closed_form, solve_pinv
 from ._lbsc import lbsc_1d_direct, psd_interval, solve_lbsc
 from ._linear import solve_lp, solve_stiffness_equality
 from ._problem import TensionProblem, build_problem
@@ -93,10 +93,14 @@ def distribute_tensions(
     if unknown:
         allowed = ", ".join(spec.options + _COMMON)
         raise ValueError(f"unknown option {unknown[0]!r} for method {method!r} (accepted: {allowed})")
+    # compiled one-call routes for the common real-time requests (None: take the general path)
+    fast = None
     if method == "lbsc" and robot.redundancy == 1:
         fast = lbsc_1d_direct(robot, pose, wrench, **options)
-        if fast is not None:
-            return fast
+    elif method == "closed-form" and robot.redundancy >= 1:
+        fast = closed_form_direct(robot, pose, wrench, **options)
+    if fast is not None:
+        return fast
     problem = build_problem(robot, pose, wrench, options.pop("tension_min", None),
                             options.pop("tension_max", None), options.pop("tracker", None))
     return spec.solve(problem, **options)

@@ -13,6 +13,7 @@ import numpy as np
 
 from ._fallback import singular_result, wrench_infeasible_result
 from ._problem import TensionProblem
+from .. import _kernels
 from ._result import Status, TensionResult
 
 
@@ -40,6 +41,27 @@ def _closed_form_step(AT, w, tm):
 def _require_finite_max(problem: TensionProblem, method: str) -> None:
     if not np.all(np.isfinite(problem.tmax)):
         raise ValueError(f"method {method!r} needs finite maximum tensions (it uses the mean of the limits)")
+
+
+def closed_form_direct(robot, pose, wrench, tension_min=None, tension_max=None, tracker=None) -> TensionResult | None:
+    """The closed form in one compiled call for the common request (array pose, the robot's
+    finite limits, tensions within them); None hands over to the general path."""
+    if (tension_min is not None or tension_max is not None or type(pose) is not np.ndarray
+            or type(wrench) is not np.ndarray or not np.all(np.isfinite(robot.tension_max))):
+        return None
+    m = robot.dof
+    if pose.shape != (m,) or wrench.shape != (m,) or pose.dtype != np.float64 or wrench.dtype != np.float64:
+        return None
+    lr = _kernels.lifted(robot)
+    res, t, resid, AT, tp, N = _kernels.closed_form_from_coords(
+        lr.code, lr.idx, lr.anchors, lr.attachments, pose, wrench, robot.tension_min, robot.tension_max, 1e-9)
+    if res != 0:
+        return None
+    if tracker is not None:
+        N = tracker.align(N)
+    return TensionResult(tensions=t, success=True, status=Status.OPTIMAL,
+                         message="closed-form tensions within the limits", method="closed-form",
+                         alpha=N.T @ (t - tp), null_space=N, particular=tp, wrench_residual=float(resid))
 
 
 def solve_closed_form(problem: TensionProblem) -> TensionResult:

@@ -58,28 +58,37 @@ def psd_interval(A: np.ndarray, B: np.ndarray) -> tuple[float, float]:
     return _kernels.psd_interval_1d(np.ascontiguousarray(A, float), np.ascontiguousarray(B, float), 1e-10 * scale)
 
 
+_ONES: dict[int, np.ndarray] = {}
+
+
+def _ones(k: int) -> np.ndarray:
+    v = _ONES.get(k)
+    if v is None:
+        v = _ONES[k] = np.ones(k)
+        v.flags.writeable = False
+    return v
+
+
 def lbsc_1d_direct(robot, pose, wrench, sigma_min=None, weights=None, cost=None, beta=None,
                    tension_min=None, tension_max=None, tracker=None) -> TensionResult | None:
     """The r = 1 LBSC in one compiled call, for the common request (array pose, the robot's
     limits, no ``beta``); None when the request needs the general path (which also gives
-    the messages of infeasible and singular cases)."""
+    the messages of infeasible and singular cases and the errors for bad input)."""
     if (tension_min is not None or tension_max is not None or beta is not None or sigma_min is None
-            or not isinstance(pose, np.ndarray) or not isinstance(wrench, np.ndarray)):
+            or type(pose) is not np.ndarray or type(wrench) is not np.ndarray):
         return None
     m, n = robot.dof, robot.n_cables
     if pose.shape != (m,) or wrench.shape != (m,) or pose.dtype != np.float64 or wrench.dtype != np.float64:
         return None
-    if not (_kernels.all_finite(pose) and _kernels.all_finite(wrench)):
-        return None
     sigma = float(sigma_min)
-    if not np.isfinite(sigma) or sigma < 0:
+    if not sigma >= 0 or sigma == np.inf:
         return None
-    w = np.ones(m) if weights is None else np.asarray(weights, dtype=float)
-    c = np.ones(n) if cost is None else np.asarray(cost, dtype=float)
-    if w.shape != (m,) or c.shape != (n,) or np.any(w <= 0) or not (_kernels.all_finite(w) and _kernels.all_finite(c)):
+    w = _ones(m) if weights is None else np.asarray(weights, dtype=float)
+    c = _ones(n) if cost is None else np.asarray(cost, dtype=float)
+    if w.shape != (m,) or c.shape != (n,) or not (np.all(w > 0) and np.all(np.isfinite(w)) and np.all(np.isfinite(c))):
         return None
     lr = _kernels.lifted(robot)
-    res, a, lam, p, R, AT, tp, N, s, lmin = _kernels.lbsc_1d_from_coords(
+    res, a, lam, t, resid, p, R, AT, tp, N, s = _kernels.lbsc_1d_from_coords(
         lr.code, lr.idx, lr.anchors, lr.attachments, lr.stiffness, pose, wrench, robot.tension_min,
         robot.tension_max, w, sigma, c, 1e-9)
     if res != 0:
@@ -88,12 +97,10 @@ def lbsc_1d_direct(robot, pose, wrench, sigma_min=None, weights=None, cost=None,
         aligned = tracker.align(N)
         if float(aligned[:, 0] @ N[:, 0]) < 0:  # the tracker flipped the basis: alpha follows
             a, N = -a, aligned
-    alpha = np.array([a])
-    t = np.clip(tp + N[:, 0] * a, robot.tension_min, robot.tension_max)
-    problem = TensionProblem(robot, p, R, wrench, robot.tension_min, robot.tension_max, AT, tp, N, s)
-    return problem.result("lbsc", t, Status.OPTIMAL,
-                          "optimal (exact: tension interval and matrix pencil, degree of redundancy 1)",
-                          alpha=alpha, min_eigenvalue=float(lam))
+    return TensionResult(
+        tensions=t, success=True, status=Status.OPTIMAL,
+        message="optimal (exact: tension interval and matrix pencil, degree of redundancy 1)", method="lbsc",
+        alpha=np.array([a]), null_space=N, particular=tp, min_eigenvalue=float(lam), wrench_residual=float(resid))
 
 
 def solve_lbsc(problem: TensionProblem, sigma_min=None, weights=None, cost=None, beta=None) -> TensionResult:
