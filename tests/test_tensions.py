@@ -276,3 +276,34 @@ def test_lbsc_weights_for_mixed_units(paper_robot):
     assert res.success
     K = cdpr.stiffness(paper_robot, x, res.tensions).K
     assert cdpr.symmetric_eigenvalues(K, wts)[0] >= 30.0 - 1e-6
+
+
+@pytest.mark.parametrize("m", [2, 3, 4, 6])
+def test_psd_interval_against_its_definition(m):
+    """The interval's ends make lambda_min vanish; inside it is >= 0, just outside < 0."""
+    from scipy.linalg import eigvalsh
+
+    rng = np.random.default_rng(m)
+    checked = 0
+    for k in range(300):
+        A = rng.normal(size=(m, m))
+        A = A + A.T + rng.uniform(0, 2 * m) * np.eye(m)
+        B = rng.normal(size=(m, m))
+        B = B + B.T
+        if k % 5 == 0:
+            v = rng.normal(size=m)
+            B = np.outer(v, v) * rng.choice([-1, 1])  # rank one, one-sided
+        lo, hi = cdpr.tensions.psd_interval(A, B)
+        lam = lambda a: eigvalsh(A + a * B)[0]  # noqa: E731
+        if lo > hi:
+            assert all(lam(a) < 1e-9 for a in np.linspace(-100, 100, 401))
+            continue
+        checked += 1
+        mid = 0.5 * (lo + hi) if np.isfinite(lo) and np.isfinite(hi) else (lo + 1 if np.isfinite(lo) else hi - 1 if np.isfinite(hi) else 0.0)
+        assert lam(mid) >= -1e-9
+        for end, out in ((lo, -1), (hi, 1)):
+            if np.isfinite(end):
+                assert abs(lam(end)) <= 1e-7 * (1 + abs(end)) * max(1, np.abs(B).max())
+                step = 1e-4 * (1 + abs(end))
+                assert lam(end + out * step) < 0
+    assert checked > 100

@@ -267,7 +267,7 @@ def _report(metrics: dict, cases: dict[str, Case], bounds: list[float]) -> str:
         a(f"| {m['title']} | {m['max_error_m']:.3g} | {m['final_error_m']:.3g} | "
           f"{m['min_tension_n']:.3g} - {m['max_tension_n']:.3g} | {m['min_stiffness_eig']:.4g} | {m['solver_failures']} |")
     a("\n## Choices (the paper does not give these)\n")
-    a(f"Robot (`robot.yaml`, model `paper_planar`):\n")
+    a("Robot (`robot.yaml`, model `paper_planar`):\n")
     for k, v in robot.notes.items():
         a(f"- **{k}**: {' '.join(v.split())}")
     a("\nCase files (`src/cdpr/cases/*.yaml`):\n")

@@ -15,7 +15,7 @@ from functools import cached_property
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ._spatial import lift_rotations, lift_vectors, select, skew
+from ._spatial import lift_vectors, select, skew
 from .kinematics import _geometry_arrays, structure_from_geometry
 from .robot import CableRobot, Pose, pose_arrays
 

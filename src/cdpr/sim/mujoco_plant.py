@@ -16,7 +16,7 @@ from scipy.spatial.transform import Rotation
 
 from .. import _kernels
 from .._spatial import lift_vectors
-from ..control.controller import WINCH_MODES, Command, MeasuredState
+from ..control.controller import WINCH_MODES, MeasuredState
 from ..robot import CableRobot
 from .disturbance import Disturbance, NoDisturbance
 from .mjcf import robot_to_mjcf

@@ -26,7 +26,7 @@ from .. import _kernels
 
 from ._backends import clarabel_solve, svec
 from ._fallback import singular_result, wrench_infeasible_result
-from ._linear import pick_alpha_1d, tension_cost, vertex_enumeration_applies
+from ._linear import tension_cost, vertex_enumeration_applies
 from ._problem import TensionProblem
 from ._result import Status, TensionResult
 
