@@ -41,3 +41,15 @@ def test_spatial_published_models():
     assert cg.references and ip.references
     # CoGiRo is suspended: all anchors above the platform, no wrench closure, gravity needed
     assert not cdpr.wrench_closure(cg, cg.home()).closure
+
+
+def test_public_names_of_design_notes(paper_robot):
+    assert (paper_robot.n_cables, paper_robot.dof, paper_robot.motion) == (4, 3, "1R2T")
+    assert paper_robot.motion.dim == 2 and paper_robot.motion.rot_dof == 1
+    assert paper_robot.jacobian([0.55, 0.6, 0.0]).shape == (4, 3)
+    assert paper_robot.structure_matrix([0.55, 0.6, 0.0]).shape == (3, 4)
+    s = cdpr.stiffness(paper_robot, [0.55, 0.6, 0.0], np.full(4, 5.0))
+    assert s.K.shape == s.elastic.shape == s.tension.shape == (3, 3)
+    for res in (cdpr.distribute_tensions(paper_robot, [0.55, 0.6, 0.0], np.zeros(3), method="lp"),
+                cdpr.lbsc(paper_robot, [0.55, 0.6, 0.0], np.zeros(3), 10.0)):
+        assert res.tensions.shape == (4,) and res.success and res.status == 0 and res.message

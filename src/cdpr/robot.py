@@ -35,17 +35,28 @@ __all__ = [
 ]
 
 
-@dataclass(frozen=True)
-class MotionPattern:
-    """A motion pattern: ``name``, spatial dimension ``dim``, degrees of freedom ``dof``.
-
-    ``rot_dof`` is the number of rotational degrees of freedom (0, 1 or 3).
+class MotionPattern(str):
+    """A motion pattern: the string ``"2T"``, ``"1R2T"``, ``"3T"`` or ``"3R3T"`` itself
+    (so ``robot.motion == "1R2T"``), with its spatial dimension ``dim``, degrees of
+    freedom ``dof`` and rotational degrees of freedom ``rot_dof`` (0, 1 or 3).
     """
 
-    name: str
     dim: int
     dof: int
     rot_dof: int
+
+    def __new__(cls, name: str, dim: int, dof: int, rot_dof: int) -> "MotionPattern":
+        obj = super().__new__(cls, name)
+        obj.dim, obj.dof, obj.rot_dof = dim, dof, rot_dof
+        return obj
+
+    def __reduce__(self):
+        return (MotionPattern, (str(self), self.dim, self.dof, self.rot_dof))
+
+    @property
+    def name(self) -> str:
+        """The pattern's name as a plain string."""
+        return str(self)
 
     @property
     def is_point(self) -> bool:
@@ -55,9 +66,7 @@ class MotionPattern:
     @property
     def wrench_index3d(self) -> tuple[int, ...]:
         """Indices of this pattern's coordinates inside a spatial 6-vector ``(f, m)``."""
-        return {"2T": (0, 1), "1R2T": (0, 1, 5), "3T": (0, 1, 2), "3R3T": (0, 1, 2, 3, 4, 5)}[
-            self.name
-        ]
+        return {"2T": (0, 1), "1R2T": (0, 1, 5), "3T": (0, 1, 2), "3R3T": (0, 1, 2, 3, 4, 5)}[self.name]
 
 
 MOTION_PATTERNS: dict[str, MotionPattern] = {
