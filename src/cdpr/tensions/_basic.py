@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 from ._fallback import singular_result, wrench_infeasible_result
-from ._problem import TensionProblem
+from ._problem import TensionProblem, plain_request
 from .. import _kernels
 from ._result import Status, TensionResult
 
@@ -46,11 +46,8 @@ def _require_finite_max(problem: TensionProblem, method: str) -> None:
 def closed_form_direct(robot, pose, wrench, tension_min=None, tension_max=None, tracker=None) -> TensionResult | None:
     """The closed form in one compiled call for the common request (array pose, the robot's
     finite limits, tensions within them); None hands over to the general path."""
-    if (tension_min is not None or tension_max is not None or type(pose) is not np.ndarray
-            or type(wrench) is not np.ndarray or not np.all(np.isfinite(robot.tension_max))):
-        return None
-    m = robot.dof
-    if pose.shape != (m,) or wrench.shape != (m,) or pose.dtype != np.float64 or wrench.dtype != np.float64:
+    if (tension_min is not None or tension_max is not None or not plain_request(robot, pose, wrench)
+            or not np.all(np.isfinite(robot.tension_max))):
         return None
     lr = _kernels.lifted(robot)
     res, t, resid, AT, tp, N = _kernels.closed_form_from_coords(

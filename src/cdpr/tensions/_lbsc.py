@@ -27,7 +27,7 @@ from .. import _kernels
 from ._backends import clarabel_solve, svec
 from ._fallback import singular_result, wrench_infeasible_result
 from ._linear import tension_cost, vertex_enumeration_applies
-from ._problem import TensionProblem
+from ._problem import TensionProblem, plain_request
 from ._result import Status, TensionResult
 
 
@@ -75,11 +75,9 @@ def lbsc_1d_direct(robot, pose, wrench, sigma_min=None, weights=None, cost=None,
     limits, no ``beta``); None when the request needs the general path (which also gives
     the messages of infeasible and singular cases and the errors for bad input)."""
     if (tension_min is not None or tension_max is not None or beta is not None or sigma_min is None
-            or type(pose) is not np.ndarray or type(wrench) is not np.ndarray):
+            or not plain_request(robot, pose, wrench)):
         return None
     m, n = robot.dof, robot.n_cables
-    if pose.shape != (m,) or wrench.shape != (m,) or pose.dtype != np.float64 or wrench.dtype != np.float64:
-        return None
     sigma = float(sigma_min)
     if not sigma >= 0 or sigma == np.inf:
         return None

@@ -55,6 +55,14 @@ def check_limits(robot: CableRobot, tmin: ArrayLike | None, tmax: ArrayLike | No
     return lo, hi
 
 
+def plain_request(robot: CableRobot, pose, wrench) -> bool:
+    """True when pose and wrench are float64 arrays of shape (m,): the requests the
+    one-call compiled routes serve (anything else takes the general, validating path)."""
+    m = robot.dof
+    return (type(pose) is np.ndarray and type(wrench) is np.ndarray and pose.shape == (m,)
+            and wrench.shape == (m,) and pose.dtype == np.float64 and wrench.dtype == np.float64)
+
+
 @dataclass
 class TensionProblem:
     """Everything a method needs at one pose; built once per call."""
