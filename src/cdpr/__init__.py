@@ -6,7 +6,16 @@ control (LBSC) and co-simulation.  Conventions: ``docs/conventions.md``.
 
 from __future__ import annotations
 
-from . import models
+import os as _os
+import sys as _sys
+
+if "numba" not in _sys.modules:
+    # numba optimisation level 1 (numba's default is 3) unless NUMBA_OPT is set: the first
+    # use compiles cdpr's kernels in about 40% less time and the benchmarks measure no
+    # slower code.  numba reads it when imported, so it only applies if cdpr imports numba.
+    _os.environ.setdefault("NUMBA_OPT", "1")
+
+from . import models  # noqa: E402
 from .dynamics import coriolis, forward_dynamics, gravity_term, inverse_dynamics, mass_matrix
 from .kinematics import (
     cable_lengths,

@@ -11,17 +11,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
-import os
-
-import numba
 import numpy as np
 from numba import njit
-
-if "NUMBA_OPT" not in os.environ:
-    # Optimisation level 1 instead of numba's 3: the first use compiles these kernels in
-    # about 40% less time and the benchmarks measure no slower code.  Set NUMBA_OPT in
-    # the environment to choose otherwise (numba reads it process-wide).
-    numba.config.OPT = 1
 
 if TYPE_CHECKING:
     from .robot import CableRobot

@@ -162,6 +162,9 @@ def reproduce_cmd(what: str, out: str, plant: str | None, duration: float | None
         raise CliError(f"unknown study {what!r}; the one there is: paper")
     if duration is not None and not duration > 0:
         raise CliError(f"--duration must be positive; got {duration}")
+    if not quiet:
+        click.echo("cdpr: the first run on a machine also compiles the numerical kernels (up to a minute); "
+                   "later runs reuse them", err=True)
     metrics = reproduce_paper(out, plant=plant, duration=duration, progress=not quiet)
     c = metrics["cases"]
     click.echo(f"wrote {out}/: fig6.png ... fig9.png, sweep.png, metrics.json, report.md, CSV files")
