@@ -1228,7 +1228,7 @@ def barrier_lmi(c, F0, Fj, G, h, z0, gap_tol, stop_index, stop_above, gap0):
     Stops when the duality gap bound ``nu / t`` is below ``gap_tol`` (nu = rows + m), or,
     when ``stop_index >= 0``, as soon as ``z[stop_index] > stop_above`` after a centring.
     ``gap0`` estimates the initial suboptimality (it sets the first t = nu / gap0).  When
-    rounding stalls the line search before ``gap_tol``, a gap below 100 ``gap_tol`` is
+    rounding stalls the line search before ``gap_tol``, a gap below 10 ``gap_tol`` is
     accepted.  Returns (status, z, Newton steps): 0 converged (or stopped), 1 start
     infeasible, 2 no convergence.
     """
@@ -1275,7 +1275,7 @@ def barrier_lmi(c, F0, Fj, G, h, z0, gap_tol, stop_index, stop_above, gap0):
         if nu / t < gap_tol:
             return 0, z, steps
         if stalled:
-            return (0 if nu / t < 100.0 * gap_tol else 2), z, steps
+            return (0 if nu / t < 10.0 * gap_tol else 2), z, steps
         t *= 20.0
     return 2, z, steps
 

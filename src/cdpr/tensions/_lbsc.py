@@ -160,7 +160,7 @@ def _lbsc_barrier(problem: TensionProblem, sigma: float, S0, Sk, c) -> TensionRe
        ``S(alpha) - lambda I >= 0`` within the limits, stopping once lambda > sigma.  If the
        maximum stays below sigma the bound is unreachable: return that maximiser.
     3. From there, minimise the cost with ``S(alpha) - sigma I >= 0`` (duality gap below
-       1e-9 of the tension cost).
+       1e-8 of the tension cost).
     """
     m, r = problem.m, problem.r
     Nn, tp = problem.null_space, problem.particular
@@ -201,7 +201,7 @@ def _lbsc_barrier(problem: TensionProblem, sigma: float, S0, Sk, c) -> TensionRe
     # the least-cost vertex bounds the optimum from below: the gap to start from
     gap0 = max(float(q @ (alpha0 - a_lp)), 1e-9 * max(1.0, abs(cost0)))
     st, a, it2 = _kernels.barrier_lmi(q, S0 - sigma * np.eye(m), Sk, G, h, alpha0,
-                                      1e-9 * max(1.0, abs(cost0)), -1, 0.0, gap0)
+                                      1e-8 * max(1.0, abs(cost0)), -1, 0.0, gap0)
     if st != 0:
         return None
     t = np.clip(problem.tension_of(a), problem.tmin, problem.tmax)
