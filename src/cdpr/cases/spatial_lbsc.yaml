@@ -20,6 +20,6 @@ notes:
   tension_min: "10 N instead of the model's 0 N: in length mode a cable at 0 N is slack and adds no stiffness."
   sigma_min: >
     4500 N/m on the unweighted smallest eigenvalue: near the largest reachable here (about
-    4800 N/m at the least tensions, since on this robot tension lowers the smallest eigenvalue),
+    4900 N/m at the least tensions, since on this robot tension lowers the smallest eigenvalue),
     so the bound becomes active wherever the disturbance or the motion needs more tension.
   disturbance: "20 N along y for 0.5 s to 1.5 s at 2 Hz: the paper's 5 N scaled to the 10 kg platform."
