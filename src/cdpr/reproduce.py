@@ -39,8 +39,10 @@ PAPER_VALUES = {
 def case_metrics(res: SimulationResult, window: tuple[float, float]) -> dict[str, Any]:
     """The reported quantities of one run (errors in m, tensions in N, eigenvalues as K)."""
     w = res.window(*window)
-    if not np.any(w):
+    start, end = float(window[0]), float(min(window[1], res.time[-1]))
+    if not np.any(w):  # a run shorter than the window: measure over all of it
         w = np.ones_like(res.time, dtype=bool)
+        start, end = float(res.time[0]), float(res.time[-1])
     return {
         "max_error_m": float(res.position_error[w].max()),
         "final_error_m": float(res.position_error[-1]),
@@ -52,7 +54,7 @@ def case_metrics(res: SimulationResult, window: tuple[float, float]) -> dict[str
         "solver_failures": int(res.solver_failures),
         "slack_fraction": float(res.slack[w].mean()),
         "completed": bool(res.completed),
-        "window_s": [float(window[0]), float(min(window[1], res.time[-1]))],
+        "window_s": [start, end],
     }
 
 
