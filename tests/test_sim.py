@@ -262,3 +262,21 @@ def test_measurement_noise_and_delay():
     assert noisy.completed and delayed.completed
     with pytest.raises(ValueError, match="delay_steps must be >= 0"):
         run(delay_steps=-1)
+
+
+def test_compensation_off_is_honoured_and_lists_are_accepted():
+    robot = cdpr.models.load("spatial_point")  # gravity along -z
+    traj = QuinticTrajectory(robot.motion, robot.home(), robot.home(), 1.0)
+    from cdpr.control import MeasuredState
+
+    on = FeedbackLinearizationController(robot, traj, kp=0, kd=0)
+    off = FeedbackLinearizationController(robot, traj, kp=0, kd=0, compensate=False)
+    state = MeasuredState(list(robot.home()), [0.0, 0.0, 0.0])
+    w_on = robot.structure_matrix(robot.home()) @ on.step(0.0, state).tensions
+    w_off = robot.structure_matrix(robot.home()) @ off.step(0.0, state).tensions
+    np.testing.assert_allclose(w_on, cdpr.gravity_term(robot, robot.home()), atol=1e-8)
+    np.testing.assert_allclose(w_off, 0.0, atol=1e-8)
+    r1 = cdpr.models.load("paper_planar")
+    t1 = LinearTrajectory(r1.motion, np.array([0.55, 0.5, 0.0]), np.zeros(3))
+    ctl = FeedbackLinearizationController(r1, t1, kp=0, kd=0, compensate=False)
+    assert not ctl.fast  # the compiled step always compensates: it must not be used here

@@ -40,6 +40,10 @@ class MeasuredState:
     pose: NDArray[np.float64]
     twist: NDArray[np.float64]
 
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "pose", np.ascontiguousarray(self.pose, dtype=float))
+        object.__setattr__(self, "twist", np.ascontiguousarray(self.twist, dtype=float))
+
 
 @dataclass(frozen=True)
 class Command:
@@ -117,9 +121,10 @@ class FeedbackLinearizationController:
         self._lr = _kernels.lifted(robot)
 
     def _fast_path_eligible(self) -> bool:
-        """The compiled step serves lp and lbsc at degree of redundancy 1 with plain options."""
+        """The compiled step serves lp and lbsc at degree of redundancy 1 with plain options
+        (and gravity and Coriolis compensation on, which it always applies)."""
         opts = set(self.tension_options)
-        if self.robot.redundancy != 1 or self.tension_method not in ("lp", "lbsc"):
+        if self.robot.redundancy != 1 or self.tension_method not in ("lp", "lbsc") or not self.compensate:
             return False
         allowed = {"cost"} | ({"sigma_min", "weights"} if self.tension_method == "lbsc" else set())
         return opts <= allowed
