@@ -1267,7 +1267,9 @@ def barrier_lmi(c, F0, Fj, G, h, z0, gap_tol, stop_index, stop_above, gap0):
                     break
                 a *= 0.5
             if not accepted:
-                stalled = True
+                # no decrease measurable in floating point: centred as well as it can be if
+                # the decrement is already small, a real stall otherwise
+                stalled = dec * 0.5 > 1e-6
                 break
             z = zn
         if stop_index >= 0 and z[stop_index] > stop_above:

@@ -200,7 +200,12 @@ def _lbsc_barrier(problem: TensionProblem, sigma: float, S0, Sk, c) -> TensionRe
     cost0 = float(c @ problem.tension_of(alpha0))
     # the least-cost vertex bounds the optimum from below: the gap to start from
     gap0 = max(float(q @ (alpha0 - a_lp)), 1e-9 * max(1.0, abs(cost0)))
-    st, a, it2 = _kernels.barrier_lmi(q, S0 - sigma * np.eye(m), Sk, G, h, alpha0,
+    # equilibrate the LMI (D^-1/2 F D^-1/2, D its diagonal at the start): the same set and
+    # barrier up to a constant, better conditioned in floating point near the optimum
+    F0 = S0 - sigma * np.eye(m)
+    d = np.diag(F0 + np.tensordot(alpha0, Sk, axes=1))
+    sc = 1.0 / np.sqrt(np.maximum(d, 1e-300))
+    st, a, it2 = _kernels.barrier_lmi(q, F0 * np.outer(sc, sc), Sk * np.outer(sc, sc)[None], G, h, alpha0,
                                       1e-8 * max(1.0, abs(cost0)), -1, 0.0, gap0)
     if st != 0:
         return None
