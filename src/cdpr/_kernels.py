@@ -1278,7 +1278,20 @@ def barrier_lmi(c, F0, Fj, G, h, z0, gap_tol, stop_index, stop_above, gap0):
             return 0, z, steps
         if stalled:
             return (0 if nu / t < 10.0 * gap_tol else 2), z, steps
-        t *= 20.0
+        # predictor: follow the central path's tangent dz/dt = -H^-1 c toward the next t
+        t_new = 20.0 * t
+        ok, val, g, H = _barrier(F0, Fj, G, h, z, True)
+        okc, dzdt = _solve_small(H, -c)
+        if okc:
+            a = 0.5 * (t_new - t)
+            for ls in range(20):
+                zn = z + a * dzdt
+                okn, vn, gn, Hn = _barrier(F0, Fj, G, h, zn, False)
+                if okn:
+                    z = zn
+                    break
+                a *= 0.5
+        t = t_new
     return 2, z, steps
 
 
