@@ -307,3 +307,26 @@ def test_psd_interval_against_its_definition(m):
                 step = 1e-4 * (1 + abs(end))
                 assert lam(end + out * step) < 0
     assert checked > 100
+
+
+@pytest.mark.parametrize("method", ["lbsc", "closed-form", "lp"])
+def test_bad_arrays_refused_on_the_compiled_routes_too(paper_robot, method):
+    kw = {"sigma_min": 1.0} if method == "lbsc" else {}
+    with pytest.raises(ValueError, match="pose contains NaN"):
+        cdpr.distribute_tensions(paper_robot, np.array([0.55, np.nan, 0.0]), np.zeros(3), method=method, **kw)
+    with pytest.raises(ValueError, match="wrench contains NaN"):
+        cdpr.distribute_tensions(paper_robot, np.array([0.55, 0.6, 0.0]), np.array([0.0, np.inf, 0.0]),
+                                 method=method, **kw)
+
+
+def test_compiled_routes_agree_with_the_general_path(paper_robot):
+    """The one-call routes (array input) and the general path (list input) give one answer."""
+    rng = np.random.default_rng(4)
+    for _ in range(50):
+        x = np.array([rng.uniform(0.4, 0.6), rng.uniform(0.4, 0.7), rng.uniform(-0.1, 0.1)])
+        w = rng.normal(size=3) * [2.0, 2.0, 0.05]
+        for method, kw in [("lbsc", {"sigma_min": 40.0}), ("closed-form", {})]:
+            a = cdpr.distribute_tensions(paper_robot, x, w, method=method, **kw)
+            b = cdpr.distribute_tensions(paper_robot, list(x), list(w), method=method, **kw)
+            assert a.success == b.success and a.status == b.status
+            np.testing.assert_allclose(a.tensions, b.tensions, rtol=1e-10, atol=1e-9)
