@@ -1057,6 +1057,39 @@ def _solve_small(G, h):
 
 
 @njit(cache=True)
+def _solve_small_inplace(A, b):
+    """Gaussian elimination with partial pivoting on A, b in place (b becomes x); ok flag."""
+    r = A.shape[0]
+    scale = 0.0
+    for i in range(r):
+        for j in range(r):
+            scale = max(scale, abs(A[i, j]))
+    scale = max(scale, 1e-300)
+    for c in range(r):
+        piv = c
+        for i in range(c + 1, r):
+            if abs(A[i, c]) > abs(A[piv, c]):
+                piv = i
+        if abs(A[piv, c]) <= 1e-12 * scale:
+            return False
+        if piv != c:
+            for j in range(r):
+                A[c, j], A[piv, j] = A[piv, j], A[c, j]
+            b[c], b[piv] = b[piv], b[c]
+        for i in range(c + 1, r):
+            f = A[i, c] / A[c, c]
+            for j in range(c, r):
+                A[i, j] -= f * A[c, j]
+            b[i] -= f * b[c]
+    for i in range(r - 1, -1, -1):
+        s = b[i]
+        for j in range(i + 1, r):
+            s -= A[i, j] * b[j]
+        b[i] = s / A[i, i]
+    return True
+
+
+@njit(cache=True)
 def lp_vertices(tp, N, tmin, tmax, cost):
     """Exact LP ``min cost^T (tp + N a)`` s.t. ``tmin <= tp + N a <= tmax`` by vertex enumeration.
 
@@ -1090,8 +1123,8 @@ def lp_vertices(tp, N, tmin, tmax, cost):
             for c in range(r):
                 G[k, c] = N[row, c]
             h[k] = (tmin[row] if j < n else tmax[row]) - tp[row]
-        ok, a = _solve_small(G, h)
-        if ok:
+        a = h
+        if _solve_small_inplace(G, a):
             feasible = True
             for i in range(n):
                 ti = tp[i]
@@ -1272,6 +1305,8 @@ def barrier_lmi(c, F0, Fj, G, h, z0, gap_tol, stop_index, stop_above, gap0):
                 stalled = dec * 0.5 > 1e-6
                 break
             z = zn
+            if stop_index >= 0 and z[stop_index] > stop_above:
+                return 0, z, steps
         if stop_index >= 0 and z[stop_index] > stop_above:
             return 0, z, steps
         if nu / t < gap_tol:
@@ -1366,3 +1401,94 @@ def closed_form_from_coords(code, idx, anchors, attachments, x, w, tmin, tmax, r
             e += AT[j, i] * t[i]
         resid += e * e
     return res, t, np.sqrt(resid), AT, tp, N
+
+
+@njit(cache=True)
+def lam_min_affine(S0, Sk, a):
+    """lambda_min(S0 + sum_k a_k Sk[k])."""
+    S = S0.copy()
+    for k in range(Sk.shape[0]):
+        S += a[k] * Sk[k]
+    return lam_min(S)
+
+
+@njit(cache=True)
+def lbsc_barrier(S0, Sk, tp, N, tmin, tmax, cost, sigma):
+    """LBSC for r >= 2 with finite limits, end to end (see ``tensions._lbsc._lbsc_barrier``).
+
+    Returns (code, alpha, lambda_min, Newton steps): 0 optimal with the bound inactive at
+    the least-cost vertex, 1 optimal (interior point), 2 bound unreachable (alpha
+    maximises lambda_min), 3 the wrench is out of reach, -1 hand over to the conic solver.
+    """
+    n, r = N.shape
+    m = S0.shape[0]
+    found, a_lp, centre = lp_vertices(tp, N, tmin, tmax, cost)
+    if not found:
+        return 3, a_lp, np.nan, 0
+    lam_lp = lam_min_affine(S0, Sk, a_lp)
+    if lam_lp >= sigma:
+        return 0, a_lp, lam_lp, 0
+    G = np.empty((2 * n, r))
+    h = np.empty(2 * n)
+    for i in range(n):
+        for k in range(r):
+            G[i, k] = N[i, k]
+            G[n + i, k] = -N[i, k]
+        h[i] = tmax[i] - tp[i]
+        h[n + i] = tp[i] - tmin[i]
+    scale = max(1.0, abs(sigma), np.abs(S0).max())
+    # phase I: z = (alpha, lambda), minimise -lambda, stop once lambda > sigma
+    G1 = np.zeros((2 * n, r + 1))
+    G1[:, :r] = G
+    F1 = np.empty((r + 1, m, m))
+    F1[:r] = Sk
+    F1[r] = -np.eye(m)
+    z0 = np.empty(r + 1)
+    z0[:r] = centre
+    z0[r] = lam_min_affine(S0, Sk, centre) - 1e-3 * scale
+    c1 = np.zeros(r + 1)
+    c1[r] = -1.0
+    margin = 1e-7 * scale
+    st, z, it1 = barrier_lmi(c1, S0, F1, G1, h, z0, 1e-11 * scale, r, sigma + margin,
+                             max(abs(sigma - z0[r]), 1e-6 * scale))
+    if st != 0:
+        return -1, a_lp, np.nan, it1
+    alpha0 = z[:r].copy()
+    lam_best = lam_min_affine(S0, Sk, alpha0)
+    if z[r] <= sigma + margin:
+        if lam_best < sigma - 1e-9 * scale:
+            return 2, alpha0, lam_best, it1
+        return -1, alpha0, lam_best, it1  # the feasible set is (nearly) a point
+    q = np.zeros(r)
+    cost0 = 0.0
+    for i in range(n):
+        ti = tp[i]
+        for k in range(r):
+            q[k] += N[i, k] * cost[i]
+            ti += N[i, k] * alpha0[k]
+        cost0 += cost[i] * ti
+    # the least-cost vertex bounds the optimum from below; start t well past that bound
+    gap0 = 0.0
+    for k in range(r):
+        gap0 += q[k] * (alpha0[k] - a_lp[k])
+    gap0 = max(gap0 / 1e4, 1e-9 * max(1.0, abs(cost0)))
+    # equilibrate the LMI (D^-1/2 F D^-1/2, D its diagonal at the start): the same set and
+    # barrier up to a constant, better conditioned in floating point near the optimum
+    F0 = S0 - sigma * np.eye(m)
+    sc = np.empty(m)
+    for a in range(m):
+        dd = F0[a, a]
+        for k in range(r):
+            dd += alpha0[k] * Sk[k, a, a]
+        sc[a] = 1.0 / np.sqrt(max(dd, 1e-300))
+    F0s = np.empty((m, m))
+    Sks = np.empty((r, m, m))
+    for a in range(m):
+        for b in range(m):
+            F0s[a, b] = F0[a, b] * sc[a] * sc[b]
+            for k in range(r):
+                Sks[k, a, b] = Sk[k, a, b] * sc[a] * sc[b]
+    st, al, it2 = barrier_lmi(q, F0s, Sks, G, h, alpha0, 1e-8 * max(1.0, abs(cost0)), -1, 0.0, gap0)
+    if st != 0:
+        return -1, alpha0, np.nan, it1 + it2
+    return 1, al, lam_min_affine(S0, Sk, al), it1 + it2

@@ -118,7 +118,7 @@ def solve_lbsc(problem: TensionProblem, sigma_min=None, weights=None, cost=None,
         if r:
             alpha = problem.polish(alpha)
         t = np.clip(problem.tension_of(alpha), problem.tmin, problem.tmax)
-        lam = float(_kernels.lam_min(S0 + np.tensordot(alpha, Sk, axes=1))) if r else _lam_min(S0)
+        lam = float(_kernels.lam_min_affine(S0, Sk, alpha)) if r else _lam_min(S0)
         return problem.result(method, t, status, msg, alpha=alpha, iterations=iters, min_eigenvalue=lam)
 
     if r != 1:
@@ -162,58 +162,21 @@ def _lbsc_barrier(problem: TensionProblem, sigma: float, S0, Sk, c) -> TensionRe
     3. From there, minimise the cost with ``S(alpha) - sigma I >= 0`` (duality gap below
        1e-8 of the tension cost).
     """
-    m, r = problem.m, problem.r
-    Nn, tp = problem.null_space, problem.particular
-    found, a_lp, centre = _kernels.lp_vertices(tp, Nn, problem.tmin, problem.tmax, c)
-    if not found:
+    code, alpha, lam, steps = _kernels.lbsc_barrier(S0, Sk, problem.particular, problem.null_space,
+                                                     problem.tmin, problem.tmax, c, sigma)
+    if code == 3:
         return wrench_infeasible_result(problem, "lbsc")
-    lam_lp = float(_kernels.lam_min(S0 + np.tensordot(a_lp, Sk, axes=1)))
-    if lam_lp >= sigma:
-        t = np.clip(problem.tension_of(a_lp), problem.tmin, problem.tmax)
-        return problem.result("lbsc", t, Status.OPTIMAL, "optimal (bound inactive at the least-cost tensions)",
-                              alpha=a_lp, min_eigenvalue=lam_lp)
-    G = np.vstack([Nn, -Nn])
-    h = np.concatenate([problem.tmax - tp, tp - problem.tmin])
-    scale = max(1.0, abs(sigma), float(np.abs(S0).max()))
-    # phase I: z = (alpha, lambda), minimise -lambda
-    G1 = np.hstack([G, np.zeros((2 * problem.n, 1))])
-    F1 = np.concatenate([Sk, -np.eye(m)[None]], axis=0)
-    lam0 = float(_kernels.lam_min(S0 + np.tensordot(centre, Sk, axes=1))) - 1e-3 * scale
-    c1 = np.zeros(r + 1)
-    c1[-1] = -1.0
-    margin = 1e-7 * scale
-    st, z, it1 = _kernels.barrier_lmi(c1, S0, F1, G1, h, np.r_[centre, lam0], 1e-11 * scale, r, sigma + margin,
-                                      max(abs(sigma - lam0), 1e-6 * scale))
-    if st != 0:
+    if code < 0:
         return None
-    alpha0 = z[:r]
-    lam_best = float(_kernels.lam_min(S0 + np.tensordot(alpha0, Sk, axes=1)))
-    if z[r] <= sigma + margin:
-        if lam_best < sigma - 1e-9 * scale:
-            t = np.clip(problem.tension_of(alpha0), problem.tmin, problem.tmax)
-            msg = (f"infeasible: stiffness bound {sigma:.4g} unreachable within the tension limits; "
-                   f"returned the tensions that maximise lambda_min ({lam_best:.4g})")
-            return problem.result("lbsc", t, Status.INFEASIBLE, msg, alpha=alpha0, min_eigenvalue=lam_best,
-                                  iterations=it1)
-        return None  # the feasible set is (nearly) a point: leave it to the conic solver
-    q = Nn.T @ c
-    cost0 = float(c @ problem.tension_of(alpha0))
-    # the least-cost vertex bounds the optimum from below: the gap to start from
-    gap0 = max(float(q @ (alpha0 - a_lp)), 1e-9 * max(1.0, abs(cost0)))
-    # equilibrate the LMI (D^-1/2 F D^-1/2, D its diagonal at the start): the same set and
-    # barrier up to a constant, better conditioned in floating point near the optimum
-    F0 = S0 - sigma * np.eye(m)
-    d = np.diag(F0 + np.tensordot(alpha0, Sk, axes=1))
-    sc = 1.0 / np.sqrt(np.maximum(d, 1e-300))
-    st, a, it2 = _kernels.barrier_lmi(q, F0 * np.outer(sc, sc), Sk * np.outer(sc, sc)[None], G, h, alpha0,
-                                      1e-8 * max(1.0, abs(cost0)), -1, 0.0, gap0)
-    if st != 0:
-        return None
-    t = np.clip(problem.tension_of(a), problem.tmin, problem.tmax)
-    lam = float(_kernels.lam_min(S0 + np.tensordot(a, Sk, axes=1)))
-    return problem.result("lbsc", t, Status.OPTIMAL,
-                          f"optimal (compiled interior-point method, {it1 + it2} Newton steps)",
-                          alpha=a, min_eigenvalue=lam, iterations=it1 + it2)
+    t = np.clip(problem.tension_of(alpha), problem.tmin, problem.tmax)
+    if code == 2:
+        msg = (f"infeasible: stiffness bound {sigma:.4g} unreachable within the tension limits; "
+               f"returned the tensions that maximise lambda_min ({lam:.4g})")
+        return problem.result("lbsc", t, Status.INFEASIBLE, msg, alpha=alpha, min_eigenvalue=float(lam),
+                              iterations=steps)
+    msg = ("optimal (bound inactive at the least-cost tensions)" if code == 0 else
+           f"optimal (compiled interior-point method, {steps} Newton steps)")
+    return problem.result("lbsc", t, Status.OPTIMAL, msg, alpha=alpha, min_eigenvalue=float(lam), iterations=steps)
 
 
 def _lbsc_conic(problem, sigma, S0, Sk, c, finish) -> TensionResult:
