@@ -1026,37 +1026,6 @@ def closed_loop_1d(code, idx, anchors, attachments, k, mass, com, inertia, gravi
 
 
 @njit(cache=True)
-def _solve_small(G, h):
-    """Gaussian elimination with partial pivoting for a small square system; (ok, x)."""
-    r = G.shape[0]
-    A = G.copy()
-    b = h.copy()
-    scale = max(np.abs(A).max(), 1e-300)
-    for c in range(r):
-        piv = c
-        for i in range(c + 1, r):
-            if abs(A[i, c]) > abs(A[piv, c]):
-                piv = i
-        if abs(A[piv, c]) <= 1e-12 * scale:
-            return False, b
-        if piv != c:
-            for j in range(r):
-                A[c, j], A[piv, j] = A[piv, j], A[c, j]
-            b[c], b[piv] = b[piv], b[c]
-        for i in range(c + 1, r):
-            f = A[i, c] / A[c, c]
-            for j in range(c, r):
-                A[i, j] -= f * A[c, j]
-            b[i] -= f * b[c]
-    for i in range(r - 1, -1, -1):
-        s = b[i]
-        for j in range(i + 1, r):
-            s -= A[i, j] * b[j]
-        b[i] = s / A[i, i]
-    return True, b
-
-
-@njit(cache=True)
 def _solve_small_inplace(A, b):
     """Gaussian elimination with partial pivoting on A, b in place (b becomes x); ok flag."""
     r = A.shape[0]
@@ -1087,6 +1056,15 @@ def _solve_small_inplace(A, b):
             s -= A[i, j] * b[j]
         b[i] = s / A[i, i]
     return True
+
+
+@njit(cache=True)
+def _solve_small(G, h):
+    """Gaussian elimination with partial pivoting for a small square system; (ok, x)."""
+    A = G.copy()
+    x = h.copy()
+    ok = _solve_small_inplace(A, x)
+    return ok, x
 
 
 @njit(cache=True)
