@@ -795,18 +795,12 @@ def control_step_1d(code, idx, anchors, attachments, k, mass, com, inertia, grav
 
 @njit(cache=True)
 def _chol_solve(A, b, m):
-    """Solve A x = b for a small symmetric positive definite A (m x m), in place of b."""
-    L = np.zeros((6, 6))
-    for j in range(m):
-        s = A[j, j]
-        for q in range(j):
-            s -= L[j, q] * L[j, q]
-        L[j, j] = np.sqrt(s)
-        for i in range(j + 1, m):
-            s = A[i, j]
-            for q in range(j):
-                s -= L[i, q] * L[j, q]
-            L[i, j] = s / L[j, j]
+    """Solve A x = b for a small symmetric positive definite A (m x m), in place of b
+    (b becomes NaN if A is not positive definite, which the integrator reports)."""
+    ok, L = _cholesky(A)
+    if not ok:
+        b[:] = np.nan
+        return
     for i in range(m):
         s = b[i]
         for q in range(i):

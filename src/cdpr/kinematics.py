@@ -91,12 +91,16 @@ def cable_vectors(robot: CableRobot, pose: Pose | ArrayLike) -> NDArray[np.float
     return _unbatch(_geometry_arrays(robot, p, R).vectors, batched)
 
 
+def _lengths_arrays(robot: CableRobot, p: NDArray, R: NDArray) -> NDArray[np.float64]:
+    r = np.einsum("kij,nj->kni", R, robot.attachments)
+    c = robot.anchors[None, :, :] - p[:, None, :] - r
+    return np.sqrt(np.einsum("kni,kni->kn", c, c))
+
+
 def cable_lengths(robot: CableRobot, pose: Pose | ArrayLike) -> NDArray[np.float64]:
     """Cable lengths (n,) or (N, n), m."""
     p, R, batched = pose_arrays(robot, pose)
-    r = np.einsum("kij,nj->kni", R, robot.attachments)
-    c = robot.anchors[None, :, :] - p[:, None, :] - r
-    return _unbatch(np.sqrt(np.einsum("kni,kni->kn", c, c)), batched)
+    return _unbatch(_lengths_arrays(robot, p, R), batched)
 
 
 def unit_vectors(robot: CableRobot, pose: Pose | ArrayLike) -> NDArray[np.float64]:
@@ -132,9 +136,7 @@ def jacobian(robot: CableRobot, pose: Pose | ArrayLike) -> NDArray[np.float64]:
 def inverse_kinematics(robot: CableRobot, poses: Pose | ArrayLike) -> NDArray[np.float64]:
     """Cable lengths along a trajectory: poses (N, m) or a batched Pose -> lengths (N, n)."""
     p, R, _ = pose_arrays(robot, poses)
-    r = np.einsum("kij,nj->kni", R, robot.attachments)
-    c = robot.anchors[None, :, :] - p[:, None, :] - r
-    return np.sqrt(np.einsum("kni,kni->kn", c, c))
+    return _lengths_arrays(robot, p, R)
 
 
 @dataclass(frozen=True)
