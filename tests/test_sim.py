@@ -2,16 +2,15 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 
 import numpy as np
 import pytest
 
 import cdpr
-from cdpr import _kernels
 from cdpr.control import Command, FeedbackLinearizationController, LinearTrajectory, QuinticTrajectory
 from cdpr.sim import ConstantDisturbance, OwnPlant, SimulationResult, SinusoidDisturbance, make_plant, simulate
-from conftest import robot_cases
 
 
 def recorded_commands(robot, mode, steps, period, disturbance, x0):
@@ -203,28 +202,12 @@ def test_controller_failure_gives_safe_command_and_is_logged():
     assert ctl.log.status[0] != 0 and "infeasible" in ctl.log.messages[0]
 
 
-@pytest.mark.parametrize("robot,x", robot_cases(seed=21, count=24), ids=lambda v: getattr(v, "name", ""))
-def test_kernels_match_reference_functions(robot, x):
-    lr = _kernels.lifted(robot)
-    AT, D, L, _ = _kernels.pose_data(lr.code, lr.idx, lr.anchors, lr.attachments, x)
-    np.testing.assert_allclose(AT, robot.structure_matrix(x), atol=1e-13)
-    np.testing.assert_allclose(L, robot.cable_lengths(x), atol=1e-13)
-    np.testing.assert_allclose(np.moveaxis(D, 0, -1), cdpr.structure_matrix_derivative(robot, x), atol=1e-12)
-    v = np.linspace(-1, 1, robot.dof)
-    tw = np.zeros(6)
-    tw[lr.idx] = v
-    M, bias = _kernels.dynamics_terms(lr.idx, lr.mass, lr.com, lr.inertia, lr.gravity,
-                                      _kernels.rotation_from_coords(lr.code, x), tw)
-    np.testing.assert_allclose(M, cdpr.mass_matrix(robot, x), atol=1e-12)
-    np.testing.assert_allclose(bias, cdpr.coriolis(robot, x, v) + cdpr.gravity_term(robot, x), atol=1e-11)
-
-
 @pytest.mark.parametrize("method,opts", [("lp", {}), ("lbsc", {"sigma_min": 50.0}), ("lbsc", {"sigma_min": 80.0})])
 @pytest.mark.parametrize("mode", ["force", "length"])
 def test_compiled_loop_gives_the_same_log_as_the_python_loop(method, opts, mode):
     """Including steps the compiled solver hands back (an unreachable bound, infeasible wrenches)."""
-    robot = cdpr.models.load("paper_planar")
-    robot.tension_max[:] = 60.0  # makes some steps infeasible under the disturbance
+    robot = dataclasses.replace(cdpr.models.load("paper_planar"), tension_max=np.full(4, 60.0))
+    # (a 60 N upper limit makes some steps infeasible under the disturbance)
     traj = LinearTrajectory(robot.motion, np.array([0.55, 0.5, 0.0]), np.array([0.0, 0.1, 0.0]))
     dist = SinusoidDisturbance(np.array([0.0, 40.0, 0.0]), 2.0, 0.2, 0.6)
     logs = []

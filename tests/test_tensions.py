@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 
 import cvxpy as cp
@@ -24,9 +25,8 @@ def make_cases(seed: int, count: int):
     while len(cases) < count:
         motion, n = LAYOUTS[len(cases) % len(LAYOUTS)]
         robot = random_robot(rng, motion, n)
-        robot.tension_min[:] = 1.0
-        robot.tension_max[:] = 300.0
-        robot.cable_stiffness[:] = rng.uniform(2000.0, 20000.0, n)  # drive lines stiff against tension terms
+        robot = dataclasses.replace(robot, tension_min=np.full(n, 1.0), tension_max=np.full(n, 300.0),
+                                    cable_stiffness=rng.uniform(2000.0, 20000.0, n))  # stiff against tension terms
         x = random_pose(rng, robot)
         if not cdpr.wrench_closure(robot, x).closure:
             continue
@@ -183,7 +183,8 @@ def test_closed_form_is_the_mean_tension_projection(paper_robot):
 def test_pinv_is_minimum_norm(robot, x, w):
     res = cdpr.distribute_tensions(robot, x, w, method="pinv")
     np.testing.assert_allclose(res.tensions, np.linalg.pinv(robot.structure_matrix(x)) @ w, atol=1e-9)
-    assert res.success == bool(np.all(res.tensions >= robot.tension_min - 1e-9) and np.all(res.tensions <= robot.tension_max + 1e-9))
+    within = np.all(res.tensions >= robot.tension_min - 1e-9) and np.all(res.tensions <= robot.tension_max + 1e-9)
+    assert res.success == bool(within)
 
 
 @pytest.mark.parametrize("robot,x,w", CASES[:30], ids=IDS[:30])
@@ -299,7 +300,10 @@ def test_psd_interval_against_its_definition(m):
             assert all(lam(a) < 1e-9 for a in np.linspace(-100, 100, 401))
             continue
         checked += 1
-        mid = 0.5 * (lo + hi) if np.isfinite(lo) and np.isfinite(hi) else (lo + 1 if np.isfinite(lo) else hi - 1 if np.isfinite(hi) else 0.0)
+        if np.isfinite(lo) and np.isfinite(hi):
+            mid = 0.5 * (lo + hi)
+        else:
+            mid = lo + 1 if np.isfinite(lo) else hi - 1 if np.isfinite(hi) else 0.0
         assert lam(mid) >= -1e-9
         for end, out in ((lo, -1), (hi, 1)):
             if np.isfinite(end):

@@ -6,16 +6,7 @@ control (LBSC) and co-simulation.  Conventions: ``docs/conventions.md``.
 
 from __future__ import annotations
 
-import os as _os
-import sys as _sys
-
-if "numba" not in _sys.modules:
-    # numba optimisation level 1 (numba's default is 3) unless NUMBA_OPT is set: the first
-    # use compiles cdpr's kernels in about 40% less time and the benchmarks measure no
-    # slower code.  numba reads it when imported, so it only applies if cdpr imports numba.
-    _os.environ.setdefault("NUMBA_OPT", "1")
-
-from . import models  # noqa: E402
+from . import models
 from .dynamics import coriolis, forward_dynamics, gravity_term, inverse_dynamics, mass_matrix
 from .kinematics import (
     cable_lengths,
@@ -38,7 +29,6 @@ from .stiffness import (
     structure_matrix_derivative,
     symmetric_eigenvalues,
 )
-
 from .tensions import METHODS, NullSpaceTracker, Status, TensionResult, distribute_tensions, lbsc
 
 __version__ = "0.1.0"

@@ -164,7 +164,7 @@ def forward_kinematics(
 ) -> ForwardKinematicsResult:
     """Pose from cable lengths by nonlinear least squares (``scipy.optimize.least_squares``).
 
-    The search moves in the local coordinates of DESIGN.md section 1 (rotations
+    The search moves in the local coordinates of docs/conventions.md (rotations
     ``expm(skew(dtheta)) R``) with the analytic Jacobian.  ``success`` is True when
     the solver converged and the largest length residual is below ``tol`` * 1e3 m
     (i.e. consistent lengths were reproduced).  An inconsistent set of lengths gives
@@ -196,7 +196,8 @@ def forward_kinematics(
     res = fun(sol.x)
     ok = bool(sol.success and np.max(np.abs(res)) < 1e3 * tol)
     msg = sol.message if ok else f"lengths not reproduced (max residual {np.max(np.abs(res)):.3g} m): {sol.message}"
-    coords = pose_coordinates(robot.motion, final.position, final.rotation)[0]
+    R_final = np.eye(robot.motion.dim) if final.rotation is None else final.rotation
+    coords = pose_coordinates(robot.motion, final.position, R_final)[0]
     return ForwardKinematicsResult(coords, ok, res, msg, int(sol.nfev))
 
 

@@ -1,6 +1,6 @@
 """Robot files (YAML): reading with full validation, writing back.
 
-Format (DESIGN.md section 7)::
+Format (README.md, "Robot files")::
 
     name: my-robot
     motion: 1R2T                 # 2T | 1R2T | 3T | 3R3T
@@ -23,16 +23,15 @@ in the array form of the motion pattern).  Optional cable keys: ``name``,
 
 from __future__ import annotations
 
-import math
 import os
-import tempfile
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import yaml
 
-from .robot import MOTION_PATTERNS, CableRobot
+from ._files import MAX_FILE_BYTES, FileLoadError, atomic_write_text, load_yaml_file, load_yaml_text, short_repr
+from .robot import MOTION_PATTERNS, CableRobot, RobotValidationError, _motion
 
 __all__ = ["RobotFileError", "load_robot", "robot_from_dict", "robot_to_dict", "save_robot", "dump_robot"]
 
@@ -40,6 +39,7 @@ _TOP_KEYS = {"name", "motion", "gravity", "platform", "tension_limits", "cables"
              "description", "notes", "references", "home_pose"}
 _PLATFORM_KEYS = {"mass", "inertia", "center_of_mass"}
 _CABLE_KEYS = {"anchor", "attachment", "stiffness", "tension_limits", "name"}
+_NOTHING = object()
 
 
 class RobotFileError(ValueError):
@@ -47,13 +47,17 @@ class RobotFileError(ValueError):
 
 
 class _Checker:
+    """The structure of a robot file: mappings, keys, lists and number types.
+
+    Values (finite, positive, limits, inertia, point-mass rules, distinct cables) are
+    checked once, by :func:`cdpr.robot.validate_robot` when the robot is built.
+    """
+
     def __init__(self, source: str) -> None:
         self.source = source
 
-    def fail(self, field: str, expected: str, got: Any = None) -> RobotFileError:
-        tail = "" if got is None else f"; got {got!r}"
-        where = f"{self.source}: " if self.source else ""
-        return RobotFileError(f"{where}field '{field}': expected {expected}{tail}")
+    def fail(self, field: str, expected: str, got: Any = _NOTHING) -> RobotFileError:
+        return _file_error(self.source, field, expected, None if got is _NOTHING else short_repr(got))
 
     def mapping(self, field: str, value: Any, allowed: set[str], required: set[str]) -> dict:
         if not isinstance(value, dict):
@@ -61,162 +65,147 @@ class _Checker:
         unknown = sorted(set(map(str, value)) - allowed)
         if unknown:
             prefix = f"{field}." if field else ""
-            raise self.fail(prefix + unknown[0], f"no such key (allowed: {', '.join(sorted(allowed))})")
+            raise self.fail(prefix + short_repr(unknown[0], 40).strip("'\""),
+                            f"no such key (allowed: {', '.join(sorted(allowed))})")
         for key in sorted(required):
             if key not in value:
                 prefix = f"{field}." if field else ""
                 raise self.fail(prefix + key, "a value (required key is missing)")
         return value
 
-    def number(self, field: str, value: Any, *, positive: bool = False, nonneg: bool = False) -> float:
+    def number(self, field: str, value: Any) -> float:
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise self.fail(field, "a number", value)
-        x = float(value)
-        if not math.isfinite(x):
-            raise self.fail(field, "a finite number", value)
-        if positive and not x > 0:
-            raise self.fail(field, "a positive number", value)
-        if nonneg and x < 0:
-            raise self.fail(field, "a non-negative number", value)
-        return x
+        try:
+            return float(value)
+        except OverflowError:  # an integer beyond the float range
+            raise self.fail(field, "a finite number", value) from None
 
-    def vector(self, field: str, value: Any, size: int) -> np.ndarray:
+    def vector(self, field: str, value: Any, size: int) -> list[float]:
         if not isinstance(value, (list, tuple)) or len(value) != size:
             raise self.fail(field, f"a list of {size} numbers", value)
-        return np.array([self.number(f"{field}[{i}]", v) for i, v in enumerate(value)])
-
-    def limits(self, field: str, value: Any) -> tuple[float, float]:
-        lo, hi = self.vector(field, value, 2)
-        if lo < 0:
-            raise self.fail(field, "a minimum tension >= 0 (cables only pull)", value)
-        if lo > hi:
-            raise self.fail(field, "[min, max] with min <= max", value)
-        return float(lo), float(hi)
-
-    def text(self, field: str, value: Any) -> str:
-        if not isinstance(value, str) or not value.strip():
-            raise self.fail(field, "a non-empty string", value)
-        return value
+        return [self.number(f"{field}[{i}]", v) for i, v in enumerate(value)]
 
 
-def _inertia(ck: _Checker, value: Any, rot_dof: int) -> np.ndarray:
+def _file_error(source: str, field: str, expected: str, got: str | None) -> RobotFileError:
+    where = f"{source}: " if source else ""
+    tail = "" if got is None else f"; got {got}"
+    return RobotFileError(f"{where}field '{field}': expected {expected}{tail}")
+
+
+_CABLE_FIELDS = {"anchors": "anchor", "attachments": "attachment", "cable_stiffness": "stiffness",
+                 "cable_names": "name"}
+_TOP_FIELDS = {"name": "name", "motion": "motion", "mass": "platform.mass", "inertia": "platform.inertia",
+               "center_of_mass": "platform.center_of_mass", "gravity": "gravity", "home_pose": "home_pose",
+               "description": "description", "notes": "notes", "references": "references", "cables": "cables"}
+
+
+def _file_field(path: tuple, default_limits: list[bool]) -> str:
+    """A :class:`~cdpr.robot.RobotValidationError` path as the robot file's field name."""
+    head, *index = path
+    if head in ("tension_min", "tension_max", "tension_limits"):
+        if not index:
+            return "tension_limits"
+        i = index[0]
+        return "tension_limits" if default_limits[i] else f"cables[{i}].tension_limits"
+    if head in _CABLE_FIELDS:
+        if not index:
+            return "cables"
+        return f"cables[{index[0]}].{_CABLE_FIELDS[head]}" + "".join(f"[{j}]" for j in index[1:])
+    return _TOP_FIELDS.get(head, str(head)) + "".join(f"[{j}]" for j in index)
+
+
+def _inertia(ck: _Checker, value: Any, rot_dof: int) -> Any:
     field = "platform.inertia"
     if rot_dof == 1:
-        return np.array([[ck.number(field, value, positive=True)]])
+        return ck.number(field, value)
     if isinstance(value, (list, tuple)) and len(value) == 3 and not isinstance(value[0], (list, tuple)):
-        I = np.diag(ck.vector(field, value, 3))
-    elif isinstance(value, (list, tuple)) and len(value) == 3:
-        I = np.array([ck.vector(f"{field}[{i}]", row, 3) for i, row in enumerate(value)])
-    else:
-        raise ck.fail(field, "a 3x3 matrix or [Ixx, Iyy, Izz]", value)
-    if not np.allclose(I, I.T, atol=1e-12 * max(1.0, np.abs(I).max())):
-        raise ck.fail(field, "a symmetric matrix", I.tolist())
-    if np.linalg.eigvalsh(I).min() <= 0:
-        raise ck.fail(field, "a positive definite matrix", I.tolist())
-    return I
+        return np.diag(ck.vector(field, value, 3))
+    if isinstance(value, (list, tuple)) and len(value) == 3:
+        return np.array([ck.vector(f"{field}[{i}]", row, 3) for i, row in enumerate(value)])
+    raise ck.fail(field, "a 3x3 matrix or [Ixx, Iyy, Izz]", value)
 
 
 def robot_from_dict(data: Any, source: str = "") -> CableRobot:
-    """Build a :class:`CableRobot` from a parsed robot-file mapping, validating every field."""
+    """Build a :class:`CableRobot` from a parsed robot-file mapping, validating every field.
+
+    The file's structure (keys, lists, number types) is checked here; the values are
+    checked by the robot itself (:func:`cdpr.robot.validate_robot`, the one set of rules),
+    whose errors come back as :class:`RobotFileError` naming ``source`` and the file's field.
+    """
     ck = _Checker(source)
     data = ck.mapping("", data, _TOP_KEYS, {"name", "motion", "platform", "cables"})
-    name = ck.text("name", data["name"])
-    motion_name = data["motion"]
-    if motion_name not in MOTION_PATTERNS:
-        raise ck.fail("motion", f"one of {', '.join(MOTION_PATTERNS)}", motion_name)
-    mp = MOTION_PATTERNS[motion_name]
+    try:
+        mp = _motion(data["motion"]) if isinstance(data["motion"], str) else None
+    except ValueError:
+        mp = None
+    if mp is None:
+        raise ck.fail("motion", f"one of {', '.join(MOTION_PATTERNS)}", data["motion"])
     d = mp.dim
 
-    gravity = ck.vector("gravity", data["gravity"], d) if "gravity" in data else np.zeros(d)
+    gravity = ck.vector("gravity", data["gravity"], d) if "gravity" in data else None
 
     plat_required = {"mass"} if mp.is_point else {"mass", "inertia"}
     plat = ck.mapping("platform", data["platform"], _PLATFORM_KEYS, plat_required)
-    mass = ck.number("platform.mass", plat["mass"], positive=True)
+    mass = ck.number("platform.mass", plat["mass"])
     if mp.is_point:
         if "inertia" in plat:
             raise ck.fail("platform.inertia", f"no inertia for a {mp.name} point mass", plat["inertia"])
-        if "center_of_mass" in plat and np.any(ck.vector("platform.center_of_mass", plat["center_of_mass"], d)):
-            raise ck.fail("platform.center_of_mass", f"the origin for a {mp.name} point mass", plat["center_of_mass"])
-        inertia = np.zeros((0, 0))
-        com = np.zeros(d)
+        inertia = None
     else:
         inertia = _inertia(ck, plat["inertia"], mp.rot_dof)
-        com = ck.vector("platform.center_of_mass", plat["center_of_mass"], d) if "center_of_mass" in plat else np.zeros(d)
+    com = ck.vector("platform.center_of_mass", plat["center_of_mass"], d) if "center_of_mass" in plat else None
 
-    default_limits = ck.limits("tension_limits", data["tension_limits"]) if "tension_limits" in data else None
+    default_limits = ck.vector("tension_limits", data["tension_limits"], 2) if "tension_limits" in data else None
 
     cables = data["cables"]
     if not isinstance(cables, list) or not cables:
         raise ck.fail("cables", "a non-empty list of cables", cables)
-    if len(cables) < mp.dof:
-        raise ck.fail("cables", f"at least {mp.dof} cables for {mp.name} ({mp.dof} degrees of freedom)",
-                      f"{len(cables)} cables")
-    anchors, attachments, ks, tmin, tmax, names = [], [], [], [], [], []
+    anchors, attachments, ks, tmin, tmax, names, uses_default = [], [], [], [], [], [], []
     for i, c in enumerate(cables):
         f = f"cables[{i}]"
         c = ck.mapping(f, c, _CABLE_KEYS, {"anchor", "stiffness"} | (set() if mp.is_point else {"attachment"}))
         anchors.append(ck.vector(f"{f}.anchor", c["anchor"], d))
-        if "attachment" in c:
-            b = ck.vector(f"{f}.attachment", c["attachment"], d)
-            if mp.is_point and np.any(b):
-                raise ck.fail(f"{f}.attachment", f"the origin for a {mp.name} point mass", c["attachment"])
-        else:
-            b = np.zeros(d)
-        attachments.append(b)
-        ks.append(ck.number(f"{f}.stiffness", c["stiffness"], positive=True))
+        attachments.append(ck.vector(f"{f}.attachment", c["attachment"], d) if "attachment" in c else [0.0] * d)
+        ks.append(ck.number(f"{f}.stiffness", c["stiffness"]))
         if "tension_limits" in c:
-            lo, hi = ck.limits(f"{f}.tension_limits", c["tension_limits"])
+            lo, hi = ck.vector(f"{f}.tension_limits", c["tension_limits"], 2)
         elif default_limits is not None:
             lo, hi = default_limits
         else:
             raise ck.fail(f"{f}.tension_limits", "tension limits here or a top-level 'tension_limits'")
+        uses_default.append("tension_limits" not in c)
         tmin.append(lo)
         tmax.append(hi)
-        names.append(ck.text(f"{f}.name", c["name"]) if "name" in c else f"cable {i + 1}")
-    for i in range(len(cables)):
-        for j in range(i):
-            if np.allclose(anchors[i], anchors[j]) and np.allclose(attachments[i], attachments[j]):
-                raise ck.fail(f"cables[{i}]", f"a cable different from cables[{j}] (same anchor and attachment)")
+        names.append(c["name"] if "name" in c else f"cable {i + 1}")
 
     home = ck.vector("home_pose", data["home_pose"], mp.dof) if "home_pose" in data else None
-    description = ck.text("description", data["description"]) if "description" in data else ""
-    notes: dict[str, str] = {}
-    if "notes" in data:
-        raw = data["notes"]
-        if not isinstance(raw, dict) or not all(isinstance(v, str) for v in raw.values()):
-            raise ck.fail("notes", "a mapping of topic to text", raw)
-        notes = {str(k): v for k, v in raw.items()}
-    refs: list[str] = []
-    if "references" in data:
-        raw = data["references"]
-        if not isinstance(raw, list) or not all(isinstance(v, str) for v in raw):
-            raise ck.fail("references", "a list of strings", raw)
-        refs = list(raw)
-
+    notes = data.get("notes")
+    if isinstance(notes, dict):
+        notes = {str(k): v for k, v in notes.items()}
     try:
-        return CableRobot(
-            name=name, motion=mp, anchors=np.array(anchors), attachments=np.array(attachments),
+        fields: dict[str, Any] = dict(  # checked for structure above; CableRobot validates the values
+            name=data["name"], motion=mp, anchors=np.array(anchors), attachments=np.array(attachments),
             cable_stiffness=np.array(ks), tension_min=np.array(tmin), tension_max=np.array(tmax),
             mass=mass, inertia=inertia, center_of_mass=com, gravity=gravity, cable_names=names,
-            home_pose=home, description=description, notes=notes, references=refs,
+            home_pose=home, description=data.get("description"), notes=notes, references=data.get("references"),
         )
-    except ValueError as exc:  # pragma: no cover - all checked above
-        raise RobotFileError(f"{source}: {exc}") from exc
+        return CableRobot(**fields)
+    except RobotValidationError as exc:
+        raise _file_error(source, _file_field(exc.path, uses_default), exc.expected, exc.got) from None
 
 
 def load_robot(path: str | os.PathLike) -> CableRobot:
-    """Read and validate a robot YAML file; :class:`RobotFileError` names file, field and expectation."""
+    """Read and validate a robot YAML file; :class:`RobotFileError` names file, field and expectation.
+
+    Files over :data:`cdpr._files.MAX_FILE_BYTES` and YAML documents whose aliases expand
+    beyond :data:`cdpr._files.MAX_YAML_NODES` nodes are refused before any value is used.
+    """
     path = Path(path)
     try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise RobotFileError(f"{path}: no such robot file") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise RobotFileError(f"{path}: cannot read robot file ({exc})") from None
-    try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        raise RobotFileError(f"{path}: not valid YAML ({str(exc).splitlines()[0]})") from None
+        data = load_yaml_file(path, "robot file")
+    except FileLoadError as exc:
+        raise RobotFileError(str(exc)) from None
     return robot_from_dict(data, str(path))
 
 
@@ -268,21 +257,18 @@ def dump_robot(robot: CableRobot) -> str:
 
 
 def save_robot(robot: CableRobot, path: str | os.PathLike) -> Path:
-    """Write a robot file atomically (temporary name, then rename)."""
+    """Write a robot file atomically (temporary name, then rename) with the ordinary file mode.
+
+    The text is read back through :func:`robot_from_dict` before anything is written, so
+    a file that :func:`load_robot` would refuse is never written (``RobotFileError``).
+    """
     path = Path(path)
-    atomic_write_text(path, dump_robot(robot))
-    return path
-
-
-def atomic_write_text(path: Path, text: str) -> None:
-    """Write ``text`` to ``path`` via a temporary file in the same folder and a rename."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    text = dump_robot(robot)
+    if len(text.encode("utf-8")) > MAX_FILE_BYTES:
+        raise RobotFileError(f"{path}: the robot file would be over the limit of {MAX_FILE_BYTES} bytes; not written")
     try:
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            fh.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+        robot_from_dict(load_yaml_text(text, str(path)), str(path))
+    except (FileLoadError, RobotFileError) as exc:
+        raise RobotFileError(f"not written, it would not load back: {exc}") from None
+    atomic_write_text(path, text)
+    return path

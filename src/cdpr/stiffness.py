@@ -1,6 +1,6 @@
 """Cartesian stiffness by the conservative congruence transformation (paper eqs. 11-21).
 
-Physical sign (DESIGN.md section 3): ``K = -dw/dX`` with the cable rest lengths held
+Physical sign (docs/conventions.md): ``K = -dw/dX`` with the cable rest lengths held
 fixed, where ``w = A^T t`` is the cable wrench and ``t_i = k_i (l_i - l0_i)``.  It splits
 as ``K = J^T K_l J + K_t(t)`` with ``K_t = -sum_i t_i d(a_i)/dX`` (``a_i`` column i of
 ``A^T``).  The paper's ``K_X = K_g + K_c`` equals ``-K``: its ``K_c = -J^T K_l J`` and
@@ -68,11 +68,11 @@ def structure_matrix_derivative(robot: CableRobot, pose: Pose | ArrayLike) -> ND
 
 def symmetric_eigenvalues(K: ArrayLike, weights: ArrayLike | None = None) -> NDArray[np.float64]:
     """Ascending eigenvalues of ``sym(W K W)``, ``W = diag(weights)``; K (…, m, m)."""
-    K = np.asarray(K, dtype=float)
+    Km: NDArray[np.float64] = np.asarray(K, dtype=np.float64)
     if weights is not None:
-        w = np.asarray(weights, dtype=float)
-        K = w[:, None] * K * w[None, :]
-    return np.linalg.eigvalsh(0.5 * (K + np.swapaxes(K, -1, -2)))
+        w: NDArray[np.float64] = np.asarray(weights, dtype=np.float64)
+        Km = w[:, None] * Km * w[None, :]
+    return np.asarray(np.linalg.eigvalsh(0.5 * (Km + np.swapaxes(Km, -1, -2))), dtype=np.float64)
 
 
 def rotation_weights(robot: CableRobot, length: float) -> NDArray[np.float64]:

@@ -17,71 +17,61 @@ cables' elasticity pulls the platform back to the reference.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, Mapping
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.spatial.transform import Rotation
 
-from .. import _kernels
+from .._dynamics_kernels import task_dynamics
+from .._kinematics_kernels import cable_lengths_at
+from .._model import MOTION_CODES, OPTIMAL, kernel_array, robot_model
+from .._stiffness_kernels import stiffness_extremes_at
+from ..messages import WINCH_MODES, Command, MeasuredState, check_winch_mode
 from ..robot import CableRobot
 from ..tensions import METHODS, NullSpaceTracker, Status, distribute_tensions
+from . import _step_kernels
+from ._step_kernels import StepParams, control_step_1d
 from .trajectories import Trajectory
 
-__all__ = ["MeasuredState", "Command", "FeedbackLinearizationController", "pose_error", "WINCH_MODES"]
-
-WINCH_MODES = ("force", "length")
+__all__ = ["MeasuredState", "Command", "FeedbackLinearizationController", "StepLog", "pose_error", "WINCH_MODES"]
 
 
-@dataclass(frozen=True)
-class MeasuredState:
-    """What the controller receives: pose (array form, m) and twist (m) of the platform."""
-
-    pose: NDArray[np.float64]
-    twist: NDArray[np.float64]
-
-    def __post_init__(self) -> None:
-        object.__setattr__(self, "pose", np.ascontiguousarray(self.pose, dtype=float))
-        object.__setattr__(self, "twist", np.ascontiguousarray(self.twist, dtype=float))
-
-
-@dataclass(frozen=True)
-class Command:
-    """What the controller sends: tensions (n,) N and, in ``length`` mode, rest lengths (n,) m."""
-
-    tensions: NDArray[np.float64]
-    rest_lengths: NDArray[np.float64] | None
-    mode: str
-
-
-def pose_error(motion_name: str, reference: NDArray, pose: NDArray) -> NDArray[np.float64]:
-    """``e = X_d - X`` with rotations as the rotation vector of ``R_d R^T`` (base frame)."""
-    e = reference - pose
-    if motion_name == "1R2T":
-        e[2] = (e[2] + np.pi) % (2 * np.pi) - np.pi
-    elif motion_name == "3R3T":
-        Rd = Rotation.from_rotvec(reference[3:])
-        R = Rotation.from_rotvec(pose[3:])
-        e[3:] = (Rd * R.inv()).as_rotvec()
-    return e
+def pose_error(motion: str, reference: ArrayLike, pose: ArrayLike) -> NDArray[np.float64]:
+    """``e = X_d - X`` (m,) with angles wrapped (1R2T) and rotations as the rotation vector
+    of ``R_d R^T`` (3R3T, base frame); ``motion`` the pattern's name."""
+    return _step_kernels.pose_error(MOTION_CODES[str(motion)], kernel_array(reference), kernel_array(pose))
 
 
 def _gains(name: str, value: ArrayLike, m: int) -> NDArray[np.float64]:
     g = np.asarray(value, dtype=float)
-    g = np.broadcast_to(g, (m,)).copy() if g.ndim == 0 or g.shape == (m,) else None
-    if g is None or not np.all(np.isfinite(g)) or np.any(g < 0):
+    if not (g.ndim == 0 or g.shape == (m,)) or not np.all(np.isfinite(g)) or np.any(g < 0):
         raise ValueError(f"{name} must be a non-negative number or {m} of them; got {value!r}")
-    return g
+    return np.broadcast_to(g, (m,)).copy()
 
 
 @dataclass
 class StepLog:
-    """Per-step record kept by the controller."""
+    """Per-step record kept by the controller: status codes, messages of the steps that
+    failed (by step index), and the extreme eigenvalues of sym(K) at the commanded tensions."""
 
     status: list[int] = field(default_factory=list)
     messages: dict[int, str] = field(default_factory=dict)
     lam_min: list[float] = field(default_factory=list)
     lam_max: list[float] = field(default_factory=list)
+
+    def record(self, status: int, lam_min: float, lam_max: float, message: str | None = None) -> None:
+        """Append one step."""
+        if message is not None:
+            self.messages[len(self.status)] = message
+        self.status.append(int(status))
+        self.lam_min.append(float(lam_min))
+        self.lam_max.append(float(lam_max))
+
+    def extend(self, status: ArrayLike, lam_min: ArrayLike, lam_max: ArrayLike) -> None:
+        """Append steps that succeeded in a compiled run (no messages)."""
+        self.status.extend(int(v) for v in np.asarray(status))
+        self.lam_min.extend(float(v) for v in np.asarray(lam_min))
+        self.lam_max.extend(float(v) for v in np.asarray(lam_max))
 
 
 class FeedbackLinearizationController:
@@ -91,15 +81,19 @@ class FeedbackLinearizationController:
     coordinate); ``tension_method`` and ``tension_options`` (e.g. ``{"sigma_min": 50}``
     for ``lbsc``); ``winch_mode`` ``force`` | ``length``; ``compensate`` (gravity and
     Coriolis compensation, default True).
+
+    Compiled step: when the registry says the method has a compiled step serving this
+    robot and these options (``lp`` and ``lbsc`` at degree of redundancy 1) and
+    compensation is on, :meth:`step` runs it in one call (``compiled`` says whether it
+    does); any step it cannot finish is redone on the general path.
     """
 
     def __init__(self, robot: CableRobot, trajectory: Trajectory, kp: ArrayLike, kd: ArrayLike, *,
-                 tension_method: str = "lp", tension_options: dict[str, Any] | None = None,
+                 tension_method: str = "lp", tension_options: Mapping[str, Any] | None = None,
                  winch_mode: str = "force", compensate: bool = True) -> None:
         if tension_method not in METHODS:
             raise ValueError(f"unknown tension method {tension_method!r}; known: {', '.join(METHODS)}")
-        if winch_mode not in WINCH_MODES:
-            raise ValueError(f"winch_mode must be one of {WINCH_MODES}; got {winch_mode!r}")
+        check_winch_mode(winch_mode)
         if trajectory.motion.name != robot.motion.name:
             raise ValueError(f"trajectory is {trajectory.motion.name} but the robot is {robot.motion.name}")
         self.robot = robot
@@ -114,44 +108,32 @@ class FeedbackLinearizationController:
         self.tracker = NullSpaceTracker()
         self.log = StepLog()
         self.last_reference: NDArray[np.float64] | None = None
-        self.fast = self._fast_path_eligible()
-        self._fast_args: tuple | None = None
-        self._ones_basis = np.ones((robot.n_cables, 1))
+        step = METHODS[tension_method].compiled_step
+        self.compiled = bool(compensate and step is not None and step.serves(robot, self.tension_options))
+        self._params: StepParams | None = None
         self._last = robot.tension_min.copy()  # the safe command before any solution
-        self._lr = _kernels.lifted(robot)
 
-    def _fast_path_eligible(self) -> bool:
-        """The compiled step serves lp and lbsc at degree of redundancy 1 with plain options
-        (and gravity and Coriolis compensation on, which it always applies)."""
-        opts = set(self.tension_options)
-        if self.robot.redundancy != 1 or self.tension_method not in ("lp", "lbsc") or not self.compensate:
-            return False
-        allowed = {"cost"} | ({"sigma_min", "weights"} if self.tension_method == "lbsc" else set())
-        return opts <= allowed
+    @property
+    def fast(self) -> bool:
+        """Alias of :attr:`compiled` (whether the compiled step serves this controller)."""
+        return self.compiled
 
-    def fast_arguments(self) -> tuple:
-        """The constant arguments of the compiled step: (method code, sigma, weights, cost)."""
-        if self._fast_args is None:
+    def step_params(self) -> StepParams:
+        """The constants of the compiled step (``compiled`` must be True)."""
+        if not self.compiled:
+            raise ValueError(f"tension method {self.tension_method!r} with options {sorted(self.tension_options)} "
+                             "has no compiled step for this robot")
+        if self._params is None:
             n, m = self.robot.n_cables, self.robot.dof
             opts = self.tension_options
-            cost = np.ones(n) if opts.get("cost") is None else np.asarray(opts["cost"], dtype=float)
-            weights = np.ones(m) if opts.get("weights") is None else np.asarray(opts["weights"], dtype=float)
-            self._fast_args = (0 if self.tension_method == "lp" else 1, float(opts.get("sigma_min", 0.0)),
-                               weights, cost)
-        return self._fast_args
-
-    def _fast_step(self, t: float, state: MeasuredState, xd, vd, ad):
-        lr = self._lr
-        method, sigma, weights, cost = self.fast_arguments()
-        prev = self.tracker.previous if self.tracker.previous is not None else self._ones_basis
-        code, tens, N, lo, hi = _kernels.control_step_1d(
-            lr.code, lr.idx, lr.anchors, lr.attachments, lr.stiffness, lr.mass, lr.com, lr.inertia,
-            lr.gravity, state.pose, state.twist, xd, vd, ad, self.kp, self.kd, self.robot.tension_min,
-            self.robot.tension_max, method, sigma, weights, cost, prev, 1e-9)
-        if code != 0:
-            return None
-        self.tracker.previous = N
-        return tens, lo, hi
+            cost = np.ones(n) if opts.get("cost") is None else kernel_array(opts["cost"])
+            weights = np.ones(m) if opts.get("weights") is None else kernel_array(opts["weights"])
+            if cost.shape != (n,) or weights.shape != (m,):
+                raise ValueError(f"cost must have shape ({n},) and weights ({m},); got {cost.shape}, {weights.shape}")
+            step = METHODS[self.tension_method].compiled_step
+            assert step is not None  # self.compiled says so
+            self._params = StepParams(self.kp, self.kd, step.code, float(opts.get("sigma_min", 0.0)), weights, cost)
+        return self._params
 
     def reset(self) -> None:
         """Forget the past (null-space basis, log, last command)."""
@@ -160,48 +142,50 @@ class FeedbackLinearizationController:
 
     def wrench(self, t: float, state: MeasuredState, reference=None) -> tuple[NDArray, NDArray]:
         """The task-space wrench (m,) the cables must produce, and the reference pose."""
-        lr = self._lr
         xd, vd, ad = self.trajectory.evaluate(t) if reference is None else reference
         x, v = state.pose, state.twist
-        e = pose_error(self.robot.motion.name, xd, x)
+        e = pose_error(self.robot.motion, xd, x)
         a = ad + self.kd * (vd - v) + self.kp * e
-        R = _kernels.rotation_from_coords(lr.code, x)
-        tw = np.zeros(6)
-        tw[lr.idx] = v
-        M, bias = _kernels.dynamics_terms(lr.idx, lr.mass, lr.com, lr.inertia, lr.gravity, R, tw)
+        M, bias = task_dynamics(robot_model(self.robot), x, v)
         if not self.compensate:
             bias = bias * 0.0
         return M @ a + bias, xd
 
-    def step(self, t: float, state: MeasuredState) -> Command:
-        """One control step at time t (s) from the measured state."""
+    def _compiled_step(self, state: MeasuredState, xd, vd, ad):
+        prev = self.tracker.last(np.ones((self.robot.n_cables, 1)))
+        code, tens, N, lo, hi = control_step_1d(robot_model(self.robot), self.step_params(), state.pose,
+                                                state.twist, xd, vd, ad, prev)
+        if code != OPTIMAL:
+            return None
+        self.tracker.accept(N)
+        return tens, lo, hi
+
+    def step(self, t: float, state: MeasuredState, *, compiled: bool | None = None) -> Command:
+        """One control step at time t (s) from the measured state.
+
+        ``compiled``: None uses the compiled step where it serves; False forces the general
+        path, without compiled one-call routes (the fused loop hands over the steps the
+        compiled step could not finish: no further kernel is compiled for them).
+        """
         ref = self.trajectory.evaluate(t)
         xd = ref[0]
         self.last_reference = xd
-        fast = self._fast_step(t, state, *ref) if self.fast else None
-        lr = self._lr
-        if fast is not None:
-            tens, lo, hi = fast
-            self.log.status.append(int(Status.OPTIMAL))
+        use = self.compiled if compiled is None else (compiled and self.compiled)
+        done = self._compiled_step(state, *ref) if use else None
+        model = robot_model(self.robot)
+        if done is not None:
+            tens, lo, hi = done
+            self.log.record(Status.OPTIMAL, lo, hi)
         else:
             w, _ = self.wrench(t, state, ref)
             res = distribute_tensions(self.robot, state.pose, w, method=self.tension_method,
-                                      tracker=self.tracker, **self.tension_options)
-            k = len(self.log.status)
-            self.log.status.append(int(res.status))
-            if res.success:
-                tens = res.tensions
-            else:
-                self.log.messages[k] = res.message
-                tens = res.tensions if res.tensions is not None else self._last
-            tens = np.clip(tens, self.robot.tension_min, self.robot.tension_max)
-            AT, D, _, _ = _kernels.pose_data(lr.code, lr.idx, lr.anchors, lr.attachments, state.pose)
-            lo, hi = _kernels.sym_eig_extremes(_kernels.stiffness_matrix(AT, D, lr.stiffness, tens))
+                                      direct=compiled is not False, tracker=self.tracker, **self.tension_options)
+            tens = res.tensions if res.tensions is not None else self._last
+            tens = kernel_array(np.clip(tens, model.tension_min, model.tension_max))
+            lo, hi = stiffness_extremes_at(model, state.pose, tens)
+            self.log.record(res.status, lo, hi, None if res.success else res.message)
         self._last = tens
-        self.log.lam_min.append(float(lo))
-        self.log.lam_max.append(float(hi))
         rest = None
         if self.winch_mode == "length":
-            _, Ld = _kernels.pose_structure(lr.code, lr.idx, lr.anchors, lr.attachments, xd)
-            rest = Ld - tens / self.robot.cable_stiffness
+            rest = cable_lengths_at(model, xd) - tens / model.stiffness
         return Command(tens, rest, self.winch_mode)

@@ -13,7 +13,9 @@ actuator:
   ``l0_i = ctrl``.
 
 Contacts are disabled (cables do not collide here), the integrator is RK4, and geoms are
-for display only (``inertiafromgeom="false"``: the inertia is the robot file's).
+for display only (``inertiafromgeom="false"``: the inertia is the robot file's).  A
+keyframe ``home`` holds the robot's home pose (``qpos`` of :func:`home_qpos`), so that a
+viewer can start the platform there rather than at the origin.
 """
 
 from __future__ import annotations
@@ -21,11 +23,12 @@ from __future__ import annotations
 from xml.sax.saxutils import quoteattr
 
 import numpy as np
+from scipy.spatial.transform import Rotation
 
 from .._spatial import lift_inertia, lift_vectors
 from ..robot import CableRobot
 
-__all__ = ["robot_to_mjcf", "BIG_FORCE"]
+__all__ = ["robot_to_mjcf", "home_qpos", "BIG_FORCE"]
 
 BIG_FORCE = 1e9
 
@@ -45,21 +48,22 @@ def robot_to_mjcf(robot: CableRobot, winch_mode: str = "force", timestep: float 
     com = lift_vectors(robot.center_of_mass)
     span = float(np.ptp(anchors, axis=0).max()) or 1.0
     size = max(0.01 * span, 1e-3)
-    I = lift_inertia(robot)
+    inertia = lift_inertia(robot)
     if mp.is_point:
         inertial = f'<inertial pos="0 0 0" mass="{robot.mass:.12g}" diaginertia="1e-6 1e-6 1e-6"/>'
     elif mp.rot_dof == 1:
-        izz = float(I[2, 2])
-        inertial = f'<inertial pos="{_v(com)}" mass="{robot.mass:.12g}" diaginertia="{izz:.12g} {izz:.12g} {izz:.12g}"/>'
+        izz = float(inertia[2, 2])
+        inertial = (f'<inertial pos="{_v(com)}" mass="{robot.mass:.12g}" '
+                    f'diaginertia="{izz:.12g} {izz:.12g} {izz:.12g}"/>')
     else:
-        full = f"{I[0, 0]:.12g} {I[1, 1]:.12g} {I[2, 2]:.12g} {I[0, 1]:.12g} {I[0, 2]:.12g} {I[1, 2]:.12g}"
+        full = " ".join(f"{inertia[i, j]:.12g}" for i, j in ((0, 0), (1, 1), (2, 2), (0, 1), (0, 2), (1, 2)))
         inertial = f'<inertial pos="{_v(com)}" mass="{robot.mass:.12g}" fullinertia="{full}"/>'
     if mp.name == "3R3T":
         joints = ['<freejoint name="platform"/>']
     else:
         axes = ["1 0 0", "0 1 0"] + (["0 0 1"] if mp.dim == 3 else [])
         joints = [f'<joint name="{n}" type="slide" axis="{a}" damping="0" armature="0"/>'
-                  for n, a in zip("xyz", axes)]
+                  for n, a in zip("xyz"[: len(axes)], axes, strict=True)]
         if mp.rot_dof == 1:
             joints.append('<joint name="phi" type="hinge" axis="0 0 1" damping="0" armature="0"/>')
     ext = np.abs(attach).max(axis=0) if robot.n_cables else np.zeros(3)
@@ -82,7 +86,8 @@ def robot_to_mjcf(robot: CableRobot, winch_mode: str = "force", timestep: float 
         lines.append(f"      {j}")
     lines.append(f"      {inertial}")
     if mp.is_point:
-        lines.append(f'      <geom type="sphere" size="{2 * size:.6g}" rgba="0.8 0.3 0.2 1" contype="0" conaffinity="0"/>')
+        lines.append(f'      <geom type="sphere" size="{2 * size:.6g}" rgba="0.8 0.3 0.2 1" '
+                     'contype="0" conaffinity="0"/>')
     else:
         lines.append(f'      <geom type="box" size="{_v(half)}" rgba="0.8 0.3 0.2 0.6" contype="0" conaffinity="0"/>')
     for i, b in enumerate(attach):
@@ -102,5 +107,25 @@ def robot_to_mjcf(robot: CableRobot, winch_mode: str = "force", timestep: float 
         else:
             lines.append(f'    <position name="winch{i}" tendon="cable{i}" kp="{robot.cable_stiffness[i]:.12g}" '
                          f'ctrllimited="false" forcelimited="true" forcerange="{-BIG_FORCE:.6g} 0"/>')
-    lines += ["  </actuator>", "</mujoco>", ""]
+    lines += ["  </actuator>", "  <keyframe>", f'    <key name="home" qpos="{home_qpos_text(robot)}"/>',
+              "  </keyframe>", "</mujoco>", ""]
     return "\n".join(lines)
+
+
+def home_qpos(robot: CableRobot) -> np.ndarray:
+    """``qpos`` of the robot's home pose in the layout of :func:`robot_to_mjcf`.
+
+    Slides and hinge (``2T``, ``1R2T``, ``3T``): the pose's array form, (m,) m and rad;
+    free joint (``3R3T``): position (3,) m then the unit quaternion ``(w, x, y, z)`` of the
+    rotation vector, (7,).
+    """
+    x = robot.home()
+    if robot.motion.name != "3R3T":
+        return x
+    qx, qy, qz, qw = Rotation.from_rotvec(x[3:6]).as_quat()
+    return np.concatenate([x[:3], [qw, qx, qy, qz]])
+
+
+def home_qpos_text(robot: CableRobot) -> str:
+    """:func:`home_qpos` as MJCF text, to full double precision."""
+    return " ".join(repr(float(v)) for v in home_qpos(robot))

@@ -14,10 +14,10 @@ import mujoco
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from .. import _kernels
-from .._spatial import lift_vectors
-from ..control.controller import WINCH_MODES, MeasuredState
+from .._model import robot_model
+from ..messages import MeasuredState, check_winch_mode
 from ..robot import CableRobot
+from ._plant_kernels import com_wrench
 from .disturbance import Disturbance, NoDisturbance
 from .mjcf import robot_to_mjcf
 from .plant import Plant, PlantDiverged, _steps
@@ -30,8 +30,7 @@ class MujocoPlant(Plant):
 
     def __init__(self, robot: CableRobot, winch_mode: str = "force", step: float = 1e-4,
                  disturbance: Disturbance | None = None) -> None:
-        if winch_mode not in WINCH_MODES:
-            raise ValueError(f"winch_mode must be one of {WINCH_MODES}; got {winch_mode!r}")
+        check_winch_mode(winch_mode)
         self.robot = robot
         self.winch_mode = winch_mode
         self.step = float(step)
@@ -40,10 +39,7 @@ class MujocoPlant(Plant):
         self.model = mujoco.MjModel.from_xml_string(self.xml)
         self.data = mujoco.MjData(self.model)
         self._body = self.model.body("platform").id
-        self._com = np.ascontiguousarray(lift_vectors(robot.center_of_mass), dtype=float)
-        self._idx = np.asarray(robot.motion.wrench_index3d, dtype=np.int64)
-        self._code = _kernels.MOTION_CODE[robot.motion.name]
-        self._max_len = self._limit_length()
+        self.max_cable_length = self._limit_length()
         self.time = 0.0
         if winch_mode == "length":
             self.data.ctrl[:] = 1e6  # rest lengths far beyond reach: slack until commanded
@@ -88,18 +84,18 @@ class MujocoPlant(Plant):
             d.xfrc_applied[self._body] = 0.0
             mujoco.mj_step(self.model, d, nstep=k)
         else:
-            code, idx, com, body = self._code, self._idx, self._com, self._body
+            model, body = robot_model(self.robot), self._body
             for s in range(k):
-                d.xfrc_applied[body] = _kernels.com_wrench(code, idx, d.qpos, com, wext[s])
+                d.xfrc_applied[body] = com_wrench(model, d.qpos, wext[s])
                 mujoco.mj_step(self.model, d)
         self.time += k * self.step
         if not (np.all(np.isfinite(d.qpos)) and np.all(np.isfinite(d.qvel))):
             raise PlantDiverged(f"MuJoCo state became NaN or infinite before t = {self.time:.6g} s")
         L = d.ten_length
-        if L.max() > self._max_len:
+        if L.max() > self.max_cable_length:
             i = int(np.argmax(L))
             raise PlantDiverged(f"cable {i} is {L[i]:.3g} m long at t = {self.time:.6g} s, longer than "
-                                f"physically possible here ({self._max_len:.3g} m): the platform has escaped")
+                                f"physically possible here ({self.max_cable_length:.3g} m): the platform has escaped")
 
     def cable_tensions(self):
         mujoco.mj_forward(self.model, self.data)

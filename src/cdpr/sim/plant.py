@@ -24,9 +24,10 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.spatial.transform import Rotation
 
-from .. import _kernels
-from ..control.controller import WINCH_MODES, Command, MeasuredState
+from .._model import kernel_array, robot_model
+from ..messages import Command, MeasuredState, check_winch_mode, winch_code
 from ..robot import CableRobot
+from . import _plant_kernels
 from .disturbance import Disturbance, NoDisturbance
 
 __all__ = ["Plant", "OwnPlant", "PlantDiverged"]
@@ -37,12 +38,18 @@ class PlantDiverged(RuntimeError):
 
 
 class Plant(ABC):
-    """Common interface of the plants."""
+    """Common interface of the plants (what the runner uses, and nothing else).
+
+    ``robot``; ``winch_mode``; ``step`` the integration step s; ``time`` s;
+    ``max_cable_length`` m, the longest cable that is physically possible here (a longer
+    one means the platform has escaped and the run stops).
+    """
 
     robot: CableRobot
     winch_mode: str
     step: float
     time: float
+    max_cable_length: float
 
     @abstractmethod
     def reset(self, pose: ArrayLike, twist: ArrayLike | None = None, time: float = 0.0) -> None:
@@ -66,10 +73,11 @@ class Plant(ABC):
         if self.winch_mode == "length":
             if command.rest_lengths is None:
                 raise ValueError("length mode needs rest lengths in the command")
-            return np.asarray(command.rest_lengths, dtype=float)
-        return np.asarray(command.tensions, dtype=float)
+            return kernel_array(command.rest_lengths)
+        return kernel_array(command.tensions)
 
     def _limit_length(self) -> float:
+        """See :attr:`max_cable_length`: ten times the frame's span plus the platform's size."""
         a = self.robot.anchors
         span = float(np.max(np.linalg.norm(a[:, None] - a[None], axis=-1))) if len(a) > 1 else 1.0
         return 10.0 * (span + float(np.max(np.linalg.norm(self.robot.attachments, axis=1), initial=0.0)) + 1.0)
@@ -91,18 +99,16 @@ class OwnPlant(Plant):
 
     def __init__(self, robot: CableRobot, winch_mode: str = "force", step: float = 1e-4,
                  disturbance: Disturbance | None = None) -> None:
-        if winch_mode not in WINCH_MODES:
-            raise ValueError(f"winch_mode must be one of {WINCH_MODES}; got {winch_mode!r}")
+        check_winch_mode(winch_mode)
         if not step > 0:
             raise ValueError(f"plant step must be positive; got {step}")
         self.robot = robot
         self.winch_mode = winch_mode
+        self.winch_code = winch_code(winch_mode)
         self.step = float(step)
         self.disturbance = disturbance if disturbance is not None else NoDisturbance(robot.dof)
-        self._lr = _kernels.lifted(robot)
-        self._mode = 0 if winch_mode == "force" else 1
         self._cmd = np.zeros(robot.n_cables) if winch_mode == "force" else np.full(robot.n_cables, np.inf)
-        self._max_len = self._limit_length()
+        self.max_cable_length = self._limit_length()
         self._stage_offsets: np.ndarray | None = None
         self.time = 0.0
         self.reset(robot.home())
@@ -117,6 +123,31 @@ class OwnPlant(Plant):
         else:
             self._y = np.concatenate([x, v])
         self.time = float(time)
+
+    @property
+    def state_vector(self) -> NDArray[np.float64]:
+        """The integrator's state (see :mod:`._plant_kernels`): pose coordinates (3R3T:
+        position and unit quaternion w, x, y, z) then twist; assignable."""
+        return self._y
+
+    @state_vector.setter
+    def state_vector(self, y: ArrayLike) -> None:
+        y = np.array(y, dtype=float)
+        if y.shape != self._y.shape or not np.all(np.isfinite(y)):
+            raise ValueError(f"state vector must be {self._y.shape[0]} finite numbers; got shape {y.shape}")
+        self._y = y
+
+    @property
+    def held_command(self) -> NDArray[np.float64]:
+        """The command held now: tensions (force mode) or rest lengths (length mode); assignable."""
+        return self._cmd
+
+    @held_command.setter
+    def held_command(self, cmd: ArrayLike) -> None:
+        c = np.array(cmd, dtype=float)
+        if c.shape != (self.robot.n_cables,):
+            raise ValueError(f"held command must have shape ({self.robot.n_cables},); got {c.shape}")
+        self._cmd = c
 
     def state(self):
         y = self._y
@@ -135,21 +166,21 @@ class OwnPlant(Plant):
             ts = h * np.arange(k)
             self._stage_offsets = np.stack([ts, ts + 0.5 * h, ts + h], axis=1).reshape(-1)
         wext = self.disturbance.at(t0 + self._stage_offsets).reshape(k, 3, self.robot.dof)
-        lr = self._lr
-        y = _kernels.rk4_integrate(lr.code, lr.idx, lr.anchors, lr.attachments, lr.stiffness, lr.mass, lr.com,
-                                   lr.inertia, lr.gravity, self._mode, cmd, wext, self._y, h)
+        model = robot_model(self.robot)
+        y = _plant_kernels.rk4_integrate(model, self.winch_code, cmd, wext, self._y, h)
         if not np.all(np.isfinite(y)):
-            raise PlantDiverged(f"own plant state became NaN or infinite between t = {t0:.6g} s and {t0 + duration:.6g} s")
-        L = _kernels.state_lengths(lr.code, lr.anchors, lr.attachments, y)
-        if L.max() > self._max_len:
+            raise PlantDiverged(f"own plant state became NaN or infinite between t = {t0:.6g} s and "
+                                f"{t0 + duration:.6g} s")
+        L = _plant_kernels.state_lengths(model, y)
+        if L.max() > self.max_cable_length:
             i = int(np.argmax(L))
             raise PlantDiverged(f"cable {i} is {L[i]:.3g} m long at t = {t0 + duration:.6g} s, longer than "
-                                f"physically possible here ({self._max_len:.3g} m): the platform has escaped")
+                                f"physically possible here ({self.max_cable_length:.3g} m): the platform has escaped")
         self._y = y
         self._cmd = cmd
         self.time = t0 + k * h
 
     def cable_tensions(self):
-        lr = self._lr
-        L = _kernels.state_lengths(lr.code, lr.anchors, lr.attachments, self._y)
-        return _kernels.plant_tensions(self._mode, lr.stiffness, L, self._cmd)
+        model = robot_model(self.robot)
+        return _plant_kernels.cable_tensions(self.winch_code, model.stiffness,
+                                             _plant_kernels.state_lengths(model, self._y), self._cmd)

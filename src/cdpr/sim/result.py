@@ -1,12 +1,14 @@
 """The record of a simulation run: arrays, metrics, plots, saving and loading.
 
-Saved as ``<name>.csv`` (one row per control step) and ``<name>.json`` (metadata), each
-written to a temporary name and renamed, so an interrupted run leaves no partial file.
+Saved as ``<name>.csv`` (one row per control step) and ``<name>.json`` (metadata with a
+manifest of the CSV: SHA-256, rows, columns), both written in full to temporary files and
+then renamed into place together; :meth:`SimulationResult.load` checks the pair whole.
 """
 
 from __future__ import annotations
 
 import csv
+import hashlib
 import io
 import json
 from dataclasses import dataclass, field
@@ -16,7 +18,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from ..robot_file import atomic_write_text
+from .._files import atomic_write_files, check_output_name, short_repr
 
 __all__ = ["SimulationResult"]
 
@@ -75,19 +77,24 @@ class SimulationResult:
 
     # --- files -----------------------------------------------------------------
     def _columns(self) -> tuple[list[str], NDArray]:
-        names = self.coordinate_names
-        n = len(self.cable_names)
-        cols = (["t"] + names + [f"{c}_ref" for c in names] + [f"t{i + 1}" for i in range(n)]
-                + [f"e_{c}" for c in names] + [f"v_{c}" for c in names]
-                + [f"t{i + 1}_actual" for i in range(n)] + [f"slack{i + 1}" for i in range(n)]
-                + ["lam_min", "lam_max", "status"])
+        cols = _column_names(self.motion, len(self.cable_names))
         data = np.column_stack([self.time, self.pose, self.reference, self.commanded, self.error, self.twist,
                                 self.actual, self.slack.astype(float), self.lam_min, self.lam_max,
                                 self.status.astype(float)])
         return cols, data
 
     def save(self, folder: str | Path, name: str) -> tuple[Path, Path]:
-        """Write ``<name>.csv`` and ``<name>.json`` into ``folder`` atomically."""
+        """Write ``<name>.csv`` and ``<name>.json`` into ``folder`` as one commit.
+
+        ``name`` must be a plain file name (``ValueError`` otherwise: no ``..``, no path
+        separators).  Both texts are built first (an unserialisable metadata value raises
+        ``TypeError`` before anything is written), then written to temporary files in
+        ``folder`` and renamed into place, CSV first.  The JSON carries a manifest of the
+        CSV (SHA-256, row count, columns) that :meth:`load` checks, so a save interrupted
+        between the two renames leaves a pair that :meth:`load` refuses, never new rows
+        read with old metadata.  Files get the ordinary mode ``0o666 & ~umask``.
+        """
+        check_output_name(name)
         folder = Path(folder)
         cols, data = self._columns()
         buf = io.StringIO()
@@ -95,37 +102,60 @@ class SimulationResult:
         w.writerow(cols)
         for row in data:
             w.writerow([repr(float(v)) for v in row])
-        meta = {"motion": self.motion, "cable_names": self.cable_names, "completed": self.completed,
-                "message": self.message, "messages": {str(k): v for k, v in self.messages.items()},
-                "metadata": self.metadata}
+        csv_bytes = buf.getvalue().encode("utf-8")
+        meta = {"format": _FORMAT, "version": _VERSION, "motion": self.motion, "cable_names": list(self.cable_names),
+                "completed": bool(self.completed), "message": self.message,
+                "messages": {str(k): v for k, v in self.messages.items()}, "metadata": self.metadata,
+                "csv": {"file": f"{name}.csv", "sha256": hashlib.sha256(csv_bytes).hexdigest(),
+                        "rows": int(data.shape[0]), "columns": cols}}
+        json_text = json.dumps(meta, indent=2, default=_json_default)
         csv_path, json_path = folder / f"{name}.csv", folder / f"{name}.json"
-        atomic_write_text(csv_path, buf.getvalue())
-        atomic_write_text(json_path, json.dumps(meta, indent=2, default=float))
+        atomic_write_files({csv_path: csv_bytes, json_path: json_text})
         return csv_path, json_path
 
     @classmethod
     def load(cls, folder: str | Path, name: str) -> "SimulationResult":
-        """Read a result written by :meth:`save`."""
+        """Read a result written by :meth:`save`, checking it whole.
+
+        ``ValueError`` naming the file and the fault for: a missing file, JSON that does
+        not parse or lacks a field, a CSV whose SHA-256 or row count differs from the
+        manifest (truncated, changed, or an interrupted save), missing or unexpected
+        columns, rows with the wrong number of cells and cells that are not numbers.
+        """
+        check_output_name(name)
         folder = Path(folder)
-        meta = json.loads((folder / f"{name}.json").read_text())
-        with open(folder / f"{name}.csv", newline="") as fh:
-            rows = list(csv.reader(fh))
-        header, data = rows[0], np.array(rows[1:], dtype=float).reshape(-1, len(rows[0]))
-        col = {h: i for i, h in enumerate(header)}
+        json_path, csv_path = folder / f"{name}.json", folder / f"{name}.csv"
+        meta = _read_meta(json_path)
+        try:
+            raw = csv_path.read_bytes()
+        except FileNotFoundError:
+            raise ValueError(f"{csv_path}: no such result file (the rows of {json_path.name})") from None
+        except OSError as exc:
+            raise ValueError(f"{csv_path}: cannot read the result ({exc.strerror or exc})") from None
+        manifest = meta["csv"]
+        if hashlib.sha256(raw).hexdigest() != manifest["sha256"]:
+            raise ValueError(f"{csv_path}: does not match its metadata {json_path.name} (SHA-256 differs): "
+                             "the file was truncated or changed, or a save was interrupted")
+        data = _parse_rows(csv_path, raw, _column_names(meta["motion"], len(meta["cable_names"])), manifest)
+        col = {h: i for i, h in enumerate(manifest["columns"])}
         names = _COORDS[meta["motion"]]
         n = len(meta["cable_names"])
 
-        def pick(keys):
+        def pick(keys: list[str]) -> NDArray[np.float64]:
             return data[:, [col[k] for k in keys]]
 
+        slack = pick([f"slack{i + 1}" for i in range(n)])
+        status = data[:, col["status"]]
+        if not np.all((slack == 0) | (slack == 1)):
+            raise ValueError(f"{csv_path}: slack columns must hold 0 or 1")
+        if not np.all(np.isfinite(status) & (status == np.round(status))):
+            raise ValueError(f"{csv_path}: the status column must hold integers")
         return cls(
             motion=meta["motion"], cable_names=meta["cable_names"], time=data[:, col["t"]],
             pose=pick(names), reference=pick([f"{c}_ref" for c in names]), error=pick([f"e_{c}" for c in names]),
             twist=pick([f"v_{c}" for c in names]), commanded=pick([f"t{i + 1}" for i in range(n)]),
-            actual=pick([f"t{i + 1}_actual" for i in range(n)]),
-            slack=pick([f"slack{i + 1}" for i in range(n)]).astype(bool),
-            lam_min=data[:, col["lam_min"]], lam_max=data[:, col["lam_max"]],
-            status=data[:, col["status"]].astype(np.int64),
+            actual=pick([f"t{i + 1}_actual" for i in range(n)]), slack=slack.astype(bool),
+            lam_min=data[:, col["lam_min"]], lam_max=data[:, col["lam_max"]], status=status.astype(np.int64),
             messages={int(k): v for k, v in meta["messages"].items()}, completed=meta["completed"],
             message=meta["message"], metadata=meta["metadata"],
         )
@@ -135,3 +165,114 @@ class SimulationResult:
         from ..plotting import plot_result
 
         return plot_result(self, title=title, stiffness=stiffness)
+
+
+_FORMAT = "cdpr simulation result"
+_VERSION = 1
+
+
+def _column_names(motion: str, n: int) -> list[str]:
+    """The CSV columns of a result of ``motion`` with ``n`` cables, in order."""
+    names = _COORDS[motion]
+    return (["t"] + names + [f"{c}_ref" for c in names] + [f"t{i + 1}" for i in range(n)]
+            + [f"e_{c}" for c in names] + [f"v_{c}" for c in names]
+            + [f"t{i + 1}_actual" for i in range(n)] + [f"slack{i + 1}" for i in range(n)]
+            + ["lam_min", "lam_max", "status"])
+
+
+def _json_default(value: Any) -> Any:
+    """JSON for NumPy values in metadata; anything else is a ``TypeError`` naming its type."""
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    if isinstance(value, np.generic):
+        return value.item()
+    raise TypeError(f"metadata value of type {type(value).__name__} is not JSON serialisable: {short_repr(value)}")
+
+
+def _read_meta(path: Path) -> dict[str, Any]:
+    """The JSON metadata of a result, every field checked; ``ValueError`` naming ``path`` and the field."""
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise ValueError(f"{path}: no such result metadata file") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ValueError(f"{path}: cannot read the result metadata ({short_repr(str(exc), 120)})") from None
+    try:
+        meta = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise ValueError(f"{path}: not valid JSON ({exc.msg} at line {exc.lineno}, column {exc.colno})") from None
+    except RecursionError:
+        raise ValueError(f"{path}: not valid JSON (nested too deeply)") from None
+
+    def bad(field: str, expected: str) -> ValueError:
+        got = short_repr(meta.get(field)) if isinstance(meta, dict) and field in meta else "nothing"
+        return ValueError(f"{path}: field '{field}': expected {expected}; got {got}")
+
+    if not isinstance(meta, dict):
+        raise ValueError(f"{path}: expected a JSON object of result metadata; got {short_repr(meta)}")
+    if meta.get("format") != _FORMAT or "csv" not in meta:
+        raise bad("format", f"{_FORMAT!r} with a checksum manifest (a file written by SimulationResult.save)")
+    if meta.get("version") != _VERSION:
+        raise bad("version", f"{_VERSION}")
+    if meta.get("motion") not in _COORDS:
+        raise bad("motion", f"one of {', '.join(_COORDS)}")
+    names = meta.get("cable_names")
+    if not isinstance(names, list) or not names or not all(isinstance(c, str) for c in names):
+        raise bad("cable_names", "a non-empty list of strings")
+    if not isinstance(meta.get("completed"), bool):
+        raise bad("completed", "true or false")
+    if not isinstance(meta.get("message"), str):
+        raise bad("message", "a string")
+    msgs = meta.get("messages")
+    if not isinstance(msgs, dict) or not all(isinstance(v, str) and k.lstrip("-").isdigit() for k, v in msgs.items()):
+        raise bad("messages", "a mapping of step numbers to strings")
+    if not isinstance(meta.get("metadata"), dict):
+        raise bad("metadata", "a mapping")
+    man = meta["csv"]
+    if (not isinstance(man, dict) or not isinstance(man.get("sha256"), str)
+            or not isinstance(man.get("rows"), int) or isinstance(man.get("rows"), bool) or man["rows"] < 0
+            or not isinstance(man.get("columns"), list) or not all(isinstance(c, str) for c in man["columns"])):
+        raise bad("csv", "a manifest with 'sha256' (text), 'rows' (an integer >= 0) and 'columns' (a list of names)")
+    return meta
+
+
+def _parse_rows(path: Path, raw: bytes, expected: list[str], manifest: dict[str, Any]) -> NDArray[np.float64]:
+    """The numbers of a result CSV (k, columns); ``ValueError`` naming ``path``, row and column."""
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ValueError(f"{path}: not a text file (not UTF-8 at byte {exc.start})") from None
+    try:
+        rows = list(csv.reader(io.StringIO(text, newline="")))
+    except csv.Error as exc:
+        raise ValueError(f"{path}: not a valid CSV file ({exc})") from None
+    if not rows:
+        raise ValueError(f"{path}: empty: no header row")
+    header = rows[0]
+    if header != expected or manifest["columns"] != expected:
+        missing = [c for c in expected if c not in header]
+        extra = [c for c in header if c not in expected]
+        detail = (f"missing {short_repr(missing)}" if missing else "") + (
+            f"{'; ' if missing else ''}unexpected {short_repr(extra)}" if extra else "")
+        raise ValueError(f"{path}: the columns are not those of a {len(expected)}-column result "
+                         f"({detail or 'in another order'})")
+    body = rows[1:]
+    width = len(header)
+    for i, row in enumerate(body, start=1):
+        if len(row) != width:
+            raise ValueError(f"{path}: data row {i} has {len(row)} cells, expected {width}")
+    if len(body) != manifest["rows"]:
+        raise ValueError(f"{path}: has {len(body)} data rows; its metadata says {manifest['rows']}")
+    try:
+        return np.array(body, dtype=float).reshape(len(body), width)
+    except ValueError:
+        pass
+    out = np.empty((len(body), width))
+    for i, row in enumerate(body, start=1):  # the slow way: Python's float, naming the bad cell
+        for j, cell in enumerate(row):
+            try:
+                out[i - 1, j] = float(cell)
+            except ValueError:
+                raise ValueError(f"{path}: data row {i}, column '{header[j]}': {short_repr(cell)} is not a number") \
+                    from None
+    return out

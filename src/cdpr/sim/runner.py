@@ -13,8 +13,10 @@ from typing import Callable
 
 import numpy as np
 
-from ..control.controller import FeedbackLinearizationController, MeasuredState, pose_error
-from .. import _kernels
+from .._model import OPTIMAL, PLANT_ESCAPED, PLANT_NAN, robot_model
+from ..control.controller import FeedbackLinearizationController, pose_error
+from ..messages import MeasuredState
+from ._loop_kernels import LoopLog, closed_loop_1d
 from .plant import OwnPlant, Plant, PlantDiverged
 from .result import SimulationResult
 
@@ -53,6 +55,9 @@ def simulate(
         raise ValueError(f"duration and control_period must be positive; got {duration}, {control_period}")
     if delay_steps < 0:
         raise ValueError(f"delay_steps must be >= 0; got {delay_steps}")
+    if controller.winch_mode != plant.winch_mode:
+        raise ValueError(f"the controller commands {controller.winch_mode!r} winches but the plant's are "
+                         f"{plant.winch_mode!r}: use the same winch mode for both")
     robot = plant.robot
     m, n = robot.dof, robot.n_cables
     steps = int(round(duration / control_period))
@@ -60,10 +65,11 @@ def simulate(
     controller.reset()
     rng = np.random.default_rng(seed)
     noise = np.broadcast_to(np.asarray(noise_std, dtype=float), (2 * m,))
-    if compiled and controller.fast and isinstance(plant, OwnPlant) and not np.any(noise) and delay_steps == 0:
+    if compiled and controller.compiled and isinstance(plant, OwnPlant) and not np.any(noise) and delay_steps == 0:
         return _simulate_compiled(controller, plant, steps, control_period, progress, metadata)
     buf: deque[MeasuredState] = deque()
-    cols = {k: [] for k in ("time", "pose", "reference", "error", "twist", "commanded", "actual", "slack")}
+    names = ("time", "pose", "reference", "error", "twist", "commanded", "actual", "slack")
+    cols: dict[str, list] = {k: [] for k in names}
     completed, message = True, "completed"
     for k in range(steps):
         t = k * control_period
@@ -79,6 +85,7 @@ def simulate(
         actual = plant.cable_tensions()
         cmd = controller.step(t, seen)
         xd = controller.last_reference
+        assert xd is not None  # set by step()
         cols["time"].append(t)
         cols["pose"].append(true.pose)
         cols["reference"].append(xd)
@@ -113,11 +120,10 @@ def _simulate_compiled(controller, plant: OwnPlant, steps: int, period: float, p
     """The loop of :func:`simulate` in one compiled kernel (see its docstring)."""
     robot = plant.robot
     m, n = robot.dof, robot.n_cables
-    lr = plant._lr
     sub = int(round(period / plant.step))
     if sub < 1 or abs(sub * plant.step - period) > 1e-9 * period:
         raise ValueError(f"the control period {period} s must be a whole number of plant steps of {plant.step} s")
-    times = period * np.arange(steps)
+    times = np.asarray(period * np.arange(steps), dtype=np.float64)
     refs = np.empty((steps, 3, m))
     for s, t in enumerate(times):
         refs[s] = np.stack(controller.trajectory.evaluate(float(t)))
@@ -125,49 +131,47 @@ def _simulate_compiled(controller, plant: OwnPlant, steps: int, period: float, p
     offs = h * np.arange(sub)
     stage = (times[:, None, None] + offs[None, :, None] + np.array([0.0, 0.5 * h, h])[None, None, :]).reshape(-1)
     wext = np.ascontiguousarray(plant.disturbance.at(stage).reshape(steps, sub, 3, m))
-    poses, twists = np.zeros((steps, m)), np.zeros((steps, m))
-    commanded, actual = np.zeros((steps, n)), np.zeros((steps, n))
-    lam_lo, lam_hi = np.zeros(steps), np.zeros(steps)
+    log = LoopLog(np.zeros((steps, m)), np.zeros((steps, m)), np.zeros((steps, n)), np.zeros((steps, n)),
+                  np.zeros(steps), np.zeros(steps))
     status = np.zeros(steps, dtype=np.int64)
     messages: dict[int, str] = {}
-    method, sigma, weights, cost = controller.fast_arguments()
-    mode = plant._mode
-    N = np.ones((n, 1))
+    params = controller.step_params()
+    model = robot_model(robot)
     completed, message = True, "completed"
     k, count = 0, steps
     chunk = max(1, steps // 50) if progress is not None else steps
     while k < steps:
         k1 = min(k + chunk, steps)
-        prev = controller.tracker.previous if controller.tracker.previous is not None else N
-        knext, y, N, cmd, reason = _kernels.closed_loop_1d(
-            lr.code, lr.idx, lr.anchors, lr.attachments, lr.stiffness, lr.mass, lr.com, lr.inertia, lr.gravity,
-            controller.kp, controller.kd, robot.tension_min, robot.tension_max, method, sigma, weights, cost,
-            prev, 1e-9, mode, h, plant._max_len, plant._y, k, k1, refs, wext, poses, twists, commanded, actual,
-            lam_lo, lam_hi, plant._cmd)
-        plant._y, plant._cmd = y, cmd
+        prev = controller.tracker.last(np.ones((n, 1)))
+        knext, y, N, cmd, step_code, plant_code = closed_loop_1d(
+            model, params, plant.winch_code, h, plant.max_cable_length, plant.state_vector, k, k1, refs, wext, log,
+            prev, plant.held_command)
+        plant.state_vector, plant.held_command = y, cmd
         plant.time = knext * period
-        if knext > k or reason == 1:
-            controller.tracker.previous = N
-        if reason == 2:
-            completed, message, count = False, f"own plant state became NaN or infinite before t = {knext * period:.6g} s", knext
-            break
-        if reason == 3:
+        controller.log.extend(status[k:knext], log.lam_min[k:knext], log.lam_max[k:knext])
+        if knext > k or step_code != OPTIMAL:
+            controller.tracker.accept(N)
+        if plant_code == PLANT_NAN:
             completed, count = False, knext
-            message = (f"a cable is longer than physically possible here ({plant._max_len:.3g} m) at "
+            message = f"own plant state became NaN or infinite before t = {knext * period:.6g} s"
+            break
+        if plant_code == PLANT_ESCAPED:
+            completed, count = False, knext
+            message = (f"a cable is longer than physically possible here ({plant.max_cable_length:.3g} m) at "
                        f"t = {knext * period:.6g} s: the platform has escaped")
             break
-        if reason == 1:  # the general path does this step, with its message and fallback
+        if step_code != OPTIMAL:  # the general path does this step, with its message and fallback
             s = knext
             st = plant.state()
-            poses[s], twists[s] = st.pose, st.twist
-            actual[s] = plant.cable_tensions()
+            log.poses[s], log.twists[s] = st.pose, st.twist
+            log.actual[s] = plant.cable_tensions()
             before = len(controller.log.status)
-            cmd_obj = controller.step(float(times[s]), st)
+            cmd_obj = controller.step(float(times[s]), st, compiled=False)
             status[s] = controller.log.status[before]
             if before in controller.log.messages:
                 messages[s] = controller.log.messages[before]
-            commanded[s] = cmd_obj.tensions
-            lam_lo[s], lam_hi[s] = controller.log.lam_min[before], controller.log.lam_max[before]
+            log.commanded[s] = cmd_obj.tensions
+            log.lam_min[s], log.lam_max[s] = controller.log.lam_min[before], controller.log.lam_max[before]
             try:
                 plant.advance(period, cmd_obj)
             except PlantDiverged as exc:
@@ -178,15 +182,10 @@ def _simulate_compiled(controller, plant: OwnPlant, steps: int, period: float, p
         if progress is not None:
             progress(k, steps)
     sl = slice(0, count)
-    err = np.array([pose_error(robot.motion.name, refs[s, 0], poses[s]) for s in range(count)]).reshape(count, m)
-    log = controller.log
-    log.status[:] = status[sl].tolist()
-    log.lam_min[:] = lam_lo[sl].tolist()
-    log.lam_max[:] = lam_hi[sl].tolist()
-    log.messages = dict(messages)
+    err = np.array([pose_error(robot.motion, refs[s, 0], log.poses[s]) for s in range(count)]).reshape(count, m)
     return SimulationResult(
-        motion=robot.motion.name, cable_names=list(robot.cable_names), time=times[sl], pose=poses[sl],
-        reference=refs[sl, 0], error=err, twist=twists[sl], commanded=commanded[sl], actual=actual[sl],
-        slack=actual[sl] <= 0.0, lam_min=lam_lo[sl], lam_max=lam_hi[sl], status=status[sl],
+        motion=robot.motion.name, cable_names=list(robot.cable_names), time=times[sl], pose=log.poses[sl],
+        reference=refs[sl, 0], error=err, twist=log.twists[sl], commanded=log.commanded[sl], actual=log.actual[sl],
+        slack=log.actual[sl] <= 0.0, lam_min=log.lam_min[sl], lam_max=log.lam_max[sl], status=status[sl],
         messages=messages, completed=completed, message=message, metadata=dict(metadata or {}),
     )

@@ -18,57 +18,106 @@ method                    problem
 
 Options common to all methods: ``tension_min``, ``tension_max`` (default: the robot's),
 ``tracker`` (a :class:`NullSpaceTracker` keeping N continuous along a trajectory).
+
+Compiled routes.  A method may register a *direct route* (:class:`DirectRoute`: the whole
+request from an array-form pose in one compiled call, for the requests its ``serves``
+accepts) and a *compiled step* (:class:`CompiledStep`: the tension step the controller's
+compiled step and the fused co-simulation loop run).  :func:`distribute_tensions` and the
+controller ask the registry, never a type test; every route gives the same answer as the
+general path (tested).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any, Callable
+from typing import Any, Callable, Mapping
 
 from numpy.typing import ArrayLike
 
+from .._model import TENSION_STEP_LBSC, TENSION_STEP_LP
 from ..robot import CableRobot, Pose
-from ._basic import closed_form_direct, solve_closed_form, solve_improved_closed_form, solve_pinv
-from ._lbsc import lbsc_1d_direct, psd_interval, solve_lbsc
+from ._basic import (
+    closed_form_direct_serves,
+    solve_closed_form,
+    solve_closed_form_direct,
+    solve_improved_closed_form,
+    solve_pinv,
+)
+from ._lbsc import lbsc_direct_serves, psd_interval, solve_lbsc, solve_lbsc_direct
 from ._linear import solve_lp, solve_stiffness_equality
-from ._problem import TensionProblem, build_problem
+from ._problem import TensionProblem, build_problem, check_pose_coords, check_wrench_fast
 from ._quadratic import solve_qp
 from ._result import Status, TensionResult
 from .nullspace import NullSpaceTracker, null_space_basis
 
 __all__ = [
-    "METHODS", "Method", "NullSpaceTracker", "Status", "TensionProblem", "TensionResult",
+    "METHODS", "CompiledStep", "DirectRoute", "Method", "NullSpaceTracker", "Status", "TensionProblem", "TensionResult",
     "distribute_tensions", "lbsc", "null_space_basis", "psd_interval", "register_method",
 ]
 
 
 @dataclass(frozen=True)
+class DirectRoute:
+    """A compiled one-call route of a method.
+
+    ``serves(robot, options)`` says whether it decides a request (array-form pose, these
+    options); ``solve(robot, x, w, **options)`` takes the checked pose (m,) and wrench (m,)
+    and returns the result, or None to hand the request to the general path.
+    """
+
+    serves: Callable[[CableRobot, Mapping[str, Any]], bool]
+    solve: Callable[..., TensionResult | None]
+
+
+@dataclass(frozen=True)
+class CompiledStep:
+    """The tension step of the controller's compiled step (degree of redundancy 1).
+
+    ``code`` a ``TENSION_STEP_*`` kernel code; ``options`` those it honours.
+    """
+
+    code: int
+    options: frozenset[str]
+
+    def serves(self, robot: CableRobot, options: Mapping[str, Any]) -> bool:
+        """True for degree of redundancy 1 and options it honours (the robot's limits)."""
+        return robot.redundancy == 1 and set(options) <= self.options
+
+
+@dataclass(frozen=True)
 class Method:
-    """A registered tension method: its solver and the options it accepts."""
+    """A registered tension method: its solver, the options it accepts, its compiled routes."""
 
     name: str
     solve: Callable[..., TensionResult]
     options: tuple[str, ...]
     summary: str
+    direct: DirectRoute | None = None
+    compiled_step: CompiledStep | None = None
 
 
 METHODS: dict[str, Method] = {}
 
 
-def register_method(name: str, solve: Callable[..., TensionResult], options: tuple[str, ...], summary: str) -> None:
+def register_method(name: str, solve: Callable[..., TensionResult], options: tuple[str, ...], summary: str, *,
+                    direct: DirectRoute | None = None, compiled_step: CompiledStep | None = None) -> None:
     """Add a method to the registry (``solve(problem, **options) -> TensionResult``)."""
-    METHODS[name] = Method(name, solve, options, summary)
+    METHODS[name] = Method(name, solve, options, summary, direct, compiled_step)
 
 
 register_method("pinv", solve_pinv, (), "minimum-norm solution (eq. 7)")
-register_method("lp", solve_lp, ("cost", "beta"), "least-cost tensions within limits (eqs. 9-10)")
-register_method("closed-form", solve_closed_form, (), "Pott's closed-form force distribution")
+register_method("lp", solve_lp, ("cost", "beta"), "least-cost tensions within limits (eqs. 9-10)",
+                compiled_step=CompiledStep(TENSION_STEP_LP, frozenset({"cost"})))
+register_method("closed-form", solve_closed_form, (), "Pott's closed-form force distribution",
+                direct=DirectRoute(closed_form_direct_serves, solve_closed_form_direct))
 register_method("improved-closed-form", solve_improved_closed_form, (), "Pott's improved closed form")
 register_method("qp", solve_qp, ("reference",), "least 2-norm tensions within limits")
 register_method("stiffness-equality", solve_stiffness_equality, ("desired_stiffness", "cost", "beta", "tol"),
                 "desired full stiffness matrix within limits (eqs. 22-24)")
 register_method("lbsc", solve_lbsc, ("sigma_min", "weights", "cost", "beta"),
-                "lower-bound stiffness control: lambda_min(sym K) >= sigma_min at least cost")
+                "lower-bound stiffness control: lambda_min(sym K) >= sigma_min at least cost",
+                direct=DirectRoute(lbsc_direct_serves, solve_lbsc_direct),
+                compiled_step=CompiledStep(TENSION_STEP_LBSC, frozenset({"cost", "sigma_min", "weights"})))
 
 _COMMON = ("tension_min", "tension_max", "tracker")
 
@@ -78,9 +127,14 @@ def distribute_tensions(
     pose: Pose | ArrayLike,
     wrench: ArrayLike,
     method: str = "lp",
+    *,
+    direct: bool = True,
     **options: Any,
 ) -> TensionResult:
     """Cable tensions producing ``wrench`` (m,) at ``pose``, by ``method`` (see module doc).
+
+    ``direct``: take the method's compiled one-call route where the registry says it
+    serves the request (an array-form pose); False forces the general path (same answer).
 
     Returns a :class:`TensionResult`; an infeasible request gives ``success=False`` and a
     message (never tensions outside the limits where a best effort exists), a singular
@@ -93,14 +147,11 @@ def distribute_tensions(
     if unknown:
         allowed = ", ".join(spec.options + _COMMON)
         raise ValueError(f"unknown option {unknown[0]!r} for method {method!r} (accepted: {allowed})")
-    # compiled one-call routes for the common real-time requests (None: take the general path)
-    fast = None
-    if method == "lbsc" and robot.redundancy == 1:
-        fast = lbsc_1d_direct(robot, pose, wrench, **options)
-    elif method == "closed-form" and robot.redundancy >= 1:
-        fast = closed_form_direct(robot, pose, wrench, **options)
-    if fast is not None:
-        return fast
+    route = spec.direct
+    if direct and route is not None and not isinstance(pose, Pose) and route.serves(robot, options):
+        done = route.solve(robot, check_pose_coords(robot, pose), check_wrench_fast(robot, wrench), **options)
+        if done is not None:
+            return done
     problem = build_problem(robot, pose, wrench, options.pop("tension_min", None),
                             options.pop("tension_max", None), options.pop("tracker", None))
     return spec.solve(problem, **options)

@@ -5,10 +5,9 @@ Kept in one place so every method shares the same status mapping.
 
 from __future__ import annotations
 
-import contextlib
-import os
-import sys
+import functools
 import threading
+from typing import Any
 
 import numpy as np
 import scipy.sparse as sp
@@ -20,34 +19,37 @@ from ._result import Status
 _local = threading.local()
 
 
-@contextlib.contextmanager
-def _quiet_stdout():
-    """Silence the C-level standard output (file descriptor 1) for a moment."""
-    try:
-        fd = sys.stdout.fileno()
-    except (AttributeError, OSError, ValueError):
-        yield
-        return
-    sys.stdout.flush()
-    saved = os.dup(fd)
-    try:
-        with open(os.devnull, "w") as null:
-            os.dup2(null.fileno(), fd)
-        yield
-    finally:
-        os.dup2(saved, fd)
-        os.close(saved)
+@functools.lru_cache(maxsize=1)
+def _quiet_highs_class() -> type:
+    """``highspy.Highs`` silenced from construction on, through its own options only.
+
+    HiGHS writes its banner from C at the first call other than ``setOptionValue``, and
+    ``highspy.Highs.__init__`` makes one (its ``enableCallbacks`` calls ``setCallback``):
+    the options ``output_flag`` and ``log_to_console`` are therefore set on the C++ object
+    just before that call.  Nothing touches the process's file descriptors (redirecting
+    descriptor 1 races between threads and can silence stdout for good).
+    """
+    import highspy
+
+    class QuietHighs(highspy.Highs):
+        def enableCallbacks(self) -> None:  # called by highspy.Highs.__init__ before anything prints
+            _silence(self)
+            super().enableCallbacks()
+
+    return QuietHighs
+
+
+def _silence(h: Any) -> None:
+    h.setOptionValue("output_flag", False)
+    h.setOptionValue("log_to_console", False)
 
 
 def _highs():
+    """This thread's HiGHS instance (one per thread: an instance is not shared between threads)."""
     h = getattr(_local, "highs", None)
     if h is None:
-        import highspy
-
-        with _quiet_stdout():  # HiGHS prints a banner from C when constructed
-            h = highspy.Highs()
-        h.setOptionValue("output_flag", False)
-        h.setOptionValue("log_to_console", False)
+        h = _quiet_highs_class()()
+        _silence(h)  # also where a highspy version no longer calls enableCallbacks from __init__
         _local.highs = h
     return h
 

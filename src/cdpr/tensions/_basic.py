@@ -11,9 +11,11 @@ from __future__ import annotations
 
 import numpy as np
 
+from .. import _model
+from .._model import robot_model
+from ._direct_kernels import closed_form_direct, closed_form_tensions
 from ._fallback import singular_result, wrench_infeasible_result
-from ._problem import TensionProblem, plain_request
-from .. import _kernels
+from ._problem import TensionProblem
 from ._result import Status, TensionResult
 
 
@@ -43,22 +45,31 @@ def _require_finite_max(problem: TensionProblem, method: str) -> None:
         raise ValueError(f"method {method!r} needs finite maximum tensions (it uses the mean of the limits)")
 
 
-def closed_form_direct(robot, pose, wrench, tension_min=None, tension_max=None, tracker=None) -> TensionResult | None:
-    """The closed form in one compiled call for the common request (array pose, the robot's
-    finite limits, tensions within them); None hands over to the general path."""
-    if (tension_min is not None or tension_max is not None or not plain_request(robot, pose, wrench)
-            or not np.all(np.isfinite(robot.tension_max))):
-        return None
-    lr = _kernels.lifted(robot)
-    res, t, resid, AT, tp, N = _kernels.closed_form_from_coords(
-        lr.code, lr.idx, lr.anchors, lr.attachments, pose, wrench, robot.tension_min, robot.tension_max, 1e-9)
-    if res != 0:
+def closed_form_direct_serves(robot, options) -> bool:
+    """The compiled one-call route serves the robot's own, finite limits (r >= 1)."""
+    return robot.redundancy >= 1 and set(options) <= {"tracker"} and bool(np.all(np.isfinite(robot.tension_max)))
+
+
+def solve_closed_form_direct(robot, x, w, tracker=None) -> TensionResult | None:
+    """The closed form in one compiled call (see :func:`closed_form_direct_serves`); None hands over."""
+    model = robot_model(robot)
+    code, t, p, R, AT, tp, N, s = closed_form_direct(model, x, w)
+    if code == _model.HAND_OVER:
         return None
     if tracker is not None:
         N = tracker.align(N)
-    return TensionResult(tensions=t, success=True, status=Status.OPTIMAL,
-                         message="closed-form tensions within the limits", method="closed-form",
-                         alpha=N.T @ (t - tp), null_space=N, particular=tp, wrench_residual=float(resid))
+    problem = TensionProblem(robot, p, R, w, model.tension_min, model.tension_max, AT, tp, N, s)
+    if code == _model.SINGULAR:
+        return singular_result(problem, "closed-form")
+    return _closed_form_outcome(problem, t, code == _model.OPTIMAL)
+
+
+def _closed_form_outcome(problem: TensionProblem, t: np.ndarray, within: bool) -> TensionResult:
+    if within:
+        return problem.result("closed-form", t, Status.OPTIMAL, "closed-form tensions within the limits")
+    return problem.result("closed-form", np.clip(t, problem.tmin, problem.tmax), Status.INFEASIBLE,
+                          "closed-form tensions break the limits (returned clipped to the limits, "
+                          "which does not produce the wrench); try 'improved-closed-form' or 'lp'")
 
 
 def solve_closed_form(problem: TensionProblem) -> TensionResult:
@@ -66,14 +77,9 @@ def solve_closed_form(problem: TensionProblem) -> TensionResult:
     _require_finite_max(problem, "closed-form")
     if problem.singular:
         return singular_result(problem, "closed-form")
-    tm = 0.5 * (problem.tmin + problem.tmax)
     # t_m + A^T# (w - A^T t_m) = t_p + N N^T t_m: the particular solution plus the mean's null part
-    t = problem.particular + problem.null_space @ (problem.null_space.T @ tm)
-    if problem.within_limits(t):
-        return problem.result("closed-form", t, Status.OPTIMAL, "closed-form tensions within the limits")
-    return problem.result("closed-form", np.clip(t, problem.tmin, problem.tmax), Status.INFEASIBLE,
-                          "closed-form tensions break the limits (returned clipped to the limits, "
-                          "which does not produce the wrench); try 'improved-closed-form' or 'lp'")
+    t, within = closed_form_tensions(problem.particular, problem.null_space, problem.tmin, problem.tmax)
+    return _closed_form_outcome(problem, t, within)
 
 
 def solve_improved_closed_form(problem: TensionProblem) -> TensionResult:

@@ -1,4 +1,4 @@
-"""Lower-bound stiffness control (LBSC, paper eq. 25 as intended; DESIGN.md section 4).
+"""Lower-bound stiffness control (LBSC, paper eq. 25 as intended; docs/conventions.md).
 
 ``min c^T t`` s.t. ``t_min <= t <= t_max`` and ``lambda_min(W sym(K(alpha)) W) >= sigma``,
 with ``t = t_p + N alpha`` and ``K(alpha) = K0 + sum alpha_k Kk`` affine.  The paper prints
@@ -22,31 +22,54 @@ from __future__ import annotations
 
 import numpy as np
 
-from .. import _kernels
-
+from .. import _model
+from .._linalg import sym_eigvals
+from .._model import kernel_array, robot_model
+from .._stiffness_kernels import affine_symmetric
 from ._backends import clarabel_solve, svec
+from ._barrier_kernels import lbsc_barrier
+from ._direct_kernels import lbsc_1d_direct
 from ._fallback import singular_result, wrench_infeasible_result
+from ._lbsc_kernels import lam_min_affine, lbsc_1d, psd_interval_1d
 from ._linear import tension_cost, vertex_enumeration_applies
-from ._problem import TensionProblem, plain_request
+from ._problem import TensionProblem
 from ._result import Status, TensionResult
 
 
+def _valid_weights(weights, m: int) -> np.ndarray | None:
+    """The weights (m,) as the kernels take them (ones when None), or None if invalid."""
+    if weights is None:
+        return np.ones(m)
+    w = kernel_array(weights)
+    if w.shape != (m,) or not np.all(np.isfinite(w)) or np.any(w <= 0):
+        return None
+    return w
+
+
 def _check_weights(problem: TensionProblem, weights) -> np.ndarray:
-    w = np.asarray(weights, dtype=float)
-    if w.shape != (problem.m,) or not np.all(np.isfinite(w)) or np.any(w <= 0):
+    w = _valid_weights(weights, problem.m)
+    if w is None:
         raise ValueError(f"weights must be {problem.m} positive finite numbers; got {weights!r}")
     return w
 
 
+def _check_sigma(sigma_min) -> float:
+    if sigma_min is None:
+        raise ValueError("method 'lbsc' needs sigma_min (the lower bound on the stiffness eigenvalues, N/m)")
+    sigma = float(sigma_min)
+    if not np.isfinite(sigma) or sigma < 0:
+        raise ValueError(f"sigma_min must be a finite number >= 0; got {sigma_min!r}")
+    return sigma
+
+
 def _sym_pencil(problem: TensionProblem, weights):
     """Symmetric parts of the (weighted) affine stiffness: S0 (m, m), Sk (r, m, m)."""
-    w = np.ones(problem.m) if weights is None else _check_weights(problem, weights)
-    return _kernels.affine_symmetric(problem.AT, problem.robot.cable_stiffness, problem.derivative_blocks,
-                                     problem.particular, problem.null_space, w)
+    return affine_symmetric(problem.AT, robot_model(problem.robot).stiffness, problem.derivative_blocks,
+                            problem.particular, problem.null_space, _check_weights(problem, weights))
 
 
 def _lam_min(S: np.ndarray) -> float:
-    return float(np.linalg.eigvalsh(S)[0])
+    return float(sym_eigvals(kernel_array(S))[0])
 
 
 def psd_interval(A: np.ndarray, B: np.ndarray) -> tuple[float, float]:
@@ -55,70 +78,84 @@ def psd_interval(A: np.ndarray, B: np.ndarray) -> tuple[float, float]:
     Its ends are real generalised eigenvalues of the pencil ``(A, -B)``.
     """
     scale = max(1.0, float(np.abs(A).max()), float(np.abs(B).max()))
-    return _kernels.psd_interval_1d(np.ascontiguousarray(A, float), np.ascontiguousarray(B, float), 1e-10 * scale)
+    return psd_interval_1d(kernel_array(A), kernel_array(B), 1e-10 * scale)
 
 
-_ONES: dict[int, np.ndarray] = {}
+_OPTIMAL_1D = "optimal (exact: tension interval and matrix pencil, degree of redundancy 1)"
 
 
-def _ones(k: int) -> np.ndarray:
-    v = _ONES.get(k)
-    if v is None:
-        v = _ONES[k] = np.ones(k)
-        v.flags.writeable = False
-    return v
+def _unreachable_message(sigma: float, lam: float) -> str:
+    return (f"infeasible: stiffness bound {sigma:.4g} unreachable within the tension limits; "
+            f"returned the tensions that maximise lambda_min ({lam:.4g})")
 
 
-def lbsc_1d_direct(robot, pose, wrench, sigma_min=None, weights=None, cost=None, beta=None,
-                   tension_min=None, tension_max=None, tracker=None) -> TensionResult | None:
-    """The r = 1 LBSC in one compiled call, for the common request (array pose, the robot's
-    limits, no ``beta``); None when the request needs the general path (which also gives
-    the messages of infeasible and singular cases and the errors for bad input)."""
-    if (tension_min is not None or tension_max is not None or beta is not None or sigma_min is None
-            or not plain_request(robot, pose, wrench)):
-        return None
-    m, n = robot.dof, robot.n_cables
+def _lbsc_1d_outcome(problem: TensionProblem, code: int, a: float, lam: float, sigma: float) -> TensionResult:
+    """The result of the r = 1 kernel's outcome ``code`` (one reading for both routes)."""
+    if code == _model.SINGULAR:
+        return singular_result(problem, "lbsc")
+    if code == _model.INFEASIBLE:
+        return wrench_infeasible_result(problem, "lbsc")
+    if code == _model.UNBOUNDED:
+        return problem.result("lbsc", None, Status.UNBOUNDED, "unbounded: the cost decreases without limit")
+    alpha = np.array([a])
+    t = np.clip(problem.tension_of(alpha), problem.tmin, problem.tmax)
+    msg = _OPTIMAL_1D if code == _model.OPTIMAL else _unreachable_message(sigma, lam)
+    return problem.result("lbsc", t, Status.from_code(code), msg, alpha=alpha, min_eigenvalue=float(lam))
+
+
+def lbsc_direct_serves(robot, options) -> bool:
+    """The compiled one-call route serves degree of redundancy 1 with the robot's limits,
+    no ``beta`` and valid ``sigma_min``, ``weights``, ``cost`` (anything else, bad input
+    included, takes the general path, which says what is wrong)."""
+    if robot.redundancy != 1 or not set(options) <= {"sigma_min", "weights", "cost", "tracker"}:
+        return False
+    sigma = options.get("sigma_min")
+    try:
+        sigma = float(sigma)
+    except (TypeError, ValueError):
+        return False
+    if not (np.isfinite(sigma) and sigma >= 0):
+        return False
+    if _valid_weights(options.get("weights"), robot.dof) is None:
+        return False
+    cost = options.get("cost")
+    return cost is None or (np.shape(cost) == (robot.n_cables,) and bool(np.all(np.isfinite(cost))))
+
+
+def solve_lbsc_direct(robot, x, w, sigma_min=None, weights=None, cost=None, tracker=None) -> TensionResult | None:
+    """The r = 1 LBSC in one compiled call (see :func:`lbsc_direct_serves`); None hands over."""
+    model = robot_model(robot)
     sigma = float(sigma_min)
-    if not sigma >= 0 or sigma == np.inf:
-        return None
-    w = _ones(m) if weights is None else np.asarray(weights, dtype=float)
-    c = _ones(n) if cost is None else np.asarray(cost, dtype=float)
-    if w.shape != (m,) or c.shape != (n,) or not (np.all(w > 0) and np.all(np.isfinite(w)) and np.all(np.isfinite(c))):
-        return None
-    lr = _kernels.lifted(robot)
-    res, a, lam, t, resid, p, R, AT, tp, N, s = _kernels.lbsc_1d_from_coords(
-        lr.code, lr.idx, lr.anchors, lr.attachments, lr.stiffness, pose, wrench, robot.tension_min,
-        robot.tension_max, w, sigma, c, 1e-9)
-    if res != 0:
+    c = np.ones(robot.n_cables) if cost is None else kernel_array(cost)
+    code, a, lam, t, p, R, AT, tp, N, s = lbsc_1d_direct(model, x, w, _valid_weights(weights, robot.dof), sigma, c)
+    if code == _model.HAND_OVER:
         return None
     if tracker is not None:
         aligned = tracker.align(N)
         if float(aligned[:, 0] @ N[:, 0]) < 0:  # the tracker flipped the basis: alpha follows
             a, N = -a, aligned
-    return TensionResult(
-        tensions=t, success=True, status=Status.OPTIMAL,
-        message="optimal (exact: tension interval and matrix pencil, degree of redundancy 1)", method="lbsc",
-        alpha=np.array([a]), null_space=N, particular=tp, min_eigenvalue=float(lam), wrench_residual=float(resid))
+    problem = TensionProblem(robot, p, R, w, model.tension_min, model.tension_max, AT, tp, N, s)
+    if code == _model.OPTIMAL:  # the common case, without a second clip and residual
+        return TensionResult(tensions=t, success=True, status=Status.OPTIMAL, message=_OPTIMAL_1D, method="lbsc",
+                             alpha=np.array([a]), null_space=N, particular=tp, min_eigenvalue=float(lam),
+                             wrench_residual=problem.residual(t))
+    return _lbsc_1d_outcome(problem, code, a, lam, sigma)
 
 
 def solve_lbsc(problem: TensionProblem, sigma_min=None, weights=None, cost=None, beta=None) -> TensionResult:
     """Least-cost tensions within limits whose stiffness has ``lambda_min >= sigma_min``."""
     method = "lbsc"
-    if sigma_min is None:
-        raise ValueError("method 'lbsc' needs sigma_min (the lower bound on the stiffness eigenvalues, N/m)")
-    sigma = float(sigma_min)
-    if not np.isfinite(sigma) or sigma < 0:
-        raise ValueError(f"sigma_min must be a finite number >= 0; got {sigma_min!r}")
+    sigma = _check_sigma(sigma_min)
     if problem.singular:
         return singular_result(problem, method)
     c = tension_cost(problem, cost, beta)
-    m, r = problem.m, problem.r
+    r = problem.r
 
     def finish(alpha, status, msg, iters=0):
         if r:
             alpha = problem.polish(alpha)
         t = np.clip(problem.tension_of(alpha), problem.tmin, problem.tmax)
-        lam = float(_kernels.lam_min_affine(S0, Sk, alpha)) if r else _lam_min(S0)
+        lam = float(lam_min_affine(S0, Sk, alpha)) if r else _lam_min(S0)
         return problem.result(method, t, status, msg, alpha=alpha, iterations=iters, min_eigenvalue=lam)
 
     if r != 1:
@@ -129,25 +166,13 @@ def solve_lbsc(problem: TensionProblem, sigma_min=None, weights=None, cost=None,
             return wrench_infeasible_result(problem, method, " (no redundancy)")
         lam = _lam_min(S0)
         ok = lam >= sigma - 1e-9 * max(1.0, sigma)
-        return finish(np.zeros(0), Status.OPTIMAL if ok else Status.INFEASIBLE,
-                      "no redundancy: unique tensions" + ("" if ok else f"; stiffness bound not met (lambda_min {lam:.4g} < {sigma:.4g})"))
+        why = "" if ok else f"; stiffness bound not met (lambda_min {lam:.4g} < {sigma:.4g})"
+        return finish(np.zeros(0), Status.OPTIMAL if ok else Status.INFEASIBLE, "no redundancy: unique tensions" + why)
     if r == 1:
-        w = np.ones(m) if weights is None else _check_weights(problem, weights)
-        code, a, lam = _kernels.lbsc_1d(problem.AT, problem.derivative_blocks, problem.robot.cable_stiffness,
-                                        problem.particular, problem.null_space, problem.tmin, problem.tmax,
-                                        w, sigma, float(problem.null_space[:, 0] @ c))
-        if code == 2:
-            return wrench_infeasible_result(problem, method)
-        if code == 3:
-            return problem.result(method, None, Status.UNBOUNDED, "unbounded: the cost decreases without limit")
-        alpha = np.array([a])
-        t = np.clip(problem.tension_of(alpha), problem.tmin, problem.tmax)
-        if code == 0:
-            msg = "optimal (exact: tension interval and matrix pencil, degree of redundancy 1)"
-            return problem.result(method, t, Status.OPTIMAL, msg, alpha=alpha, min_eigenvalue=float(lam))
-        msg = (f"infeasible: stiffness bound {sigma:.4g} unreachable within the tension limits; "
-               f"returned the tensions that maximise lambda_min ({lam:.4g})")
-        return problem.result(method, t, Status.INFEASIBLE, msg, alpha=alpha, min_eigenvalue=float(lam))
+        code, a, lam = lbsc_1d(problem.AT, problem.derivative_blocks, robot_model(problem.robot).stiffness,
+                               problem.particular, problem.null_space, problem.tmin, problem.tmax,
+                               _check_weights(problem, weights), sigma, float(problem.null_space[:, 0] @ c))
+        return _lbsc_1d_outcome(problem, code, a, lam, sigma)
     return _lbsc_conic(problem, sigma, S0, Sk, c, finish)
 
 
@@ -162,19 +187,17 @@ def _lbsc_barrier(problem: TensionProblem, sigma: float, S0, Sk, c) -> TensionRe
     3. From there, minimise the cost with ``S(alpha) - sigma I >= 0`` (duality gap below
        1e-8 of the tension cost).
     """
-    code, alpha, lam, steps = _kernels.lbsc_barrier(S0, Sk, problem.particular, problem.null_space,
-                                                     problem.tmin, problem.tmax, c, sigma)
-    if code == 3:
+    code, alpha, lam, steps = lbsc_barrier(S0, Sk, problem.particular, problem.null_space,
+                                           problem.tmin, problem.tmax, kernel_array(c), sigma)
+    if code == _model.INFEASIBLE:
         return wrench_infeasible_result(problem, "lbsc")
-    if code < 0:
+    if code == _model.HAND_OVER:
         return None
     t = np.clip(problem.tension_of(alpha), problem.tmin, problem.tmax)
-    if code == 2:
-        msg = (f"infeasible: stiffness bound {sigma:.4g} unreachable within the tension limits; "
-               f"returned the tensions that maximise lambda_min ({lam:.4g})")
-        return problem.result("lbsc", t, Status.INFEASIBLE, msg, alpha=alpha, min_eigenvalue=float(lam),
-                              iterations=steps)
-    msg = ("optimal (bound inactive at the least-cost tensions)" if code == 0 else
+    if code == _model.BOUND_UNREACHABLE:
+        return problem.result("lbsc", t, Status.INFEASIBLE, _unreachable_message(sigma, lam), alpha=alpha,
+                              min_eigenvalue=float(lam), iterations=steps)
+    msg = ("optimal (bound inactive at the least-cost tensions)" if steps == 0 else
            f"optimal (compiled interior-point method, {steps} Newton steps)")
     return problem.result("lbsc", t, Status.OPTIMAL, msg, alpha=alpha, min_eigenvalue=float(lam), iterations=steps)
 
@@ -215,6 +238,5 @@ def _lbsc_conic(problem, sigma, S0, Sk, c, finish) -> TensionResult:
         return problem.result("lbsc", None, Status.SOLVER_ERROR, "Clarabel could not maximise lambda_min",
                               iterations=iters + it2)
     res = finish(x2[:r], Status.INFEASIBLE, "", iters + it2)
-    res.message = (f"infeasible: stiffness bound {sigma:.4g} unreachable within the tension limits; "
-                   f"returned the tensions that maximise lambda_min ({res.min_eigenvalue:.4g})")
+    res.message = _unreachable_message(sigma, res.min_eigenvalue)
     return res

@@ -17,11 +17,12 @@ import math
 
 import numpy as np
 
-from .. import _kernels
-
+from .._model import kernel_array
 from ._backends import highs_lp
 from ._fallback import singular_result, wrench_infeasible_result
+from ._lp_kernels import lp_vertices
 from ._problem import TensionProblem
+from ._problem_kernels import interval_is_empty, pick_alpha
 from ._result import Status, TensionResult
 
 
@@ -32,7 +33,8 @@ def tension_cost(problem: TensionProblem, cost=None, beta=None) -> np.ndarray:
     if beta is not None:
         b = np.asarray(beta, dtype=float)
         if b.shape != (problem.r,) or not np.all(np.isfinite(b)):
-            raise ValueError(f"beta must have shape ({problem.r},) (one weight per null-space direction); got {b.shape}")
+            raise ValueError(f"beta must have shape ({problem.r},) (one weight per null-space direction); "
+                             f"got {b.shape}")
         return problem.null_space @ b
     if cost is None:
         return np.ones(problem.n)
@@ -50,16 +52,6 @@ def vertex_enumeration_applies(problem: TensionProblem) -> bool:
     return bool(np.all(np.isfinite(problem.tmax))) and math.comb(2 * problem.n, problem.r) <= VERTEX_LIMIT
 
 
-def pick_alpha_1d(lo: float, hi: float, slope: float) -> float | None:
-    """Minimiser of ``slope * alpha`` over [lo, hi]; None when unbounded."""
-    if abs(slope) <= 1e-14:
-        if np.isfinite(lo):
-            return lo
-        return hi if np.isfinite(hi) else 0.0
-    a = lo if slope > 0 else hi
-    return a if np.isfinite(a) else None
-
-
 def solve_lp(problem: TensionProblem, cost=None, beta=None) -> TensionResult:
     """Tension optimisation: the least-cost tensions within the limits."""
     if problem.singular:
@@ -72,17 +64,18 @@ def solve_lp(problem: TensionProblem, cost=None, beta=None) -> TensionResult:
         return wrench_infeasible_result(problem, "lp", " (no redundancy: the unique tensions break them)")
     if problem.r == 1:
         lo, hi = problem.alpha_bounds_1d()
-        if lo > hi + 1e-12 * max(1.0, abs(lo), abs(hi)):
+        if interval_is_empty(lo, hi):
             return wrench_infeasible_result(problem, "lp")
         hi = max(lo, hi)
-        a = pick_alpha_1d(lo, hi, float(problem.null_space[:, 0] @ c))
-        if a is None:
+        a, bounded = pick_alpha(lo, hi, float(problem.null_space[:, 0] @ c))
+        if not bounded:
             return problem.result("lp", None, Status.UNBOUNDED, "unbounded: the cost decreases without limit")
         alpha = np.array([a])
         t = np.clip(problem.tension_of(alpha), problem.tmin, problem.tmax)
         return problem.result("lp", t, Status.OPTIMAL, "optimal (exact, degree of redundancy 1)", alpha=alpha)
     if vertex_enumeration_applies(problem):
-        found, alpha, _ = _kernels.lp_vertices(problem.particular, problem.null_space, problem.tmin, problem.tmax, c)
+        found, alpha, _ = lp_vertices(problem.particular, problem.null_space, problem.tmin, problem.tmax,
+                                      kernel_array(c))
         if not found:
             return wrench_infeasible_result(problem, "lp")
         t = np.clip(problem.tension_of(alpha), problem.tmin, problem.tmax)
@@ -132,7 +125,8 @@ def solve_stiffness_equality(problem: TensionProblem, desired_stiffness=None, co
     t0 = problem.tension_of(a_ls) if problem.r else problem.particular
     if Z.shape[1] == 0:
         if problem.within_limits(t0):
-            return problem.result(method, t0, Status.OPTIMAL, "the desired stiffness fixes the tensions; within the limits")
+            return problem.result(method, t0, Status.OPTIMAL,
+                                  "the desired stiffness fixes the tensions; within the limits")
         return problem.result(method, np.clip(t0, problem.tmin, problem.tmax), Status.INFEASIBLE,
                               "infeasible: the tensions that give the desired stiffness break the limits "
                               "(returned clipped, which meets neither)")

@@ -14,15 +14,16 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .. import _kernels
+from .._linalg import all_finite
+from .._model import kernel_array, robot_model
 from .._spatial import lift_rotations, lift_vectors
+from .._stiffness_kernels import derivative_blocks_at
 from ..robot import CableRobot, Pose, pose_arrays
+from ._problem_kernels import alpha_interval, is_singular, problem_at_coords, problem_at_frame, wrench_residual
 from ._result import Status, TensionResult
 
 if TYPE_CHECKING:
     from .nullspace import NullSpaceTracker
-
-RANK_TOL = 1e-9
 
 
 def check_wrench(robot: CableRobot, wrench: ArrayLike) -> NDArray[np.float64]:
@@ -44,7 +45,8 @@ def check_limits(robot: CableRobot, tmin: ArrayLike | None, tmax: ArrayLike | No
         lo = np.broadcast_to(lo, (n,)).astype(float)
         hi = np.broadcast_to(hi, (n,)).astype(float)
     except ValueError:
-        raise ValueError(f"tension limits must be scalars or have shape ({n},); got {np.shape(lo)} and {np.shape(hi)}") from None
+        raise ValueError(f"tension limits must be scalars or have shape ({n},); "
+                         f"got {np.shape(lo)} and {np.shape(hi)}") from None
     if np.any(np.isnan(lo)) or np.any(np.isnan(hi)) or np.any(~np.isfinite(lo)):
         raise ValueError("tension limits contain NaN (or an infinite minimum)")
     if np.any(lo < 0):
@@ -55,12 +57,26 @@ def check_limits(robot: CableRobot, tmin: ArrayLike | None, tmax: ArrayLike | No
     return lo, hi
 
 
-def plain_request(robot: CableRobot, pose, wrench) -> bool:
-    """True when pose and wrench are float64 arrays of shape (m,): the requests the
-    one-call compiled routes serve (anything else takes the general, validating path)."""
+def check_pose_coords(robot: CableRobot, pose: ArrayLike) -> NDArray[np.float64]:
+    """An array-form pose (m,) as the kernels take it (float64, C order, finite);
+    ``ValueError`` saying what arrived otherwise (a batch is refused: one pose here)."""
     m = robot.dof
-    return (type(pose) is np.ndarray and type(wrench) is np.ndarray and pose.shape == (m,)
-            and wrench.shape == (m,) and pose.dtype == np.float64 and wrench.dtype == np.float64)
+    x = kernel_array(pose)
+    if x.shape != (m,):
+        if x.ndim == 2 and x.shape[1] == m:
+            raise ValueError(f"tension distribution takes one pose; got a batch of {x.shape[0]}")
+        raise ValueError(f"a {robot.motion.name} pose array must have shape ({m},); got {x.shape}")
+    if not all_finite(x):
+        raise ValueError(f"pose contains NaN or infinite values: {x}")
+    return x
+
+
+def check_wrench_fast(robot: CableRobot, wrench: ArrayLike) -> NDArray[np.float64]:
+    """:func:`check_wrench` in the kernels' layout, quick when the wrench is fine."""
+    w = kernel_array(wrench)
+    if w.shape != (robot.dof,) or not all_finite(w):
+        w = kernel_array(check_wrench(robot, wrench))
+    return w
 
 
 @dataclass
@@ -92,8 +108,7 @@ class TensionProblem:
 
     @property
     def singular(self) -> bool:
-        s = self.singular_values
-        return bool(s[-1] <= RANK_TOL * max(s[0], 1e-300))
+        return bool(is_singular(self.singular_values))
 
     def tension_of(self, alpha: NDArray[np.float64]) -> NDArray[np.float64]:
         return self.particular + self.null_space @ alpha
@@ -121,7 +136,7 @@ class TensionProblem:
         return new if self.within_limits(self.tension_of(new), 1e-12) else alpha
 
     def residual(self, t: NDArray[np.float64]) -> float:
-        return float(np.linalg.norm(self.AT @ t - self.wrench))
+        return float(wrench_residual(self.AT, kernel_array(t), self.wrench))
 
     def within_limits(self, t: NDArray[np.float64], tol: float = 1e-9) -> bool:
         scale = tol * max(1.0, float(np.max(np.abs(t))))
@@ -129,14 +144,12 @@ class TensionProblem:
 
     def alpha_bounds_1d(self) -> tuple[float, float]:
         """For r = 1: the interval of alpha with every tension within its limits (lo > hi if empty)."""
-        return _kernels.alpha_interval(self.particular, self.null_space[:, 0], self.tmin, self.tmax)
+        return alpha_interval(self.particular, kernel_array(self.null_space[:, 0]), self.tmin, self.tmax)
 
     @cached_property
     def derivative_blocks(self) -> NDArray[np.float64]:
         """``d a_i / dX`` (n, m, m) for the stiffness methods."""
-        lr = _kernels.lifted(self.robot)
-        r, u, L = _kernels.cable_geometry(lr.anchors, lr.attachments, self.p, self.R)
-        return _kernels.derivative_blocks(lr.idx, r, u, L)
+        return derivative_blocks_at(robot_model(self.robot), self.p, self.R)
 
     def affine_stiffness(self, cable_stiffness: NDArray | None = None) -> tuple[NDArray, NDArray]:
         """``K0`` (m, m) and ``Kk`` (r, m, m): ``K(alpha) = K0 + sum alpha_k Kk``."""
@@ -168,35 +181,20 @@ def build_problem(
     tracker: "NullSpaceTracker | None" = None,
 ) -> TensionProblem:
     """Validate the inputs and factor the structure matrix at one pose."""
-    m = robot.dof
-    lr = _kernels.lifted(robot)
-    w = np.asarray(wrench, dtype=float)
-    if w.shape != (m,) or not _kernels.all_finite(w):
-        w = check_wrench(robot, wrench)
+    model = robot_model(robot)
+    w = check_wrench_fast(robot, wrench)
     if isinstance(pose, Pose):
         p, R, batched = pose_arrays(robot, pose)
         if batched and p.shape[0] != 1:
             raise ValueError(f"tension distribution takes one pose; got a batch of {p.shape[0]}")
-        x = np.zeros(m)  # placeholder coordinates; geometry from p, R below
-        p3, R3 = lift_vectors(p[0]), lift_rotations(R[0])
-        r, u, L = _kernels.cable_geometry(lr.anchors, lr.attachments, p3, R3)
-        AT = _kernels.structure(lr.idx, r, u)
-        tp, N, s = _kernels.factor_structure(AT, w, RANK_TOL)
-        lmin = L.min()
+        p3, R3 = kernel_array(lift_vectors(p[0])), kernel_array(lift_rotations(R[0]))
+        AT, tp, N, s, lmin = problem_at_frame(model, p3, R3, w)
     else:
-        x = np.asarray(pose, dtype=float)
-        if x.shape != (m,):
-            if x.ndim == 2 and x.shape[1] == m:
-                raise ValueError(f"tension distribution takes one pose; got a batch of {x.shape[0]}")
-            raise ValueError(f"a {robot.motion.name} pose array must have shape ({m},); got {x.shape}")
-        if not _kernels.all_finite(x):
-            raise ValueError(f"pose contains NaN or infinite values: {x}")
-        p3, R3, AT, tp, N, s, lmin = _kernels.problem_from_coords(
-            lr.code, lr.idx, lr.anchors, lr.attachments, x, w, RANK_TOL)
-    if lmin <= 1e-12:
+        p3, R3, AT, tp, N, s, lmin = problem_at_coords(model, check_pose_coords(robot, pose), w)
+    if not lmin > 1e-12:
         raise ValueError("a cable has zero length at this pose (attachment on its anchor)")
     if tension_min is None and tension_max is None:
-        lo, hi = robot.tension_min, robot.tension_max
+        lo, hi = model.tension_min, model.tension_max
     else:
         lo, hi = check_limits(robot, tension_min, tension_max)
     if tracker is not None:

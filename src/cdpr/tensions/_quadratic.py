@@ -12,6 +12,7 @@ import numpy as np
 from ._backends import clarabel_solve
 from ._fallback import singular_result, wrench_infeasible_result
 from ._problem import TensionProblem
+from ._problem_kernels import interval_is_empty
 from ._result import Status, TensionResult
 
 
@@ -31,7 +32,7 @@ def solve_qp(problem: TensionProblem, reference=None) -> TensionResult:
         return wrench_infeasible_result(problem, "qp")
     if r == 1:
         lo, hi = problem.alpha_bounds_1d()
-        if lo > hi + 1e-12 * max(1.0, abs(lo), abs(hi)):
+        if interval_is_empty(lo, hi):
             return wrench_infeasible_result(problem, "qp")
         alpha = np.array([min(max(target[0], lo), max(lo, hi))])
         t = np.clip(problem.tension_of(alpha), problem.tmin, problem.tmax)

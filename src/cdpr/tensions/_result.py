@@ -8,11 +8,14 @@ from enum import IntEnum
 import numpy as np
 from numpy.typing import NDArray
 
+from .. import _model
+
 __all__ = ["Status", "TensionResult"]
 
 
 class Status(IntEnum):
-    """Outcome of a tension computation (one vocabulary for all methods).
+    """Outcome of a tension computation (one vocabulary for all methods; the integer codes
+    are the kernels' own, defined once in ``cdpr._model``).
 
     ``OPTIMAL`` (0): the request is met. ``INFEASIBLE`` (1): no tensions within the
     limits meet it (the wrench, the stiffness bound or the desired stiffness is out of
@@ -22,11 +25,21 @@ class Status(IntEnum):
     ``SOLVER_ERROR`` (4): the numerical solver stopped without an answer.
     """
 
-    OPTIMAL = 0
-    INFEASIBLE = 1
-    SINGULAR = 2
-    UNBOUNDED = 3
-    SOLVER_ERROR = 4
+    OPTIMAL = _model.OPTIMAL
+    INFEASIBLE = _model.INFEASIBLE
+    SINGULAR = _model.SINGULAR
+    UNBOUNDED = _model.UNBOUNDED
+    SOLVER_ERROR = _model.SOLVER_ERROR
+
+    @classmethod
+    def from_code(cls, code: int) -> "Status":
+        """The status of a kernel's outcome code (the one place codes become statuses):
+        ``BOUND_UNREACHABLE`` is ``INFEASIBLE``; ``HAND_OVER`` is not an outcome."""
+        if code == _model.BOUND_UNREACHABLE:
+            return cls.INFEASIBLE
+        if code == _model.HAND_OVER:
+            raise ValueError("HAND_OVER is not an outcome: the general path decides the request")
+        return cls(code)
 
 
 @dataclass

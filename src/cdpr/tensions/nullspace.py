@@ -12,8 +12,6 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ..robot import CableRobot, Pose
-
 __all__ = ["NullSpaceTracker", "null_space_basis"]
 
 
@@ -52,6 +50,12 @@ class NullSpaceTracker:
         self.previous = N
         return N
 
-    def update(self, robot: CableRobot, pose: Pose | ArrayLike) -> NDArray[np.float64]:
-        """Basis at a new pose, aligned with the previous one."""
-        return self.align(null_space_basis(robot.structure_matrix(pose)))
+    def accept(self, N: NDArray[np.float64]) -> None:
+        """Remember a basis (n, r) already aligned by the caller (a compiled step aligns its
+        own against :meth:`last`)."""
+        self.previous = np.asarray(N, dtype=float)
+
+    def last(self, default: NDArray[np.float64]) -> NDArray[np.float64]:
+        """The previous basis, or ``default`` before the first."""
+        return default if self.previous is None else self.previous
+

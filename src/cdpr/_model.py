@@ -1,0 +1,151 @@
+"""The compiled robot model and the integer codes every kernel shares.
+
+This module sits at the bottom of the package: it imports nothing of ``cdpr`` (the robot
+arrives duck-typed), so every kernel module can import it.
+
+* Integer codes, defined once: the motion patterns (``MOTION_*``, mirrored by
+  ``MotionPattern.code``), the outcome of a kernel (``OPTIMAL`` ... ``SOLVER_ERROR``
+  mirrored by :class:`cdpr.tensions.Status`, plus two kernel-only outcomes) and the winch
+  modes (``WINCH_*``, mirrored by :data:`cdpr.messages.WINCH_MODES`).
+* :class:`RobotModel`: a robot's data as the kernels take it, in 3-D form (planar and
+  point-mass robots embedded with z = 0; the robot's coordinates picked out of a spatial
+  ``(f, m)`` 6-vector by ``idx``).  Built once per robot and revision by
+  :func:`robot_model`, so a robot changed after a controller or plant was built is seen
+  whole by every kernel, never half.
+"""
+
+from __future__ import annotations
+
+from typing import Any, NamedTuple
+
+import numpy as np
+
+__all__ = [
+    "MOTION_2T", "MOTION_1R2T", "MOTION_3T", "MOTION_3R3T", "MOTION_CODES",
+    "OPTIMAL", "INFEASIBLE", "SINGULAR", "UNBOUNDED", "SOLVER_ERROR", "BOUND_UNREACHABLE", "HAND_OVER",
+    "WINCH_FORCE", "WINCH_LENGTH", "WINCH_CODES", "TENSION_STEP_LP", "TENSION_STEP_LBSC",
+    "PLANT_OK", "PLANT_NAN", "PLANT_ESCAPED", "RANK_TOL",
+    "RobotModel", "robot_model", "kernel_array",
+]
+
+# --- motion patterns (``MotionPattern.code``) ------------------------------------------
+MOTION_2T = 0
+MOTION_1R2T = 1
+MOTION_3T = 2
+MOTION_3R3T = 3
+MOTION_CODES = {"2T": MOTION_2T, "1R2T": MOTION_1R2T, "3T": MOTION_3T, "3R3T": MOTION_3R3T}
+
+# --- outcomes (``cdpr.tensions.Status`` mirrors 0-4) --------------------------------------
+OPTIMAL = 0            #: the request is met
+INFEASIBLE = 1         #: the wrench (or the desired stiffness) is out of reach within the limits
+SINGULAR = 2           #: rank-deficient structure matrix, or a cable of zero length
+UNBOUNDED = 3          #: the cost decreases without limit
+SOLVER_ERROR = 4       #: the numerical method stopped without an answer
+BOUND_UNREACHABLE = 5  #: kernel only: wrench feasible, stiffness bound not (Status.INFEASIBLE)
+HAND_OVER = 6          #: kernel only: the compiled route cannot finish; the general path takes over
+
+# --- winch modes (``cdpr.messages.WINCH_MODES``) ------------------------------------------
+WINCH_FORCE = 0   #: ideal tension source
+WINCH_LENGTH = 1  #: the winch holds a rest length; the cable is a pull-only spring
+WINCH_CODES = {"force": WINCH_FORCE, "length": WINCH_LENGTH}
+
+# --- compiled tension steps of the controller (``Method.compiled_step``) -------------------
+TENSION_STEP_LP = 0    #: least-cost tensions, degree of redundancy 1
+TENSION_STEP_LBSC = 1  #: LBSC, degree of redundancy 1
+
+# --- outcome of the plant's integration -------------------------------------------------
+PLANT_OK = 0       #: integrated
+PLANT_NAN = 1      #: the state became NaN or infinite
+PLANT_ESCAPED = 2  #: a cable is longer than physically possible (the platform has escaped)
+
+#: relative singular-value threshold below which the structure matrix counts as rank-deficient
+RANK_TOL = 1e-9
+
+_INDEX3D = {MOTION_2T: (0, 1), MOTION_1R2T: (0, 1, 5), MOTION_3T: (0, 1, 2), MOTION_3R3T: (0, 1, 2, 3, 4, 5)}
+
+
+class RobotModel(NamedTuple):
+    """A robot in the form every kernel takes (one dtype and layout per field).
+
+    ``motion`` a ``MOTION_*`` code; ``idx`` (m,) int64, the robot's coordinates within a
+    spatial ``(f, m)`` 6-vector; ``anchors`` (n, 3) m base frame; ``attachments`` (n, 3) m
+    platform frame; ``stiffness`` (n,) N/m; ``mass`` kg; ``com`` (3,) m platform frame;
+    ``inertia`` (3, 3) kg m^2 about the COM (planar: ``diag(1, 1, Izz)``, point: zeros);
+    ``gravity`` (3,) m/s^2; ``tension_min``, ``tension_max`` (n,) N.  All float arrays are
+    C-contiguous, float64 and writeable (one compiled specialisation).
+    """
+
+    motion: int
+    idx: np.ndarray
+    anchors: np.ndarray
+    attachments: np.ndarray
+    stiffness: np.ndarray
+    mass: float
+    com: np.ndarray
+    inertia: np.ndarray
+    gravity: np.ndarray
+    tension_min: np.ndarray
+    tension_max: np.ndarray
+
+
+def kernel_array(x: Any, ndim: int | None = None) -> np.ndarray:
+    """``x`` as a C-contiguous, writeable float64 array (the one layout kernels are compiled for)."""
+    a = np.asarray(x, dtype=np.float64)
+    if not (a.flags.c_contiguous and a.flags.writeable):
+        a = np.array(a, dtype=np.float64, order="C")
+    if ndim is not None and a.ndim != ndim:
+        raise ValueError(f"expected a {ndim}-D array; got shape {a.shape}")
+    return a
+
+
+def _lift(v: np.ndarray) -> np.ndarray:
+    v = np.asarray(v, dtype=np.float64)
+    if v.shape[-1] == 3:
+        return kernel_array(v)
+    return kernel_array(np.concatenate([v, np.zeros(v.shape[:-1] + (1,))], axis=-1))
+
+
+def _build(robot: Any) -> RobotModel:
+    code = MOTION_CODES[str(robot.motion)]
+    if code == MOTION_3R3T:
+        inertia = np.asarray(robot.inertia, dtype=np.float64)
+    elif code == MOTION_1R2T:
+        inertia = np.diag([1.0, 1.0, float(np.asarray(robot.inertia).reshape(-1)[0])])
+    else:
+        inertia = np.zeros((3, 3))
+    return RobotModel(
+        motion=code,
+        idx=np.array(_INDEX3D[code], dtype=np.int64),
+        anchors=_lift(robot.anchors),
+        attachments=_lift(robot.attachments),
+        stiffness=kernel_array(robot.cable_stiffness),
+        mass=float(robot.mass),
+        com=_lift(robot.center_of_mass),
+        inertia=kernel_array(inertia),
+        gravity=_lift(robot.gravity),
+        tension_min=kernel_array(robot.tension_min),
+        tension_max=kernel_array(robot.tension_max),
+    )
+
+
+def _content_key(robot: Any) -> tuple:
+    return (str(robot.motion), robot.anchors.tobytes(), robot.attachments.tobytes(),
+            robot.cable_stiffness.tobytes(), float(robot.mass), robot.center_of_mass.tobytes(),
+            np.asarray(robot.inertia).tobytes(), robot.gravity.tobytes(), robot.tension_min.tobytes(),
+            robot.tension_max.tobytes())
+
+
+def robot_model(robot: Any) -> RobotModel:
+    """The :class:`RobotModel` of a :class:`~cdpr.CableRobot`, cached on the robot.
+
+    The cache is keyed on the robot's ``revision`` (bumped by every change of the robot)
+    where it has one, else on the content of its arrays; a changed robot gets a new model.
+    """
+    revision = getattr(robot, "revision", None)
+    key: Any = ("revision", revision) if revision is not None else _content_key(robot)
+    cached = robot.__dict__.get("_robot_model_cache")
+    if cached is not None and cached[0] == key:
+        return cached[1]
+    model = _build(robot)
+    object.__setattr__(robot, "_robot_model_cache", (key, model))
+    return model

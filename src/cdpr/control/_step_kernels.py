@@ -1,0 +1,116 @@
+"""The compiled feedback-linearisation step (paper eqs. 4-5) with an r = 1 tension step.
+
+:class:`~cdpr.control.FeedbackLinearizationController` is the definition; this kernel is
+its step for degree of redundancy 1 with ``lp`` or ``lbsc`` in one call (and the step of
+the fused loop in :mod:`cdpr.sim._loop_kernels`).  The tests bind it to the Python path.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+from numba import njit
+
+from .._dynamics_kernels import dynamics_terms
+from .._kinematics_kernels import cable_geometry, position_from_coords, rotation_from_coords, rotation_log, structure
+from .._linalg import mat3_abt, matvec, sym_eig_extremes
+from .._model import (
+    HAND_OVER,
+    INFEASIBLE,
+    MOTION_1R2T,
+    MOTION_3R3T,
+    OPTIMAL,
+    SINGULAR,
+    TENSION_STEP_LP,
+    UNBOUNDED,
+)
+from .._stiffness_kernels import derivative_blocks, stiffness_matrix
+from ..tensions._lbsc_kernels import lbsc_1d
+from ..tensions._problem_kernels import alpha_interval, factor_structure, interval_is_empty, is_singular, pick_alpha
+
+
+class StepParams(NamedTuple):
+    """The controller's constants for the compiled step.
+
+    ``kp``, ``kd`` (m,) 1/s^2, 1/s; ``tension_step`` a ``TENSION_STEP_*`` code (``lp`` or
+    ``lbsc``); ``sigma`` the LBSC bound; ``weights`` (m,) LBSC weights; ``cost`` (n,) the
+    tension cost.
+    """
+
+    kp: np.ndarray
+    kd: np.ndarray
+    tension_step: int
+    sigma: float
+    weights: np.ndarray
+    cost: np.ndarray
+
+
+@njit(cache=True)
+def pose_error(motion, xd, x):
+    """e = X_d - X (m,): angles wrapped (1R2T), rotations as the rotation vector of R_d R^T (3R3T)."""
+    e = xd - x
+    if motion == MOTION_1R2T:
+        e[2] = (e[2] + np.pi) % (2.0 * np.pi) - np.pi
+    elif motion == MOTION_3R3T:
+        Rd = rotation_from_coords(motion, xd)
+        R = rotation_from_coords(motion, x)
+        e[3:6] = rotation_log(mat3_abt(Rd, R))
+    return e
+
+
+@njit(cache=True)
+def control_step_1d(model, params, x, v, xd, vd, ad, prevN):
+    """One controller step at the measured pose x and twist v (m,) for the reference
+    (xd, vd, ad); ``prevN`` (n, 1) the last null-space basis (sign continuity).
+
+    Returns (code, tensions (n,), N (n, 1), lambda_min, lambda_max of sym K).  ``OPTIMAL``
+    means done; ``SINGULAR``, ``INFEASIBLE``, ``BOUND_UNREACHABLE``, ``UNBOUNDED`` or
+    ``HAND_OVER`` ask the caller to redo the step on the general path (its message and
+    best effort).
+    """
+    idx = model.idx
+    m = idx.shape[0]
+    e = pose_error(model.motion, xd, x)
+    a = ad + params.kd * (vd - v) + params.kp * e
+    R = rotation_from_coords(model.motion, x)
+    tw = np.zeros(6)
+    for j in range(m):
+        tw[idx[j]] = v[j]
+    M, bias = dynamics_terms(model, R, tw)
+    w = matvec(M, a) + bias
+    p = position_from_coords(model.motion, x)
+    r, u, L = cable_geometry(model, p, R)
+    AT = structure(model, r, u)
+    tp, N, s = factor_structure(AT, w)
+    n = tp.shape[0]
+    t = np.zeros(n)
+    if not L.min() > 1e-12:
+        return HAND_OVER, t, N, 0.0, 0.0
+    if is_singular(s):
+        return SINGULAR, t, N, 0.0, 0.0
+    dot, slope = 0.0, 0.0
+    for i in range(n):
+        dot += prevN[i, 0] * N[i, 0]
+    if dot < 0:
+        N = -N
+    for i in range(n):
+        slope += N[i, 0] * params.cost[i]
+    D = derivative_blocks(model, r, u, L)
+    tmin, tmax = model.tension_min, model.tension_max
+    if params.tension_step == TENSION_STEP_LP:
+        lo, hi = alpha_interval(tp, N[:, 0], tmin, tmax)
+        if interval_is_empty(lo, hi):
+            return INFEASIBLE, t, N, 0.0, 0.0
+        hi = max(lo, hi)
+        al, ok = pick_alpha(lo, hi, slope)
+        if not ok:
+            return UNBOUNDED, t, N, 0.0, 0.0
+    else:
+        code, al, lam = lbsc_1d(AT, D, model.stiffness, tp, N, tmin, tmax, params.weights, params.sigma, slope)
+        if code != OPTIMAL:
+            return code, t, N, 0.0, 0.0
+    for i in range(n):
+        t[i] = min(max(tp[i] + al * N[i, 0], tmin[i]), tmax[i])
+    lo_e, hi_e = sym_eig_extremes(stiffness_matrix(AT, D, model.stiffness, t))
+    return OPTIMAL, t, N, lo_e, hi_e

@@ -1,0 +1,73 @@
+"""The fused closed loop: the compiled controller step and the own plant in one kernel.
+
+The runner's step-by-step loop (:func:`cdpr.sim.simulate` with ``compiled=False``) is the
+definition; this kernel runs the same steps, and the tests compare the logs to 1e-9 for
+every motion pattern.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+from numba import njit
+
+from .._kinematics_kernels import cable_lengths_at
+from .._model import OPTIMAL, PLANT_ESCAPED, PLANT_NAN, PLANT_OK, WINCH_FORCE
+from ..control._step_kernels import control_step_1d
+from ._plant_kernels import cable_tensions, rk4_integrate, state_coords, state_lengths
+
+
+class LoopLog(NamedTuple):
+    """Per-step log arrays filled in place: ``poses``, ``twists`` (steps, m); ``commanded``,
+    ``actual`` tensions (steps, n) N; ``lam_min``, ``lam_max`` of sym K (steps,)."""
+
+    poses: np.ndarray
+    twists: np.ndarray
+    commanded: np.ndarray
+    actual: np.ndarray
+    lam_min: np.ndarray
+    lam_max: np.ndarray
+
+
+@njit(cache=True)
+def closed_loop_1d(model, params, mode, h, max_len, y0, k0, k1, refs, wext, log, prevN, cmd0):
+    """Control steps k0 .. k1-1 of the controller (r = 1 compiled step) and the own plant.
+
+    ``mode`` the winch code, ``h`` the plant step s, ``max_len`` the longest physically
+    possible cable m; ``y0`` the plant state, ``refs`` (steps, 3, m) reference pose, twist
+    and acceleration per step, ``wext`` (steps, substeps, 3, m) the disturbance at the RK
+    stages, ``prevN`` (n, 1) the last null-space basis, ``cmd0`` (n,) the held command.
+    Returns (next step, state, basis, held command, step code, plant code): the step code
+    is ``OPTIMAL`` when the steps ran, else the controller step's code at ``next step``
+    (the general path must do that step); the plant code ``PLANT_OK``, ``PLANT_NAN`` or
+    ``PLANT_ESCAPED`` (the step before ``next step`` ended there).
+    """
+    y = y0.copy()
+    N = prevN.copy()
+    cmd = cmd0.copy()
+    n = model.anchors.shape[0]
+    for s in range(k0, k1):
+        x, v = state_coords(model.motion, y)
+        log.poses[s] = x
+        log.twists[s] = v
+        log.actual[s] = cable_tensions(mode, model.stiffness, state_lengths(model, y), cmd)
+        code, t, Nn, lo, hi = control_step_1d(model, params, x, v, refs[s, 0], refs[s, 1], refs[s, 2], N)
+        if code != OPTIMAL:
+            return s, y, N, cmd, code, PLANT_OK
+        N = Nn
+        log.commanded[s] = t
+        log.lam_min[s] = lo
+        log.lam_max[s] = hi
+        if mode == WINCH_FORCE:
+            cmd = t.copy()
+        else:
+            Ld = cable_lengths_at(model, refs[s, 0])
+            for i in range(n):
+                cmd[i] = Ld[i] - t[i] / model.stiffness[i]
+        y = rk4_integrate(model, mode, cmd, wext[s], y, h)
+        if not np.all(np.isfinite(y)):
+            return s + 1, y, N, cmd, OPTIMAL, PLANT_NAN
+        if state_lengths(model, y).max() > max_len:
+            return s + 1, y, N, cmd, OPTIMAL, PLANT_ESCAPED
+    return k1, y, N, cmd, OPTIMAL, PLANT_OK

@@ -1,0 +1,219 @@
+"""Compiled kernels of the own plant: state layout, cable tensions, dynamics, RK4.
+
+Plant state ``y``: pose coordinates then twist for 2T (4), 1R2T (6), 3T (6); for 3R3T
+position (3), unit quaternion (w, x, y, z) and twist (v, omega) in the base frame (13).
+The cable geometry and dynamics are the mechanics kernels (:mod:`cdpr._kinematics_kernels`,
+:mod:`cdpr._dynamics_kernels`), evaluated into work buffers so that the integrator's
+inner loop allocates nothing.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+from numba import njit
+
+from .._dynamics_kernels import dynamics_into
+from .._kinematics_kernels import cable_geometry, cable_geometry_into, quat_rotation_into, rotation_log
+from .._linalg import chol_solve, mat3vec
+from .._model import MOTION_1R2T, MOTION_2T, MOTION_3R3T, MOTION_3T, WINCH_FORCE
+
+
+class PlantWork(NamedTuple):
+    """Work buffers of :func:`plant_rhs` (allocated once per integration)."""
+
+    p: np.ndarray    # (3,)
+    R: np.ndarray    # (3, 3)
+    tw: np.ndarray   # (6,)
+    w6: np.ndarray   # (6,)
+    M: np.ndarray    # (m, m)
+    acc: np.ndarray  # (m,)
+    r: np.ndarray    # (n, 3)
+    u: np.ndarray    # (n, 3)
+    L: np.ndarray    # (n,)
+
+
+@njit(cache=True)
+def plant_work(model):
+    """Fresh work buffers for the model."""
+    m, n = model.idx.shape[0], model.anchors.shape[0]
+    return PlantWork(np.empty(3), np.empty((3, 3)), np.empty(6), np.empty(6), np.empty((m, m)), np.empty(m),
+                     np.empty((n, 3)), np.empty((n, 3)), np.empty(n))
+
+
+@njit(cache=True)
+def unpack_state(motion, y, p, R, tw):
+    """Reference point, rotation and 3-D twist of a plant state, written into p, R, tw."""
+    for a in range(3):
+        p[a] = 0.0
+        for b in range(3):
+            R[a, b] = 1.0 if a == b else 0.0
+    for j in range(6):
+        tw[j] = 0.0
+    if motion == MOTION_2T:
+        p[0], p[1] = y[0], y[1]
+        tw[0], tw[1] = y[2], y[3]
+    elif motion == MOTION_1R2T:
+        p[0], p[1] = y[0], y[1]
+        c, s = np.cos(y[2]), np.sin(y[2])
+        R[0, 0], R[0, 1], R[1, 0], R[1, 1] = c, -s, s, c
+        tw[0], tw[1], tw[5] = y[3], y[4], y[5]
+    elif motion == MOTION_3T:
+        p[0], p[1], p[2] = y[0], y[1], y[2]
+        tw[0], tw[1], tw[2] = y[3], y[4], y[5]
+    else:
+        p[0], p[1], p[2] = y[0], y[1], y[2]
+        quat_rotation_into(y[3], y[4], y[5], y[6], R)
+        for j in range(6):
+            tw[j] = y[7 + j]
+
+
+@njit(cache=True)
+def state_frame(motion, y):
+    """(p (3,), R (3, 3), twist6 (6,)) of a plant state."""
+    p, R, tw = np.empty(3), np.empty((3, 3)), np.empty(6)
+    unpack_state(motion, y, p, R, tw)
+    return p, R, tw
+
+
+@njit(cache=True)
+def cable_tensions(mode, k, L, command):
+    """Cable tensions (n,) N: ``force`` mode the (non-negative) command; ``length`` mode
+    ``k (l - l0)^+`` with the command the rest lengths (a slack cable pulls nothing)."""
+    n = L.shape[0]
+    t = np.empty(n)
+    for i in range(n):
+        if mode == WINCH_FORCE:
+            t[i] = max(command[i], 0.0)
+        else:
+            t[i] = k[i] * max(L[i] - command[i], 0.0)
+    return t
+
+
+@njit(cache=True)
+def state_lengths(model, y):
+    """Cable lengths (n,) m at a plant state."""
+    p, R, tw = state_frame(model.motion, y)
+    return cable_geometry(model, p, R)[2]
+
+
+@njit(cache=True)
+def plant_rhs(model, mode, command, wext, y, dy, work):
+    """Time derivative ``dy`` of the plant state ``y`` under the held command (rest lengths or
+    tensions, by ``mode``) and the external wrench ``wext`` (m,), written into ``dy``:
+    ``M Xdd = A^T t + w_ext - (C + g)`` (paper eqs. 2-3)."""
+    idx = model.idx
+    m = idx.shape[0]
+    p, R, tw, w6, M, acc, r, u, L = work
+    unpack_state(model.motion, y, p, R, tw)
+    cable_geometry_into(model, p, R, r, u, L)
+    for j in range(6):
+        w6[j] = 0.0
+    k = model.stiffness
+    for i in range(L.shape[0]):
+        if mode == WINCH_FORCE:
+            ti = max(command[i], 0.0)
+        else:
+            ti = k[i] * max(L[i] - command[i], 0.0)
+        f0, f1, f2 = ti * u[i, 0], ti * u[i, 1], ti * u[i, 2]
+        w6[0] += f0
+        w6[1] += f1
+        w6[2] += f2
+        w6[3] += r[i, 1] * f2 - r[i, 2] * f1
+        w6[4] += r[i, 2] * f0 - r[i, 0] * f2
+        w6[5] += r[i, 0] * f1 - r[i, 1] * f0
+    dynamics_into(model, R, tw, M, acc)
+    for j in range(m):
+        acc[j] = w6[idx[j]] + wext[j] - acc[j]
+    chol_solve(M, acc)
+    if model.motion == MOTION_3R3T:
+        dy[0], dy[1], dy[2] = tw[0], tw[1], tw[2]
+        w0, w1, w2 = tw[3], tw[4], tw[5]
+        qw, qx, qy, qz = y[3], y[4], y[5], y[6]
+        dy[3] = 0.5 * (-w0 * qx - w1 * qy - w2 * qz)
+        dy[4] = 0.5 * (w0 * qw + w1 * qz - w2 * qy)
+        dy[5] = 0.5 * (-w0 * qz + w1 * qw + w2 * qx)
+        dy[6] = 0.5 * (w0 * qy - w1 * qx + w2 * qw)
+        for j in range(6):
+            dy[7 + j] = acc[j]
+    else:
+        for j in range(m):
+            dy[j] = y[m + j]
+            dy[m + j] = acc[j]
+
+
+@njit(cache=True)
+def rk4_integrate(model, mode, command, wext_stages, y0, h):
+    """Classical RK4 from ``y0`` over ``wext_stages.shape[0]`` steps of ``h`` s.
+
+    ``wext_stages`` (steps, 3, m): the external wrench at each step's start, midpoint and
+    end.  3R3T quaternions are renormalised after each step.  Returns the final state;
+    it stops at the first step whose state is not finite (the caller reports it).
+    """
+    y = y0.copy()
+    nY = y.shape[0]
+    k1 = np.empty(nY)
+    k2 = np.empty(nY)
+    k3 = np.empty(nY)
+    k4 = np.empty(nY)
+    tmp = np.empty(nY)
+    work = plant_work(model)
+    for s in range(wext_stages.shape[0]):
+        plant_rhs(model, mode, command, wext_stages[s, 0], y, k1, work)
+        for j in range(nY):
+            tmp[j] = y[j] + 0.5 * h * k1[j]
+        plant_rhs(model, mode, command, wext_stages[s, 1], tmp, k2, work)
+        for j in range(nY):
+            tmp[j] = y[j] + 0.5 * h * k2[j]
+        plant_rhs(model, mode, command, wext_stages[s, 1], tmp, k3, work)
+        for j in range(nY):
+            tmp[j] = y[j] + h * k3[j]
+        plant_rhs(model, mode, command, wext_stages[s, 2], tmp, k4, work)
+        finite = True
+        for j in range(nY):
+            y[j] += (h / 6.0) * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j])
+            if not np.isfinite(y[j]):
+                finite = False
+        if model.motion == MOTION_3R3T:
+            nq = np.sqrt(y[3] ** 2 + y[4] ** 2 + y[5] ** 2 + y[6] ** 2)
+            for j in range(3, 7):
+                y[j] /= nq
+        if not finite:
+            break
+    return y
+
+
+@njit(cache=True)
+def com_wrench(model, qpos, w):
+    """A wrench about the reference point, (m,) in robot coordinates, as MuJoCo's
+    ``xfrc_applied`` (6,): the same force and the moment about the centre of mass,
+    ``tau_c = tau_p - r_c x F`` with ``r_c = R c`` (``qpos`` in MuJoCo's layout)."""
+    R = np.eye(3)
+    if model.motion == MOTION_1R2T:
+        c, s = np.cos(qpos[2]), np.sin(qpos[2])
+        R[0, 0], R[0, 1], R[1, 0], R[1, 1] = c, -s, s, c
+    elif model.motion == MOTION_3R3T:
+        quat_rotation_into(qpos[3], qpos[4], qpos[5], qpos[6], R)
+    rc = mat3vec(R, model.com)
+    out = np.zeros(6)
+    for j in range(model.idx.shape[0]):
+        out[model.idx[j]] = w[j]
+    F = out[:3].copy()
+    out[3] -= rc[1] * F[2] - rc[2] * F[1]
+    out[4] -= rc[2] * F[0] - rc[0] * F[2]
+    out[5] -= rc[0] * F[1] - rc[1] * F[0]
+    return out
+
+
+@njit(cache=True)
+def state_coords(motion, y):
+    """Array-form pose (m,) and twist (m,) of a plant state (3R3T: rotation vector)."""
+    if motion == MOTION_3R3T:
+        p, R, tw = state_frame(motion, y)
+        x = np.empty(6)
+        x[:3] = y[:3]
+        x[3:] = rotation_log(R)
+        return x, y[7:13].copy()
+    m = y.shape[0] // 2
+    return y[:m].copy(), y[m:].copy()

@@ -1,0 +1,95 @@
+"""Compiled one-call routes: a whole tension request from an array-form pose in one call.
+
+Each takes the :class:`~cdpr._model.RobotModel` (the robot's own limits), the pose and the
+wrench, builds the tension problem (:mod:`._problem_kernels`) and solves it with the same
+kernel the general path uses, returning the problem's arrays too so that the Python face
+can report any outcome without computing anything again.  ``HAND_OVER`` means the request
+is not one these routes decide (NaN or infinite input, a cable of zero length): the
+general path validates it and says what is wrong.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from .._linalg import all_finite
+from .._model import HAND_OVER, INFEASIBLE, OPTIMAL, SINGULAR
+from .._stiffness_kernels import derivative_blocks_at
+from ._lbsc_kernels import lbsc_1d
+from ._problem_kernels import is_singular, problem_at_coords
+
+
+@njit(cache=True)
+def closed_form_tensions(tp, N, tmin, tmax):
+    """Pott's closed form ``t = t_p + N N^T t_m`` (n,), ``t_m`` the mean of the limits, and
+    whether it is within the limits (1e-9 relative)."""
+    n, r = N.shape
+    coef = np.zeros(r)
+    for k in range(r):
+        for i in range(n):
+            coef[k] += N[i, k] * 0.5 * (tmin[i] + tmax[i])
+    t = np.empty(n)
+    scale = 1.0
+    for i in range(n):
+        t[i] = tp[i]
+        for k in range(r):
+            t[i] += N[i, k] * coef[k]
+        scale = max(scale, abs(t[i]))
+    within = True
+    for i in range(n):
+        if t[i] < tmin[i] - 1e-9 * scale or t[i] > tmax[i] + 1e-9 * scale:
+            within = False
+    return t, within
+
+
+@njit(cache=True)
+def _usable(model, x, w):
+    """(ok, p, R, AT, tp, N, s, code): the problem at x, or the code saying why not."""
+    if not (all_finite(x) and all_finite(w)):
+        m, n = model.idx.shape[0], model.anchors.shape[0]
+        z = np.zeros(n)
+        return False, np.zeros(3), np.eye(3), np.zeros((m, n)), z, np.zeros((n, n - m)), np.zeros(m), HAND_OVER
+    p, R, AT, tp, N, s, lmin = problem_at_coords(model, x, w)
+    if not lmin > 1e-12:
+        return False, p, R, AT, tp, N, s, HAND_OVER
+    if is_singular(s):
+        return False, p, R, AT, tp, N, s, SINGULAR
+    return True, p, R, AT, tp, N, s, OPTIMAL
+
+
+@njit(cache=True)
+def lbsc_1d_direct(model, x, w, weights, sigma, cost):
+    """LBSC at degree of redundancy 1 from an array-form pose x (m,), wrench w (m,).
+
+    Returns (code, alpha, lambda_min, tensions (n,), p, R, AT, tp, N, s); ``code`` as
+    :func:`~._lbsc_kernels.lbsc_1d`, or ``SINGULAR`` / ``HAND_OVER`` (see the module).
+    """
+    ok, p, R, AT, tp, N, s, code = _usable(model, x, w)
+    n = model.anchors.shape[0]
+    t = np.zeros(n)
+    if not ok:
+        return code, 0.0, np.nan, t, p, R, AT, tp, N, s
+    D = derivative_blocks_at(model, p, R)
+    slope = 0.0
+    for i in range(n):
+        slope += N[i, 0] * cost[i]
+    code, a, lam = lbsc_1d(AT, D, model.stiffness, tp, N, model.tension_min, model.tension_max,
+                           weights, sigma, slope)
+    for i in range(n):
+        t[i] = min(max(tp[i] + a * N[i, 0], model.tension_min[i]), model.tension_max[i])
+    return code, a, lam, t, p, R, AT, tp, N, s
+
+
+@njit(cache=True)
+def closed_form_direct(model, x, w):
+    """Pott's closed form from an array-form pose x (m,), wrench w (m,).
+
+    Returns (code, tensions (n,), p, R, AT, tp, N, s): ``OPTIMAL`` within the limits,
+    ``INFEASIBLE`` outside them, or ``SINGULAR`` / ``HAND_OVER`` (see the module).
+    """
+    ok, p, R, AT, tp, N, s, code = _usable(model, x, w)
+    if not ok:
+        return code, np.zeros(model.anchors.shape[0]), p, R, AT, tp, N, s
+    t, within = closed_form_tensions(tp, N, model.tension_min, model.tension_max)
+    return (OPTIMAL if within else INFEASIBLE), t, p, R, AT, tp, N, s

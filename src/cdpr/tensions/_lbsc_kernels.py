@@ -1,0 +1,252 @@
+"""Compiled LBSC at degree of redundancy 1 (docs/conventions.md: the LBSC reading of eq. 25).
+
+``S(alpha) - sigma I = (S0 - sigma I) + alpha S1`` is positive semidefinite on an interval
+of alpha whose ends are real generalised eigenvalues of the matrix pencil; intersected
+with the tension interval, the cheaper end is the optimum.  When the bound is out of
+reach, the concave ``lambda_min`` is maximised over the tension interval.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from .._linalg import det3, lam_min, sym_eigvals
+from .._model import BOUND_UNREACHABLE, INFEASIBLE, OPTIMAL, UNBOUNDED
+from .._stiffness_kernels import affine_symmetric
+from ._problem_kernels import alpha_interval, interval_is_empty, pick_alpha
+
+
+@njit(cache=True)
+def _mixeddet3(A, B):
+    """Sum of det(A with column j taken from B) over j: the alpha coefficient of det(A + alpha B)."""
+    total = 0.0
+    M = np.empty((3, 3))
+    for j in range(3):
+        M[:, :] = A
+        M[:, j] = B[:, j]
+        total += det3(M)
+    return total
+
+
+@njit(cache=True)
+def pencil_roots3(A, B):
+    """Real roots of det(A + alpha B) for 3x3 matrices (the pencil's real eigenvalues).
+
+    The determinant is the cubic det(A) + c1 alpha + c2 alpha^2 + det(B) alpha^3; its real
+    roots come from the trigonometric or Cardano formula (both branches near a double
+    root) and are polished by Newton's method on the cubic.
+    """
+    c0, c1, c2, c3 = det3(A), _mixeddet3(A, B), _mixeddet3(B, A), det3(B)
+    big = max(abs(c0), abs(c1), abs(c2), abs(c3))
+    out = np.empty(6)
+    k = 0
+    if big == 0.0:
+        return out[:0]
+    if abs(c3) > 1e-13 * big:
+        b, c, d = c2 / c3, c1 / c3, c0 / c3
+        p = c - b * b / 3.0
+        q = 2.0 * b ** 3 / 27.0 - b * c / 3.0 + d
+        disc = (q / 2.0) ** 2 + (p / 3.0) ** 3
+        shift = -b / 3.0
+        near = abs(disc) <= 1e-10 * max((q / 2.0) ** 2, abs(p / 3.0) ** 3, 1e-300)
+        if disc > 0.0 or near:
+            sd = np.sqrt(max(disc, 0.0))
+            u = np.cbrt(-q / 2.0 + sd)
+            v = np.cbrt(-q / 2.0 - sd)
+            out[k] = u + v + shift
+            k += 1
+            if near:
+                out[k] = -0.5 * (u + v) + shift
+                k += 1
+        if disc <= 0.0 or near:
+            if p < 0.0:
+                m2 = 2.0 * np.sqrt(-p / 3.0)
+                arg = min(1.0, max(-1.0, 3.0 * q / (p * m2)))
+                th = np.arccos(arg) / 3.0
+                for j in range(3):
+                    out[k] = m2 * np.cos(th - 2.0 * np.pi * j / 3.0) + shift
+                    k += 1
+            else:
+                out[k] = shift
+                k += 1
+    elif abs(c2) > 1e-13 * big:
+        disc = c1 * c1 - 4.0 * c2 * c0
+        if disc >= 0.0:
+            sq = np.sqrt(disc)
+            qq = -0.5 * (c1 + (sq if c1 >= 0.0 else -sq))
+            out[k] = qq / c2
+            k += 1
+            if qq != 0.0:
+                out[k] = c0 / qq
+                k += 1
+    elif abs(c1) > 1e-13 * big:
+        out[k] = -c0 / c1
+        k += 1
+    for j in range(k):  # Newton polish on the cubic
+        x = out[j]
+        for _ in range(3):
+            f = ((c3 * x + c2) * x + c1) * x + c0
+            df = (3.0 * c3 * x + 2.0 * c2) * x + c1
+            if df == 0.0:
+                break
+            x -= f / df
+        out[j] = x
+    return out[:k]
+
+
+@njit(cache=True)
+def _interval_from_candidates(A, B, cand, tol):
+    """The PSD interval of A + alpha B given candidate ends (sorted inside); see psd_interval_1d."""
+    if cand.shape[0] == 0:
+        if lam_min(A) >= -tol:
+            return -np.inf, np.inf
+        return np.inf, -np.inf
+    c = np.sort(cand)
+    k = c.shape[0]
+    pad = 1.0 + np.abs(c).max()
+    first, last = -1, -1
+    for j in range(k + 1):
+        if j == 0:
+            probe = c[0] - pad
+        elif j == k:
+            probe = c[k - 1] + pad
+        else:
+            probe = 0.5 * (c[j - 1] + c[j])
+        if lam_min(A + probe * B) >= -tol:
+            if first < 0:
+                first = j
+            last = j
+    if first < 0:
+        for j in range(k):
+            if lam_min(A + c[j] * B) >= -tol:
+                return c[j], c[j]
+        return np.inf, -np.inf
+    lo = -np.inf if first == 0 else c[first - 1]
+    hi = np.inf if last == k else c[last]
+    return lo, hi
+
+
+@njit(cache=True)
+def psd_interval_1d(A, B, tol):
+    """{alpha : A + alpha B >= -tol I} for symmetric A, B: (lo, hi), lo > hi when empty.
+
+    The ends are where ``det(A + alpha B) = 0``, the pencil's real generalised
+    eigenvalues: for 3x3 the real roots of the determinant's cubic (checked: an end must
+    make lambda_min vanish, else the general route is taken); otherwise, with a shift mu
+    at which ``A + mu B`` is invertible, ``alpha = mu - 1/nu`` for the non-zero
+    eigenvalues nu of ``(A + mu B)^-1 B``.  The feasible set is an interval (lambda_min
+    is concave in alpha); probes between consecutive candidates find it.
+    """
+    m = A.shape[0]
+    scale = max(1.0, np.abs(A).max(), np.abs(B).max())
+    if m == 3:
+        lo, hi = _interval_from_candidates(A, B, pencil_roots3(A, B), tol)
+        ok = True
+        for e in (lo, hi):
+            if np.isfinite(e) and abs(lam_min(A + e * B)) > 1e-8 * scale * (1.0 + abs(e)):
+                ok = False
+        if ok:
+            return lo, hi
+    mu = 0.0
+    for trial in range(8):
+        M = A + mu * B
+        if np.abs(sym_eigvals(M)).min() > 1e-10 * scale:
+            break
+        mu = 0.37 * (trial + 1) * scale / max(np.abs(B).max(), 1e-300)
+    nu = np.linalg.eigvals(np.linalg.solve(A + mu * B, B).astype(np.complex128))
+    cand = []
+    for v in nu:
+        if abs(v) > 1e-13 and abs(v.imag) <= 1e-9 * max(1.0, abs(v)):
+            cand.append(mu - 1.0 / v.real)
+    arr = np.empty(len(cand))
+    for j in range(len(cand)):
+        arr[j] = cand[j]
+    return _interval_from_candidates(A, B, arr, tol)
+
+
+@njit(cache=True)
+def maximise_lam_1d(S0, S1, lo, hi):
+    """Maximiser of the concave lambda_min(S0 + a S1) on [lo, hi] (golden section)."""
+    g = 0.5 * (np.sqrt(5.0) - 1.0)
+    a, b = lo, hi
+    c = b - g * (b - a)
+    d = a + g * (b - a)
+    fc, fd = lam_min(S0 + c * S1), lam_min(S0 + d * S1)
+    tol = 1e-13 * max(1.0, abs(lo), abs(hi))
+    for _ in range(200):
+        if b - a <= tol:
+            break
+        if fc > fd:
+            b, d, fd = d, c, fc
+            c = b - g * (b - a)
+            fc = lam_min(S0 + c * S1)
+        else:
+            a, c, fc = c, d, fd
+            d = a + g * (b - a)
+            fd = lam_min(S0 + d * S1)
+    best = 0.5 * (a + b)
+    fbest = lam_min(S0 + best * S1)
+    for e in (lo, hi):
+        fe = lam_min(S0 + e * S1)
+        if fe > fbest:
+            best, fbest = e, fe
+    return best, fbest
+
+
+@njit(cache=True)
+def lbsc_1d(AT, D, k, tp, N, tmin, tmax, weights, sigma, slope):
+    """LBSC for degree of redundancy 1, end to end (exact: tension interval and matrix pencil).
+
+    ``AT`` (m, n), ``D`` (n, m, m) the derivative blocks, ``k`` (n,) N/m, ``tp`` (n,),
+    ``N`` (n, 1), limits (n,) N, ``weights`` (m,), ``sigma`` the bound, ``slope`` the cost's
+    derivative along N.  Returns (code, alpha, lambda_min): ``OPTIMAL``;
+    ``BOUND_UNREACHABLE`` (alpha maximises lambda_min within the limits); ``INFEASIBLE``
+    (the wrench is out of reach); ``UNBOUNDED``.
+    """
+    lo_t, hi_t = alpha_interval(tp, N[:, 0], tmin, tmax)
+    if interval_is_empty(lo_t, hi_t):
+        return INFEASIBLE, 0.0, np.nan
+    hi_t = max(lo_t, hi_t)
+    S0, Sk = affine_symmetric(AT, k, D, tp, N, weights)
+    S1 = Sk[0]
+    a_lp, ok = pick_alpha(lo_t, hi_t, slope)
+    if ok:
+        lam = lam_min(S0 + a_lp * S1)
+        if lam >= sigma:
+            return OPTIMAL, a_lp, lam
+    m = S0.shape[0]
+    A = S0 - sigma * np.eye(m)
+    scale = max(1.0, np.abs(A).max(), np.abs(S1).max())
+    lo_k, hi_k = psd_interval_1d(A, S1, 1e-10 * scale)
+    lo, hi = max(lo_t, lo_k), min(hi_t, hi_k)
+    if not interval_is_empty(lo, hi):
+        hi = max(lo, hi)
+        a, ok = pick_alpha(lo, hi, slope)
+        if not ok:
+            return UNBOUNDED, 0.0, np.nan
+        return OPTIMAL, a, lam_min(S0 + a * S1)
+    if not (np.isfinite(lo_t) and np.isfinite(hi_t)):
+        ref = 0.0
+        if np.isfinite(lo_t):
+            ref = abs(lo_t)
+        if np.isfinite(hi_t):
+            ref = max(ref, abs(hi_t))
+        span = 1e6 * (1.0 + ref)
+        if not np.isfinite(lo_t) and not np.isfinite(hi_t):
+            lo_t, hi_t = -span, span
+        elif not np.isfinite(lo_t):
+            lo_t = hi_t - span
+        else:
+            hi_t = lo_t + span
+    a, lam = maximise_lam_1d(S0, S1, lo_t, hi_t)
+    return BOUND_UNREACHABLE, a, lam
+
+
+@njit(cache=True)
+def lam_min_affine(S0, Sk, a):
+    """lambda_min(S0 + sum_k a_k Sk[k])."""
+    S = S0.copy()
+    for k in range(Sk.shape[0]):
+        S += a[k] * Sk[k]
+    return lam_min(S)
