@@ -41,7 +41,7 @@ def test_info(tmp_path):
     (["info", "nonsense"], "no such robot file or model"),
     (["simulate", "nocase"], "no such case file or shipped case"),
     (["reproduce", "other"], "unknown study 'other'"),
-    (["simulate", "tracking", "--duration", "-1"], "--duration must be positive"),
+    (["simulate", "tracking", "--duration", "-1"], "--duration -1 s: expected a finite, positive number"),
     (["export-mjcf", "paper_planar", "--step", "0"], "--step must be positive"),
 ])
 def test_bad_input_is_one_line(args, match):
@@ -53,7 +53,10 @@ def test_bad_input_is_one_line(args, match):
 
 def test_malformed_robot_file(tmp_path):
     p = tmp_path / "bad.yaml"
-    p.write_text("name: x\nmotion: 1R2T\nplatform: {mass: -1, inertia: 1}\ncables: []\n")
+    cables = "".join(f"  - {{anchor: [{a}], attachment: [0.0, 0.0], stiffness: 1000.0}}\n"
+                     for a in ("0.0, 0.0", "1.0, 0.0", "1.0, 1.0", "0.0, 1.0"))
+    p.write_text("name: x\nmotion: 1R2T\nplatform: {mass: -1, inertia: 1}\ntension_limits: [1.0, 100.0]\n"
+                 "cables:\n" + cables)
     r = run("info", str(p))
     assert r.exit_code == 2 and "platform.mass" in r.output and str(p) in r.output
 
@@ -91,3 +94,102 @@ def test_console_script_runs_as_a_program():
     r = subprocess.run([sys.executable, "-m", "cdpr", "info", "missing.yaml"], capture_output=True, text=True)
     assert r.returncode == 2
     assert r.stderr.strip().count("\n") == 0 and "cdpr: error:" in r.stderr
+
+
+# --- issue 9 -----------------------------------------------------------------------------------------------------
+
+def run_split(*args):
+    """Invoke the CLI; stdout and stderr apart (click >= 8.2 keeps them separate)."""
+    return CliRunner().invoke(main, list(args), catch_exceptions=False)
+
+
+def assert_one_line_error(r, *fragments):
+    assert r.exit_code == 2, r.output
+    err = r.stderr.strip()
+    assert err.startswith("cdpr: error:") and "\n" not in err, err
+    assert r.stdout == "", r.stdout  # nothing printed before the error
+    for f in fragments:
+        assert f in err, (f, err)
+
+
+CASE_TEXT = ("name: {name}\nrobot: paper_planar\n"
+             "trajectory: {{type: line, start: [0.55, 0.5, 0.0], velocity: [0.0, 0.1, 0.0]}}\n"
+             "duration: 0.01\ncontrol_period: 0.001\nplant: {{type: own, step: 0.0001, winch_mode: length}}\n"
+             "controller: {{kp: 100.0, kd: 20.0, tension_method: lp}}\n")
+
+
+@pytest.mark.parametrize("name", ["../../escape", "/tmp/cdpr_escape_abs", "sub/dir"])
+def test_item10_case_name_cannot_write_outside_out(tmp_path, name):
+    case = tmp_path / "cases" / "c.yaml"
+    case.parent.mkdir()
+    case.write_text(CASE_TEXT.format(name=f'"{name}"'))
+    out = tmp_path / "a" / "b" / "out"
+    before = sorted(p.relative_to(tmp_path) for p in tmp_path.rglob("*"))
+    r = run_split("simulate", str(case), "--out", str(out), "--quiet")
+    assert_one_line_error(r, "field 'name'", name)
+    assert sorted(p.relative_to(tmp_path) for p in tmp_path.rglob("*")) == before
+    assert not (tmp_path / "escape.csv").exists() and not (tmp_path / "a" / "escape.csv").exists()
+
+
+@pytest.mark.parametrize("args,fragments", [
+    (["simulate", "tracking", "--duration", "inf"], ["--duration inf", "finite"]),
+    (["simulate", "tracking", "--duration", "nan"], ["--duration nan", "finite"]),
+    (["simulate", "tracking", "--duration", "1e9"], ["--duration 1e+09", "at most 1,000,000 control steps"]),
+    (["simulate", "tracking", "--duration", "0.0001"], ["--duration 0.0001", "one control period (0.001 s)"]),
+    (["simulate", "tracking", "--duration", "0"], ["--duration 0", "finite, positive"]),
+    (["reproduce", "paper", "--duration", "inf"], ["--duration inf", "finite"]),
+    (["reproduce", "paper", "--duration", "1e9"], ["--duration 1e+09", "at most 1,000,000 control steps"]),
+    (["reproduce", "paper", "--duration", "0.0001"], ["--duration 0.0001", "one control period"]),
+])
+def test_item13_durations_are_one_line_errors(tmp_path, args, fragments):
+    r = run_split(*args, "--out", str(tmp_path / "o"), "--quiet")
+    assert_one_line_error(r, *fragments)
+    assert not (tmp_path / "o").exists()
+
+
+def test_item13_tiny_plant_step_in_a_case_file(tmp_path):
+    case = tmp_path / "c.yaml"
+    case.write_text(CASE_TEXT.format(name="c").replace("step: 0.0001", "step: 1.0e-9").replace(
+        "duration: 0.01", "duration: 2.0"))
+    r = run_split("simulate", str(case), "--out", str(tmp_path / "o"), "--quiet")
+    assert_one_line_error(r, "plant.step", "at most 10,000,000 plant steps")
+
+
+@pytest.mark.parametrize("args,fragments", [
+    (["info", "paper_planar", "--pose", "a,b,c"], ["--pose", "'a,b,c'", "3 comma-separated numbers"]),
+    (["info", "paper_planar", "--pose", "1,2"], ["--pose", "'1,2'", "3 comma-separated numbers", "1R2T", "got 2"]),
+    (["info", "paper_planar", "--pose", "0.5,0.5,nan"], ["--pose", "finite"]),
+    (["info", "planar_point", "--pose", "0,0"], ["--pose", "'0,0'"]),  # on an anchor: a zero-length cable
+    (["info", "paper_planar", "--tension", "-5"], ["--tension -5", "N"]),
+    (["info", "paper_planar", "--tension", "inf"], ["--tension inf"]),
+    (["info", "paper_planar", "--tension", "nan"], ["--tension nan"]),
+])
+def test_item14_info_bad_values_print_nothing_but_one_line(args, fragments):
+    assert_one_line_error(run_split(*args), *fragments)
+
+
+def test_item14_info_good_pose_and_tension():
+    r = run_split("info", "paper_planar", "--pose", "0.55,0.6,0.05", "--tension", "10")
+    assert r.exit_code == 0, r.output
+    assert "stiffness at 10 N per cable" in r.stdout and "0.05" in r.stdout
+
+
+def test_item14_binary_file_and_directory_given_to_simulate(tmp_path):
+    binary = tmp_path / "blob.yaml"
+    binary.write_bytes(bytes(range(256)) * 4)
+    assert_one_line_error(run_split("simulate", str(binary), "--quiet", "--out", str(tmp_path / "o")), str(binary))
+    d = tmp_path / "folder.yaml"
+    d.mkdir()
+    assert_one_line_error(run_split("simulate", str(d), "--quiet", "--out", str(tmp_path / "o")), str(d),
+                          "directory")
+    assert not (tmp_path / "o").exists()
+
+
+def test_item19_simulate_closing_lines_follow_the_run(tmp_path):
+    r = run_split("simulate", "disturbance_lbsc", "--duration", "0.05", "--out", str(tmp_path), "--quiet")
+    assert r.exit_code == 0, r.output
+    out = r.stdout
+    # a 0.05 s run does not reach the case's 0.5-1.7 s window: the label says what was measured
+    assert "over 0.5-1.7 s" not in out and "over 0-0.049 s (the whole run" in out
+    assert "commanded tensions" in out and "actual (plant) tensions" in out
+    assert "LBSC bound 50: held" in out

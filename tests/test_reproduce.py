@@ -49,10 +49,11 @@ def test_csv_columns_and_metrics_agree(outdir):
         assert m["max_error_m"] == pytest.approx(err[w].max(), rel=1e-9)
         assert m["final_error_m"] == pytest.approx(err[-1], rel=1e-9)
         tens = data[:, [col[f"t{i}"] for i in range(1, 5)]]
-        assert m["min_tension_n"] == pytest.approx(tens.min())
-        assert m["max_tension_n"] == pytest.approx(tens.max())
+        assert m["min_commanded_tension_n"] == pytest.approx(tens.min())
+        assert m["max_commanded_tension_n"] == pytest.approx(tens.max())
         assert m["min_stiffness_eig"] == pytest.approx(data[:, col["lam_min"]].min())
-        for key in ["max_error_m", "final_error_m", "min_tension_n", "max_tension_n", "min_stiffness_eig",
+        for key in ["max_error_m", "final_error_m", "min_commanded_tension_n", "max_commanded_tension_n",
+                    "min_actual_tension_n", "slack_fraction", "min_stiffness_eig",
                     "solver_failures", "paper"]:
             assert key in m
 
@@ -60,12 +61,12 @@ def test_csv_columns_and_metrics_agree(outdir):
 def test_paper_claims(outdir):
     c = json.loads((outdir / "metrics.json").read_text())["cases"]
     for case in PAPER_CASES:
-        assert c[case]["min_tension_n"] > 0  # tensions always positive
+        assert c[case]["min_commanded_tension_n"] > 0  # commanded tensions always positive
         assert c[case]["solver_failures"] == 0
     for case in ["tracking_lbsc", "disturbance_lbsc"]:
         assert c[case]["min_stiffness_eig"] >= 50.0 - 1e-6  # the bound holds all along
     assert c["tracking"]["min_stiffness_eig"] < 50.0  # ... and would not without LBSC
-    assert c["tracking_lbsc"]["mean_tension_n"] > 5 * c["tracking"]["mean_tension_n"]
+    assert c["tracking_lbsc"]["mean_commanded_tension_n"] > 5 * c["tracking"]["mean_commanded_tension_n"]
     assert c["disturbance_lbsc"]["max_error_m"] < 0.75 * c["disturbance"]["max_error_m"]
     assert c["disturbance"]["paper"]["max_error_m"] == 6e-3
     assert c["disturbance_lbsc"]["paper"]["max_error_m"] == 2.3e-3
@@ -84,4 +85,124 @@ def test_report_and_sweep(outdir):
     sweep = json.loads((outdir / "sweep.json").read_text())
     assert sweep["bounds"] == [0.0, 50.0]
     assert sweep["length"]["max_error_m"][1] < sweep["length"]["max_error_m"][0]
-    assert sweep["length"]["mean_tension_n"][1] > sweep["length"]["mean_tension_n"][0]
+    assert sweep["length"]["mean_commanded_tension_n"][1] > sweep["length"]["mean_commanded_tension_n"][0]
+
+
+# --- issue 9, item 20: commanded and actual tensions, slack ------------------------------------------------------
+
+def test_item20_actual_tensions_and_slack_in_metrics(outdir):
+    metrics = json.loads((outdir / "metrics.json").read_text())
+    for case in PAPER_CASES:
+        header, data = read_csv(outdir / f"{case}.csv")
+        col = {h: i for i, h in enumerate(header)}
+        t = data[:, col["t"]]
+        w = (t >= 0.5 - 1e-12) & (t <= 1.7 + 1e-12)
+        actual = data[:, [col[f"t{i}_actual"] for i in range(1, 5)]]
+        commanded = data[:, [col[f"t{i}"] for i in range(1, 5)]]
+        slack = data[:, [col[f"slack{i}"] for i in range(1, 5)]] > 0.5
+        m = metrics["cases"][case]
+        assert m["min_commanded_tension_n"] == pytest.approx(commanded.min())
+        w[0] = False  # the first step logs the plant before any command
+        assert m["min_actual_tension_n"] == pytest.approx(actual[w].min())
+        assert m["min_actual_tension_run_n"] == pytest.approx(actual[1:].min())
+        # a step counts as slack when at least one cable is slack (not the mean over cable-steps)
+        assert m["slack_fraction"] == pytest.approx(slack[w].any(axis=1).mean())
+        assert m["slack_fraction_run"] == pytest.approx(slack[1:].any(axis=1).mean())
+    c = metrics["cases"]
+    # the paper's mechanism, as the numbers show it: without LBSC cables go slack under the disturbance
+    assert c["disturbance"]["slack_fraction"] > 0.3
+    assert c["disturbance_lbsc"]["slack_fraction"] == 0.0
+    assert c["disturbance"]["min_actual_tension_n"] == 0.0 < c["disturbance"]["min_commanded_tension_n"]
+
+
+def test_item20_report_states_commanded_and_actual(outdir):
+    text = (outdir / "report.md").read_text()
+    m = json.loads((outdir / "metrics.json").read_text())["cases"]
+    assert "tensions always positive: commanded" in text and "tensions always positive: actual (plant)" in text
+    assert "Tensions always positive: yes" not in text
+    assert f"{m['disturbance']['slack_fraction'] * 100:.0f}% of the window's steps" in text
+    assert "at least one cable slack" in text
+
+
+# --- issue 9, item 19: the report follows its numbers --------------------------------------------------------------
+
+@pytest.fixture(scope="module")
+def short_run(tmp_path_factory):
+    """The reproduction as the issue ran it: ``cdpr reproduce paper --duration 0.3``."""
+    from click.testing import CliRunner
+
+    from cdpr.cli import main
+
+    out = tmp_path_factory.mktemp("short")
+    r = CliRunner().invoke(main, ["reproduce", "paper", "--duration", "0.3", "--out", str(out), "--quiet"],
+                           catch_exceptions=False)
+    assert r.exit_code == 0, r.output
+    return out, r.stdout
+
+
+def test_item19_short_run_report_does_not_claim_the_papers_window(short_run):
+    out, stdout = short_run
+    text = (out / "report.md").read_text()
+    assert "peak position error, 0.5-1.7 s (m)" not in text and "0.5–1.7 s" not in text
+    assert "agrees closely" not in text
+    assert "peak position error, 0-0.299 s (the whole run" in text  # the window actually used
+    assert "not comparable with the paper's" in text
+
+
+def test_item19_closing_lines_follow_the_numbers(short_run):
+    out, stdout = short_run
+    metrics = json.loads((out / "metrics.json").read_text())
+    from cdpr.reproduce import summary_lines
+
+    lines = summary_lines(metrics)
+    assert any("LBSC bound 50" in ln and "held" in ln and "NOT" not in ln for ln in lines)
+    assert "\n".join(lines) in stdout
+    bad = json.loads(json.dumps(metrics))
+    bad["cases"]["disturbance_lbsc"]["min_stiffness_eig"] = 12.5
+    bad["cases"]["disturbance_lbsc"]["bound_violations"] = 7
+    text = "\n".join(summary_lines(bad))
+    assert "NOT held" in text and "12.5" in text
+
+
+def test_item19_report_sentences_change_with_the_numbers(short_run):
+    out, _ = short_run
+    from cdpr.cases import load_case
+    from cdpr.reproduce import EXTRA_CASES, _report
+
+    metrics = json.loads((out / "metrics.json").read_text())
+    cases = {n: load_case(n) for n in PAPER_CASES + EXTRA_CASES}
+    bounds = json.loads((out / "sweep.json").read_text())["bounds"]
+    # make the numbers those of a full run in which LBSC did not help and the bound failed
+    bad = json.loads(json.dumps(metrics))
+    for mode in ("cases", "force_mode"):
+        for n in ("disturbance", "disturbance_lbsc"):
+            bad[mode][n]["window_s"] = [0.5, 1.7]
+            bad[mode][n]["window_is_case_window"] = True
+            bad[mode][n]["disturbance_covered"] = True
+        bad[mode]["disturbance"]["max_error_m"] = 2e-3
+        bad[mode]["disturbance_lbsc"]["max_error_m"] = 3e-3
+    bad["cases"]["disturbance_lbsc"]["min_stiffness_eig"] = 20.0
+    bad["cases"]["disturbance_lbsc"]["bound_violations"] = 300
+    text = _report(bad, cases, bounds)
+    assert "agrees closely" not in text
+    assert "LBSC raises the peak error" in text
+    assert "falls below the bound of 50" in text and "stays at or above 50" not in text
+    assert "peak position error, 0.5-1.7 s (m)" in text
+
+
+# --- issue 9, item 13: the reproduction's run length -----------------------------------------------------------------
+
+@pytest.mark.parametrize("duration,match", [(1e-4, "shorter than one control period"), (float("inf"), "finite"),
+                                            (0, "finite, positive"), (1e9, "at most 1,000,000 control steps")])
+def test_item13_reproduce_refuses_bad_durations_before_writing(tmp_path, duration, match):
+    out = tmp_path / "o"
+    with pytest.raises(ValueError, match=match):
+        reproduce_paper(out, duration=duration, sweep_bounds=[0.0], progress=False)
+    assert not out.exists()
+
+
+def test_item13_one_control_period_reproduces(tmp_path):
+    # before: --duration 0.0001 gave zero steps and an IndexError; the shortest run allowed is one step
+    m = reproduce_paper(tmp_path, duration=0.001, sweep_bounds=[0.0], progress=False)
+    assert m["cases"]["disturbance"]["steps"] == 1
+    assert "not comparable with the paper's" in (tmp_path / "report.md").read_text()

@@ -176,7 +176,7 @@ def test_result_save_load_and_plot(tmp_path):
     header = (tmp_path / "case.csv").read_text().splitlines()[0].split(",")
     assert header[:7] == ["t", "x", "y", "phi", "x_ref", "y_ref", "phi_ref"]
     fig = res.plot(title="x")
-    assert len(fig.axes) == 4
+    assert len(fig.axes) == 6  # the 2 x 3 panels of plot_result
     json.loads((tmp_path / "case.json").read_text())
 
 

@@ -1,8 +1,15 @@
-"""Figures (matplotlib, Agg): kept apart from the computing modules."""
+"""Figures (matplotlib, Agg): kept apart from the computing modules.
+
+:func:`plot_result` draws one run: the path, the position error (its norm is the peak
+error the reproduction compares, in mm) and the orientation error (rad) on separate axes,
+commanded and actual (plant) cable tensions side by side, and the eigenvalue extremes of
+``sym(K)`` with the LBSC bound.  The disturbance window is shaded on every time axis.
+:func:`plot_sweep` draws the LBSC bound sweep with the paper's two peak errors marked.
+"""
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any, Mapping, Sequence
 
 import matplotlib
 
@@ -11,67 +18,227 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 if TYPE_CHECKING:
+    from matplotlib.axes import Axes
+    from matplotlib.figure import Figure
+
     from .sim.result import SimulationResult
 
 __all__ = ["plot_result", "plot_sweep"]
 
+_ROTATIONS = ("phi", "rx", "ry", "rz")
+_DISTURBANCE_STYLE: dict[str, Any] = {"color": "0.85", "zorder": 0, "lw": 0}
 
-def plot_result(res: "SimulationResult", title: str | None = None, stiffness: bool = True):
-    """The paper's panels: (a) desired and actual path, (b) errors, (c) tensions, (d) eigenvalues."""
-    panels = 4 if stiffness else 3
-    fig, axes = plt.subplots(1, panels, figsize=(4.2 * panels, 3.6), constrained_layout=True)
-    ax = axes[0]
+
+def _shade_disturbance(ax: "Axes", window: tuple[float, float] | None, label: bool) -> None:
+    """Shade ``window`` (s, already clipped to the run) on a time axis."""
+    if window is not None:
+        ax.axvspan(window[0], window[1], label="disturbance" if label else "_nolegend_", **_DISTURBANCE_STYLE)
+
+
+def _clipped_disturbance(res: "SimulationResult", window: Sequence[float | None] | None) -> tuple[float, float] | None:
+    """The part of the disturbance window (s) the run covers, or None (no disturbance, or not reached)."""
+    if window is None or len(res.time) == 0:
+        return None
+    start = 0.0 if window[0] is None else float(window[0])
+    end = float(res.time[-1]) if window[1] is None else min(float(window[1]), float(res.time[-1]))
+    return (start, end) if end > start else None
+
+
+def _headroom(ax: "Axes", fraction: float = 0.35) -> None:
+    """Extend the top of a y axis by ``fraction`` of its span, room for the legend above the data."""
+    lo, hi = ax.get_ylim()
+    ax.set_ylim(lo, hi + fraction * (hi - lo))
+
+
+def _eigen_unit(motion: str) -> str:
+    """The unit of an eigenvalue of the unweighted ``sym(K)`` for a motion pattern (mixed for rigid bodies)."""
+    if motion in ("2T", "3T"):
+        return "N/m"
+    return "N/m | N m/rad"
+
+
+def plot_result(
+    res: "SimulationResult",
+    title: str | None = None,
+    stiffness: bool = True,
+    *,
+    paper_max_error_m: float | None = None,
+    window: Sequence[float] | None = None,
+    disturbance_window: Sequence[float | None] | None = None,
+) -> "Figure":
+    """The paper's panels and the plant's tensions for one run.
+
+    ``paper_max_error_m``: the paper's peak position error (m), drawn across the measuring
+    window when the run covers all of it; ``window`` (s): where the peak error is measured (default: the result's
+    ``metadata["metrics_window"]``, else the whole run); ``disturbance_window`` (s, end None
+    for open): shaded (default ``metadata["disturbance_window"]``).  ``stiffness`` adds the
+    eigenvalue panel.  Panels: path; position error [mm] with its norm ``|e_p|`` and our peak;
+    orientation error [rad] (rigid bodies); commanded and actual tensions [N] on equal axes,
+    with the steps where a cable is slack marked; eigenvalues of ``sym(K)`` with the bound.
+    """
+    from .reproduce import _pct, measured_window
+
+    if len(res.time) == 0:
+        raise ValueError("the result has no steps: nothing to plot")
+    meta = res.metadata or {}
+    if window is None:
+        window = meta.get("metrics_window", (float(res.time[0]), float(res.time[-1])))
+    if disturbance_window is None:
+        disturbance_window = meta.get("disturbance_window")
+    dist = _clipped_disturbance(res, disturbance_window)
+    names = res.coordinate_names
+    rot = [j for j, c in enumerate(names) if c in _ROTATIONS]
+    pos = [j for j, c in enumerate(names) if c not in _ROTATIONS]
+
+    fig, grid = plt.subplots(2, 3, figsize=(14.5, 7.6), constrained_layout=True)
+    slots = {"path": grid[0, 0], "pos": grid[0, 1], "rot": grid[0, 2], "cmd": grid[1, 0], "act": grid[1, 1],
+             "eig": grid[1, 2]}
+    if not rot and stiffness:  # a point mass: the eigenvalues take the orientation's place
+        slots["eig"], slots["rot"] = grid[0, 2], grid[1, 2]
+    used = ["path", "pos"] + (["rot"] if rot else []) + ["cmd", "act"] + (["eig"] if stiffness else [])
+    for key, ax in slots.items():
+        if key not in used:
+            ax.set_visible(False)
+    letters: dict[str, str] = {}
+    for row in range(2):
+        for col in range(3):
+            found = next((k for k in used if slots[k] is grid[row, col]), None)
+            if found is not None:
+                letters[found] = f"({chr(ord('a') + len(letters))})"
+
+    ax = slots["path"]
     ax.plot(res.reference[:, 0], res.reference[:, 1], "k--", label="desired")
     ax.plot(res.pose[:, 0], res.pose[:, 1], "C0", label="actual")
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
-    ax.set_title("(a) trajectory")
+    ax.set_title(f"{letters['path']} path")
     ax.legend(fontsize=8)
     ax.ticklabel_format(useOffset=False)
-    ax = axes[1]
-    names = res.coordinate_names
-    for j, c in enumerate(names):
-        unit = "rad" if c in ("phi", "rx", "ry", "rz") else "m"
-        ax.plot(res.time, res.error[:, j], label=f"e_{c} [{unit}]")
-    ax.set_xlabel("t [s]")
-    ax.set_title("(b) tracking errors")
-    ax.legend(fontsize=8)
-    ax = axes[2]
-    for i in range(res.commanded.shape[1]):
-        ax.plot(res.time, res.commanded[:, i], label=f"t{i + 1}")
-    ax.set_xlabel("t [s]")
-    ax.set_ylabel("tension [N]")
-    ax.set_title("(c) cable tensions (commanded)")
-    ax.legend(fontsize=8, ncol=2)
-    if stiffness:
-        ax = axes[3]
-        ax.plot(res.time, res.lam_max, "C3", label="max eigenvalue")
-        ax.plot(res.time, res.lam_min, "C2", lw=2, label="min eigenvalue")
-        bound = res.metadata.get("sigma_min")
-        if bound is not None:
-            ax.axhline(bound, color="k", ls=":", lw=1, label=f"bound {bound:g}")
-        if min(np.min(res.lam_min), np.min(res.lam_max)) > 0:
-            ax.set_yscale("log")
+
+    ax = slots["pos"]
+    _shade_disturbance(ax, dist, label=True)
+    for j in pos:
+        ax.plot(res.time, res.error[:, j] * 1e3, lw=0.9, label=f"e_{names[j]}")
+    norm = res.position_error * 1e3
+    norm_line = ax.plot(res.time, norm, "k", lw=1.8, label="|e_p| (compared)")[0]
+    mask, w0, w1, full = measured_window(res, window)
+    if np.any(mask):
+        k = int(np.flatnonzero(mask)[np.argmax(norm[mask])])
+        ax.plot([res.time[k]], [norm[k]], "o", color="C3", ms=6, zorder=4,
+                label=f"ours: peak {norm[k]:.2f} mm in {w0:g}-{w1:g} s")
+    if paper_max_error_m is not None and full:  # the paper's value is comparable over the case's whole window only
+        ax.plot([w0, w1], [paper_max_error_m * 1e3] * 2, color="C3", ls="--", lw=1.5, zorder=4,
+                label=f"paper's peak {paper_max_error_m * 1e3:g} mm")
+    ax.axhline(0.0, color="0.5", lw=0.5, zorder=1)
+    if dist is not None and np.any(mask):  # zoom on the disturbance response; the start may go off scale
+        k_mm = max(float(norm[mask].max()), float(np.abs(res.error[mask][:, pos]).max()) * 1e3,
+                   (paper_max_error_m or 0.0) * 1e3)
+        if k_mm > 0 and float(np.abs(res.error[:, pos]).max()) * 1e3 > 3.0 * k_mm:
+            ax.set_ylim(-1.4 * k_mm, 3.2 * k_mm)
+            norm_line.set_label(f"|e_p| (compared; from {norm.max():.3g} mm, off scale)")
         else:
-            ax.set_yscale("symlog", linthresh=1.0)
+            _headroom(ax)
+    else:
+        _headroom(ax)
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("position error [mm]")
+    ax.set_title(f"{letters['pos']} position error (reference - actual)")
+    ax.legend(fontsize=7, loc="upper right", ncol=2)
+
+    if rot:
+        ax = slots["rot"]
+        _shade_disturbance(ax, dist, label=True)
+        for j in rot:
+            ax.plot(res.time, res.error[:, j], lw=1.0, color=f"C{2 + j % 7}", label=f"e_{names[j]}")
+        ax.axhline(0.0, color="0.5", lw=0.5, zorder=1)
         ax.set_xlabel("t [s]")
-        ax.set_title("(d) stiffness eigenvalues of sym(K)")
-        ax.legend(fontsize=8)
+        ax.set_ylabel("orientation error [rad]")
+        ax.set_title(f"{letters['rot']} orientation error")
+        ax.legend(fontsize=8, loc="upper right")
+
+    n = res.commanded.shape[1]
+    both = np.concatenate([res.commanded.ravel(), res.actual.ravel()])
+    top = float(np.max(both)) if both.size else 1.0
+    bottom = min(0.0, float(np.min(both))) if both.size else 0.0
+    pad = 0.05 * (top - bottom or 1.0)
+    ylim = (bottom - pad, top + 6 * pad)  # room for the legend above the curves
+    for key, data, what in (("cmd", res.commanded, "commanded (controller)"), ("act", res.actual, "actual (plant)")):
+        ax = slots[key]
+        for i in range(n):
+            ax.plot(res.time, data[:, i], lw=1.0, label=f"t{i + 1}")
+        _shade_disturbance(ax, dist, label=False)
+        if key == "act":
+            slack = np.any(res.slack, axis=1)
+            slack[:1] = False  # the first step logs the plant before any command
+            if np.any(slack):
+                ax.fill_between(res.time, ylim[0], ylim[0] + 0.04 * (ylim[1] - ylim[0]), where=slack, step="mid",
+                                color="k", lw=0, label=f"a cable slack ({_pct(float(slack[1:].mean()))} of the run)")
+        ax.set_ylim(*ylim)
+        ax.set_xlabel("t [s]")
+        ax.set_ylabel("tension [N]")
+        ax.set_title(f"{letters[key]} cable tensions, {what}")
+        ax.legend(fontsize=7, ncol=2 if n <= 4 else 3, loc="upper right")
+
+    if stiffness:
+        ax = slots["eig"]
+        unit = _eigen_unit(res.motion)
+        lo, hi = np.asarray(res.lam_min), np.asarray(res.lam_max)
+        ax.plot(res.time, hi, color="C3", lw=1.2, label="largest eigenvalue", zorder=2)
+        ax.plot(res.time, lo, color="C2", lw=2.4, label="smallest eigenvalue", zorder=2)
+        bound = meta.get("sigma_min")
+        values = np.concatenate([lo, hi] + ([np.array([bound])] if bound is not None else []))
+        if bound is not None:
+            ax.axhline(bound, color="k", ls=(0, (4, 3)), lw=1.3, zorder=3, label=f"bound {bound:g} (LBSC)")
+        _shade_disturbance(ax, dist, label=False)
+        finite = values[np.isfinite(values)]
+        if finite.size and finite.min() > 0 and finite.max() / finite.min() > 10:
+            ax.set_yscale("log")  # the extremes differ by more than a decade
+            ax.set_ylim(finite.min() / 1.6, finite.max() * 1.6)
+        else:  # within a decade (or not all positive) a log axis labels every tick alike: linear, no offset
+            ax.ticklabel_format(axis="y", useOffset=False, style="plain")
+            if finite.size:
+                scale = max(float(np.abs(finite).max()), 1e-12)
+                if np.ptp(finite) < 0.05 * scale:  # flat (e.g. held at the bound): do not magnify rounding
+                    mid = 0.5 * (float(finite.max()) + float(finite.min()))
+                    ax.set_ylim(mid - 0.05 * scale, mid + 0.05 * scale)
+        ax.set_xlabel("t [s]")
+        ax.set_ylabel(f"eigenvalue of sym(K) [{unit}]")
+        ax.set_title(f"{letters['eig']} stiffness eigenvalues of sym(K)" + ("" if unit == "N/m" else ", unweighted"))
+        ax.legend(fontsize=8, loc="best")
     if title:
         fig.suptitle(title)
     return fig
 
 
-def plot_sweep(bounds, series: dict[str, dict[str, np.ndarray]], title: str = ""):
-    """Peak disturbance error and mean tension against the LBSC bound, one line per series."""
-    fig, axes = plt.subplots(1, 2, figsize=(10, 3.8), constrained_layout=True)
-    for label, d in series.items():
-        axes[0].plot(bounds, np.asarray(d["max_error_m"]) * 1e3, "o-", label=label)
-        axes[1].plot(bounds, d["mean_tension_n"], "o-", label=label)
-    axes[0].set_xlabel("LBSC bound sigma_min [N/m]")
-    axes[0].set_ylabel("peak position error in the disturbance window [mm]")
-    axes[1].set_xlabel("LBSC bound sigma_min [N/m]")
-    axes[1].set_ylabel("mean cable tension [N]")
+def plot_sweep(
+    bounds: Sequence[float],
+    series: Mapping[str, Mapping[str, Sequence[float]]],
+    title: str = "",
+    *,
+    paper: Mapping[float, float] | None = None,
+) -> "Figure":
+    """Peak disturbance error (mm) and mean commanded tension (N) against the LBSC bound (N/m).
+
+    ``series``: label -> ``{"max_error_m": [...], "mean_tension_n": [...]}`` (one value per
+    bound; ``mean_commanded_tension_n`` is read when present); ``paper``: bound -> the paper's
+    peak error (m), drawn as separate markers (its Fig. 8 without LBSC at bound 0, Fig. 9 at 50).
+    """
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.0), constrained_layout=True)
+    styles = [("o", "-"), ("s", "--"), ("^", ":"), ("D", "-.")]
+    for k, (label, d) in enumerate(series.items()):
+        marker, ls = styles[k % len(styles)]
+        tension = d.get("mean_commanded_tension_n", d.get("mean_tension_n"))
+        axes[0].plot(bounds, np.asarray(d["max_error_m"]) * 1e3, marker=marker, ls=ls, label=label)
+        axes[1].plot(bounds, tension, marker=marker, ls=ls, ms=7 if k == 0 else 4, label=label)
+    if paper:
+        xs = sorted(paper)
+        axes[0].plot(xs, [paper[x] * 1e3 for x in xs], ls="none", marker="*", ms=13, color="k",
+                     label="paper (Fig. 8 at 0, Fig. 9 at 50)" if xs == [0.0, 50.0] else "paper")
+    axes[0].set_xlabel("LBSC bound sigma_min [N/m, N m/rad; unweighted]")
+    axes[0].set_ylabel("peak position error in the window [mm]")
+    axes[0].set_ylim(bottom=0)
+    axes[1].set_xlabel("LBSC bound sigma_min [N/m, N m/rad; unweighted]")
+    axes[1].set_ylabel("mean commanded cable tension [N]")
     for ax in axes:
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8)

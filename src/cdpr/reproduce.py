@@ -6,70 +6,197 @@ force sources, the spatial and point-mass case studies, and a sweep of the LBSC 
 both winch modes; it writes ``fig6.png`` ... ``fig9.png``, ``metrics.json``,
 ``<case>.csv`` (+ ``.json``), ``robot.yaml``, ``sweep.png``, ``sweep.json`` and
 ``report.md`` into ``out``.  Every file is written to a temporary name and renamed.
+
+Every sentence of ``report.md`` that states a result is built from the numbers it states
+(:func:`_report`); a claim the numbers do not support is replaced by what they show.
 """
 
 from __future__ import annotations
 
 import json
-import os
-import tempfile
+import math
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any, Callable, Sequence
 
 import numpy as np
+from numpy.typing import NDArray
 
-from .cases import Case, load_case, run_case
-from .robot_file import atomic_write_text, save_robot
+from ._files import atomic_path, atomic_write_text
+from .cases import Case, load_case, run_case, run_length
+from .robot_file import save_robot
 from .sim import SimulationResult
 
-__all__ = ["PAPER_CASES", "EXTRA_CASES", "case_metrics", "reproduce_paper", "DEFAULT_SWEEP"]
+__all__ = ["PAPER_CASES", "EXTRA_CASES", "case_metrics", "measured_window", "window_label", "summary_lines",
+           "reproduce_paper", "DEFAULT_SWEEP"]
 
 PAPER_CASES = ["tracking", "tracking_lbsc", "disturbance", "disturbance_lbsc"]
 EXTRA_CASES = ["spatial_lbsc", "point_mass_lbsc"]
 DEFAULT_SWEEP = [0.0, 5.0, 10.0, 15.0, 20.0, 25.0, 30.0, 40.0, 50.0, 60.0, 70.0, 80.0]
-PAPER_VALUES = {
-    "tracking": {"tensions_positive": True, "error_converges": True},
-    "tracking_lbsc": {"tensions_positive": True, "min_stiffness_eig": ">= 50 (bound met all along)"},
-    "disturbance": {"tensions_positive": True, "max_error_m": 6e-3},
-    "disturbance_lbsc": {"tensions_positive": True, "max_error_m": 2.3e-3,
-                         "min_stiffness_eig": ">= 50 (bound met all along)"},
-}
+
+#: relative change below which two peak errors are reported as "the same to within 5%"
+_SAME = 0.05
+#: relative difference from the paper's value within which ours is said to agree with it
+_AGREE = 0.10
 
 
-def case_metrics(res: SimulationResult, window: tuple[float, float]) -> dict[str, Any]:
-    """The reported quantities of one run (errors in m, tensions in N, eigenvalues as K)."""
-    w = res.window(*window)
-    start, end = float(window[0]), float(min(window[1], res.time[-1]))
-    if not np.any(w):  # a run shorter than the window: measure over all of it
+# --- metrics ---------------------------------------------------------------------------------------------------
+
+def _period(res: SimulationResult) -> float:
+    """The control period of a run (s): from its metadata, else from its time stamps."""
+    T = res.metadata.get("control_period") if res.metadata else None
+    if T is None:
+        T = float(np.median(np.diff(res.time))) if len(res.time) > 1 else 0.0
+    return float(T)
+
+
+def measured_window(res: SimulationResult, window: Sequence[float]) -> tuple[NDArray[np.bool_], float, float, bool]:
+    """The steps over which a run's peak error is measured.
+
+    ``window`` (start, end) in s.  Returns ``(mask (k,), start s, end s, full)``: the steps of
+    the window the run reached, with the times of its first and last; a run that ends
+    before the window starts is measured over all of it.  ``full`` is True when the run
+    covers the whole window (its last step within one control period of the window's end).
+    """
+    if len(res.time) == 0:
+        return np.zeros(0, dtype=bool), 0.0, 0.0, False
+    w = res.window(float(window[0]), float(window[1]))
+    if not np.any(w):
         w = np.ones_like(res.time, dtype=bool)
-        start, end = float(res.time[0]), float(res.time[-1])
+    t = res.time[w]
+    full = bool(res.time[0] <= window[0] + 1e-12 and res.time[-1] >= window[1] - _period(res) - 1e-12)
+    return w, float(t[0]), float(t[-1]), full
+
+
+def window_label(m: dict[str, Any]) -> str:
+    """``"0.5-1.7 s"``, or what the window was when the run did not cover the case's (from metrics)."""
+    start, end = m["window_s"]
+    cs, ce = m["case_window_s"]
+    text = f"{start:g}-{end:g} s"
+    if m["window_is_case_window"]:
+        return text
+    if m["window_whole_run"]:
+        return f"{text} (the whole run: it ends before the case's window {cs:g}-{ce:g} s starts)"
+    return f"{text} (the run ends inside the case's window {cs:g}-{ce:g} s)"
+
+
+def _comparable(m: dict[str, Any]) -> bool:
+    """True when a run covered its case's measuring window and its whole disturbance."""
+    return bool(m["window_is_case_window"] and m["disturbance_covered"])
+
+
+def case_metrics(res: SimulationResult, window: Sequence[float]) -> dict[str, Any]:
+    """The reported quantities of one run.
+
+    Errors in m (``max_error_m``: the peak position-error norm over the measuring window,
+    see :func:`measured_window`), times in s, tensions in N, eigenvalues of the unweighted
+    ``sym(K)`` (N/m, N m/rad).  Tensions: ``*_commanded_*`` are the controller's over the run;
+    the plant's are counted over the steps under a command only (all but the first, which
+    logs the plant before any command): ``min_actual_tension_n`` over the window's and
+    ``min_actual_tension_run_n`` over the run's.  ``slack_fraction``: the fraction of the
+    window's steps in which at least one cable is slack (actual tension <= 0);
+    ``slack_fraction_run`` the same over the run, ``last_slack_s`` the time of the last
+    such step (None if none).
+    ``bound``: the LBSC bound of the run (None without one), ``bound_violations`` the steps
+    whose smallest eigenvalue is below it.  ``overshoot_m``: how far the position error
+    crosses zero against the initial offset before the disturbance starts (0 without an
+    initial offset); ``settle_time_s``: when it last leaves 2% of the initial offset then.
+    """
+    meta = res.metadata or {}
+    k = len(res.time)
+    if k == 0:
+        raise ValueError("the result has no steps: no metrics")
+    w, start, end, full = measured_window(res, window)
+    T = _period(res)
+    pe = res.position_error
+    under = slice(1, None) if k > 1 else slice(0, None)  # steps under a command
+    wu = w.copy()  # the window's steps under a command, for the plant's tensions
+    if k > 1:
+        wu[0] = False
+    if not np.any(wu):
+        wu = w
+    slack_any = np.any(res.slack, axis=1)
+    slack_run = slack_any[under]
+    last_slack = float(res.time[under][np.flatnonzero(slack_run)[-1]]) if np.any(slack_run) else None
+    dw = meta.get("disturbance_window")
+    if dw is None:
+        covered, pre = True, np.ones(k, dtype=bool)
+    else:
+        t_end = res.time[-1] if k else 0.0
+        covered = bool(t_end >= dw[1] - T - 1e-12) if dw[1] is not None else bool(t_end > dw[0])
+        pre = res.time < dw[0]
+    d = 3 if res.motion in ("3T", "3R3T") else 2
+    e0 = res.error[0, :d] if k else np.zeros(d)
+    n0 = float(np.linalg.norm(e0))
+    overshoot, settle = 0.0, None
+    if n0 > 0 and np.any(pre):
+        along = res.error[pre, :d] @ (e0 / n0)
+        overshoot = float(max(0.0, -along.min()))
+        out = np.flatnonzero(pe[pre] > 0.02 * n0)
+        settle = float(res.time[pre][out[-1] + 1]) if len(out) and out[-1] + 1 < np.sum(pre) else None
+    bound = meta.get("sigma_min")
+    violations = None
+    if bound is not None:
+        violations = int(np.sum(res.lam_min < bound - 1e-6 * max(1.0, abs(bound))))
     return {
-        "max_error_m": float(res.position_error[w].max()),
-        "final_error_m": float(res.position_error[-1]),
-        "min_tension_n": float(res.commanded.min()),
-        "max_tension_n": float(res.commanded.max()),
-        "mean_tension_n": float(res.commanded.mean()),
+        "max_error_m": float(pe[w].max()),
+        "max_error_t_s": float(res.time[w][np.argmax(pe[w])]),
+        "initial_error_m": n0,
+        "final_error_m": float(pe[-1]),
+        "overshoot_m": overshoot,
+        "settle_time_s": settle,
+        "min_commanded_tension_n": float(res.commanded.min()),
+        "max_commanded_tension_n": float(res.commanded.max()),
+        "mean_commanded_tension_n": float(res.commanded.mean()),
+        "mean_commanded_tension_per_cable_n": [float(v) for v in res.commanded.mean(axis=0)],
+        "min_actual_tension_n": float(res.actual[wu].min()),
+        "min_actual_tension_run_n": float(res.actual[under].min()),
+        "max_actual_tension_n": float(res.actual.max()),
+        "slack_fraction": float(slack_any[wu].mean()),
+        "slack_fraction_run": float(slack_run.mean()),
+        "last_slack_s": last_slack,
         "min_stiffness_eig": float(res.lam_min.min()),
         "max_stiffness_eig": float(res.lam_max.max()),
+        "bound": None if bound is None else float(bound),
+        "bound_violations": violations,
+        "steps": int(k),
         "solver_failures": int(res.solver_failures),
-        "slack_fraction": float(res.slack[w].mean()),
         "completed": bool(res.completed),
+        "run_end_s": float(res.time[-1]),
         "window_s": [start, end],
+        "case_window_s": [float(window[0]), float(window[1])],
+        "window_is_case_window": full,
+        "window_whole_run": bool(np.all(w) and not full and res.time[-1] < window[0]),
+        "disturbance_window_s": dw,
+        "disturbance_covered": covered,
     }
 
 
+def _rotation_share(case: Case, res: SimulationResult) -> float | None:
+    """Share (0..1) of rotation in the direction of the smallest eigenvalue of sym(K) at the run's last step.
+
+    At the last logged pose and commanded tensions; None for point masses.
+    """
+    from .stiffness import stiffness
+
+    rot = case.robot.motion.rot_dof
+    if rot == 0 or len(res.time) == 0:
+        return None
+    S = stiffness(case.robot, res.pose[-1], res.commanded[-1])
+    v = S.principal_directions[:, 0]
+    return float(np.sum(v[-rot:] ** 2) / np.sum(v ** 2))
+
+
+# --- files, progress --------------------------------------------------------------------------------------------
+
 def _savefig(fig, path: Path) -> None:
+    """Save a figure as PNG atomically (temporary name, then rename) and close it."""
     import matplotlib.pyplot as plt
 
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.stem}.", suffix=".png")
-    os.close(fd)
     try:
-        fig.savefig(tmp, dpi=110)
-        os.replace(tmp, path)
+        with atomic_path(path) as tmp:
+            fig.savefig(tmp, dpi=110, format="png")
     finally:
         plt.close(fig)
-        if os.path.exists(tmp):
-            os.unlink(tmp)
 
 
 class _Progress:
@@ -90,7 +217,7 @@ class _Progress:
         last = [0]
 
         def cb(k: int, total: int) -> None:
-            if k - last[0] >= 50 or k == total:
+            if (k - last[0] >= 50 or k == total) and self.bar is not None:
                 self.bar.update(k - last[0])
                 last[0] = k
 
@@ -101,6 +228,27 @@ class _Progress:
             self.bar.close()
 
 
+# --- the reproduction -------------------------------------------------------------------------------------------
+
+def check_reproduction(duration: float | None = None, sweep_bounds: Sequence[float] | None = None,
+                       what: str = "duration") -> dict[str, Case]:
+    """Load the reproduction's cases and check ``duration`` (s) against each; returns them by name.
+
+    ``ValueError`` (naming the value, the limit and the case) for a duration a case refuses
+    (see :func:`cdpr.cases.check_duration`) or a sweep bound that is not a finite number.
+    """
+    cases = {n: load_case(n) for n in PAPER_CASES + EXTRA_CASES}
+    for n, c in cases.items():
+        try:
+            run_length(c, duration, what)
+        except ValueError as exc:
+            raise ValueError(f"{exc} (case {n})") from None
+    for b in sweep_bounds or []:
+        if isinstance(b, bool) or not isinstance(b, (int, float)) or not math.isfinite(b):
+            raise ValueError(f"sweep bound {b!r}: expected a finite number (N/m)")
+    return cases
+
+
 def reproduce_paper(
     out: str | Path,
     *,
@@ -109,30 +257,37 @@ def reproduce_paper(
     sweep_bounds: list[float] | None = None,
     progress: bool = True,
 ) -> dict[str, Any]:
-    """Run everything and write the outputs into ``out``; returns the metrics mapping."""
+    """Run everything and write the outputs into ``out``; returns the metrics mapping.
+
+    ``duration`` (s) shortens every run (default: each case file's); it is checked for
+    every case before anything runs or is written.  ``sweep_bounds``: the LBSC bounds of
+    the sweep (default :data:`DEFAULT_SWEEP`).
+    """
+    cases = check_reproduction(duration, sweep_bounds)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    cases = {n: load_case(n) for n in PAPER_CASES + EXTRA_CASES}
-    bounds = DEFAULT_SWEEP if sweep_bounds is None else list(sweep_bounds)
-    dur = {n: duration or c.duration for n, c in cases.items()}
-    steps = {n: int(round(dur[n] / c.control_period)) for n, c in cases.items()}
+    bounds = DEFAULT_SWEEP if sweep_bounds is None else [float(b) for b in sweep_bounds]
+    dur = {n: run_length(c, duration)[0] for n, c in cases.items()}
+    steps = {n: run_length(c, duration)[1] for n, c in cases.items()}
     total = (2 * sum(steps[n] for n in PAPER_CASES) + sum(steps[n] for n in EXTRA_CASES)
              + 2 * len(bounds) * steps["disturbance_lbsc"])
     bar = _Progress(total, progress)
+    from .plotting import plot_result, plot_sweep
+
     try:
         metrics: dict[str, Any] = {"cases": {}, "extra_cases": {}}
-        results: dict[str, SimulationResult] = {}
         for n in PAPER_CASES:
             c = cases[n]
             res = run_case(c, plant=plant, duration=dur[n], progress=bar.runner(n))
-            results[n] = res
             res.save(out, n)
             m = case_metrics(res, c.metrics_window)
-            m["paper"] = PAPER_VALUES[n]
+            m["paper"] = dict(c.paper)
             m["winch_mode"] = res.metadata["winch_mode"]
             m["plant"] = res.metadata["plant"]
+            m["min_eig_rotation_share"] = _rotation_share(c, res)
             metrics["cases"][n] = m
-            _savefig(res.plot(title=c.title, stiffness=(c.figure != "fig6")), out / f"{c.figure}.png")
+            _savefig(plot_result(res, title=c.title, stiffness=(c.figure != "fig6"),
+                                 paper_max_error_m=c.paper.get("max_error_m")), out / f"{c.figure}.png")
             other = "force" if c.winch_mode == "length" else "length"
             res2 = run_case(c, plant=plant, winch_mode=other, duration=dur[n], progress=bar.runner(f"{n} ({other})"))
             m2 = case_metrics(res2, c.metrics_window)
@@ -143,13 +298,19 @@ def reproduce_paper(
             res = run_case(c, plant=plant, duration=dur[n], progress=bar.runner(n))
             res.save(out, n)
             metrics["extra_cases"][n] = case_metrics(res, c.metrics_window) | {"title": c.title}
-            _savefig(res.plot(title=c.title), out / f"{n}.png")
+            _savefig(plot_result(res, title=c.title), out / f"{n}.png")
         sweep = _sweep(cases["disturbance_lbsc"], bounds, plant, dur["disturbance_lbsc"], bar)
         metrics["sweep"] = sweep
-        from .plotting import plot_sweep
-
-        _savefig(plot_sweep(bounds, {f"{mode} winches": sweep[mode] for mode in ("length", "force")},
-                            title="LBSC bound against peak disturbance error and tension cost (paper robot)"),
+        paper = {0.0: cases["disturbance"].paper.get("max_error_m"),
+                 float(cases["disturbance_lbsc"].tension_options["sigma_min"]):
+                     cases["disturbance_lbsc"].paper.get("max_error_m")}
+        ref = metrics["cases"]["disturbance_lbsc"]
+        title = (f"LBSC bound against peak disturbance error ({ref['window_s'][0]:g}-{ref['window_s'][1]:g} s) "
+                 "and tension cost (paper robot)")
+        if not _comparable(ref):  # the paper's values are not drawn beside numbers they cannot be compared with
+            title += "\nshortened runs: not comparable with the paper's values"
+        _savefig(plot_sweep(bounds, {f"{mode} winches": sweep[mode] for mode in ("length", "force")}, title=title,
+                            paper={b: v for b, v in paper.items() if v is not None} if _comparable(ref) else None),
                  out / "sweep.png")
         atomic_write_text(out / "sweep.json", json.dumps({"bounds": bounds, **sweep}, indent=2))
         save_robot(cases["tracking"].robot, out / "robot.yaml")
@@ -163,8 +324,8 @@ def reproduce_paper(
 def _sweep(case: Case, bounds: list[float], plant: str | None, duration: float, bar: _Progress) -> dict:
     out: dict[str, dict[str, list]] = {}
     for mode in ("length", "force"):
-        rows: dict[str, list] = {"max_error_m": [], "mean_tension_n": [], "min_stiffness_eig": [],
-                                 "solver_failures": [], "slack_fraction": []}
+        rows: dict[str, list] = {"max_error_m": [], "mean_commanded_tension_n": [], "min_stiffness_eig": [],
+                                 "solver_failures": [], "slack_fraction": [], "bound_violations": []}
         for b in bounds:
             res = run_case(case, plant=plant, winch_mode=mode, duration=duration,
                            tension_options={"sigma_min": float(b)}, progress=bar.runner(f"sweep {mode} {b:g}"))
@@ -175,6 +336,8 @@ def _sweep(case: Case, bounds: list[float], plant: str | None, duration: float, 
     return out
 
 
+# --- words from numbers -----------------------------------------------------------------------------------------
+
 def _fmt(v: Any) -> str:
     if isinstance(v, bool):
         return "yes" if v else "no"
@@ -183,91 +346,283 @@ def _fmt(v: Any) -> str:
     return str(v)
 
 
+def _mm(x: float) -> str:
+    return f"{x * 1e3:.2f} mm"
+
+
+def _pct(x: float) -> str:
+    """A fraction as a percentage; a small non-zero one is not rounded to 0%."""
+    if x == 0:
+        return "0%"
+    if x < 0.01:
+        return f"{x * 100:.1f}%"
+    return f"{x * 100:.0f}%"
+
+
+def _effect(without: float, with_: float, subject: str = "LBSC") -> str:
+    """How ``with_`` compares with ``without`` (two peak errors), in words."""
+    if with_ <= without / (1 + _SAME):
+        return f"{subject} lowers the peak error by a factor {without / with_:.2f}"
+    if with_ >= without * (1 + _SAME):
+        return f"{subject} raises the peak error by a factor {with_ / without:.2f}"
+    return f"{subject} changes the peak error by less than {_SAME:.0%} ({(with_ / without - 1) * 100:+.1f}%)"
+
+
+def _paper_mm(x: float) -> str:
+    """A value the paper prints (m), in mm as printed (no digits added)."""
+    return f"{x * 1e3:g} mm"
+
+
+def _agreement(ours: float, paper: float) -> str:
+    rel = ours / paper - 1
+    if abs(rel) <= _AGREE:
+        return f"agrees with the paper's {_paper_mm(paper)} to within {max(abs(rel), 0.005):.0%}"
+    return f"is {abs(rel):.0%} {'larger' if rel > 0 else 'smaller'} than the paper's {_paper_mm(paper)}"
+
+
+def _commanded_cell(m: dict) -> str:
+    x = m["min_commanded_tension_n"]
+    return f"{'yes' if x > 0 else 'no'} (min {x:.3g} N)"
+
+
+def _actual_cell(m: dict, in_window: bool) -> str:
+    if in_window:
+        x, f = m["min_actual_tension_n"], m["slack_fraction"]
+        if f == 0:
+            return f"yes (min {x:.3g} N)"
+        return f"no: at least one cable slack in {_pct(f)} of the window's steps"
+    x, f = m["min_actual_tension_run_n"], m["slack_fraction_run"]
+    if f == 0:
+        return f"yes (min {x:.3g} N)"
+    return f"no: at least one cable slack in {_pct(f)} of the steps, the last at t = {m['last_slack_s']:.3g} s"
+
+
+def _eig_cell(m: dict) -> str:
+    b, v = m.get("bound"), m["min_stiffness_eig"]
+    if b is None:
+        return f"{v:.4g}"
+    if m["bound_violations"] == 0:
+        return f"{v:.4g} (bound {b:g} held at every step)"
+    return f"{v:.4g} (below {b:g} at {m['bound_violations']} of {m['steps']} steps)"
+
+
+def summary_lines(metrics: dict[str, Any]) -> list[str]:
+    """The closing lines of ``cdpr reproduce paper``, from the metrics (see :func:`reproduce_paper`)."""
+    c = metrics["cases"]
+    lines = []
+    for n in ("disturbance", "disturbance_lbsc"):
+        m = c[n]
+        paper = m["paper"].get("max_error_m")
+        ref = f"paper {paper:g} m" if paper is not None else "no paper value"
+        if not _comparable(m):
+            ref += ", not comparable: the run does not cover the case's window and disturbance"
+        lines.append(f"  {n:17s} peak error {m['max_error_m']:.3g} m over {m['window_s'][0]:g}-{m['window_s'][1]:g} s "
+                     f"({ref}); at least one cable slack in {_pct(m['slack_fraction'])} of the window's steps")
+    by_bound: dict[float, list[str]] = {}
+    for n, m in c.items():
+        if m.get("bound") is not None:
+            by_bound.setdefault(m["bound"], []).append(n)
+    for b, names in by_bound.items():
+        low = min(c[n]["min_stiffness_eig"] for n in names)
+        bad = [n for n in names if c[n]["bound_violations"]]
+        if not bad:
+            lines.append(f"  LBSC bound {b:g} held: smallest eigenvalue {low:.4g} over {' and '.join(names)}")
+        else:
+            where = ", ".join(f"{n} below it at {c[n]['bound_violations']} steps" for n in bad)
+            lines.append(f"  LBSC bound {b:g} NOT held: smallest eigenvalue {low:.4g} ({where})")
+    return lines
+
+
 def _report(metrics: dict, cases: dict[str, Case], bounds: list[float]) -> str:
+    """``report.md``: the paper's values beside ours; every stated result computed from ``metrics``."""
     c = metrics["cases"]
     f = metrics["force_mode"]
     robot = cases["tracking"].robot
     L: list[str] = []
     a = L.append
     a("# Reproduction of Yu, Lee, Tang and Krovi, Section V (Figs. 6-9)\n")
+    ends = sorted({m["run_end_s"] for m in c.values()})
+    full = all(_comparable(m) for m in c.values())
+    length_note = ("the case files' full runs" if all(m["steps"] == round(cases[n].duration / cases[n].control_period)
+                                                      for n, m in c.items())
+                   else f"shortened runs (last step at {', '.join(f'{e:g}' for e in ends)} s)")
     a(f"Plant: `{c['tracking']['plant']}`; winch mode of the case files: `{c['tracking']['winch_mode']}` "
       "(winches hold rest lengths, the cables' elasticity acts). Every run is also repeated with ideal "
       "force sources (`force` mode, the paper's eq. 3 assumption). Figures: `fig6.png` ... `fig9.png`, "
-      "`sweep.png`, `spatial_lbsc.png`, `point_mass_lbsc.png`; data: `<case>.csv`, `metrics.json`.\n")
+      "`sweep.png`, `spatial_lbsc.png`, `point_mass_lbsc.png`; data: `<case>.csv`, `metrics.json`. "
+      f"Runs: {length_note}.\n")
+    if not full:
+        a("**These runs do not cover the case files' measuring windows and disturbances, so their numbers are "
+          "not comparable with the paper's**; run `cdpr reproduce paper` without `--duration` for the "
+          "comparison.\n")
+    a("Tensions: *commanded* are the controller's; *actual* are the plant's cable tensions (zero when a "
+      "cable is slack). The paper's claim that the tensions are always positive is checked against both.\n")
     a("## Paper against ours\n")
     a("| case | quantity | paper | ours (length winches) | ours (force winches) |")
     a("|---|---|---|---|---|")
     rows = [
-        ("tracking", "tensions always positive", "yes", lambda m: m["min_tension_n"] > 0),
-        ("tracking", "error converges to zero (final error, m)", "yes", lambda m: m["final_error_m"]),
-        ("tracking_lbsc", "tensions always positive", "yes", lambda m: m["min_tension_n"] > 0),
-        ("tracking_lbsc", "smallest stiffness eigenvalue over the run", ">= 50 N/m", lambda m: m["min_stiffness_eig"]),
-        ("tracking", "mean tension (N)", "-", lambda m: m["mean_tension_n"]),
-        ("tracking_lbsc", "mean tension (N): higher than without LBSC", "yes", lambda m: m["mean_tension_n"]),
-        ("disturbance", "peak position error, 0.5-1.7 s (m)", "6e-3", lambda m: m["max_error_m"]),
-        ("disturbance", "tensions always positive", "yes", lambda m: m["min_tension_n"] > 0),
-        ("disturbance_lbsc", "peak position error, 0.5-1.7 s (m)", "2.3e-3", lambda m: m["max_error_m"]),
-        ("disturbance_lbsc", "smallest stiffness eigenvalue over the run", ">= 50 N/m", lambda m: m["min_stiffness_eig"]),
+        ("tracking", "tensions always positive: commanded", "yes", _commanded_cell),
+        ("tracking", "tensions always positive: actual (plant), steps under a command", "yes",
+         lambda m: _actual_cell(m, False)),
+        ("tracking", "error converges to zero (final position error, m)", "yes", lambda m: m["final_error_m"]),
+        ("tracking_lbsc", "tensions always positive: commanded", "yes", _commanded_cell),
+        ("tracking_lbsc", "tensions always positive: actual (plant), steps under a command", "yes",
+         lambda m: _actual_cell(m, False)),
+        ("tracking_lbsc", "smallest stiffness eigenvalue over the run", ">= 50", _eig_cell),
+        ("tracking", "mean commanded tension (N)", "-", lambda m: m["mean_commanded_tension_n"]),
+        ("tracking_lbsc", "mean commanded tension (N)", "higher than without LBSC",
+         lambda m: m["mean_commanded_tension_n"]),
+        ("disturbance", f"peak position error, {window_label(c['disturbance'])} (m)", "6e-3",
+         lambda m: m["max_error_m"]),
+        ("disturbance", "tensions always positive: commanded", "yes", _commanded_cell),
+        ("disturbance", "tensions always positive: actual (plant), in the window", "yes",
+         lambda m: _actual_cell(m, True)),
+        ("disturbance_lbsc", f"peak position error, {window_label(c['disturbance_lbsc'])} (m)", "2.3e-3",
+         lambda m: m["max_error_m"]),
+        ("disturbance_lbsc", "tensions always positive: commanded", "yes", _commanded_cell),
+        ("disturbance_lbsc", "tensions always positive: actual (plant), in the window", "yes",
+         lambda m: _actual_cell(m, True)),
+        ("disturbance_lbsc", "smallest stiffness eigenvalue over the run", ">= 50", _eig_cell),
         ("disturbance_lbsc", "tension solver failures", "none reported", lambda m: m["solver_failures"]),
     ]
     for case, q, paper, get in rows:
         a(f"| {case} | {q} | {paper} | {_fmt(get(c[case]))} | {_fmt(get(f[case]))} |")
-    d, dl = c["disturbance"], c["disturbance_lbsc"]
-    fd, fdl = f["disturbance"], f["disturbance_lbsc"]
-    ratio = d["max_error_m"] / dl["max_error_m"]
     a("")
     a("## What agrees and what does not\n")
-    a(f"- **Disturbance rejection with LBSC (length winches).** Peak error {d['max_error_m'] * 1e3:.2f} mm "
-      f"without LBSC and {dl['max_error_m'] * 1e3:.2f} mm with it (ratio {ratio:.2f}); the paper reports "
-      f"6 mm and 2.3 mm (ratio 2.6). The LBSC case agrees closely; without LBSC ours is smaller than the "
-      f"paper's, which depends on gains and cable stiffness the paper does not give. The mechanism is "
-      f"visible in the slack flags: without LBSC the least-cost tensions sit at the 1 N minimum and under "
-      f"the 5 N disturbance cables go slack for {d['slack_fraction'] * 100:.0f}% of the window "
-      f"(a slack cable adds no stiffness); LBSC's bound raises the pretension to "
-      f"{dl['min_tension_n']:.0f}-{dl['max_tension_n']:.0f} N and no cable goes slack "
-      f"({dl['slack_fraction'] * 100:.0f}%).")
-    a(f"- **With ideal force sources** the peak errors are {fd['max_error_m'] * 1e3:.2f} mm and "
-      f"{fdl['max_error_m'] * 1e3:.2f} mm: LBSC changes nothing but the tensions, because a tension "
-      "source with a fast loop has no elasticity for the stiffness to act through. So the paper's "
-      "improvement is reproduced only with length-controlled (elastic) winches; the paper does not say "
-      "which its virtual prototype had.")
-    a(f"- **Stiffness bound.** With LBSC the smallest eigenvalue of sym(K) stays at or above 50 all along "
-      f"(minimum {c['tracking_lbsc']['min_stiffness_eig']:.4g} and {dl['min_stiffness_eig']:.4g}); without "
-      f"it, it is {c['tracking']['min_stiffness_eig']:.3g}. As in the paper the eigenvalues are of the "
-      "unweighted K, so the smallest is the plate's rotational stiffness (N m/rad); `cdpr.lbsc` offers "
-      "`weights` (e.g. `cdpr.rotation_weights(robot, length)`) for a unit-consistent bound.")
-    a("- **Tracking.** The initial offset decays and the error converges to zero, the tensions stay "
-      "positive (at least the 1 N minimum); with LBSC all tensions rise, as the paper's Fig. 7(c) shows. "
-      f"Tension solver failures: {sum(m['solver_failures'] for m in c.values())} over the four runs.")
+    d, dl = c["disturbance"], c["disturbance_lbsc"]
+    fd, fdl = f["disturbance"], f["disturbance_lbsc"]
+    pd, pdl = d["paper"].get("max_error_m"), dl["paper"].get("max_error_m")
+    comparable = _comparable(d) and _comparable(dl)
+    if not comparable:
+        dwin = d["disturbance_window_s"]
+        dtext = f"{dwin[0]:g}-{dwin[1]:g} s" if dwin and dwin[1] is not None else "its window"
+        a(f"- **Disturbance rejection.** The runs end at {d['run_end_s']:g} s, before the disturbance ({dtext}) "
+          f"and the case's window ({d['case_window_s'][0]:g}-{d['case_window_s'][1]:g} s) are over: the peak errors "
+          f"({_mm(d['max_error_m'])} without LBSC, {_mm(dl['max_error_m'])} with it, over "
+          f"{d['window_s'][0]:g}-{d['window_s'][1]:g} s) are not comparable with the paper's"
+          + (f" ({_paper_mm(pd)} and {_paper_mm(pdl)})." if pd and pdl else "."))
+    else:
+        text = (f"- **Disturbance rejection (length winches).** Peak position error {_mm(d['max_error_m'])} without "
+                f"LBSC and {_mm(dl['max_error_m'])} with it over {window_label(d)}: "
+                f"{_effect(d['max_error_m'], dl['max_error_m'])}.")
+        if pd and pdl:
+            text += (f" The paper reports {_paper_mm(pd)} and {_paper_mm(pdl)} ({_effect(pd, pdl)}). With LBSC ours "
+                     f"{_agreement(dl['max_error_m'], pdl)}; without LBSC ours {_agreement(d['max_error_m'], pd)}. "
+                     "Both depend on the gains and the cable stiffness, which the paper does not give.")
+        a(text)
+    # the mechanism: slack cables, from the plant's tensions
+    s0, s1 = d["slack_fraction"], dl["slack_fraction"]
+    with_text = "never" if s1 == 0 else f"in {_pct(s1)} of them"
+    text = (f"- **Commanded against actual tensions (length winches).** The commanded tensions stay at or above "
+            f"{d['min_commanded_tension_n']:.3g} N without LBSC and {dl['min_commanded_tension_n']:.3g} N with it "
+            f"(up to {dl['max_commanded_tension_n']:.3g} N), but in the plant at least one cable is slack (actual "
+            f"tension 0) in {_pct(s0)} of the window's steps without LBSC, and {with_text} with it. A slack cable "
+            "adds no stiffness.")
+    lowered = dl["max_error_m"] <= d["max_error_m"] / (1 + _SAME)
+    if s0 > s1 and lowered:
+        text += (" That is how LBSC improves the disturbance rejection here: the pretension its bound needs "
+                 "keeps the cables taut, and taut elastic cables resist the disturbance.")
+    elif s0 > s1:
+        text += " Fewer slack steps did not lower the peak error in these runs."
+    else:
+        text += " Slack does not tell the two runs apart here."
+    a(text)
+    if comparable and _comparable(fd) and _comparable(fdl):
+        text = (f"- **With ideal force sources** the peak errors are {_mm(fd['max_error_m'])} and "
+                f"{_mm(fdl['max_error_m'])}: {_effect(fd['max_error_m'], fdl['max_error_m'])}; at least one cable "
+                f"is slack in {_pct(fd['slack_fraction'])} and {_pct(fdl['slack_fraction'])} of the window's steps.")
+        force_same = abs(fdl["max_error_m"] / fd["max_error_m"] - 1) < _SAME
+        if force_same and lowered:
+            text += (" LBSC changes little but the tensions there: a tension source with a fast loop has no "
+                     "elasticity for the stiffness to act through, so the paper's improvement is reproduced only "
+                     "with length-controlled (elastic) winches; the paper does not say which its virtual "
+                     "prototype had.")
+        a(text)
+    else:
+        a(f"- **With ideal force sources** the peak errors are {_mm(fd['max_error_m'])} and {_mm(fdl['max_error_m'])} "
+          f"over {fd['window_s'][0]:g}-{fd['window_s'][1]:g} s (not comparable: the runs are shorter than the case).")
+    # the stiffness bound
+    lbsc = [n for n in ("tracking_lbsc", "disturbance_lbsc") if c[n].get("bound") is not None]
+    if lbsc:
+        b = c[lbsc[0]]["bound"]
+        mins = " and ".join(f"{c[n]['min_stiffness_eig']:.4g} ({n})" for n in lbsc)
+        failed = [n for n in lbsc if c[n]["bound_violations"]]
+        if not failed:
+            text = (f"- **Stiffness bound.** With LBSC the smallest eigenvalue of sym(K) stays at or above {b:g} "
+                    f"at every step (minimum {mins})")
+        else:
+            text = ("- **Stiffness bound.** With LBSC the smallest eigenvalue of sym(K) falls below the bound of "
+                    f"{b:g}: " + "; ".join(f"{n} at {c[n]['bound_violations']} of {c[n]['steps']} steps (minimum "
+                                          f"{c[n]['min_stiffness_eig']:.4g}, solver failures {c[n]['solver_failures']})"
+                                          for n in failed))
+        t = c["tracking"]["min_stiffness_eig"]
+        text += f"; without LBSC it is {t:.3g}, {'below' if t < b else 'at or above'} the bound."
+        share = c["disturbance_lbsc"].get("min_eig_rotation_share")
+        text += " As in the paper the eigenvalues are of the unweighted K (N/m and N m/rad mixed)"
+        if share is not None:
+            if share >= 0.9:
+                text += (f"; at the last step of disturbance_lbsc the direction of the smallest is {share:.0%} "
+                         "rotation, so the bound acts on the plate's rotational stiffness (N m/rad)")
+            else:
+                text += (f"; at the last step of disturbance_lbsc the direction of the smallest is {share:.0%} "
+                         "rotation and the rest translation")
+        text += (". `cdpr.lbsc` offers `weights` (e.g. `cdpr.rotation_weights(robot, length)`) for a "
+                 "unit-consistent bound.")
+        a(text)
+    # tracking
+    tr, trf, tl = c["tracking"], f["tracking"], c["tracking_lbsc"]
+    e0 = tr["initial_error_m"]
+    text = "- **Tracking.**"
+    if e0 > 0:
+        text += f" The initial position error of {_mm(e0)}"
+        if tr["overshoot_m"] > 0.01 * e0:
+            text += (f" overshoots, to {_mm(tr['overshoot_m'])} on the other side ({tr['overshoot_m'] / e0:.0%} of "
+                     "the offset), with length winches")
+            if trf["overshoot_m"] <= 0.01 * trf["initial_error_m"]:
+                text += (f" (with force winches it does not: at most {_mm(trf['overshoot_m'])}, the gains being "
+                         "critically damped for the ideal force model)")
+            else:
+                text += f" (with force winches to {_mm(trf['overshoot_m'])})"
+        else:
+            text += f" does not overshoot (at most {_mm(tr['overshoot_m'])} beyond zero)"
+        if tr["final_error_m"] < 0.01 * e0:
+            text += (f" and falls to {_mm(tr['final_error_m'])} ({tr['final_error_m'] / e0:.2%} of it) by the "
+                     f"last step (t = {tr['run_end_s']:g} s): the error converges.")
+        else:
+            text += (f" and is still {_mm(tr['final_error_m'])} ({tr['final_error_m'] / e0:.0%} of it) at the "
+                     f"last step (t = {tr['run_end_s']:g} s).")
+    text += (f" The commanded tensions are at least {tr['min_commanded_tension_n']:.3g} N"
+             f"{' (the lower limit)' if np.isclose(tr['min_commanded_tension_n'], robot.tension_min.min()) else ''}")
+    if tr["slack_fraction_run"] > 0:
+        text += (f"; the plant's actual tensions leave a cable slack in {_pct(tr['slack_fraction_run'])} of the steps, "
+                 f"the last at t = {tr['last_slack_s']:.3g} s")
+        if tr["settle_time_s"] is not None and tr["last_slack_s"] <= tr["settle_time_s"]:
+            text += ", within the initial transient"
+        text += "."
+    else:
+        text += "; no cable is ever slack in the plant."
+    per0, per1 = tr["mean_commanded_tension_per_cable_n"], tl["mean_commanded_tension_per_cable_n"]
+    higher = [i + 1 for i in range(len(per0)) if per1[i] > per0[i]]
+    if len(higher) == len(per0):
+        text += (f" With LBSC every cable's mean commanded tension is higher ({min(per1):.3g}-{max(per1):.3g} N "
+                 f"against {min(per0):.3g}-{max(per0):.3g} N), as the paper's Fig. 7(c) shows.")
+    else:
+        lower = [i + 1 for i in range(len(per0)) if i + 1 not in higher]
+        text += f" With LBSC the mean commanded tension of cable(s) {', '.join(map(str, lower))} is not higher."
+    text += f" Tension solver failures: {sum(m['solver_failures'] for m in c.values())} over the four runs."
+    a(text)
     a("- **Paper typo.** Eq. (4) as printed (`- Kp e - Kd e'` with `e = X_d - X`) is unstable; the "
       "controller uses the signs eq. (5) needs. Eq. (25) as printed minimises `sigma_min - sigma_d`; the "
       "implemented LBSC meets the bound at least tension cost.\n")
-    a("## Beyond the paper: the LBSC bound swept\n")
-    a("Peak position error in the disturbance window and mean tension against the bound "
-      "(`sweep.png`, `sweep.json`):\n")
-    a("| bound | length: peak error (mm) | length: slack (%) | length: mean tension (N) | force: peak error (mm) | failures |")
-    a("|---|---|---|---|---|---|")
-    sw = metrics["sweep"]
-    for i, b in enumerate(bounds):
-        a(f"| {b:g} | {sw['length']['max_error_m'][i] * 1e3:.2f} | {sw['length']['slack_fraction'][i] * 100:.0f} | "
-          f"{sw['length']['mean_tension_n'][i]:.1f} | {sw['force']['max_error_m'][i] * 1e3:.2f} | "
-          f"{sw['length']['solver_failures'][i]} |")
-    errs = np.array(sw["length"]["max_error_m"])
-    ok = int(np.argmax(errs <= 1.05 * errs.min()))
-    a(f"\nWith length winches the peak error falls to within 5% of its best "
-      f"({errs.min() * 1e3:.2f} mm) already at a bound of {bounds[ok]:g}, for a mean tension of "
-      f"{sw['length']['mean_tension_n'][ok]:.1f} N: what helps is that no cable goes slack, and a higher "
-      f"bound buys stiffness the disturbance does not use, at a tension cost that grows linearly. "
-      f"With force winches the bound changes the error by less than "
-      f"{(max(sw['force']['max_error_m']) - min(sw['force']['max_error_m'])) * 1e3:.2f} mm. "
-      "A bound the limits cannot reach at some step is reported by the solver (failures column) and "
-      "that step uses the tensions that maximise the smallest eigenvalue.\n")
+    _sweep_section(a, metrics["sweep"], bounds, c["disturbance_lbsc"])
     a("## Case studies the paper ran but does not show\n")
-    a("| case | peak error (m) | final error (m) | tensions (N) | smallest eigenvalue | failures |")
-    a("|---|---|---|---|---|---|")
-    for n, m in metrics["extra_cases"].items():
-        a(f"| {m['title']} | {m['max_error_m']:.3g} | {m['final_error_m']:.3g} | "
-          f"{m['min_tension_n']:.3g} - {m['max_tension_n']:.3g} | {m['min_stiffness_eig']:.4g} | {m['solver_failures']} |")
+    a("| case | peak error (m) | window | final error (m) | commanded tensions (N) | actual min, window (N) "
+      "| a cable slack (window) | smallest eigenvalue | failures |")
+    a("|---|---|---|---|---|---|---|---|---|")
+    for m in metrics["extra_cases"].values():
+        a(f"| {m['title']} | {m['max_error_m']:.3g} | {window_label(m)} | {m['final_error_m']:.3g} | "
+          f"{m['min_commanded_tension_n']:.3g} - {m['max_commanded_tension_n']:.3g} | "
+          f"{m['min_actual_tension_n']:.3g} | {_pct(m['slack_fraction'])} | {_eig_cell(m)} | {m['solver_failures']} |")
     a("\n## Choices (the paper does not give these)\n")
     a("Robot (`robot.yaml`, model `paper_planar`):\n")
     for k, v in robot.notes.items():
@@ -277,3 +632,57 @@ def _report(metrics: dict, cases: dict[str, Case], bounds: list[float]) -> str:
         a(f"- **{k}**: {' '.join(v.split())}")
     a("")
     return "\n".join(L)
+
+
+def _sweep_section(a: Callable[[str], None], sw: dict, bounds: list[float], ref: dict) -> None:
+    """The sweep's table and sentences (``ref``: the metrics of the case swept, for its window)."""
+    a("## Beyond the paper: the LBSC bound swept\n")
+    a(f"Peak position error over {window_label(ref)} and mean commanded tension against the bound "
+      "(`sweep.png`, `sweep.json`):\n")
+    a("| bound | length: peak error (mm) | length: a cable slack (% of window steps) | length: mean tension (N) "
+      "| force: peak error (mm) | failures (length) |")
+    a("|---|---|---|---|---|---|")
+    L, F = sw["length"], sw["force"]
+    for i, bound in enumerate(bounds):
+        a(f"| {bound:g} | {L['max_error_m'][i] * 1e3:.2f} | {_pct(L['slack_fraction'][i])} | "
+          f"{L['mean_commanded_tension_n'][i]:.1f} | {F['max_error_m'][i] * 1e3:.2f} | {L['solver_failures'][i]} |")
+    order = np.argsort(bounds)
+    b = np.asarray(bounds, dtype=float)[order]
+    errs = np.asarray(L["max_error_m"])[order]
+    tens = np.asarray(L["mean_commanded_tension_n"])[order]
+    slack = np.asarray(L["slack_fraction"])[order]
+    best = float(errs.min())
+    near = errs <= (1 + _SAME) * best
+    ok = int(next(i for i in range(len(b)) if np.all(near[i:])))  # from here on, within 5% of the best
+    text = (f"\nWith length winches the smallest peak error is {_mm(best)} (at a bound of "
+            f"{b[int(np.argmin(errs))]:g}); from a bound of {b[ok]:g} on it stays within {_SAME:.0%} of that, "
+            f"at a mean commanded tension of {tens[ok]:.1f} N.")
+    if ok > 0:
+        text += (f" At the smallest bound ({b[0]:g}) the peak error is {_mm(errs[0])} and at least one cable is "
+                 f"slack in {_pct(slack[0])} of the window's steps; at {b[ok]:g}, {_pct(slack[ok])}.")
+        if slack[ok] < slack[0]:
+            text += " What the bound buys is taut cables."
+    if ok < len(b) - 1:
+        spread = (errs[ok:].max() - errs[ok:].min()) / errs[ok:].min()
+        text += (f" Higher bounds, up to {b[-1]:g}, keep the peak error between {_mm(errs[ok:].min())} and "
+                 f"{_mm(errs[ok:].max())} (a spread of {spread:.1%}) while the mean tension rises to {tens[-1]:.1f} N")
+        if len(b) - ok >= 3:
+            slope, icpt = np.polyfit(b[ok:], tens[ok:], 1)
+            fit = slope * b[ok:] + icpt
+            r2 = 1 - np.sum((tens[ok:] - fit) ** 2) / max(np.sum((tens[ok:] - tens[ok:].mean()) ** 2), 1e-300)
+            if r2 >= 0.99:
+                text += f" (about linearly, {slope:.2g} N per unit of bound)"
+        text += "."
+    ferr = np.asarray(F["max_error_m"])
+    text += (f" With force winches the peak error spans {_mm(ferr.min())} to {_mm(ferr.max())} over the bounds "
+             f"({(ferr.max() - ferr.min()) / ferr.max():.1%} of the largest).")
+    failing = [(bounds[i], L["solver_failures"][i]) for i in range(len(bounds)) if L["solver_failures"][i]]
+    if failing:
+        text += (" The tension solver reports failing steps at " + ", ".join(f"a bound of {bb:g} ({k} steps)"
+                                                                     for bb, k in failing)
+                 + ": a bound the limits cannot reach at a step is reported by the solver and that step uses the "
+                 "tensions within the limits that maximise the smallest eigenvalue.")
+    else:
+        text += " The tension solver reports no failing step at any bound."
+    text += "\n"
+    a(text)

@@ -8,21 +8,28 @@ paper does not give, ``paper`` the values the paper reports.  See ``docs/cases.m
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
 from typing import Any, Callable
 
 import numpy as np
-import yaml
 
+from .._files import check_output_name, short_repr
 from ..control import FeedbackLinearizationController, Trajectory, trajectory_from_dict
 from ..robot import CableRobot
 from ..robot_file import load_robot
 from ..sim import Disturbance, SimulationResult, disturbance_from_dict, make_plant, simulate
 from ..tensions import METHODS
 
-__all__ = ["Case", "CaseFileError", "load_case", "run_case", "list_cases", "case_path"]
+__all__ = ["Case", "CaseFileError", "load_case", "run_case", "list_cases", "case_path", "case_from_dict",
+           "check_duration", "run_length", "MAX_CONTROL_STEPS", "MAX_PLANT_STEPS"]
+
+#: Most control steps one run may take (1000 s at the shipped cases' 1 ms control period).
+MAX_CONTROL_STEPS = 1_000_000
+#: Most plant integration steps one run may take (1000 s at the shipped cases' 0.1 ms plant step).
+MAX_PLANT_STEPS = 10_000_000
 
 _KEYS = {"name", "title", "figure", "robot", "trajectory", "initial_pose", "duration", "control_period",
          "plant", "controller", "disturbance", "notes", "paper", "metrics_window"}
@@ -32,6 +39,35 @@ _CTRL_KEYS = {"kp", "kd", "tension_method", "tension_options", "compensate"}
 
 class CaseFileError(ValueError):
     """A case file that cannot be used; the message names the file and the field."""
+
+
+def check_duration(duration: object, control_period: float, plant_step: float, what: str = "duration") -> int:
+    """Validate the length of one run; returns its number of control steps.
+
+    ``duration``, ``control_period`` and ``plant_step`` in s.  Refused with a one-line
+    ``ValueError`` that names the value and the limit: a duration that is not a number,
+    not finite or not positive, shorter than one control period, or one that needs more
+    than :data:`MAX_CONTROL_STEPS` control steps or :data:`MAX_PLANT_STEPS` plant steps.
+    """
+    if isinstance(duration, bool) or not isinstance(duration, (int, float, np.integer, np.floating)):
+        raise ValueError(f"{what} must be a number of seconds; got {short_repr(duration)}")
+    d = float(duration)
+    if not (math.isfinite(d) and d > 0):
+        raise ValueError(f"{what} {d:g} s: expected a finite, positive number of seconds")
+    if d < control_period * (1.0 - 1e-9):
+        raise ValueError(f"{what} {d:g} s is shorter than one control period ({control_period:g} s); "
+                         f"a run takes at least one control step")
+    ratio = d / control_period
+    if not ratio <= MAX_CONTROL_STEPS + 0.5:
+        raise ValueError(f"{what} {d:g} s needs {ratio:.3g} control steps of {control_period:g} s; at most "
+                         f"{MAX_CONTROL_STEPS:,} control steps per run ({MAX_CONTROL_STEPS * control_period:g} s)")
+    steps = max(1, int(round(ratio)))
+    per_period = control_period / plant_step
+    plant_steps = steps * per_period
+    if not plant_steps <= MAX_PLANT_STEPS + 0.5:
+        raise ValueError(f"{what} {d:g} s needs {plant_steps:.3g} plant steps of {plant_step:g} s; at most "
+                         f"{MAX_PLANT_STEPS:,} plant steps per run ({MAX_PLANT_STEPS * plant_step:g} s at this step)")
+    return steps
 
 
 @dataclass
@@ -63,6 +99,14 @@ class Case:
     paper: dict[str, Any] = field(default_factory=dict)
     source: str = ""
 
+    @property
+    def disturbance_window(self) -> tuple[float, float] | None:
+        """``(start, end)`` in s of the disturbance (``end`` may be inf), or None without one."""
+        start, end = getattr(self.disturbance, "start", None), getattr(self.disturbance, "end", None)
+        if start is None or end is None:
+            return None
+        return float(start), float(end)
+
 
 def _cases_dir() -> Path:
     return Path(str(resources.files(__package__)))
@@ -77,6 +121,10 @@ def case_path(name_or_path: str | Path) -> Path:
     """A case file by path, or a shipped case by name."""
     p = Path(name_or_path)
     if p.suffix in (".yaml", ".yml") or p.exists():
+        if p.is_dir():
+            raise CaseFileError(f"{p}: a directory, not a case file")
+        if p.exists() and not p.is_file():
+            raise CaseFileError(f"{p}: not a regular file, not a case file")
         return p
     q = _cases_dir() / f"{name_or_path}.yaml"
     if q.is_file():
@@ -110,7 +158,7 @@ def case_from_dict(data: Any, source: str = "", base: Path | None = None) -> Cas
     base = base or Path(".")
 
     def fail(field, expected, got=None):
-        tail = "" if got is None else f"; got {got!r}"
+        tail = "" if got is None else f"; got {short_repr(got)}"
         return CaseFileError(f"{source}: field '{field}': expected {expected}{tail}")
 
     if not isinstance(data, dict):
@@ -121,6 +169,12 @@ def case_from_dict(data: Any, source: str = "", base: Path | None = None) -> Cas
     for k in ("name", "robot", "trajectory", "duration", "control_period", "plant", "controller"):
         if k not in data:
             raise fail(k, "a value (required key is missing)")
+    for k in ("name", "figure"):  # both become file names in the output folder: plain file names only
+        if k in data and not (k == "figure" and data[k] is None):
+            try:
+                check_output_name(data[k])
+            except ValueError as exc:
+                raise CaseFileError(f"{source}: field '{k}': {exc}") from None
     try:
         robot = _resolve_robot(str(data["robot"]), base)
     except ValueError as exc:
@@ -139,6 +193,7 @@ def case_from_dict(data: Any, source: str = "", base: Path | None = None) -> Cas
         init = np.array([_num(fail, f"initial_pose[{i}]", v) for i, v in enumerate(x0)])
     duration = _num(fail, "duration", data["duration"], positive=True)
     period = _num(fail, "control_period", data["control_period"], positive=True)
+
     def section(name: str, allowed: set[str]) -> dict:
         value = data[name]
         if not isinstance(value, dict):
@@ -153,9 +208,18 @@ def case_from_dict(data: Any, source: str = "", base: Path | None = None) -> Cas
     if kind not in ("own", "mujoco"):
         raise fail("plant.type", "own or mujoco", kind)
     step = _num(fail, "plant.step", plant.get("step", 1e-4), positive=True)
-    k = round(period / step)
+    per_period = period / step
+    if per_period > MAX_PLANT_STEPS:  # before rounding: period / step may be inf
+        raise fail("plant.step", f"at most {MAX_PLANT_STEPS:,} plant steps per run; a step of {step:g} s needs "
+                   f"{per_period:.3g} plant steps in each control period of {period:g} s", step)
+    k = round(per_period)
     if k < 1 or abs(k * step - period) > 1e-9 * period:
         raise fail("plant.step", f"a step that divides the control period {period} s", step)
+    try:
+        check_duration(duration, period, step)
+    except ValueError as exc:
+        field_name = "plant.step" if "plant steps" in str(exc) else "duration"
+        raise CaseFileError(f"{source}: field '{field_name}': {exc}") from None
     mode = plant.get("winch_mode", "force")
     if mode not in ("force", "length"):
         raise fail("plant.winch_mode", "force or length", mode)
@@ -193,8 +257,10 @@ def case_from_dict(data: Any, source: str = "", base: Path | None = None) -> Cas
     except ValueError as exc:
         raise CaseFileError(f"{source}: {exc}") from None
     win = data.get("metrics_window", [0.0, duration])
-    if not isinstance(win, list) or len(win) != 2:
-        raise fail("metrics_window", "[start, end] in s", win)
+    if (not isinstance(win, list) or len(win) != 2
+            or any(isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) for v in win)
+            or not 0 <= win[0] < win[1]):
+        raise fail("metrics_window", "[start, end] in s, finite, with 0 <= start < end", win)
     notes = data.get("notes", {}) or {}
     if not isinstance(notes, dict):
         raise fail("notes", "a mapping of topic to text", notes)
@@ -202,7 +268,7 @@ def case_from_dict(data: Any, source: str = "", base: Path | None = None) -> Cas
     if not isinstance(paper, dict):
         raise fail("paper", "a mapping of reported quantities", paper)
     return Case(
-        name=str(data["name"]), title=str(data.get("title", data["name"])), robot=robot,
+        name=data["name"], title=str(data.get("title", data["name"])), robot=robot,
         robot_spec=str(data["robot"]), trajectory=traj, trajectory_spec=dict(data["trajectory"]),
         initial_pose=init, duration=duration, control_period=period, plant=kind, plant_step=step,
         winch_mode=mode, kp=gains["kp"], kd=gains["kd"], tension_method=method, tension_options=dict(opts),
@@ -216,19 +282,36 @@ def case_from_dict(data: Any, source: str = "", base: Path | None = None) -> Cas
 def load_case(name_or_path: str | Path) -> Case:
     """Read and validate a case file (or a shipped case by name)."""
     p = case_path(name_or_path)
-    try:
-        data = yaml.safe_load(p.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise CaseFileError(f"{p}: no such case file") from None
-    except yaml.YAMLError as exc:
-        raise CaseFileError(f"{p}: not valid YAML ({str(exc).splitlines()[0]})") from None
+    from .._files import FileLoadError, load_yaml_file
+
+    try:  # bounded: file size, alias expansion, nesting (cdpr._files)
+        data = load_yaml_file(p, "case file")
+    except FileLoadError as exc:
+        raise CaseFileError(str(exc)) from None
     return case_from_dict(data, str(p), p.parent)
+
+
+def run_length(case: Case, duration: float | None = None, what: str = "duration") -> tuple[float, int]:
+    """The duration (s) and number of control steps of a run of ``case``.
+
+    ``duration`` None: the case's own.  Otherwise it is checked by :func:`check_duration`
+    against the case's control period and plant step (``what`` names it in the message).
+    """
+    d = case.duration if duration is None else duration
+    steps = check_duration(d, case.control_period, case.plant_step, what)
+    return float(d), steps
 
 
 def run_case(case: Case, *, plant: str | None = None, winch_mode: str | None = None,
              duration: float | None = None, tension_options: dict | None = None,
              progress: Callable[[int, int], None] | None = None) -> SimulationResult:
-    """Run a case; ``plant``, ``winch_mode``, ``duration``, ``tension_options`` override the file."""
+    """Run a case; ``plant``, ``winch_mode``, ``duration`` (s), ``tension_options`` override the file.
+
+    A ``duration`` that :func:`check_duration` refuses (not finite, not positive, shorter
+    than one control period, or over the step limits) raises ``ValueError`` before anything runs.
+    The result's metadata carry the case's ``metrics_window`` and ``disturbance_window`` (s).
+    """
+    dur, _ = run_length(case, duration)
     mode = winch_mode or case.winch_mode
     opts = dict(case.tension_options)
     if tension_options:
@@ -239,8 +322,11 @@ def run_case(case: Case, *, plant: str | None = None, winch_mode: str | None = N
     pl = make_plant(plant or case.plant, case.robot, mode, case.plant_step, case.disturbance)
     meta = {"case": case.name, "title": case.title, "plant": plant or case.plant, "winch_mode": mode,
             "tension_method": case.tension_method, "control_period": case.control_period,
-            "plant_step": case.plant_step}
+            "plant_step": case.plant_step, "metrics_window": list(case.metrics_window)}
+    if case.disturbance_window is not None:  # an open end (inf) is stored as None: JSON has no inf
+        start, end = case.disturbance_window
+        meta["disturbance_window"] = [start, end if math.isfinite(end) else None]
     if "sigma_min" in opts:
         meta["sigma_min"] = float(opts["sigma_min"])
-    return simulate(ctl, pl, duration or case.duration, case.control_period, initial_pose=case.initial_pose,
+    return simulate(ctl, pl, dur, case.control_period, initial_pose=case.initial_pose,
                     progress=progress, metadata=meta)

@@ -16,7 +16,10 @@ disturbance: {type: sinusoid, amplitude: [0.0, 20.0, 0.0, 0.0, 0.0, 0.0], freque
 notes:
   purpose: "The paper says it also ran spatial cases but shows none; this is one, on a published robot."
   trajectory: "A 0.2 m circle about the home pose in 4 s, orientation held; start 2 cm and 0.02 rad off it."
-  gains: "As in the planar cases: critically damped, 10 rad/s."
+  gains: >
+    As in the planar cases: critically damped at 10 rad/s for the ideal force model (force
+    winches); with this case's length winches the cables' elasticity adds stiffness the
+    controller does not model, and the initial transient overshoots.
   tension_min: "10 N instead of the model's 0 N: in length mode a cable at 0 N is slack and adds no stiffness."
   sigma_min: >
     4500 N/m on the unweighted smallest eigenvalue: near the largest reachable here (about

@@ -17,17 +17,23 @@ notes:
   trajectory: "Given: x = 0.55 m, y = 0.5 + 0.1 t m, phi = 0, starting from (0.5, 0.5, 0)."
   duration: "Not given. 2 s: the reference moves 0.2 m, and the disturbance case needs 0.5 s to 1.5 s and the decay after it."
   gains: >
-    Not given. Kp = 100 1/s^2, Kd = 20 1/s on every coordinate: critically damped at 10 rad/s,
-    so the 0.05 m initial offset has decayed (below 0.5 mm) by t = 0.5 s when the disturbance
-    starts, as the paper's Figs. 6(b) and 8(b) suggest; per unit mass this is 100 N/m of feedback
-    stiffness, of the order of the cables' own, so that what LBSC changes is not drowned by feedback.
+    Not given. Kp = 100 1/s^2, Kd = 20 1/s on every coordinate: critically damped at 10 rad/s
+    for the ideal force model (force winches, the paper's eq. 3), in which the 0.05 m initial
+    offset decays as (1 + 10 t) exp(-10 t) without overshoot, to 4% of it by t = 0.5 s when the
+    disturbance starts, as the paper's Figs. 6(b) and 8(b) suggest. With this case's length
+    winches the cables' elasticity adds stiffness the controller does not model: the loop is no
+    longer critically damped and the initial transient overshoots (the error swings past zero
+    before it decays; report.md gives by how much). Per unit mass the gains are 100 N/m of
+    feedback stiffness, of the order of the cables' own, so that what LBSC changes is not
+    drowned by feedback.
   control_period: "Not given. 1 kHz, a usual rate for cable robot control (and the co-simulation's exchange rate)."
   plant_step: "Not given. 0.1 ms (RK4): ten plant steps per control period, well resolved for the 1000 N/m cables."
   winch_mode: >
     Not given. 'length': each winch holds a rest length l_i(X_d) - t_i/k_i so the cables' own
     elasticity resists a deviation, the set-up in which stiffness (and pretension) affects
-    disturbance rejection at all. With ideal force sources ('force') LBSC changes nothing but
-    the tensions; both modes are reported.
+    disturbance rejection at all. With ideal force sources ('force') the cables' elasticity
+    does not act and the stiffness has nothing to act through; both modes are run and
+    report.md compares them.
   tension_method: "The paper's tension optimisation (eqs. 9-10): least sum of tensions within [1, 100] N."
 paper:
   tensions_positive: true
