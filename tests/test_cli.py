@@ -11,7 +11,8 @@ from click.testing import CliRunner
 
 from cdpr.cli import main
 
-COMMANDS = ["models", "cases", "info", "simulate", "reproduce", "export-mjcf"]
+COMMANDS = ["models", "cases", "info", "simulate", "reproduce", "export-mjcf", "import-caspr", "view", "animate",
+            "serve-plant", "control", "workspace"]
 
 
 def run(*args):

@@ -21,12 +21,13 @@ def outdir(tmp_path_factory):
 
 def test_every_promised_file_is_written(outdir):
     names = {p.name for p in outdir.iterdir()}
-    for f in ["fig6.png", "fig7.png", "fig8.png", "fig9.png", "metrics.json", "robot.yaml", "report.md",
-              "sweep.png", "sweep.json"] + [f"{c}.csv" for c in PAPER_CASES]:
+    for f in ["fig6.png", "fig7.png", "fig8.png", "fig9.png", "fig9.gif", "metrics.json", "robot.yaml", "report.md",
+              "sweep.png", "sweep.json", "workspace.png", "cable_break.png"] + [f"{c}.csv" for c in PAPER_CASES]:
         assert f in names, f
     assert not [n for n in names if n.endswith(".tmp") or n.startswith(".")]
-    for f in ["fig6.png", "fig9.png", "sweep.png"]:
+    for f in ["fig6.png", "fig9.png", "sweep.png", "workspace.png"]:
         assert (outdir / f).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert (outdir / "fig9.gif").read_bytes()[:6] in (b"GIF89a", b"GIF87a")
     assert cdpr.load_robot(outdir / "robot.yaml").n_cables == 4
 
 
@@ -167,7 +168,7 @@ def test_item19_closing_lines_follow_the_numbers(short_run):
 def test_item19_report_sentences_change_with_the_numbers(short_run):
     out, _ = short_run
     from cdpr.cases import load_case
-    from cdpr.reproduce import EXTRA_CASES, _report
+    from cdpr.reproduce import EXTRA_CASES, report_text
 
     metrics = json.loads((out / "metrics.json").read_text())
     cases = {n: load_case(n) for n in PAPER_CASES + EXTRA_CASES}
@@ -183,7 +184,7 @@ def test_item19_report_sentences_change_with_the_numbers(short_run):
         bad[mode]["disturbance_lbsc"]["max_error_m"] = 3e-3
     bad["cases"]["disturbance_lbsc"]["min_stiffness_eig"] = 20.0
     bad["cases"]["disturbance_lbsc"]["bound_violations"] = 300
-    text = _report(bad, cases, bounds)
+    text = report_text(bad, cases, bounds)
     assert "agrees closely" not in text
     assert "LBSC raises the peak error" in text
     assert "falls below the bound of 50" in text and "stays at or above 50" not in text
@@ -206,3 +207,34 @@ def test_item13_one_control_period_reproduces(tmp_path):
     m = reproduce_paper(tmp_path, duration=0.001, sweep_bounds=[0.0], progress=False)
     assert m["cases"]["disturbance"]["steps"] == 1
     assert "not comparable with the paper's" in (tmp_path / "report.md").read_text()
+
+
+# --- issue 8: the runs in worker processes give the same outputs -----------------------------------------------------
+
+def _comparable_metrics(path):
+    m = json.loads(path.read_text())
+    m["workspace"].pop("time_s")
+    m["workspace"].pop("figure")
+    return m
+
+
+def test_runs_in_worker_processes_equal_the_runs_in_one(short_run, tmp_path):
+    """``cdpr reproduce`` (worker processes, one per core) and ``reproduce_paper(jobs=1)``."""
+    out, _ = short_run
+    reproduce_paper(tmp_path, duration=0.3, progress=False, jobs=1)
+    assert _comparable_metrics(out / "metrics.json") == _comparable_metrics(tmp_path / "metrics.json")
+    assert (out / "report.md").read_text() == (tmp_path / "report.md").read_text()
+
+
+def test_jobs_must_be_a_whole_number(tmp_path):
+    with pytest.raises(ValueError, match="jobs 0: expected a whole number"):
+        reproduce_paper(tmp_path, duration=0.3, jobs=0)
+
+
+def test_cli_refuses_bad_jobs(tmp_path):
+    from click.testing import CliRunner
+
+    from cdpr.cli import main
+
+    r = CliRunner().invoke(main, ["reproduce", "paper", "--jobs", "0", "--out", str(tmp_path / "o")])
+    assert r.exit_code == 2 and "--jobs 0" in r.output and not (tmp_path / "o").exists()

@@ -187,7 +187,7 @@ def test_diverging_plant_stops_with_message_and_keeps_log():
     plant = OwnPlant(robot, "force", 1e-4, ConstantDisturbance(np.array([1e5, 0.0, 0.0]), start=0.05))
     res = simulate(ctl, plant, 1.0, 1e-3)
     assert not res.completed
-    assert "longer than physically possible" in res.message or "NaN" in res.message
+    assert any(w in res.message for w in ("longer than physically possible", "NaN", "left the workspace"))
     assert 40 < len(res.time) < 1000
 
 
@@ -262,4 +262,4 @@ def test_compensation_off_is_honoured_and_lists_are_accepted():
     r1 = cdpr.models.load("paper_planar")
     t1 = LinearTrajectory(r1.motion, np.array([0.55, 0.5, 0.0]), np.zeros(3))
     ctl = FeedbackLinearizationController(r1, t1, kp=0, kd=0, compensate=False)
-    assert not ctl.fast  # the compiled step always compensates: it must not be used here
+    assert not ctl.compiled  # the compiled step always compensates: it must not be used here

@@ -7,6 +7,7 @@ control (LBSC) and co-simulation.  Conventions: ``docs/conventions.md``.
 from __future__ import annotations
 
 from . import models
+from .caspr import CasprError, list_cable_sets, load_caspr
 from .dynamics import coriolis, forward_dynamics, gravity_term, inverse_dynamics, mass_matrix
 from .kinematics import (
     cable_lengths,
@@ -29,12 +30,13 @@ from .stiffness import (
     structure_matrix_derivative,
     symmetric_eigenvalues,
 )
-from .tensions import METHODS, NullSpaceTracker, Status, TensionResult, distribute_tensions, lbsc
+from .tensions import METHODS, NullSpaceTracker, Status, TensionBatchResult, TensionResult, distribute_tensions, lbsc
 
 __version__ = "0.1.0"
 
 __all__ = [
-    "METHODS", "NullSpaceTracker", "Status", "TensionResult", "distribute_tensions", "lbsc",
+    "METHODS", "NullSpaceTracker", "Status", "TensionBatchResult", "TensionResult", "distribute_tensions", "lbsc",
+    "CasprError", "list_cable_sets", "load_caspr",
     "AffineStiffness", "CableRobot", "MOTION_PATTERNS", "MotionPattern", "Pose", "RobotFileError",
     "StiffnessResult", "affine_stiffness", "cable_lengths", "cable_vectors", "coriolis",
     "dump_robot", "forward_dynamics", "forward_kinematics", "gravity_term", "inverse_dynamics",

@@ -11,12 +11,13 @@ from numba import njit
 
 from ._kinematics_kernels import rotation_from_coords
 from ._linalg import cross, mat3, mat3_abt, mat3vec, skew3
-from ._model import MOTION_1R2T, MOTION_2T, MOTION_3T
+from ._model import MOTION_1R2T, MOTION_2T, MOTION_3R3T, MOTION_3T
 
 
 @njit(cache=True)
-def dynamics_terms(model, R, twist6):
-    """M (m, m) and the bias C + g (m,) at one pose (R (3, 3), twist6 (6,) in 3-D form)."""
+def dynamics_terms_into(model, R, twist6, M, bias):
+    """M (m, m) and the bias C + g (m,) at one pose (R (3, 3), twist6 (6,) in 3-D form),
+    written into M and bias (the general Newton-Euler form, every motion pattern)."""
     idx, mass, com, inertia, gravity = model.idx, model.mass, model.com, model.inertia, model.gravity
     rc = mat3vec(R, com)
     Ib = mat3_abt(mat3(R, inertia), R)
@@ -35,19 +36,38 @@ def dynamics_terms(model, R, twist6):
     bias6[:3] = mass * wwr - mass * gravity
     bias6[3:] = cross(w, Iw) + mass * cross(rc, wwr) - mass * cross(rc, gravity)
     m = idx.shape[0]
-    M = np.empty((m, m))
-    bias = np.empty(m)
     for a in range(m):
         bias[a] = bias6[idx[a]]
         for b in range(m):
             M[a, b] = M6[idx[a], idx[b]]
+
+
+@njit(cache=True)
+def dynamics_terms(model, R, twist6):
+    """M (m, m) and the bias C + g (m,) at one pose (R (3, 3), twist6 (6,) in 3-D form)."""
+    m = model.idx.shape[0]
+    M = np.empty((m, m))
+    bias = np.empty(m)
+    dynamics_terms_into(model, R, twist6, M, bias)
     return M, bias
 
 
 @njit(cache=True)
 def dynamics_into(model, R, tw, M, bias):
     """M and bias (C + g) into preallocated arrays; closed forms for 2T, 1R2T and 3T."""
-    motion, mass, com, inertia, gravity = model.motion, model.mass, model.com, model.inertia, model.gravity
+    if model.motion == MOTION_3R3T:
+        dynamics_terms_into(model, R, tw, M, bias)
+    else:
+        closed_dynamics_into(model.motion, model.mass, model.com, model.inertia, model.gravity, R, tw, M, bias)
+
+
+@njit(cache=True)
+def closed_dynamics_into(motion, mass, com, inertia, gravity, R, tw, M, bias):
+    """The closed forms of :func:`dynamics_into` for 2T, 1R2T and 3T (``motion`` a code).
+
+    Separate from the general form so that a caller's inner loop can call it without the
+    general form's allocations in the same function (which cost every call, measured:
+    about 0.2 us, a quarter of an RK4 stage)."""
     if motion == MOTION_2T or motion == MOTION_3T:
         d = 2 if motion == MOTION_2T else 3
         for a in range(d):
@@ -65,10 +85,6 @@ def dynamics_into(model, R, tw, M, bias):
         bias[0] = -mass * w * w * rx - mass * gravity[0]
         bias[1] = -mass * w * w * ry - mass * gravity[1]
         bias[2] = -mass * (rx * gravity[1] - ry * gravity[0])
-        return
-    Mf, bf = dynamics_terms(model, R, tw)
-    M[:, :] = Mf
-    bias[:] = bf
 
 
 @njit(cache=True)

@@ -53,6 +53,14 @@ WINCH_CODES = {"force": WINCH_FORCE, "length": WINCH_LENGTH}
 TENSION_STEP_LP = 0    #: least-cost tensions, degree of redundancy 1
 TENSION_STEP_LBSC = 1  #: LBSC, degree of redundancy 1
 
+# --- certification of an answer (``tensions._problem_kernels.certify``) -----------------
+CERT_OK = 0          #: finite, within the limits, the wrench met
+CERT_NOT_FINITE = 1  #: a tension is NaN or infinite
+CERT_LIMITS = 2      #: a tension is outside its limits
+CERT_RESIDUAL = 3    #: the wrench residual is above its tolerance
+#: how far below the LBSC bound a certified smallest eigenvalue may be, relative to max(1, |bound|)
+BOUND_TOL = 1e-6
+
 # --- outcome of the plant's integration -------------------------------------------------
 PLANT_OK = 0       #: integrated
 PLANT_NAN = 1      #: the state became NaN or infinite
@@ -149,3 +157,14 @@ def robot_model(robot: Any) -> RobotModel:
     model = _build(robot)
     object.__setattr__(robot, "_robot_model_cache", (key, model))
     return model
+
+
+def finite_tension_max(robot: Any) -> bool:
+    """Whether every maximum tension of ``robot`` is finite (cached with its model)."""
+    model = robot_model(robot)
+    cached = robot.__dict__.get("_finite_max_cache")
+    if cached is not None and cached[0] is model:
+        return cached[1]
+    finite = bool(np.all(np.isfinite(model.tension_max)))
+    object.__setattr__(robot, "_finite_max_cache", (model, finite))
+    return finite

@@ -23,7 +23,18 @@ if TYPE_CHECKING:
 
     from .sim.result import SimulationResult
 
-__all__ = ["plot_result", "plot_sweep"]
+__all__ = ["plot_result", "plot_sweep", "save_png"]
+
+
+def save_png(fig: "Figure", path: Any, dpi: int = 110) -> None:
+    """Save a figure as PNG atomically (temporary name, then rename) and close it."""
+    from ._files import atomic_path
+
+    try:
+        with atomic_path(path) as tmp:
+            fig.savefig(tmp, dpi=dpi, format="png")
+    finally:
+        plt.close(fig)
 
 _ROTATIONS = ("phi", "rx", "ry", "rz")
 _DISTURBANCE_STYLE: dict[str, Any] = {"color": "0.85", "zorder": 0, "lw": 0}
@@ -33,6 +44,19 @@ def _shade_disturbance(ax: "Axes", window: tuple[float, float] | None, label: bo
     """Shade ``window`` (s, already clipped to the run) on a time axis."""
     if window is not None:
         ax.axvspan(window[0], window[1], label="disturbance" if label else "_nolegend_", **_DISTURBANCE_STYLE)
+
+
+def _mark_events(ax: "Axes", res: "SimulationResult", label: bool) -> None:
+    """Cable events of the run (metadata ``events``): a line at each, dotted where the controller is told."""
+    names = res.cable_names
+    for e in (res.metadata or {}).get("events", []):
+        what = "breaks" if e["kind"] == "cable_break" else "locks"
+        who = names[e["cable"]] if e["cable"] < len(names) else f"cable index {e['cable']}"
+        ax.axvline(e["time"], color="C3", lw=1.2, zorder=3,
+                   label=f"{who} (t{e['cable'] + 1}) {what}" if label else "_nolegend_")
+        if e.get("detected_after"):
+            ax.axvline(e["time"] + e["detected_after"], color="C3", lw=1.0, ls=":", zorder=3,
+                       label="controller told" if label else "_nolegend_")
 
 
 def _clipped_disturbance(res: "SimulationResult", window: Sequence[float | None] | None) -> tuple[float, float] | None:
@@ -76,7 +100,8 @@ def plot_result(
     orientation error [rad] (rigid bodies); commanded and actual tensions [N] on equal axes,
     with the steps where a cable is slack marked; eigenvalues of ``sym(K)`` with the bound.
     """
-    from .reproduce import _pct, measured_window
+    from .reproduce.metrics import measured_window
+    from .reproduce.report import percent
 
     if len(res.time) == 0:
         raise ValueError("the result has no steps: nothing to plot")
@@ -114,9 +139,14 @@ def plot_result(
     ax.set_title(f"{letters['path']} path")
     ax.legend(fontsize=8)
     ax.ticklabel_format(useOffset=False)
+    from matplotlib.ticker import MaxNLocator
+
+    ax.xaxis.set_major_locator(MaxNLocator(4))  # readable ticks however small the motion
+    ax.yaxis.set_major_locator(MaxNLocator(5))
 
     ax = slots["pos"]
     _shade_disturbance(ax, dist, label=True)
+    _mark_events(ax, res, label=True)
     for j in pos:
         ax.plot(res.time, res.error[:, j] * 1e3, lw=0.9, label=f"e_{names[j]}")
     norm = res.position_error * 1e3
@@ -148,6 +178,7 @@ def plot_result(
     if rot:
         ax = slots["rot"]
         _shade_disturbance(ax, dist, label=True)
+        _mark_events(ax, res, label=False)
         for j in rot:
             ax.plot(res.time, res.error[:, j], lw=1.0, color=f"C{2 + j % 7}", label=f"e_{names[j]}")
         ax.axhline(0.0, color="0.5", lw=0.5, zorder=1)
@@ -167,12 +198,13 @@ def plot_result(
         for i in range(n):
             ax.plot(res.time, data[:, i], lw=1.0, label=f"t{i + 1}")
         _shade_disturbance(ax, dist, label=False)
+        _mark_events(ax, res, label=False)
         if key == "act":
             slack = np.any(res.slack, axis=1)
             slack[:1] = False  # the first step logs the plant before any command
             if np.any(slack):
                 ax.fill_between(res.time, ylim[0], ylim[0] + 0.04 * (ylim[1] - ylim[0]), where=slack, step="mid",
-                                color="k", lw=0, label=f"a cable slack ({_pct(float(slack[1:].mean()))} of the run)")
+                                color="k", lw=0, label=f"a cable slack ({percent(float(slack[1:].mean()))} of the run)")
         ax.set_ylim(*ylim)
         ax.set_xlabel("t [s]")
         ax.set_ylabel("tension [N]")
@@ -190,6 +222,7 @@ def plot_result(
         if bound is not None:
             ax.axhline(bound, color="k", ls=(0, (4, 3)), lw=1.3, zorder=3, label=f"bound {bound:g} (LBSC)")
         _shade_disturbance(ax, dist, label=False)
+        _mark_events(ax, res, label=False)
         finite = values[np.isfinite(values)]
         if finite.size and finite.min() > 0 and finite.max() / finite.min() > 10:
             ax.set_yscale("log")  # the extremes differ by more than a decade

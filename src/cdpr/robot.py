@@ -15,7 +15,6 @@ Conventions (see ``docs/conventions.md``):
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field, fields
 from typing import Any
@@ -24,8 +23,9 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.spatial.transform import Rotation
 
-from ._files import short_repr
-from ._model import MOTION_CODES
+from ._robot_validation import RobotValidationError, field_label, validate_robot
+from .motion import MOTION_PATTERNS, MotionPattern
+from .motion import motion_of as _motion
 
 __all__ = [
     "MotionPattern",
@@ -33,6 +33,7 @@ __all__ = [
     "Pose",
     "CableRobot",
     "RobotValidationError",
+    "field_label",
     "validate_robot",
     "check_rotation",
     "ROTATION_TOL",
@@ -42,53 +43,6 @@ __all__ = [
     "planar_rotation",
     "so3_left_jacobian",
 ]
-
-
-class MotionPattern(str):
-    """A motion pattern: the string ``"2T"``, ``"1R2T"``, ``"3T"`` or ``"3R3T"`` itself
-    (so ``robot.motion == "1R2T"``), with its spatial dimension ``dim``, degrees of
-    freedom ``dof`` and rotational degrees of freedom ``rot_dof`` (0, 1 or 3).
-    """
-
-    dim: int
-    dof: int
-    rot_dof: int
-
-    def __new__(cls, name: str, dim: int, dof: int, rot_dof: int) -> "MotionPattern":
-        obj = super().__new__(cls, name)
-        obj.dim, obj.dof, obj.rot_dof = dim, dof, rot_dof
-        return obj
-
-    def __reduce__(self):
-        return (MotionPattern, (str(self), self.dim, self.dof, self.rot_dof))
-
-    @property
-    def name(self) -> str:
-        """The pattern's name as a plain string."""
-        return str(self)
-
-    @property
-    def code(self) -> int:
-        """The kernels' integer code of this pattern (``cdpr._model.MOTION_CODES``)."""
-        return MOTION_CODES[str(self)]
-
-    @property
-    def is_point(self) -> bool:
-        """True for point-mass patterns (no rotation)."""
-        return self.rot_dof == 0
-
-    @property
-    def wrench_index3d(self) -> tuple[int, ...]:
-        """Indices of this pattern's coordinates inside a spatial 6-vector ``(f, m)``."""
-        return {"2T": (0, 1), "1R2T": (0, 1, 5), "3T": (0, 1, 2), "3R3T": (0, 1, 2, 3, 4, 5)}[self.name]
-
-
-MOTION_PATTERNS: dict[str, MotionPattern] = {
-    "2T": MotionPattern("2T", 2, 2, 0),
-    "1R2T": MotionPattern("1R2T", 2, 3, 1),
-    "3T": MotionPattern("3T", 3, 3, 0),
-    "3R3T": MotionPattern("3R3T", 3, 6, 3),
-}
 
 
 def planar_rotation(phi: ArrayLike) -> NDArray[np.float64]:
@@ -149,27 +103,6 @@ def check_rotation(R: NDArray[np.float64]) -> None:
                              f"(max |R^T R - I| = {dev[k]:.3g} > {ROTATION_TOL:g})")
         raise ValueError(f"Pose.rotation{where} is not a rotation matrix: determinant {det[k]:.6g}, "
                          "not +1 (a reflection)")
-
-
-def _motion(obj: Any) -> MotionPattern:
-    """The motion pattern of a name, a :class:`MotionPattern` or a robot; ``ValueError`` otherwise."""
-    if isinstance(obj, MotionPattern):
-        return obj
-    if isinstance(obj, str):
-        try:
-            return MOTION_PATTERNS[obj]
-        except KeyError:
-            raise ValueError(
-                f"unknown motion pattern {short_repr(obj)}; expected one of {', '.join(MOTION_PATTERNS)}"
-            ) from None
-    motion = getattr(obj, "motion", None)
-    if isinstance(motion, MotionPattern):
-        return motion
-    if isinstance(motion, str):  # e.g. a SimulationResult, whose motion is its name
-        return _motion(motion)
-    raise ValueError(
-        f"expected a motion pattern (one of {', '.join(MOTION_PATTERNS)}) or a robot; got {short_repr(obj)}"
-    )
 
 
 def pose_arrays(
@@ -266,253 +199,6 @@ def perturb_pose(motion: MotionPattern | str, pose: Pose | ArrayLike, dX: ArrayL
 
 
 # --- validation of a robot's values ------------------------------------------------------
-class RobotValidationError(ValueError):
-    """A value of a :class:`CableRobot` that breaks a rule.
-
-    ``path`` names the field in the robot's terms, e.g. ``("tension_min", 2)`` or
-    ``("anchors", 1, 0)``; ``expected`` says what is expected and ``got`` shows the value
-    (bounded); the message joins them.  :func:`cdpr.load_robot` maps ``path`` to the
-    robot file's field (``cables[2].tension_limits``) and raises a ``RobotFileError``.
-    """
-
-    def __init__(self, path: tuple, expected: str, got: str | None = None, robot: str = "") -> None:
-        self.path = path
-        self.expected = expected
-        self.got = got
-        self.robot = robot
-        where = f"robot {short_repr(robot)}: " if robot else ""
-        tail = "" if got is None else f"; got {got}"
-        super().__init__(f"{where}field '{field_label(path)}': expected {expected}{tail}")
-
-    def __reduce__(self):  # picklable (e.g. across processes) with its fields
-        return (RobotValidationError, (self.path, self.expected, self.got, self.robot))
-
-
-def field_label(path: tuple) -> str:
-    """A path such as ``("anchors", 1, 0)`` as the text ``anchors[1][0]``."""
-    head, *index = path
-    if head == "tension_limits":  # the pair (tension_min[i], tension_max[i])
-        return ", ".join(f"{f}[{index[0]}]" for f in ("tension_min", "tension_max")) if index else "tension_limits"
-    return str(head) + "".join(f"[{i}]" for i in index)
-
-
-def _float_array(path: tuple, value: Any, what: str) -> NDArray[np.float64]:
-    """``value`` as a new float array; bools, strings, None and ragged lists are refused."""
-    err = RobotValidationError(path, what, short_repr(value))
-    if value is None or isinstance(value, (str, bytes)):
-        raise err
-    try:
-        a = np.asarray(value)
-    except (TypeError, ValueError):
-        raise err from None
-    if a.dtype.kind not in "iuf":
-        raise err
-    return np.array(a, dtype=float)
-
-
-def _check_finite(path: tuple, a: NDArray[np.float64], what: str = "a finite number") -> None:
-    bad = np.argwhere(~np.isfinite(a))
-    if bad.size:
-        idx = tuple(int(i) for i in bad[0])
-        raise RobotValidationError(path + idx, what, short_repr(float(a[idx])))
-
-
-def _vector(path: tuple, value: Any, size: int, unit: str = "") -> NDArray[np.float64]:
-    a = _float_array(path, value, f"{size} numbers{unit}")
-    if a.shape != (size,):
-        raise RobotValidationError(path, f"{size} numbers{unit} (shape ({size},))", f"shape {a.shape}")
-    _check_finite(path, a)
-    return a
-
-
-def _per_cable(path: tuple, value: Any, n: int, what: str) -> NDArray[np.float64]:
-    a = _float_array(path, value, f"{what}: a number or {n} numbers, one per cable")
-    if a.ndim > 1 or a.shape not in ((), (n,)):
-        raise RobotValidationError(path, f"{what}: a number or {n} numbers, one per cable", f"shape {a.shape}")
-    return np.array(np.broadcast_to(a, (n,)))
-
-
-def _positive_scalar(path: tuple, value: Any, what: str) -> float:
-    if isinstance(value, (bool, np.bool_)):
-        raise RobotValidationError(path, what, short_repr(value))
-    a = _float_array(path, value, what)
-    if a.size != 1:
-        raise RobotValidationError(path, what, f"shape {a.shape}")
-    x = float(a.reshape(-1)[0])
-    if not (math.isfinite(x) and x > 0):
-        raise RobotValidationError(path, what, short_repr(x))
-    return x
-
-
-def _text(path: tuple, value: Any, *, empty: bool = False) -> str:
-    if not isinstance(value, str) or (not empty and not value.strip()):
-        raise RobotValidationError(path, "a string" if empty else "a non-empty string", short_repr(value))
-    return str(value)
-
-
-def _inertia(mp: MotionPattern, value: Any) -> NDArray[np.float64]:
-    path = ("inertia",)
-    if mp.is_point:
-        if value is not None:
-            a = _float_array(path, value, f"no inertia for a {mp.name} point mass (None or an empty array)")
-            if a.size and np.any(a != 0):
-                raise RobotValidationError(path, f"no inertia for a {mp.name} point mass (None or an empty array)",
-                                           short_repr(a.tolist()))
-        return np.zeros((0, 0))
-    if mp.rot_dof == 1:
-        return np.array([[_positive_scalar(path, value, "a positive finite number (kg m^2)")]])
-    a = _float_array(path, value, "a 3x3 matrix or [Ixx, Iyy, Izz] (kg m^2)")
-    if a.shape == (3,):
-        a = np.diag(a)
-    if a.shape != (3, 3):
-        raise RobotValidationError(path, "a 3x3 matrix or [Ixx, Iyy, Izz] (kg m^2)", f"shape {a.shape}")
-    _check_finite(path, a)
-    if not np.allclose(a, a.T, rtol=0.0, atol=1e-12 * max(1.0, float(np.abs(a).max()))):
-        raise RobotValidationError(path, "a symmetric matrix", short_repr(a.tolist()))
-    if np.linalg.eigvalsh(a).min() <= 0:
-        raise RobotValidationError(path, "a positive definite matrix", short_repr(a.tolist()))
-    return a
-
-
-def validate_robot(values: Mapping[str, Any]) -> dict[str, Any]:
-    """Check every field of a robot and return them normalised (arrays float, read-only).
-
-    ``values`` maps each :class:`CableRobot` field to its raw value.  The rules (the same
-    for the constructor, for attribute assignment and, through it, for robot files):
-
-    * ``name`` a non-empty string; ``motion`` one of ``2T``, ``1R2T``, ``3T``, ``3R3T``;
-    * ``anchors`` (n, d) finite m, with n at least the degrees of freedom m;
-      ``attachments`` (n, d) finite m (zeros, or None, for point masses);
-    * ``cable_stiffness`` positive finite N/m; ``tension_min`` finite, ``>= 0``;
-      ``tension_max`` not NaN (``+inf`` for no upper limit), ``>= tension_min`` (each a
-      number for all cables or n numbers);
-    * ``mass`` positive finite kg; ``inertia`` positive finite kg m^2 (``1R2T``) or a
-      symmetric positive definite 3x3 (``3R3T``; ``[Ixx, Iyy, Izz]`` means the diagonal),
-      none for point masses; ``center_of_mass`` (d,) finite m (the origin for point
-      masses); ``gravity`` (d,) finite m/s^2 (None: no gravity);
-    * no two cables with the same anchor and attachment (to ``np.allclose``);
-    * ``cable_names`` n non-empty strings (empty: "cable 1", ...); ``home_pose`` None or m
-      finite numbers; ``description`` a string; ``notes`` a mapping of strings to
-      strings; ``references`` a list of strings.
-
-    Raises :class:`RobotValidationError` (a ``ValueError``) naming the first field that
-    breaks a rule, what was expected and the value.
-    """
-    try:
-        mp = _motion(values["motion"])
-    except ValueError:
-        raise RobotValidationError(("motion",), f"one of {', '.join(MOTION_PATTERNS)}",
-                                   short_repr(values["motion"])) from None
-    d, m = mp.dim, mp.dof
-    out: dict[str, Any] = {"name": _text(("name",), values["name"]), "motion": mp}
-
-    anchors = _float_array(("anchors",), values["anchors"], f"an (n, {d}) array of anchor points (m)")
-    if anchors.ndim != 2 or anchors.shape[1] != d or anchors.shape[0] == 0:
-        raise RobotValidationError(("anchors",), f"an (n, {d}) array of anchor points (m)", f"shape {anchors.shape}")
-    n = anchors.shape[0]
-    _check_finite(("anchors",), anchors)
-    if n < m:
-        raise RobotValidationError(("cables",), f"at least {m} cables for {mp.name} ({m} degrees of freedom)",
-                                   f"{n} cables")
-    if values["attachments"] is None and mp.is_point:
-        attachments = np.zeros((n, d))
-    else:
-        attachments = _float_array(("attachments",), values["attachments"], f"an ({n}, {d}) array (m)")
-        if attachments.shape != (n, d):
-            raise RobotValidationError(("attachments",), f"an ({n}, {d}) array (m), one row per anchor",
-                                       f"shape {attachments.shape}")
-        _check_finite(("attachments",), attachments)
-        if mp.is_point:
-            bad = np.flatnonzero(np.any(attachments != 0, axis=1))
-            if bad.size:
-                i = int(bad[0])
-                raise RobotValidationError(("attachments", i), f"the origin for a {mp.name} point mass",
-                                           short_repr(attachments[i].tolist()))
-    out["anchors"], out["attachments"] = anchors, attachments
-
-    k = _per_cable(("cable_stiffness",), values["cable_stiffness"], n, "stiffness (N/m)")
-    bad = np.flatnonzero(~(np.isfinite(k) & (k > 0)))
-    if bad.size:
-        i = int(bad[0])
-        raise RobotValidationError(("cable_stiffness", i), "a positive finite number (N/m)", short_repr(float(k[i])))
-    out["cable_stiffness"] = k
-
-    lo = _per_cable(("tension_min",), values["tension_min"], n, "minimum tension (N)")
-    hi = _per_cable(("tension_max",), values["tension_max"], n, "maximum tension (N)")
-    for i in range(n):
-        if not math.isfinite(lo[i]):
-            raise RobotValidationError(("tension_min", i), "a finite number (N)", short_repr(float(lo[i])))
-        if lo[i] < 0:
-            raise RobotValidationError(("tension_min", i), "a minimum tension >= 0 (cables only pull)",
-                                       short_repr(float(lo[i])))
-        if math.isnan(hi[i]):
-            raise RobotValidationError(("tension_max", i), "a number, not NaN (+inf for no upper limit)",
-                                       short_repr(float(hi[i])))
-        if lo[i] > hi[i]:
-            raise RobotValidationError(("tension_limits", i), "[min, max] with min <= max",
-                                       short_repr([float(lo[i]), float(hi[i])]))
-    out["tension_min"], out["tension_max"] = lo, hi
-
-    out["mass"] = _positive_scalar(("mass",), values["mass"], "a positive finite number (kg)")
-    out["inertia"] = _inertia(mp, values["inertia"])
-    com = values["center_of_mass"]
-    out["center_of_mass"] = np.zeros(d) if com is None else _vector(("center_of_mass",), com, d, " (m)")
-    if mp.is_point and np.any(out["center_of_mass"] != 0):
-        raise RobotValidationError(("center_of_mass",), f"the origin for a {mp.name} point mass",
-                                   short_repr(out["center_of_mass"].tolist()))
-    g = values["gravity"]
-    out["gravity"] = np.zeros(d) if g is None else _vector(("gravity",), g, d, " (m/s^2)")
-
-    if n > 1:  # a cable must differ from every earlier one (same rule as np.allclose(c_i, c_j))
-        same = (np.all(np.isclose(anchors[:, None], anchors[None]), axis=-1)
-                & np.all(np.isclose(attachments[:, None], attachments[None]), axis=-1))
-        for i in range(1, n):
-            j = np.flatnonzero(same[i, :i])
-            if j.size:
-                raise RobotValidationError(("cables", i),
-                                           f"a cable different from cables[{int(j[0])}] (same anchor and attachment)")
-
-    names = values["cable_names"]
-    if names is None or (isinstance(names, (list, tuple)) and len(names) == 0):
-        out["cable_names"] = [f"cable {i + 1}" for i in range(n)]
-    else:
-        if not isinstance(names, (list, tuple)) or len(names) != n:
-            raise RobotValidationError(("cable_names",), f"a list of {n} names, one per cable", short_repr(names))
-        out["cable_names"] = [_text(("cable_names", i), v) for i, v in enumerate(names)]
-    home = values["home_pose"]
-    out["home_pose"] = None if home is None else _vector(("home_pose",), home, m, f" (the {mp.name} array form)")
-    desc = values["description"]
-    out["description"] = "" if desc is None else _text(("description",), desc, empty=True)
-    notes = values["notes"]
-    if notes is None:
-        notes = {}
-    if not isinstance(notes, Mapping) or not all(isinstance(k, str) and isinstance(v, str) for k, v in notes.items()):
-        raise RobotValidationError(("notes",), "a mapping of topic to text (strings)", short_repr(notes))
-    out["notes"] = dict(notes)
-    refs = values["references"]
-    if refs is None:
-        refs = []
-    if not isinstance(refs, (list, tuple)) or not all(isinstance(v, str) for v in refs):
-        raise RobotValidationError(("references",), "a list of strings", short_repr(refs))
-    out["references"] = list(refs)
-
-    for key in _ARRAY_FIELDS:
-        if out[key] is not None:
-            out[key] = _frozen(out[key])
-    return out
-
-
-def _frozen(a: NDArray[np.float64]) -> NDArray[np.float64]:
-    """A read-only view of a read-only array (so ``flags.writeable = True`` is refused too)."""
-    a.flags.writeable = False
-    view = a.view()
-    view.flags.writeable = False
-    return view
-
-
-_ARRAY_FIELDS = ("anchors", "attachments", "cable_stiffness", "tension_min", "tension_max", "inertia",
-                 "center_of_mass", "gravity", "home_pose")
-
 
 @dataclass(eq=False)
 class CableRobot:
@@ -526,6 +212,9 @@ class CableRobot:
     * ``mass`` kg; ``inertia`` (r, r) kg m^2 about the centre of mass, platform frame
       (``(1, 1)`` for planar rigid bodies, ``(0, 0)`` for point masses).
     * ``center_of_mass`` (d,) m, platform frame; ``gravity`` (d,) m/s^2, base frame.
+    * ``workspace_box`` None or (2, d) m, base frame: the lower and the upper corner of the
+      box of positions the robot is meant to work in (e.g. a CASPR model's ``q_min`` /
+      ``q_max``); the default grid of a workspace analysis.
     * ``revision``: an integer, 0 after construction, increased by every change.
 
     Every value is checked when the robot is built (:func:`validate_robot`; a
@@ -551,6 +240,7 @@ class CableRobot:
     description: str = ""
     notes: dict[str, str] = field(default_factory=dict)
     references: list[str] = field(default_factory=list)
+    workspace_box: NDArray[np.float64] | None = None
 
     def __post_init__(self) -> None:
         checked = self._checked(self.__dict__)

@@ -17,8 +17,14 @@ Format (README.md, "Robot files")::
 
 Optional top-level keys: ``description`` (text), ``notes`` (mapping of a topic to the
 reason for a chosen value), ``references`` (list of citations), ``home_pose`` (m numbers
-in the array form of the motion pattern).  Optional cable keys: ``name``,
-``tension_limits``.  Anything else is refused.
+in the array form of the motion pattern), ``workspace_box`` (the box of platform
+positions the robot is meant to work in, the default grid of a workspace analysis)::
+
+    workspace_box:               # m, base frame; lower <= upper in each coordinate
+      lower: [0.0, 0.0]
+      upper: [1.0, 1.0]
+
+Optional cable keys: ``name``, ``tension_limits``.  Anything else is refused.
 """
 
 from __future__ import annotations
@@ -36,9 +42,10 @@ from .robot import MOTION_PATTERNS, CableRobot, RobotValidationError, _motion
 __all__ = ["RobotFileError", "load_robot", "robot_from_dict", "robot_to_dict", "save_robot", "dump_robot"]
 
 _TOP_KEYS = {"name", "motion", "gravity", "platform", "tension_limits", "cables",
-             "description", "notes", "references", "home_pose"}
+             "description", "notes", "references", "home_pose", "workspace_box"}
 _PLATFORM_KEYS = {"mass", "inertia", "center_of_mass"}
 _CABLE_KEYS = {"anchor", "attachment", "stiffness", "tension_limits", "name"}
+_BOX_KEYS = {"lower", "upper"}
 _NOTHING = object()
 
 
@@ -180,6 +187,10 @@ def robot_from_dict(data: Any, source: str = "") -> CableRobot:
         names.append(c["name"] if "name" in c else f"cable {i + 1}")
 
     home = ck.vector("home_pose", data["home_pose"], mp.dof) if "home_pose" in data else None
+    box = None
+    if "workspace_box" in data:
+        b = ck.mapping("workspace_box", data["workspace_box"], _BOX_KEYS, _BOX_KEYS)
+        box = np.array([ck.vector(f"workspace_box.{k}", b[k], d) for k in ("lower", "upper")])
     notes = data.get("notes")
     if isinstance(notes, dict):
         notes = {str(k): v for k, v in notes.items()}
@@ -189,6 +200,7 @@ def robot_from_dict(data: Any, source: str = "") -> CableRobot:
             cable_stiffness=np.array(ks), tension_min=np.array(tmin), tension_max=np.array(tmax),
             mass=mass, inertia=inertia, center_of_mass=com, gravity=gravity, cable_names=names,
             home_pose=home, description=data.get("description"), notes=notes, references=data.get("references"),
+            workspace_box=box,
         )
         return CableRobot(**fields)
     except RobotValidationError as exc:
@@ -244,6 +256,8 @@ def robot_to_dict(robot: CableRobot) -> dict[str, Any]:
     out["cables"] = cables
     if robot.home_pose is not None:
         out["home_pose"] = _plain(robot.home_pose)
+    if robot.workspace_box is not None:
+        out["workspace_box"] = {"lower": _plain(robot.workspace_box[0]), "upper": _plain(robot.workspace_box[1])}
     if robot.notes:
         out["notes"] = dict(robot.notes)
     if robot.references:

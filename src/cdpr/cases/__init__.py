@@ -21,6 +21,7 @@ from ..control import FeedbackLinearizationController, Trajectory, trajectory_fr
 from ..robot import CableRobot
 from ..robot_file import load_robot
 from ..sim import Disturbance, SimulationResult, disturbance_from_dict, make_plant, simulate
+from ..sim.events import EVENT_KINDS, CableEvent, check_events
 from ..tensions import METHODS
 
 __all__ = ["Case", "CaseFileError", "load_case", "run_case", "list_cases", "case_path", "case_from_dict",
@@ -32,7 +33,9 @@ MAX_CONTROL_STEPS = 1_000_000
 MAX_PLANT_STEPS = 10_000_000
 
 _KEYS = {"name", "title", "figure", "robot", "trajectory", "initial_pose", "duration", "control_period",
-         "plant", "controller", "disturbance", "notes", "paper", "metrics_window"}
+         "plant", "controller", "disturbance", "notes", "paper", "metrics_window", "events"}
+_EVENT_KEYS = {"time", "cable", "kind", "detected_after"}
+_EVENT_REQUIRED = {"time", "cable", "kind"}
 _PLANT_KEYS = {"type", "step", "winch_mode"}
 _CTRL_KEYS = {"kp", "kd", "tension_method", "tension_options", "compensate"}
 
@@ -98,6 +101,7 @@ class Case:
     notes: dict[str, str] = field(default_factory=dict)
     paper: dict[str, Any] = field(default_factory=dict)
     source: str = ""
+    events: list[CableEvent] = field(default_factory=list)
 
     @property
     def disturbance_window(self) -> tuple[float, float] | None:
@@ -249,9 +253,7 @@ def case_from_dict(data: Any, source: str = "", base: Path | None = None) -> Cas
     if method == "lbsc":
         if "sigma_min" not in opts:
             raise fail("controller.tension_options.sigma_min", "the LBSC bound (N/m)")
-        s = _num(fail, "controller.tension_options.sigma_min", opts["sigma_min"])
-        if s < 0:
-            raise fail("controller.tension_options.sigma_min", "a bound >= 0", s)
+        _num(fail, "controller.tension_options.sigma_min", opts["sigma_min"])  # any finite bound (N/m)
     try:
         dist = disturbance_from_dict(data.get("disturbance"), m)
     except ValueError as exc:
@@ -267,6 +269,7 @@ def case_from_dict(data: Any, source: str = "", base: Path | None = None) -> Cas
     paper = data.get("paper", {}) or {}
     if not isinstance(paper, dict):
         raise fail("paper", "a mapping of reported quantities", paper)
+    events = _events_from_list(fail, data.get("events"), robot, duration)
     return Case(
         name=data["name"], title=str(data.get("title", data["name"])), robot=robot,
         robot_spec=str(data["robot"]), trajectory=traj, trajectory_spec=dict(data["trajectory"]),
@@ -275,8 +278,45 @@ def case_from_dict(data: Any, source: str = "", base: Path | None = None) -> Cas
         compensate=bool(ctrl.get("compensate", True)), disturbance=dist,
         disturbance_spec=data.get("disturbance"), figure=data.get("figure"),
         metrics_window=(float(win[0]), float(win[1])), notes={str(k): str(v) for k, v in notes.items()},
-        paper=dict(paper), source=source,
+        paper=dict(paper), source=source, events=events,
     )
+
+
+def _events_from_list(fail, raw, robot: CableRobot, duration: float) -> list[CableEvent]:
+    """``events``: a list of ``{time: s, cable: index from 0 or the cable's name, kind:
+    cable_break | winch_lock, detected_after: s (optional, default 0)}``;
+    :class:`CaseFileError` naming ``events[k].field``."""
+    if raw is None:
+        return []
+    if not isinstance(raw, list):
+        raise fail("events", "a list of {time, cable, kind}", raw)
+    names = list(robot.cable_names)
+    out = []
+    for k, e in enumerate(raw):
+        where = f"events[{k}]"
+        if not isinstance(e, dict):
+            raise fail(where, "a mapping {time, cable, kind}", e)
+        bad = sorted(set(e) - _EVENT_KEYS) or sorted(_EVENT_REQUIRED - set(e))
+        if bad:
+            raise fail(f"{where}.{bad[0]}", "the keys time, cable, kind and (optional) detected_after", e)
+        t = e["time"]
+        if isinstance(t, bool) or not isinstance(t, (int, float)) or not (math.isfinite(t) and 0 <= t < duration):
+            raise fail(f"{where}.time", f"a time in s within the run, 0 <= t < {duration:g}", t)
+        c = e["cable"]
+        if isinstance(c, str) and c in names:
+            c = names.index(c)
+        if isinstance(c, bool) or not isinstance(c, int) or not 0 <= c < robot.n_cables:
+            raise fail(f"{where}.cable", f"a cable index from 0 to {robot.n_cables - 1} or a cable name", c)
+        if e["kind"] not in EVENT_KINDS:
+            raise fail(f"{where}.kind", " or ".join(EVENT_KINDS), e["kind"])
+        d = e.get("detected_after", 0.0)
+        if isinstance(d, bool) or not isinstance(d, (int, float)) or not (math.isfinite(d) and d >= 0):
+            raise fail(f"{where}.detected_after", "a delay in s >= 0", d)
+        out.append(CableEvent(float(t), int(c), str(e["kind"]), float(d)))
+    try:
+        return check_events(out, robot.n_cables)
+    except ValueError as exc:
+        raise fail("events", str(exc)) from None
 
 
 def load_case(name_or_path: str | Path) -> Case:
@@ -329,4 +369,4 @@ def run_case(case: Case, *, plant: str | None = None, winch_mode: str | None = N
     if "sigma_min" in opts:
         meta["sigma_min"] = float(opts["sigma_min"])
     return simulate(ctl, pl, dur, case.control_period, initial_pose=case.initial_pose,
-                    progress=progress, metadata=meta)
+                    progress=progress, metadata=meta, events=[e for e in case.events if e.time < dur])

@@ -16,6 +16,7 @@ from .._dynamics_kernels import dynamics_terms
 from .._kinematics_kernels import cable_geometry, position_from_coords, rotation_from_coords, rotation_log, structure
 from .._linalg import mat3_abt, matvec, sym_eig_extremes
 from .._model import (
+    CERT_OK,
     HAND_OVER,
     INFEASIBLE,
     MOTION_1R2T,
@@ -27,7 +28,14 @@ from .._model import (
 )
 from .._stiffness_kernels import derivative_blocks, stiffness_matrix
 from ..tensions._lbsc_kernels import lbsc_1d
-from ..tensions._problem_kernels import alpha_interval, factor_structure, interval_is_empty, is_singular, pick_alpha
+from ..tensions._problem_kernels import (
+    alpha_interval,
+    certify,
+    factor_structure,
+    interval_is_empty,
+    is_singular,
+    pick_alpha,
+)
 
 
 class StepParams(NamedTuple):
@@ -82,11 +90,11 @@ def control_step_1d(model, params, x, v, xd, vd, ad, prevN):
     p = position_from_coords(model.motion, x)
     r, u, L = cable_geometry(model, p, R)
     AT = structure(model, r, u)
-    tp, N, s = factor_structure(AT, w)
-    n = tp.shape[0]
+    n = AT.shape[1]
     t = np.zeros(n)
-    if not L.min() > 1e-12:
-        return HAND_OVER, t, N, 0.0, 0.0
+    if not L.min() > 1e-12:  # a cable of zero length: the general path says so
+        return HAND_OVER, t, prevN.copy(), 0.0, 0.0
+    tp, N, s = factor_structure(AT, w)
     if is_singular(s):
         return SINGULAR, t, N, 0.0, 0.0
     dot, slope = 0.0, 0.0
@@ -112,5 +120,8 @@ def control_step_1d(model, params, x, v, xd, vd, ad, prevN):
             return code, t, N, 0.0, 0.0
     for i in range(n):
         t[i] = min(max(tp[i] + al * N[i, 0], tmin[i]), tmax[i])
+    cert, _, _ = certify(AT, t, w, tmin, tmax)
+    if cert != CERT_OK:  # not certified (tensions.certified): the general path gives the honest status
+        return HAND_OVER, t, N, 0.0, 0.0
     lo_e, hi_e = sym_eig_extremes(stiffness_matrix(AT, D, model.stiffness, t))
     return OPTIMAL, t, N, lo_e, hi_e

@@ -31,6 +31,7 @@ from ..robot import CableRobot
 from ..tensions import METHODS, NullSpaceTracker, Status, distribute_tensions
 from . import _step_kernels
 from ._step_kernels import StepParams, control_step_1d
+from .cable_loss import CableLoss
 from .trajectories import Trajectory
 
 __all__ = ["MeasuredState", "Command", "FeedbackLinearizationController", "StepLog", "pose_error", "WINCH_MODES"]
@@ -58,11 +59,17 @@ class StepLog:
     messages: dict[int, str] = field(default_factory=dict)
     lam_min: list[float] = field(default_factory=list)
     lam_max: list[float] = field(default_factory=list)
+    #: the steps whose commanded tensions do not produce the wrench the controller asked for
+    #: (to 1e-6 of it): the controller failed there; an unmet stiffness bound alone is not that
+    wrench_missed: list[int] = field(default_factory=list)
 
-    def record(self, status: int, lam_min: float, lam_max: float, message: str | None = None) -> None:
+    def record(self, status: int, lam_min: float, lam_max: float, message: str | None = None,
+               wrench_met: bool = True) -> None:
         """Append one step."""
         if message is not None:
             self.messages[len(self.status)] = message
+        if not wrench_met:
+            self.wrench_missed.append(len(self.status))
         self.status.append(int(status))
         self.lam_min.append(float(lam_min))
         self.lam_max.append(float(lam_max))
@@ -109,14 +116,12 @@ class FeedbackLinearizationController:
         self.log = StepLog()
         self.last_reference: NDArray[np.float64] | None = None
         step = METHODS[tension_method].compiled_step
-        self.compiled = bool(compensate and step is not None and step.serves(robot, self.tension_options))
+        self._compiled_serves = bool(compensate and step is not None and step.serves(robot, self.tension_options))
+        self.compiled = self._compiled_serves
+        self.loss: CableLoss | None = None  # failed cables, once told of one (lose_cable)
         self._params: StepParams | None = None
         self._last = robot.tension_min.copy()  # the safe command before any solution
-
-    @property
-    def fast(self) -> bool:
-        """Alias of :attr:`compiled` (whether the compiled step serves this controller)."""
-        return self.compiled
+        self._first_basis = np.ones((robot.n_cables, 1))  # the sign reference before any basis
 
     def step_params(self) -> StepParams:
         """The constants of the compiled step (``compiled`` must be True)."""
@@ -136,9 +141,22 @@ class FeedbackLinearizationController:
         return self._params
 
     def reset(self) -> None:
-        """Forget the past (null-space basis, log, last command)."""
+        """Forget the past (null-space basis, log, last command, failed cables)."""
         self.tracker.reset()
         self.log = StepLog()
+        self.loss = None
+        self.compiled = self._compiled_serves
+
+    def lose_cable(self, cable: int, kind: str, held: float) -> None:
+        """From now on ``cable`` is broken (``cable_break``) or its winch holds ``held``
+        (``winch_lock``: a tension N in force mode, a rest length m in length mode): the
+        wrench is redistributed over the cables still commanded (see :mod:`.cable_loss`)."""
+        if self.loss is None:
+            self.loss = CableLoss(self.robot, self.winch_mode)
+        self.loss.add(cable, kind, held)
+        self.compiled = False
+        self.tracker.reset()
+        self._first_basis = np.ones((self.robot.n_cables, 1))  # the sign reference before any basis
 
     def wrench(self, t: float, state: MeasuredState, reference=None) -> tuple[NDArray, NDArray]:
         """The task-space wrench (m,) the cables must produce, and the reference pose."""
@@ -152,7 +170,7 @@ class FeedbackLinearizationController:
         return M @ a + bias, xd
 
     def _compiled_step(self, state: MeasuredState, xd, vd, ad):
-        prev = self.tracker.last(np.ones((self.robot.n_cables, 1)))
+        prev = self.tracker.last(self._first_basis)
         code, tens, N, lo, hi = control_step_1d(robot_model(self.robot), self.step_params(), state.pose,
                                                 state.twist, xd, vd, ad, prev)
         if code != OPTIMAL:
@@ -170,6 +188,8 @@ class FeedbackLinearizationController:
         ref = self.trajectory.evaluate(t)
         xd = ref[0]
         self.last_reference = xd
+        if self.loss is not None:
+            return self._step_after_loss(t, state, ref, self.loss)
         use = self.compiled if compiled is None else (compiled and self.compiled)
         done = self._compiled_step(state, *ref) if use else None
         model = robot_model(self.robot)
@@ -183,9 +203,47 @@ class FeedbackLinearizationController:
             tens = res.tensions if res.tensions is not None else self._last
             tens = kernel_array(np.clip(tens, model.tension_min, model.tension_max))
             lo, hi = stiffness_extremes_at(model, state.pose, tens)
-            self.log.record(res.status, lo, hi, None if res.success else res.message)
+            met = res.success or (res.tensions is not None and res.wrench_residual is not None
+                                  and res.wrench_residual <= 1e-6 * max(1.0, float(np.linalg.norm(w))))
+            self.log.record(res.status, lo, hi, None if res.success else res.message, wrench_met=met)
         self._last = tens
         rest = None
         if self.winch_mode == "length":
             rest = cable_lengths_at(model, xd) - tens / model.stiffness
+        return Command(tens, rest, self.winch_mode)
+
+    def _step_after_loss(self, t: float, state: MeasuredState, ref, loss: CableLoss) -> Command:
+        """:meth:`step` once cables have failed: the commanded cables produce the wrench less
+        the locked cables' (see :mod:`.cable_loss`)."""
+        model = robot_model(self.robot)
+        w, xd = self.wrench(t, state, ref)
+        tens = loss.failed_tensions(state.pose)
+        sub = loss.commanded_robot
+        message: str | None
+        if sub is None:
+            tens[loss.commanded] = self.robot.tension_min[loss.commanded]
+            status, message, met = Status.INFEASIBLE, (
+                f"{loss.describe()}: {len(loss.commanded)} commanded cables remain, fewer than the "
+                f"{self.robot.dof} degrees of freedom: they cannot hold the platform"), False
+        else:
+            w_rest = loss.remaining_wrench(state.pose, w, tens)
+            res = distribute_tensions(sub, state.pose, w_rest, method=self.tension_method, tracker=self.tracker,
+                                      **loss.options(self.tension_options))
+            mine = res.tensions if res.tensions is not None else self._last[loss.commanded]
+            tens[loss.commanded] = np.clip(mine, sub.tension_min, sub.tension_max)
+            met = res.success or (res.tensions is not None and res.wrench_residual is not None
+                                  and res.wrench_residual <= 1e-6 * max(1.0, float(np.linalg.norm(w))))
+            status = res.status
+            message = None if res.success else f"{loss.describe()}: {res.message}"
+        attached = loss.attached_robot
+        lo, hi = ((np.nan, np.nan) if attached is None else
+                  stiffness_extremes_at(robot_model(attached), state.pose, kernel_array(tens[loss.attached])))
+        self.log.record(status, lo, hi, message, wrench_met=met)
+        tens = kernel_array(tens)
+        self._last = tens
+        rest = None
+        if self.winch_mode == "length":
+            rest = cable_lengths_at(model, xd) - tens / model.stiffness
+            for i, (kind, held) in loss.failed.items():
+                rest[i] = held if kind == "winch_lock" else np.inf
         return Command(tens, rest, self.winch_mode)

@@ -1,7 +1,9 @@
 """The model zoo: robot files shipped with cdpr.
 
 ``cdpr.models.list_models()`` lists them; ``cdpr.models.load("paper_planar")`` or
-``cdpr.models.paper_planar()`` loads one; ``cdpr.models.path("ipanema2")`` gives the file.
+``cdpr.models.paper_planar()`` loads one; ``cdpr.models.path("ipanema2")`` gives the file;
+``cdpr.models.source("caspr_cogiro")`` says where a model comes from.  The ``caspr_*``
+models are converted from CASPR's model files (BSD-3; licence in ``CASPR_LICENSE``).
 """
 
 from __future__ import annotations
@@ -12,7 +14,7 @@ from pathlib import Path
 from ..robot import CableRobot
 from ..robot_file import load_robot
 
-__all__ = ["list_models", "load", "path", "describe"]
+__all__ = ["list_models", "load", "path", "describe", "source"]
 
 
 def _dir() -> Path:
@@ -44,6 +46,11 @@ def describe() -> list[tuple[str, str, int, str]]:
         r = load(name)
         rows.append((name, r.motion.name, r.n_cables, r.description.strip().split(". ")[0]))
     return rows
+
+
+def source(name: str) -> str:
+    """Where a shipped model comes from: its ``notes["source"]`` (e.g. a CASPR model), else ``"cdpr"``."""
+    return load(name).notes.get("source", "cdpr")
 
 
 def __getattr__(name: str) -> CableRobot:  # cdpr.models.paper_planar() etc.

@@ -1,14 +1,16 @@
 """Plants and co-simulation: the own plant, the MuJoCo virtual prototype, the runner."""
 
 from .disturbance import ConstantDisturbance, Disturbance, NoDisturbance, SinusoidDisturbance, disturbance_from_dict
+from .events import EVENT_KINDS, CableEvent
 from .mjcf import robot_to_mjcf
 from .plant import OwnPlant, Plant, PlantDiverged
 from .result import SimulationResult
 from .runner import simulate
 
 __all__ = [
-    "ConstantDisturbance", "Disturbance", "MujocoPlant", "NoDisturbance", "OwnPlant", "Plant", "PlantDiverged",
-    "SimulationResult", "SinusoidDisturbance", "disturbance_from_dict", "make_plant", "robot_to_mjcf", "simulate",
+    "CableEvent", "EVENT_KINDS", "ConstantDisturbance", "Disturbance", "MujocoPlant", "NoDisturbance", "OwnPlant",
+    "Plant", "PlantDiverged", "SimulationResult", "SinusoidDisturbance", "disturbance_from_dict", "make_plant",
+    "robot_to_mjcf", "simulate",
 ]
 
 

@@ -36,8 +36,8 @@ def closed_loop_1d(model, params, mode, h, max_len, y0, k0, k1, refs, wext, log,
 
     ``mode`` the winch code, ``h`` the plant step s, ``max_len`` the longest physically
     possible cable m; ``y0`` the plant state, ``refs`` (steps, 3, m) reference pose, twist
-    and acceleration per step, ``wext`` (steps, substeps, 3, m) the disturbance at the RK
-    stages, ``prevN`` (n, 1) the last null-space basis, ``cmd0`` (n,) the held command.
+    and acceleration per step, ``wext`` (k1 - k0, substeps, 3, m) the disturbance at the RK
+    stages of steps k0 .. k1-1, ``prevN`` (n, 1) the last null-space basis, ``cmd0`` (n,) the held command.
     Returns (next step, state, basis, held command, step code, plant code): the step code
     is ``OPTIMAL`` when the steps ran, else the controller step's code at ``next step``
     (the general path must do that step); the plant code ``PLANT_OK``, ``PLANT_NAN`` or
@@ -65,7 +65,7 @@ def closed_loop_1d(model, params, mode, h, max_len, y0, k0, k1, refs, wext, log,
             Ld = cable_lengths_at(model, refs[s, 0])
             for i in range(n):
                 cmd[i] = Ld[i] - t[i] / model.stiffness[i]
-        y = rk4_integrate(model, mode, cmd, wext[s], y, h)
+        y = rk4_integrate(model, mode, cmd, wext[s - k0], y, h)
         if not np.all(np.isfinite(y)):
             return s + 1, y, N, cmd, OPTIMAL, PLANT_NAN
         if state_lengths(model, y).max() > max_len:

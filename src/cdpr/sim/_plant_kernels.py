@@ -14,8 +14,8 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from .._dynamics_kernels import dynamics_into
-from .._kinematics_kernels import cable_geometry, cable_geometry_into, quat_rotation_into, rotation_log
+from .._dynamics_kernels import closed_dynamics_into, dynamics_terms_into
+from .._kinematics_kernels import cable_geometry, quat_rotation_into, rotation_log
 from .._linalg import chol_solve, mat3vec
 from .._model import MOTION_1R2T, MOTION_2T, MOTION_3R3T, MOTION_3T, WINCH_FORCE
 
@@ -99,31 +99,61 @@ def state_lengths(model, y):
 
 
 @njit(cache=True)
-def plant_rhs(model, mode, command, wext, y, dy, work):
-    """Time derivative ``dy`` of the plant state ``y`` under the held command (rest lengths or
-    tensions, by ``mode``) and the external wrench ``wext`` (m,), written into ``dy``:
-    ``M Xdd = A^T t + w_ext - (C + g)`` (paper eqs. 2-3)."""
-    idx = model.idx
-    m = idx.shape[0]
-    p, R, tw, w6, M, acc, r, u, L = work
-    unpack_state(model.motion, y, p, R, tw)
-    cable_geometry_into(model, p, R, r, u, L)
+def cable_wrench_into(anchors, attachments, k, mode, command, p, R, w6):
+    """The cables' wrench on the platform (6,) at the frame (p, R) under the held command,
+    written into w6: ``sum_i t_i (u_i, r_i x u_i)`` with ``t_i`` as :func:`cable_tensions`.
+
+    The geometry of :func:`cdpr._kinematics_kernels.cable_geometry_into` in one pass, kept
+    to scalars: the integrator's inner loop calls this four times a step, and writing the
+    geometry into arrays first cost a fifth of a stage (measured).  Bound to the definition
+    through :func:`plant_rhs` in ``tests/test_kernels.py``."""
     for j in range(6):
         w6[j] = 0.0
-    k = model.stiffness
-    for i in range(L.shape[0]):
+    p0, p1, p2 = p[0], p[1], p[2]
+    for i in range(anchors.shape[0]):
+        b0, b1, b2 = attachments[i, 0], attachments[i, 1], attachments[i, 2]
+        r0 = R[0, 0] * b0 + R[0, 1] * b1 + R[0, 2] * b2
+        r1 = R[1, 0] * b0 + R[1, 1] * b1 + R[1, 2] * b2
+        r2 = R[2, 0] * b0 + R[2, 1] * b1 + R[2, 2] * b2
+        c0 = anchors[i, 0] - p0 - r0
+        c1 = anchors[i, 1] - p1 - r1
+        c2 = anchors[i, 2] - p2 - r2
+        li = np.sqrt(c0 * c0 + c1 * c1 + c2 * c2)
         if mode == WINCH_FORCE:
             ti = max(command[i], 0.0)
         else:
-            ti = k[i] * max(L[i] - command[i], 0.0)
-        f0, f1, f2 = ti * u[i, 0], ti * u[i, 1], ti * u[i, 2]
+            ti = k[i] * max(li - command[i], 0.0)
+        f = ti / li
+        f0, f1, f2 = c0 * f, c1 * f, c2 * f
         w6[0] += f0
         w6[1] += f1
         w6[2] += f2
-        w6[3] += r[i, 1] * f2 - r[i, 2] * f1
-        w6[4] += r[i, 2] * f0 - r[i, 0] * f2
-        w6[5] += r[i, 0] * f1 - r[i, 1] * f0
-    dynamics_into(model, R, tw, M, acc)
+        w6[3] += r1 * f2 - r2 * f1
+        w6[4] += r2 * f0 - r0 * f2
+        w6[5] += r0 * f1 - r1 * f0
+
+
+@njit(cache=True)
+def plant_rhs(model, mode, command, wext, y, dy, work):
+    """Time derivative ``dy`` of the plant state ``y`` under the held command (rest lengths or
+    tensions, by ``mode``) and the external wrench ``wext`` (m,), written into ``dy``:
+    ``M Xdd = A^T t + w_ext - (C + g)`` (paper eqs. 2-3); ``work`` a :class:`PlantWork`."""
+    p, R, tw, w6, M, acc, r, u, L = work
+    plant_rhs_into(model, mode, command, wext, y, dy, p, R, tw, w6, M, acc)
+
+
+@njit(cache=True)
+def plant_rhs_into(model, mode, command, wext, y, dy, p, R, tw, w6, M, acc):
+    """:func:`plant_rhs` with the work buffers apart: the integrator's inner loop calls this
+    (unpacking the buffers' tuple at every call costs about a fifth of an RK4 stage)."""
+    idx = model.idx
+    m = idx.shape[0]
+    unpack_state(model.motion, y, p, R, tw)
+    cable_wrench_into(model.anchors, model.attachments, model.stiffness, mode, command, p, R, w6)
+    if model.motion == MOTION_3R3T:
+        dynamics_terms_into(model, R, tw, M, acc)
+    else:
+        closed_dynamics_into(model.motion, model.mass, model.com, model.inertia, model.gravity, R, tw, M, acc)
     for j in range(m):
         acc[j] = w6[idx[j]] + wext[j] - acc[j]
     chol_solve(M, acc)
@@ -158,18 +188,18 @@ def rk4_integrate(model, mode, command, wext_stages, y0, h):
     k3 = np.empty(nY)
     k4 = np.empty(nY)
     tmp = np.empty(nY)
-    work = plant_work(model)
+    p, R, tw, w6, M, acc, r, u, L = plant_work(model)
     for s in range(wext_stages.shape[0]):
-        plant_rhs(model, mode, command, wext_stages[s, 0], y, k1, work)
+        plant_rhs_into(model, mode, command, wext_stages[s, 0], y, k1, p, R, tw, w6, M, acc)
         for j in range(nY):
             tmp[j] = y[j] + 0.5 * h * k1[j]
-        plant_rhs(model, mode, command, wext_stages[s, 1], tmp, k2, work)
+        plant_rhs_into(model, mode, command, wext_stages[s, 1], tmp, k2, p, R, tw, w6, M, acc)
         for j in range(nY):
             tmp[j] = y[j] + 0.5 * h * k2[j]
-        plant_rhs(model, mode, command, wext_stages[s, 1], tmp, k3, work)
+        plant_rhs_into(model, mode, command, wext_stages[s, 1], tmp, k3, p, R, tw, w6, M, acc)
         for j in range(nY):
             tmp[j] = y[j] + h * k3[j]
-        plant_rhs(model, mode, command, wext_stages[s, 2], tmp, k4, work)
+        plant_rhs_into(model, mode, command, wext_stages[s, 2], tmp, k4, p, R, tw, w6, M, acc)
         finite = True
         for j in range(nY):
             y[j] += (h / 6.0) * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j])

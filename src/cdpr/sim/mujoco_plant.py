@@ -28,6 +28,8 @@ __all__ = ["MujocoPlant"]
 class MujocoPlant(Plant):
     """MuJoCo plant with the same interface as :class:`~cdpr.sim.plant.OwnPlant`."""
 
+    slack_rest_length = 1e6  # MuJoCo's actuator range: far beyond reach
+
     def __init__(self, robot: CableRobot, winch_mode: str = "force", step: float = 1e-4,
                  disturbance: Disturbance | None = None) -> None:
         check_winch_mode(winch_mode)
@@ -63,6 +65,9 @@ class MujocoPlant(Plant):
             d.ctrl[:] = 1e6
         mujoco.mj_forward(self.model, d)
         self.time = float(time)
+
+    def _held_value(self, cable: int) -> float:
+        return float(self.data.ctrl[cable])
 
     def state(self):
         d = self.data

@@ -67,14 +67,50 @@ class Plant(ABC):
     def cable_tensions(self) -> NDArray[np.float64]:
         """Actual cable tensions (n,) N at the current state under the last command."""
 
+    #: the length-mode command that leaves a cable slack (a rest length beyond reach)
+    slack_rest_length: float = np.inf
+
+    @property
+    def failed_cables(self) -> dict[int, tuple[str, float]]:
+        """Cables that broke or whose winch locked: index -> (kind, command value kept)."""
+        if not hasattr(self, "_failed"):
+            self._failed: dict[int, tuple[str, float]] = {}
+        return self._failed
+
+    def fail_cable(self, cable: int, kind: str) -> float:
+        """From now on ``cable`` is broken (``cable_break``: no tension) or its winch is locked
+        (``winch_lock``: it keeps the command it holds now); returns that held command value
+        (a tension N in ``force`` mode, a rest length m in ``length`` mode).  See :mod:`.events`."""
+        held = float(self._held_value(cable))
+        self.failed_cables[cable] = (kind, held)
+        return held
+
+    def clear_cable_failures(self) -> None:
+        """Every cable intact again (a new run)."""
+        self.failed_cables.clear()
+
+    def _held_value(self, cable: int) -> float:
+        raise NotImplementedError
+
     def _check_mode(self, command: Command) -> NDArray[np.float64]:
+        """The command's values (n,) as the plant applies them: a broken cable slack, a
+        locked winch at its held value."""
         if command.mode != self.winch_mode:
             raise ValueError(f"plant runs in {self.winch_mode!r} mode but the command is for {command.mode!r}")
         if self.winch_mode == "length":
             if command.rest_lengths is None:
                 raise ValueError("length mode needs rest lengths in the command")
-            return kernel_array(command.rest_lengths)
-        return kernel_array(command.tensions)
+            cmd = kernel_array(command.rest_lengths)
+        else:
+            cmd = kernel_array(command.tensions)
+        if self.failed_cables:
+            cmd = cmd.copy()
+            for i, (kind, held) in self.failed_cables.items():
+                if kind == "winch_lock":
+                    cmd[i] = held
+                else:
+                    cmd[i] = self.slack_rest_length if self.winch_mode == "length" else 0.0
+        return cmd
 
     def _limit_length(self) -> float:
         """See :attr:`max_cable_length`: ten times the frame's span plus the platform's size."""
@@ -148,6 +184,9 @@ class OwnPlant(Plant):
         if c.shape != (self.robot.n_cables,):
             raise ValueError(f"held command must have shape ({self.robot.n_cables},); got {c.shape}")
         self._cmd = c
+
+    def _held_value(self, cable: int) -> float:
+        return float(self._cmd[cable])
 
     def state(self):
         y = self._y

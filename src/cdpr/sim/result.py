@@ -166,6 +166,17 @@ class SimulationResult:
 
         return plot_result(self, title=title, stiffness=stiffness)
 
+    def animate(self, path: str | Path, robot: Any = None, **options: Any) -> Any:
+        """Write an ``.mp4`` or ``.gif`` animation of the run (:func:`cdpr.animation.animate_result`).
+
+        ``robot``: the robot it ran on (default: the shipped case named in the metadata);
+        ``options``: ``fps``, ``speed``, ``width``, ``height``, ``tensions``, ``title``.
+        Returns the :class:`~cdpr.animation.AnimationInfo`.
+        """
+        from ..animation import animate_result
+
+        return animate_result(self, path, robot, **options)
+
 
 _FORMAT = "cdpr simulation result"
 _VERSION = 1

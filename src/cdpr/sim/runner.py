@@ -9,7 +9,7 @@ passes between them.
 from __future__ import annotations
 
 from collections import deque
-from typing import Callable
+from typing import Any, Callable, Sequence
 
 import numpy as np
 
@@ -17,10 +17,66 @@ from .._model import OPTIMAL, PLANT_ESCAPED, PLANT_NAN, robot_model
 from ..control.controller import FeedbackLinearizationController, pose_error
 from ..messages import MeasuredState
 from ._loop_kernels import LoopLog, closed_loop_1d
+from .events import CableEvent, check_events, describe_event, detection_steps, event_steps
 from .plant import OwnPlant, Plant, PlantDiverged
 from .result import SimulationResult
 
 __all__ = ["simulate"]
+
+
+#: the per-step arrays of a SimulationResult
+_LOG_FIELDS = ("time", "pose", "reference", "error", "twist", "commanded", "actual", "slack", "lam_min", "lam_max",
+               "status")
+#: control steps the compiled loop runs per call (bounds the memory of its disturbance samples)
+CHUNK_STEPS = 20000
+#: default share of the steps on which the controller may fail before a run counts as failed
+MAX_FAILURE_FRACTION = 0.05
+#: default speeds above which the platform has left any cable robot's workspace, m/s and rad/s
+MAX_SPEED = 100.0
+MAX_ANGULAR_SPEED = 1000.0
+
+
+def judge_run(res: SimulationResult, anchors: np.ndarray, missed: list[int],
+              max_failure_fraction: float = MAX_FAILURE_FRACTION, max_speed: float = MAX_SPEED,
+              max_angular_speed: float = MAX_ANGULAR_SPEED, events: Sequence[CableEvent] = ()) -> SimulationResult:
+    """The run's outcome by the rules of :func:`simulate`: ``res`` itself, or a copy cut at
+    the step where the platform left the workspace, with ``completed=False`` and the reason.
+
+    ``missed``: the steps where the controller failed (its tensions do not produce the
+    wrench it asked for; ``StepLog.wrench_missed``); ``events`` the run's cable events,
+    named in the message of a run that failed after one."""
+    from dataclasses import replace
+
+    k = len(res.time)
+    if k == 0:
+        return res
+    d = 2 if res.motion in ("2T", "1R2T") else 3
+    lo, hi = anchors.min(axis=0), anchors.max(axis=0)
+    size = float(np.max(hi - lo))  # the box grown by its largest side on every side
+    pos = res.pose[:, :d]
+    outside = np.any((pos < lo - size) | (pos > hi + size), axis=1)
+    lin = np.linalg.norm(res.twist[:, :d], axis=1)
+    ang = np.linalg.norm(res.twist[:, d:], axis=1) if res.twist.shape[1] > d else np.zeros(k)
+    bad = outside | ~(lin <= max_speed) | ~(ang <= max_angular_speed)
+    after = ""
+    if events:
+        after = "; " + ", ".join(describe_event(e, res.cable_names) for e in events)
+    if np.any(bad):
+        i = int(np.argmax(bad))
+        why = (f"its position {np.array2string(pos[i], precision=3)} m is far outside the anchors' box"
+               if outside[i] else f"its speed is {lin[i]:.3g} m/s" if not lin[i] <= max_speed
+               else f"it turns at {ang[i]:.3g} rad/s")
+        cut: dict[str, Any] = {f: getattr(res, f)[: i + 1] for f in _LOG_FIELDS}
+        return replace(res, **cut, messages={s: v for s, v in res.messages.items() if s <= i}, completed=False,
+                       message=f"the platform left the workspace at t = {res.time[i]:.6g} s: {why} "
+                               f"(limits {max_speed:g} m/s, {max_angular_speed:g} rad/s){after}")
+    fails = sum(1 for s in missed if s < k)
+    if res.completed and fails > max_failure_fraction * k:
+        first = res.messages.get(min(missed), "")
+        return replace(res, completed=False,
+                       message=f"the controller failed on {fails} of {k} steps (more than the "
+                               f"{max_failure_fraction:.0%} allowed){after}; the first: {first}")
+    return res
 
 
 def simulate(
@@ -37,6 +93,10 @@ def simulate(
     progress: Callable[[int, int], None] | None = None,
     metadata: dict | None = None,
     compiled: bool = True,
+    max_failure_fraction: float = MAX_FAILURE_FRACTION,
+    max_speed: float = MAX_SPEED,
+    max_angular_speed: float = MAX_ANGULAR_SPEED,
+    events: Sequence[CableEvent] = (),
 ) -> SimulationResult:
     """Run the closed loop for ``duration`` s; returns a :class:`SimulationResult`.
 
@@ -45,11 +105,23 @@ def simulate(
     ``progress(k, total)`` is called after each step.  A diverging plant ends the run
     early with ``completed=False`` and its message; the log up to then is kept.
 
+    A run is judged when it ends (:func:`judge_run`): it is not ``completed`` when the
+    controller failed (no tensions within the limits met its request) on more than
+    ``max_failure_fraction`` of the steps, or when the platform left the workspace (its
+    position outside the anchors' bounding box grown by the box's size on every side, or a
+    speed above ``max_speed`` m/s or ``max_angular_speed`` rad/s: the log is cut at that step).
+
     With the own plant, no noise or delay, and a controller whose tension step has a
     compiled form (``lp`` or ``lbsc`` at degree of redundancy 1), the loop runs compiled
     (``compiled=False`` forces the step-by-step Python loop; both give the same log).
     A step the compiled tension solver cannot finish (infeasible, singular) is done by the
     general path, with its message and safe command.
+
+    ``events``: cable failures (:class:`~cdpr.sim.events.CableEvent`), each at the first
+    control step at or after its time: the plant applies it, then the controller is told
+    (:meth:`~cdpr.control.FeedbackLinearizationController.lose_cable`).  The compiled loop
+    runs up to the first event and the step-by-step loop from there; the events are in the
+    result's metadata.
     """
     if not control_period > 0 or not duration > 0:
         raise ValueError(f"duration and control_period must be positive; got {duration}, {control_period}")
@@ -59,19 +131,65 @@ def simulate(
         raise ValueError(f"the controller commands {controller.winch_mode!r} winches but the plant's are "
                          f"{plant.winch_mode!r}: use the same winch mode for both")
     robot = plant.robot
-    m, n = robot.dof, robot.n_cables
+    m = robot.dof
     steps = int(round(duration / control_period))
+    events = check_events(events, robot.n_cables)
+    at_step = event_steps(events, control_period)
     plant.reset(robot.home() if initial_pose is None else initial_pose, initial_twist)
+    plant.clear_cable_failures()
     controller.reset()
+    meta = dict(metadata or {})
+    if events:
+        meta["events"] = [e.as_dict() for e in events]
     rng = np.random.default_rng(seed)
     noise = np.broadcast_to(np.asarray(noise_std, dtype=float), (2 * m,))
-    if compiled and controller.compiled and isinstance(plant, OwnPlant) and not np.any(noise) and delay_steps == 0:
-        return _simulate_compiled(controller, plant, steps, control_period, progress, metadata)
+    judge = (robot.anchors, controller.log.wrench_missed, max_failure_fraction, max_speed, max_angular_speed)
+    first = min(at_step[0], steps) if events else steps
+    parts = []
+    if compiled and controller.compiled and isinstance(plant, OwnPlant) and not np.any(noise) and delay_steps == 0 \
+            and first > 0:
+        # the compiled loop up to the first cable event; the Python loop does the rest
+        parts.append(_simulate_compiled(controller, plant, first, control_period, progress, meta, steps))
+        k0 = first
+    else:
+        k0 = 0
+    if k0 < steps and (not parts or parts[-1].completed):
+        told = detection_steps(events, control_period)
+        parts.append(_simulate_python(controller, plant, k0, steps, control_period, noise, delay_steps, rng,
+                                      progress, meta, list(zip(at_step, told, events))))
+    res = parts[0] if len(parts) == 1 else _joined(parts)
+    return judge_run(res, *judge, events=events)
+
+
+def _joined(parts: list[SimulationResult]) -> SimulationResult:
+    """Two consecutive logs of one run as one (the second's outcome)."""
+    from dataclasses import replace
+
+    a, b = parts
+    cols: dict[str, Any] = {f: np.concatenate([getattr(a, f), getattr(b, f)]) for f in _LOG_FIELDS}
+    return replace(b, **cols, messages={**a.messages, **b.messages})
+
+
+def _simulate_python(controller, plant: Plant, k0: int, steps: int, control_period: float, noise, delay_steps: int,
+                     rng, progress, metadata: dict, events: list) -> SimulationResult:
+    """Control steps k0 .. steps-1 of :func:`simulate`, one by one, applying the cable events
+    (plant step, controller step, event): to the plant at the first, and the controller is
+    told at the second."""
+    robot = plant.robot
+    m, n = robot.dof, robot.n_cables
     buf: deque[MeasuredState] = deque()
     names = ("time", "pose", "reference", "error", "twist", "commanded", "actual", "slack")
     cols: dict[str, list] = {k: [] for k in names}
     completed, message = True, "completed"
-    for k in range(steps):
+    log0 = len(controller.log.status)
+    held: dict[int, float] = {}
+    for k in range(k0, steps):
+        for at, told, event in events:
+            if at == k:
+                held[event.cable] = plant.fail_cable(event.cable, event.kind)
+        for at, told, event in events:
+            if told == k:
+                controller.lose_cable(event.cable, event.kind, held[event.cable])
         t = k * control_period
         true = plant.state()
         meas = true
@@ -103,21 +221,24 @@ def simulate(
             progress(k + 1, steps)
     count = len(cols["time"])
     log = controller.log
+    sl = slice(log0, log0 + count)
     return SimulationResult(
         motion=robot.motion.name, cable_names=list(robot.cable_names),
         time=np.array(cols["time"]), pose=np.array(cols["pose"]).reshape(count, m),
         reference=np.array(cols["reference"]).reshape(count, m), error=np.array(cols["error"]).reshape(count, m),
         twist=np.array(cols["twist"]).reshape(count, m), commanded=np.array(cols["commanded"]).reshape(count, n),
         actual=np.array(cols["actual"]).reshape(count, n), slack=np.array(cols["slack"]).reshape(count, n),
-        lam_min=np.array(log.lam_min[:count]), lam_max=np.array(log.lam_max[:count]),
-        status=np.array(log.status[:count], dtype=np.int64),
-        messages={k: v for k, v in log.messages.items() if k < count},
-        completed=completed, message=message, metadata=dict(metadata or {}),
+        lam_min=np.array(log.lam_min[sl]), lam_max=np.array(log.lam_max[sl]),
+        status=np.array(log.status[sl], dtype=np.int64),
+        messages={k: v for k, v in log.messages.items() if log0 <= k < log0 + count},
+        completed=completed, message=message, metadata=dict(metadata),
     )
 
 
-def _simulate_compiled(controller, plant: OwnPlant, steps: int, period: float, progress, metadata) -> SimulationResult:
-    """The loop of :func:`simulate` in one compiled kernel (see its docstring)."""
+def _simulate_compiled(controller, plant: OwnPlant, steps: int, period: float, progress, metadata,
+                       total: int) -> SimulationResult:
+    """Control steps 0 .. steps-1 of :func:`simulate` in one compiled kernel (see its
+    docstring); ``total`` the run's steps (for ``progress``)."""
     robot = plant.robot
     m, n = robot.dof, robot.n_cables
     sub = int(round(period / plant.step))
@@ -129,8 +250,11 @@ def _simulate_compiled(controller, plant: OwnPlant, steps: int, period: float, p
         refs[s] = np.stack(controller.trajectory.evaluate(float(t)))
     h = plant.step
     offs = h * np.arange(sub)
-    stage = (times[:, None, None] + offs[None, :, None] + np.array([0.0, 0.5 * h, h])[None, None, :]).reshape(-1)
-    wext = np.ascontiguousarray(plant.disturbance.at(stage).reshape(steps, sub, 3, m))
+
+    def disturbance_samples(k0: int, k1: int) -> np.ndarray:
+        """The disturbance at every RK stage of steps k0 .. k1-1: (k1 - k0, sub, 3, m)."""
+        stage = (times[k0:k1, None, None] + offs[None, :, None] + np.array([0.0, 0.5 * h, h])[None, None, :])
+        return np.ascontiguousarray(plant.disturbance.at(stage.reshape(-1)).reshape(k1 - k0, sub, 3, m))
     log = LoopLog(np.zeros((steps, m)), np.zeros((steps, m)), np.zeros((steps, n)), np.zeros((steps, n)),
                   np.zeros(steps), np.zeros(steps))
     status = np.zeros(steps, dtype=np.int64)
@@ -139,13 +263,16 @@ def _simulate_compiled(controller, plant: OwnPlant, steps: int, period: float, p
     model = robot_model(robot)
     completed, message = True, "completed"
     k, count = 0, steps
-    chunk = max(1, steps // 50) if progress is not None else steps
+    # chunks: for the progress bar, and so that the disturbance samples never need memory in
+    # proportion to the whole run (at most CHUNK_STEPS steps of them at a time)
+    chunk = max(1, min(steps // 50 if progress is not None else steps, CHUNK_STEPS))
+    first_basis = np.ones((n, 1))
     while k < steps:
         k1 = min(k + chunk, steps)
-        prev = controller.tracker.last(np.ones((n, 1)))
+        prev = controller.tracker.last(first_basis)
         knext, y, N, cmd, step_code, plant_code = closed_loop_1d(
-            model, params, plant.winch_code, h, plant.max_cable_length, plant.state_vector, k, k1, refs, wext, log,
-            prev, plant.held_command)
+            model, params, plant.winch_code, h, plant.max_cable_length, plant.state_vector, k, k1, refs,
+            disturbance_samples(k, k1), log, prev, plant.held_command)
         plant.state_vector, plant.held_command = y, cmd
         plant.time = knext * period
         controller.log.extend(status[k:knext], log.lam_min[k:knext], log.lam_max[k:knext])
@@ -180,7 +307,7 @@ def _simulate_compiled(controller, plant: OwnPlant, steps: int, period: float, p
             knext = s + 1
         k = knext
         if progress is not None:
-            progress(k, steps)
+            progress(k, total)
     sl = slice(0, count)
     err = np.array([pose_error(robot.motion, refs[s, 0], log.poses[s]) for s in range(count)]).reshape(count, m)
     return SimulationResult(

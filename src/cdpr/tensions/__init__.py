@@ -37,21 +37,32 @@ from numpy.typing import ArrayLike
 from .._model import TENSION_STEP_LBSC, TENSION_STEP_LP
 from ..robot import CableRobot, Pose
 from ._basic import (
+    CLOSED_FORM_OK,
     closed_form_direct_serves,
     solve_closed_form,
+    solve_closed_form_batch,
     solve_closed_form_direct,
     solve_improved_closed_form,
     solve_pinv,
 )
-from ._lbsc import lbsc_direct_serves, psd_interval, solve_lbsc, solve_lbsc_direct
-from ._linear import solve_lp, solve_stiffness_equality
+from ._batch import TensionBatchResult, distribute_batch, is_batch
+from ._lbsc import LBSC_OPTIMAL_1D, lbsc_direct_serves, psd_interval, solve_lbsc, solve_lbsc_batch, solve_lbsc_direct
+from ._linear import (
+    LP_OPTIMAL_1D,
+    lp_direct_serves,
+    solve_lp,
+    solve_lp_batch,
+    solve_lp_direct,
+    solve_stiffness_equality,
+)
 from ._problem import TensionProblem, build_problem, check_pose_coords, check_wrench_fast
 from ._quadratic import solve_qp
 from ._result import Status, TensionResult
 from .nullspace import NullSpaceTracker, null_space_basis
 
 __all__ = [
-    "METHODS", "CompiledStep", "DirectRoute", "Method", "NullSpaceTracker", "Status", "TensionProblem", "TensionResult",
+    "METHODS", "CompiledStep", "DirectRoute", "Method", "NullSpaceTracker", "Status", "TensionBatchResult",
+    "TensionProblem", "TensionResult",
     "distribute_tensions", "lbsc", "null_space_basis", "psd_interval", "register_method",
 ]
 
@@ -63,10 +74,15 @@ class DirectRoute:
     ``serves(robot, options)`` says whether it decides a request (array-form pose, these
     options); ``solve(robot, x, w, **options)`` takes the checked pose (m,) and wrench (m,)
     and returns the result, or None to hand the request to the general path.
+    ``batch(robot, X, W, T, lam, res, codes, **options)`` runs it over poses X (N, m) in
+    one compiled loop, writing tensions, eigenvalues, residuals and a code per pose
+    (``OPTIMAL`` where certified, with ``message``; the other poses take the one-pose path).
     """
 
     serves: Callable[[CableRobot, Mapping[str, Any]], bool]
     solve: Callable[..., TensionResult | None]
+    batch: Callable[..., None] | None = None
+    message: str = ""
 
 
 @dataclass(frozen=True)
@@ -107,16 +123,18 @@ def register_method(name: str, solve: Callable[..., TensionResult], options: tup
 
 register_method("pinv", solve_pinv, (), "minimum-norm solution (eq. 7)")
 register_method("lp", solve_lp, ("cost", "beta"), "least-cost tensions within limits (eqs. 9-10)",
+                direct=DirectRoute(lp_direct_serves, solve_lp_direct, solve_lp_batch, LP_OPTIMAL_1D),
                 compiled_step=CompiledStep(TENSION_STEP_LP, frozenset({"cost"})))
 register_method("closed-form", solve_closed_form, (), "Pott's closed-form force distribution",
-                direct=DirectRoute(closed_form_direct_serves, solve_closed_form_direct))
+                direct=DirectRoute(closed_form_direct_serves, solve_closed_form_direct, solve_closed_form_batch,
+                                   CLOSED_FORM_OK))
 register_method("improved-closed-form", solve_improved_closed_form, (), "Pott's improved closed form")
 register_method("qp", solve_qp, ("reference",), "least 2-norm tensions within limits")
 register_method("stiffness-equality", solve_stiffness_equality, ("desired_stiffness", "cost", "beta", "tol"),
                 "desired full stiffness matrix within limits (eqs. 22-24)")
 register_method("lbsc", solve_lbsc, ("sigma_min", "weights", "cost", "beta"),
                 "lower-bound stiffness control: lambda_min(sym K) >= sigma_min at least cost",
-                direct=DirectRoute(lbsc_direct_serves, solve_lbsc_direct),
+                direct=DirectRoute(lbsc_direct_serves, solve_lbsc_direct, solve_lbsc_batch, LBSC_OPTIMAL_1D),
                 compiled_step=CompiledStep(TENSION_STEP_LBSC, frozenset({"cost", "sigma_min", "weights"})))
 
 _COMMON = ("tension_min", "tension_max", "tracker")
@@ -130,7 +148,7 @@ def distribute_tensions(
     *,
     direct: bool = True,
     **options: Any,
-) -> TensionResult:
+) -> Any:
     """Cable tensions producing ``wrench`` (m,) at ``pose``, by ``method`` (see module doc).
 
     ``direct``: take the method's compiled one-call route where the registry says it
@@ -139,14 +157,22 @@ def distribute_tensions(
     Returns a :class:`TensionResult`; an infeasible request gives ``success=False`` and a
     message (never tensions outside the limits where a best effort exists), a singular
     pose gives ``status=Status.SINGULAR``.  Unknown methods or options raise ``ValueError``.
+
+    A batch of poses (array form ``(N, m)``, or a :class:`Pose` with ``(N, d)`` positions)
+    with one wrench ``(m,)`` or one per pose ``(N, m)`` gives a :class:`TensionBatchResult`
+    (arrays over the poses; each pose decided as it would be alone, in one compiled loop
+    where the method's route serves the request).
     """
     if method not in METHODS:
         raise ValueError(f"unknown tension method {method!r}; known methods: {', '.join(METHODS)}")
     spec = METHODS[method]
-    unknown = sorted(set(options) - set(spec.options) - set(_COMMON))
+    unknown = sorted(set(options) - set(spec.options) - set(_COMMON)) if options else None
     if unknown:
         allowed = ", ".join(spec.options + _COMMON)
         raise ValueError(f"unknown option {unknown[0]!r} for method {method!r} (accepted: {allowed})")
+    if is_batch(robot, pose):
+        return distribute_batch(robot, pose, wrench, spec, direct, options,
+                                lambda x, w: distribute_tensions(robot, x, w, method, direct=direct, **options))
     route = spec.direct
     if direct and route is not None and not isinstance(pose, Pose) and route.serves(robot, options):
         done = route.solve(robot, check_pose_coords(robot, pose), check_wrench_fast(robot, wrench), **options)
@@ -163,8 +189,9 @@ def lbsc(
     wrench: ArrayLike,
     sigma_min: float,
     **options: Any,
-) -> TensionResult:
-    """Lower-bound stiffness control: ``distribute_tensions(..., method="lbsc", sigma_min=...)``.
+) -> Any:
+    """Lower-bound stiffness control: ``distribute_tensions(..., method="lbsc", sigma_min=...)``
+    (a batch of poses gives a :class:`TensionBatchResult`).
 
     Options: ``weights`` (m,) for mixed units (see :func:`cdpr.rotation_weights`; default
     none, as in the paper), ``cost`` or ``beta``, ``tension_min``, ``tension_max``, ``tracker``.

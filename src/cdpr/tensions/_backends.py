@@ -129,6 +129,16 @@ def clarabel_solve(P, q, A, b, cones, *, tol: float = 1e-9):
 
 
 def closest_within_limits(AT: NDArray, w: NDArray, lo: NDArray, hi: NDArray) -> NDArray:
-    """Tensions within the limits minimising ``|A^T t - w|`` (bounded least squares)."""
-    res = lsq_linear(AT, w, bounds=(lo, hi), method="bvls", tol=1e-12)
-    return np.clip(res.x, lo, hi)
+    """Tensions within the limits minimising ``|A^T t - w|`` (bounded least squares).
+
+    Cables whose limits are equal are fixed there (the solver needs ``lo < hi``); a wrench
+    too large to square in double precision still gives tensions within the limits."""
+    t = np.array(lo, dtype=float)
+    free = np.asarray(hi) > np.asarray(lo)
+    if free.any():
+        rhs = w - AT[:, ~free] @ t[~free]
+        with np.errstate(over="ignore", invalid="ignore"):
+            res = lsq_linear(AT[:, free], rhs, bounds=(lo[free], hi[free]), method="bvls", tol=1e-12)
+        x = res.x if np.all(np.isfinite(res.x)) else 0.5 * (lo[free] + np.minimum(hi[free], lo[free] + 1.0))
+        t[free] = np.clip(x, lo[free], hi[free])
+    return t

@@ -18,8 +18,33 @@ from ._lp_kernels import lp_vertices
 
 
 @njit(cache=True)
-def _barrier(F0, Fj, G, h, z, want_derivatives):
-    """Log barrier of {z : G z < h, F0 + sum z_j Fj > 0}: (ok, value, gradient, Hessian)."""
+def _barrier_value(F0, Fj, G, h, z):
+    """Log barrier of {z : G z < h, F0 + sum z_j Fj > 0} at z: (ok, value); ok False outside."""
+    val = 0.0
+    for i in range(G.shape[0]):
+        s = h[i]
+        for j in range(z.shape[0]):
+            s -= G[i, j] * z[j]
+        if not s > 0.0:
+            return False, np.inf
+        val -= np.log(s)
+    F = F0.copy()
+    for j in range(z.shape[0]):
+        F += z[j] * Fj[j]
+    ok, L = cholesky(F)
+    if not ok:
+        return False, np.inf
+    for a in range(F0.shape[0]):
+        val -= 2.0 * np.log(L[a, a])
+    return True, val
+
+
+@njit(cache=True)
+def _barrier(F0, Fj, G, h, z):
+    """Log barrier of {z : G z < h, F0 + sum z_j Fj > 0}: (ok, value, gradient, Hessian).
+
+    (Two functions, value only and with derivatives, rather than a flag: a literal flag
+    would compile this twice.)"""
     d = z.shape[0]
     m = F0.shape[0]
     g = np.zeros(d)
@@ -32,11 +57,10 @@ def _barrier(F0, Fj, G, h, z, want_derivatives):
         if not s > 0.0:
             return False, np.inf, g, H
         val -= np.log(s)
-        if want_derivatives:
-            for j in range(d):
-                g[j] += G[i, j] / s
-                for k in range(d):
-                    H[j, k] += G[i, j] * G[i, k] / (s * s)
+        for j in range(d):
+            g[j] += G[i, j] / s
+            for k in range(d):
+                H[j, k] += G[i, j] * G[i, k] / (s * s)
     F = F0.copy()
     for j in range(d):
         F += z[j] * Fj[j]
@@ -45,39 +69,38 @@ def _barrier(F0, Fj, G, h, z, want_derivatives):
         return False, np.inf, g, H
     for a in range(m):
         val -= 2.0 * np.log(L[a, a])
-    if want_derivatives:
-        Finv = chol_inverse(L)
-        B = np.zeros((d, m, m))
-        for j in range(d):
-            for a in range(m):
-                for b in range(m):
-                    acc = 0.0
-                    for q in range(m):
-                        acc += Finv[a, q] * Fj[j, q, b]
-                    B[j, a, b] = acc
+    Finv = chol_inverse(L)
+    B = np.zeros((d, m, m))
+    for j in range(d):
+        for a in range(m):
+            for b in range(m):
+                acc = 0.0
+                for q in range(m):
+                    acc += Finv[a, q] * Fj[j, q, b]
+                B[j, a, b] = acc
+        tr = 0.0
+        for a in range(m):
+            tr += B[j, a, a]
+        g[j] -= tr
+    for j in range(d):
+        for k in range(j, d):
             tr = 0.0
             for a in range(m):
-                tr += B[j, a, a]
-            g[j] -= tr
-        for j in range(d):
-            for k in range(j, d):
-                tr = 0.0
-                for a in range(m):
-                    for b in range(m):
-                        tr += B[j, a, b] * B[k, b, a]
-                H[j, k] += tr
-                if k != j:
-                    H[k, j] += tr
+                for b in range(m):
+                    tr += B[j, a, b] * B[k, b, a]
+            H[j, k] += tr
+            if k != j:
+                H[k, j] += tr
     return True, val, g, H
 
 
 @njit(cache=True)
-def barrier_lmi(c, F0, Fj, G, h, z0, gap_tol, stop_index, stop_above, gap0):
+def barrier_lmi(c, F0, Fj, G, h, z0, gap_tol, stop_above, gap0):
     """Minimise ``c^T z`` s.t. ``G z <= h`` and ``F0 + sum z_j Fj >= 0`` by a log-barrier
     interior-point method (Newton centring, t *= 20), from a strictly feasible ``z0``.
 
-    Stops when the duality gap bound ``nu / t`` is below ``gap_tol`` (nu = rows + m), or,
-    when ``stop_index >= 0``, as soon as ``z[stop_index] > stop_above`` after a centring.
+    Stops when the duality gap bound ``nu / t`` is below ``gap_tol`` (nu = rows + m), or as
+    soon as the last coordinate ``z[-1] > stop_above`` (``np.inf``: never) after a Newton step.
     ``gap0`` estimates the initial suboptimality (it sets the first t = nu / gap0).  When
     rounding stalls the line search before ``gap_tol``, a gap below 10 ``gap_tol`` is
     accepted.  Returns (status, z, Newton steps): ``OPTIMAL`` converged (or stopped),
@@ -85,7 +108,7 @@ def barrier_lmi(c, F0, Fj, G, h, z0, gap_tol, stop_index, stop_above, gap0):
     """
     d = z0.shape[0]
     z = z0.copy()
-    ok, val, g, H = _barrier(F0, Fj, G, h, z, False)
+    ok, val = _barrier_value(F0, Fj, G, h, z)
     if not ok:
         return INFEASIBLE, z, 0
     nu = G.shape[0] + F0.shape[0]
@@ -94,7 +117,7 @@ def barrier_lmi(c, F0, Fj, G, h, z0, gap_tol, stop_index, stop_above, gap0):
     for outer in range(60):
         stalled = False
         for it in range(50):
-            ok, val, g, H = _barrier(F0, Fj, G, h, z, True)
+            ok, val, g, H = _barrier(F0, Fj, G, h, z)
             grad = t * c + g
             okc, dz = solve_small(H, -grad)
             steps += 1
@@ -111,7 +134,7 @@ def barrier_lmi(c, F0, Fj, G, h, z0, gap_tol, stop_index, stop_above, gap0):
             accepted = False
             for ls in range(30):
                 zn = z + a * dz
-                okn, vn, gn, Hn = _barrier(F0, Fj, G, h, zn, False)
+                okn, vn = _barrier_value(F0, Fj, G, h, zn)
                 # the change of t c^T z + barrier, without forming the (large) values themselves
                 if okn and t * a * cdz + (vn - val) <= -0.25 * a * dec:
                     accepted = True
@@ -123,9 +146,9 @@ def barrier_lmi(c, F0, Fj, G, h, z0, gap_tol, stop_index, stop_above, gap0):
                 stalled = dec * 0.5 > 1e-6
                 break
             z = zn
-            if stop_index >= 0 and z[stop_index] > stop_above:
+            if z[d - 1] > stop_above:
                 return OPTIMAL, z, steps
-        if stop_index >= 0 and z[stop_index] > stop_above:
+        if z[d - 1] > stop_above:
             return OPTIMAL, z, steps
         if nu / t < gap_tol:
             return OPTIMAL, z, steps
@@ -133,13 +156,13 @@ def barrier_lmi(c, F0, Fj, G, h, z0, gap_tol, stop_index, stop_above, gap0):
             return (OPTIMAL if nu / t < 10.0 * gap_tol else SOLVER_ERROR), z, steps
         # predictor: follow the central path's tangent dz/dt = -H^-1 c toward the next t
         t_new = 20.0 * t
-        ok, val, g, H = _barrier(F0, Fj, G, h, z, True)
+        ok, val, g, H = _barrier(F0, Fj, G, h, z)
         okc, dzdt = solve_small(H, -c)
         if okc:
             a = 0.5 * (t_new - t)
             for ls in range(20):
                 zn = z + a * dzdt
-                okn, vn, gn, Hn = _barrier(F0, Fj, G, h, zn, False)
+                okn, vn = _barrier_value(F0, Fj, G, h, zn)
                 if okn:
                     z = zn
                     break
@@ -187,7 +210,7 @@ def lbsc_barrier(S0, Sk, tp, N, tmin, tmax, cost, sigma):
     c1 = np.zeros(r + 1)
     c1[r] = -1.0
     margin = 1e-7 * scale
-    st, z, it1 = barrier_lmi(c1, S0, F1, G1, h, z0, 1e-11 * scale, r, sigma + margin,
+    st, z, it1 = barrier_lmi(c1, S0, F1, G1, h, z0, 1e-11 * scale, sigma + margin,
                              max(abs(sigma - z0[r]), 1e-6 * scale))
     if st != OPTIMAL:
         return HAND_OVER, a_lp, np.nan, it1
@@ -226,7 +249,7 @@ def lbsc_barrier(S0, Sk, tp, N, tmin, tmax, cost, sigma):
             F0s[a, b] = F0[a, b] * sc[a] * sc[b]
             for k in range(r):
                 Sks[k, a, b] = Sk[k, a, b] * sc[a] * sc[b]
-    st, al, it2 = barrier_lmi(q, F0s, Sks, G, h, alpha0, 1e-8 * max(1.0, abs(cost0)), -1, 0.0, gap0)
+    st, al, it2 = barrier_lmi(q, F0s, Sks, G, h, alpha0, 1e-8 * max(1.0, abs(cost0)), np.inf, gap0)
     if st != OPTIMAL:
         return HAND_OVER, alpha0, np.nan, it1 + it2
     return OPTIMAL, al, lam_min_affine(S0, Sk, al), it1 + it2

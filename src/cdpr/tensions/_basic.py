@@ -12,8 +12,8 @@ from __future__ import annotations
 import numpy as np
 
 from .. import _model
-from .._model import robot_model
-from ._direct_kernels import closed_form_direct, closed_form_tensions
+from .._model import finite_tension_max, robot_model
+from ._direct_kernels import closed_form_batch, closed_form_direct, closed_form_tensions
 from ._fallback import singular_result, wrench_infeasible_result
 from ._problem import TensionProblem
 from ._result import Status, TensionResult
@@ -47,26 +47,39 @@ def _require_finite_max(problem: TensionProblem, method: str) -> None:
 
 def closed_form_direct_serves(robot, options) -> bool:
     """The compiled one-call route serves the robot's own, finite limits (r >= 1)."""
-    return robot.redundancy >= 1 and set(options) <= {"tracker"} and bool(np.all(np.isfinite(robot.tension_max)))
+    return robot.redundancy >= 1 and set(options) <= {"tracker"} and finite_tension_max(robot)
 
 
 def solve_closed_form_direct(robot, x, w, tracker=None) -> TensionResult | None:
     """The closed form in one compiled call (see :func:`closed_form_direct_serves`); None hands over."""
     model = robot_model(robot)
-    code, t, p, R, AT, tp, N, s = closed_form_direct(model, x, w)
+    code, t, alpha, p, R, AT, tp, N, s, cert, res = closed_form_direct(model, x, w)
     if code == _model.HAND_OVER:
         return None
     if tracker is not None:
         N = tracker.align(N)
+    if code == _model.OPTIMAL and cert == _model.CERT_OK:  # certified in the kernel: no second pass
+        if tracker is not None:
+            alpha = N.T @ (t - tp)  # in the tracker's basis
+        return TensionResult(tensions=t, success=True, status=Status.OPTIMAL, message=CLOSED_FORM_OK,
+                             method="closed-form", alpha=alpha, null_space=N, particular=tp, wrench_residual=float(res))
     problem = TensionProblem(robot, p, R, w, model.tension_min, model.tension_max, AT, tp, N, s)
     if code == _model.SINGULAR:
         return singular_result(problem, "closed-form")
     return _closed_form_outcome(problem, t, code == _model.OPTIMAL)
 
 
+CLOSED_FORM_OK = "closed-form tensions within the limits"
+
+
+def solve_closed_form_batch(robot, X, W, T, lam, res, codes) -> None:
+    """:func:`solve_closed_form_direct` over poses X (N, m) and wrenches W (N, m), into the arrays given."""
+    closed_form_batch(robot_model(robot), X, W, T, lam, res, codes)
+
+
 def _closed_form_outcome(problem: TensionProblem, t: np.ndarray, within: bool) -> TensionResult:
     if within:
-        return problem.result("closed-form", t, Status.OPTIMAL, "closed-form tensions within the limits")
+        return problem.result("closed-form", t, Status.OPTIMAL, CLOSED_FORM_OK)
     return problem.result("closed-form", np.clip(t, problem.tmin, problem.tmax), Status.INFEASIBLE,
                           "closed-form tensions break the limits (returned clipped to the limits, "
                           "which does not produce the wrench); try 'improved-closed-form' or 'lp'")
@@ -78,7 +91,7 @@ def solve_closed_form(problem: TensionProblem) -> TensionResult:
     if problem.singular:
         return singular_result(problem, "closed-form")
     # t_m + A^T# (w - A^T t_m) = t_p + N N^T t_m: the particular solution plus the mean's null part
-    t, within = closed_form_tensions(problem.particular, problem.null_space, problem.tmin, problem.tmax)
+    t, _, within = closed_form_tensions(problem.particular, problem.null_space, problem.tmin, problem.tmax)
     return _closed_form_outcome(problem, t, within)
 
 

@@ -6,6 +6,11 @@ kernel the general path uses, returning the problem's arrays too so that the Pyt
 can report any outcome without computing anything again.  ``HAND_OVER`` means the request
 is not one these routes decide (NaN or infinite input, a cable of zero length): the
 general path validates it and says what is wrong.
+
+The batch kernels run a route over poses ``X`` (N, m) and wrenches ``W`` (N, m) in one
+compiled loop, writing tensions, smallest eigenvalues, residuals and a code per pose:
+``OPTIMAL`` where the route's answer is certified (``certify``, and the LBSC bound), else
+``HAND_OVER`` (the general path redoes that pose and gives its status and message).
 """
 
 from __future__ import annotations
@@ -14,16 +19,16 @@ import numpy as np
 from numba import njit
 
 from .._linalg import all_finite
-from .._model import HAND_OVER, INFEASIBLE, OPTIMAL, SINGULAR
+from .._model import BOUND_TOL, CERT_NOT_FINITE, CERT_OK, HAND_OVER, INFEASIBLE, OPTIMAL, SINGULAR, UNBOUNDED
 from .._stiffness_kernels import derivative_blocks_at
 from ._lbsc_kernels import lbsc_1d
-from ._problem_kernels import is_singular, problem_at_coords
+from ._problem_kernels import alpha_interval, certify, interval_is_empty, is_singular, pick_alpha, problem_at_coords
 
 
 @njit(cache=True)
 def closed_form_tensions(tp, N, tmin, tmax):
-    """Pott's closed form ``t = t_p + N N^T t_m`` (n,), ``t_m`` the mean of the limits, and
-    whether it is within the limits (1e-9 relative)."""
+    """Pott's closed form ``t = t_p + N alpha`` with ``alpha = N^T t_m`` (r,), ``t_m`` the
+    mean of the limits: (t (n,), alpha, whether t is within the limits (1e-9 relative))."""
     n, r = N.shape
     coef = np.zeros(r)
     for k in range(r):
@@ -40,7 +45,7 @@ def closed_form_tensions(tp, N, tmin, tmax):
     for i in range(n):
         if t[i] < tmin[i] - 1e-9 * scale or t[i] > tmax[i] + 1e-9 * scale:
             within = False
-    return t, within
+    return t, coef, within
 
 
 @njit(cache=True)
@@ -62,14 +67,15 @@ def _usable(model, x, w):
 def lbsc_1d_direct(model, x, w, weights, sigma, cost):
     """LBSC at degree of redundancy 1 from an array-form pose x (m,), wrench w (m,).
 
-    Returns (code, alpha, lambda_min, tensions (n,), p, R, AT, tp, N, s); ``code`` as
-    :func:`~._lbsc_kernels.lbsc_1d`, or ``SINGULAR`` / ``HAND_OVER`` (see the module).
+    Returns (code, alpha, lambda_min, tensions (n,), p, R, AT, tp, N, s, cert, residual);
+    ``code`` as :func:`~._lbsc_kernels.lbsc_1d`, or ``SINGULAR`` / ``HAND_OVER`` (see the
+    module); ``cert`` and ``residual`` from :func:`~._problem_kernels.certify` of the tensions.
     """
     ok, p, R, AT, tp, N, s, code = _usable(model, x, w)
     n = model.anchors.shape[0]
     t = np.zeros(n)
     if not ok:
-        return code, 0.0, np.nan, t, p, R, AT, tp, N, s
+        return code, 0.0, np.nan, t, p, R, AT, tp, N, s, CERT_NOT_FINITE, np.inf
     D = derivative_blocks_at(model, p, R)
     slope = 0.0
     for i in range(n):
@@ -78,18 +84,85 @@ def lbsc_1d_direct(model, x, w, weights, sigma, cost):
                            weights, sigma, slope)
     for i in range(n):
         t[i] = min(max(tp[i] + a * N[i, 0], model.tension_min[i]), model.tension_max[i])
-    return code, a, lam, t, p, R, AT, tp, N, s
+    cert, res, _ = certify(AT, t, w, model.tension_min, model.tension_max)
+    return code, a, lam, t, p, R, AT, tp, N, s, cert, res
 
 
 @njit(cache=True)
 def closed_form_direct(model, x, w):
     """Pott's closed form from an array-form pose x (m,), wrench w (m,).
 
-    Returns (code, tensions (n,), p, R, AT, tp, N, s): ``OPTIMAL`` within the limits,
-    ``INFEASIBLE`` outside them, or ``SINGULAR`` / ``HAND_OVER`` (see the module).
+    Returns (code, tensions (n,), alpha (r,), p, R, AT, tp, N, s, cert, residual):
+    ``OPTIMAL`` within the limits, ``INFEASIBLE`` outside them, or ``SINGULAR`` /
+    ``HAND_OVER`` (see the module); ``cert`` and ``residual`` from
+    :func:`~._problem_kernels.certify`.
     """
     ok, p, R, AT, tp, N, s, code = _usable(model, x, w)
     if not ok:
-        return code, np.zeros(model.anchors.shape[0]), p, R, AT, tp, N, s
-    t, within = closed_form_tensions(tp, N, model.tension_min, model.tension_max)
-    return (OPTIMAL if within else INFEASIBLE), t, p, R, AT, tp, N, s
+        n = model.anchors.shape[0]
+        return code, np.zeros(n), np.zeros(N.shape[1]), p, R, AT, tp, N, s, CERT_NOT_FINITE, np.inf
+    t, alpha, within = closed_form_tensions(tp, N, model.tension_min, model.tension_max)
+    cert, res, _ = certify(AT, t, w, model.tension_min, model.tension_max)
+    return (OPTIMAL if within else INFEASIBLE), t, alpha, p, R, AT, tp, N, s, cert, res
+
+
+@njit(cache=True)
+def lp_1d_direct(model, x, w, cost):
+    """Least-cost tensions at degree of redundancy 1 from an array-form pose x (m,), wrench w (m,).
+
+    Returns (code, alpha, tensions (n,), p, R, AT, tp, N, s, cert, residual): ``OPTIMAL``,
+    ``INFEASIBLE`` (no alpha keeps the tensions within the limits), ``UNBOUNDED``, or
+    ``SINGULAR`` / ``HAND_OVER`` (see the module).
+    """
+    ok, p, R, AT, tp, N, s, code = _usable(model, x, w)
+    n = model.anchors.shape[0]
+    t = np.zeros(n)
+    if not ok:
+        return code, 0.0, t, p, R, AT, tp, N, s, CERT_NOT_FINITE, np.inf
+    lo, hi = alpha_interval(tp, N[:, 0], model.tension_min, model.tension_max)
+    if interval_is_empty(lo, hi):
+        return INFEASIBLE, 0.0, t, p, R, AT, tp, N, s, CERT_NOT_FINITE, np.inf
+    slope = 0.0
+    for i in range(n):
+        slope += N[i, 0] * cost[i]
+    a, bounded = pick_alpha(lo, max(lo, hi), slope)
+    if not bounded:
+        return UNBOUNDED, 0.0, t, p, R, AT, tp, N, s, CERT_NOT_FINITE, np.inf
+    for i in range(n):
+        t[i] = min(max(tp[i] + a * N[i, 0], model.tension_min[i]), model.tension_max[i])
+    cert, res, _ = certify(AT, t, w, model.tension_min, model.tension_max)
+    return OPTIMAL, a, t, p, R, AT, tp, N, s, cert, res
+
+
+@njit(cache=True)
+def lp_1d_batch(model, X, W, cost, T, lam, res, codes):
+    """:func:`lp_1d_direct` over poses X (N, m) and wrenches W (N, m) (see the module)."""
+    for k in range(X.shape[0]):
+        code, a, t, p, R, AT, tp, N, s, cert, r = lp_1d_direct(model, X[k], W[k], cost)
+        codes[k] = OPTIMAL if code == OPTIMAL and cert == CERT_OK else HAND_OVER
+        T[k] = t
+        lam[k] = np.nan
+        res[k] = r
+
+
+@njit(cache=True)
+def lbsc_1d_batch(model, X, W, weights, sigma, cost, T, lam, res, codes):
+    """:func:`lbsc_1d_direct` over poses X (N, m) and wrenches W (N, m) (see the module)."""
+    for k in range(X.shape[0]):
+        code, a, lk, t, p, R, AT, tp, N, s, cert, r = lbsc_1d_direct(model, X[k], W[k], weights, sigma, cost)
+        good = code == OPTIMAL and cert == CERT_OK and lk >= sigma - BOUND_TOL * max(1.0, abs(sigma))
+        codes[k] = OPTIMAL if good else HAND_OVER
+        T[k] = t
+        lam[k] = lk
+        res[k] = r
+
+
+@njit(cache=True)
+def closed_form_batch(model, X, W, T, lam, res, codes):
+    """:func:`closed_form_direct` over poses X (N, m) and wrenches W (N, m) (see the module)."""
+    for k in range(X.shape[0]):
+        code, t, alpha, p, R, AT, tp, N, s, cert, r = closed_form_direct(model, X[k], W[k])
+        codes[k] = OPTIMAL if code == OPTIMAL and cert == CERT_OK else HAND_OVER
+        T[k] = t
+        lam[k] = np.nan
+        res[k] = r

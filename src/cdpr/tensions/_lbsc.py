@@ -24,11 +24,11 @@ import numpy as np
 
 from .. import _model
 from .._linalg import sym_eigvals
-from .._model import kernel_array, robot_model
+from .._model import BOUND_TOL, kernel_array, robot_model
 from .._stiffness_kernels import affine_symmetric
 from ._backends import clarabel_solve, svec
 from ._barrier_kernels import lbsc_barrier
-from ._direct_kernels import lbsc_1d_direct
+from ._direct_kernels import lbsc_1d_batch, lbsc_1d_direct
 from ._fallback import singular_result, wrench_infeasible_result
 from ._lbsc_kernels import lam_min_affine, lbsc_1d, psd_interval_1d
 from ._linear import tension_cost, vertex_enumeration_applies
@@ -56,10 +56,13 @@ def _check_weights(problem: TensionProblem, weights) -> np.ndarray:
 def _check_sigma(sigma_min) -> float:
     if sigma_min is None:
         raise ValueError("method 'lbsc' needs sigma_min (the lower bound on the stiffness eigenvalues, N/m)")
-    sigma = float(sigma_min)
-    if not np.isfinite(sigma) or sigma < 0:
-        raise ValueError(f"sigma_min must be a finite number >= 0; got {sigma_min!r}")
-    return sigma
+    try:
+        sigma = float(sigma_min)
+    except (TypeError, ValueError):
+        raise ValueError(f"sigma_min must be a finite number (N/m); got {sigma_min!r}") from None
+    if isinstance(sigma_min, bool) or not np.isfinite(sigma):
+        raise ValueError(f"sigma_min must be a finite number (N/m); got {sigma_min!r}")
+    return sigma  # any finite bound: the physical stiffness may be indefinite, a negative bound is a request too
 
 
 def _sym_pencil(problem: TensionProblem, weights):
@@ -81,7 +84,7 @@ def psd_interval(A: np.ndarray, B: np.ndarray) -> tuple[float, float]:
     return psd_interval_1d(kernel_array(A), kernel_array(B), 1e-10 * scale)
 
 
-_OPTIMAL_1D = "optimal (exact: tension interval and matrix pencil, degree of redundancy 1)"
+LBSC_OPTIMAL_1D = "optimal (exact: tension interval and matrix pencil, degree of redundancy 1)"
 
 
 def _unreachable_message(sigma: float, lam: float) -> str:
@@ -99,8 +102,8 @@ def _lbsc_1d_outcome(problem: TensionProblem, code: int, a: float, lam: float, s
         return problem.result("lbsc", None, Status.UNBOUNDED, "unbounded: the cost decreases without limit")
     alpha = np.array([a])
     t = np.clip(problem.tension_of(alpha), problem.tmin, problem.tmax)
-    msg = _OPTIMAL_1D if code == _model.OPTIMAL else _unreachable_message(sigma, lam)
-    return problem.result("lbsc", t, Status.from_code(code), msg, alpha=alpha, min_eigenvalue=float(lam))
+    msg = LBSC_OPTIMAL_1D if code == _model.OPTIMAL else _unreachable_message(sigma, lam)
+    return problem.result("lbsc", t, Status.from_code(code), msg, alpha=alpha, min_eigenvalue=float(lam), bound=sigma)
 
 
 def lbsc_direct_serves(robot, options) -> bool:
@@ -114,7 +117,7 @@ def lbsc_direct_serves(robot, options) -> bool:
         sigma = float(sigma)
     except (TypeError, ValueError):
         return False
-    if not (np.isfinite(sigma) and sigma >= 0):
+    if isinstance(options.get("sigma_min"), bool) or not np.isfinite(sigma):
         return False
     if _valid_weights(options.get("weights"), robot.dof) is None:
         return False
@@ -127,19 +130,28 @@ def solve_lbsc_direct(robot, x, w, sigma_min=None, weights=None, cost=None, trac
     model = robot_model(robot)
     sigma = float(sigma_min)
     c = np.ones(robot.n_cables) if cost is None else kernel_array(cost)
-    code, a, lam, t, p, R, AT, tp, N, s = lbsc_1d_direct(model, x, w, _valid_weights(weights, robot.dof), sigma, c)
+    code, a, lam, t, p, R, AT, tp, N, s, cert, res = lbsc_1d_direct(model, x, w, _valid_weights(weights, robot.dof),
+                                                                    sigma, c)
     if code == _model.HAND_OVER:
         return None
     if tracker is not None:
         aligned = tracker.align(N)
         if float(aligned[:, 0] @ N[:, 0]) < 0:  # the tracker flipped the basis: alpha follows
             a, N = -a, aligned
-    problem = TensionProblem(robot, p, R, w, model.tension_min, model.tension_max, AT, tp, N, s)
-    if code == _model.OPTIMAL:  # the common case, without a second clip and residual
-        return TensionResult(tensions=t, success=True, status=Status.OPTIMAL, message=_OPTIMAL_1D, method="lbsc",
+    if code == _model.OPTIMAL and cert == _model.CERT_OK and lam >= sigma - BOUND_TOL * max(1.0, abs(sigma)):
+        # the common case, certified in the kernel: the result without a second pass
+        return TensionResult(tensions=t, success=True, status=Status.OPTIMAL, message=LBSC_OPTIMAL_1D, method="lbsc",
                              alpha=np.array([a]), null_space=N, particular=tp, min_eigenvalue=float(lam),
-                             wrench_residual=problem.residual(t))
+                             wrench_residual=float(res))
+    problem = TensionProblem(robot, p, R, w, model.tension_min, model.tension_max, AT, tp, N, s)
     return _lbsc_1d_outcome(problem, code, a, lam, sigma)
+
+
+def solve_lbsc_batch(robot, X, W, T, lam, res, codes, sigma_min=None, weights=None, cost=None) -> None:
+    """:func:`solve_lbsc_direct` over poses X (N, m) and wrenches W (N, m), into the arrays given."""
+    c = np.ones(robot.n_cables) if cost is None else kernel_array(cost)
+    lbsc_1d_batch(robot_model(robot), X, W, _valid_weights(weights, robot.dof), float(sigma_min), c, T, lam, res,
+                  codes)
 
 
 def solve_lbsc(problem: TensionProblem, sigma_min=None, weights=None, cost=None, beta=None) -> TensionResult:
@@ -156,7 +168,7 @@ def solve_lbsc(problem: TensionProblem, sigma_min=None, weights=None, cost=None,
             alpha = problem.polish(alpha)
         t = np.clip(problem.tension_of(alpha), problem.tmin, problem.tmax)
         lam = float(lam_min_affine(S0, Sk, alpha)) if r else _lam_min(S0)
-        return problem.result(method, t, status, msg, alpha=alpha, iterations=iters, min_eigenvalue=lam)
+        return problem.result(method, t, status, msg, alpha=alpha, iterations=iters, min_eigenvalue=lam, bound=sigma)
 
     if r != 1:
         S0, Sk = _sym_pencil(problem, weights)
@@ -199,7 +211,8 @@ def _lbsc_barrier(problem: TensionProblem, sigma: float, S0, Sk, c) -> TensionRe
                               min_eigenvalue=float(lam), iterations=steps)
     msg = ("optimal (bound inactive at the least-cost tensions)" if steps == 0 else
            f"optimal (compiled interior-point method, {steps} Newton steps)")
-    return problem.result("lbsc", t, Status.OPTIMAL, msg, alpha=alpha, min_eigenvalue=float(lam), iterations=steps)
+    return problem.result("lbsc", t, Status.OPTIMAL, msg, alpha=alpha, min_eigenvalue=float(lam), iterations=steps,
+                          bound=sigma)
 
 
 def _lbsc_conic(problem, sigma, S0, Sk, c, finish) -> TensionResult:

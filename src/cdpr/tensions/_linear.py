@@ -17,8 +17,10 @@ import math
 
 import numpy as np
 
-from .._model import kernel_array
+from .. import _model
+from .._model import kernel_array, robot_model
 from ._backends import highs_lp
+from ._direct_kernels import lp_1d_batch, lp_1d_direct
 from ._fallback import singular_result, wrench_infeasible_result
 from ._lp_kernels import lp_vertices
 from ._problem import TensionProblem
@@ -72,7 +74,7 @@ def solve_lp(problem: TensionProblem, cost=None, beta=None) -> TensionResult:
             return problem.result("lp", None, Status.UNBOUNDED, "unbounded: the cost decreases without limit")
         alpha = np.array([a])
         t = np.clip(problem.tension_of(alpha), problem.tmin, problem.tmax)
-        return problem.result("lp", t, Status.OPTIMAL, "optimal (exact, degree of redundancy 1)", alpha=alpha)
+        return problem.result("lp", t, Status.OPTIMAL, LP_OPTIMAL_1D, alpha=alpha)
     if vertex_enumeration_applies(problem):
         found, alpha, _ = lp_vertices(problem.particular, problem.null_space, problem.tmin, problem.tmax,
                                       kernel_array(c))
@@ -87,6 +89,53 @@ def solve_lp(problem: TensionProblem, cost=None, beta=None) -> TensionResult:
     if status == Status.INFEASIBLE:
         return wrench_infeasible_result(problem, "lp")
     return problem.result("lp", None, status, f"HiGHS: {msg}", iterations=iters)
+
+
+LP_OPTIMAL_1D = "optimal (exact, degree of redundancy 1)"
+
+
+def _valid_cost(robot, cost) -> np.ndarray | None:
+    if cost is None:
+        return np.ones(robot.n_cables)
+    if np.shape(cost) != (robot.n_cables,) or not np.all(np.isfinite(cost)):
+        return None
+    return kernel_array(cost)
+
+
+def lp_direct_serves(robot, options) -> bool:
+    """The compiled one-call route serves degree of redundancy 1 with the robot's limits and
+    a valid ``cost`` (no ``beta``; anything else takes the general path, which checks it)."""
+    return (robot.redundancy == 1 and set(options) <= {"cost", "tracker"}
+            and _valid_cost(robot, options.get("cost")) is not None)
+
+
+def solve_lp_direct(robot, x, w, cost=None, tracker=None) -> TensionResult | None:
+    """The r = 1 least-cost tensions in one compiled call (see :func:`lp_direct_serves`); None hands over."""
+    model = robot_model(robot)
+    c = _valid_cost(robot, cost)
+    code, a, t, p, R, AT, tp, N, s, cert, res = lp_1d_direct(model, x, w, c)
+    if code == _model.HAND_OVER:
+        return None
+    if tracker is not None:
+        aligned = tracker.align(N)
+        if float(aligned[:, 0] @ N[:, 0]) < 0:  # the tracker flipped the basis: alpha follows
+            a, N = -a, aligned
+    if code == _model.OPTIMAL and cert == _model.CERT_OK:  # certified in the kernel
+        return TensionResult(tensions=t, success=True, status=Status.OPTIMAL, message=LP_OPTIMAL_1D, method="lp",
+                             alpha=np.array([a]), null_space=N, particular=tp, wrench_residual=float(res))
+    problem = TensionProblem(robot, p, R, w, model.tension_min, model.tension_max, AT, tp, N, s)
+    if code == _model.SINGULAR:
+        return singular_result(problem, "lp")
+    if code == _model.INFEASIBLE:
+        return wrench_infeasible_result(problem, "lp")
+    if code == _model.UNBOUNDED:
+        return problem.result("lp", None, Status.UNBOUNDED, "unbounded: the cost decreases without limit")
+    return problem.result("lp", t, Status.OPTIMAL, LP_OPTIMAL_1D, alpha=np.array([a]))
+
+
+def solve_lp_batch(robot, X, W, T, lam, res, codes, cost=None) -> None:
+    """:func:`solve_lp_direct` over poses X (N, m) and wrenches W (N, m), into the arrays given."""
+    lp_1d_batch(robot_model(robot), X, W, _valid_cost(robot, cost), T, lam, res, codes)
 
 
 def solve_stiffness_equality(problem: TensionProblem, desired_stiffness=None, cost=None, beta=None,

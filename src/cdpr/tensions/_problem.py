@@ -15,11 +15,18 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .._linalg import all_finite
-from .._model import kernel_array, robot_model
+from .._model import BOUND_TOL, CERT_LIMITS, CERT_NOT_FINITE, CERT_RESIDUAL, kernel_array, robot_model
 from .._spatial import lift_rotations, lift_vectors
 from .._stiffness_kernels import derivative_blocks_at
 from ..robot import CableRobot, Pose, pose_arrays
-from ._problem_kernels import alpha_interval, is_singular, problem_at_coords, problem_at_frame, wrench_residual
+from ._problem_kernels import (
+    alpha_interval,
+    certify,
+    is_singular,
+    problem_at_coords,
+    problem_at_frame,
+    wrench_residual,
+)
 from ._result import Status, TensionResult
 
 if TYPE_CHECKING:
@@ -160,16 +167,65 @@ class TensionProblem:
         return K0, Kk
 
     def result(self, method: str, t: NDArray | None, status: Status, message: str, *,
-               alpha: NDArray | None = None, iterations: int = 0, **extra) -> TensionResult:
-        res = None if t is None else self.residual(t)
+               alpha: NDArray | None = None, iterations: int = 0, bound: float | None = None,
+               **extra) -> TensionResult:
+        """The method's answer as a result, certified: a claimed ``OPTIMAL`` stands only if
+        :func:`certified` passes it (``bound``: the LBSC bound the ``min_eigenvalue`` must meet)."""
+        min_eig = extra.pop("min_eigenvalue", None)
+        res = None
+        if t is not None:
+            status, message, res = certified(self, t, status, message, min_eig, bound)
         if alpha is None and t is not None and self.r:
             alpha = self.alpha_of(t)
-        min_eig = extra.pop("min_eigenvalue", None)
         return TensionResult(
             tensions=t, success=status == Status.OPTIMAL, status=status, message=message, method=method,
             alpha=alpha, null_space=self.null_space, particular=self.particular,
             min_eigenvalue=min_eig, wrench_residual=res, iterations=iterations, extra=extra,
         )
+
+
+def certified(problem: TensionProblem, t: NDArray, status: Status, message: str, min_eig: float | None = None,
+              bound: float | None = None) -> tuple[Status, str, float]:
+    """(status, message, wrench residual) of tensions ``t`` a method returns with ``status``.
+
+    One rule for every method (docs/conventions.md, "When a result is a success"): an
+    ``OPTIMAL`` answer stands only if the tensions are finite, within the limits and
+    produce the wrench to a tolerance relative to the wrench and the structure matrix
+    (:func:`~._problem_kernels.certify`), and, with a ``bound``, ``min_eig`` meets it to
+    ``BOUND_TOL``; otherwise the honest status: ``SINGULAR`` when the residual comes from a
+    near rank-deficient structure matrix (condition number above 1e8), ``SOLVER_ERROR`` for
+    numbers double precision cannot balance, ``INFEASIBLE`` for a bound not met.
+    """
+    code, res, tol = certify(problem.AT, kernel_array(t), problem.wrench, problem.tmin, problem.tmax)
+    res = float(res)
+    if status != Status.OPTIMAL:
+        return status, message, res
+    if code == CERT_NOT_FINITE:
+        return (Status.SOLVER_ERROR, "numerical failure: the tensions are not finite (the request is too large "
+                "for double precision)", res)
+    if code == CERT_LIMITS:
+        return (Status.SOLVER_ERROR, "numerical failure: the solver's tensions break the limits "
+                f"({_worst_violation(problem, t)})", res)
+    if code == CERT_RESIDUAL:
+        sv = problem.singular_values
+        cond = float(sv[0] / sv[-1]) if sv[-1] > 0 else np.inf
+        if cond > 1e8:
+            return (Status.SINGULAR, f"near-singular pose: the tensions leave a wrench residual of {res:.3g} "
+                    f"(tolerance {tol:.3g}; structure matrix condition number {cond:.3g})", res)
+        return (Status.SOLVER_ERROR, f"numerical failure: wrench residual {res:.3g} above the tolerance {tol:.3g} "
+                f"(tensions up to {float(np.max(np.abs(t))):.3g} N are too large for double precision to "
+                "balance this wrench)", res)
+    lam = np.nan if min_eig is None else float(min_eig)
+    if bound is not None and not lam >= bound - BOUND_TOL * max(1.0, abs(bound)):
+        return (Status.INFEASIBLE, f"the stiffness bound is not met: lambda_min {lam:.6g} < sigma_min {bound:.6g}",
+                res)
+    return status, message, res
+
+
+def _worst_violation(problem: TensionProblem, t: NDArray) -> str:
+    over = np.maximum(problem.tmin - t, np.where(np.isfinite(problem.tmax), t - problem.tmax, -np.inf))
+    i = int(np.argmax(over))
+    return f"cable {i}: {t[i]:.6g} N outside [{problem.tmin[i]:.6g}, {problem.tmax[i]:.6g}]"
 
 
 def build_problem(

@@ -11,7 +11,7 @@ import numpy as np
 from numba import njit
 
 from .._kinematics_kernels import cable_geometry, frame, structure
-from .._model import RANK_TOL
+from .._model import CERT_LIMITS, CERT_NOT_FINITE, CERT_OK, CERT_RESIDUAL, RANK_TOL
 
 
 @njit(cache=True)
@@ -43,11 +43,18 @@ def is_singular(s):
 
 @njit(cache=True)
 def problem_at_frame(model, p, R, w):
-    """(AT, tp, N, s, shortest cable length) at the frame (p (3,), R (3, 3)) for wrench w (m,)."""
+    """(AT, tp, N, s, shortest cable length) at the frame (p (3,), R (3, 3)) for wrench w (m,).
+
+    A cable of zero length has no direction: then nothing is factored (tp, N, s zero) and
+    the caller, seeing the length, says so."""
     r, u, L = cable_geometry(model, p, R)
     AT = structure(model, r, u)
+    lmin = L.min()
+    if not lmin > 1e-12:
+        m, n = AT.shape
+        return AT, np.zeros(n), np.zeros((n, n - m)), np.zeros(m), lmin
     tp, N, s = factor_structure(AT, w)
-    return AT, tp, N, s, L.min()
+    return AT, tp, N, s, lmin
 
 
 @njit(cache=True)
@@ -101,6 +108,37 @@ def pick_alpha(lo, hi, slope):
         return (hi if np.isfinite(hi) else 0.0), True
     a = lo if slope > 0 else hi
     return a, np.isfinite(a)
+
+
+@njit(cache=True)
+def certify(AT, t, w, tmin, tmax):
+    """Whether tensions t (n,) answer ``A^T t = w`` within the limits: (code, residual, tolerance).
+
+    ``code``: ``CERT_OK``; ``CERT_NOT_FINITE`` (a NaN or infinite tension);
+    ``CERT_LIMITS`` (a tension outside its limits by more than 1e-9 of the limit, or of
+    1 N); ``CERT_RESIDUAL`` (``|A^T t - w|`` above 1e-8 max(1, |w|) max(1, |A^T|_F): relative
+    to the wrench and the structure matrix, never to the tensions, so that tensions too
+    large for double precision to balance the wrench are not passed).
+    """
+    m, n = AT.shape
+    for i in range(n):
+        if not np.isfinite(t[i]):
+            return CERT_NOT_FINITE, np.inf, 0.0
+    for i in range(n):
+        if t[i] < tmin[i] - 1e-9 * max(1.0, abs(tmin[i])):
+            return CERT_LIMITS, wrench_residual(AT, t, w), 0.0
+        if np.isfinite(tmax[i]) and t[i] > tmax[i] + 1e-9 * max(1.0, abs(tmax[i])):
+            return CERT_LIMITS, wrench_residual(AT, t, w), 0.0
+    wn, an = 0.0, 0.0
+    for j in range(m):
+        wn += w[j] * w[j]
+        for i in range(n):
+            an += AT[j, i] * AT[j, i]
+    tol = 1e-8 * max(1.0, np.sqrt(wn)) * max(1.0, np.sqrt(an))
+    res = wrench_residual(AT, t, w)
+    if not res <= tol:
+        return CERT_RESIDUAL, res, tol
+    return CERT_OK, res, tol
 
 
 @njit(cache=True)

@@ -1,342 +1,22 @@
-"""Reproduce the paper's Section V (Figs. 6-9): runs, figures, metrics and a report.
-
-``reproduce_paper(out)`` runs the four planar case files (tracking and disturbance
-rejection, without and with LBSC) in their winch mode (``length``) and again with ideal
-force sources, the spatial and point-mass case studies, and a sweep of the LBSC bound in
-both winch modes; it writes ``fig6.png`` ... ``fig9.png``, ``metrics.json``,
-``<case>.csv`` (+ ``.json``), ``robot.yaml``, ``sweep.png``, ``sweep.json`` and
-``report.md`` into ``out``.  Every file is written to a temporary name and renamed.
-
-Every sentence of ``report.md`` that states a result is built from the numbers it states
-(:func:`_report`); a claim the numbers do not support is replaced by what they show.
-"""
+"""``report.md`` and the command line's closing lines: every sentence that states a result is built
+from the numbers it states; a claim the numbers do not support is replaced by what they show."""
 
 from __future__ import annotations
 
-import json
-import math
-from pathlib import Path
-from typing import Any, Callable, Sequence
+from typing import Any, Callable
 
 import numpy as np
-from numpy.typing import NDArray
 
-from ._files import atomic_path, atomic_write_text
-from .cases import Case, load_case, run_case, run_length
-from .robot_file import save_robot
-from .sim import SimulationResult
+from ..cases import Case
+from .metrics import comparable, window_label
 
-__all__ = ["PAPER_CASES", "EXTRA_CASES", "case_metrics", "measured_window", "window_label", "summary_lines",
-           "reproduce_paper", "DEFAULT_SWEEP"]
-
-PAPER_CASES = ["tracking", "tracking_lbsc", "disturbance", "disturbance_lbsc"]
-EXTRA_CASES = ["spatial_lbsc", "point_mass_lbsc"]
-DEFAULT_SWEEP = [0.0, 5.0, 10.0, 15.0, 20.0, 25.0, 30.0, 40.0, 50.0, 60.0, 70.0, 80.0]
+__all__ = ["summary_lines", "report_text", "percent"]
 
 #: relative change below which two peak errors are reported as "the same to within 5%"
 _SAME = 0.05
 #: relative difference from the paper's value within which ours is said to agree with it
 _AGREE = 0.10
 
-
-# --- metrics ---------------------------------------------------------------------------------------------------
-
-def _period(res: SimulationResult) -> float:
-    """The control period of a run (s): from its metadata, else from its time stamps."""
-    T = res.metadata.get("control_period") if res.metadata else None
-    if T is None:
-        T = float(np.median(np.diff(res.time))) if len(res.time) > 1 else 0.0
-    return float(T)
-
-
-def measured_window(res: SimulationResult, window: Sequence[float]) -> tuple[NDArray[np.bool_], float, float, bool]:
-    """The steps over which a run's peak error is measured.
-
-    ``window`` (start, end) in s.  Returns ``(mask (k,), start s, end s, full)``: the steps of
-    the window the run reached, with the times of its first and last; a run that ends
-    before the window starts is measured over all of it.  ``full`` is True when the run
-    covers the whole window (its last step within one control period of the window's end).
-    """
-    if len(res.time) == 0:
-        return np.zeros(0, dtype=bool), 0.0, 0.0, False
-    w = res.window(float(window[0]), float(window[1]))
-    if not np.any(w):
-        w = np.ones_like(res.time, dtype=bool)
-    t = res.time[w]
-    full = bool(res.time[0] <= window[0] + 1e-12 and res.time[-1] >= window[1] - _period(res) - 1e-12)
-    return w, float(t[0]), float(t[-1]), full
-
-
-def window_label(m: dict[str, Any]) -> str:
-    """``"0.5-1.7 s"``, or what the window was when the run did not cover the case's (from metrics)."""
-    start, end = m["window_s"]
-    cs, ce = m["case_window_s"]
-    text = f"{start:g}-{end:g} s"
-    if m["window_is_case_window"]:
-        return text
-    if m["window_whole_run"]:
-        return f"{text} (the whole run: it ends before the case's window {cs:g}-{ce:g} s starts)"
-    return f"{text} (the run ends inside the case's window {cs:g}-{ce:g} s)"
-
-
-def _comparable(m: dict[str, Any]) -> bool:
-    """True when a run covered its case's measuring window and its whole disturbance."""
-    return bool(m["window_is_case_window"] and m["disturbance_covered"])
-
-
-def case_metrics(res: SimulationResult, window: Sequence[float]) -> dict[str, Any]:
-    """The reported quantities of one run.
-
-    Errors in m (``max_error_m``: the peak position-error norm over the measuring window,
-    see :func:`measured_window`), times in s, tensions in N, eigenvalues of the unweighted
-    ``sym(K)`` (N/m, N m/rad).  Tensions: ``*_commanded_*`` are the controller's over the run;
-    the plant's are counted over the steps under a command only (all but the first, which
-    logs the plant before any command): ``min_actual_tension_n`` over the window's and
-    ``min_actual_tension_run_n`` over the run's.  ``slack_fraction``: the fraction of the
-    window's steps in which at least one cable is slack (actual tension <= 0);
-    ``slack_fraction_run`` the same over the run, ``last_slack_s`` the time of the last
-    such step (None if none).
-    ``bound``: the LBSC bound of the run (None without one), ``bound_violations`` the steps
-    whose smallest eigenvalue is below it.  ``overshoot_m``: how far the position error
-    crosses zero against the initial offset before the disturbance starts (0 without an
-    initial offset); ``settle_time_s``: when it last leaves 2% of the initial offset then.
-    """
-    meta = res.metadata or {}
-    k = len(res.time)
-    if k == 0:
-        raise ValueError("the result has no steps: no metrics")
-    w, start, end, full = measured_window(res, window)
-    T = _period(res)
-    pe = res.position_error
-    under = slice(1, None) if k > 1 else slice(0, None)  # steps under a command
-    wu = w.copy()  # the window's steps under a command, for the plant's tensions
-    if k > 1:
-        wu[0] = False
-    if not np.any(wu):
-        wu = w
-    slack_any = np.any(res.slack, axis=1)
-    slack_run = slack_any[under]
-    last_slack = float(res.time[under][np.flatnonzero(slack_run)[-1]]) if np.any(slack_run) else None
-    dw = meta.get("disturbance_window")
-    if dw is None:
-        covered, pre = True, np.ones(k, dtype=bool)
-    else:
-        t_end = res.time[-1] if k else 0.0
-        covered = bool(t_end >= dw[1] - T - 1e-12) if dw[1] is not None else bool(t_end > dw[0])
-        pre = res.time < dw[0]
-    d = 3 if res.motion in ("3T", "3R3T") else 2
-    e0 = res.error[0, :d] if k else np.zeros(d)
-    n0 = float(np.linalg.norm(e0))
-    overshoot, settle = 0.0, None
-    if n0 > 0 and np.any(pre):
-        along = res.error[pre, :d] @ (e0 / n0)
-        overshoot = float(max(0.0, -along.min()))
-        out = np.flatnonzero(pe[pre] > 0.02 * n0)
-        settle = float(res.time[pre][out[-1] + 1]) if len(out) and out[-1] + 1 < np.sum(pre) else None
-    bound = meta.get("sigma_min")
-    violations = None
-    if bound is not None:
-        violations = int(np.sum(res.lam_min < bound - 1e-6 * max(1.0, abs(bound))))
-    return {
-        "max_error_m": float(pe[w].max()),
-        "max_error_t_s": float(res.time[w][np.argmax(pe[w])]),
-        "initial_error_m": n0,
-        "final_error_m": float(pe[-1]),
-        "overshoot_m": overshoot,
-        "settle_time_s": settle,
-        "min_commanded_tension_n": float(res.commanded.min()),
-        "max_commanded_tension_n": float(res.commanded.max()),
-        "mean_commanded_tension_n": float(res.commanded.mean()),
-        "mean_commanded_tension_per_cable_n": [float(v) for v in res.commanded.mean(axis=0)],
-        "min_actual_tension_n": float(res.actual[wu].min()),
-        "min_actual_tension_run_n": float(res.actual[under].min()),
-        "max_actual_tension_n": float(res.actual.max()),
-        "slack_fraction": float(slack_any[wu].mean()),
-        "slack_fraction_run": float(slack_run.mean()),
-        "last_slack_s": last_slack,
-        "min_stiffness_eig": float(res.lam_min.min()),
-        "max_stiffness_eig": float(res.lam_max.max()),
-        "bound": None if bound is None else float(bound),
-        "bound_violations": violations,
-        "steps": int(k),
-        "solver_failures": int(res.solver_failures),
-        "completed": bool(res.completed),
-        "run_end_s": float(res.time[-1]),
-        "window_s": [start, end],
-        "case_window_s": [float(window[0]), float(window[1])],
-        "window_is_case_window": full,
-        "window_whole_run": bool(np.all(w) and not full and res.time[-1] < window[0]),
-        "disturbance_window_s": dw,
-        "disturbance_covered": covered,
-    }
-
-
-def _rotation_share(case: Case, res: SimulationResult) -> float | None:
-    """Share (0..1) of rotation in the direction of the smallest eigenvalue of sym(K) at the run's last step.
-
-    At the last logged pose and commanded tensions; None for point masses.
-    """
-    from .stiffness import stiffness
-
-    rot = case.robot.motion.rot_dof
-    if rot == 0 or len(res.time) == 0:
-        return None
-    S = stiffness(case.robot, res.pose[-1], res.commanded[-1])
-    v = S.principal_directions[:, 0]
-    return float(np.sum(v[-rot:] ** 2) / np.sum(v ** 2))
-
-
-# --- files, progress --------------------------------------------------------------------------------------------
-
-def _savefig(fig, path: Path) -> None:
-    """Save a figure as PNG atomically (temporary name, then rename) and close it."""
-    import matplotlib.pyplot as plt
-
-    try:
-        with atomic_path(path) as tmp:
-            fig.savefig(tmp, dpi=110, format="png")
-    finally:
-        plt.close(fig)
-
-
-class _Progress:
-    """One progress bar over all the control steps of all runs."""
-
-    def __init__(self, total: int, enabled: bool) -> None:
-        self.bar = None
-        if enabled:
-            from tqdm import tqdm
-
-            self.bar = tqdm(total=total, unit="step", desc="cdpr reproduce", dynamic_ncols=True)
-        self.done = 0
-
-    def runner(self, label: str) -> Callable[[int, int], None] | None:
-        if self.bar is None:
-            return None
-        self.bar.set_postfix_str(label)
-        last = [0]
-
-        def cb(k: int, total: int) -> None:
-            if (k - last[0] >= 50 or k == total) and self.bar is not None:
-                self.bar.update(k - last[0])
-                last[0] = k
-
-        return cb
-
-    def close(self) -> None:
-        if self.bar is not None:
-            self.bar.close()
-
-
-# --- the reproduction -------------------------------------------------------------------------------------------
-
-def check_reproduction(duration: float | None = None, sweep_bounds: Sequence[float] | None = None,
-                       what: str = "duration") -> dict[str, Case]:
-    """Load the reproduction's cases and check ``duration`` (s) against each; returns them by name.
-
-    ``ValueError`` (naming the value, the limit and the case) for a duration a case refuses
-    (see :func:`cdpr.cases.check_duration`) or a sweep bound that is not a finite number.
-    """
-    cases = {n: load_case(n) for n in PAPER_CASES + EXTRA_CASES}
-    for n, c in cases.items():
-        try:
-            run_length(c, duration, what)
-        except ValueError as exc:
-            raise ValueError(f"{exc} (case {n})") from None
-    for b in sweep_bounds or []:
-        if isinstance(b, bool) or not isinstance(b, (int, float)) or not math.isfinite(b):
-            raise ValueError(f"sweep bound {b!r}: expected a finite number (N/m)")
-    return cases
-
-
-def reproduce_paper(
-    out: str | Path,
-    *,
-    plant: str | None = None,
-    duration: float | None = None,
-    sweep_bounds: list[float] | None = None,
-    progress: bool = True,
-) -> dict[str, Any]:
-    """Run everything and write the outputs into ``out``; returns the metrics mapping.
-
-    ``duration`` (s) shortens every run (default: each case file's); it is checked for
-    every case before anything runs or is written.  ``sweep_bounds``: the LBSC bounds of
-    the sweep (default :data:`DEFAULT_SWEEP`).
-    """
-    cases = check_reproduction(duration, sweep_bounds)
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
-    bounds = DEFAULT_SWEEP if sweep_bounds is None else [float(b) for b in sweep_bounds]
-    dur = {n: run_length(c, duration)[0] for n, c in cases.items()}
-    steps = {n: run_length(c, duration)[1] for n, c in cases.items()}
-    total = (2 * sum(steps[n] for n in PAPER_CASES) + sum(steps[n] for n in EXTRA_CASES)
-             + 2 * len(bounds) * steps["disturbance_lbsc"])
-    bar = _Progress(total, progress)
-    from .plotting import plot_result, plot_sweep
-
-    try:
-        metrics: dict[str, Any] = {"cases": {}, "extra_cases": {}}
-        for n in PAPER_CASES:
-            c = cases[n]
-            res = run_case(c, plant=plant, duration=dur[n], progress=bar.runner(n))
-            res.save(out, n)
-            m = case_metrics(res, c.metrics_window)
-            m["paper"] = dict(c.paper)
-            m["winch_mode"] = res.metadata["winch_mode"]
-            m["plant"] = res.metadata["plant"]
-            m["min_eig_rotation_share"] = _rotation_share(c, res)
-            metrics["cases"][n] = m
-            _savefig(plot_result(res, title=c.title, stiffness=(c.figure != "fig6"),
-                                 paper_max_error_m=c.paper.get("max_error_m")), out / f"{c.figure}.png")
-            other = "force" if c.winch_mode == "length" else "length"
-            res2 = run_case(c, plant=plant, winch_mode=other, duration=dur[n], progress=bar.runner(f"{n} ({other})"))
-            m2 = case_metrics(res2, c.metrics_window)
-            m2["winch_mode"] = other
-            metrics.setdefault(f"{other}_mode", {})[n] = m2
-        for n in EXTRA_CASES:
-            c = cases[n]
-            res = run_case(c, plant=plant, duration=dur[n], progress=bar.runner(n))
-            res.save(out, n)
-            metrics["extra_cases"][n] = case_metrics(res, c.metrics_window) | {"title": c.title}
-            _savefig(plot_result(res, title=c.title), out / f"{n}.png")
-        sweep = _sweep(cases["disturbance_lbsc"], bounds, plant, dur["disturbance_lbsc"], bar)
-        metrics["sweep"] = sweep
-        paper = {0.0: cases["disturbance"].paper.get("max_error_m"),
-                 float(cases["disturbance_lbsc"].tension_options["sigma_min"]):
-                     cases["disturbance_lbsc"].paper.get("max_error_m")}
-        ref = metrics["cases"]["disturbance_lbsc"]
-        title = (f"LBSC bound against peak disturbance error ({ref['window_s'][0]:g}-{ref['window_s'][1]:g} s) "
-                 "and tension cost (paper robot)")
-        if not _comparable(ref):  # the paper's values are not drawn beside numbers they cannot be compared with
-            title += "\nshortened runs: not comparable with the paper's values"
-        _savefig(plot_sweep(bounds, {f"{mode} winches": sweep[mode] for mode in ("length", "force")}, title=title,
-                            paper={b: v for b, v in paper.items() if v is not None} if _comparable(ref) else None),
-                 out / "sweep.png")
-        atomic_write_text(out / "sweep.json", json.dumps({"bounds": bounds, **sweep}, indent=2))
-        save_robot(cases["tracking"].robot, out / "robot.yaml")
-        atomic_write_text(out / "metrics.json", json.dumps(metrics, indent=2))
-        atomic_write_text(out / "report.md", _report(metrics, cases, bounds))
-    finally:
-        bar.close()
-    return metrics
-
-
-def _sweep(case: Case, bounds: list[float], plant: str | None, duration: float, bar: _Progress) -> dict:
-    out: dict[str, dict[str, list]] = {}
-    for mode in ("length", "force"):
-        rows: dict[str, list] = {"max_error_m": [], "mean_commanded_tension_n": [], "min_stiffness_eig": [],
-                                 "solver_failures": [], "slack_fraction": [], "bound_violations": []}
-        for b in bounds:
-            res = run_case(case, plant=plant, winch_mode=mode, duration=duration,
-                           tension_options={"sigma_min": float(b)}, progress=bar.runner(f"sweep {mode} {b:g}"))
-            m = case_metrics(res, case.metrics_window)
-            for k in rows:
-                rows[k].append(m[k])
-        out[mode] = rows
-    return out
-
-
-# --- words from numbers -----------------------------------------------------------------------------------------
 
 def _fmt(v: Any) -> str:
     if isinstance(v, bool):
@@ -350,7 +30,7 @@ def _mm(x: float) -> str:
     return f"{x * 1e3:.2f} mm"
 
 
-def _pct(x: float) -> str:
+def percent(x: float) -> str:
     """A fraction as a percentage; a small non-zero one is not rounded to 0%."""
     if x == 0:
         return "0%"
@@ -390,11 +70,11 @@ def _actual_cell(m: dict, in_window: bool) -> str:
         x, f = m["min_actual_tension_n"], m["slack_fraction"]
         if f == 0:
             return f"yes (min {x:.3g} N)"
-        return f"no: at least one cable slack in {_pct(f)} of the window's steps"
+        return f"no: at least one cable slack in {percent(f)} of the window's steps"
     x, f = m["min_actual_tension_run_n"], m["slack_fraction_run"]
     if f == 0:
         return f"yes (min {x:.3g} N)"
-    return f"no: at least one cable slack in {_pct(f)} of the steps, the last at t = {m['last_slack_s']:.3g} s"
+    return f"no: at least one cable slack in {percent(f)} of the steps, the last at t = {m['last_slack_s']:.3g} s"
 
 
 def _eig_cell(m: dict) -> str:
@@ -406,6 +86,20 @@ def _eig_cell(m: dict) -> str:
     return f"{v:.4g} (below {b:g} at {m['bound_violations']} of {m['steps']} steps)"
 
 
+def _events_sentence(name: str, m: dict) -> str:
+    """What happened in a run with cable events, from its metrics."""
+    ev = ", ".join(f"cable index {e['cable']} {'breaks' if e['kind'] == 'cable_break' else 'locks'} at "
+                   f"t = {e['time']:g} s (the controller told {e.get('detected_after', 0.0) * 1e3:g} ms later)"
+                   for e in m["events"])
+    if not m["completed"]:
+        return f"- **`{name}`**: {ev}. The run did not go on: {m['message']}."
+    held = ("the bound held at every step" if not m.get("bound_violations")
+            else f"below the bound at {m['bound_violations']} of {m['steps']} steps")
+    return (f"- **`{name}`**: {ev}. The controller redistributed the wrench over the remaining cables: peak "
+            f"position error {_mm(m['max_error_m'])} over {window_label(m)}, final {_mm(m['final_error_m'])}; "
+            f"smallest eigenvalue {m['min_stiffness_eig']:.4g} ({held}).")
+
+
 def summary_lines(metrics: dict[str, Any]) -> list[str]:
     """The closing lines of ``cdpr reproduce paper``, from the metrics (see :func:`reproduce_paper`)."""
     c = metrics["cases"]
@@ -414,10 +108,10 @@ def summary_lines(metrics: dict[str, Any]) -> list[str]:
         m = c[n]
         paper = m["paper"].get("max_error_m")
         ref = f"paper {paper:g} m" if paper is not None else "no paper value"
-        if not _comparable(m):
+        if not comparable(m):
             ref += ", not comparable: the run does not cover the case's window and disturbance"
         lines.append(f"  {n:17s} peak error {m['max_error_m']:.3g} m over {m['window_s'][0]:g}-{m['window_s'][1]:g} s "
-                     f"({ref}); at least one cable slack in {_pct(m['slack_fraction'])} of the window's steps")
+                     f"({ref}); at least one cable slack in {percent(m['slack_fraction'])} of the window's steps")
     by_bound: dict[float, list[str]] = {}
     for n, m in c.items():
         if m.get("bound") is not None:
@@ -433,7 +127,7 @@ def summary_lines(metrics: dict[str, Any]) -> list[str]:
     return lines
 
 
-def _report(metrics: dict, cases: dict[str, Case], bounds: list[float]) -> str:
+def report_text(metrics: dict, cases: dict[str, Case], bounds: list[float]) -> str:
     """``report.md``: the paper's values beside ours; every stated result computed from ``metrics``."""
     c = metrics["cases"]
     f = metrics["force_mode"]
@@ -442,14 +136,16 @@ def _report(metrics: dict, cases: dict[str, Case], bounds: list[float]) -> str:
     a = L.append
     a("# Reproduction of Yu, Lee, Tang and Krovi, Section V (Figs. 6-9)\n")
     ends = sorted({m["run_end_s"] for m in c.values()})
-    full = all(_comparable(m) for m in c.values())
+    full = all(comparable(m) for m in c.values())
     length_note = ("the case files' full runs" if all(m["steps"] == round(cases[n].duration / cases[n].control_period)
                                                       for n, m in c.items())
                    else f"shortened runs (last step at {', '.join(f'{e:g}' for e in ends)} s)")
     a(f"Plant: `{c['tracking']['plant']}`; winch mode of the case files: `{c['tracking']['winch_mode']}` "
       "(winches hold rest lengths, the cables' elasticity acts). Every run is also repeated with ideal "
-      "force sources (`force` mode, the paper's eq. 3 assumption). Figures: `fig6.png` ... `fig9.png`, "
-      "`sweep.png`, `spatial_lbsc.png`, `point_mass_lbsc.png`; data: `<case>.csv`, `metrics.json`. "
+      "force sources (`force` mode, the paper's eq. 3 assumption). Figures: `fig6.png` ... `fig9.png` "
+      "(`fig9.gif`: the LBSC disturbance run animated), "
+      "`sweep.png`, `workspace.png`, `spatial_lbsc.png`, `point_mass_lbsc.png`, `cable_break.png`; "
+      "data: `<case>.csv`, `metrics.json`. "
       f"Runs: {length_note}.\n")
     if not full:
         a("**These runs do not cover the case files' measuring windows and disturbances, so their numbers are "
@@ -492,8 +188,8 @@ def _report(metrics: dict, cases: dict[str, Case], bounds: list[float]) -> str:
     d, dl = c["disturbance"], c["disturbance_lbsc"]
     fd, fdl = f["disturbance"], f["disturbance_lbsc"]
     pd, pdl = d["paper"].get("max_error_m"), dl["paper"].get("max_error_m")
-    comparable = _comparable(d) and _comparable(dl)
-    if not comparable:
+    both_comparable = comparable(d) and comparable(dl)
+    if not both_comparable:
         dwin = d["disturbance_window_s"]
         dtext = f"{dwin[0]:g}-{dwin[1]:g} s" if dwin and dwin[1] is not None else "its window"
         a(f"- **Disturbance rejection.** The runs end at {d['run_end_s']:g} s, before the disturbance ({dtext}) "
@@ -512,11 +208,11 @@ def _report(metrics: dict, cases: dict[str, Case], bounds: list[float]) -> str:
         a(text)
     # the mechanism: slack cables, from the plant's tensions
     s0, s1 = d["slack_fraction"], dl["slack_fraction"]
-    with_text = "never" if s1 == 0 else f"in {_pct(s1)} of them"
+    with_text = "never" if s1 == 0 else f"in {percent(s1)} of them"
     text = (f"- **Commanded against actual tensions (length winches).** The commanded tensions stay at or above "
             f"{d['min_commanded_tension_n']:.3g} N without LBSC and {dl['min_commanded_tension_n']:.3g} N with it "
             f"(up to {dl['max_commanded_tension_n']:.3g} N), but in the plant at least one cable is slack (actual "
-            f"tension 0) in {_pct(s0)} of the window's steps without LBSC, and {with_text} with it. A slack cable "
+            f"tension 0) in {percent(s0)} of the window's steps without LBSC, and {with_text} with it. A slack cable "
             "adds no stiffness.")
     lowered = dl["max_error_m"] <= d["max_error_m"] / (1 + _SAME)
     if s0 > s1 and lowered:
@@ -527,10 +223,11 @@ def _report(metrics: dict, cases: dict[str, Case], bounds: list[float]) -> str:
     else:
         text += " Slack does not tell the two runs apart here."
     a(text)
-    if comparable and _comparable(fd) and _comparable(fdl):
+    if both_comparable and comparable(fd) and comparable(fdl):
         text = (f"- **With ideal force sources** the peak errors are {_mm(fd['max_error_m'])} and "
                 f"{_mm(fdl['max_error_m'])}: {_effect(fd['max_error_m'], fdl['max_error_m'])}; at least one cable "
-                f"is slack in {_pct(fd['slack_fraction'])} and {_pct(fdl['slack_fraction'])} of the window's steps.")
+                f"is slack in {percent(fd['slack_fraction'])} and {percent(fdl['slack_fraction'])} "
+                "of the window's steps.")
         force_same = abs(fdl["max_error_m"] / fd["max_error_m"] - 1) < _SAME
         if force_same and lowered:
             text += (" LBSC changes little but the tensions there: a tension source with a fast loop has no "
@@ -594,7 +291,8 @@ def _report(metrics: dict, cases: dict[str, Case], bounds: list[float]) -> str:
     text += (f" The commanded tensions are at least {tr['min_commanded_tension_n']:.3g} N"
              f"{' (the lower limit)' if np.isclose(tr['min_commanded_tension_n'], robot.tension_min.min()) else ''}")
     if tr["slack_fraction_run"] > 0:
-        text += (f"; the plant's actual tensions leave a cable slack in {_pct(tr['slack_fraction_run'])} of the steps, "
+        text += (f"; the plant's actual tensions leave a cable slack in {percent(tr['slack_fraction_run'])} "
+                 "of the steps, "
                  f"the last at t = {tr['last_slack_s']:.3g} s")
         if tr["settle_time_s"] is not None and tr["last_slack_s"] <= tr["settle_time_s"]:
             text += ", within the initial transient"
@@ -615,14 +313,24 @@ def _report(metrics: dict, cases: dict[str, Case], bounds: list[float]) -> str:
       "controller uses the signs eq. (5) needs. Eq. (25) as printed minimises `sigma_min - sigma_d`; the "
       "implemented LBSC meets the bound at least tension cost.\n")
     _sweep_section(a, metrics["sweep"], bounds, c["disturbance_lbsc"])
-    a("## Case studies the paper ran but does not show\n")
+    ws = metrics.get("workspace")
+    if ws:
+        a("## Where the bound can be held: the stiffness-feasible workspace\n")
+        a(" ".join(ws["sentences"]) + " Figure: `workspace.png` (left: where `lambda_min(sym K) >= "
+          f"{ws['sigma_min']:g}` can be met within the tension limits; right: LBSC's least total tension there), "
+          "from `cdpr.workspace` (docs/workspace.md).\n")
+    a("## Further case studies (spatial and point-mass robots, a cable failure)\n")
     a("| case | peak error (m) | window | final error (m) | commanded tensions (N) | actual min, window (N) "
       "| a cable slack (window) | smallest eigenvalue | failures |")
     a("|---|---|---|---|---|---|---|---|---|")
     for m in metrics["extra_cases"].values():
         a(f"| {m['title']} | {m['max_error_m']:.3g} | {window_label(m)} | {m['final_error_m']:.3g} | "
           f"{m['min_commanded_tension_n']:.3g} - {m['max_commanded_tension_n']:.3g} | "
-          f"{m['min_actual_tension_n']:.3g} | {_pct(m['slack_fraction'])} | {_eig_cell(m)} | {m['solver_failures']} |")
+          f"{m['min_actual_tension_n']:.3g} | {percent(m['slack_fraction'])} | {_eig_cell(m)} | "
+          f"{m['solver_failures']} |")
+    for name, m in metrics["extra_cases"].items():
+        if m.get("events"):
+            a("\n" + _events_sentence(name, m))
     a("\n## Choices (the paper does not give these)\n")
     a("Robot (`robot.yaml`, model `paper_planar`):\n")
     for k, v in robot.notes.items():
@@ -644,7 +352,7 @@ def _sweep_section(a: Callable[[str], None], sw: dict, bounds: list[float], ref:
     a("|---|---|---|---|---|---|")
     L, F = sw["length"], sw["force"]
     for i, bound in enumerate(bounds):
-        a(f"| {bound:g} | {L['max_error_m'][i] * 1e3:.2f} | {_pct(L['slack_fraction'][i])} | "
+        a(f"| {bound:g} | {L['max_error_m'][i] * 1e3:.2f} | {percent(L['slack_fraction'][i])} | "
           f"{L['mean_commanded_tension_n'][i]:.1f} | {F['max_error_m'][i] * 1e3:.2f} | {L['solver_failures'][i]} |")
     order = np.argsort(bounds)
     b = np.asarray(bounds, dtype=float)[order]
@@ -659,7 +367,7 @@ def _sweep_section(a: Callable[[str], None], sw: dict, bounds: list[float], ref:
             f"at a mean commanded tension of {tens[ok]:.1f} N.")
     if ok > 0:
         text += (f" At the smallest bound ({b[0]:g}) the peak error is {_mm(errs[0])} and at least one cable is "
-                 f"slack in {_pct(slack[0])} of the window's steps; at {b[ok]:g}, {_pct(slack[ok])}.")
+                 f"slack in {percent(slack[0])} of the window's steps; at {b[ok]:g}, {percent(slack[ok])}.")
         if slack[ok] < slack[0]:
             text += " What the bound buys is taut cables."
     if ok < len(b) - 1:

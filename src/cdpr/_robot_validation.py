@@ -1,0 +1,288 @@
+"""Validation of a robot's fields, one rule for ``CableRobot(...)`` and robot files:
+:func:`validate_robot` and :class:`RobotValidationError` (it names the field)."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ._files import short_repr
+from .motion import MOTION_PATTERNS, MotionPattern
+from .motion import motion_of as _motion
+
+__all__ = ["RobotValidationError", "field_label", "validate_robot"]
+
+#: the array fields of a robot (validated into read-only float arrays)
+_ARRAY_FIELDS = ("anchors", "attachments", "cable_stiffness", "tension_min", "tension_max", "inertia",
+                 "center_of_mass", "gravity", "home_pose", "workspace_box")
+
+
+class RobotValidationError(ValueError):
+    """A value of a :class:`CableRobot` that breaks a rule.
+
+    ``path`` names the field in the robot's terms, e.g. ``("tension_min", 2)`` or
+    ``("anchors", 1, 0)``; ``expected`` says what is expected and ``got`` shows the value
+    (bounded); the message joins them.  :func:`cdpr.load_robot` maps ``path`` to the
+    robot file's field (``cables[2].tension_limits``) and raises a ``RobotFileError``.
+    """
+
+    def __init__(self, path: tuple, expected: str, got: str | None = None, robot: str = "") -> None:
+        self.path = path
+        self.expected = expected
+        self.got = got
+        self.robot = robot
+        where = f"robot {short_repr(robot)}: " if robot else ""
+        tail = "" if got is None else f"; got {got}"
+        super().__init__(f"{where}field '{field_label(path)}': expected {expected}{tail}")
+
+    def __reduce__(self):  # picklable (e.g. across processes) with its fields
+        return (RobotValidationError, (self.path, self.expected, self.got, self.robot))
+
+
+def field_label(path: tuple) -> str:
+    """A path such as ``("anchors", 1, 0)`` as the text ``anchors[1][0]``."""
+    head, *index = path
+    if head == "tension_limits":  # the pair (tension_min[i], tension_max[i])
+        return ", ".join(f"{f}[{index[0]}]" for f in ("tension_min", "tension_max")) if index else "tension_limits"
+    return str(head) + "".join(f"[{i}]" for i in index)
+
+
+def _float_array(path: tuple, value: Any, what: str) -> NDArray[np.float64]:
+    """``value`` as a new float array; bools, strings, None and ragged lists are refused."""
+    err = RobotValidationError(path, what, short_repr(value))
+    if value is None or isinstance(value, (str, bytes)):
+        raise err
+    try:
+        a = np.asarray(value)
+    except (TypeError, ValueError):
+        raise err from None
+    if a.dtype.kind not in "iuf":
+        raise err
+    return np.array(a, dtype=float)
+
+
+def _check_finite(path: tuple, a: NDArray[np.float64], what: str = "a finite number") -> None:
+    bad = np.argwhere(~np.isfinite(a))
+    if bad.size:
+        idx = tuple(int(i) for i in bad[0])
+        raise RobotValidationError(path + idx, what, short_repr(float(a[idx])))
+
+
+def _vector(path: tuple, value: Any, size: int, unit: str = "") -> NDArray[np.float64]:
+    a = _float_array(path, value, f"{size} numbers{unit}")
+    if a.shape != (size,):
+        raise RobotValidationError(path, f"{size} numbers{unit} (shape ({size},))", f"shape {a.shape}")
+    _check_finite(path, a)
+    return a
+
+
+def _per_cable(path: tuple, value: Any, n: int, what: str) -> NDArray[np.float64]:
+    a = _float_array(path, value, f"{what}: a number or {n} numbers, one per cable")
+    if a.ndim > 1 or a.shape not in ((), (n,)):
+        raise RobotValidationError(path, f"{what}: a number or {n} numbers, one per cable", f"shape {a.shape}")
+    return np.array(np.broadcast_to(a, (n,)))
+
+
+def _positive_scalar(path: tuple, value: Any, what: str) -> float:
+    if isinstance(value, (bool, np.bool_)):
+        raise RobotValidationError(path, what, short_repr(value))
+    a = _float_array(path, value, what)
+    if a.size != 1:
+        raise RobotValidationError(path, what, f"shape {a.shape}")
+    x = float(a.reshape(-1)[0])
+    if not (math.isfinite(x) and x > 0):
+        raise RobotValidationError(path, what, short_repr(x))
+    return x
+
+
+def _text(path: tuple, value: Any, *, empty: bool = False) -> str:
+    if not isinstance(value, str) or (not empty and not value.strip()):
+        raise RobotValidationError(path, "a string" if empty else "a non-empty string", short_repr(value))
+    return str(value)
+
+
+def _inertia(mp: MotionPattern, value: Any) -> NDArray[np.float64]:
+    path = ("inertia",)
+    if mp.is_point:
+        if value is not None:
+            a = _float_array(path, value, f"no inertia for a {mp.name} point mass (None or an empty array)")
+            if a.size and np.any(a != 0):
+                raise RobotValidationError(path, f"no inertia for a {mp.name} point mass (None or an empty array)",
+                                           short_repr(a.tolist()))
+        return np.zeros((0, 0))
+    if mp.rot_dof == 1:
+        return np.array([[_positive_scalar(path, value, "a positive finite number (kg m^2)")]])
+    a = _float_array(path, value, "a 3x3 matrix or [Ixx, Iyy, Izz] (kg m^2)")
+    if a.shape == (3,):
+        a = np.diag(a)
+    if a.shape != (3, 3):
+        raise RobotValidationError(path, "a 3x3 matrix or [Ixx, Iyy, Izz] (kg m^2)", f"shape {a.shape}")
+    _check_finite(path, a)
+    if not np.allclose(a, a.T, rtol=0.0, atol=1e-12 * max(1.0, float(np.abs(a).max()))):
+        raise RobotValidationError(path, "a symmetric matrix", short_repr(a.tolist()))
+    if np.linalg.eigvalsh(a).min() <= 0:
+        raise RobotValidationError(path, "a positive definite matrix", short_repr(a.tolist()))
+    return a
+
+
+def validate_robot(values: Mapping[str, Any]) -> dict[str, Any]:
+    """Check every field of a robot and return them normalised (arrays float, read-only).
+
+    ``values`` maps each :class:`CableRobot` field to its raw value.  The rules (the same
+    for the constructor, for attribute assignment and, through it, for robot files):
+
+    * ``name`` a non-empty string; ``motion`` one of ``2T``, ``1R2T``, ``3T``, ``3R3T``;
+    * ``anchors`` (n, d) finite m, with n at least the degrees of freedom m;
+      ``attachments`` (n, d) finite m (zeros, or None, for point masses);
+    * ``cable_stiffness`` positive finite N/m; ``tension_min`` finite, ``>= 0``;
+      ``tension_max`` not NaN (``+inf`` for no upper limit), ``>= tension_min`` (each a
+      number for all cables or n numbers);
+    * ``mass`` positive finite kg; ``inertia`` positive finite kg m^2 (``1R2T``) or a
+      symmetric positive definite 3x3 (``3R3T``; ``[Ixx, Iyy, Izz]`` means the diagonal),
+      none for point masses; ``center_of_mass`` (d,) finite m (the origin for point
+      masses); ``gravity`` (d,) finite m/s^2 (None: no gravity);
+    * no two cables with the same anchor and attachment (to ``np.allclose``);
+    * ``cable_names`` n non-empty strings (empty: "cable 1", ...); ``home_pose`` None or m
+      finite numbers; ``description`` a string; ``notes`` a mapping of strings to
+      strings; ``references`` a list of strings;
+    * ``workspace_box`` None or a (2, d) array of finite m: the lower and the upper corner
+      of the box of platform positions (base frame) that the robot is meant to work in,
+      lower <= upper in each coordinate (the default grid of a workspace analysis).
+
+    Raises :class:`RobotValidationError` (a ``ValueError``) naming the first field that
+    breaks a rule, what was expected and the value.
+    """
+    try:
+        mp = _motion(values["motion"])
+    except ValueError:
+        raise RobotValidationError(("motion",), f"one of {', '.join(MOTION_PATTERNS)}",
+                                   short_repr(values["motion"])) from None
+    d, m = mp.dim, mp.dof
+    out: dict[str, Any] = {"name": _text(("name",), values["name"]), "motion": mp}
+
+    anchors = _float_array(("anchors",), values["anchors"], f"an (n, {d}) array of anchor points (m)")
+    if anchors.ndim != 2 or anchors.shape[1] != d or anchors.shape[0] == 0:
+        raise RobotValidationError(("anchors",), f"an (n, {d}) array of anchor points (m)", f"shape {anchors.shape}")
+    n = anchors.shape[0]
+    _check_finite(("anchors",), anchors)
+    if n < m:
+        raise RobotValidationError(("cables",), f"at least {m} cables for {mp.name} ({m} degrees of freedom)",
+                                   f"{n} cables")
+    if values["attachments"] is None and mp.is_point:
+        attachments = np.zeros((n, d))
+    else:
+        attachments = _float_array(("attachments",), values["attachments"], f"an ({n}, {d}) array (m)")
+        if attachments.shape != (n, d):
+            raise RobotValidationError(("attachments",), f"an ({n}, {d}) array (m), one row per anchor",
+                                       f"shape {attachments.shape}")
+        _check_finite(("attachments",), attachments)
+        if mp.is_point:
+            bad = np.flatnonzero(np.any(attachments != 0, axis=1))
+            if bad.size:
+                i = int(bad[0])
+                raise RobotValidationError(("attachments", i), f"the origin for a {mp.name} point mass",
+                                           short_repr(attachments[i].tolist()))
+    out["anchors"], out["attachments"] = anchors, attachments
+
+    k = _per_cable(("cable_stiffness",), values["cable_stiffness"], n, "stiffness (N/m)")
+    bad = np.flatnonzero(~(np.isfinite(k) & (k > 0)))
+    if bad.size:
+        i = int(bad[0])
+        raise RobotValidationError(("cable_stiffness", i), "a positive finite number (N/m)", short_repr(float(k[i])))
+    out["cable_stiffness"] = k
+
+    lo = _per_cable(("tension_min",), values["tension_min"], n, "minimum tension (N)")
+    hi = _per_cable(("tension_max",), values["tension_max"], n, "maximum tension (N)")
+    for i in range(n):
+        if not math.isfinite(lo[i]):
+            raise RobotValidationError(("tension_min", i), "a finite number (N)", short_repr(float(lo[i])))
+        if lo[i] < 0:
+            raise RobotValidationError(("tension_min", i), "a minimum tension >= 0 (cables only pull)",
+                                       short_repr(float(lo[i])))
+        if math.isnan(hi[i]):
+            raise RobotValidationError(("tension_max", i), "a number, not NaN (+inf for no upper limit)",
+                                       short_repr(float(hi[i])))
+        if lo[i] > hi[i]:
+            raise RobotValidationError(("tension_limits", i), "[min, max] with min <= max",
+                                       short_repr([float(lo[i]), float(hi[i])]))
+    out["tension_min"], out["tension_max"] = lo, hi
+
+    out["mass"] = _positive_scalar(("mass",), values["mass"], "a positive finite number (kg)")
+    out["inertia"] = _inertia(mp, values["inertia"])
+    com = values["center_of_mass"]
+    out["center_of_mass"] = np.zeros(d) if com is None else _vector(("center_of_mass",), com, d, " (m)")
+    if mp.is_point and np.any(out["center_of_mass"] != 0):
+        raise RobotValidationError(("center_of_mass",), f"the origin for a {mp.name} point mass",
+                                   short_repr(out["center_of_mass"].tolist()))
+    g = values["gravity"]
+    out["gravity"] = np.zeros(d) if g is None else _vector(("gravity",), g, d, " (m/s^2)")
+
+    if n > 1:  # a cable must differ from every earlier one (same rule as np.allclose(c_i, c_j))
+        same = (np.all(np.isclose(anchors[:, None], anchors[None]), axis=-1)
+                & np.all(np.isclose(attachments[:, None], attachments[None]), axis=-1))
+        for i in range(1, n):
+            j = np.flatnonzero(same[i, :i])
+            if j.size:
+                raise RobotValidationError(("cables", i),
+                                           f"a cable different from cables[{int(j[0])}] (same anchor and attachment)")
+
+    names = values["cable_names"]
+    if names is None or (isinstance(names, (list, tuple)) and len(names) == 0):
+        out["cable_names"] = [f"cable {i + 1}" for i in range(n)]
+    else:
+        if not isinstance(names, (list, tuple)) or len(names) != n:
+            raise RobotValidationError(("cable_names",), f"a list of {n} names, one per cable", short_repr(names))
+        out["cable_names"] = [_text(("cable_names", i), v) for i, v in enumerate(names)]
+    home = values["home_pose"]
+    out["home_pose"] = None if home is None else _vector(("home_pose",), home, m, f" (the {mp.name} array form)")
+    desc = values["description"]
+    out["description"] = "" if desc is None else _text(("description",), desc, empty=True)
+    notes = values["notes"]
+    if notes is None:
+        notes = {}
+    if not isinstance(notes, Mapping) or not all(isinstance(k, str) and isinstance(v, str) for k, v in notes.items()):
+        raise RobotValidationError(("notes",), "a mapping of topic to text (strings)", short_repr(notes))
+    out["notes"] = dict(notes)
+    refs = values["references"]
+    if refs is None:
+        refs = []
+    if not isinstance(refs, (list, tuple)) or not all(isinstance(v, str) for v in refs):
+        raise RobotValidationError(("references",), "a list of strings", short_repr(refs))
+    out["references"] = list(refs)
+    out["workspace_box"] = _workspace_box(values["workspace_box"], d)
+
+    for key in _ARRAY_FIELDS:
+        if out[key] is not None:
+            out[key] = _frozen(out[key])
+    return out
+
+
+def _workspace_box(value: Any, d: int) -> NDArray[np.float64] | None:
+    """``None`` or the (2, d) box ``[lower, upper]`` of positions (m), checked."""
+    if value is None:
+        return None
+    what = f"a (2, {d}) array: the lower and the upper corner of the box of positions (m)"
+    box = _float_array(("workspace_box",), value, what)
+    if box.shape != (2, d):
+        raise RobotValidationError(("workspace_box",), what, f"shape {box.shape}")
+    _check_finite(("workspace_box.lower",), box[0])
+    _check_finite(("workspace_box.upper",), box[1])
+    bad = np.flatnonzero(box[0] > box[1])
+    if bad.size:
+        i = int(bad[0])
+        raise RobotValidationError(("workspace_box",),
+                                   f"lower <= upper in each coordinate (lower[{i}] > upper[{i}])",
+                                   short_repr({"lower": box[0].tolist(), "upper": box[1].tolist()}))
+    return box
+
+
+def _frozen(a: NDArray[np.float64]) -> NDArray[np.float64]:
+    """A read-only view of a read-only array (so ``flags.writeable = True`` is refused too)."""
+    a.flags.writeable = False
+    view = a.view()
+    view.flags.writeable = False
+    return view

@@ -1,0 +1,237 @@
+"""Animations of simulation runs (matplotlib's animation writers, Agg).
+
+:func:`animate_result` draws the robot of a :class:`~cdpr.sim.result.SimulationResult`
+step by step: in its plane (``2T``, ``1R2T``) or in 3-D (``3T``, ``3R3T``); the frame and
+anchors, the platform, the cables coloured by tension between the limits (slack cables
+grey and dashed), the reference path and the path travelled so far, with the time and
+the position error written in a corner.  ``.mp4`` is encoded by the ffmpeg binary that
+the ``imageio-ffmpeg`` package ships (``pip install -e '.[viewer]'``); ``.gif`` by Pillow.
+
+One frame per ``1 / fps`` s of the run times ``speed`` (the run's step nearest each
+frame's time): ``frames = floor(duration * fps / speed) + 1``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+from numpy.typing import NDArray  # noqa: E402
+
+if TYPE_CHECKING:
+    from .robot import CableRobot
+    from .sim.result import SimulationResult
+
+__all__ = ["AnimationInfo", "MAX_FRAMES", "animate_result", "frame_times"]
+
+#: the most frames one animation may have (a guard against a long run at a high rate)
+MAX_FRAMES = 5000
+_SLACK = (0.59, 0.59, 0.59)
+
+
+@dataclass(frozen=True)
+class AnimationInfo:
+    """What was written: ``path``, ``frames``, ``width`` x ``height`` pixels, ``fps``."""
+
+    path: Path
+    frames: int
+    width: int
+    height: int
+    fps: int
+
+
+def frame_times(result: "SimulationResult", fps: int, speed: float) -> tuple[NDArray[np.float64], NDArray[np.intp]]:
+    """Times (s of the run) of the frames and the result's step shown in each."""
+    t = np.asarray(result.time, dtype=float)
+    if len(t) == 0:
+        raise ValueError("the result has no steps to animate")
+    duration = float(t[-1] - t[0])
+    count = int(math.floor(duration * fps / speed + 1e-9)) + 1
+    if count > MAX_FRAMES:
+        raise ValueError(f"{count} frames at {fps:g} frames/s and speed {speed:g}: at most {MAX_FRAMES}; "
+                         "lower --fps or raise --speed")
+    times = t[0] + np.arange(count) * speed / fps
+    idx = np.clip(np.searchsorted(t, times - 1e-9), 0, len(t) - 1)
+    return times, idx
+
+
+def _writer(path: Path, fps: int) -> Any:
+    from matplotlib import animation
+
+    suffix = path.suffix.lower()
+    if suffix == ".gif":
+        return animation.PillowWriter(fps=fps)
+    if suffix == ".mp4":
+        try:
+            import imageio_ffmpeg
+        except ImportError:
+            raise ValueError("writing .mp4 needs imageio-ffmpeg (pip install -e '.[viewer]'); .gif needs nothing")\
+                from None
+        matplotlib.rcParams["animation.ffmpeg_path"] = imageio_ffmpeg.get_ffmpeg_exe()
+        return animation.FFMpegWriter(fps=fps, codec="libx264", extra_args=["-pix_fmt", "yuv420p"])
+    raise ValueError(f"{path}: expected a .mp4 or .gif file name")
+
+
+def animate_result(result: "SimulationResult", path: str | Path, robot: "CableRobot | None" = None, *,
+                   fps: int = 25, speed: float = 1.0, width: int = 800, height: int = 600,
+                   tensions: str = "actual", title: str | None = None) -> AnimationInfo:
+    """Write an animation of ``result`` to ``path`` (``.mp4`` or ``.gif``).
+
+    ``robot``: the robot it ran on (default: found from the result's case, see
+    :func:`cdpr.viewer.sources.robot_for_result`).  ``tensions``: ``"actual"`` (the
+    plant's, slack flags from the run) or ``"commanded"``.  ``width`` and ``height`` in
+    pixels (even numbers for ``.mp4``).  ``ValueError`` for a bad argument, before
+    anything is written; the file is written whole or not at all.
+    """
+    from matplotlib import colormaps
+    from matplotlib.collections import LineCollection
+    from matplotlib.colors import Normalize
+
+    from ._files import atomic_path
+    from .viewer.scene import COLORMAP, cable_segments, frame_edges, platform_box, pose_transform
+    from .viewer.sources import robot_for_result
+
+    path = Path(path)
+    if isinstance(fps, bool) or not isinstance(fps, (int, np.integer)) or not 1 <= fps <= 120:
+        raise ValueError(f"fps {fps!r}: expected a whole number of frames per second from 1 to 120")
+    fps = int(fps)
+    if not (math.isfinite(speed) and speed > 0):
+        raise ValueError(f"speed {speed:g}: expected a positive factor (1 = real time)")
+    if tensions not in ("actual", "commanded"):
+        raise ValueError(f"tensions {tensions!r}: expected 'actual' or 'commanded'")
+    if not (16 <= width <= 4096 and 16 <= height <= 4096):
+        raise ValueError(f"size {width}x{height}: expected 16 to 4096 pixels each way")
+    if path.suffix.lower() == ".mp4" and (width % 2 or height % 2):
+        raise ValueError(f"size {width}x{height}: an .mp4 needs even numbers of pixels")
+    writer = _writer(path, fps)
+    robot = robot_for_result(result, None, robot)
+    times, idx = frame_times(result, fps, speed)
+
+    planar = robot.motion.dim == 2
+    dpi = 100
+    fig = plt.figure(figsize=(width / dpi, height / dpi), dpi=dpi)
+    ax: Any = fig.add_axes((0.06, 0.08, 0.74, 0.84), projection=None if planar else "3d")
+    cax = fig.add_axes((0.85, 0.15, 0.03, 0.7))
+    tmin, tmax = float(robot.tension_min.min()), float(robot.tension_max.max())
+    norm = Normalize(vmin=tmin, vmax=tmax if tmax > tmin else tmin + 1.0)
+    cmap = colormaps[COLORMAP]
+    fig.colorbar(matplotlib.cm.ScalarMappable(norm=norm, cmap=cmap), cax=cax,
+                 label=f"{tensions} cable tension [N]")
+    T = np.asarray(result.actual if tensions == "actual" else result.commanded, dtype=float)
+    slack_all = (np.asarray(result.slack, dtype=bool) if tensions == "actual"
+                 else T <= 1e-9 * robot.tension_max)
+    edges = frame_edges(robot)
+    anchors = robot.anchors
+    ref = np.asarray(result.reference, dtype=float)[:, : robot.motion.dim]
+    act = np.asarray(result.pose, dtype=float)[:, : robot.motion.dim]
+    box = platform_box(robot)
+    d = robot.motion.dim
+    if box is not None:
+        bv, bf = box
+        # the box's edges (pairs of corners differing in one coordinate), in the platform frame
+        pairs = [(i, j) for i in range(8) for j in range(i + 1, 8) if np.sum(np.abs(bv[i] - bv[j]) > 1e-12) == 1]
+    lo = np.minimum(anchors.min(axis=0), act.min(axis=0))
+    hi = np.maximum(anchors.max(axis=0), act.max(axis=0))
+    pad = 0.06 * float(np.max(hi - lo) or 1.0)
+
+    if planar:
+        for e in edges:
+            ax.plot(e[:, 0], e[:, 1], color="0.35", lw=1.2)
+        ax.plot(anchors[:, 0], anchors[:, 1], "s", color="0.15", ms=6)
+        ax.plot(ref[:, 0], ref[:, 1], "--", color="m", lw=1.2, label="reference")
+        (trail,) = ax.plot([], [], "-", color="k", lw=1.0, label="actual")
+        cables = LineCollection([], lw=2.5)
+        ax.add_collection(cables)
+        (plat,) = ax.plot([], [], "-", color="#4a6a9a", lw=2.0)
+        (dot,) = ax.plot([], [], "o", color="#4a6a9a", ms=5)
+        (ref_dot,) = ax.plot([], [], "o", color="m", ms=4)
+        ax.set_xlim(lo[0] - pad, hi[0] + pad)
+        ax.set_ylim(lo[1] - pad, hi[1] + pad)
+        ax.set_aspect("equal")
+        ax.set_xlabel("x [m]")
+        ax.set_ylabel("y [m]")
+        ax.legend(loc="lower right", fontsize=8)
+    else:
+        for e in edges:
+            ax.plot(e[:, 0], e[:, 1], e[:, 2], color="0.35", lw=1.0)
+        ax.plot(anchors[:, 0], anchors[:, 1], anchors[:, 2], "s", color="0.15", ms=5)
+        ax.plot(ref[:, 0], ref[:, 1], ref[:, 2], "--", color="m", lw=1.2, label="reference")
+        (trail,) = ax.plot([], [], [], "-", color="k", lw=1.0, label="actual")
+        cable_lines = [ax.plot([], [], [], lw=2.5)[0] for _ in range(robot.n_cables)]
+        plat_lines = [ax.plot([], [], [], color="#4a6a9a", lw=1.5)[0] for _ in (pairs if box is not None else [])]
+        (dot,) = ax.plot([], [], [], "o", color="#4a6a9a", ms=5)
+        (ref_dot,) = ax.plot([], [], [], "o", color="m", ms=4)
+        for k, setter in enumerate((ax.set_xlim, ax.set_ylim, ax.set_zlim)):
+            setter(lo[k] - pad, hi[k] + pad)
+        ax.set_box_aspect(tuple(np.maximum(hi - lo + 2 * pad, 1e-3)))
+        ax.set_xlabel("x [m]")
+        ax.set_ylabel("y [m]")
+        ax.set_zlabel("z [m]")
+        ax.legend(loc="lower right", fontsize=8)
+    text = fig.text(0.01, 0.985, "", va="top", ha="left", fontsize=9, family="monospace")
+    fig.suptitle(title if title is not None else str((result.metadata or {}).get("title", "")), fontsize=10,
+                 x=0.55)
+    err = np.asarray(result.position_error, dtype=float)
+
+    def draw(frame: int) -> None:
+        k = int(idx[frame])
+        x = np.asarray(result.pose[k], dtype=float)
+        segs = cable_segments(robot, x)[:, :, :d]
+        t = T[k]
+        sl = slack_all[k]
+        colors = [(_SLACK if sl[i] else cmap(norm(t[i]))[:3]) for i in range(robot.n_cables)]
+        styles: list[Any] = [(0, (3, 3)) if sl[i] else "solid" for i in range(robot.n_cables)]
+        if box is not None:
+            pos, wxyz = pose_transform(robot, x)
+            from scipy.spatial.transform import Rotation
+
+            R = Rotation.from_quat([wxyz[1], wxyz[2], wxyz[3], wxyz[0]]).as_matrix()
+            world = pos + bv @ R.T
+        if planar:
+            cables.set_segments(list(segs))
+            cables.set_colors(colors)
+            cables.set_linestyle(styles)
+            if box is not None:
+                ring = world[[0, 2, 6, 4, 0], :2]  # the box's bottom face, in the plane
+                plat.set_data(ring[:, 0], ring[:, 1])
+            dot.set_data([x[0]], [x[1]])
+            ref_dot.set_data([ref[k, 0]], [ref[k, 1]])
+            trail.set_data(act[: k + 1, 0], act[: k + 1, 1])
+        else:
+            for i, line in enumerate(cable_lines):
+                line.set_data_3d(segs[i, :, 0], segs[i, :, 1], segs[i, :, 2])
+                line.set_color(colors[i])
+                line.set_linestyle(styles[i])
+            if box is not None:
+                for (a, b), line in zip(pairs, plat_lines):
+                    line.set_data_3d(world[[a, b], 0], world[[a, b], 1], world[[a, b], 2])
+            dot.set_data_3d([x[0]], [x[1]], [x[2]])
+            ref_dot.set_data_3d([ref[k, 0]], [ref[k, 1]], [ref[k, 2]])
+            trail.set_data_3d(act[: k + 1, 0], act[: k + 1, 1], act[: k + 1, 2])
+        text.set_text(f"t = {result.time[k]:6.3f} s\nerror {1e3 * err[k]:7.2f} mm"
+                      + (f"\n{int(sl.sum())} cable(s) slack" if sl.any() else ""))
+
+    path.parent.mkdir(parents=True, exist_ok=True)
+    target = path
+    try:
+        with atomic_path(path) as tmp:
+            # the writer picks its format from the suffix: keep it on the temporary name
+            target = tmp.with_name(tmp.name + path.suffix) if tmp.suffix.lower() != path.suffix.lower() else tmp
+            with writer.saving(fig, str(target), dpi):
+                for frame in range(len(idx)):
+                    draw(frame)
+                    writer.grab_frame()
+            if target != tmp:
+                target.replace(tmp)
+    finally:
+        plt.close(fig)
+        if target != tmp and target.exists():
+            target.unlink()
+    return AnimationInfo(path, len(idx), width, height, fps)

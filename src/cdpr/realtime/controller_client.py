@@ -1,0 +1,400 @@
+"""The controller client: the feedback-linearisation controller at a fixed wall-clock rate,
+commanding a plant server over UDP (protocol in ``docs/protocol.md``).
+
+Handshake.  HELLO (repeated every 50 ms until the plant answers, within
+``connect_timeout``); on READY (the plant's state at step 0) the command for step 0 is
+computed from it and sent (repeated until the plant's clock runs).  A REFUSE ends the run
+with the plant's reason.
+
+Cycle ``j`` (scheduled at ``d_j = c0 + j T`` on the monotonic clock, where the plant's
+state for step ``j`` is due): the client sleeps in ``select()`` until ``spin`` s before
+``d_j`` and then polls the socket, until a state newer than the last one answered has
+arrived or ``late_limit`` periods have passed (an empty slot: no command).  It computes the command for step
+``s + 1`` from the newest state ``s`` (reference at ``(s + 1) T``: the command is applied
+from the plant's next tick, one period after the state was measured — the one-period
+delay of the in-process runner's ``delay_steps=1``) and sends it.  ``c0`` is locked to
+the arrivals of the states (a first-order tracking loop, gain 0.02, at most 10 us per
+cycle), so the client neither drifts from a plant on
+another machine's clock nor spins longer than it must.
+
+Every cycle is timed (:class:`~.timing.TimingRecord`): period error (interval between
+cycle starts minus ``T``), compute time (state taken up to command sent), round trip
+(measured by the plant: from its sending the state to its receiving the command, less
+the time the controller held the state, so that only the two trips through the network
+stacks count) and deadline misses (no command, or a command that left after the next
+cycle's scheduled start).
+
+Faults.  A state that never arrives leaves its cycle without a command (the plant holds
+the last one); duplicates are counted and dropped, older sequence numbers counted, logged
+and not answered; a state that arrives more than ``late_limit`` periods after it was due
+is counted ``late`` and still answered if it is the newest.  No state for
+``timeout`` s stops the run with its log (``completed=False`` and a message), as does a
+plant that reports DIVERGED, SAFE or ENDED.  A malformed datagram is counted and dropped.
+"""
+
+from __future__ import annotations
+
+import copy
+import gc
+import math
+import socket
+from dataclasses import dataclass, field
+from typing import Any, Callable
+
+import numpy as np
+
+from ..control.controller import FeedbackLinearizationController, pose_error
+from ..messages import MeasuredState
+from ..sim.result import SimulationResult
+from .link import Counters, SequenceTracker, is_loopback
+from .protocol import (
+    Bye,
+    ByeReason,
+    CommandMessage,
+    Hello,
+    LinkCounters,
+    ProtocolError,
+    Refuse,
+    State,
+    StateFlag,
+    decode,
+    encode,
+)
+from .timing import DatagramPump, TimingRecord, clock, setup_realtime
+
+__all__ = ["ControllerConfig", "ControllerClient", "PlantRefused", "PlantUnreachable", "RealtimeRun"]
+
+
+class PlantRefused(ValueError):
+    """The plant refused the session; the message gives its reason."""
+
+
+class PlantUnreachable(OSError):
+    """No answer from the plant within the connect timeout."""
+
+
+@dataclass
+class ControllerConfig:
+    """Settings of a controller client (times in s).
+
+    ``control_period``; ``duration`` of the run; ``timeout``: plant silence before the run
+    stops; ``connect_timeout``: for the handshake; ``spin``: the spinning part of each
+    wait; ``late_limit``: how long past its schedule a cycle waits for its state, in
+    periods; ``realtime``, ``cpu``, ``priority``: see :func:`~.timing.setup_realtime`.
+    """
+
+    control_period: float
+    duration: float
+    timeout: float = 0.1
+    connect_timeout: float = 10.0
+    spin: float = 150e-6
+    late_limit: float = 0.5
+    realtime: bool = True
+    cpu: int | None = None
+    priority: int = 20
+
+    def __post_init__(self) -> None:
+        for name in ("control_period", "duration", "timeout", "connect_timeout"):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+                raise ValueError(f"{name} must be a positive number of seconds; got {v!r}")
+        if not (math.isfinite(self.spin) and 0 <= self.spin < self.control_period):
+            raise ValueError(f"spin must be 0 s or more and less than the control period; got {self.spin!r}")
+        if not 0 < self.late_limit < 1:
+            raise ValueError(f"late_limit must be between 0 and 1 period; got {self.late_limit!r}")
+
+
+@dataclass
+class RealtimeRun:
+    """The outcome of a run: the log (a :class:`SimulationResult`, the realtime summary in
+    ``metadata["realtime"]``), the timing record, and the link counters of both ends."""
+
+    result: SimulationResult
+    timing: TimingRecord
+    counters: dict[str, int]
+    plant_counters: dict[str, int]
+    scheduling: list[str] = field(default_factory=list)
+
+
+@dataclass
+class _Sent:
+    tensions: np.ndarray
+    lam_min: float
+    lam_max: float
+    status: int
+    message: str | None
+    cycle: int
+
+
+class ControllerClient:
+    """Runs ``controller`` against the plant server at ``address`` (IPv4, port)."""
+
+    def __init__(self, controller: FeedbackLinearizationController, address: tuple[str, int],
+                 config: ControllerConfig, *, metadata: dict[str, Any] | None = None,
+                 say: Callable[[str], None] | None = None) -> None:
+        self.ctl = controller
+        self.address = address
+        self.config = config
+        self.metadata = dict(metadata or {})
+        self._say = say or (lambda line: None)
+        robot = controller.robot
+        self.m, self.n = robot.dof, robot.n_cables
+        self._warm_up()
+        self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        try:
+            self.sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 1 << 20)
+            self.sock.bind((self._local_address(address[0]), 0))
+        except OSError:
+            self.sock.close()
+            raise
+        self._reset_session()
+
+    def _reset_session(self) -> None:
+        self.seq_out = 0
+        self.counters = Counters()
+        self.state_seq = SequenceTracker()
+        self.plant_counters = LinkCounters()
+        self.timing = TimingRecord(self.config.control_period)
+        self.sent: dict[int, _Sent] = {}
+        self.rows: dict[int, State] = {}
+        self.newest: tuple[State, float] | None = None
+        self.ready: tuple[State, float] | None = None
+        self.refused: Refuse | None = None
+        self.plant_bye = False
+        self.stop_flags = 0
+        self.answered = -1               # the newest plant step answered with a command
+        self.c0: float | None = None     # the schedule: state of step s due at c0 + s T
+
+    @staticmethod
+    def _local_address(host: str) -> str:
+        """The local address that reaches ``host`` (loopback stays on loopback), so the
+        client's socket listens on one interface only."""
+        if is_loopback(host):
+            return "127.0.0.1"
+        probe = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        try:
+            probe.connect((host, 9))
+            return str(probe.getsockname()[0])
+        finally:
+            probe.close()
+
+    def _warm_up(self) -> None:
+        """Compile (or load) the controller's kernels on a copy before any clock runs."""
+        c = copy.deepcopy(self.ctl)
+        x, v, _ = c.trajectory.evaluate(0.0)
+        c.step(0.0, MeasuredState(x, np.zeros_like(v)))
+        encode(CommandMessage(1, 0.0, 0, 0, 0.0, c.winch_mode, 0, np.zeros(self.n), np.zeros(self.n)))
+
+    # --- datagrams -----------------------------------------------------------------------
+    def _send(self, data: bytes) -> None:
+        try:
+            self.sock.sendto(data, self.address)
+        except OSError:
+            pass
+
+    def _next_seq(self) -> int:
+        self.seq_out += 1
+        return self.seq_out
+
+    def _on_datagram(self, data: bytes, addr: tuple, t: float) -> bool:
+        c = self.counters
+        if addr != self.address:
+            c.foreign += 1
+            return False
+        try:
+            msg = decode(data, self.m, self.n)
+        except ProtocolError:
+            c.malformed += 1
+            return False
+        if isinstance(msg, Refuse):
+            if self.ready is not None:  # the session is open: a stray refusal says nothing
+                c.malformed += 1
+                return False
+            self.refused = msg
+            return True
+        if isinstance(msg, Bye):
+            self.plant_bye = True
+            return True
+        if not isinstance(msg, State):
+            c.malformed += 1
+            return False
+        if msg.has(StateFlag.READY) and not msg.has(StateFlag.RUNNING):
+            if self.ready is not None:  # a repeated READY: already answered
+                return False
+            self.ready = (msg, t)
+            return True
+        verdict = self.state_seq.observe(msg.seq)
+        if verdict == "duplicate":
+            return False
+        c.received += 1
+        self.plant_counters = msg.counters
+        sent = self.sent.get(msg.echo_seq)
+        if sent is not None and sent.cycle >= 0 and not math.isnan(msg.echo_rtt):
+            self.timing.set_rtt(sent.cycle, msg.echo_rtt)
+        if msg.has(StateFlag.DIVERGED) or msg.has(StateFlag.ENDED) or msg.has(StateFlag.SAFE):
+            self.stop_flags = msg.status
+        if msg.step not in self.rows:
+            self.rows[msg.step] = msg
+        if verdict == "out_of_order":
+            return False
+        if self.c0 is not None and t > self.c0 + (msg.step + self.config.late_limit) * self.config.control_period:
+            c.late += 1
+        if self.newest is None or msg.step > self.newest[0].step:
+            self.newest = (msg, t)
+        return self.newest[0].step > self.answered or self.stop_flags != 0
+
+    # --- the run -------------------------------------------------------------------------
+    def run(self) -> RealtimeRun:
+        """Open the session, run for the configured duration (or until a fault stops it),
+        end it; returns the log and timing (the socket is closed)."""
+        cfg = self.config
+        self._reset_session()
+        scheduling = setup_realtime(cfg.realtime, cfg.cpu, cfg.priority)
+        for line in scheduling:
+            self._say(line)
+        pump = DatagramPump(self.sock, self._on_datagram)
+        gc.collect()
+        gc.freeze()  # no collector pauses in the loop: what exists now is never scanned again
+        gc.disable()
+        try:
+            self._handshake(pump)
+            completed, message = self._loop(pump)
+        finally:
+            if self.ready is not None:
+                bye = encode(Bye(self._next_seq(), clock(), int(ByeReason.DONE), self.m, self.n))
+                for _ in range(3):
+                    self._send(bye)
+            gc.enable()
+            gc.unfreeze()
+            self.sock.close()
+        result = self._result(completed, message, scheduling)
+        return RealtimeRun(result, self.timing, self.counters.snapshot(self.state_seq).as_dict(),
+                           self.plant_counters.as_dict(), scheduling)
+
+    def _handshake(self, pump: DatagramPump) -> None:
+        cfg = self.config
+        give_up = clock() + cfg.connect_timeout
+        hello = encode(Hello(self._next_seq(), clock(), self.m, self.n, cfg.control_period, self.ctl.winch_mode))
+        where = f"udp://{self.address[0]}:{self.address[1]}"
+        while self.ready is None:
+            self._send(hello)
+            pump.wait_until(min(give_up, clock() + 0.05), 0.0)
+            if self.refused is not None:
+                raise PlantRefused(f"the plant at {where} refused the session: {self.refused.text}")
+            if self.ready is None and clock() >= give_up:
+                raise PlantUnreachable(f"no answer from a plant at {where} within {cfg.connect_timeout:g} s")
+        ready, t_ready = self.ready
+        cmd0 = self._command(ready, 0, t_ready, cycle=-1)
+        while self.newest is None:
+            self._send(cmd0)
+            pump.wait_until(min(give_up, clock() + 0.05), 0.0)
+            if self.newest is None and (clock() >= give_up or self.plant_bye):
+                raise PlantUnreachable(f"the plant at {where} answered HELLO but did not start its clock "
+                                       f"within {cfg.connect_timeout:g} s")
+        self._say(f"running: session with the plant at {where}")
+
+    def _command(self, state: State, for_step: int, arrived: float, cycle: int) -> bytes:
+        """Compute and encode the command for plant step ``for_step`` from ``state``."""
+        ctl = self.ctl
+        before = len(ctl.log.status)
+        cmd = ctl.step(for_step * self.config.control_period, MeasuredState(state.pose, state.twist))
+        log = ctl.log
+        seq = self._next_seq()
+        self.sent[seq] = _Sent(cmd.tensions, log.lam_min[before], log.lam_max[before], log.status[before],
+                               log.messages.get(before), cycle)
+        rest = cmd.rest_lengths if cmd.rest_lengths is not None else np.full(self.n, math.nan)
+        now = clock()
+        return encode(CommandMessage(seq, now, for_step, state.seq, now - arrived, cmd.mode,
+                                     int(log.status[before]), cmd.tensions, rest))
+
+    def _loop(self, pump: DatagramPump) -> tuple[bool, str]:
+        cfg = self.config
+        T = cfg.control_period
+        steps = max(1, int(round(cfg.duration / T)))
+        assert self.newest is not None
+        first, arrived = self.newest
+        self.c0 = c0 = arrived - first.step * T
+        j = first.step
+        where = f"udp://{self.address[0]}:{self.address[1]}"
+        while True:
+            d = c0 + j * T
+            if self.newest[0].step <= self.answered:
+                pump.wait_until(d + cfg.late_limit * T, cfg.spin + cfg.late_limit * T)
+            start = clock()
+            if self.stop_flags:
+                return False, self._plant_stopped_message()
+            if self.plant_bye:
+                return False, f"the plant at {where} ended the session (BYE) after plant step {self.answered}"
+            state, arrived = self.newest
+            if state.step <= self.answered:  # nothing new in this slot: no command (the plant holds the last)
+                self.timing.add(-1, d, math.nan, math.nan, True)
+                if start - arrived > cfg.timeout:
+                    return False, (f"no state from the plant at {where} for {(start - arrived) * 1e3:.0f} ms "
+                                   f"(timeout {cfg.timeout * 1e3:g} ms) after plant time {state.time:.4f} s: "
+                                   "the controller stopped; the log up to then is kept")
+                j += 1
+                if j >= steps + 2:
+                    return True, "completed"
+                continue
+            s = state.step
+            err = arrived - (c0 + s * T)  # track the plant's clock, at most 10 us per cycle: a late
+            c0 += max(-10e-6, min(10e-6, 0.02 * err))  # state moves it little, a lasting offset is followed
+            self.c0 = c0
+            d = c0 + s * T
+            self.answered = s
+            if s >= steps - 1:  # the last step of the run has been measured
+                self.timing.add(s, d, start, math.nan, False)
+                return True, "completed"
+            data = self._command(state, s + 1, arrived, len(self.timing.step))
+            self._send(data)
+            sent = clock()
+            self.timing.add(s, d, start, sent, sent > d + T)
+            j = s + 1
+
+    def _plant_stopped_message(self) -> str:
+        f = self.stop_flags
+        where = f"udp://{self.address[0]}:{self.address[1]}"
+        if f & StateFlag.DIVERGED:
+            return f"the plant at {where} diverged and ended the session; the log up to then is kept"
+        if f & StateFlag.SAFE:
+            return (f"the plant at {where} applied its safe command (it heard no command for its timeout); "
+                    "the controller stopped; the log up to then is kept")
+        return f"the plant at {where} ended the session"
+
+    # --- the log -------------------------------------------------------------------------
+    def _result(self, completed: bool, message: str, scheduling: list[str]) -> SimulationResult:
+        robot = self.ctl.robot
+        m, n = self.m, self.n
+        order = sorted(self.rows)
+        k = len(order)
+        states = [self.rows[s] for s in order]
+        time = np.array([s.time for s in states], dtype=float)
+        pose = np.array([s.pose for s in states]).reshape(k, m)
+        twist = np.array([s.twist for s in states]).reshape(k, m)
+        actual = np.array([s.tensions for s in states]).reshape(k, n)
+        reference = np.array([self.ctl.trajectory.evaluate(float(t))[0] for t in time]).reshape(k, m)
+        error = np.array([pose_error(robot.motion.name, reference[i], pose[i]) for i in range(k)]).reshape(k, m)
+        commanded = np.full((k, n), math.nan)
+        lam_min, lam_max = np.full(k, math.nan), np.full(k, math.nan)
+        status = np.full(k, -1, dtype=np.int64)
+        messages: dict[int, str] = {}
+        for i, s in enumerate(states):
+            sent = self.sent.get(s.applied_seq)
+            if sent is None:
+                messages[i] = "the plant applied a command this controller did not send (its safe command)"
+                continue
+            commanded[i], lam_min[i], lam_max[i], status[i] = sent.tensions, sent.lam_min, sent.lam_max, sent.status
+            if sent.message is not None:
+                messages[i] = sent.message
+        summary = self.timing.summary()
+        meta = dict(self.metadata)
+        meta["realtime"] = {
+            "plant": f"udp://{self.address[0]}:{self.address[1]}", "control_period": self.config.control_period,
+            "spin_s": self.config.spin, "late_limit_periods": self.config.late_limit, "timeout_s": self.config.timeout,
+            "scheduling": scheduling, "timing": summary, "controller_counters": self.counters.snapshot(
+                self.state_seq).as_dict(), "plant_counters": self.plant_counters.as_dict(),
+            "one_period_delay": True}
+        return SimulationResult(
+            motion=robot.motion.name, cable_names=list(robot.cable_names), time=time, pose=pose, reference=reference,
+            error=error, twist=twist, commanded=commanded, actual=actual, slack=actual <= 0.0, lam_min=lam_min,
+            lam_max=lam_max, status=status, messages=messages, completed=completed, message=message, metadata=meta)

@@ -1,0 +1,108 @@
+"""What both ends of a session keep about the datagrams they receive: sequence numbers
+(lost, duplicated, out-of-order) and the counters of :class:`~.protocol.LinkCounters`."""
+
+from __future__ import annotations
+
+import ipaddress
+import socket
+from dataclasses import dataclass
+
+from .protocol import LinkCounters
+
+__all__ = ["SequenceTracker", "Counters", "parse_udp_url", "is_loopback"]
+
+
+class SequenceTracker:
+    """Sequence numbers of one direction of a session.
+
+    :meth:`observe` says whether a number is ``new`` (the highest so far), ``duplicate``
+    (seen before) or ``out_of_order`` (not seen, but lower than the highest: it arrived
+    after a newer one).  ``lost`` is the count of numbers between the lowest and the
+    highest never seen.  Memory is bounded: numbers more than :attr:`WINDOW` below the
+    highest are forgotten, and one arriving that late is called out of order.
+    """
+
+    WINDOW = 4096
+
+    def __init__(self) -> None:
+        self.first: int | None = None
+        self.highest: int | None = None
+        self.distinct = 0
+        self.duplicated = 0
+        self.out_of_order = 0
+        self._seen: set[int] = set()
+
+    def observe(self, seq: int) -> str:
+        """Record ``seq``; returns ``new``, ``duplicate`` or ``out_of_order``."""
+        if self.highest is None or self.first is None:
+            self.first = self.highest = seq
+            self._seen.add(seq)
+            self.distinct = 1
+            return "new"
+        if seq in self._seen:
+            self.duplicated += 1
+            return "duplicate"
+        if seq > self.highest:
+            self.highest = seq
+            self._seen.add(seq)
+            self.distinct += 1
+            if len(self._seen) > 2 * self.WINDOW:
+                floor = self.highest - self.WINDOW
+                self._seen = {s for s in self._seen if s >= floor}
+            return "new"
+        self.out_of_order += 1
+        if seq >= self.highest - self.WINDOW:
+            self._seen.add(seq)
+            self.distinct += 1
+            self.first = min(self.first, seq)
+        return "out_of_order"
+
+    @property
+    def lost(self) -> int:
+        """Numbers between the lowest and the highest seen that never arrived."""
+        if self.highest is None or self.first is None:
+            return 0
+        return max(0, self.highest - self.first + 1 - self.distinct)
+
+
+@dataclass
+class Counters:
+    """The mutable counters of one receiver (see :class:`~.protocol.LinkCounters`)."""
+
+    received: int = 0
+    late: int = 0
+    malformed: int = 0
+    foreign: int = 0
+    overruns: int = 0
+
+    def snapshot(self, seq: SequenceTracker) -> LinkCounters:
+        """The counters now, with the sequence tracker's lost, duplicated and out-of-order."""
+        return LinkCounters(self.received, seq.lost, seq.duplicated, seq.out_of_order, self.late, self.malformed,
+                            self.foreign, self.overruns)
+
+
+def is_loopback(host: str) -> bool:
+    """Whether the IPv4 address ``host`` is on the loopback network (127.0.0.0/8)."""
+    try:
+        return ipaddress.IPv4Address(host).is_loopback
+    except ValueError:
+        return False
+
+
+def parse_udp_url(url: str) -> tuple[str, int]:
+    """``udp://HOST:PORT`` as (IPv4 address, port); ``ValueError`` naming what is wrong."""
+    prefix = "udp://"
+    if not isinstance(url, str) or not url.startswith(prefix):
+        raise ValueError(f"--plant {url!r}: expected udp://HOST:PORT (e.g. udp://127.0.0.1:5005)")
+    rest = url[len(prefix):]
+    host, sep, port_text = rest.rpartition(":")
+    if not sep or not host or not port_text.isdigit():
+        raise ValueError(f"--plant {url!r}: expected udp://HOST:PORT with a port number")
+    port = int(port_text)
+    if not 1 <= port <= 65535:
+        raise ValueError(f"--plant {url!r}: port {port} is not in 1..65535")
+    try:
+        infos = socket.getaddrinfo(host, port, socket.AF_INET, socket.SOCK_DGRAM)
+    except (socket.gaierror, UnicodeError) as exc:
+        raise ValueError(f"--plant {url!r}: cannot resolve host {host!r} to an IPv4 address ({exc})") from None
+    return str(infos[0][4][0]), port

@@ -1,0 +1,455 @@
+"""The plant server: a plant (own or MuJoCo) paced to the wall clock, serving one
+controller session over UDP (protocol in ``docs/protocol.md``).
+
+Session.  The server binds (``127.0.0.1`` unless told otherwise) and waits for a HELLO.
+The first acceptable HELLO opens the session and fixes the peer: from then on a datagram
+from any other address is counted (``foreign``) and dropped.  The plant is placed at its
+initial pose and answers with a READY state (step 0); its clock starts when the
+controller's first command (for step 0) arrives.
+
+Tick ``k`` (at ``t0 + k T`` on the monotonic clock, ``T`` the HELLO's control period):
+the command to apply is chosen (the newest received whose ``for_step <= k``; none new:
+the last one is held, zero-order hold), the state at step ``k`` is sent (with the
+sequence number of the command applied from now on, and the actual cable tensions under
+the previous one, as the in-process runner logs them), and the plant integrates one
+period with its own step.  Between ticks the server sleeps and spins
+(:class:`~.timing.DatagramPump`), stamping each command on arrival: a command for a
+step that has already begun is counted ``late`` (and still applied at the next tick if it
+is the newest); duplicates and older sequence numbers are counted and dropped.  A tick
+that starts more than one period late is counted as an ``overrun``; the clock is not
+re-based (the plant catches up, so its time stays the wall clock's).
+
+Faults.  No command for ``timeout`` s: the plant applies its safe command (``hold``: the
+last command — rest lengths in ``length`` mode, tensions in ``force`` mode; or a named
+safe tension, in ``length`` mode as rest lengths ``l_i(X) - t / k_i`` at the pose where
+it engages), says so on stderr, sets the SAFE flag in every later state and ignores the
+controller from then on (latched); it ends the session ``safe_hold`` s later.  A plant
+that diverges sends one state with DIVERGED and ENDED and ends.  A malformed datagram is
+counted and dropped.  A BYE from the peer ends the session.
+"""
+
+from __future__ import annotations
+
+import gc
+import math
+import socket
+import sys
+from dataclasses import dataclass, field
+from typing import Callable
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .._kinematics_kernels import cable_lengths_at
+from .._model import robot_model
+from ..messages import Command
+from ..sim.plant import Plant, PlantDiverged
+from .link import Counters, SequenceTracker
+from .protocol import (
+    Bye,
+    CommandMessage,
+    Hello,
+    ProtocolError,
+    Refuse,
+    RefuseReason,
+    State,
+    StateFlag,
+    decode,
+    encode,
+)
+from .timing import DatagramPump, clock, setup_realtime
+
+__all__ = ["PlantServerConfig", "PlantServer", "PlantRecord", "safe_command"]
+
+_RING = 1024  # sent-state times kept for the round trip (by sequence number modulo this)
+
+
+@dataclass
+class PlantServerConfig:
+    """Settings of a plant server (times in s).
+
+    ``host``, ``port`` (0: any free port); ``timeout``: controller silence before the safe
+    command; ``safe_tension`` N (None: hold the last command); ``safe_hold``: how long
+    the safe command is applied before the session ends; ``wait``: how long to wait for
+    a HELLO (and then for the first command); ``spin``: the spinning part of each wait;
+    ``realtime``, ``cpu``, ``priority``: see :func:`~.timing.setup_realtime`.
+    """
+
+    host: str = "127.0.0.1"
+    port: int = 0
+    timeout: float = 0.1
+    safe_tension: float | None = None
+    safe_hold: float = 0.5
+    wait: float = 60.0
+    spin: float = 150e-6
+    realtime: bool = True
+    cpu: int | None = None
+    priority: int = 20
+
+    def __post_init__(self) -> None:
+        for name in ("timeout", "safe_hold", "wait"):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+                raise ValueError(f"{name} must be a positive number of seconds; got {v!r}")
+        if not (math.isfinite(self.spin) and 0 <= self.spin < 0.01):
+            raise ValueError(f"spin must be 0 to 0.01 s; got {self.spin!r}")
+        if self.safe_tension is not None and not (math.isfinite(self.safe_tension) and self.safe_tension >= 0):
+            raise ValueError(f"safe tension must be a finite tension >= 0 N; got {self.safe_tension!r}")
+        if not 0 <= int(self.port) <= 65535:
+            raise ValueError(f"port {self.port} is not in 0..65535")
+
+
+@dataclass
+class PlantRecord:
+    """What the plant server kept of one session (times s; ``wall``: since its clock started).
+
+    ``outcome``: ``bye`` (the controller ended it), ``safe`` (controller silent), ``diverged``,
+    ``no session`` (no HELLO, or no first command, within ``wait``); per tick: ``steps``,
+    ``wall``, ``lateness`` (tick start minus its schedule), ``applied`` (sequence number of
+    the command applied; 0 for a safe tension), ``flags``; ``safe``: when the safe command
+    engaged (``last_command``, ``previous_tick``, ``engaged`` on the same clock, and the
+    command), ``events``: lines said on stderr; ``counters``: the final link counters.
+    """
+
+    outcome: str = "no session"
+    message: str = ""
+    peer: str = ""
+    control_period: float = math.nan
+    plant_step: float = math.nan
+    steps: list[int] = field(default_factory=list)
+    wall: list[float] = field(default_factory=list)
+    lateness: list[float] = field(default_factory=list)
+    applied: list[int] = field(default_factory=list)
+    flags: list[int] = field(default_factory=list)
+    safe: dict = field(default_factory=dict)
+    events: list[str] = field(default_factory=list)
+    counters: dict = field(default_factory=dict)
+    scheduling: list[str] = field(default_factory=list)
+    refused: int = 0
+    ignored_after_safe: int = 0
+
+    def as_dict(self) -> dict:
+        """A JSON-ready dict (per-tick lists included)."""
+        return {k: getattr(self, k) for k in self.__dataclass_fields__}
+
+
+def safe_command(plant: Plant, held: Command, safe_tension: float | None) -> Command:
+    """The safe command: ``held`` (hold it) or ``safe_tension`` N on every cable (in
+    ``length`` mode as rest lengths ``l_i(X) - t / k_i`` at the plant's current pose)."""
+    if safe_tension is None:
+        return held
+    robot = plant.robot
+    tens = np.full(robot.n_cables, float(safe_tension))
+    if plant.winch_mode == "force":
+        return Command(tens, None, "force")
+    model = robot_model(robot)
+    rest = cable_lengths_at(model, plant.state().pose) - tens / model.stiffness
+    return Command(tens, rest, "length")
+
+
+class PlantServer:
+    """Serves ``plant`` to one controller session; see the module docstring.
+
+    ``initial_pose`` (m,) and ``initial_twist`` (m,) (default: rest) are where the plant is
+    placed when the session opens; ``say(line)`` reports events (default: stderr).
+    """
+
+    def __init__(self, plant: Plant, config: PlantServerConfig, initial_pose: NDArray[np.float64],
+                 initial_twist: NDArray[np.float64] | None = None,
+                 say: Callable[[str], None] | None = None) -> None:
+        self.plant = plant
+        self.config = config
+        self.initial_pose = np.asarray(initial_pose, dtype=float)
+        self.initial_twist = None if initial_twist is None else np.asarray(initial_twist, dtype=float)
+        self._say = say or (lambda line: print(line, file=sys.stderr, flush=True))
+        robot = plant.robot
+        self.m, self.n = robot.dof, robot.n_cables
+        self._model = robot_model(robot)
+        self._reset_session()
+        self._warm_up()
+        self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        try:
+            self.sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 1 << 20)
+            self.sock.bind((config.host, int(config.port)))
+        except OSError:
+            self.sock.close()
+            raise
+        self.address: tuple[str, int] = self.sock.getsockname()
+        self.record = PlantRecord()
+        self._reset_session()
+
+    # --- setup -------------------------------------------------------------------------
+    def _warm_up(self) -> None:
+        """Compile (or load) every kernel a tick uses before the clock can start."""
+        p = self.plant
+        p.reset(self.initial_pose, self.initial_twist)
+        cmd = self._initial_command()
+        p.advance(p.step, cmd)
+        p.cable_tensions()
+        st = p.state()
+        cable_lengths_at(self._model, st.pose)
+        encode(self._state_message(0, 0, StateFlag.RUNNING, st, np.zeros(self.n), np.zeros(self.n)))
+        p.reset(self.initial_pose, self.initial_twist)
+
+    def _initial_command(self) -> Command:
+        n = self.n
+        if self.plant.winch_mode == "length":  # slack, as the plants start
+            return Command(np.zeros(n), cable_lengths_at(self._model, self.initial_pose) + 1.0, "length")
+        return Command(np.zeros(n), None, "force")
+
+    def _reset_session(self) -> None:
+        self.peer: tuple[str, int] | None = None
+        self.period = math.nan
+        self.started = False
+        self.k = -1                      # the step in progress (-1: the clock has not started)
+        self.seq_out = 0
+        self.cmd_seq = SequenceTracker()
+        self.counters = Counters()
+        self.pending: list[CommandMessage] = []
+        self.held: Command | None = None
+        self.held_seq = 0
+        self.last_command_at = math.nan
+        self.echo_seq, self.echo_rtt = 0, math.nan
+        self.sent_seq = np.zeros(_RING, dtype=np.int64) - 1
+        self.sent_at = np.zeros(_RING)
+        self.bye = False
+        self.safe = False
+        self.ready_bytes = b""
+
+    # --- datagrams ---------------------------------------------------------------------
+    def _send(self, data: bytes, addr: tuple[str, int] | None = None) -> None:
+        dest = addr or self.peer
+        if dest is None:
+            return
+        try:
+            self.sock.sendto(data, dest)
+        except OSError:  # a full buffer or an unreachable peer: a lost datagram, as on a real link
+            pass
+
+    def _next_seq(self) -> int:
+        self.seq_out += 1
+        return self.seq_out
+
+    def _refuse(self, addr: tuple[str, int], reason: RefuseReason, text: str) -> None:
+        self.record.refused += 1
+        self._send(encode(Refuse(self._next_seq(), clock(), int(reason), text, self.m, self.n)), addr)
+
+    def _hello(self, msg: Hello, addr: tuple[str, int]) -> bool:
+        plant = self.plant
+        if (msg.m, msg.n) != (self.m, self.n):
+            self._refuse(addr, RefuseReason.DIMENSIONS, f"plant has m={self.m}, n={self.n}; HELLO m={msg.m}, n={msg.n}")
+            return False
+        if msg.winch_mode != plant.winch_mode:
+            self._refuse(addr, RefuseReason.WINCH_MODE, f"plant winches are {plant.winch_mode}, not {msg.winch_mode}")
+            return False
+        sub = round(msg.control_period / plant.step)
+        if sub < 1 or abs(sub * plant.step - msg.control_period) > 1e-9 * msg.control_period:
+            self._refuse(addr, RefuseReason.PERIOD,
+                         f"period {msg.control_period:g} s is not a multiple of the step {plant.step:g} s")
+            return False
+        self.peer, self.period = addr, float(msg.control_period)
+        self.record.peer, self.record.control_period, self.record.plant_step = f"{addr[0]}:{addr[1]}", self.period, \
+            plant.step
+        plant.reset(self.initial_pose, self.initial_twist)
+        self.held = self._initial_command()
+        st = plant.state()
+        ready = self._state_message(0, 0, StateFlag.READY, st, cable_lengths_at(self._model, st.pose),
+                                    plant.cable_tensions())
+        self.ready_bytes = encode(ready)
+        self._remember_sent(ready.seq, clock())
+        self._send(self.ready_bytes)
+        self._event(f"session opened by {addr[0]}:{addr[1]} at {1.0 / self.period:g} Hz "
+                    f"({sub} plant steps of {plant.step:g} s per period)")
+        return True
+
+    def _on_datagram(self, data: bytes, addr: tuple, t: float) -> bool:
+        c = self.counters
+        if self.peer is not None and addr != self.peer:
+            c.foreign += 1
+            return False
+        try:
+            msg = decode(data, self.m, self.n)
+        except ProtocolError:
+            c.malformed += 1
+            return False
+        if self.peer is None:
+            if isinstance(msg, Hello):
+                return self._hello(msg, addr)
+            c.foreign += 1  # not a session opener from anyone: dropped
+            return False
+        if isinstance(msg, Hello):  # the peer did not hear READY: say it again
+            if not self.started:
+                self._send(self.ready_bytes)
+            return False
+        if isinstance(msg, Bye):
+            self.bye = True
+            return True
+        if not isinstance(msg, CommandMessage) or msg.winch_mode != self.plant.winch_mode:
+            c.malformed += 1  # a plant accepts commands only
+            return False
+        verdict = self.cmd_seq.observe(msg.seq)
+        if verdict == "duplicate":
+            return False
+        c.received += 1
+        i = msg.state_seq % _RING
+        if self.sent_seq[i] == msg.state_seq:  # round trip without the controller's hold (its own clock)
+            self.echo_seq, self.echo_rtt = msg.seq, t - self.sent_at[i] - msg.hold
+        self.last_command_at = t
+        if self.safe:
+            self.record.ignored_after_safe += 1
+            return False
+        if verdict == "out_of_order":
+            return False
+        if self.started and msg.for_step <= self.k:
+            c.late += 1
+        self.pending.append(msg)
+        return not self.started and msg.for_step == 0
+
+    def _remember_sent(self, seq: int, t: float) -> None:
+        i = seq % _RING
+        self.sent_seq[i], self.sent_at[i] = seq, t
+
+    def _state_message(self, step: int, applied: int, flags: int, st, lengths, tensions) -> State:
+        return State(self._next_seq(), clock(), step, int(flags), float(step * self.period) if self.started else 0.0,
+                     applied, self.echo_seq, self.echo_rtt, self.counters.snapshot(self.cmd_seq),
+                     st.pose, st.twist, lengths, tensions)
+
+    def _event(self, line: str) -> None:
+        self.record.events.append(line)
+        self._say(f"cdpr serve-plant: {line}")
+
+    # --- the session -------------------------------------------------------------------
+    def serve(self) -> PlantRecord:
+        """Serve one session to its end; returns the record (also :attr:`record`)."""
+        cfg = self.config
+        rec = self.record
+        rec.scheduling = setup_realtime(cfg.realtime, cfg.cpu, cfg.priority)
+        for line in rec.scheduling:
+            self._say(f"cdpr serve-plant: {line}")
+        pump = DatagramPump(self.sock, self._on_datagram)
+        gc.collect()
+        gc.freeze()  # no collector pauses in the session: what exists now is never scanned again
+        gc.disable()
+        try:
+            return self._session(pump)
+        finally:
+            gc.enable()
+            gc.unfreeze()
+
+    def _session(self, pump: DatagramPump) -> PlantRecord:
+        cfg, rec = self.config, self.record
+        give_up = clock() + cfg.wait
+        while self.peer is None:
+            if not pump.wait_until(give_up, 0.0) and self.peer is None:
+                rec.outcome, rec.message = "no session", f"no HELLO within {cfg.wait:g} s"
+                return self._finish()
+        give_up = clock() + cfg.wait
+        while not any(c.for_step == 0 for c in self.pending):
+            stopped = pump.wait_until(give_up, 0.0)
+            if self.bye or not (stopped or any(c.for_step == 0 for c in self.pending)):
+                rec.outcome = "no session"
+                rec.message = "the session ended before it started" if self.bye else \
+                    f"no first command within {cfg.wait:g} s of READY"
+                return self._finish()
+        return self._run(pump)
+
+    def _run(self, pump: DatagramPump) -> PlantRecord:
+        cfg, rec, plant = self.config, self.record, self.plant
+        T = self.period
+        self.started = True
+        t0 = clock()
+        k = 0
+        safe_until = math.inf
+        while True:
+            scheduled = t0 + k * T
+            now = clock()
+            pump.drain()
+            self.k = k
+            if now - scheduled > T:
+                self.counters.overruns += 1
+            if not self.safe and now - self.last_command_at > cfg.timeout:
+                self._engage_safe(now, rec.wall[-1] + t0 if rec.wall else t0)
+                safe_until = now + cfg.safe_hold
+            if not self.safe:
+                chosen = None
+                keep = []
+                for msg in self.pending:
+                    if msg.for_step <= k:
+                        chosen = msg
+                    else:
+                        keep.append(msg)
+                self.pending = keep
+                if chosen is not None:
+                    rest = chosen.rest_lengths if plant.winch_mode == "length" else None
+                    self.held, self.held_seq = Command(chosen.tensions, rest, chosen.winch_mode), chosen.seq
+            ending = self.bye or now >= safe_until
+            flags = StateFlag.RUNNING | (StateFlag.SAFE if self.safe else 0) | (StateFlag.ENDED if ending else 0)
+            st = plant.state()
+            out = self._state_message(k, self.held_seq, flags, st, cable_lengths_at(self._model, st.pose),
+                                      plant.cable_tensions())
+            self._remember_sent(out.seq, clock())
+            self._send(encode(out))
+            rec.steps.append(k)
+            rec.wall.append(now - t0)
+            rec.lateness.append(now - scheduled)
+            rec.applied.append(self.held_seq)
+            rec.flags.append(int(flags))
+            if ending:
+                if self.bye:
+                    rec.outcome, rec.message = "bye", f"the controller ended the session after step {k}"
+                else:
+                    rec.outcome = "safe"
+                    rec.message = (f"ended {cfg.safe_hold:g} s after the safe command engaged "
+                                   "(the controller went silent)")
+                return self._finish()
+            assert self.held is not None
+            try:
+                plant.advance(T, self.held)
+            except PlantDiverged as exc:
+                st = plant.state()
+                last = self._state_message(k, self.held_seq, StateFlag.RUNNING | StateFlag.DIVERGED | StateFlag.ENDED,
+                                           st, cable_lengths_at(self._model, st.pose), plant.cable_tensions())
+                self._send(encode(last))
+                rec.outcome, rec.message = "diverged", str(exc)
+                self._event(f"the plant diverged: {exc}")
+                return self._finish()
+            k += 1
+            pump.wait_until(t0 + k * T, cfg.spin, stop_early=False)
+
+    def _engage_safe(self, now: float, previous_tick: float) -> None:
+        cfg, plant = self.config, self.plant
+        assert self.held is not None
+        before = self.held
+        self.held = safe_command(plant, before, cfg.safe_tension)
+        if cfg.safe_tension is not None:
+            self.held_seq = 0
+        self.safe = True
+        self.pending = []
+        what = ("holding the last rest lengths" if plant.winch_mode == "length" else "holding the last tensions") \
+            if cfg.safe_tension is None else f"{cfg.safe_tension:g} N on every cable"
+        silent = now - self.last_command_at
+        self.record.safe = {
+            "timeout": cfg.timeout, "last_command": self.last_command_at, "previous_tick": previous_tick,
+            "engaged": now, "step": self.k, "time": self.k * self.period, "silent_for": silent, "what": what,
+            "command_before": _command_dict(before), "command": _command_dict(self.held)}
+        self._event(f"no command for {silent * 1e3:.1f} ms (timeout {cfg.timeout * 1e3:g} ms) at plant time "
+                    f"{self.k * self.period:.4f} s: safe command applied ({what})")
+
+    def _finish(self) -> PlantRecord:
+        rec = self.record
+        rec.counters = self.counters.snapshot(self.cmd_seq).as_dict()
+        if rec.outcome == "bye" or rec.outcome == "safe":
+            self._event(rec.message)
+        elif rec.outcome == "no session":
+            self._event(rec.message)
+        if self.peer is not None and rec.outcome != "bye":
+            self._send(encode(Bye(self._next_seq(), clock(), 1, self.m, self.n)))
+        return rec
+
+    def close(self) -> None:
+        self.sock.close()
+
+
+def _command_dict(cmd: Command) -> dict:
+    return {"mode": cmd.mode, "tensions": [float(v) for v in cmd.tensions],
+            "rest_lengths": None if cmd.rest_lengths is None else [float(v) for v in cmd.rest_lengths]}

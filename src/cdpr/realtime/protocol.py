@@ -1,0 +1,427 @@
+"""The datagram protocol between a controller and a plant: the only module that encodes
+and decodes it (layouts in ``docs/protocol.md``).
+
+Every datagram is one little-endian record: a 24-byte header (magic ``b"CDPR"``,
+version, kind, the sender's number of coordinates ``m`` and cables ``n``, total length,
+sequence number, the sender's monotonic time stamp in s) and a payload fixed by the kind
+and by ``m`` and ``n``.  The layouts are NumPy structured dtypes (no padding, explicit
+``<`` byte order), so the offsets in the document are the dtypes' own
+(``tests/test_realtime_protocol.py`` checks both against each other and against byte
+strings written by hand from the tables); the packing and unpacking use ``struct``
+layouts derived from those dtypes (a few microseconds a datagram).
+
+Kinds: ``HELLO`` (controller -> plant: open a session), ``STATE`` (plant -> controller:
+one per control period, and ``READY`` before the clock starts), ``COMMAND`` (controller ->
+plant), ``BYE`` (either way: the session ends), ``REFUSE`` (plant -> controller: a
+``HELLO`` that cannot be served, with the reason as text).
+
+:func:`decode` refuses anything that is not exactly such a record with a
+:class:`ProtocolError` whose ``reason`` is one of :data:`MALFORMED_REASONS` (a receiver
+counts it and drops it); it never raises anything else for any byte string.
+"""
+
+from __future__ import annotations
+
+import math
+import struct
+from dataclasses import dataclass, fields
+from enum import IntEnum
+from functools import lru_cache
+from typing import Union
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from .._model import WINCH_CODES
+
+__all__ = [
+    "MAGIC", "VERSION", "HEADER_SIZE", "MAX_DATAGRAM", "Kind", "StateFlag", "ByeReason", "RefuseReason",
+    "MALFORMED_REASONS", "ProtocolError", "LinkCounters", "Hello", "State", "CommandMessage", "Bye", "Refuse",
+    "Message", "encode", "decode", "header_dtype", "hello_dtype", "state_dtype", "command_dtype", "bye_dtype",
+    "refuse_dtype", "message_size",
+]
+
+MAGIC = b"CDPR"
+#: protocol version carried in every header; a datagram of another version is malformed
+VERSION = 1
+HEADER_SIZE = 24
+#: the largest datagram any robot can need (m <= 6, n <= 255), s. ``message_size``
+MAX_DATAGRAM = 88 + 16 * 6 + 16 * 255
+#: text bytes in a REFUSE datagram (UTF-8, NUL padded)
+REFUSE_TEXT_BYTES = 64
+
+_WINCH_NAMES = {code: name for name, code in WINCH_CODES.items()}
+
+
+class Kind(IntEnum):
+    """Message kinds (header byte 6)."""
+
+    HELLO = 1
+    STATE = 2
+    COMMAND = 3
+    BYE = 4
+    REFUSE = 5
+
+
+class StateFlag(IntEnum):
+    """Bits of a STATE's ``status`` word (the plant's status)."""
+
+    READY = 1      #: the session is open; the clock starts with the first command (step 0)
+    RUNNING = 2    #: the plant's clock runs; this is the state at ``step``
+    SAFE = 4       #: the controller went silent: the plant applies its safe command (latched)
+    DIVERGED = 8   #: the plant diverged; the session ends
+    ENDED = 16     #: the plant ends the session (after BYE, or after its safe hold)
+
+
+class ByeReason(IntEnum):
+    """BYE reasons."""
+
+    DONE = 0       #: the run is complete
+    STOPPED = 1    #: the sender stopped early (an error, a signal)
+
+
+class RefuseReason(IntEnum):
+    """REFUSE reasons; the datagram also carries a one-line explanation."""
+
+    BUSY = 1           #: a session with another peer is open
+    DIMENSIONS = 2     #: the HELLO's m or n are not the plant's
+    WINCH_MODE = 3     #: the HELLO's winch mode is not the plant's
+    PERIOD = 4         #: the control period is not a whole number of plant steps
+
+
+#: reasons :class:`ProtocolError` gives for a datagram a receiver must count and drop
+MALFORMED_REASONS = ("size", "magic", "version", "kind", "length", "dimensions", "value")
+
+
+class ProtocolError(ValueError):
+    """A datagram that is not a valid message; ``reason`` is one of :data:`MALFORMED_REASONS`."""
+
+    def __init__(self, reason: str, message: str) -> None:
+        super().__init__(message)
+        self.reason = reason
+
+
+_HEADER_FIELDS = [("magic", "S4"), ("version", "<u2"), ("kind", "u1"), ("m", "u1"), ("n", "u1"),
+                  ("flags", "u1"), ("length", "<u2"), ("seq", "<u4"), ("stamp", "<f8")]
+_COUNTER_NAMES = ("received", "lost", "duplicated", "out_of_order", "late", "malformed", "foreign", "overruns")
+
+
+def header_dtype() -> np.dtype:
+    """The 24-byte header, common to every kind."""
+    return np.dtype(_HEADER_FIELDS)
+
+
+def hello_dtype() -> np.dtype:
+    """HELLO: header, control period (s), winch mode code, a reserved word; 40 bytes."""
+    return np.dtype(_HEADER_FIELDS + [("control_period", "<f8"), ("winch_mode", "<u4"), ("reserved", "<u4")])
+
+
+@lru_cache(maxsize=64)
+def state_dtype(m: int, n: int) -> np.dtype:
+    """STATE for ``m`` coordinates and ``n`` cables: ``88 + 16 m + 16 n`` bytes."""
+    return np.dtype(_HEADER_FIELDS + [
+        ("step", "<u4"), ("status", "<u4"), ("time", "<f8"), ("applied_seq", "<u4"), ("echo_seq", "<u4"),
+        ("echo_rtt", "<f8")] + [(c, "<u4") for c in _COUNTER_NAMES] + [
+        ("pose", "<f8", (m,)), ("twist", "<f8", (m,)), ("lengths", "<f8", (n,)), ("tensions", "<f8", (n,))])
+
+
+@lru_cache(maxsize=64)
+def command_dtype(n: int) -> np.dtype:
+    """COMMAND for ``n`` cables: ``48 + 16 n`` bytes."""
+    return np.dtype(_HEADER_FIELDS + [
+        ("for_step", "<u4"), ("state_seq", "<u4"), ("hold", "<f8"), ("winch_mode", "<u4"), ("status", "<u4"),
+        ("tensions", "<f8", (n,)), ("rest_lengths", "<f8", (n,))])
+
+
+def bye_dtype() -> np.dtype:
+    """BYE: header, reason, a reserved word; 32 bytes."""
+    return np.dtype(_HEADER_FIELDS + [("reason", "<u4"), ("reserved", "<u4")])
+
+
+def refuse_dtype() -> np.dtype:
+    """REFUSE: header, reason, a reserved word, 64 bytes of UTF-8 text; 96 bytes."""
+    return np.dtype(_HEADER_FIELDS + [("reason", "<u4"), ("reserved", "<u4"), ("text", f"S{REFUSE_TEXT_BYTES}")])
+
+
+def _dtype(kind: int, m: int, n: int) -> np.dtype:
+    if kind == Kind.HELLO:
+        return hello_dtype()
+    if kind == Kind.STATE:
+        return state_dtype(m, n)
+    if kind == Kind.COMMAND:
+        return command_dtype(n)
+    if kind == Kind.BYE:
+        return bye_dtype()
+    return refuse_dtype()
+
+
+def message_size(kind: Kind | int, m: int = 0, n: int = 0) -> int:
+    """Bytes of a datagram of ``kind`` for ``m`` coordinates and ``n`` cables."""
+    return int(_dtype(int(kind), m, n).itemsize)
+
+
+@dataclass(frozen=True)
+class LinkCounters:
+    """What a receiver counts about the datagrams it got (all since the session opened).
+
+    ``received``: valid datagrams from the peer; ``lost``: sequence numbers never seen
+    (gaps below the highest one); ``duplicated``: a sequence number seen before;
+    ``out_of_order``: older than the newest one seen (dropped); ``late``: arrived after the
+    step it was for had begun; ``malformed``: refused by :func:`decode` (or of the wrong
+    kind or dimensions); ``foreign``: from an address other than the peer's (dropped);
+    ``overruns``: the receiver's own periods that started more than one period late.
+    """
+
+    received: int = 0
+    lost: int = 0
+    duplicated: int = 0
+    out_of_order: int = 0
+    late: int = 0
+    malformed: int = 0
+    foreign: int = 0
+    overruns: int = 0
+
+    def as_dict(self) -> dict[str, int]:
+        return {f.name: int(getattr(self, f.name)) for f in fields(self)}
+
+
+@dataclass(frozen=True)
+class Hello:
+    """Controller -> plant: open a session for a robot of ``m`` coordinates and ``n`` cables,
+    at ``control_period`` s, with winches in ``winch_mode`` (``force`` | ``length``)."""
+
+    seq: int
+    stamp: float
+    m: int
+    n: int
+    control_period: float
+    winch_mode: str
+
+
+@dataclass(frozen=True)
+class State:
+    """Plant -> controller: the state at plant step ``step`` (plant time ``time`` s).
+
+    ``status``: :class:`StateFlag` bits; ``applied_seq``: the sequence number of the command
+    the plant applies from this step on (0: none yet); ``echo_seq``, ``echo_rtt``: the
+    last command received and the round trip it measured (s; NaN when none), see
+    ``docs/protocol.md``; ``counters``: the plant's :class:`LinkCounters`; ``pose``,
+    ``twist`` (m,) in the robot's array form (m, rad; m/s, rad/s); measured cable
+    ``lengths`` (n,) m and ``tensions`` (n,) N.
+    """
+
+    seq: int
+    stamp: float
+    step: int
+    status: int
+    time: float
+    applied_seq: int
+    echo_seq: int
+    echo_rtt: float
+    counters: LinkCounters
+    pose: NDArray[np.float64]
+    twist: NDArray[np.float64]
+    lengths: NDArray[np.float64]
+    tensions: NDArray[np.float64]
+
+    def has(self, flag: StateFlag) -> bool:
+        """Whether ``flag`` is set in ``status``."""
+        return bool(self.status & flag)
+
+
+@dataclass(frozen=True)
+class CommandMessage:
+    """Controller -> plant: apply from plant step ``for_step`` on (zero-order hold).
+
+    ``state_seq``: the STATE it answers; ``hold``: s between the controller receiving that
+    state and sending this (its own clock); ``winch_mode``; ``status``: the controller's
+    tension-solver status for this step (0 optimal, see ``cdpr.tensions.Status``);
+    ``tensions`` (n,) N; ``rest_lengths`` (n,) m in ``length`` mode (NaN in ``force`` mode).
+    """
+
+    seq: int
+    stamp: float
+    for_step: int
+    state_seq: int
+    hold: float
+    winch_mode: str
+    status: int
+    tensions: NDArray[np.float64]
+    rest_lengths: NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class Bye:
+    """Either way: the session ends (``reason``: :class:`ByeReason`)."""
+
+    seq: int
+    stamp: float
+    reason: int = ByeReason.DONE
+    m: int = 0
+    n: int = 0
+
+
+@dataclass(frozen=True)
+class Refuse:
+    """Plant -> controller: the HELLO is refused (``reason``: :class:`RefuseReason`, ``text``
+    a one-line explanation, at most 64 bytes of UTF-8); ``m``, ``n`` the plant's robot."""
+
+    seq: int
+    stamp: float
+    reason: int
+    text: str
+    m: int = 0
+    n: int = 0
+
+
+Message = Union[Hello, State, CommandMessage, Bye, Refuse]
+
+
+_STRUCT_CODES = {"<u2": "H", "|u1": "B", "<u4": "I", "<f8": "d"}
+
+
+@lru_cache(maxsize=256)
+def _layout(kind: int, m: int, n: int) -> tuple[struct.Struct, tuple[tuple[str, int], ...]]:
+    """The ``struct`` equivalent of a kind's dtype (the dtype is the definition) and its
+    fields as (name, k): k = 0 a scalar (or a byte string), k > 0 an array of k float64."""
+    dt = _dtype(kind, m, n)
+    fmt, out = "<", []
+    for name in dt.names or ():
+        sub = dt.fields[name][0]  # type: ignore[index]
+        if sub.subdtype is not None:
+            count = int(sub.subdtype[1][0])
+            fmt += f"{count}d"
+            out.append((name, count))
+        elif sub.kind == "S":
+            fmt += f"{sub.itemsize}s"
+            out.append((name, 0))
+        else:
+            fmt += _STRUCT_CODES[sub.str]
+            out.append((name, 0))
+    layout = struct.Struct(fmt)
+    assert layout.size == dt.itemsize, (fmt, dt)
+    return layout, tuple(out)
+
+
+def _u32(value: int, what: str) -> int:
+    v = int(value)
+    if not 0 <= v < 2 ** 32:
+        raise ValueError(f"{what} must fit an unsigned 32-bit word; got {value}")
+    return v
+
+
+def _vector(value: ArrayLike, size: int, what: str) -> list[float]:
+    a = np.asarray(value, dtype=np.float64)
+    if a.shape != (size,):
+        raise ValueError(f"{what} must have shape ({size},); got {a.shape}")
+    return a.tolist()
+
+
+def _pack(kind: Kind, m: int, n: int, seq: int, stamp: float, fields_: dict) -> bytes:
+    if not (0 <= m < 256 and 0 <= n < 256):
+        raise ValueError(f"m and n must be 0..255; got {m}, {n}")
+    layout, names = _layout(int(kind), m, n)
+    values = {"magic": MAGIC, "version": VERSION, "kind": int(kind), "m": m, "n": n, "flags": 0,
+              "length": layout.size, "seq": _u32(seq, "seq"), "stamp": float(stamp), **fields_}
+    flat: list = []
+    for name, k in names:
+        v = values.get(name, 0)
+        if k:
+            flat.extend(_vector(v, k, name))
+        else:
+            flat.append(v)
+    return layout.pack(*flat)
+
+
+def encode(msg: Message) -> bytes:
+    """The datagram of ``msg`` (bytes); ``ValueError`` for a field that does not fit its layout."""
+    if isinstance(msg, State):
+        m, n = len(msg.pose), len(msg.lengths)
+        f = {"step": _u32(msg.step, "step"), "status": _u32(msg.status, "status"), "time": float(msg.time),
+             "applied_seq": _u32(msg.applied_seq, "applied_seq"), "echo_seq": _u32(msg.echo_seq, "echo_seq"),
+             "echo_rtt": float(msg.echo_rtt), "pose": msg.pose, "twist": msg.twist, "lengths": msg.lengths,
+             "tensions": msg.tensions}
+        for name in _COUNTER_NAMES:
+            f[name] = min(_u32(getattr(msg.counters, name), name), 2 ** 32 - 1)
+        return _pack(Kind.STATE, m, n, msg.seq, msg.stamp, f)
+    if isinstance(msg, CommandMessage):
+        n = len(msg.tensions)
+        return _pack(Kind.COMMAND, 0, n, msg.seq, msg.stamp, {
+            "for_step": _u32(msg.for_step, "for_step"), "state_seq": _u32(msg.state_seq, "state_seq"),
+            "hold": float(msg.hold), "winch_mode": WINCH_CODES[msg.winch_mode], "status": _u32(msg.status, "status"),
+            "tensions": msg.tensions, "rest_lengths": msg.rest_lengths})
+    if isinstance(msg, Hello):
+        return _pack(Kind.HELLO, msg.m, msg.n, msg.seq, msg.stamp, {
+            "control_period": float(msg.control_period), "winch_mode": WINCH_CODES[msg.winch_mode]})
+    if isinstance(msg, Bye):
+        return _pack(Kind.BYE, msg.m, msg.n, msg.seq, msg.stamp, {"reason": _u32(msg.reason, "reason")})
+    if isinstance(msg, Refuse):
+        text = msg.text.encode("utf-8")[:REFUSE_TEXT_BYTES].decode("utf-8", "ignore").encode("utf-8")
+        return _pack(Kind.REFUSE, msg.m, msg.n, msg.seq, msg.stamp,  # never cut a character in two
+                     {"reason": _u32(msg.reason, "reason"), "text": text})
+    raise TypeError(f"not a protocol message: {type(msg).__name__}")
+
+
+_HEADER = struct.Struct("<4sHBBBBHId")
+assert _HEADER.size == HEADER_SIZE == header_dtype().itemsize
+
+
+def decode(data: bytes | bytearray | memoryview, m: int | None = None, n: int | None = None) -> Message:
+    """The message in one datagram; :class:`ProtocolError` for anything else.
+
+    ``m``, ``n``: the session's dimensions; a STATE or COMMAND for other dimensions is
+    refused (reason ``dimensions``).  HELLO, BYE and REFUSE carry the sender's and are not
+    checked here.
+    """
+    buf = bytes(data)
+    if len(buf) < HEADER_SIZE:
+        raise ProtocolError("size", f"datagram of {len(buf)} bytes is shorter than the {HEADER_SIZE}-byte header")
+    magic, version, kind, hm, hn, _flags, length, _seq, _stamp = _HEADER.unpack_from(buf)
+    if magic != MAGIC:
+        raise ProtocolError("magic", f"magic {magic!r} is not {MAGIC!r}")
+    if version != VERSION:
+        raise ProtocolError("version", f"protocol version {version}; this side speaks {VERSION}")
+    if kind not in Kind._value2member_map_:
+        raise ProtocolError("kind", f"unknown message kind {kind}")
+    layout, names = _layout(kind, hm, hn)
+    if length != len(buf) or len(buf) != layout.size:
+        raise ProtocolError("length", f"{Kind(kind).name} of {len(buf)} bytes (header says {length}); "
+                            f"expected {layout.size} for m = {hm}, n = {hn}")
+    bad_m = kind == Kind.STATE and m is not None and hm != m
+    bad_n = kind in (Kind.STATE, Kind.COMMAND) and n is not None and hn != n
+    if bad_m or bad_n:
+        raise ProtocolError("dimensions", f"{Kind(kind).name} for m = {hm}, n = {hn}; the session has m = {m}, n = {n}")
+    flat = layout.unpack(buf)
+    r: dict = {}
+    i = 0
+    for name, k in names:
+        if k:
+            r[name] = np.array(flat[i:i + k], dtype=np.float64)
+            i += k
+        else:
+            r[name] = flat[i]
+            i += 1
+    seq, stamp = r["seq"], r["stamp"]
+    if kind == Kind.STATE:
+        return State(seq, stamp, r["step"], r["status"], r["time"], r["applied_seq"], r["echo_seq"], r["echo_rtt"],
+                     LinkCounters(*(r[c] for c in _COUNTER_NAMES)), r["pose"], r["twist"], r["lengths"],
+                     r["tensions"])
+    if kind == Kind.COMMAND:
+        return CommandMessage(seq, stamp, r["for_step"], r["state_seq"], r["hold"], _winch(r["winch_mode"]),
+                              r["status"], r["tensions"], r["rest_lengths"])
+    if kind == Kind.HELLO:
+        period = r["control_period"]
+        if not (math.isfinite(period) and period > 0):
+            raise ProtocolError("value", f"HELLO with control period {period!r} s; expected a positive number")
+        return Hello(seq, stamp, hm, hn, period, _winch(r["winch_mode"]))
+    if kind == Kind.BYE:
+        return Bye(seq, stamp, r["reason"], hm, hn)
+    text = r["text"].rstrip(b"\0").decode("utf-8", "replace")
+    return Refuse(seq, stamp, r["reason"], text, hm, hn)
+
+
+def _winch(code: int) -> str:
+    try:
+        return _WINCH_NAMES[code]
+    except KeyError:
+        raise ProtocolError("value", f"unknown winch mode code {code} (known: {sorted(_WINCH_NAMES)})") from None

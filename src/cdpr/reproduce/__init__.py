@@ -1,0 +1,31 @@
+"""Reproduce the paper's Section V (Figs. 6-9): runs, figures, metrics and a report.
+
+``reproduce_paper(out)`` runs the four planar case files (tracking and disturbance
+rejection, without and with LBSC) in their winch mode (``length``) and again with ideal
+force sources, the spatial and point-mass case studies, and a sweep of the LBSC bound in
+both winch modes; it writes ``fig6.png`` ... ``fig9.png``, ``fig9.gif``, ``metrics.json``,
+``<case>.csv`` (+ ``.json``), ``robot.yaml``, ``sweep.png``, ``sweep.json`` and
+``report.md`` into ``out``.  Every file is written to a temporary name and renamed.
+
+The modules: :mod:`.run` (the runs as jobs, in this process or in worker processes),
+:mod:`.metrics` (the reported quantities of a run), :mod:`.report` (every sentence of
+``report.md`` that states a result is built from the numbers it states).
+"""
+
+from .metrics import case_metrics, comparable, measured_window, rotation_share, window_label
+from .report import percent, report_text, summary_lines
+from .run import (
+    DEFAULT_SWEEP,
+    EXTRA_CASES,
+    PAPER_CASES,
+    Job,
+    check_reproduction,
+    default_jobs,
+    reproduce_paper,
+    reproduction_jobs,
+    run_jobs,
+)
+
+__all__ = ["PAPER_CASES", "EXTRA_CASES", "DEFAULT_SWEEP", "Job", "case_metrics", "comparable", "measured_window",
+           "rotation_share", "window_label", "percent", "report_text", "summary_lines", "check_reproduction",
+           "default_jobs", "reproduce_paper", "reproduction_jobs", "run_jobs"]

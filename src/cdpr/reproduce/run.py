@@ -1,0 +1,289 @@
+"""Running the reproduction: its runs as jobs, in this process or in worker processes.
+
+Each run of the reproduction (a case in its winch mode, again with the other winch mode,
+the extra cases, the LBSC-bound sweep) is a :class:`Job`.  ``jobs=1`` runs them one after
+the other here; ``jobs=N`` runs them in N worker processes (``spawn``), which share the
+numba cache on disk.  The first run on a machine spends most of its time compiling: the
+first job of each *kernel family* (runs that compile the same kernels: the compiled
+closed loop at redundancy 1, the Python loop with the barrier LBSC above it) goes first,
+one per worker, and the other jobs of a family start once its first has finished, so
+that no two workers compile the same kernels.  Every run is deterministic: the results are the
+same whichever way they ran.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import threading
+from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Iterator, Sequence
+
+from .._files import atomic_write_text
+from .._progress import StepProgress, step_counter
+from ..cases import Case, load_case, run_case, run_length
+from ..robot_file import save_robot
+from .metrics import case_metrics, comparable, rotation_share
+from .report import report_text
+
+__all__ = ["PAPER_CASES", "EXTRA_CASES", "DEFAULT_SWEEP", "Job", "check_reproduction", "reproduce_paper",
+           "reproduction_jobs", "run_jobs", "default_jobs"]
+
+PAPER_CASES = ["tracking", "tracking_lbsc", "disturbance", "disturbance_lbsc"]
+EXTRA_CASES = ["spatial_lbsc", "point_mass_lbsc", "cable_break"]
+DEFAULT_SWEEP = [0.0, 5.0, 10.0, 15.0, 20.0, 25.0, 30.0, 40.0, 50.0, 60.0, 70.0, 80.0]
+
+
+@dataclass(frozen=True)
+class Job:
+    """One run of the reproduction: ``case`` (a shipped case's name) with overrides.
+
+    ``key`` names the run (``"tracking"``, ``"tracking (force)"``, ``"sweep length 50"``);
+    ``steps`` its control steps (for the progress bar); ``family`` the kernels it compiles.
+    The job ``workspace`` (``case`` empty) makes the workspace figure into ``figure``
+    (:func:`cdpr.workspace.paper_figure`) instead of a run.
+    """
+
+    key: str
+    case: str
+    duration: float
+    steps: int
+    family: str
+    plant: str | None = None
+    winch_mode: str | None = None
+    tension_options: dict[str, Any] = field(default_factory=dict)
+    figure: str = ""
+
+
+def kernel_family(case: Case) -> str:
+    """Which set of compiled kernels a case's run uses (see the module docstring): a run
+    with cable events needs the LBSC kernels of redundancy 1 too, so it waits for them."""
+    return "compiled loop" if case.robot.redundancy == 1 or case.events else "python loop"
+
+
+def default_jobs() -> int:
+    """Worker processes for the command line: the machine's cores, at most 8."""
+    return max(1, min(8, os.cpu_count() or 1))
+
+
+def check_reproduction(duration: float | None = None, sweep_bounds: Sequence[float] | None = None,
+                       what: str = "duration") -> dict[str, Case]:
+    """Load the reproduction's cases and check ``duration`` (s) against each; returns them by name.
+
+    ``ValueError`` (naming the value, the limit and the case) for a duration a case refuses
+    (see :func:`cdpr.cases.check_duration`) or a sweep bound that is not a finite number.
+    """
+    cases = {n: load_case(n) for n in PAPER_CASES + EXTRA_CASES}
+    for n, c in cases.items():
+        try:
+            run_length(c, duration, what)
+        except ValueError as exc:
+            raise ValueError(f"{exc} (case {n})") from None
+    for b in sweep_bounds or []:
+        if isinstance(b, bool) or not isinstance(b, (int, float)) or not math.isfinite(b):
+            raise ValueError(f"sweep bound {b!r}: expected a finite number (N/m)")
+    return cases
+
+
+def reproduction_jobs(cases: dict[str, Case], bounds: Sequence[float], plant: str | None,
+                      duration: float | None, workspace_figure: str | None = None) -> list[Job]:
+    """The reproduction's runs: each paper case in its winch mode and in the other, the extra
+    cases, and the sweep of the LBSC bound (``bounds``, N/m) in both winch modes; with
+    ``workspace_figure`` (a PNG path) the job that makes the workspace figure (it shares the
+    compiled LBSC kernels of the planar runs, so it is of their family)."""
+    jobs = []
+
+    def add(key: str, name: str, **kw: Any) -> None:
+        c = cases[name]
+        dur, steps = run_length(c, duration)
+        jobs.append(Job(key, name, dur, steps, kernel_family(c), plant=plant, **kw))
+
+    for n in PAPER_CASES:
+        add(n, n)
+        other = "force" if cases[n].winch_mode == "length" else "length"
+        add(f"{n} ({other})", n, winch_mode=other)
+    for n in EXTRA_CASES:
+        add(n, n)
+    for mode in ("length", "force"):
+        for b in bounds:
+            add(f"sweep {mode} {b:g}", "disturbance_lbsc", winch_mode=mode, tension_options={"sigma_min": float(b)})
+    if workspace_figure is not None:  # after the planar runs: their first is its family's first
+        jobs.append(Job("workspace", "", 0.0, 0, "compiled loop", figure=str(workspace_figure)))
+    return jobs
+
+
+def _run(job: Job, progress: Any = None) -> Any:
+    if job.key == "workspace":
+        from ..workspace import paper_figure
+
+        return paper_figure(job.figure)
+    return run_case(load_case(job.case), plant=job.plant, winch_mode=job.winch_mode, duration=job.duration,
+                    tension_options=job.tension_options or None, progress=progress)
+
+
+_WORKER_QUEUE: Any = None
+
+
+def _worker_init(queue: Any) -> None:
+    global _WORKER_QUEUE
+    _WORKER_QUEUE = queue
+
+
+def _worker_run(job: Job) -> Any:
+    q = _WORKER_QUEUE
+    return _run(job, None if q is None else step_counter(q.put, every=100))
+
+
+def run_jobs(jobs: Sequence[Job], workers: int = 1, bar: StepProgress | None = None
+             ) -> Iterator[tuple[Job, Any]]:
+    """Run ``jobs``, yielding ``(job, result)`` as each finishes (in order when ``workers == 1``).
+
+    With ``workers > 1`` the first job of each kernel family runs first; the others of a
+    family start once it has finished (its kernels are then in the cache; see the module
+    docstring).  An error in any run is raised here once the others are cancelled.
+    """
+    if workers <= 1 or len(jobs) <= 1:
+        for job in jobs:
+            yield job, _run(job, None if bar is None else bar.runner(job.key))
+        return
+    import multiprocessing
+
+    ctx = multiprocessing.get_context("spawn")
+    queue = ctx.Queue() if bar is not None and bar.enabled else None
+    stop = threading.Event()
+
+    def drain() -> None:
+        import queue as queue_module
+
+        assert queue is not None  # started only with a queue
+        while not stop.is_set():
+            try:
+                n = queue.get(timeout=0.1)
+            except queue_module.Empty:
+                continue
+            except (EOFError, OSError):
+                return
+            if bar is not None:
+                bar.advance(n)
+
+    first: dict[str, Job] = {}
+    for job in jobs:
+        first.setdefault(job.family, job)
+    waiting = [j for j in jobs if first[j.family] is not j]
+    drainer = threading.Thread(target=drain, daemon=True) if queue is not None else None
+    if drainer is not None:
+        drainer.start()
+    pool = ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_worker_init, initargs=(queue,))
+    try:
+        pending: dict[Future, Job] = {pool.submit(_worker_run, j): j for j in first.values()}
+        while pending:
+            done, _ = wait(pending, return_when=FIRST_COMPLETED)
+            for fut in done:
+                job = pending.pop(fut)
+                if job is first[job.family]:  # its family's kernels are in the cache: release the rest
+                    for j in [j for j in waiting if j.family == job.family]:
+                        waiting.remove(j)
+                        pending[pool.submit(_worker_run, j)] = j
+                if bar is not None:
+                    bar.label(f"{job.key} done")
+                yield job, fut.result()
+    finally:
+        pool.shutdown(wait=True, cancel_futures=True)
+        stop.set()
+        if drainer is not None:
+            drainer.join(timeout=2.0)
+
+
+def reproduce_paper(
+    out: str | Path,
+    *,
+    plant: str | None = None,
+    duration: float | None = None,
+    sweep_bounds: list[float] | None = None,
+    progress: bool = True,
+    jobs: int = 1,
+) -> dict[str, Any]:
+    """Run everything and write the outputs into ``out``; returns the metrics mapping.
+
+    ``duration`` (s) shortens every run (default: each case file's); it is checked for
+    every case before anything runs or is written.  ``sweep_bounds``: the LBSC bounds of
+    the sweep (default :data:`DEFAULT_SWEEP`).  ``jobs``: worker processes (1: all runs in
+    this process); the outputs are the same either way.
+    """
+    if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1:
+        raise ValueError(f"jobs {jobs!r}: expected a whole number of worker processes >= 1")
+    cases = check_reproduction(duration, sweep_bounds)
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    bounds = DEFAULT_SWEEP if sweep_bounds is None else [float(b) for b in sweep_bounds]
+    job_list = reproduction_jobs(cases, bounds, plant, duration, workspace_figure=str(out / "workspace.png"))
+    bar = StepProgress(sum(j.steps for j in job_list), progress, desc="cdpr reproduce")
+    from ..plotting import plot_result, plot_sweep, save_png
+
+    try:
+        metrics: dict[str, Any] = {"cases": {}, "extra_cases": {}}
+        sweep_runs: dict[str, dict[str, Any]] = {}
+        for job, res in run_jobs(job_list, jobs, bar):
+            if job.key == "workspace":  # the figure is written; its numbers and sentences
+                metrics["workspace"] = res
+                continue
+            c = cases[job.case]
+            if job.key in PAPER_CASES:
+                res.save(out, job.key)
+                m = case_metrics(res, c.metrics_window)
+                m["paper"] = dict(c.paper)
+                m["winch_mode"] = res.metadata["winch_mode"]
+                m["plant"] = res.metadata["plant"]
+                m["min_eig_rotation_share"] = rotation_share(c, res)
+                metrics["cases"][job.key] = m
+                save_png(plot_result(res, title=c.title, stiffness=(c.figure != "fig6"),
+                                     paper_max_error_m=c.paper.get("max_error_m")), out / f"{c.figure}.png")
+                if c.figure == "fig9":  # the disturbance case with LBSC, animated
+                    res.animate(out / "fig9.gif", c.robot, fps=10, speed=0.5, width=640, height=480)
+            elif job.key in EXTRA_CASES:
+                res.save(out, job.key)
+                metrics["extra_cases"][job.key] = case_metrics(res, c.metrics_window) | {
+                    "title": c.title, "events": res.metadata.get("events", []), "message": res.message}
+                save_png(plot_result(res, title=c.title), out / f"{job.key}.png")
+            elif job.key.startswith("sweep "):
+                sweep_runs[job.key] = case_metrics(res, c.metrics_window)
+            else:  # a paper case with the other winch mode
+                m2 = case_metrics(res, c.metrics_window)
+                m2["winch_mode"] = job.winch_mode
+                metrics.setdefault(f"{job.winch_mode}_mode", {})[job.case] = m2
+        # the mappings in the order of the job list, whatever order the runs finished in
+        metrics["cases"] = {n: metrics["cases"][n] for n in PAPER_CASES}
+        metrics["extra_cases"] = {n: metrics["extra_cases"][n] for n in EXTRA_CASES}
+        for mode in ("force_mode", "length_mode"):
+            if mode in metrics:
+                metrics[mode] = {n: metrics[mode][n] for n in PAPER_CASES}
+        sweep = _sweep_rows(sweep_runs, bounds)
+        metrics["sweep"] = sweep
+        paper = {0.0: cases["disturbance"].paper.get("max_error_m"),
+                 float(cases["disturbance_lbsc"].tension_options["sigma_min"]):
+                     cases["disturbance_lbsc"].paper.get("max_error_m")}
+        ref = metrics["cases"]["disturbance_lbsc"]
+        title = (f"LBSC bound against peak disturbance error ({ref['window_s'][0]:g}-{ref['window_s'][1]:g} s) "
+                 "and tension cost (paper robot)")
+        if not comparable(ref):  # the paper's values are not drawn beside numbers they cannot be compared with
+            title += "\nshortened runs: not comparable with the paper's values"
+        save_png(plot_sweep(bounds, {f"{mode} winches": sweep[mode] for mode in ("length", "force")}, title=title,
+                            paper={b: v for b, v in paper.items() if v is not None} if comparable(ref) else None),
+                 out / "sweep.png")
+        atomic_write_text(out / "sweep.json", json.dumps({"bounds": bounds, **sweep}, indent=2))
+        save_robot(cases["tracking"].robot, out / "robot.yaml")
+        atomic_write_text(out / "metrics.json", json.dumps(metrics, indent=2))
+        atomic_write_text(out / "report.md", report_text(metrics, cases, bounds))
+    finally:
+        bar.close()
+    return metrics
+
+
+def _sweep_rows(runs: dict[str, dict[str, Any]], bounds: Sequence[float]) -> dict[str, dict[str, list]]:
+    """The sweep's metrics per winch mode, one entry per bound in ``bounds``' order."""
+    keys = ("max_error_m", "mean_commanded_tension_n", "min_stiffness_eig", "solver_failures", "slack_fraction",
+            "bound_violations")
+    return {mode: {k: [runs[f"sweep {mode} {b:g}"][k] for b in bounds] for k in keys} for mode in ("length", "force")}

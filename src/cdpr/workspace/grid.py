@@ -1,0 +1,193 @@
+"""A lazy grid of poses: a box of positions at a fixed orientation or a set of orientations.
+
+``Grid(lower, upper, step, orientation=None)``: positions ``lower + i * step`` along each
+axis up to ``upper`` (inclusive within rounding), C order (the last axis fastest).  Nothing
+is built until asked: ``len(grid)`` positions, ``grid.positions(start, stop)`` a chunk of
+them, ``grid.poses(start, stop, motion)`` the array-form poses of a chunk (positions times
+orientations, position-major).  ``orientation``: None (identity); for planar grids (2
+coordinates) an angle phi (rad) or a list of angles; for spatial grids a rotation vector
+(3,) rad or a list of them (k, 3).  With several orientations a position belongs to the
+total-orientation workspace only if the conditions hold at every orientation.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .._files import short_repr
+
+__all__ = ["Grid", "box_of", "as_pose_array"]
+
+
+def _vector(name: str, value: Any, size: int | None = None) -> NDArray[np.float64]:
+    try:
+        a = np.array(value, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise ValueError(f"Grid.{name}: expected numbers; got {short_repr(value)}") from None
+    if a.ndim == 0 and size is not None:
+        a = np.full(size, float(a))
+    if a.ndim != 1 or (size is not None and a.shape[0] != size):
+        raise ValueError(f"Grid.{name}: expected {size if size else 2} or 3 numbers; got {short_repr(value)}")
+    if not np.all(np.isfinite(a)):
+        raise ValueError(f"Grid.{name}: expected finite numbers; got {short_repr(value)}")
+    return a
+
+
+@dataclass(frozen=True, eq=False)
+class Grid:
+    """A box of positions (m) with a step per axis (m) and one or more orientations.
+
+    ``lower``, ``upper`` (d,) with d = 2 (planar) or 3 (spatial); ``step`` a number or (d,),
+    > 0; ``orientation`` see the module docstring.  ``shape`` the number of points per
+    axis; ``len(grid)`` the number of positions.
+    """
+
+    lower: Any
+    upper: Any
+    step: Any
+    orientation: Any = None
+
+    def __post_init__(self) -> None:
+        lo = _vector("lower", self.lower)
+        d = lo.shape[0]
+        if d not in (2, 3):
+            raise ValueError(f"Grid.lower: expected 2 (planar) or 3 (spatial) numbers; got {short_repr(self.lower)}")
+        hi = _vector("upper", self.upper, d)
+        st = _vector("step", self.step, d)
+        if np.any(st <= 0):
+            raise ValueError(f"Grid.step: expected positive steps (m); got {short_repr(self.step)}")
+        if np.any(lo > hi):
+            raise ValueError(f"Grid.lower {short_repr(self.lower)} exceeds Grid.upper {short_repr(self.upper)}")
+        counts = np.floor((hi - lo) / st * (1 + 1e-12) + 1e-9).astype(np.int64) + 1
+        if float(np.prod(counts.astype(float))) > 1e13:
+            raise ValueError(f"Grid.step: {short_repr(self.step)} gives {np.prod(counts.astype(float)):.3g} "
+                             "positions, more than 1e13")
+        object.__setattr__(self, "lower", lo)
+        object.__setattr__(self, "upper", hi)
+        object.__setattr__(self, "step", st)
+        object.__setattr__(self, "_shape", tuple(int(c) for c in counts))
+        object.__setattr__(self, "orientation", self._orientations(self.orientation, d))
+
+    @staticmethod
+    def _orientations(value: Any, d: int) -> NDArray[np.float64] | None:
+        if value is None:
+            return None
+        r = 1 if d == 2 else 3
+        try:
+            a = np.array(value, dtype=np.float64)
+        except (TypeError, ValueError):
+            raise ValueError(f"Grid.orientation: expected numbers; got {short_repr(value)}") from None
+        if d == 2:
+            a = a.reshape(-1, 1) if a.ndim <= 1 else a
+        elif a.ndim == 1:
+            a = a[None, :]
+        if a.ndim != 2 or a.shape[1] != r or a.shape[0] < 1:
+            want = "an angle phi (rad) or a list of angles" if d == 2 else "a rotation vector (3,) or a (k, 3) list"
+            raise ValueError(f"Grid.orientation: expected {want}; got {short_repr(value)}")
+        if not np.all(np.isfinite(a)):
+            raise ValueError(f"Grid.orientation: expected finite numbers; got {short_repr(value)}")
+        return np.ascontiguousarray(a)
+
+    @property
+    def dim(self) -> int:
+        """Number of position coordinates (2 planar, 3 spatial)."""
+        return int(self.lower.shape[0])
+
+    @property
+    def shape(self) -> tuple[int, ...]:
+        """Points per axis."""
+        return self._shape  # type: ignore[attr-defined]
+
+    def __len__(self) -> int:
+        return int(np.prod(self.shape))
+
+    @property
+    def n_orientations(self) -> int:
+        return 1 if self.orientation is None else int(self.orientation.shape[0])
+
+    def axes(self) -> list[NDArray[np.float64]]:
+        """The coordinates (m) along each axis."""
+        return [self.lower[k] + self.step[k] * np.arange(self.shape[k]) for k in range(self.dim)]
+
+    @property
+    def cell(self) -> float:
+        """Area (m^2) or volume (m^3) a grid position stands for (the product of the steps
+        along the axes with more than one point)."""
+        return float(np.prod([self.step[k] for k in range(self.dim) if self.shape[k] > 1]))
+
+    def positions(self, start: int = 0, stop: int | None = None) -> NDArray[np.float64]:
+        """Positions (k, d) m of the flat indices start..stop (C order)."""
+        n = len(self)
+        stop = n if stop is None else min(int(stop), n)
+        start = max(0, int(start))
+        idx = np.unravel_index(np.arange(start, max(start, stop), dtype=np.int64), self.shape)
+        return np.stack([self.lower[k] + self.step[k] * idx[k] for k in range(self.dim)], axis=-1)
+
+    def check_motion(self, motion: Any) -> None:
+        """``ValueError`` when the grid does not fit the robot's motion pattern."""
+        name = str(getattr(motion, "name", motion))
+        d = 2 if name in ("2T", "1R2T") else 3
+        if d != self.dim:
+            raise ValueError(f"Grid.lower: a {name} robot needs {d} position coordinates; the grid has {self.dim}")
+        if self.orientation is not None and name in ("2T", "3T"):
+            raise ValueError(f"Grid.orientation: a {name} robot (point mass) has no orientation; "
+                             f"got {short_repr(self.orientation.tolist())}")
+
+    def poses(self, start: int, stop: int, motion: Any) -> NDArray[np.float64]:
+        """Array-form poses (k * n_orientations, m) of the positions start..stop, each
+        position repeated for every orientation (position-major)."""
+        name = str(getattr(motion, "name", motion))
+        P = self.positions(start, stop)
+        if name in ("2T", "3T"):
+            return np.ascontiguousarray(P)
+        r = 1 if name == "1R2T" else 3
+        rot = np.zeros((1, r)) if self.orientation is None else self.orientation
+        k, q = P.shape[0], rot.shape[0]
+        out = np.empty((k * q, self.dim + r))
+        out[:, : self.dim] = np.repeat(P, q, axis=0)
+        out[:, self.dim:] = np.tile(rot, (k, 1))
+        return out
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain values (JSON-able) that rebuild the grid with ``Grid(**d)``."""
+        return {"lower": self.lower.tolist(), "upper": self.upper.tolist(), "step": self.step.tolist(),
+                "orientation": None if self.orientation is None else self.orientation.tolist()}
+
+    def __repr__(self) -> str:
+        return (f"Grid(lower={self.lower.tolist()}, upper={self.upper.tolist()}, step={self.step.tolist()}, "
+                f"shape={self.shape}, orientations={self.n_orientations})")
+
+
+def box_of(robot: Any) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """The default box (lower, upper) m: ``robot.workspace_box`` where the robot has one
+    (CASPR import), else the bounding box of the anchors."""
+    box = getattr(robot, "workspace_box", None)
+    d = robot.motion.dim
+    if box is not None:
+        b = np.asarray(box, dtype=np.float64)
+        if b.shape != (2, d) or not np.all(np.isfinite(b)) or np.any(b[0] > b[1]):
+            raise ValueError(f"robot.workspace_box: expected [lower, upper] of {d} finite numbers each; "
+                             f"got {short_repr(box)}")
+        return b[0].copy(), b[1].copy()
+    A = np.asarray(robot.anchors, dtype=np.float64)
+    return A.min(axis=0), A.max(axis=0)
+
+
+def as_pose_array(robot: Any, poses: Any) -> NDArray[np.float64]:
+    """Array-form poses (N, m) of ``robot`` from an array (N, m) or (m,); checked."""
+    try:
+        X = np.array(poses, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise ValueError(f"poses: expected an (N, {robot.dof}) array of numbers; got {short_repr(poses)}") from None
+    if X.ndim == 1:
+        X = X[None, :]
+    if X.ndim != 2 or X.shape[1] != robot.dof:
+        raise ValueError(f"poses: expected an (N, {robot.dof}) array ({robot.motion.name} poses); got shape {X.shape}")
+    if not np.all(np.isfinite(X)):
+        bad = int(np.argwhere(~np.isfinite(X))[0, 0])
+        raise ValueError(f"poses: row {bad} is not finite: {short_repr(X[bad].tolist())}")
+    return np.ascontiguousarray(X)

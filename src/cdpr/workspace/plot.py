@@ -1,0 +1,207 @@
+"""Figures of a workspace result: maps of masks, heat maps of metrics, slices and a 3D view.
+
+Planar robots: one panel per condition (where it holds) and per metric (heat map), with
+the anchors, the frame (the anchors' bounding box) and, where asked, a trajectory drawn on
+it.  Spatial robots: per name, slices at chosen heights (default: the lowest, middle and
+highest grid levels) and, for conditions, a 3D view of the positions where they hold.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Any, Sequence
+
+import numpy as np
+
+if TYPE_CHECKING:  # pragma: no cover
+    from matplotlib.figure import Figure
+
+    from .result import WorkspaceResult
+
+__all__ = ["plot_workspace"]
+
+_UNITS = {"condition-number": "", "capacity-margin": "N, N m", "max-min-eigenvalue": "N/m, N m/rad",
+          "lbsc-cost": "N (sum of tensions)"}
+
+
+def _names(res: "WorkspaceResult", names: Any) -> list[str]:
+    if names is None:
+        return res.names
+    if isinstance(names, str):
+        names = [names]
+    out = list(names)
+    for n in out:
+        if n not in res.masks and n not in res.metrics:
+            raise ValueError(f"names: no {n!r} in this result (it has: {', '.join(res.names)})")
+    return out
+
+
+def _values(res: "WorkspaceResult", name: str) -> np.ndarray:
+    v = res.masks[name] if name in res.masks else res.metrics[name]
+    return np.asarray(v[:])
+
+
+def _draw_frame(ax: Any, robot: Any, dims: tuple[int, int] = (0, 1)) -> None:
+    A = np.asarray(robot.anchors)[:, list(dims)]
+    lo, hi = A.min(axis=0), A.max(axis=0)
+    ax.plot([lo[0], hi[0], hi[0], lo[0], lo[0]], [lo[1], lo[1], hi[1], hi[1], lo[1]], color="0.3", lw=0.8, ls="--")
+    ax.plot(A[:, 0], A[:, 1], "k^", ms=7, label="anchors", clip_on=False)
+    xl, yl = ax.get_xlim(), ax.get_ylim()
+    pad = 0.04 * max(hi[0] - lo[0], hi[1] - lo[1], 1e-9)
+    ax.set_xlim(min(xl[0], lo[0] - pad), max(xl[1], hi[0] + pad))
+    ax.set_ylim(min(yl[0], lo[1] - pad), max(yl[1], hi[1] + pad))
+
+
+def _draw_trajectory(ax: Any, trajectory: Any, dims: tuple[int, int] = (0, 1)) -> None:
+    if trajectory is None:
+        return
+    T = np.asarray(trajectory, dtype=float)
+    ax.plot(T[:, dims[0]], T[:, dims[1]], color="crimson", lw=2.2, label="trajectory")
+
+
+def _panel(fig: Any, ax: Any, res: "WorkspaceResult", name: str, img: np.ndarray, extent: list[float],
+           what: str) -> None:
+    from matplotlib.colors import ListedColormap
+
+    if name in res.masks:
+        two = ListedColormap(["#d9d9d9", "#2a9d8f"])
+        ax.imshow(img.astype(float), origin="lower", extent=extent, cmap=two, vmin=0, vmax=1,
+                  interpolation="nearest", aspect="equal")
+        frac = float(np.mean(img)) if img.size else 0.0
+        ax.set_title(f"{name} {what}\n(holds at {100 * frac:.1f}% of the slice)", fontsize=9)
+    else:
+        import matplotlib
+
+        data = np.where(np.isfinite(img), img, np.nan)
+        cmap = matplotlib.colormaps["viridis"].with_extremes(bad="#d9d9d9")
+        fin = data[np.isfinite(data)]
+        vmin, vmax = (np.percentile(fin, 1), np.percentile(fin, 99)) if fin.size else (0.0, 1.0)
+        if name == "condition-number" and fin.size:
+            vmin, vmax = fin.min(), np.percentile(fin, 95)
+        im = ax.imshow(data, origin="lower", extent=extent, cmap=cmap, vmin=vmin, vmax=vmax,
+                       interpolation="nearest", aspect="equal")
+        cb = fig.colorbar(im, ax=ax, shrink=0.85)
+        cb.set_label(_UNITS.get(name, ""), fontsize=8)
+        ax.set_title(f"{name} {what}\n(grey: not defined)", fontsize=9)
+
+
+def plot_workspace(res: "WorkspaceResult", names: Any = None, *, trajectory: Any = None,
+                   heights: Sequence[float] | None = None, title: str | None = None) -> "Figure":
+    """A figure of ``names`` (default all) of ``res``.
+
+    ``trajectory`` positions (T, 2) or (T, 3) m (or array-form poses) drawn on every panel;
+    ``heights`` z (m) of the slices for spatial grids (the nearest grid levels are drawn).
+    """
+    import matplotlib
+
+    matplotlib.use("Agg", force=False)
+    import matplotlib.pyplot as plt
+
+    names = _names(res, names)
+    if not names:
+        raise ValueError("names: the result has nothing to plot")
+    robot = res.robot
+    grid = res.grid
+    if robot.motion.dim == 2:
+        cols = min(len(names), 3)
+        rows = int(np.ceil(len(names) / cols))
+        fig, axes = plt.subplots(rows, cols, figsize=(4.6 * cols, 4.2 * rows), squeeze=False)
+        for k, name in enumerate(names):
+            ax = axes[k // cols][k % cols]
+            v = _values(res, name)
+            if grid is not None and all(s > 1 for s in grid.shape):
+                xs, ys = grid.axes()
+                img = v.reshape(grid.shape).T
+                hx, hy = grid.step[0] / 2, grid.step[1] / 2
+                _panel(fig, ax, res, name, img, [xs[0] - hx, xs[-1] + hx, ys[0] - hy, ys[-1] + hy], "")
+            else:
+                P = res.positions
+                if name in res.masks:
+                    ax.scatter(P[:, 0], P[:, 1], c=np.where(v, "#2a9d8f", "#bbbbbb"), s=6)
+                else:
+                    sc = ax.scatter(P[:, 0], P[:, 1], c=v, s=6, cmap="viridis")
+                    fig.colorbar(sc, ax=ax, shrink=0.85)
+                ax.set_title(name, fontsize=9)
+                ax.set_aspect("equal")
+            _draw_frame(ax, robot)
+            _draw_trajectory(ax, trajectory)
+            ax.set_xlabel("x (m)")
+            ax.set_ylabel("y (m)")
+            if k == 0 and trajectory is not None:
+                ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.16), ncol=2, fontsize=7, frameon=False)
+        for k in range(len(names), rows * cols):
+            axes[k // cols][k % cols].set_visible(False)
+    else:
+        fig = _plot_spatial(res, names, trajectory, heights)
+    orient = ""
+    if grid is not None and grid.orientation is not None:
+        orient = (f", {grid.n_orientations} orientations (total-orientation workspace)" if grid.n_orientations > 1
+                  else f", orientation {np.array2string(grid.orientation[0], precision=3)}")
+    fig.suptitle(title or f"{robot.name}: workspace ({robot.motion.name}, {robot.n_cables} cables{orient})",
+                 fontsize=11)
+    fig.tight_layout()
+    return fig
+
+
+def _plot_spatial(res: "WorkspaceResult", names: list[str], trajectory: Any, heights: Any) -> "Figure":
+    import matplotlib.pyplot as plt
+
+    grid = res.grid
+    robot = res.robot
+    if grid is None:  # plain poses: a 3D scatter per name
+        fig = plt.figure(figsize=(5 * len(names), 4.5))
+        P = res.positions
+        for k, name in enumerate(names):
+            ax = fig.add_subplot(1, len(names), k + 1, projection="3d")
+            v = _values(res, name)
+            if name in res.masks:
+                ax.scatter(P[v, 0], P[v, 1], P[v, 2], s=4, c="#2a9d8f")
+            else:
+                ax.scatter(P[:, 0], P[:, 1], P[:, 2], s=4, c=v, cmap="viridis")
+            A = np.asarray(robot.anchors)
+            ax.scatter(A[:, 0], A[:, 1], A[:, 2], marker="^", c="k")
+            ax.set_title(name, fontsize=9)
+        return fig
+    xs, ys, zs = grid.axes()
+    if heights is None:
+        levels = sorted({0, len(zs) // 2, len(zs) - 1})
+    else:
+        levels = sorted({int(np.argmin(np.abs(zs - float(h)))) for h in heights})
+    ncols = len(levels) + 1
+    fig = plt.figure(figsize=(4.2 * ncols, 3.8 * len(names)))
+    hx, hy = grid.step[0] / 2, grid.step[1] / 2
+    extent = [xs[0] - hx, xs[-1] + hx, ys[0] - hy, ys[-1] + hy]
+    PG: np.ndarray | None = None
+    for r, name in enumerate(names):
+        v = _values(res, name).reshape(grid.shape)
+        for c, lv in enumerate(levels):
+            ax = fig.add_subplot(len(names), ncols, r * ncols + c + 1)
+            _panel(fig, ax, res, name, v[:, :, lv].T, extent, f"at z = {zs[lv]:.3g} m")
+            _draw_frame(ax, robot)
+            _draw_trajectory(ax, trajectory)
+            ax.set_xlabel("x (m)")
+            ax.set_ylabel("y (m)")
+        ax3 = fig.add_subplot(len(names), ncols, r * ncols + ncols, projection="3d")
+        if PG is None:
+            PG = grid.positions()
+        flat = v.reshape(-1)
+        if name in res.masks:
+            idx = np.flatnonzero(flat)
+            if idx.size > 20000:
+                idx = idx[:: idx.size // 20000 + 1]
+            ax3.scatter(PG[idx, 0], PG[idx, 1], PG[idx, 2], s=2, c="#2a9d8f", alpha=0.35)
+            ax3.set_title(f"{name}: 3D view", fontsize=9)
+        else:
+            idx = np.flatnonzero(np.isfinite(flat))
+            if idx.size > 20000:
+                idx = idx[:: idx.size // 20000 + 1]
+            ax3.scatter(PG[idx, 0], PG[idx, 1], PG[idx, 2], s=2, c=flat[idx], cmap="viridis", alpha=0.5)
+            ax3.set_title(f"{name}: 3D view (finite values)", fontsize=9)
+        A = np.asarray(robot.anchors)
+        ax3.scatter(A[:, 0], A[:, 1], A[:, 2], marker="^", c="k", s=25)
+        if trajectory is not None:
+            T = np.asarray(trajectory, dtype=float)
+            ax3.plot(T[:, 0], T[:, 1], T[:, 2], color="crimson", lw=2)
+        ax3.set_xlabel("x")
+        ax3.set_ylabel("y")
+        ax3.set_zlabel("z")
+    return fig

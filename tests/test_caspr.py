@@ -1,0 +1,697 @@
+"""CASPR import: every model and cable set against a direct computation from the XML, refusals, safety.
+
+The reference here reads the XML itself (the standard library's parser, on trusted files) and
+computes cable lengths as ``|a - p - R b|`` with CASPR's ``R`` (``Rx(a) Ry(b) Rz(c)`` for
+``SPATIAL_EULER_XYZ``, the one-axis rotation of a planar joint) in 3D; the Jacobian by central
+differences of that length under cdpr's pose perturbation (``p + dp``, ``R <- G(dtheta) R``).
+"""
+
+from __future__ import annotations
+
+import re
+import socket
+import subprocess
+import sys
+import tracemalloc
+import xml.etree.ElementTree as ET
+import zlib
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+from click.testing import CliRunner
+from scipy.spatial.transform import Rotation
+
+import cdpr
+from cdpr.caspr import CasprError, caspr_pose, list_cable_sets, load_caspr
+from cdpr.cli import main
+from cdpr.robot import Pose
+
+CASPR_DIR = Path(__file__).resolve().parents[2] / "shared" / "caspr-models" / "models"
+MODEL_FILES = sorted(CASPR_DIR.glob("**/*_bodies.xml")) if CASPR_DIR.is_dir() else []
+needs_caspr = pytest.mark.skipif(not MODEL_FILES, reason=f"CASPR model files not found at {CASPR_DIR}")
+
+
+# --- the reference: read the XML and compute directly ---------------------------------------------
+AXES = {"PLANAR_XY": (0, 1), "PLANAR_XZ": (0, 2), "PLANAR_YZ": (1, 2), "P_XY": (0, 1), "P_XZ": (0, 2),
+        "T_XYZ": (0, 1, 2), "SPATIAL_EULER_XYZ": (0, 1, 2)}
+NORMAL = {"PLANAR_XY": 2, "PLANAR_XZ": 1, "PLANAR_YZ": 0}
+
+
+def rx(t):
+    c, s = np.cos(t), np.sin(t)
+    return np.array([[1, 0, 0], [0, c, -s], [0, s, c]])
+
+
+def ry(t):
+    c, s = np.cos(t), np.sin(t)
+    return np.array([[c, 0, s], [0, 1, 0], [-s, 0, c]])
+
+
+def rz(t):
+    c, s = np.cos(t), np.sin(t)
+    return np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]])
+
+
+def vec(text):
+    return np.array([float(v) for v in text.split()])
+
+
+class Ref:
+    """A CASPR model as the test reads it: one link, one cable set."""
+
+    def __init__(self, bodies: Path, cables: Path, cable_set: str):
+        link = ET.parse(bodies).getroot().find("links/link_rigid")
+        j = link.find("joint")
+        self.jtype = j.get("type")
+        self.q_initial, self.q_min, self.q_max = (vec(j.get(k)) for k in ("q_initial", "q_min", "q_max"))
+        phys = link.find("physical")
+        self.mass = float(phys.find("mass").text)
+        self.com = vec(phys.find("com_location").text)
+        i = {t: float(phys.find(f"inertia/{t}").text) for t in ("Ixx", "Iyy", "Izz", "Ixy", "Ixz", "Iyz")}
+        self.inertia = np.array([[i["Ixx"], i["Ixy"], i["Ixz"]], [i["Ixy"], i["Iyy"], i["Iyz"]],
+                                 [i["Ixz"], i["Iyz"], i["Izz"]]])
+        if phys.find("inertia").get("ref") == "joint":
+            c = self.com
+            self.inertia = self.inertia - self.mass * (c @ c * np.eye(3) - np.outer(c, c))
+        self.parent = vec(link.find("parent/location").text)
+        root = ET.parse(cables).getroot()
+        cset = [s for s in root.findall("cable_set") if s.get("id") == cable_set][0]
+        self.a, self.b, self.fmin, self.fmax, self.K = [], [], [], [], []
+        for c in cset:
+            ends = {int(float(a.find("link").text)): vec(a.find("location").text)
+                    for a in c.findall("attachments/attachment")}
+            self.a.append(ends[0])
+            self.b.append(ends[1] + (self.com if c.get("attachment_reference") == "com" else 0))
+            self.fmin.append(float(c.find("properties/force_min").text))
+            self.fmax.append(float(c.find("properties/force_max").text))
+            k = c.find("properties/K")
+            self.K.append(None if k is None else float(k.text))
+        self.a, self.b = np.array(self.a), np.array(self.b)
+        self.axes = list(AXES[self.jtype])
+
+    def R(self, q):
+        if self.jtype == "SPATIAL_EULER_XYZ":
+            return rx(q[3]) @ ry(q[4]) @ rz(q[5])
+        return {"PLANAR_XY": rz, "PLANAR_XZ": ry, "PLANAR_YZ": rx}.get(self.jtype, lambda t: np.eye(3))(
+            q[2] if len(q) == 3 else 0.0)
+
+    def p(self, q):
+        p = self.parent.copy()
+        p[self.axes] += q[: len(self.axes)]
+        return p
+
+    def lengths(self, p, R):
+        return np.linalg.norm(self.a - p - self.b @ R.T, axis=1)
+
+    def pose(self, q):
+        """The cdpr pose of CASPR's q: the plane's axes of p and R (R turns about the plane's normal)."""
+        p, R = self.p(q), self.R(q)
+        if self.jtype.startswith("P_") or self.jtype == "T_XYZ":
+            return Pose(p[self.axes])
+        return Pose(p[self.axes], R[np.ix_(self.axes, self.axes)])
+
+    def jacobian(self, q, h=1e-6):
+        """dl/dX by central differences, X perturbed as cdpr does: p + dp, R <- G(dtheta) R."""
+        p0, R0 = self.p(q), self.R(q)
+        cols = []
+        for ax in self.axes:  # translations along the robot's axes
+            e = np.zeros(3)
+            e[ax] = h
+            cols.append((self.lengths(p0 + e, R0) - self.lengths(p0 - e, R0)) / (2 * h))
+        if self.jtype.startswith("PLANAR"):
+            a0, a1 = self.axes
+            def G(t):
+                M = np.eye(3)
+                M[a0, a0] = M[a1, a1] = np.cos(t)
+                M[a0, a1], M[a1, a0] = -np.sin(t), np.sin(t)
+                return M
+            cols.append((self.lengths(p0, G(h) @ R0) - self.lengths(p0, G(-h) @ R0)) / (2 * h))
+        elif self.jtype == "SPATIAL_EULER_XYZ":
+            for k in range(3):
+                w = np.zeros(3)
+                w[k] = h
+                Gp, Gm = Rotation.from_rotvec(w).as_matrix(), Rotation.from_rotvec(-w).as_matrix()
+                cols.append((self.lengths(p0, Gp @ R0) - self.lengths(p0, Gm @ R0)) / (2 * h))
+        return np.column_stack(cols)
+
+
+def model_cases():
+    cases = []
+    for b in MODEL_FILES:
+        c = b.with_name(b.name.replace("_bodies.xml", "_cables.xml"))
+        for s in list_cable_sets(c)[0]:
+            cases.append(pytest.param(b, c, s, id=f"{b.stem.removesuffix('_bodies')}-{s}"))
+    return cases
+
+
+def check_against_reference(robot, ref, seed, n_poses=50):
+    rng = np.random.default_rng(seed)
+    qs = [ref.q_initial] + [rng.uniform(ref.q_min, ref.q_max) for _ in range(n_poses)]
+    for q in qs:
+        pose = ref.pose(q)
+        np.testing.assert_allclose(robot.cable_lengths(pose), ref.lengths(ref.p(q), ref.R(q)), rtol=1e-12, atol=1e-12)
+        # the importer's own mapping of q to the array form gives the same lengths
+        np.testing.assert_allclose(robot.cable_lengths(caspr_pose(ref.jtype, q, ref.parent)),
+                                   ref.lengths(ref.p(q), ref.R(q)), rtol=1e-12, atol=1e-12)
+        J_ref = ref.jacobian(q)
+        np.testing.assert_allclose(robot.jacobian(pose), J_ref, atol=1e-6)
+        np.testing.assert_allclose(robot.structure_matrix(pose), -J_ref.T, atol=1e-6)
+    # the batch form agrees with the single poses
+    P = np.array([ref.pose(q).position for q in qs])
+    L = np.array([ref.lengths(ref.p(q), ref.R(q)) for q in qs])
+    if ref.jtype.startswith("P_") or ref.jtype == "T_XYZ":
+        batch = Pose(P)
+    else:
+        batch = Pose(P, np.array([ref.pose(q).rotation for q in qs]))
+    np.testing.assert_allclose(robot.cable_lengths(batch), L, rtol=1e-12, atol=1e-12)
+
+
+def check_values(robot, ref):
+    np.testing.assert_array_equal(robot.tension_min, ref.fmin)
+    np.testing.assert_array_equal(robot.tension_max, ref.fmax)
+    assert robot.mass == ref.mass
+    if ref.jtype == "SPATIAL_EULER_XYZ":
+        np.testing.assert_allclose(robot.inertia, ref.inertia, rtol=1e-15)
+        np.testing.assert_array_equal(robot.center_of_mass, ref.com)
+    elif ref.jtype in NORMAL:
+        n = NORMAL[ref.jtype]
+        np.testing.assert_allclose(robot.inertia, [[ref.inertia[n, n]]], rtol=1e-15)
+        np.testing.assert_array_equal(robot.center_of_mass, ref.com[ref.axes])
+    else:
+        assert robot.inertia.shape == (0, 0)
+    np.testing.assert_array_equal(robot.workspace_box[0], ref.parent[ref.axes] + ref.q_min[: len(ref.axes)])
+    np.testing.assert_array_equal(robot.workspace_box[1], ref.parent[ref.axes] + ref.q_max[: len(ref.axes)])
+    np.testing.assert_allclose(robot.cable_lengths(robot.home()), ref.lengths(ref.p(ref.q_initial),
+                                                                              ref.R(ref.q_initial)), rtol=1e-12)
+
+
+# --- every model and cable set of the subset ------------------------------------------------------
+@needs_caspr
+def test_the_subset_is_there():
+    names = {b.stem for b in MODEL_FILES}
+    assert {"IPAnema_2_bodies", "CoGiRo_bodies", "KNTU_planar_bodies", "Example_spatial_bodies"} <= names
+
+
+@needs_caspr
+@pytest.mark.parametrize("bodies,cables,cable_set", model_cases())
+def test_model_against_direct_computation(bodies, cables, cable_set):
+    ref = Ref(bodies, cables, cable_set)
+    robot = load_caspr(bodies, cables, cable_set)
+    assert robot.motion.name == {"PLANAR_XY": "1R2T", "PLANAR_XZ": "1R2T", "PLANAR_YZ": "1R2T", "P_XY": "2T",
+                                 "P_XZ": "2T", "T_XYZ": "3T", "SPATIAL_EULER_XYZ": "3R3T"}[ref.jtype]
+    assert robot.n_cables == len(ref.a)
+    check_values(robot, ref)
+    check_against_reference(robot, ref, seed=zlib.crc32(cable_set.encode()))
+    assert any("CASPR" in r for r in robot.references) and any(cables.name in r for r in robot.references)
+    assert {"source", "stiffness", "tension_limits", "frames", "home_pose"} <= set(robot.notes)
+
+
+@needs_caspr
+@pytest.mark.parametrize("bodies,cables,cable_set", model_cases())
+def test_round_trip_through_yaml(tmp_path, bodies, cables, cable_set):
+    robot = load_caspr(bodies, cables, cable_set)
+    path = cdpr.save_robot(robot, tmp_path / "robot.yaml")
+    back = cdpr.load_robot(path)
+    rng = np.random.default_rng(7)
+    ref = Ref(bodies, cables, cable_set)
+    poses = [caspr_pose(ref.jtype, rng.uniform(ref.q_min, ref.q_max), ref.parent) for _ in range(20)]
+    np.testing.assert_array_equal(back.cable_lengths(np.array(poses)), robot.cable_lengths(np.array(poses)))
+    for f in ("tension_min", "tension_max", "cable_stiffness", "anchors", "attachments", "home_pose", "workspace_box",
+              "inertia", "center_of_mass", "gravity"):
+        np.testing.assert_array_equal(getattr(back, f), getattr(robot, f), err_msg=f)
+    assert (back.mass, back.notes, back.references, back.cable_names) == (
+        robot.mass, robot.notes, robot.references, robot.cable_names)
+
+
+@needs_caspr
+def test_default_cable_set_and_listing():
+    d = CASPR_DIR / "SCDM/spatial_manipulators/IPAnema_2"
+    ids, default = list_cable_sets(d / "IPAnema_2_cables.xml")
+    assert ids == ["original", "IROS_CASPR_2016"] and default == "original"
+    a = load_caspr(d / "IPAnema_2_bodies.xml", d / "IPAnema_2_cables.xml")
+    b = load_caspr(d / "IPAnema_2_bodies.xml", d / "IPAnema_2_cables.xml", "IROS_CASPR_2016")
+    assert a.notes["source"].endswith("'original'") and b.notes["source"].endswith("'IROS_CASPR_2016'")
+    assert not np.array_equal(a.anchors, b.anchors)
+
+
+# --- stiffness --------------------------------------------------------------------------------
+@needs_caspr
+def test_stiffness_given_or_default_with_reason():
+    d = CASPR_DIR / "SCDM/planar_manipulators/KNTU_planar"
+    files = (d / "KNTU_planar_bodies.xml", d / "KNTU_planar_cables.xml")
+    ref = Ref(*files, "original")
+    r = load_caspr(*files)
+    l_home = ref.lengths(ref.p(ref.q_initial), ref.R(ref.q_initial))
+    np.testing.assert_allclose(r.cable_stiffness, np.array(ref.fmax) / (0.005 * l_home), rtol=1e-12)
+    assert "0.5 %" in r.notes["stiffness"] and "no stiffness" in r.notes["stiffness"]
+    r = load_caspr(*files, stiffness=3000.0)
+    np.testing.assert_array_equal(r.cable_stiffness, 3000.0)
+    assert "given by the caller" in r.notes["stiffness"]
+    r = load_caspr(*files, stiffness=[1000.0, 2000.0, 3000.0, 4000.0])
+    np.testing.assert_array_equal(r.cable_stiffness, [1000.0, 2000.0, 3000.0, 4000.0])
+    with pytest.raises(ValueError, match=r"stiffness: expected one number or 4 numbers"):
+        load_caspr(*files, stiffness=[1.0, 2.0])
+    with pytest.raises(ValueError, match=r"stiffness: expected positive finite"):
+        load_caspr(*files, stiffness=-5.0)
+
+
+# --- small files written by the tests ---------------------------------------------------------
+JOINT_Q = {"PLANAR_XY": 3, "PLANAR_XZ": 3, "PLANAR_YZ": 3, "P_XY": 2, "P_XZ": 2, "T_XYZ": 3,
+           "SPATIAL_EULER_XYZ": 6}
+
+
+def bodies_xml(joint="PLANAR_XY", q=None, qmin=None, qmax=None, mass="2.0", com="0.0 0.0 0.0",
+               inertia=(0.1, 0.2, 0.3, 0.0, 0.0, 0.0), ref="com", parent="0.0 0.0 0.0", links=1, extra_joint="",
+               doctype='<!DOCTYPE bodies_system SYSTEM "../templates/bodies.dtd">', physical=None):
+    nq = JOINT_Q.get(joint, 3)
+    q = q or " ".join(["0.5"] * nq)
+    qmin = qmin or " ".join(["0.0"] * nq)
+    qmax = qmax or " ".join(["1.0"] * nq)
+    ixx, iyy, izz, ixy, ixz, iyz = inertia
+    if physical is None:
+        mass_el = "" if mass is None else f"<mass>{mass}</mass>"
+        physical = f"""{mass_el}
+          <com_location>{com}</com_location>
+          <end_location>0.0 0.0 0.0</end_location>
+          <inertia ref="{ref}">
+            <Ixx>{ixx}</Ixx><Iyy>{iyy}</Iyy><Izz>{izz}</Izz><Ixy>{ixy}</Ixy><Ixz>{ixz}</Ixz><Iyz>{iyz}</Iyz>
+          </inertia>"""
+    link = f"""
+      <link_rigid num="{{num}}" name="Link {{num}}">
+        <joint type="{joint}" q_initial="{q}" q_min="{qmin}" q_max="{qmax}"{extra_joint}/>
+        <physical>
+          {physical}
+        </physical>
+        <parent>
+          <num>{{parent_num}}</num>
+          <location>{parent}</location>
+        </parent>
+      </link_rigid>"""
+    body = "".join(link.format(num=k + 1, parent_num=k) for k in range(links))
+    return f"""<?xml version="1.0" encoding="utf-8"?>
+{doctype}
+<bodies_system>
+    <links>{body}
+    </links>
+</bodies_system>
+"""
+
+
+def cable(name, anchor, attach, kind="cable_ideal", ref="com", fmin="1.0", fmax="100", extra_props="",
+          extra_att="", link0="0", link1="1"):
+    return f"""
+    <{kind} name="{name}" attachment_reference="{ref}">
+      <properties>
+        <force_min>{fmin}</force_min>
+        <force_max>{fmax}</force_max>{extra_props}
+      </properties>
+      <attachments>
+        <attachment><link>{link0}</link><location>{anchor}</location></attachment>
+        <attachment><link>{link1}</link><location>{attach}</location></attachment>{extra_att}
+      </attachments>
+    </{kind}>"""
+
+
+SQUARE = [("0 0 0", "-0.05 -0.05 0"), ("1 0 0", "0.05 -0.05 0"), ("1 1 0", "0.05 0.05 0"), ("0 1 0", "-0.05 0.05 0")]
+
+
+def cables_xml(sets=None, default="a", doctype='<!DOCTYPE cables SYSTEM "../templates/cables.dtd">'):
+    if sets is None:
+        sets = {"a": "".join(cable(f"cable {i + 1}", a, b) for i, (a, b) in enumerate(SQUARE))}
+    body = "".join(f'\n  <cable_set id="{k}">{v}\n  </cable_set>' for k, v in sets.items())
+    dflt = "" if default is None else f' default_cable_set="{default}"'
+    return f"""<?xml version="1.0" encoding="utf-8"?>
+{doctype}
+<cables{dflt}>{body}
+</cables>
+"""
+
+
+def write(tmp_path, bodies=None, cables=None):
+    b, c = tmp_path / "m_bodies.xml", tmp_path / "m_cables.xml"
+    b.write_text(bodies if bodies is not None else bodies_xml())
+    c.write_text(cables if cables is not None else cables_xml())
+    return b, c
+
+
+def test_small_model_imports(tmp_path):
+    r = load_caspr(*write(tmp_path))
+    assert (r.motion.name, r.n_cables, r.name) == ("1R2T", 4, "m")
+    np.testing.assert_array_equal(r.workspace_box, [[0, 0], [1, 1]])
+    assert r.gravity.tolist() == [0.0, 0.0] and "horizontal" in r.notes["gravity"]
+
+
+def test_cubes_of_every_joint_type_against_direct_computation(tmp_path):
+    """The importer is general: every supported joint type, off-origin parent, com and joint references,
+    inertia about the joint, linear-spring cables."""
+    rng = np.random.default_rng(11)
+    for joint in JOINT_Q:
+        nq = JOINT_Q[joint]
+        axes = AXES[joint]
+        normal = NORMAL.get(joint, {"P_XY": 2, "P_XZ": 1}.get(joint))
+        parent = rng.uniform(-0.3, 0.3, 3)
+        com = rng.uniform(-0.05, 0.05, 3)
+        n = {"P_XY": 3, "P_XZ": 3, "T_XYZ": 5}.get(joint, nq + 2)
+        cables = []
+        for i in range(n):
+            anchor = rng.uniform(-2, 2, 3)
+            b = rng.uniform(-0.2, 0.2, 3)
+            ref = "com" if i % 2 else "joint"
+            if normal is not None:  # keep the cable in the plane: same out-of-plane coordinate
+                b[normal] = rng.uniform(-0.1, 0.1)
+                anchor[normal] = parent[normal] + b[normal] + (com[normal] if ref == "com" else 0.0)
+            kind = "cable_linear_spring" if i == 0 else "cable_ideal"
+            text = lambda v: " ".join(repr(float(x)) for x in v)
+            cables.append(cable(f"c{i}", text(anchor), text(b), kind=kind, ref=ref,
+                                extra_props="\n        <K>5000</K>" if kind == "cable_linear_spring" else ""))
+        lo = np.concatenate([rng.uniform(-0.5, 0.0, len(axes)), rng.uniform(-1.0, -0.2, nq - len(axes))])
+        hi = np.concatenate([rng.uniform(0.1, 0.5, len(axes)), rng.uniform(0.2, 1.0, nq - len(axes))])
+        q0 = (lo + hi) / 2
+        s = lambda v: " ".join(repr(float(x)) for x in v)
+        bx = bodies_xml(joint, q=s(q0), qmin=s(lo), qmax=s(hi), com=s(com), ref="joint",
+                        inertia=(2.0, 2.5, 3.0, 0.1, -0.2, 0.05), parent=s(parent))
+        b, c = write(tmp_path, bx, cables_xml({"a": "".join(cables)}))
+        robot = load_caspr(b, c)
+        ref = Ref(b, c, "a")
+        check_values(robot, ref)
+        check_against_reference(robot, ref, seed=len(joint))
+        l_home = ref.lengths(ref.p(q0), ref.R(q0))
+        assert robot.cable_stiffness[0] == pytest.approx(5000.0 / l_home[0], rel=1e-12)  # CASPR's K / length
+        np.testing.assert_allclose(robot.cable_stiffness[1:], np.array(ref.fmax[1:]) / (0.005 * l_home[1:]))
+        g = np.array([0.0, 0.0, -9.81])[list(axes)]
+        np.testing.assert_array_equal(robot.gravity, g)
+
+
+def test_planar_xz_phi_is_minus_caspr_angle(tmp_path):
+    b, c = write(tmp_path, bodies_xml("PLANAR_XZ", q="0.5 0.5 0.3"), cables_xml())
+    with pytest.raises(ValueError, match=r"leaves the PLANAR_XZ plane.*base y"):
+        load_caspr(b, c)  # the square's cables are in the x-y plane, not x-z
+    sq = "".join(cable(f"cable {i + 1}", f"{a.split()[0]} 0 {a.split()[1]}", f"{p.split()[0]} 0 {p.split()[1]}")
+                 for i, (a, p) in enumerate(SQUARE))
+    b, c = write(tmp_path, bodies_xml("PLANAR_XZ", q="0.5 0.5 0.3"), cables_xml({"a": sq}))
+    r = load_caspr(b, c)
+    assert r.home_pose[2] == pytest.approx(-0.3)
+    assert "phi = -q3" in r.notes["frames"] and r.gravity.tolist() == [0.0, -9.81]
+
+
+def loc_re(path, tag):
+    return rf"{path.name}: <{tag}[^>]*>, line \d+: .*"
+
+
+@pytest.mark.parametrize("kwargs,tag,match", [
+    (dict(links=2), "link_rigid", r"several links \(2\) are not supported"),
+    (dict(joint="S_EULER_XYZ"), "joint", r"a spherical joint is not supported; supported joint types: PLANAR_XY"),
+    (dict(joint="SPHERICAL"), "joint", r"a spherical joint is not supported"),
+    (dict(joint="U_XY"), "joint", r"a universal joint is not supported"),
+    (dict(joint="R_Z"), "joint", r"a revolute joint \(a revolute chain.*not supported"),
+    (dict(joint="WOBBLY"), "joint", r"joint type 'WOBBLY' is not supported; supported joint types"),
+    (dict(extra_joint=' actuated="true"'), "joint", r"an actuated joint is not supported"),
+    (dict(mass=None), "physical", r"missing <mass> \(required\)"),
+    (dict(mass="heavy"), "mass", r"'heavy' is not a number"),
+    (dict(mass="nan"), "mass", r"expected finite numbers"),
+    (dict(mass="-2"), "mass", r"a positive finite number \(kg\)"),
+    (dict(q="0.5 0.5"), "joint", r"q_initial of a PLANAR_XY joint: expected 3 numbers; got 2"),
+    (dict(q="0.5 x 0"), "joint", r"q_initial.*'0.5 x 0' is not 3 numbers"),
+    (dict(qmin="2 2 2"), "joint", r"q_min > q_max in coordinate 1"),
+    (dict(com="0 0"), "com_location", r"expected 3 numbers; got 2"),
+    (dict(parent="0 0 0 0"), "location", r"expected 3 numbers; got 4"),
+    (dict(inertia=(0.1, 0.2, 0.0, 0, 0, 0)), "inertia", r"positive finite number \(kg m\^2\)"),
+    (dict(ref="elsewhere"), "inertia", r"ref='elsewhere': supported: 'com'.*or 'joint'"),
+])
+def test_bodies_refusals(tmp_path, kwargs, tag, match):
+    b, c = write(tmp_path, bodies_xml(**kwargs))
+    with pytest.raises(ValueError, match=loc_re(b, tag) + match):
+        load_caspr(b, c)
+
+
+def three_plus(one):
+    return "".join(cable(f"cable {i + 1}", a, p) for i, (a, p) in enumerate(SQUARE[:3])) + one
+
+
+@pytest.mark.parametrize("one,tag,match", [
+    (cable("v", "0 1 0", "0 0 0", kind="cable_vsd_flexure_linear"), "cable_vsd_flexure_linear",
+     r"a variable-stiffness cable is not supported; supported cable kinds: cable_ideal, cable_linear_spring"),
+    (cable("v", "0 1 0", "0 0 0", kind="cable_vsd_torsion_spring"), "cable_vsd_torsion_spring",
+     r"a variable-stiffness cable is not supported"),
+    (cable("p", "0 1 0", "0 0 0", kind="cable_passive_linear_spring"), "cable_passive_linear_spring",
+     r"a passive-spring cable \(no actuator\) is not supported"),
+    (cable("r", "0 1 0", "0 0 0", extra_att="<attachment><link>1</link><location>0 0 0</location></attachment>"),
+     "cable_ideal", r"3 attachments: a cable with other than two attachments"),
+    (cable("s", "0 1 0", "0 0 0", link1="0"), "attachment", r"both attachments on link 0"),
+    (cable("s", "0 1 0", "0 0 0", link1="2"), "link", r"link 2: expected 0 \(the base\) or 1 \(the platform\)"),
+    (cable("l", "0 1", "0 0 0"), "location", r"expected 3 numbers; got 2"),
+    (cable("l", "0 1 0 0", "0 0 0"), "location", r"expected 3 numbers; got 4"),
+    (cable("n", "0 1 0", "0 0 0", fmax="lots"), "force_max", r"'lots' is not a number"),
+    (cable("n", "0 1 0", "0 0 0", fmax=""), "force_max", r"missing value"),
+    (cable("m", "0 1 0", "0 0 0", fmin="-3"), "cable_ideal", r"minimum tension >= 0"),
+    (cable("m", "0 1 0", "0 0 0", fmin="300"), "cable_ideal", r"\[min, max\] with min <= max"),
+    (cable("k", "0 1 0", "0 0 0", kind="cable_linear_spring"), "properties", r"missing <K> \(required\)"),
+    (cable("k", "0 1 0", "0 0 0", kind="cable_linear_spring", extra_props="<K>-4</K>"), "K",
+     r"expected a positive stiffness"),
+    (cable("o", "0 1 0.2", "0 0 0"), "cable_ideal", r"leaves the PLANAR_XY plane.*0.2 m along base z"),
+    (cable("d", "0 0 0", "-0.05 -0.05 0"), "cable_ideal", r"different from cables\[0\]"),
+    (cable("x", "0 1 0", "0 0 0", ref="nowhere"), "cable_ideal", r"attachment_reference='nowhere'"),
+])
+def test_cables_refusals(tmp_path, one, tag, match):
+    b, c = write(tmp_path, None, cables_xml({"a": three_plus(one)}))
+    with pytest.raises(ValueError, match=loc_re(c, tag) + match):
+        load_caspr(b, c)
+
+
+def test_cable_set_refusals(tmp_path):
+    sets = {"a": three_plus(cable("cable 4", "0 1 0", "0 0 0")), "b": three_plus(cable("cable 4", "0 2 0", "0 0 0"))}
+    b, c = write(tmp_path, None, cables_xml(sets))
+    with pytest.raises(ValueError, match=loc_re(c, "cables") + r"unknown cable set 'nope' \(asked for\); the file "
+                                                               r"has: a, b"):
+        load_caspr(b, c, "nope")
+    assert load_caspr(b, c, "b").anchors[3].tolist() == [0.0, 2.0]
+    b, c = write(tmp_path, None, cables_xml(sets, default="zz"))
+    with pytest.raises(ValueError, match=r"unknown cable set 'zz' \(default_cable_set\); the file has: a, b"):
+        load_caspr(b, c)
+    b, c = write(tmp_path, None, cables_xml(sets, default=None))
+    with pytest.raises(ValueError, match=r"no default_cable_set and no cable set named; the file has: a, b"):
+        load_caspr(b, c)
+    assert list_cable_sets(c) == (["a", "b"], None)
+
+
+def test_wrong_files_and_xml(tmp_path):
+    b, c = write(tmp_path)
+    with pytest.raises(ValueError, match=loc_re(c, "cables") + "the root element of a CASPR bodies file"):
+        load_caspr(c, c)
+    with pytest.raises(ValueError, match=loc_re(b, "bodies_system") + "the root element of a CASPR cables file"):
+        load_caspr(b, b)
+    bad = tmp_path / "bad.xml"
+    bad.write_text("<bodies_system><links></bodies_system>")
+    with pytest.raises(ValueError, match=r"bad.xml: not well-formed XML: mismatched tag: line 1"):
+        load_caspr(bad, c)
+    with pytest.raises(ValueError, match=r"missing.xml: no such CASPR XML file"):
+        load_caspr(tmp_path / "missing.xml", c)
+    assert issubclass(CasprError, ValueError)
+
+
+# --- safe parsing --------------------------------------------------------------------------------
+@pytest.fixture
+def no_network(monkeypatch):
+    """Any attempt to open a network connection fails the test."""
+    def refuse(*args, **kwargs):
+        raise AssertionError("the CASPR importer tried to use the network")
+    monkeypatch.setattr(socket.socket, "connect", refuse)
+    monkeypatch.setattr(socket, "create_connection", refuse)
+    monkeypatch.setattr(socket, "getaddrinfo", refuse)
+
+
+BOMB = """<?xml version="1.0"?>
+<!DOCTYPE bodies_system [
+ <!ENTITY a "aaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaa">
+ <!ENTITY b "&a;&a;&a;&a;&a;&a;&a;&a;&a;&a;&a;&a;&a;&a;&a;&a;">
+ <!ENTITY c "&b;&b;&b;&b;&b;&b;&b;&b;&b;&b;&b;&b;&b;&b;&b;&b;">
+ <!ENTITY d "&c;&c;&c;&c;&c;&c;&c;&c;&c;&c;&c;&c;&c;&c;&c;&c;">
+ <!ENTITY e "&d;&d;&d;&d;&d;&d;&d;&d;&d;&d;&d;&d;&d;&d;&d;&d;">
+ <!ENTITY f "&e;&e;&e;&e;&e;&e;&e;&e;&e;&e;&e;&e;&e;&e;&e;&e;">
+ <!ENTITY g "&f;&f;&f;&f;&f;&f;&f;&f;&f;&f;&f;&f;&f;&f;&f;&f;">
+]>
+<bodies_system><links><link_rigid name="&g;"/></links></bodies_system>
+"""
+
+
+def test_entity_bomb_refused_without_memory_growth(tmp_path, no_network):
+    bomb = tmp_path / "bomb_bodies.xml"
+    bomb.write_text(BOMB)  # 64 * 16^6 bytes = 1 GiB if expanded
+    b, c = write(tmp_path)
+    load_caspr(b, c)  # warm: imports and first-use caches are not counted
+
+    def peak(fn):
+        tracemalloc.start()
+        try:
+            fn()
+            return tracemalloc.get_traced_memory()[1]
+        finally:
+            tracemalloc.stop()
+
+    def refuse():
+        with pytest.raises(ValueError, match=r"bomb_bodies.xml: refused: the XML declares an entity"):
+            load_caspr(bomb, c)
+
+    baseline, bomb_peak = peak(lambda: load_caspr(b, c)), peak(refuse)
+    assert bomb_peak < baseline + 1024 * 1024, f"the bomb took {bomb_peak} bytes, a small model {baseline}"
+
+
+@pytest.mark.parametrize("decl", [
+    '<!ENTITY ext SYSTEM "http://192.0.2.1/secret.txt">',
+    '<!ENTITY ext SYSTEM "file:///etc/passwd">',
+    '<!ENTITY % ext SYSTEM "http://192.0.2.1/evil.dtd"> %ext;',
+])
+def test_external_entities_refused_without_network(tmp_path, no_network, decl):
+    text = bodies_xml(doctype=f"<!DOCTYPE bodies_system [{decl}]>").replace(
+        '<link_rigid num="1" name="Link 1">', '<link_rigid num="1" name="&ext;">')
+    if "%" in decl:
+        text = text.replace('name="&ext;"', 'name="Link 1"')
+    b, c = write(tmp_path, text)
+    with pytest.raises(ValueError, match=r"m_bodies.xml: refused: the XML declares an entity or references an "
+                                         r"external resource"):
+        load_caspr(b, c)
+
+
+def test_doctype_dtd_is_never_fetched_or_read(tmp_path, no_network):
+    # a DTD on the network and a local DTD that would break the parse if it were read
+    (tmp_path / "broken.dtd").write_text('<!ENTITY oops SYSTEM "file:///etc/passwd"> <<< not a DTD')
+    b, c = write(tmp_path, bodies_xml(doctype='<!DOCTYPE bodies_system SYSTEM "http://192.0.2.1/bodies.dtd">'),
+                 cables_xml(doctype=f'<!DOCTYPE cables SYSTEM "{tmp_path / "broken.dtd"}">'))
+    assert load_caspr(b, c).n_cables == 4
+
+
+# --- the zoo ---------------------------------------------------------------------------------------
+ZOO = {"caspr_ipanema2": ("SCDM/spatial_manipulators/IPAnema_2", "IPAnema_2", "original"),
+       "caspr_cogiro": ("SCDM/spatial_manipulators/CoGiRo", "CoGiRo", "original"),
+       "caspr_kntu_planar": ("SCDM/planar_manipulators/KNTU_planar", "KNTU_planar", "original"),
+       "caspr_example_spatial": ("examples/Example_spatial", "Example_spatial", "basic_8_cables"),
+       "caspr_example_planar_xy": ("examples/Example_planar_XY", "Example_planar_XY", "basic"),
+       "caspr_example_point_xz": ("examples/Example_point_XZ", "Example_point_XZ", "3_cables")}
+
+
+def test_zoo_models_are_listed_with_their_source_and_licence():
+    names = cdpr.models.list_models()
+    assert set(ZOO) <= set(names)
+    for name in ZOO:
+        r = cdpr.models.load(name)
+        assert cdpr.models.source(name).startswith("CASPR model ")
+        assert any(ref.startswith("D. Lau, J. Eden, Y. Tan, D. Oetomo: CASPR") for ref in r.references)
+        assert r.description and r.notes["stiffness"] and r.workspace_box is not None
+    for name in ("caspr_ipanema2", "caspr_cogiro", "caspr_kntu_planar"):  # and the robot's own publication
+        assert len(cdpr.models.load(name).references) == 3
+    assert cdpr.models.source("paper_planar") == "cdpr"
+    text = resources.files("cdpr.models").joinpath("CASPR_LICENSE").read_text()
+    assert "BSD 3-Clause License" in text and "Copyright (c) 2017, Darwin Lau" in text
+    out = CliRunner().invoke(main, ["models"]).output
+    assert "caspr_cogiro" in out and "source: CASPR model CoGiRo, cable set 'original'" in out
+
+
+@needs_caspr
+@pytest.mark.parametrize("name", list(ZOO))
+def test_zoo_models_match_a_fresh_import(name):
+    folder, stem, cable_set = ZOO[name]
+    d = CASPR_DIR / folder
+    b, c = d / f"{stem}_bodies.xml", d / f"{stem}_cables.xml"
+    shipped = cdpr.models.load(name)
+    ref = Ref(b, c, cable_set)
+    check_values(shipped, ref)
+    check_against_reference(shipped, ref, seed=3, n_poses=10)
+    np.testing.assert_array_equal(shipped.cable_stiffness, load_caspr(b, c, cable_set).cable_stiffness)
+
+
+# --- the command line ----------------------------------------------------------------------------
+def run(*args):
+    return CliRunner().invoke(main, [str(a) for a in args], catch_exceptions=False)
+
+
+def test_cli_import_then_info(tmp_path):
+    b, c = write(tmp_path)
+    out = tmp_path / "robot.yaml"
+    r = run("import-caspr", b, c, "--stiffness", "2500", "--out", out)
+    assert r.exit_code == 0, r.output
+    assert "wrote" in r.output and "1R2T, 4 cables" in r.output
+    robot = cdpr.load_robot(out)
+    np.testing.assert_array_equal(robot.cable_stiffness, 2500.0)
+    assert any("m_cables.xml" in ref for ref in robot.references) and robot.notes["stiffness"]
+    info = run("info", out)
+    assert info.exit_code == 0 and "motion:       1R2T" in info.output
+    r = run("import-caspr", b, c, "--out", tmp_path / "default.yaml")
+    assert r.exit_code == 0 and "a default was chosen" in r.output
+
+
+def test_cli_list_sets(tmp_path):
+    sets = {"a": three_plus(cable("cable 4", "0 1 0", "0 0 0")), "b": three_plus(cable("cable 4", "0 2 0", "0 0 0"))}
+    b, c = write(tmp_path, None, cables_xml(sets, default="b"))
+    r = run("import-caspr", b, c, "--list-sets")
+    assert r.exit_code == 0 and r.output.splitlines() == ["a", "b  (default)"]
+
+
+@pytest.mark.parametrize("extra,match", [
+    (["--cable-set", "nope", "--out", "x.yaml"], r"unknown cable set 'nope'"),
+    ([], r"--out ROBOT.yaml is required"),
+    (["--stiffness", "-1", "--out", "x.yaml"], r"--stiffness -1: expected a positive finite stiffness"),
+])
+def test_cli_errors_are_one_line(tmp_path, extra, match):
+    b, c = write(tmp_path)
+    r = run("import-caspr", b, c, *extra)
+    assert r.exit_code == 2
+    lines = [ln for ln in r.output.splitlines() if ln.strip()]
+    assert len(lines) == 1 and lines[0].startswith("cdpr: error: ")
+    assert re.search(match, lines[0]) and "Traceback" not in r.output
+
+
+def test_cli_refusal_in_a_real_process(tmp_path):
+    bomb = tmp_path / "bomb_bodies.xml"
+    bomb.write_text(BOMB)
+    _, c = write(tmp_path)
+    p = subprocess.run([sys.executable, "-m", "cdpr", "import-caspr", str(bomb), str(c), "--out",
+                        str(tmp_path / "x.yaml")], capture_output=True, text=True, timeout=300)
+    assert p.returncode == 2 and p.stdout == ""
+    assert p.stderr.count("\n") == 1 and "refused: the XML declares an entity" in p.stderr
+    assert not (tmp_path / "x.yaml").exists()
+
+
+# --- the workspace_box field of robots and robot files ---------------------------------------------
+def test_workspace_box_validated_saved_and_loaded(tmp_path):
+    r = cdpr.models.load("paper_planar")
+    assert r.workspace_box is None and "workspace_box" not in cdpr.robot_to_dict(r)
+    r.workspace_box = [[0.1, 0.2], [0.9, 0.8]]
+    assert not r.workspace_box.flags.writeable
+    d = cdpr.robot_to_dict(r)
+    assert d["workspace_box"] == {"lower": [0.1, 0.2], "upper": [0.9, 0.8]}
+    back = cdpr.load_robot(cdpr.save_robot(r, tmp_path / "r.yaml"))
+    np.testing.assert_array_equal(back.workspace_box, [[0.1, 0.2], [0.9, 0.8]])
+    r.workspace_box = [[0.5, 0.5], [0.5, 0.9]]  # a flat box (a line) is allowed
+    for bad, match in [([[0.0, 0.0], [1.0]], r"field 'workspace_box': expected a \(2, 2\) array"),
+                       ([[0.0, 0.0, 0.0], [1.0, 1.0, 1.0]], r"field 'workspace_box': expected a \(2, 2\) array"),
+                       ([[0.0, 2.0], [1.0, 1.0]], r"'workspace_box': expected lower <= upper.*lower\[1\] > upper\[1\]"),
+                       ([[0.0, 0.0], [1.0, np.inf]], r"field 'workspace_box.upper\[1\]': expected a finite number"),
+                       ("big", r"field 'workspace_box'")]:
+        with pytest.raises(ValueError, match=match):
+            r.workspace_box = bad
+    np.testing.assert_array_equal(r.workspace_box, [[0.5, 0.5], [0.5, 0.9]])  # unchanged by the refusals
+
+
+@pytest.mark.parametrize("box,match", [
+    ({"lower": [0.0, 0.0]}, r"robot.yaml: field 'workspace_box.upper': expected a value \(required key is missing\)"),
+    ({"lower": [0.0, 0.0], "upper": [1.0, 1.0], "step": 0.1}, r"field 'workspace_box.step': expected no such key"),
+    ({"lower": [0.0, 0.0], "upper": [1.0]}, r"field 'workspace_box.upper': expected a list of 2 numbers"),
+    ({"lower": [0.0, "a"], "upper": [1.0, 1.0]}, r"field 'workspace_box.lower\[1\]': expected a number"),
+    ({"lower": [0.0, 2.0], "upper": [1.0, 1.0]}, r"field 'workspace_box': expected lower <= upper"),
+    ([0.0, 1.0], r"field 'workspace_box': expected a mapping"),
+])
+def test_workspace_box_in_robot_files_refused_by_field(tmp_path, box, match):
+    d = cdpr.robot_to_dict(cdpr.models.load("paper_planar"))
+    d["workspace_box"] = box
+    p = tmp_path / "robot.yaml"
+    p.write_text(yaml.safe_dump(d))
+    with pytest.raises(ValueError, match=match):
+        cdpr.load_robot(p)
+
+
+def test_cli_help():
+    r = run("import-caspr", "--help")
+    assert r.exit_code == 0 and "--list-sets" in r.output and "--cable-set" in r.output

@@ -1,0 +1,83 @@
+"""The Dask path against the in-process path, on a LocalCluster of two worker processes."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import cdpr
+from cdpr import workspace as ws
+
+distributed = pytest.importorskip("distributed")
+pytest.importorskip("zarr")
+
+
+@pytest.fixture(scope="module")
+def client():
+    """Two worker processes on loopback; closed (and the processes stopped) after the module."""
+    cluster = distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
+                                       dashboard_address=None, worker_dashboard_address=None, silence_logs=40)
+    c = distributed.Client(cluster, timeout=60)
+    try:
+        yield c
+    finally:
+        c.close(timeout=30)
+        cluster.close(timeout=30)
+
+
+CONDS = ["wrench-closure", "wrench-feasible", "interference-free", "stiffness-feasible:50"]
+METS = ["capacity-margin", "condition-number", "max-min-eigenvalue", "lbsc-cost"]
+
+
+def _same(a, b):
+    for n in a.masks:
+        np.testing.assert_array_equal(np.asarray(b.masks[n][:]), a.masks[n])  # bit for bit
+    for n in a.metrics:
+        np.testing.assert_allclose(np.asarray(b.metrics[n][:]), a.metrics[n], rtol=1e-12, atol=0, equal_nan=True)
+
+
+def test_cluster_matches_in_process(client, tmp_path):
+    robot = cdpr.models.load("paper_planar")
+    grid = ws.Grid([0.0, 0.0], [1.0, 1.0], 0.02, orientation=[0.0, 0.05])
+    local = ws.evaluate(robot, grid, CONDS, METS)
+    assert 0 < local.count("stiffness-feasible") < len(grid)
+    seen = []
+    remote = ws.evaluate(robot, grid, CONDS, METS, client=client, chunk_size=400, timeout=240,
+                         progress=lambda d, t: seen.append((d, t)))
+    _same(local, remote)
+    assert seen[-1] == (len(grid), len(grid))
+    stored = ws.evaluate(robot, grid, CONDS, METS, client=client, chunk_size=400, out=tmp_path / "g.zarr",
+                         timeout=240)
+    _same(local, stored)
+    back = ws.load(tmp_path / "g.zarr")
+    assert back.count("wrench-closure") == local.count("wrench-closure")
+    assert [p.name for p in tmp_path.iterdir()] == ["g.zarr"]
+
+
+def test_cluster_spatial_poses(client):
+    robot = cdpr.models.load("ipanema2")
+    rng = np.random.default_rng(3)
+    X = np.c_[rng.uniform(-3, 3, (600, 2)), rng.uniform(1.5, 4.5, 600), rng.uniform(-0.2, 0.2, (600, 3))]
+    conds = ["wrench-closure", "wrench-feasible", ws.InterferenceFree(min_distance=0.05)]
+    local = ws.evaluate(robot, X, conds, ["capacity-margin", "condition-number"])
+    remote = ws.evaluate(robot, X, conds, ["capacity-margin", "condition-number"], client=client, chunk_size=150,
+                         timeout=240)
+    _same(local, remote)
+
+
+def test_cli_scheduler(client, tmp_path):
+    import json
+
+    from click.testing import CliRunner
+
+    from cdpr.cli import main
+
+    out = tmp_path / "ws"
+    r = CliRunner().invoke(main, ["workspace", "paper_planar", "--condition", "stiffness-feasible:50", "--step", "0.05",
+                                  "--scheduler", client.scheduler.address, "--chunk-size", "100", "--out", str(out),
+                                  "--quiet"])
+    assert r.exit_code == 0, r.output
+    summary = json.loads((out / "summary.json").read_text())
+    local = ws.evaluate(cdpr.models.load("paper_planar"), ws.Grid([0, 0], [1, 1], 0.05), ["stiffness-feasible:50"])
+    assert summary["results"]["stiffness-feasible"]["count"] == local.count("stiffness-feasible")
+    assert summary["scheduler"] == client.scheduler.address
