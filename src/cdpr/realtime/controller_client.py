@@ -53,11 +53,9 @@ from .protocol import (
     CommandMessage,
     Hello,
     LinkCounters,
-    ProtocolError,
     Refuse,
     State,
     StateFlag,
-    decode,
     encode,
 )
 from .timing import DatagramPump, TimingRecord, clock, setup_realtime
@@ -198,13 +196,8 @@ class ControllerClient:
 
     def _on_datagram(self, data: bytes, addr: tuple, t: float) -> bool:
         c = self.counters
-        if addr != self.address:
-            c.foreign += 1
-            return False
-        try:
-            msg = decode(data, self.m, self.n)
-        except ProtocolError:
-            c.malformed += 1
+        msg = c.decode_from(data, addr, self.address, self.m, self.n)
+        if msg is None:
             return False
         if isinstance(msg, Refuse):
             if self.ready is not None:  # the session is open: a stray refusal says nothing

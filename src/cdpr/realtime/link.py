@@ -6,8 +6,9 @@ from __future__ import annotations
 import ipaddress
 import socket
 from dataclasses import dataclass
+from typing import Any
 
-from .protocol import LinkCounters
+from .protocol import LinkCounters, ProtocolError, decode
 
 __all__ = ["SequenceTracker", "Counters", "parse_udp_url", "is_loopback"]
 
@@ -74,6 +75,18 @@ class Counters:
     malformed: int = 0
     foreign: int = 0
     overruns: int = 0
+
+    def decode_from(self, data: bytes, addr: tuple, peer: tuple | None, m: int, n: int) -> Any:
+        """The message in a datagram from ``addr``, or None after counting it: ``foreign``
+        when it is not from ``peer`` (None: any address), ``malformed`` when it does not decode."""
+        if peer is not None and addr != peer:
+            self.foreign += 1
+            return None
+        try:
+            return decode(data, m, n)
+        except ProtocolError:
+            self.malformed += 1
+            return None
 
     def snapshot(self, seq: SequenceTracker) -> LinkCounters:
         """The counters now, with the sequence tracker's lost, duplicated and out-of-order."""

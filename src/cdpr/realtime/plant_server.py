@@ -49,12 +49,10 @@ from .protocol import (
     Bye,
     CommandMessage,
     Hello,
-    ProtocolError,
     Refuse,
     RefuseReason,
     State,
     StateFlag,
-    decode,
     encode,
 )
 from .timing import DatagramPump, clock, setup_realtime
@@ -264,13 +262,8 @@ class PlantServer:
 
     def _on_datagram(self, data: bytes, addr: tuple, t: float) -> bool:
         c = self.counters
-        if self.peer is not None and addr != self.peer:
-            c.foreign += 1
-            return False
-        try:
-            msg = decode(data, self.m, self.n)
-        except ProtocolError:
-            c.malformed += 1
+        msg = c.decode_from(data, addr, self.peer, self.m, self.n)
+        if msg is None:
             return False
         if self.peer is None:
             if isinstance(msg, Hello):

@@ -135,9 +135,7 @@ def solve_lbsc_direct(robot, x, w, sigma_min=None, weights=None, cost=None, trac
     if code == _model.HAND_OVER:
         return None
     if tracker is not None:
-        aligned = tracker.align(N)
-        if float(aligned[:, 0] @ N[:, 0]) < 0:  # the tracker flipped the basis: alpha follows
-            a, N = -a, aligned
+        N, a = tracker.align_1d(N, a)
     if code == _model.OPTIMAL and cert == _model.CERT_OK and lam >= sigma - BOUND_TOL * max(1.0, abs(sigma)):
         # the common case, certified in the kernel: the result without a second pass
         return TensionResult(tensions=t, success=True, status=Status.OPTIMAL, message=LBSC_OPTIMAL_1D, method="lbsc",

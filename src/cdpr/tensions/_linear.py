@@ -117,9 +117,7 @@ def solve_lp_direct(robot, x, w, cost=None, tracker=None) -> TensionResult | Non
     if code == _model.HAND_OVER:
         return None
     if tracker is not None:
-        aligned = tracker.align(N)
-        if float(aligned[:, 0] @ N[:, 0]) < 0:  # the tracker flipped the basis: alpha follows
-            a, N = -a, aligned
+        N, a = tracker.align_1d(N, a)
     if code == _model.OPTIMAL and cert == _model.CERT_OK:  # certified in the kernel
         return TensionResult(tensions=t, success=True, status=Status.OPTIMAL, message=LP_OPTIMAL_1D, method="lp",
                              alpha=np.array([a]), null_space=N, particular=tp, wrench_residual=float(res))

@@ -50,6 +50,14 @@ class NullSpaceTracker:
         self.previous = N
         return N
 
+    def align_1d(self, N: NDArray[np.float64], alpha: float) -> tuple[NDArray[np.float64], float]:
+        """:meth:`align` for one null-space direction, with ``alpha`` (the coordinate of a
+        tension in ``N``) carried into the aligned basis (its sign follows the basis')."""
+        aligned = self.align(N)
+        if float(aligned[:, 0] @ N[:, 0]) < 0:
+            return aligned, -alpha
+        return aligned, alpha
+
     def accept(self, N: NDArray[np.float64]) -> None:
         """Remember a basis (n, r) already aligned by the caller (a compiled step aligns its
         own against :meth:`last`)."""
