@@ -29,9 +29,13 @@ from cdpr.caspr import CasprError, caspr_pose, list_cable_sets, load_caspr
 from cdpr.cli import main
 from cdpr.robot import Pose
 
-CASPR_DIR = Path(__file__).resolve().parents[2] / "shared" / "caspr-models" / "models"
+#: CASPR's model files (BSD-3, licence beside them), kept with the tests so that every run checks them
+CASPR_DIR = Path(__file__).resolve().parent / "data" / "caspr-models" / "models"
 MODEL_FILES = sorted(CASPR_DIR.glob("**/*_bodies.xml")) if CASPR_DIR.is_dir() else []
-needs_caspr = pytest.mark.skipif(not MODEL_FILES, reason=f"CASPR model files not found at {CASPR_DIR}")
+
+
+def test_the_casprs_model_files_are_there():
+    assert len(MODEL_FILES) >= 6, CASPR_DIR
 
 
 # --- the reference: read the XML and compute directly ---------------------------------------------
@@ -189,13 +193,11 @@ def check_values(robot, ref):
 
 
 # --- every model and cable set of the subset ------------------------------------------------------
-@needs_caspr
 def test_the_subset_is_there():
     names = {b.stem for b in MODEL_FILES}
     assert {"IPAnema_2_bodies", "CoGiRo_bodies", "KNTU_planar_bodies", "Example_spatial_bodies"} <= names
 
 
-@needs_caspr
 @pytest.mark.parametrize("bodies,cables,cable_set", model_cases())
 def test_model_against_direct_computation(bodies, cables, cable_set):
     ref = Ref(bodies, cables, cable_set)
@@ -209,7 +211,6 @@ def test_model_against_direct_computation(bodies, cables, cable_set):
     assert {"source", "stiffness", "tension_limits", "frames", "home_pose"} <= set(robot.notes)
 
 
-@needs_caspr
 @pytest.mark.parametrize("bodies,cables,cable_set", model_cases())
 def test_round_trip_through_yaml(tmp_path, bodies, cables, cable_set):
     robot = load_caspr(bodies, cables, cable_set)
@@ -226,7 +227,6 @@ def test_round_trip_through_yaml(tmp_path, bodies, cables, cable_set):
         robot.mass, robot.notes, robot.references, robot.cable_names)
 
 
-@needs_caspr
 def test_default_cable_set_and_listing():
     d = CASPR_DIR / "SCDM/spatial_manipulators/IPAnema_2"
     ids, default = list_cable_sets(d / "IPAnema_2_cables.xml")
@@ -238,7 +238,6 @@ def test_default_cable_set_and_listing():
 
 
 # --- stiffness --------------------------------------------------------------------------------
-@needs_caspr
 def test_stiffness_given_or_default_with_reason():
     d = CASPR_DIR / "SCDM/planar_manipulators/KNTU_planar"
     files = (d / "KNTU_planar_bodies.xml", d / "KNTU_planar_cables.xml")
@@ -589,7 +588,6 @@ def test_zoo_models_are_listed_with_their_source_and_licence():
     assert "caspr_cogiro" in out and "source: CASPR model CoGiRo, cable set 'original'" in out
 
 
-@needs_caspr
 @pytest.mark.parametrize("name", list(ZOO))
 def test_zoo_models_match_a_fresh_import(name):
     folder, stem, cable_set = ZOO[name]

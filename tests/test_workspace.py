@@ -10,6 +10,7 @@ Poses within a stated tolerance of a boundary may go either way; all others must
 from __future__ import annotations
 
 import itertools
+import math
 
 import cvxpy as cp
 import numpy as np
@@ -390,17 +391,17 @@ def test_closure_null_space_vertices_and_facet_normals_agree(motion, n):
     """Both exact closure tests (evaluate picks the cheaper) give the same answer off the boundary."""
     from cdpr._model import robot_model
     from cdpr.workspace import _kernels as K
-    from cdpr.workspace.conditions import _combinations, make_spec
+    from cdpr.workspace.conditions import _combinations
 
     robot = make_robot(motion, n)
     X = np.vstack([mixed_poses(np.random.default_rng(50 + n), robot, 100),
                    spread_poses(np.random.default_rng(n), robot, 50, 2.2)])
-    spec = make_spec(robot, ["wrench-closure"], ())
+    combos, combos_r = _combinations(n, robot.dof - 1), _combinations(n, n - robot.dof)
     a = np.empty(len(X), dtype=bool)
     b = np.empty(len(X), dtype=bool)
     model = robot_model(robot)
-    K.closure_batch(model, X, True, spec.combos, _combinations(n, n - robot.dof), a)
-    K.closure_batch(model, X, False, spec.combos, _combinations(n, n - robot.dof), b)
+    K.closure_batch(model, X, True, combos, combos_r, a)
+    K.closure_batch(model, X, False, combos, combos_r, b)
     for k in np.flatnonzero(a != b):
         assert abs(closure_margin_lp(robot.structure_matrix(X[k]))) < 1e-7, f"pose {X[k]}"
     assert a.any() and not a.all()
@@ -437,3 +438,79 @@ def test_unbounded_limits_hand_over_to_the_conic_path():
         if lams[k] > sigma:
             cost = cvx_stiffness(robot, x, gravity_term(robot, x), sigma)[1]
             assert res.metrics["lbsc-cost"][k] == pytest.approx(cost, rel=1e-5)
+
+
+# --- solver fallback (beyond MAX_COMBINATIONS) ----------------------------------------------
+def _lp_references(robot, X, box):
+    """Per-pose linprog margins: closure, and feasibility (the smallest over the box's vertices)."""
+    closure, feasible = [], []
+    for x in X:
+        AT = robot.structure_matrix(x)
+        g = gravity_term(robot, x)
+        closure.append(closure_margin_lp(AT))
+        feasible.append(min(feasibility_margin_lp(AT, g + w, robot.tension_min, robot.tension_max) for w in box))
+    return np.array(closure), np.array(feasible)
+
+
+@pytest.mark.parametrize("motion,n", [("2T", 7), ("1R2T", 6), ("3T", 6), ("3R3T", 8)])
+def test_solver_fallback_matches_exact_methods(monkeypatch, motion, n):
+    """With the enumeration limit lowered below these robots' needs, closure and feasibility go
+    through the LP fallback (on chunks) and give the exact methods' masks off the boundary."""
+    from cdpr.workspace import conditions
+
+    robot = make_robot(motion, n)
+    m = robot.dof
+    X = np.vstack([mixed_poses(np.random.default_rng(300 + n), robot, 40),
+                   spread_poses(np.random.default_rng(301 + n), robot, 20, 2.2)])
+    half = np.r_[np.full(robot.motion.dim, 10.0), np.full(m - robot.motion.dim, 1.0)]
+    conds = ["wrench-closure", ws.WrenchFeasible(wrenches=ws.wrench_box(-half, half))]
+    exact = ws.evaluate(robot, X, conds)
+    assert exact.parameters["wrench-closure"]["method"].startswith("exact")
+    assert exact.parameters["wrench-feasible"]["method"] == "exact: facet normals"
+    monkeypatch.setattr(conditions, "MAX_COMBINATIONS", 0)
+    spec = conditions.make_spec(robot, conds, ())
+    assert spec.closure_lp and spec.feasible_lp and spec.combos.shape[0] == 0
+    lp = ws.evaluate(robot, X, conds, chunk_size=16)
+    for name in ("wrench-closure", "wrench-feasible"):
+        assert "HiGHS LP" in lp.parameters[name]["method"] and "MAX_COMBINATIONS = 0" in lp.parameters[name]["method"]
+        assert lp.summary()[name]["method"] == lp.parameters[name]["method"]
+    ref_c, ref_f = _lp_references(robot, X, ws.wrench_box(-half, half))
+    for name, ref, tol in (("wrench-closure", ref_c, 1e-7), ("wrench-feasible", ref_f, 1e-6)):
+        a, b = exact.masks[name], lp.masks[name]
+        assert 0 < b.sum() < b.size, name
+        for k in np.flatnonzero(a != b):
+            assert abs(ref[k]) < tol, f"{name} at pose {X[k]}: exact {a[k]}, LP {b[k]}, linprog margin {ref[k]}"
+        assert np.count_nonzero(a == b) >= 0.9 * a.size
+    with pytest.raises(ValueError, match=r"metric 'capacity-margin'.*MAX_COMBINATIONS = 0"):
+        ws.evaluate(robot, X, conds, ["capacity-margin"])
+
+
+def test_many_cables_beyond_the_enumeration_limit():
+    """A 3R3T robot with 50 cables: C(50, 5) facet normals exceed MAX_COMBINATIONS (40 cables,
+    C(40, 5) = 658,008, do not), so closure and feasibility go through the LP fallback; the
+    masks agree with per-pose linprog; the capacity margin is refused by name."""
+    from cdpr.workspace.conditions import MAX_COMBINATIONS
+
+    robot = make_robot("3R3T", 50)
+    assert math.comb(50, 5) > MAX_COMBINATIONS and math.comb(50, 6) > MAX_COMBINATIONS
+    X = spread_poses(np.random.default_rng(5), robot, 36, reach=1.6)
+    half = np.r_[np.full(3, 60.0), np.full(3, 6.0)]
+    box = ws.wrench_box(-half, half)
+    res = ws.evaluate(robot, X, ["wrench-closure", ws.WrenchFeasible(wrenches=box), "interference-free"],
+                      ["condition-number"])
+    for name in ("wrench-closure", "wrench-feasible"):
+        assert "HiGHS LP" in res.summary()[name]["method"]
+    ref_c, ref_f = _lp_references(robot, X, box)
+    checked = 0
+    for name, ref, tol in (("wrench-closure", ref_c, 1e-7), ("wrench-feasible", ref_f, 1e-6)):
+        got = res.masks[name]
+        assert 0 < got.sum() < got.size, name
+        for k, x in enumerate(X):
+            if abs(ref[k]) < tol:
+                continue
+            assert got[k] == (ref[k] > 0), f"{name} at pose {x}: LP {got[k]}, linprog margin {ref[k]}"
+            checked += 1
+    assert checked >= 60
+    assert np.any(res.masks["wrench-closure"] & ~res.masks["wrench-feasible"])
+    with pytest.raises(ValueError, match=r"metric 'capacity-margin'.*MAX_COMBINATIONS = 2000000"):
+        ws.evaluate(robot, X, ["wrench-closure"], ["capacity-margin"])

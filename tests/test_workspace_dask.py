@@ -65,6 +65,22 @@ def test_cluster_spatial_poses(client):
     _same(local, remote)
 
 
+def test_cluster_solver_fallback(client):
+    """A robot beyond the enumeration limit (3R3T, 50 cables): the LP fallback runs on the
+    workers and gives the in-process masks bit for bit."""
+    from test_workspace import make_robot, spread_poses
+
+    robot = make_robot("3R3T", 50)
+    X = spread_poses(np.random.default_rng(5), robot, 24, reach=1.6)
+    conds = ["wrench-closure", "wrench-feasible"]
+    local = ws.evaluate(robot, X, conds)
+    assert "HiGHS LP" in local.parameters["wrench-closure"]["method"]
+    assert 0 < local.count("wrench-closure") < len(X)
+    remote = ws.evaluate(robot, X, conds, client=client, chunk_size=8, timeout=240)
+    _same(local, remote)
+    assert remote.parameters == local.parameters
+
+
 def test_cli_scheduler(client, tmp_path):
     import json
 

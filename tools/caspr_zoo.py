@@ -1,7 +1,7 @@
 """Rebuild the ``caspr_*`` models of the zoo (src/cdpr/models/) from CASPR's model files.
 
 Usage: ``.venv/bin/python tools/caspr_zoo.py [CASPR_MODELS_DIR]`` (default:
-``../shared/caspr-models/models``).  Each model is imported with :func:`cdpr.load_caspr` as
+``tests/data/caspr-models/models``).  Each model is imported with :func:`cdpr.load_caspr` as
 ``cdpr import-caspr`` would (the default stiffness of ideal cables, with its reason in the
 notes), then given a description, its source and the robot's own publication, and written
 with lists of numbers on one line.  ``tests/test_caspr.py`` checks the shipped files against
@@ -111,6 +111,6 @@ def build(models_dir: Path) -> list[Path]:
 
 
 if __name__ == "__main__":
-    src = Path(sys.argv[1]) if len(sys.argv) > 1 else ROOT.parent / "shared" / "caspr-models" / "models"
+    src = Path(sys.argv[1]) if len(sys.argv) > 1 else ROOT / "tests" / "data" / "caspr-models" / "models"
     for p in build(src):
         print(f"wrote {p.relative_to(ROOT)}")

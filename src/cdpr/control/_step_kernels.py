@@ -68,6 +68,15 @@ def pose_error(motion, xd, x):
 
 
 @njit(cache=True)
+def pose_errors(motion, refs, poses):
+    """:func:`pose_error` for each row of ``refs`` and ``poses`` (k, m): (k, m)."""
+    out = np.empty_like(poses)
+    for k in range(poses.shape[0]):
+        out[k] = pose_error(motion, refs[k], poses[k])
+    return out
+
+
+@njit(cache=True)
 def control_step_1d(model, params, x, v, xd, vd, ad, prevN):
     """One controller step at the measured pose x and twist v (m,) for the reference
     (xd, vd, ad); ``prevN`` (n, 1) the last null-space basis (sign continuity).

@@ -34,13 +34,19 @@ from ._step_kernels import StepParams, control_step_1d
 from .cable_loss import CableLoss
 from .trajectories import Trajectory
 
-__all__ = ["MeasuredState", "Command", "FeedbackLinearizationController", "StepLog", "pose_error", "WINCH_MODES"]
+__all__ = ["MeasuredState", "Command", "FeedbackLinearizationController", "StepLog", "pose_error", "pose_errors",
+           "WINCH_MODES"]
 
 
 def pose_error(motion: str, reference: ArrayLike, pose: ArrayLike) -> NDArray[np.float64]:
     """``e = X_d - X`` (m,) with angles wrapped (1R2T) and rotations as the rotation vector
     of ``R_d R^T`` (3R3T, base frame); ``motion`` the pattern's name."""
     return _step_kernels.pose_error(MOTION_CODES[str(motion)], kernel_array(reference), kernel_array(pose))
+
+
+def pose_errors(motion: str, references: ArrayLike, poses: ArrayLike) -> NDArray[np.float64]:
+    """:func:`pose_error` row by row for (k, m) references and poses, in one compiled call."""
+    return _step_kernels.pose_errors(MOTION_CODES[str(motion)], kernel_array(references, 2), kernel_array(poses, 2))
 
 
 def _gains(name: str, value: ArrayLike, m: int) -> NDArray[np.float64]:

@@ -5,9 +5,10 @@ the extra cases, the LBSC-bound sweep) is a :class:`Job`.  ``jobs=1`` runs them 
 the other here; ``jobs=N`` runs them in N worker processes (``spawn``), which share the
 numba cache on disk.  The first run on a machine spends most of its time compiling: the
 first job of each *kernel family* (runs that compile the same kernels: the compiled
-closed loop at redundancy 1, the Python loop with the barrier LBSC above it) goes first,
-one per worker, and the other jobs of a family start once its first has finished, so
-that no two workers compile the same kernels.  Every run is deterministic: the results are the
+closed loop at redundancy 1, the Python loop with the barrier LBSC above it, a run with
+cable events, the workspace figure) goes first, as workers come free, and the other jobs
+of a family start once its first has finished, so that no worker waits while another
+compiles what it needs.  Every run is deterministic: the results are the
 same whichever way they ran.
 """
 
@@ -59,9 +60,12 @@ class Job:
 
 
 def kernel_family(case: Case) -> str:
-    """Which set of compiled kernels a case's run uses (see the module docstring): a run
-    with cable events needs the LBSC kernels of redundancy 1 too, so it waits for them."""
-    return "compiled loop" if case.robot.redundancy == 1 or case.events else "python loop"
+    """Which set of compiled kernels a case's run uses (see the module docstring).  A run
+    with cable events is a family of its own (it goes from one loop to the other, with the
+    one-call tension routes), started by the first free worker."""
+    if case.events:
+        return "cable events"
+    return "compiled loop" if case.robot.redundancy == 1 else "python loop"
 
 
 def default_jobs() -> int:
@@ -92,8 +96,8 @@ def reproduction_jobs(cases: dict[str, Case], bounds: Sequence[float], plant: st
                       duration: float | None, workspace_figure: str | None = None) -> list[Job]:
     """The reproduction's runs: each paper case in its winch mode and in the other, the extra
     cases, and the sweep of the LBSC bound (``bounds``, N/m) in both winch modes; with
-    ``workspace_figure`` (a PNG path) the job that makes the workspace figure (it shares the
-    compiled LBSC kernels of the planar runs, so it is of their family)."""
+    ``workspace_figure`` (a PNG path) the job that makes the workspace figure (a family of
+    its own: a worker that would otherwise wait compiles its kernels meanwhile)."""
     jobs = []
 
     def add(key: str, name: str, **kw: Any) -> None:
@@ -110,8 +114,8 @@ def reproduction_jobs(cases: dict[str, Case], bounds: Sequence[float], plant: st
     for mode in ("length", "force"):
         for b in bounds:
             add(f"sweep {mode} {b:g}", "disturbance_lbsc", winch_mode=mode, tension_options={"sigma_min": float(b)})
-    if workspace_figure is not None:  # after the planar runs: their first is its family's first
-        jobs.append(Job("workspace", "", 0.0, 0, "compiled loop", figure=str(workspace_figure)))
+    if workspace_figure is not None:
+        jobs.append(Job("workspace", "", 0.0, 0, "workspace", figure=str(workspace_figure)))
     return jobs
 
 

@@ -15,7 +15,7 @@ from numba import njit
 from .._kinematics_kernels import cable_lengths_at
 from .._model import OPTIMAL, PLANT_ESCAPED, PLANT_NAN, PLANT_OK, WINCH_FORCE
 from ..control._step_kernels import control_step_1d
-from ._plant_kernels import cable_tensions, rk4_integrate, state_coords, state_lengths
+from ._plant_kernels import rk4_integrate, state_coords, state_lengths, state_tensions
 
 
 class LoopLog(NamedTuple):
@@ -51,7 +51,7 @@ def closed_loop_1d(model, params, mode, h, max_len, y0, k0, k1, refs, wext, log,
         x, v = state_coords(model.motion, y)
         log.poses[s] = x
         log.twists[s] = v
-        log.actual[s] = cable_tensions(mode, model.stiffness, state_lengths(model, y), cmd)
+        log.actual[s] = state_tensions(model, mode, y, cmd)
         code, t, Nn, lo, hi = control_step_1d(model, params, x, v, refs[s, 0], refs[s, 1], refs[s, 2], N)
         if code != OPTIMAL:
             return s, y, N, cmd, code, PLANT_OK

@@ -99,6 +99,28 @@ def state_lengths(model, y):
 
 
 @njit(cache=True)
+def state_tensions(model, mode, y, command):
+    """Cable tensions (n,) N at a plant state under the held command (:func:`cable_tensions`)."""
+    return cable_tensions(mode, model.stiffness, state_lengths(model, y), command)
+
+
+@njit(cache=True)
+def advance_checked(model, mode, command, wext_stages, y0, h):
+    """:func:`rk4_integrate`, then the checks the plant reports: (state, finite, the index
+    of the longest cable, its length m) in one call."""
+    y = rk4_integrate(model, mode, command, wext_stages, y0, h)
+    for j in range(y.shape[0]):
+        if not np.isfinite(y[j]):
+            return y, False, 0, np.nan
+    L = state_lengths(model, y)
+    i = 0
+    for j in range(L.shape[0]):
+        if L[j] > L[i]:
+            i = j
+    return y, True, i, L[i]
+
+
+@njit(cache=True)
 def cable_wrench_into(anchors, attachments, k, mode, command, p, R, w6):
     """The cables' wrench on the platform (6,) at the frame (p, R) under the held command,
     written into w6: ``sum_i t_i (u_i, r_i x u_i)`` with ``t_i`` as :func:`cable_tensions`.

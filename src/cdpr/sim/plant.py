@@ -206,20 +206,16 @@ class OwnPlant(Plant):
             self._stage_offsets = np.stack([ts, ts + 0.5 * h, ts + h], axis=1).reshape(-1)
         wext = self.disturbance.at(t0 + self._stage_offsets).reshape(k, 3, self.robot.dof)
         model = robot_model(self.robot)
-        y = _plant_kernels.rk4_integrate(model, self.winch_code, cmd, wext, self._y, h)
-        if not np.all(np.isfinite(y)):
+        y, finite, i, longest = _plant_kernels.advance_checked(model, self.winch_code, cmd, wext, self._y, h)
+        if not finite:
             raise PlantDiverged(f"own plant state became NaN or infinite between t = {t0:.6g} s and "
                                 f"{t0 + duration:.6g} s")
-        L = _plant_kernels.state_lengths(model, y)
-        if L.max() > self.max_cable_length:
-            i = int(np.argmax(L))
-            raise PlantDiverged(f"cable {i} is {L[i]:.3g} m long at t = {t0 + duration:.6g} s, longer than "
+        if longest > self.max_cable_length:
+            raise PlantDiverged(f"cable {i} is {longest:.3g} m long at t = {t0 + duration:.6g} s, longer than "
                                 f"physically possible here ({self.max_cable_length:.3g} m): the platform has escaped")
         self._y = y
         self._cmd = cmd
         self.time = t0 + k * h
 
     def cable_tensions(self):
-        model = robot_model(self.robot)
-        return _plant_kernels.cable_tensions(self.winch_code, model.stiffness,
-                                             _plant_kernels.state_lengths(model, self._y), self._cmd)
+        return _plant_kernels.state_tensions(robot_model(self.robot), self.winch_code, self._y, self._cmd)

@@ -14,7 +14,7 @@ from typing import Any, Callable, Sequence
 import numpy as np
 
 from .._model import OPTIMAL, PLANT_ESCAPED, PLANT_NAN, robot_model
-from ..control.controller import FeedbackLinearizationController, pose_error
+from ..control.controller import FeedbackLinearizationController, pose_errors
 from ..messages import MeasuredState
 from ._loop_kernels import LoopLog, closed_loop_1d
 from .events import CableEvent, check_events, describe_event, detection_steps, event_steps
@@ -178,7 +178,7 @@ def _simulate_python(controller, plant: Plant, k0: int, steps: int, control_peri
     robot = plant.robot
     m, n = robot.dof, robot.n_cables
     buf: deque[MeasuredState] = deque()
-    names = ("time", "pose", "reference", "error", "twist", "commanded", "actual", "slack")
+    names = ("time", "pose", "reference", "twist", "commanded", "actual", "slack")
     cols: dict[str, list] = {k: [] for k in names}
     completed, message = True, "completed"
     log0 = len(controller.log.status)
@@ -207,7 +207,6 @@ def _simulate_python(controller, plant: Plant, k0: int, steps: int, control_peri
         cols["time"].append(t)
         cols["pose"].append(true.pose)
         cols["reference"].append(xd)
-        cols["error"].append(pose_error(robot.motion.name, xd, true.pose))
         cols["twist"].append(true.twist)
         cols["commanded"].append(cmd.tensions)
         cols["actual"].append(actual)
@@ -225,7 +224,9 @@ def _simulate_python(controller, plant: Plant, k0: int, steps: int, control_peri
     return SimulationResult(
         motion=robot.motion.name, cable_names=list(robot.cable_names),
         time=np.array(cols["time"]), pose=np.array(cols["pose"]).reshape(count, m),
-        reference=np.array(cols["reference"]).reshape(count, m), error=np.array(cols["error"]).reshape(count, m),
+        reference=np.array(cols["reference"]).reshape(count, m),
+        error=pose_errors(robot.motion, np.array(cols["reference"]).reshape(count, m),
+                          np.array(cols["pose"]).reshape(count, m)),
         twist=np.array(cols["twist"]).reshape(count, m), commanded=np.array(cols["commanded"]).reshape(count, n),
         actual=np.array(cols["actual"]).reshape(count, n), slack=np.array(cols["slack"]).reshape(count, n),
         lam_min=np.array(log.lam_min[sl]), lam_max=np.array(log.lam_max[sl]),
@@ -309,7 +310,7 @@ def _simulate_compiled(controller, plant: OwnPlant, steps: int, period: float, p
         if progress is not None:
             progress(k, total)
     sl = slice(0, count)
-    err = np.array([pose_error(robot.motion, refs[s, 0], log.poses[s]) for s in range(count)]).reshape(count, m)
+    err = pose_errors(robot.motion, refs[sl, 0], log.poses[sl])
     return SimulationResult(
         motion=robot.motion.name, cable_names=list(robot.cable_names), time=times[sl], pose=log.poses[sl],
         reference=refs[sl, 0], error=err, twist=log.twists[sl], commanded=log.commanded[sl], actual=log.actual[sl],

@@ -262,6 +262,11 @@ class Spec:
     combos_r: NDArray[np.int64]
     closure_vertex: bool
     exempt: NDArray[np.bool_]
+    #: closure / feasibility by one HiGHS LP per pose (the exact enumerations exceed MAX_COMBINATIONS)
+    closure_lp: bool = False
+    feasible_lp: bool = False
+    #: how each condition is decided, by name (recorded in the result's parameters)
+    methods: tuple[tuple[str, str], ...] = ()
 
     @property
     def names(self) -> tuple[str, ...]:
@@ -270,9 +275,14 @@ class Spec:
     def parameters(self) -> dict[str, Any]:
         """The resolved parameters as plain JSON-able values (for result files)."""
         out: dict[str, Any] = {}
+        methods = dict(self.methods)
+        if "wrench-closure" in methods:
+            out["wrench-closure"] = {"method": methods["wrench-closure"]}
         if "wrench-feasible" in self.conditions or "capacity-margin" in self.metrics:
             out["wrench-feasible"] = {"wrenches": self.feasible_wrenches.tolist(), "gravity": self.feasible_gravity,
                                       "weights": self.margin_weights.tolist()}
+            if "wrench-feasible" in methods:
+                out["wrench-feasible"]["method"] = methods["wrench-feasible"]
         if "interference-free" in self.conditions:
             out["interference-free"] = {"min_distance": self.min_distance}
         if "stiffness-feasible" in self.conditions or {"max-min-eigenvalue", "lbsc-cost"} & set(self.metrics):
@@ -282,8 +292,15 @@ class Spec:
         return out
 
 
-#: most column choices C(n, m - 1) the facet enumeration accepts (beyond, the robot is refused)
+#: most column choices C(n, k) an exact enumeration takes (facet normals: k = m - 1; null-space
+#: vertices: k = n - m); beyond, wrench closure and wrench feasibility are decided by one HiGHS
+#: LP per pose and the capacity-margin metric is refused
 MAX_COMBINATIONS = 2_000_000
+
+
+def _fits(n: int, k: int) -> bool:
+    """The C(n, k) subsets are few enough to enumerate (at most :data:`MAX_COMBINATIONS`)."""
+    return k >= 0 and math.comb(n, k) <= MAX_COMBINATIONS
 
 
 def _combinations(n: int, k: int) -> NDArray[np.int64]:
@@ -291,7 +308,7 @@ def _combinations(n: int, k: int) -> NDArray[np.int64]:
     count = math.comb(n, k)
     if count > MAX_COMBINATIONS:
         raise ValueError(f"robot: {n} cables give {count} subsets of {k} to enumerate, more than "
-                         f"the {MAX_COMBINATIONS} the exact methods take")
+                         f"the {MAX_COMBINATIONS} (MAX_COMBINATIONS) the exact methods take")
     return np.array(list(itertools.combinations(range(n), k)), dtype=np.int64).reshape(count, k)
 
 
@@ -353,8 +370,32 @@ def make_spec(robot: Any, conditions: Any, metrics: Any) -> Spec:
     inter = by.get("interference-free")
     V = np.ascontiguousarray(wf.vertices(m))
     n, r = robot.n_cables, robot.n_cables - m
+    facets_fit, vertices_fit = _fits(n, m - 1), r >= 1 and _fits(n, r)
+    if "capacity-margin" in mets and not facets_fit:
+        raise ValueError(f"metric 'capacity-margin': {n} cables on {m} degrees of freedom give "
+                         f"C({n}, {m - 1}) = {math.comb(n, m - 1)} facet normals to enumerate, more than "
+                         f"MAX_COMBINATIONS = {MAX_COMBINATIONS}; this metric has no solver fallback (the "
+                         "conditions wrench-closure and wrench-feasible do: ask for them without it)")
+    facets = f"C({n}, {m - 1}) = {math.comb(n, m - 1)} facet normals"
+    vertices = f" and C({n}, {r}) = {math.comb(n, r)} null-space vertex choices" if r >= 1 else ""
+    beyond = "solver fallback: one HiGHS LP per pose{} ({} exceed MAX_COMBINATIONS = " + f"{MAX_COMBINATIONS})"
+    methods: list[tuple[str, str]] = []
     # closure: the cheaper exact test (null-space vertices C(n, r) r^3, facet normals C(n, m-1) m^3)
-    vertex = r >= 1 and math.comb(n, r) * r ** 3 <= math.comb(n, m - 1) * m ** 3
+    # among those within the limit, else the LP
+    want_closure = "wrench-closure" in names
+    vertex = want_closure and vertices_fit and (
+        not facets_fit or math.comb(n, r) * r ** 3 <= math.comb(n, m - 1) * m ** 3)
+    closure_lp = want_closure and not vertex and not facets_fit
+    if want_closure:
+        methods.append(("wrench-closure", "exact: null-space vertices" if vertex else
+                        beyond.format("", facets + vertices) if closure_lp else "exact: facet normals"))
+    feasible_lp = "wrench-feasible" in names and not facets_fit
+    if "wrench-feasible" in names:
+        methods.append(("wrench-feasible", beyond.format(" and required-wrench vertex", facets) if feasible_lp
+                        else "exact: facet normals"))
+    need_facets = (want_closure and not vertex and not closure_lp) or \
+        ("wrench-feasible" in names and not feasible_lp) or "capacity-margin" in mets
+    combos = _combinations(n, m - 1) if need_facets else np.zeros((0, m - 1), dtype=np.int64)
     combos_r = _combinations(n, r) if vertex else np.zeros((0, max(r, 0)), dtype=np.int64)
     is_box, centre, half = _as_box(V)
     return Spec(
@@ -366,6 +407,6 @@ def make_spec(robot: Any, conditions: Any, metrics: Any) -> Spec:
         sigma=sf.sigma() if sf.sigma_min is not None else np.nan,
         stiffness_offset=np.ascontiguousarray(sf.offset(m)), stiffness_gravity=bool(sf.gravity),
         stiffness_weights=_weights("stiffness-feasible", sf.weights, m),
-        combos=_combinations(robot.n_cables, m - 1), combos_r=combos_r, closure_vertex=vertex,
-        exempt=_exempt_pairs(robot),
+        combos=combos, combos_r=combos_r, closure_vertex=vertex,
+        exempt=_exempt_pairs(robot), closure_lp=closure_lp, feasible_lp=feasible_lp, methods=tuple(methods),
     )

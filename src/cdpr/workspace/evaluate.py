@@ -3,8 +3,11 @@
 Each chunk of poses goes through the batched kernels of :mod:`._kernels` (both cores through
 numba ``parallel``); the few poses a kernel hands over (degree of redundancy >= 2 with
 unbounded tension limits, or an interior-point method that did not converge) are finished
-by the general LBSC path (:func:`cdpr.lbsc`, Clarabel).  The same chunk gives the same
-numbers wherever it runs, so the cluster's masks equal the in-process masks bit for bit.
+by the general LBSC path (:func:`cdpr.lbsc`, Clarabel).  For a robot whose exact
+enumerations exceed ``MAX_COMBINATIONS`` (many cables), wrench closure and wrench
+feasibility are decided by one HiGHS LP per pose (:mod:`._lp`), on the same chunks.  The
+same chunk gives the same numbers wherever it runs, so the cluster's masks equal the
+in-process masks bit for bit.
 """
 
 from __future__ import annotations
@@ -24,6 +27,7 @@ from numpy.typing import NDArray
 from .._files import short_repr
 from .._model import HAND_OVER, robot_model
 from . import _kernels as K
+from ._lp import closure_lp_batch, feasible_lp_batch
 from .conditions import Spec, make_spec
 from .grid import Grid, as_pose_array
 from .result import WorkspaceResult, _meta, open_store
@@ -138,13 +142,16 @@ def evaluate_poses(robot: Any, X: NDArray[np.float64], spec: Spec) -> tuple[dict
     masks: dict[str, NDArray] = {}
     metrics: dict[str, NDArray] = {}
     times: dict[str, float] = {}
-    need_margin = "wrench-feasible" in spec.conditions or "capacity-margin" in spec.metrics
+    need_margin = ("wrench-feasible" in spec.conditions and not spec.feasible_lp) or "capacity-margin" in spec.metrics
     need_stiff = "stiffness-feasible" in spec.conditions or {"lbsc-cost", "max-min-eigenvalue"} & set(spec.metrics)
     tol = 1e-9 * max(1.0, float(np.sum(np.where(np.isfinite(model.tension_max), model.tension_max, 0.0))))
     if "wrench-closure" in spec.conditions:
         t0 = time.perf_counter()
         out = np.empty(N, dtype=np.bool_)
-        _run(K.closure_batch, model, X, (spec.closure_vertex, spec.combos, spec.combos_r), (out,))
+        if spec.closure_lp:
+            _run(closure_lp_batch, model, X, (), (out,))
+        else:
+            _run(K.closure_batch, model, X, (spec.closure_vertex, spec.combos, spec.combos_r), (out,))
         masks["wrench-closure"] = out
         times["wrench-closure"] = time.perf_counter() - t0
     if need_margin:
@@ -172,6 +179,12 @@ def evaluate_poses(robot: Any, X: NDArray[np.float64], spec: Spec) -> tuple[dict
             times["wrench-feasible"] = time.perf_counter() - t1
         if margin is not None:
             metrics["capacity-margin"] = margin
+    if "wrench-feasible" in spec.conditions and spec.feasible_lp:
+        t0 = time.perf_counter()
+        ok = np.empty(N, dtype=np.bool_)
+        _run(feasible_lp_batch, model, X, (spec.feasible_wrenches, spec.feasible_gravity, tol), (ok,))
+        masks["wrench-feasible"] = ok
+        times["wrench-feasible"] = time.perf_counter() - t0
     if "interference-free" in spec.conditions:
         t0 = time.perf_counter()
         dist = np.empty(N)

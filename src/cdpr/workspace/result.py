@@ -125,11 +125,15 @@ class WorkspaceResult:
         return self.count(name) * self.grid.cell
 
     def summary(self) -> dict[str, Any]:
-        """Per condition: poses tried, count, fraction, volume (grid only), time (s)."""
+        """Per condition: poses tried, count, fraction, volume (grid only), time (s) and, for
+        wrench closure and feasibility, the method (exact, or the solver fallback)."""
         out: dict[str, Any] = {}
         for n in self.masks:
             row: dict[str, Any] = {"poses": len(self), "count": self.count(n), "fraction": self.fraction(n),
                                    "time_s": self.times.get(n)}
+            par = self.parameters.get(n)
+            if isinstance(par, dict) and isinstance(par.get("method"), str):
+                row["method"] = par["method"]
             if self.grid is not None:
                 row["volume"] = self.volume(n)
                 row["volume_unit"] = "m^2" if self.grid.dim == 2 or 1 in self.grid.shape else "m^3"
