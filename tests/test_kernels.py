@@ -221,7 +221,7 @@ def test_plant_kernels_match_forward_dynamics(robot, x, mode):
     np.testing.assert_allclose(dy[-robot.dof:], acc, rtol=1e-9, atol=1e-9)
     # the external wrench moved to the COM for MuJoCo: same force, tau_c = tau_p - r_c x F
     qpos = y[: y.shape[0] - robot.dof]
-    w6 = pk.com_wrench(model, kernel_array(qpos), wext)
+    w6 = pk.com_wrench(model.motion, model.idx, model.com, kernel_array(qpos), wext)
     full = np.zeros(6)
     full[model.idx] = wext
     rc = frame_of(robot, x)[1] @ lifted(robot.center_of_mass)

@@ -237,20 +237,24 @@ def rk4_integrate(model, mode, command, wext_stages, y0, h):
 
 
 @njit(cache=True)
-def com_wrench(model, qpos, w):
+def com_wrench(motion, idx, com, qpos, w):
     """A wrench about the reference point, (m,) in robot coordinates, as MuJoCo's
     ``xfrc_applied`` (6,): the same force and the moment about the centre of mass,
-    ``tau_c = tau_p - r_c x F`` with ``r_c = R c`` (``qpos`` in MuJoCo's layout)."""
+    ``tau_c = tau_p - r_c x F`` with ``r_c = R c`` (``qpos`` in MuJoCo's layout).
+
+    Takes the three fields of the :class:`~cdpr._model.RobotModel` it needs (``motion``,
+    ``idx``, ``com``), not the model: it is called from Python at every MuJoCo step, where
+    passing the whole model costs more than the computation."""
     R = np.eye(3)
-    if model.motion == MOTION_1R2T:
+    if motion == MOTION_1R2T:
         c, s = np.cos(qpos[2]), np.sin(qpos[2])
         R[0, 0], R[0, 1], R[1, 0], R[1, 1] = c, -s, s, c
-    elif model.motion == MOTION_3R3T:
+    elif motion == MOTION_3R3T:
         quat_rotation_into(qpos[3], qpos[4], qpos[5], qpos[6], R)
-    rc = mat3vec(R, model.com)
+    rc = mat3vec(R, com)
     out = np.zeros(6)
-    for j in range(model.idx.shape[0]):
-        out[model.idx[j]] = w[j]
+    for j in range(idx.shape[0]):
+        out[idx[j]] = w[j]
     F = out[:3].copy()
     out[3] -= rc[1] * F[2] - rc[2] * F[1]
     out[4] -= rc[2] * F[0] - rc[0] * F[2]

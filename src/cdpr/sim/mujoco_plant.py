@@ -91,7 +91,7 @@ class MujocoPlant(Plant):
         else:
             model, body = robot_model(self.robot), self._body
             for s in range(k):
-                d.xfrc_applied[body] = com_wrench(model, d.qpos, wext[s])
+                d.xfrc_applied[body] = com_wrench(model.motion, model.idx, model.com, d.qpos, wext[s])
                 mujoco.mj_step(self.model, d)
         self.time += k * self.step
         if not (np.all(np.isfinite(d.qpos)) and np.all(np.isfinite(d.qvel))):
