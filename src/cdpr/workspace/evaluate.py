@@ -27,6 +27,7 @@ from numpy.typing import NDArray
 from .._files import short_repr
 from .._model import HAND_OVER, robot_model
 from . import _kernels as K
+from . import _stiffness_kernels as KS
 from ._lp import closure_lp_batch, feasible_lp_batch
 from .conditions import Spec, make_spec
 from .grid import Grid, as_pose_array
@@ -206,7 +207,7 @@ def evaluate_poses(robot: Any, X: NDArray[np.float64], spec: Spec) -> tuple[dict
         max_code = np.empty(N, dtype=np.int8)
         want_feasible = not np.isnan(spec.sigma)
         want_max = "max-min-eigenvalue" in spec.metrics
-        kernel = K.stiffness_low_batch if robot.redundancy <= 1 else K.stiffness_high_batch
+        kernel = KS.stiffness_low_batch if robot.redundancy <= 1 else KS.stiffness_high_batch
         _run(kernel, model, X, (spec.stiffness_offset, spec.stiffness_gravity, spec.stiffness_weights,
                                            spec.sigma if want_feasible else 0.0, want_feasible, want_max),
              (code, cost, lam, max_code))

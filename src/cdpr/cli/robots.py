@@ -1,0 +1,122 @@
+"""Commands about robots: ``models``, ``info``, ``export-mjcf``, ``import-caspr``."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import click
+import numpy as np
+
+from .._files import short_repr
+from ._base import CliError, _parse_pose, friendly, main, resolve_robot
+
+
+@main.command("models")
+@friendly
+def models_cmd() -> None:
+    """List the robot models shipped with cdpr."""
+    from .. import models
+
+    rows = models.describe()
+    width = max([14] + [len(r[0]) for r in rows])
+    for name, motion, n, desc in rows:
+        click.echo(f"{name:{width}s} {motion:5s} {n:3d} cables  {desc}  [source: {models.source(name)}]")
+
+
+@main.command("info")
+@click.argument("robot")
+@click.option("--pose", help="pose as comma-separated numbers (array form); default: the home pose")
+@click.option("--tension", type=float, default=None, help="uniform tension for the stiffness, N (default: min limit)")
+@friendly
+def info_cmd(robot: str, pose: str | None, tension: float | None) -> None:
+    """Describe ROBOT (a robot file or a model name): motion, redundancy, closure, stiffness."""
+    from ..kinematics import wrench_closure
+    from ..stiffness import stiffness
+
+    if tension is not None and not (np.isfinite(tension) and tension >= 0):
+        raise CliError(f"--tension {tension:g} N: expected a finite tension >= 0 N (cables only pull)")
+    r = resolve_robot(robot)
+    x = r.home() if pose is None else _parse_pose(pose, r)
+    # everything is computed before anything is printed: an error leaves no half report
+    try:
+        lengths = r.cable_lengths(x)
+        wc = wrench_closure(r, x)
+        t = np.full(r.n_cables, r.tension_min.max() if tension is None else tension)
+        S = stiffness(r, x, t)
+    except ValueError as exc:
+        if pose is None:
+            raise
+        raise CliError(f"--pose {short_repr(pose)}: {str(exc).strip().splitlines()[0]}") from None
+    red = r.redundancy
+    lines = [
+        f"robot:        {r.name}",
+        f"motion:       {r.motion.name} ({r.dof} degrees of freedom)",
+        f"cables:       {r.n_cables} (degree of redundancy {red}{': none, fully determined' if red == 0 else ''})",
+        f"mass:         {r.mass:g} kg",
+        f"pose:         {np.array2string(x, precision=4)}",
+        f"lengths:      {np.array2string(lengths, precision=4)} m",
+        f"closure:      {'yes' if wc.closure else 'no'} ({wc.message})",
+        f"stiffness at {t[0]:g} N per cable: eigenvalues of sym(K) "
+        f"{np.array2string(S.eigenvalues, precision=4)} ({'N/m' if r.motion.is_point else 'N/m, N m/rad'})",
+    ]
+    click.echo("\n".join(lines))
+
+
+
+@main.command("export-mjcf")
+@click.argument("robot")
+@click.option("--mode", "winch_mode", type=click.Choice(["force", "length"]), default="force", show_default=True,
+              help="actuators: tension motors (force) or rest-length position servos (length)")
+@click.option("--step", type=float, default=1e-4, show_default=True, help="MuJoCo time step, s")
+@click.option("--out", type=click.Path(dir_okay=False), default=None, help="output file (default ROBOT name .xml)")
+@friendly
+def export_mjcf_cmd(robot: str, winch_mode: str, step: float, out: str | None) -> None:
+    """Write the MuJoCo model (MJCF) of ROBOT, ready for MuJoCo's viewer."""
+    import mujoco
+
+    from .._files import atomic_write_text
+    from ..sim.mjcf import robot_to_mjcf
+
+    if not step > 0:
+        raise CliError(f"--step must be positive; got {step}")
+    r = resolve_robot(robot)
+    xml = robot_to_mjcf(r, winch_mode, step)
+    mujoco.MjModel.from_xml_string(xml)  # refuse to write a model MuJoCo would not load
+    path = Path(out) if out else Path(f"{Path(robot).stem}.xml")
+    atomic_write_text(path, xml)
+    click.echo(f"wrote {path} ({r.n_cables} tendons, {winch_mode} actuators); "
+               f"view with: python -m mujoco.viewer --mjcf={path}")
+
+
+@main.command("import-caspr")
+@click.argument("bodies", type=click.Path(dir_okay=False))
+@click.argument("cables", type=click.Path(dir_okay=False))
+@click.option("--cable-set", default=None, help="id of the cable set (default: the file's default_cable_set)")
+@click.option("--stiffness", type=float, default=None,
+              help="stiffness of the ideal cables, N/m (default: chosen, with its reason in the notes)")
+@click.option("--name", default=None, help="the robot's name (default: from the bodies file's name)")
+@click.option("--out", type=click.Path(dir_okay=False), default=None, help="robot file to write (YAML)")
+@click.option("--list-sets", is_flag=True, help="list the cable sets of CABLES and stop")
+@friendly
+def import_caspr_cmd(bodies: str, cables: str, cable_set: str | None, stiffness: float | None, name: str | None,
+                     out: str | None, list_sets: bool) -> None:
+    """Import a CASPR model (BODIES.xml and CABLES.xml) as a cdpr robot file."""
+    from ..caspr import list_cable_sets, load_caspr
+    from ..robot_file import save_robot
+
+    if list_sets:
+        ids, default = list_cable_sets(cables)
+        for i in ids:
+            click.echo(f"{i}{'  (default)' if i == default else ''}")
+        return
+    if out is None:
+        raise CliError("--out ROBOT.yaml is required (or --list-sets to list the cable sets)")
+    if stiffness is not None and not (np.isfinite(stiffness) and stiffness > 0):
+        raise CliError(f"--stiffness {stiffness:g}: expected a positive finite stiffness, N/m")
+    robot = load_caspr(bodies, cables, cable_set=cable_set, stiffness=stiffness, name=name)
+    path = save_robot(robot, out)
+    click.echo(f"wrote {path}: {robot.name}, {robot.motion.name}, {robot.n_cables} cables "
+               f"({robot.notes['source']})")
+    if stiffness is None and "stiffness" in robot.notes:
+        click.echo("note: ideal cables have no stiffness in CASPR; a default was chosen (see the file's "
+                   "notes.stiffness); give the real one with --stiffness", err=True)
