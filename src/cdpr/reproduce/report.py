@@ -88,7 +88,7 @@ def _eig_cell(m: dict) -> str:
 
 def _events_sentence(name: str, m: dict) -> str:
     """What happened in a run with cable events, from its metrics."""
-    ev = ", ".join(f"cable index {e['cable']} {'breaks' if e['kind'] == 'cable_break' else 'locks'} at "
+    ev = ", ".join(f"the cable of index {e['cable']} (from 0) {'breaks' if e['kind'] == 'cable_break' else 'locks'} at "
                    f"t = {e['time']:g} s (the controller told {e.get('detected_after', 0.0) * 1e3:g} ms later)"
                    for e in m["events"])
     if not m["completed"]:
@@ -96,7 +96,7 @@ def _events_sentence(name: str, m: dict) -> str:
     held = ("the bound held at every step" if not m.get("bound_violations")
             else f"below the bound at {m['bound_violations']} of {m['steps']} steps")
     return (f"- **`{name}`**: {ev}. The controller redistributed the wrench over the remaining cables: peak "
-            f"position error {_mm(m['max_error_m'])} over {window_label(m)}, final {_mm(m['final_error_m'])}; "
+            f"position error {_mm(m['max_error_m'])} over {window_label(m)}, final {m['final_error_m']:.2g} m; "
             f"smallest eigenvalue {m['min_stiffness_eig']:.4g} ({held}).")
 
 

@@ -132,8 +132,12 @@ _WORKER_QUEUE: Any = None
 
 
 def _worker_init(queue: Any) -> None:
+    import signal
+
     global _WORKER_QUEUE
     _WORKER_QUEUE = queue
+    # Ctrl-C is the main process's to handle (it stops the workers): no traceback from here
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
 def _worker_run(job: Job) -> Any:
@@ -194,6 +198,10 @@ def run_jobs(jobs: Sequence[Job], workers: int = 1, bar: StepProgress | None = N
                 if bar is not None:
                     bar.label(f"{job.key} done")
                 yield job, fut.result()
+    except BaseException:  # an error in a run, or Ctrl-C: stop the other runs now
+        for proc in list(getattr(pool, "_processes", {}).values()):
+            proc.terminate()
+        raise
     finally:
         pool.shutdown(wait=True, cancel_futures=True)
         stop.set()
