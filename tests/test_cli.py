@@ -194,3 +194,18 @@ def test_item19_simulate_closing_lines_follow_the_run(tmp_path):
     assert "over 0.5-1.7 s" not in out and "over 0-0.049 s (the whole run" in out
     assert "commanded tensions" in out and "actual (plant) tensions" in out
     assert "LBSC bound 50: held" in out
+
+
+@pytest.mark.parametrize("args,fragment", [
+    (["simulate", "tracking", "--plant", "foo"], "Invalid value for '--plant'"),
+    (["info", "paper_planar", "--tension", "abc"], "Invalid value for '--tension'"),
+    (["nosuchcommand"], "No such command"),
+])
+def test_usage_errors_are_one_line_too(args, fragment):
+    import subprocess
+    import sys
+
+    proc = subprocess.run([sys.executable, "-m", "cdpr", *args], capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 2
+    lines = [ln for ln in proc.stderr.splitlines() if ln.strip()]
+    assert len(lines) == 1 and lines[0].startswith("cdpr: error: ") and fragment in lines[0], proc.stderr

@@ -18,8 +18,8 @@ notes:
   purpose: >
     A cable failure. Cable 5 of the robot file (index 4 from 0, the lower one anchored at
     (-4, 3, 1) m) breaks at t = 1 s while the platform holds a pose. The plant drops its
-    tension from that step on; the controller is told at the same step and distributes the
-    wrench over the seven cables left (degree of redundancy 1), which still hold the platform
+    tension from that step on; the controller is told 20 ms later (see events) and from then
+    distributes the wrench over the seven cables left (degree of redundancy 1), which still hold the platform
     here: the run shows the jolt of the break and the recovery.
   pose: >
     (0, -1, 2.5) m, on the side away from the broken cable's anchor: with seven cables the

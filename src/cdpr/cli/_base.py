@@ -53,7 +53,19 @@ def resolve_robot(spec: str):
     raise ValueError(f"{spec}: no such robot file or model (models: {', '.join(models.list_models())})")
 
 
-@click.group(context_settings={"help_option_names": ["-h", "--help"]})
+class _OneLineGroup(click.Group):
+    """The group, with a subcommand's usage errors (a bad choice, a value that is not a
+    number, an unknown command) reported as one line like every other error."""
+
+    def invoke(self, ctx: click.Context) -> Any:
+        try:
+            return super().invoke(ctx)
+        except click.UsageError as exc:
+            where = exc.ctx.command_path if exc.ctx is not None else "cdpr"
+            raise CliError(f"{where}: {exc.format_message()}") from None
+
+
+@click.group(cls=_OneLineGroup, context_settings={"help_option_names": ["-h", "--help"]})
 @click.version_option(__version__, prog_name="cdpr")
 def main() -> None:
     """cdpr: cable-driven parallel robots (kinematics, stiffness, LBSC, co-simulation)."""

@@ -39,13 +39,13 @@ def simulate_cmd(case: str, out: str, plant: str | None, winch_mode: str | None,
 
     c = load_case(case)
     dur, steps = run_length(c, duration, "--duration")  # checked before anything runs or is written
+    outp = Path(out)
+    outp.mkdir(parents=True, exist_ok=True)  # a folder that cannot be made is said before the run
     bar = StepProgress(steps, not quiet, desc="cdpr simulate")
     try:
         res = run_case(c, plant=plant, winch_mode=winch_mode, duration=dur, progress=bar.runner(c.name))
     finally:
         bar.close()
-    outp = Path(out)
-    outp.mkdir(parents=True, exist_ok=True)
     res.save(outp, c.name)
     save_png(plot_result(res, title=c.title, paper_max_error_m=c.paper.get("max_error_m")), outp / f"{c.name}.png")
     m = case_metrics(res, c.metrics_window)
@@ -91,6 +91,6 @@ def reproduce_cmd(what: str, out: str, plant: str | None, duration: float | None
                    "later runs reuse them", err=True)
     metrics = reproduce_paper(out, plant=plant, duration=duration, progress=not quiet,
                               jobs=default_jobs() if jobs is None else jobs)
-    click.echo(f"wrote {out}/: fig6.png ... fig9.png, fig9.gif, sweep.png, workspace.png, metrics.json, "
-               "report.md, CSV files")
+    click.echo(f"wrote {out}/: fig6.png ... fig9.png, fig9.gif, sweep.png, workspace.png, spatial_lbsc.png, "
+               "point_mass_lbsc.png, cable_break.png, metrics.json, report.md, CSV files")
     click.echo("\n".join(summary_lines(metrics)))

@@ -406,7 +406,10 @@ def robot_scene(robot: CableRobot, pose: Pose | ArrayLike, tensions: ArrayLike |
     """The scene at ``pose`` with ``tensions`` (None: no solution, cables grey, no ellipsoid).
 
     ``slack`` (n,) overrides :func:`is_slack` (a simulation's plant knows which cables went
-    slack); the ellipsoid counts slack cables with zero tension and stiffness.
+    slack).  Cables at zero tension are drawn grey and dashed; the ellipsoid is the
+    library's ``sym(K)`` (:func:`cdpr.stiffness`, every cable taut, as ``cdpr info`` and the
+    tension methods count it) unless the plant said which cables were slack (``slack``
+    given), whose stiffness it then leaves out.
     """
     segs = cable_segments(robot, pose)
     position, wxyz = pose_transform(robot, pose)
@@ -415,5 +418,5 @@ def robot_scene(robot: CableRobot, pose: Pose | ArrayLike, tensions: ArrayLike |
         return RobotScene(segs, tension_colors(robot, None), sl, position, wxyz, None)
     t = np.asarray(tensions, dtype=float)
     sl = is_slack(robot, t) if slack is None else np.asarray(slack, dtype=bool)
-    ell = stiffness_ellipsoid(robot, pose, t, scale, sigma_min, slack=sl)
+    ell = stiffness_ellipsoid(robot, pose, t, scale, sigma_min, slack=None if slack is None else sl)
     return RobotScene(segs, tension_colors(robot, t, sl), sl, position, wxyz, ell)
