@@ -13,7 +13,14 @@ import numpy as np
 from numba import njit
 
 from .._dynamics_kernels import dynamics_terms
-from .._kinematics_kernels import cable_geometry, position_from_coords, rotation_from_coords, rotation_log, structure
+from .._kinematics_kernels import (
+    cable_geometry,
+    cable_lengths_at,
+    position_from_coords,
+    rotation_from_coords,
+    rotation_log,
+    structure,
+)
 from .._linalg import mat3_abt, matvec, sym_eig_extremes
 from .._model import (
     CERT_OK,
@@ -81,8 +88,9 @@ def control_step_1d(model, params, x, v, xd, vd, ad, prevN):
     """One controller step at the measured pose x and twist v (m,) for the reference
     (xd, vd, ad); ``prevN`` (n, 1) the last null-space basis (sign continuity).
 
-    Returns (code, tensions (n,), N (n, 1), lambda_min, lambda_max of sym K).  ``OPTIMAL``
-    means done; ``SINGULAR``, ``INFEASIBLE``, ``BOUND_UNREACHABLE``, ``UNBOUNDED`` or
+    Returns (code, tensions (n,), N (n, 1), lambda_min, lambda_max of sym K, cable lengths
+    (n,) m at the reference pose xd (for the rest lengths of length winches; valid with
+    ``OPTIMAL`` only)).  ``OPTIMAL`` means done; ``SINGULAR``, ``INFEASIBLE``, ``BOUND_UNREACHABLE``, ``UNBOUNDED`` or
     ``HAND_OVER`` ask the caller to redo the step on the general path (its message and
     best effort).
     """
@@ -102,10 +110,10 @@ def control_step_1d(model, params, x, v, xd, vd, ad, prevN):
     n = AT.shape[1]
     t = np.zeros(n)
     if not L.min() > 1e-12:  # a cable of zero length: the general path says so
-        return HAND_OVER, t, prevN.copy(), 0.0, 0.0
+        return HAND_OVER, t, prevN.copy(), 0.0, 0.0, t
     tp, N, s = factor_structure(AT, w)
     if is_singular(s):
-        return SINGULAR, t, N, 0.0, 0.0
+        return SINGULAR, t, N, 0.0, 0.0, t
     dot, slope = 0.0, 0.0
     for i in range(n):
         dot += prevN[i, 0] * N[i, 0]
@@ -118,19 +126,19 @@ def control_step_1d(model, params, x, v, xd, vd, ad, prevN):
     if params.tension_step == TENSION_STEP_LP:
         lo, hi = alpha_interval(tp, N[:, 0], tmin, tmax)
         if interval_is_empty(lo, hi):
-            return INFEASIBLE, t, N, 0.0, 0.0
+            return INFEASIBLE, t, N, 0.0, 0.0, t
         hi = max(lo, hi)
         al, ok = pick_alpha(lo, hi, slope)
         if not ok:
-            return UNBOUNDED, t, N, 0.0, 0.0
+            return UNBOUNDED, t, N, 0.0, 0.0, t
     else:
         code, al, lam = lbsc_1d(AT, D, model.stiffness, tp, N, tmin, tmax, params.weights, params.sigma, slope)
         if code != OPTIMAL:
-            return code, t, N, 0.0, 0.0
+            return code, t, N, 0.0, 0.0, t
     for i in range(n):
         t[i] = min(max(tp[i] + al * N[i, 0], tmin[i]), tmax[i])
     cert, _, _ = certify(AT, t, w, tmin, tmax)
     if cert != CERT_OK:  # not certified (tensions.certified): the general path gives the honest status
-        return HAND_OVER, t, N, 0.0, 0.0
+        return HAND_OVER, t, N, 0.0, 0.0, t
     lo_e, hi_e = sym_eig_extremes(stiffness_matrix(AT, D, model.stiffness, t))
-    return OPTIMAL, t, N, lo_e, hi_e
+    return OPTIMAL, t, N, lo_e, hi_e, cable_lengths_at(model, xd)

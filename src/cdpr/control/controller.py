@@ -177,12 +177,12 @@ class FeedbackLinearizationController:
 
     def _compiled_step(self, state: MeasuredState, xd, vd, ad):
         prev = self.tracker.last(self._first_basis)
-        code, tens, N, lo, hi = control_step_1d(robot_model(self.robot), self.step_params(), state.pose,
-                                                state.twist, xd, vd, ad, prev)
+        code, tens, N, lo, hi, lengths = control_step_1d(robot_model(self.robot), self.step_params(), state.pose,
+                                                         state.twist, xd, vd, ad, prev)
         if code != OPTIMAL:
             return None
         self.tracker.accept(N)
-        return tens, lo, hi
+        return tens, lo, hi, lengths
 
     def step(self, t: float, state: MeasuredState, *, compiled: bool | None = None) -> Command:
         """One control step at time t (s) from the measured state.
@@ -199,8 +199,9 @@ class FeedbackLinearizationController:
         use = self.compiled if compiled is None else (compiled and self.compiled)
         done = self._compiled_step(state, *ref) if use else None
         model = robot_model(self.robot)
+        lengths = None  # the cables' lengths at the reference pose, when the compiled step gave them
         if done is not None:
-            tens, lo, hi = done
+            tens, lo, hi, lengths = done
             self.log.record(Status.OPTIMAL, lo, hi)
         else:
             w, _ = self.wrench(t, state, ref)
@@ -215,7 +216,7 @@ class FeedbackLinearizationController:
         self._last = tens
         rest = None
         if self.winch_mode == "length":
-            rest = cable_lengths_at(model, xd) - tens / model.stiffness
+            rest = (cable_lengths_at(model, xd) if lengths is None else lengths) - tens / model.stiffness
         return Command(tens, rest, self.winch_mode)
 
     def _step_after_loss(self, t: float, state: MeasuredState, ref, loss: CableLoss) -> Command:

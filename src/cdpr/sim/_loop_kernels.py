@@ -12,7 +12,6 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from .._kinematics_kernels import cable_lengths_at
 from .._model import OPTIMAL, PLANT_ESCAPED, PLANT_NAN, PLANT_OK, WINCH_FORCE
 from ..control._step_kernels import control_step_1d
 from ._plant_kernels import rk4_integrate, state_coords, state_lengths, state_tensions
@@ -52,7 +51,7 @@ def closed_loop_1d(model, params, mode, h, max_len, y0, k0, k1, refs, wext, log,
         log.poses[s] = x
         log.twists[s] = v
         log.actual[s] = state_tensions(model, mode, y, cmd)
-        code, t, Nn, lo, hi = control_step_1d(model, params, x, v, refs[s, 0], refs[s, 1], refs[s, 2], N)
+        code, t, Nn, lo, hi, Ld = control_step_1d(model, params, x, v, refs[s, 0], refs[s, 1], refs[s, 2], N)
         if code != OPTIMAL:
             return s, y, N, cmd, code, PLANT_OK
         N = Nn
@@ -62,7 +61,6 @@ def closed_loop_1d(model, params, mode, h, max_len, y0, k0, k1, refs, wext, log,
         if mode == WINCH_FORCE:
             cmd = t.copy()
         else:
-            Ld = cable_lengths_at(model, refs[s, 0])
             for i in range(n):
                 cmd[i] = Ld[i] - t[i] / model.stiffness[i]
         y = rk4_integrate(model, mode, cmd, wext[s - k0], y, h)
