@@ -55,11 +55,11 @@ class Grid:
         lo = _vector("lower", self.lower)
         d = lo.shape[0]
         if d not in (2, 3):
-            raise ValueError(f"Grid.lower: expected 2 (planar) or 3 (spatial) numbers; got {short_repr(self.lower)}")
+            raise ValueError(f"Grid.lower: expected 2 (planar) or 3 (spatial) numbers; got {short_repr(lo.tolist())}")
         hi = _vector("upper", self.upper, d)
         st = _vector("step", self.step, d)
         if np.any(st <= 0):
-            raise ValueError(f"Grid.step: expected positive steps (m); got {short_repr(self.step)}")
+            raise ValueError(f"Grid.step: expected positive steps (m); got {short_repr(st.tolist())}")
         if np.any(lo > hi):
             raise ValueError(f"Grid.lower {short_repr(self.lower)} exceeds Grid.upper {short_repr(self.upper)}")
         counts = np.floor((hi - lo) / st * (1 + 1e-12) + 1e-9).astype(np.int64) + 1
