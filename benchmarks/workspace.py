@@ -41,21 +41,6 @@ def _line(what: str, ours: float, base: float, note: str = "") -> None:
     print(f"{what:62s} ours {ours:9.4g} s   baseline {base:9.4g} s   ratio {base / ours:8.1f}x  {note}")
 
 
-def _closure_lp(AT: np.ndarray) -> bool:
-    m, n = AT.shape
-    c = np.zeros(n + 1)
-    c[-1] = -1.0
-    A_eq = np.zeros((m + 1, n + 1))
-    A_eq[:m, :n] = AT
-    A_eq[m, :n] = 1.0
-    b_eq = np.zeros(m + 1)
-    b_eq[m] = 1.0
-    A_ub = np.hstack([-np.eye(n), np.ones((n, 1))])
-    sol = linprog(c, A_ub=A_ub, b_ub=np.zeros(n), A_eq=A_eq, b_eq=b_eq,
-                  bounds=[(0, None)] * n + [(None, None)], method="highs")
-    return bool(sol.status == 0 and sol.x[-1] > 1e-9)
-
-
 def _feasible_lp(AT: np.ndarray, W: np.ndarray, tmin, tmax) -> bool:
     n = AT.shape[1]
     for w in W:
@@ -129,7 +114,7 @@ def main() -> None:
     ours = float(np.median(times))
     X = res.poses
     S = _sample(X, 200 if q else 1000)
-    got, per = _per_pose(lambda x: _closure_lp(ip.structure_matrix(x)), S)
+    got, per = _per_pose(lambda x: cdpr.wrench_closure(ip, x).closure, S)  # a linprog per pose
     mask = ws.evaluate(ip, S, ["wrench-closure"]).masks["wrench-closure"]
     agree = float(np.mean(np.array(got) == mask))
     _line(f"wrench closure, IPAnema 2, CASPR grid ({len(grid)} poses)", ours, per * len(grid),

@@ -7,7 +7,6 @@ no traceback reaches the user.
 from __future__ import annotations
 
 import functools
-from pathlib import Path
 from typing import Any, Callable
 
 import click
@@ -41,16 +40,10 @@ def friendly(fn: Callable) -> Callable:
 
 
 def resolve_robot(spec: str):
-    """A robot from a file path or the name of a shipped model."""
+    """A robot from a file path or the name of a shipped model (:func:`cdpr.models.resolve`)."""
     from .. import models
-    from ..robot_file import load_robot
 
-    p = Path(spec)
-    if p.suffix in (".yaml", ".yml") or p.exists():
-        return load_robot(p)
-    if spec in models.list_models():
-        return models.load(spec)
-    raise ValueError(f"{spec}: no such robot file or model (models: {', '.join(models.list_models())})")
+    return models.resolve(spec)
 
 
 class _OneLineGroup(click.Group):

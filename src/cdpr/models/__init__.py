@@ -14,7 +14,7 @@ from pathlib import Path
 from ..robot import CableRobot
 from ..robot_file import load_robot
 
-__all__ = ["list_models", "load", "path", "describe", "source"]
+__all__ = ["list_models", "load", "path", "describe", "source", "resolve"]
 
 
 def _dir() -> Path:
@@ -37,6 +37,19 @@ def path(name: str) -> Path:
 def load(name: str) -> CableRobot:
     """Load a shipped model by name."""
     return load_robot(path(name))
+
+
+def resolve(spec: str, label: str | None = None) -> CableRobot:
+    """A robot from a robot file's path or a shipped model's name (what the command line takes).
+
+    A ``.yaml``/``.yml`` name or an existing path is read as a robot file; otherwise a
+    model name.  ``ValueError`` starting with ``label`` (default ``spec``) when it is neither."""
+    p = Path(spec)
+    if p.suffix in (".yaml", ".yml") or p.exists():
+        return load_robot(p)
+    if spec in list_models():
+        return load(spec)
+    raise ValueError(f"{label or spec}: no such robot file or model (models: {', '.join(list_models())})")
 
 
 def describe() -> list[tuple[str, str, int, str]]:

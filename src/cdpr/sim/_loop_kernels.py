@@ -14,7 +14,7 @@ from numba import njit
 
 from .._model import OPTIMAL, PLANT_ESCAPED, PLANT_NAN, PLANT_OK, WINCH_FORCE
 from ..control._step_kernels import control_step_1d
-from ._plant_kernels import rk4_integrate, state_coords, state_lengths, state_tensions
+from ._plant_kernels import advance_checked, state_coords, state_tensions
 
 
 class LoopLog(NamedTuple):
@@ -63,9 +63,9 @@ def closed_loop_1d(model, params, mode, h, max_len, y0, k0, k1, refs, wext, log,
         else:
             for i in range(n):
                 cmd[i] = Ld[i] - t[i] / model.stiffness[i]
-        y = rk4_integrate(model, mode, cmd, wext[s - k0], y, h)
-        if not np.all(np.isfinite(y)):
+        y, finite, _, longest = advance_checked(model, mode, cmd, wext[s - k0], y, h)
+        if not finite:
             return s + 1, y, N, cmd, OPTIMAL, PLANT_NAN
-        if state_lengths(model, y).max() > max_len:
+        if longest > max_len:
             return s + 1, y, N, cmd, OPTIMAL, PLANT_ESCAPED
     return k1, y, N, cmd, OPTIMAL, PLANT_OK

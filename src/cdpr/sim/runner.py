@@ -9,6 +9,7 @@ passes between them.
 from __future__ import annotations
 
 from collections import deque
+from dataclasses import replace
 from typing import Any, Callable, Sequence
 
 import numpy as np
@@ -45,8 +46,6 @@ def judge_run(res: SimulationResult, anchors: np.ndarray, missed: list[int],
     ``missed``: the steps where the controller failed (its tensions do not produce the
     wrench it asked for; ``StepLog.wrench_missed``); ``events`` the run's cable events,
     named in the message of a run that failed after one."""
-    from dataclasses import replace
-
     k = len(res.time)
     if k == 0:
         return res
@@ -163,8 +162,6 @@ def simulate(
 
 def _joined(parts: list[SimulationResult]) -> SimulationResult:
     """Two consecutive logs of one run as one (the second's outcome)."""
-    from dataclasses import replace
-
     a, b = parts
     cols: dict[str, Any] = {f: np.concatenate([getattr(a, f), getattr(b, f)]) for f in _LOG_FIELDS}
     return replace(b, **cols, messages={**a.messages, **b.messages})

@@ -226,21 +226,28 @@ def lbsc_1d(AT, D, k, tp, N, tmin, tmax, weights, sigma, slope):
         if not ok:
             return UNBOUNDED, 0.0, np.nan
         return OPTIMAL, a, lam_min(S0 + a * S1)
-    if not (np.isfinite(lo_t) and np.isfinite(hi_t)):
-        ref = 0.0
-        if np.isfinite(lo_t):
-            ref = abs(lo_t)
-        if np.isfinite(hi_t):
-            ref = max(ref, abs(hi_t))
-        span = 1e6 * (1.0 + ref)
-        if not np.isfinite(lo_t) and not np.isfinite(hi_t):
-            lo_t, hi_t = -span, span
-        elif not np.isfinite(lo_t):
-            lo_t = hi_t - span
-        else:
-            hi_t = lo_t + span
+    lo_t, hi_t = finite_interval(lo_t, hi_t)
     a, lam = maximise_lam_1d(S0, S1, lo_t, hi_t)
     return BOUND_UNREACHABLE, a, lam
+
+
+@njit(cache=True)
+def finite_interval(lo, hi):
+    """A finite stand-in for an unbounded interval of alpha (for the maximiser of
+    lambda_min): an infinite end is put 1e6 (1 + |finite end|) from the other end."""
+    if np.isfinite(lo) and np.isfinite(hi):
+        return lo, hi
+    ref = 0.0
+    if np.isfinite(lo):
+        ref = abs(lo)
+    if np.isfinite(hi):
+        ref = max(ref, abs(hi))
+    span = 1e6 * (1.0 + ref)
+    if not np.isfinite(lo) and not np.isfinite(hi):
+        return -span, span
+    if not np.isfinite(lo):
+        return hi - span, hi
+    return lo, lo + span
 
 
 @njit(cache=True)

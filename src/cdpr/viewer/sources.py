@@ -149,14 +149,8 @@ def resolve_view_source(spec: str, *, robot: str | None = None) -> ViewSource:
 
 def _robot_from_spec(spec: str) -> CableRobot:
     from .. import models
-    from ..robot_file import load_robot
 
-    p = Path(spec)
-    if p.suffix in (".yaml", ".yml") or p.exists():
-        return load_robot(p)
-    if spec in models.list_models():
-        return models.load(spec)
-    raise ValueError(f"--robot {spec}: no such robot file or model (models: {', '.join(models.list_models())})")
+    return models.resolve(spec, label=f"--robot {spec}")
 
 
 def _case_source(case) -> ViewSource:

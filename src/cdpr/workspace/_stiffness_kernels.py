@@ -16,27 +16,9 @@ from .._linalg import lam_min
 from .._model import BOUND_UNREACHABLE, HAND_OVER, INFEASIBLE, OPTIMAL
 from .._stiffness_kernels import affine_symmetric, derivative_blocks
 from ..tensions._barrier_kernels import lbsc_barrier
-from ..tensions._lbsc_kernels import lbsc_1d, maximise_lam_1d
+from ..tensions._lbsc_kernels import finite_interval, lbsc_1d, maximise_lam_1d
 from ..tensions._problem_kernels import alpha_interval, factor_structure, interval_is_empty, is_singular
 from ._kernels import FEASIBLE, NOT_FEASIBLE, gravity_wrench_at
-
-
-@njit(cache=True)
-def _finite_interval(lo, hi):
-    """A finite stand-in for an unbounded tension interval (as ``lbsc_1d`` does)."""
-    if np.isfinite(lo) and np.isfinite(hi):
-        return lo, hi
-    ref = 0.0
-    if np.isfinite(lo):
-        ref = abs(lo)
-    if np.isfinite(hi):
-        ref = max(ref, abs(hi))
-    span = 1e6 * (1.0 + ref)
-    if not np.isfinite(lo) and not np.isfinite(hi):
-        return -span, span
-    if not np.isfinite(lo):
-        return hi - span, hi
-    return lo, lo + span
 
 
 @njit(cache=True)
@@ -138,7 +120,7 @@ def stiffness_low_at(model, x, offset, use_gravity, weights, sigma, want_feasibl
         lo, hi = alpha_interval(tp, N[:, 0], tmin, tmax)
         if not interval_is_empty(lo, hi):
             hi = max(lo, hi)
-            lo, hi = _finite_interval(lo, hi)
+            lo, hi = finite_interval(lo, hi)
             S0, Sk = affine_symmetric(AT, model.stiffness, D, tp, N, weights)
             lam_best = maximise_lam_1d(S0, Sk[0], lo, hi)[1]
     return code, cost, lam_best, OPTIMAL
