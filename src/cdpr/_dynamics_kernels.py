@@ -25,16 +25,21 @@ def dynamics_terms_into(model, R, twist6, M, bias):
     M6 = np.zeros((6, 6))
     for a in range(3):
         M6[a, a] = mass
-    M6[:3, 3:] = -mass * S
-    M6[3:, :3] = mass * S
-    M6[3:, 3:] = Ib - mass * mat3(S, S)
+    SS = mat3(S, S)
+    for a in range(3):
+        for b in range(3):
+            M6[a, 3 + b] = -mass * S[a, b]
+            M6[3 + a, b] = mass * S[a, b]
+            M6[3 + a, 3 + b] = Ib[a, b] - mass * SS[a, b]
     w = twist6[3:].copy()
     wr = cross(w, rc)
     wwr = cross(w, wr)
     bias6 = np.empty(6)
     Iw = mat3vec(Ib, w)
-    bias6[:3] = mass * wwr - mass * gravity
-    bias6[3:] = cross(w, Iw) + mass * cross(rc, wwr) - mass * cross(rc, gravity)
+    wIw, rwwr, rg = cross(w, Iw), cross(rc, wwr), cross(rc, gravity)
+    for a in range(3):
+        bias6[a] = mass * wwr[a] - mass * gravity[a]
+        bias6[3 + a] = wIw[a] + mass * rwwr[a] - mass * rg[a]
     m = idx.shape[0]
     for a in range(m):
         bias[a] = bias6[idx[a]]

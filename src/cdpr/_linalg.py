@@ -3,12 +3,58 @@
 Explicit loops over matrices of a few rows: quick to compile, no allocation beyond the
 result, and the same answer whatever BLAS is installed.  Every kernel module of the
 package builds on these; this module imports nothing of ``cdpr``.
+
+What the kernels do not use, because of its compile time (measured at numba's level 1,
+first use in a process; see docs/architecture.md "Compile time"): assignment of an array
+into a slice (``M[:3, 3:] = S``: its shape check formats an error message, about 2 s),
+``np.sort`` (0.9 s), ``np.abs(A).max()`` (0.4 s) and ``np.linalg.solve`` (2 s); the
+loops below (:func:`copy_block`, :func:`copy_segment`, :func:`sort_small`,
+:func:`abs_max`, :func:`solve_columns`) do the same.
 """
 
 from __future__ import annotations
 
 import numpy as np
 from numba import njit
+
+
+@njit(cache=True)
+def copy_block(dst, r0, c0, src):
+    """``dst[r0:r0 + a, c0:c0 + b] = src`` for src (a, b), without the slice's shape check."""
+    for i in range(src.shape[0]):
+        for j in range(src.shape[1]):
+            dst[r0 + i, c0 + j] = src[i, j]
+
+
+@njit(cache=True)
+def copy_segment(dst, i0, src):
+    """``dst[i0:i0 + k] = src`` for src (k,), without the slice's shape check."""
+    for i in range(src.shape[0]):
+        dst[i0 + i] = src[i]
+
+
+@njit(cache=True)
+def sort_small(x):
+    """Ascending copy of a short vector (insertion sort: a few entries)."""
+    out = x.copy()
+    for i in range(1, out.shape[0]):
+        v = out[i]
+        j = i - 1
+        while j >= 0 and out[j] > v:
+            out[j + 1] = out[j]
+            j -= 1
+        out[j + 1] = v
+    return out
+
+
+@njit(cache=True)
+def abs_max(A):
+    """Largest absolute entry of an array (0 for an empty one)."""
+    best = 0.0
+    for v in A.ravel():
+        if abs(v) > best:
+            best = abs(v)
+    return best
 
 
 @njit(cache=True)
@@ -163,7 +209,7 @@ def sym_eigvals_jacobi(S):
     out = np.empty(m)
     for i in range(m):
         out[i] = A[i, i]
-    return np.sort(out)
+    return sort_small(out)
 
 
 @njit(cache=True)
@@ -227,6 +273,24 @@ def solve_small(G, h):
     x = h.copy()
     ok = solve_small_inplace(A, x)
     return ok, x
+
+
+@njit(cache=True)
+def solve_columns(A, B):
+    """(ok, X) with A X = B for a small square A and B (r, k), column by column by
+    :func:`solve_small_inplace`; ok False where a pivot is below 1e-12 of A's largest entry."""
+    r, k = B.shape
+    X = np.empty((r, k))
+    col = np.empty(r)
+    for j in range(k):
+        W = A.copy()
+        for i in range(r):
+            col[i] = B[i, j]
+        if not solve_small_inplace(W, col):
+            return False, X
+        for i in range(r):
+            X[i, j] = col[i]
+    return True, X
 
 
 @njit(cache=True)

@@ -32,10 +32,13 @@ def derivative_blocks(model, r, u, L):
         Sr = skew3(r[i])
         Su = skew3(u[i])
         PlSr = mat3(Pl, Sr)
-        D6[:3, :3] = -Pl
-        D6[:3, 3:] = PlSr
-        D6[3:, :3] = -mat3(Sr, Pl)
-        D6[3:, 3:] = mat3(Su, Sr) + mat3(Sr, PlSr)
+        SrPl, SuSr, SrPlSr = mat3(Sr, Pl), mat3(Su, Sr), mat3(Sr, PlSr)
+        for a in range(3):
+            for b in range(3):
+                D6[a, b] = -Pl[a, b]
+                D6[a, 3 + b] = PlSr[a, b]
+                D6[3 + a, b] = -SrPl[a, b]
+                D6[3 + a, 3 + b] = SuSr[a, b] + SrPlSr[a, b]
         for a in range(m):
             for b in range(m):
                 D[i, a, b] = D6[idx[a], idx[b]]

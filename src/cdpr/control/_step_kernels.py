@@ -21,7 +21,7 @@ from .._kinematics_kernels import (
     rotation_log,
     structure,
 )
-from .._linalg import mat3_abt, matvec, sym_eig_extremes
+from .._linalg import copy_segment, mat3_abt, matvec, sym_eig_extremes
 from .._model import (
     CERT_OK,
     HAND_OVER,
@@ -70,7 +70,7 @@ def pose_error(motion, xd, x):
     elif motion == MOTION_3R3T:
         Rd = rotation_from_coords(motion, xd)
         R = rotation_from_coords(motion, x)
-        e[3:6] = rotation_log(mat3_abt(Rd, R))
+        copy_segment(e, 3, rotation_log(mat3_abt(Rd, R)))
     return e
 
 
@@ -79,7 +79,7 @@ def pose_errors(motion, refs, poses):
     """:func:`pose_error` for each row of ``refs`` and ``poses`` (k, m): (k, m)."""
     out = np.empty_like(poses)
     for k in range(poses.shape[0]):
-        out[k] = pose_error(motion, refs[k], poses[k])
+        copy_segment(out[k], 0, pose_error(motion, refs[k], poses[k]))
     return out
 
 
@@ -109,8 +109,9 @@ def control_step_1d(model, params, x, v, xd, vd, ad, prevN):
     AT = structure(model, r, u)
     n = AT.shape[1]
     t = np.zeros(n)
-    if not L.min() > 1e-12:  # a cable of zero length: the general path says so
-        return HAND_OVER, t, prevN.copy(), 0.0, 0.0, t
+    for i in range(n):
+        if not L[i] > 1e-12:  # a cable of zero length: the general path says so
+            return HAND_OVER, t, prevN.copy(), 0.0, 0.0, t
     tp, N, s = factor_structure(AT, w)
     if is_singular(s):
         return SINGULAR, t, N, 0.0, 0.0, t

@@ -2,7 +2,8 @@
 
 The runner's step-by-step loop (:func:`cdpr.sim.simulate` with ``compiled=False``) is the
 definition; this kernel runs the same steps, and the tests compare the logs to 1e-9 for
-every motion pattern.
+every motion pattern.  The loop calls the controller step and the plant's step through
+their addresses (:mod:`cdpr._address`): compiling it does not compile them again.
 """
 
 from __future__ import annotations
@@ -10,8 +11,10 @@ from __future__ import annotations
 from typing import NamedTuple
 
 import numpy as np
-from numba import njit
+from numba import typeof, types
 
+from .._address import MAT, TENSOR3, VEC, AddressCalls
+from .._linalg import copy_segment
 from .._model import OPTIMAL, PLANT_ESCAPED, PLANT_NAN, PLANT_OK, WINCH_FORCE
 from ..control._step_kernels import control_step_1d
 from ._plant_kernels import advance_checked, state_coords, state_tensions
@@ -29,8 +32,7 @@ class LoopLog(NamedTuple):
     lam_max: np.ndarray
 
 
-@njit(cache=True)
-def closed_loop_1d(model, params, mode, h, max_len, y0, k0, k1, refs, wext, log, prevN, cmd0):
+def _closed_loop_1d(step, advance, model, params, mode, h, max_len, y0, k0, k1, refs, wext, log, prevN, cmd0):
     """Control steps k0 .. k1-1 of the controller (r = 1 compiled step) and the own plant.
 
     ``mode`` the winch code, ``h`` the plant step s, ``max_len`` the longest physically
@@ -40,7 +42,9 @@ def closed_loop_1d(model, params, mode, h, max_len, y0, k0, k1, refs, wext, log,
     Returns (next step, state, basis, held command, step code, plant code): the step code
     is ``OPTIMAL`` when the steps ran, else the controller step's code at ``next step``
     (the general path must do that step); the plant code ``PLANT_OK``, ``PLANT_NAN`` or
-    ``PLANT_ESCAPED`` (the step before ``next step`` ended there).
+    ``PLANT_ESCAPED`` (the step before ``next step`` ended there).  ``step`` and
+    ``advance`` are :func:`~cdpr.control._step_kernels.control_step_1d` and
+    :func:`~._plant_kernels.advance_checked`, passed by address (:data:`closed_loop_1d`).
     """
     y = y0.copy()
     N = prevN.copy()
@@ -48,14 +52,14 @@ def closed_loop_1d(model, params, mode, h, max_len, y0, k0, k1, refs, wext, log,
     n = model.anchors.shape[0]
     for s in range(k0, k1):
         x, v = state_coords(model.motion, y)
-        log.poses[s] = x
-        log.twists[s] = v
-        log.actual[s] = state_tensions(model, mode, y, cmd)
-        code, t, Nn, lo, hi, Ld = control_step_1d(model, params, x, v, refs[s, 0], refs[s, 1], refs[s, 2], N)
+        copy_segment(log.poses[s], 0, x)
+        copy_segment(log.twists[s], 0, v)
+        copy_segment(log.actual[s], 0, state_tensions(model, mode, y, cmd))
+        code, t, Nn, lo, hi, Ld = step(model, params, x, v, refs[s, 0], refs[s, 1], refs[s, 2], N)
         if code != OPTIMAL:
             return s, y, N, cmd, code, PLANT_OK
         N = Nn
-        log.commanded[s] = t
+        copy_segment(log.commanded[s], 0, t)
         log.lam_min[s] = lo
         log.lam_max[s] = hi
         if mode == WINCH_FORCE:
@@ -63,9 +67,24 @@ def closed_loop_1d(model, params, mode, h, max_len, y0, k0, k1, refs, wext, log,
         else:
             for i in range(n):
                 cmd[i] = Ld[i] - t[i] / model.stiffness[i]
-        y, finite, _, longest = advance_checked(model, mode, cmd, wext[s - k0], y, h)
+        y, finite, _, longest = advance(model, mode, cmd, wext[s - k0], y, h)
         if not finite:
             return s + 1, y, N, cmd, OPTIMAL, PLANT_NAN
         if longest > max_len:
             return s + 1, y, N, cmd, OPTIMAL, PLANT_ESCAPED
     return k1, y, N, cmd, OPTIMAL, PLANT_OK
+
+
+def _step_types(model, params, *_rest):
+    """The argument types of the controller step inside the loop."""
+    return typeof(model), typeof(params), VEC, VEC, VEC, VEC, VEC, MAT
+
+
+def _advance_types(model, *_rest):
+    """The argument types of the plant's step inside the loop."""
+    return typeof(model), types.int64, VEC, TENSOR3, VEC, types.float64
+
+
+#: :func:`_closed_loop_1d` with the controller step and the plant's step passed by address:
+#: ``closed_loop_1d(model, params, mode, h, max_len, y0, k0, k1, refs, wext, log, prevN, cmd0)``
+closed_loop_1d = AddressCalls(_closed_loop_1d, (control_step_1d, _step_types), (advance_checked, _advance_types))

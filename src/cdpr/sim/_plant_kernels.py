@@ -16,7 +16,7 @@ from numba import njit
 
 from .._dynamics_kernels import closed_dynamics_into, dynamics_terms_into
 from .._kinematics_kernels import cable_geometry, quat_rotation_into, rotation_log
-from .._linalg import chol_solve, mat3vec
+from .._linalg import chol_solve, copy_segment, mat3vec
 from .._model import MOTION_1R2T, MOTION_2T, MOTION_3R3T, MOTION_3T, WINCH_FORCE
 
 
@@ -268,8 +268,8 @@ def state_coords(motion, y):
     if motion == MOTION_3R3T:
         p, R, tw = state_frame(motion, y)
         x = np.empty(6)
-        x[:3] = y[:3]
-        x[3:] = rotation_log(R)
+        copy_segment(x, 0, y[:3])
+        copy_segment(x, 3, rotation_log(R))
         return x, y[7:13].copy()
     m = y.shape[0] // 2
     return y[:m].copy(), y[m:].copy()

@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from .._linalg import chol_inverse, cholesky, solve_small
+from .._linalg import abs_max, chol_inverse, cholesky, copy_block, copy_segment, solve_small
 from .._model import BOUND_UNREACHABLE, HAND_OVER, INFEASIBLE, OPTIMAL, SOLVER_ERROR
 from ._lbsc_kernels import lam_min_affine
 from ._lp_kernels import lp_vertices
@@ -197,15 +197,18 @@ def lbsc_barrier(S0, Sk, tp, N, tmin, tmax, cost, sigma):
             G[n + i, k] = -N[i, k]
         h[i] = tmax[i] - tp[i]
         h[n + i] = tp[i] - tmin[i]
-    scale = max(1.0, abs(sigma), np.abs(S0).max())
+    scale = max(1.0, abs(sigma), abs_max(S0))
     # phase I: z = (alpha, lambda), minimise -lambda, stop once lambda > sigma
     G1 = np.zeros((2 * n, r + 1))
-    G1[:, :r] = G
+    copy_block(G1, 0, 0, G)
     F1 = np.empty((r + 1, m, m))
-    F1[:r] = Sk
-    F1[r] = -np.eye(m)
+    for k in range(r):
+        copy_block(F1[k], 0, 0, Sk[k])
+    for i in range(m):
+        for j in range(m):
+            F1[r, i, j] = -1.0 if i == j else 0.0
     z0 = np.empty(r + 1)
-    z0[:r] = centre
+    copy_segment(z0, 0, centre)
     z0[r] = lam_min_affine(S0, Sk, centre) - 1e-3 * scale
     c1 = np.zeros(r + 1)
     c1[r] = -1.0

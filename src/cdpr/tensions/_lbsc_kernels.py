@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from .._linalg import det3, lam_min, sym_eigvals
+from .._linalg import abs_max, det3, lam_min, solve_columns, sort_small, sym_eigvals
 from .._model import BOUND_UNREACHABLE, INFEASIBLE, OPTIMAL, UNBOUNDED
 from .._stiffness_kernels import affine_symmetric
 from ._problem_kernels import alpha_interval, interval_is_empty, pick_alpha
@@ -23,8 +23,9 @@ def _mixeddet3(A, B):
     total = 0.0
     M = np.empty((3, 3))
     for j in range(3):
-        M[:, :] = A
-        M[:, j] = B[:, j]
+        for i in range(3):
+            for q in range(3):
+                M[i, q] = B[i, q] if q == j else A[i, q]
         total += det3(M)
     return total
 
@@ -102,9 +103,9 @@ def _interval_from_candidates(A, B, cand, tol):
         if lam_min(A) >= -tol:
             return -np.inf, np.inf
         return np.inf, -np.inf
-    c = np.sort(cand)
+    c = sort_small(cand)
     k = c.shape[0]
-    pad = 1.0 + np.abs(c).max()
+    pad = 1.0 + abs_max(c)
     first, last = -1, -1
     for j in range(k + 1):
         if j == 0:
@@ -139,7 +140,7 @@ def psd_interval_1d(A, B, tol):
     is concave in alpha); probes between consecutive candidates find it.
     """
     m = A.shape[0]
-    scale = max(1.0, np.abs(A).max(), np.abs(B).max())
+    scale = max(1.0, abs_max(A), abs_max(B))
     if m == 3:
         lo, hi = _interval_from_candidates(A, B, pencil_roots3(A, B), tol)
         ok = True
@@ -150,19 +151,23 @@ def psd_interval_1d(A, B, tol):
             return lo, hi
     mu = 0.0
     for trial in range(8):
-        M = A + mu * B
-        if np.abs(sym_eigvals(M)).min() > 1e-10 * scale:
+        least = np.inf
+        for e in sym_eigvals(A + mu * B):
+            least = min(least, abs(e))
+        if least > 1e-10 * scale:
             break
-        mu = 0.37 * (trial + 1) * scale / max(np.abs(B).max(), 1e-300)
-    nu = np.linalg.eigvals(np.linalg.solve(A + mu * B, B).astype(np.complex128))
-    cand = []
+        mu = 0.37 * (trial + 1) * scale / max(abs_max(B), 1e-300)
+    ok, X = solve_columns(A + mu * B, B)
+    if not ok:  # A + mu B singular at every shift tried: a singular pencil, no ends to find
+        return _interval_from_candidates(A, B, np.empty(0), tol)
+    nu = np.linalg.eigvals(X.astype(np.complex128))
+    cand = np.empty(m)
+    k = 0
     for v in nu:
         if abs(v) > 1e-13 and abs(v.imag) <= 1e-9 * max(1.0, abs(v)):
-            cand.append(mu - 1.0 / v.real)
-    arr = np.empty(len(cand))
-    for j in range(len(cand)):
-        arr[j] = cand[j]
-    return _interval_from_candidates(A, B, arr, tol)
+            cand[k] = mu - 1.0 / v.real
+            k += 1
+    return _interval_from_candidates(A, B, cand[:k], tol)
 
 
 @njit(cache=True)
@@ -217,7 +222,7 @@ def lbsc_1d(AT, D, k, tp, N, tmin, tmax, weights, sigma, slope):
             return OPTIMAL, a_lp, lam
     m = S0.shape[0]
     A = S0 - sigma * np.eye(m)
-    scale = max(1.0, np.abs(A).max(), np.abs(S1).max())
+    scale = max(1.0, abs_max(A), abs_max(S1))
     lo_k, hi_k = psd_interval_1d(A, S1, 1e-10 * scale)
     lo, hi = max(lo_t, lo_k), min(hi_t, hi_k)
     if not interval_is_empty(lo, hi):

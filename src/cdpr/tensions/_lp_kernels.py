@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from .._linalg import solve_small_inplace
+from .._linalg import copy_segment, solve_small_inplace
 
 
 @njit(cache=True)
@@ -65,7 +65,7 @@ def lp_vertices(tp, N, tmin, tmax, cost):
                     obj += q[c] * a[c]
                 if obj < best:
                     best = obj
-                    best_a[:] = a
+                    copy_segment(best_a, 0, a)
                     found = True
         # next combination of r indices out of M
         k = r - 1

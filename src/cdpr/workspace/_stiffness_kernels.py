@@ -9,8 +9,9 @@ the LBSC kernels, at redundancy 2 and more by their log-barrier method.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+from numba import njit, typeof
 
+from .._address import VEC, AddressCalls
 from .._kinematics_kernels import cable_geometry, frame, structure
 from .._linalg import lam_min
 from .._model import BOUND_UNREACHABLE, HAND_OVER, INFEASIBLE, OPTIMAL
@@ -165,28 +166,27 @@ def stiffness_high_at(model, x, offset, use_gravity, weights, sigma, want_feasib
     return code, cost, lam_best, max_code
 
 
-@njit(nogil=True, cache=True)
-def stiffness_low_batch(model, X, offset, use_gravity, weights, sigma, want_feasible, want_max,
-                        code, cost, lam, max_code):
-    """:func:`stiffness_low_at` (redundancy 0 or 1) at each pose X (N, m), into code (N,)
-    int8, cost (N,), lam (N,) and max_code (N,) int8."""
+def _stiffness_batch(at, model, X, offset, use_gravity, weights, sigma, want_feasible, want_max,
+                     code, cost, lam, max_code):
+    """``at`` (:func:`stiffness_low_at` or :func:`stiffness_high_at`, passed by address) at
+    each pose X (N, m), into code (N,) int8, cost (N,), lam (N,) and max_code (N,) int8."""
     for q in range(X.shape[0]):
-        c, co, la, mc = stiffness_low_at(model, X[q], offset, use_gravity, weights, sigma, want_feasible, want_max)
+        c, co, la, mc = at(model, X[q], offset, use_gravity, weights, sigma, want_feasible, want_max)
         code[q] = c
         cost[q] = co
         lam[q] = la
         max_code[q] = mc
 
 
-@njit(nogil=True, cache=True)
-def stiffness_high_batch(model, X, offset, use_gravity, weights, sigma, want_feasible, want_max,
-                         code, cost, lam, max_code):
-    """:func:`stiffness_high_at` (redundancy >= 2) at each pose X (N, m), outputs as
-    :func:`stiffness_low_batch` (kept apart so that a robot of redundancy 1 never compiles
-    the interior-point method)."""
-    for q in range(X.shape[0]):
-        c, co, la, mc = stiffness_high_at(model, X[q], offset, use_gravity, weights, sigma, want_feasible, want_max)
-        code[q] = c
-        cost[q] = co
-        lam[q] = la
-        max_code[q] = mc
+def _at_types(model, X, *rest):
+    """The argument types of the per-pose kernel inside the batch."""
+    return (typeof(model), VEC, *(typeof(a) for a in rest[:6]))
+
+
+#: :func:`stiffness_low_at` (redundancy 0 or 1) at each pose: ``stiffness_low_batch(model,
+#: X, offset, use_gravity, weights, sigma, want_feasible, want_max, code, cost, lam, max_code)``
+stiffness_low_batch = AddressCalls(_stiffness_batch, (stiffness_low_at, _at_types), nogil=True)
+#: :func:`stiffness_high_at` (redundancy >= 2) at each pose, arguments as
+#: :data:`stiffness_low_batch` (kept apart so that a robot of redundancy 1 never compiles
+#: the interior-point method)
+stiffness_high_batch = AddressCalls(_stiffness_batch, (stiffness_high_at, _at_types), nogil=True)
