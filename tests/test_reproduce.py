@@ -238,3 +238,35 @@ def test_cli_refuses_bad_jobs(tmp_path):
 
     r = CliRunner().invoke(main, ["reproduce", "paper", "--jobs", "0", "--out", str(tmp_path / "o")])
     assert r.exit_code == 2 and "--jobs 0" in r.output and not (tmp_path / "o").exists()
+
+
+def test_compile_jobs_compile_the_signatures_the_runs_use():
+    """In a fresh process: after the compile jobs, a run of the compiled loop (and of LBSC
+    at r = 1) compiles no other signature of the kernels they compiled."""
+    import subprocess
+    import sys
+
+    code = """
+from cdpr.cases import load_case, run_case
+from cdpr.reproduce.run import COMPILE_GROUPS, compile_ahead
+from cdpr.sim._loop_kernels import closed_loop_1d
+from cdpr.sim._plant_kernels import advance_checked
+from cdpr.tensions._lbsc_kernels import lbsc_1d
+for g in COMPILE_GROUPS:
+    compile_ahead(g)
+ahead = (list(advance_checked.signatures), list(lbsc_1d.signatures))
+res = run_case(load_case("tracking_lbsc"), duration=0.05)
+assert res.completed and closed_loop_1d._compiled, res.message
+assert (list(advance_checked.signatures), list(lbsc_1d.signatures)) == ahead, (ahead, lbsc_1d.signatures)
+assert len(ahead[0]) == 1 and len(ahead[1]) == 1, ahead
+print("ok")
+"""
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0 and r.stdout.strip() == "ok", r.stderr[-3000:]
+
+
+def test_unknown_compile_group():
+    from cdpr.reproduce.run import compile_ahead
+
+    with pytest.raises(ValueError, match="compile group 'nope': expected one of plant step, lbsc r=1"):
+        compile_ahead("nope")

@@ -8,8 +8,12 @@ first job of each *kernel family* (runs that compile the same kernels: the compi
 closed loop at redundancy 1, the Python loop with the barrier LBSC above it, a run with
 cable events, the workspace figure) goes first, as workers come free, and the other jobs
 of a family start once its first has finished, so that no worker waits while another
-compiles what it needs.  Every run is deterministic: the results are the
-same whichever way they ran.
+compiles what it needs.  Before them, *compile jobs* compile a big subtree of the
+compiled loop's kernels (the plant's step, LBSC at r = 1) for the one signature its runs
+use (:func:`compile_ahead`): the compiled loop's compilation, the longest, is then shared
+between two workers.  A run with cable events, which uses the kernels of both loops,
+starts once their first runs are done (:data:`FAMILY_AFTER`).  Every run is
+deterministic: the results are the same whichever way they ran.
 """
 
 from __future__ import annotations
@@ -43,9 +47,12 @@ class Job:
     """One run of the reproduction: ``case`` (a shipped case's name) with overrides.
 
     ``key`` names the run (``"tracking"``, ``"tracking (force)"``, ``"sweep length 50"``);
-    ``steps`` its control steps (for the progress bar); ``family`` the kernels it compiles.
-    The job ``workspace`` (``case`` empty) makes the workspace figure into ``figure``
-    (:func:`cdpr.workspace.paper_figure`) instead of a run.
+    ``steps`` its control steps (for the progress bar); ``family`` the kernels it compiles;
+    ``figure`` (a PNG path) and ``animation`` (a GIF path) what the job draws of its run
+    where it ran (figures are most of the work left once the kernels are compiled).  The
+    job ``workspace`` (``case`` empty) makes the workspace figure into ``figure``
+    (:func:`cdpr.workspace.paper_figure`) instead of a run; a job with ``compile`` (family
+    ``"compile"``, ``case`` empty) compiles that group of kernels (:func:`compile_ahead`).
     """
 
     key: str
@@ -57,15 +64,47 @@ class Job:
     winch_mode: str | None = None
     tension_options: dict[str, Any] = field(default_factory=dict)
     figure: str = ""
+    animation: str = ""
+    compile: str = ""
+
+
+#: families whose first job starts only once the first jobs of these families are done
+FAMILY_AFTER = {"cable events": ("compiled loop", "python loop")}
+#: the groups of :func:`compile_ahead`
+COMPILE_GROUPS = ("plant step", "lbsc r=1")
 
 
 def kernel_family(case: Case) -> str:
     """Which set of compiled kernels a case's run uses (see the module docstring).  A run
     with cable events is a family of its own (it goes from one loop to the other, with the
-    one-call tension routes), started by the first free worker."""
+    one-call tension routes), started after the first runs of both loops."""
     if case.events:
         return "cable events"
     return "compiled loop" if case.robot.redundancy == 1 else "python loop"
+
+
+def compile_ahead(group: str) -> None:
+    """Compile a group of kernels (:data:`COMPILE_GROUPS`) for the signature every run
+    uses (one dtype and layout per argument): ``"plant step"`` the own plant's checked RK4
+    step (:func:`cdpr.sim._plant_kernels.advance_checked`), ``"lbsc r=1"`` LBSC at degree
+    of redundancy 1 (:func:`cdpr.tensions._lbsc_kernels.lbsc_1d`).  The tests check that
+    a run then compiles no other signature of them."""
+    from numba import float64, int64, typeof
+
+    from .._address import MAT, TENSOR3, VEC
+
+    if group == "plant step":
+        from .._model import robot_model
+        from ..sim._plant_kernels import advance_checked
+
+        model = typeof(robot_model(load_case("tracking").robot))
+        advance_checked.compile((model, int64, VEC, TENSOR3, VEC, float64))
+    elif group == "lbsc r=1":
+        from ..tensions._lbsc_kernels import lbsc_1d
+
+        lbsc_1d.compile((MAT, TENSOR3, VEC, VEC, MAT, VEC, VEC, VEC, float64, float64))
+    else:
+        raise ValueError(f"compile group {group!r}: expected one of {', '.join(COMPILE_GROUPS)}")
 
 
 def default_jobs() -> int:
@@ -93,12 +132,18 @@ def check_reproduction(duration: float | None = None, sweep_bounds: Sequence[flo
 
 
 def reproduction_jobs(cases: dict[str, Case], bounds: Sequence[float], plant: str | None,
-                      duration: float | None, workspace_figure: str | None = None) -> list[Job]:
+                      duration: float | None, out: str | Path | None = None) -> list[Job]:
     """The reproduction's runs: each paper case in its winch mode and in the other, the extra
-    cases, and the sweep of the LBSC bound (``bounds``, N/m) in both winch modes; with
-    ``workspace_figure`` (a PNG path) the job that makes the workspace figure (a family of
-    its own: a worker that would otherwise wait compiles its kernels meanwhile)."""
+    cases, and the sweep of the LBSC bound (``bounds``, N/m) in both winch modes, after the
+    compile jobs; with ``out`` (a folder) the paper cases and the extra cases draw their
+    figures there (``fig6.png`` ..., ``fig9.gif``, ``spatial_lbsc.png`` ...) and the job
+    that makes ``workspace.png`` comes last (a family of its own: a worker that would
+    otherwise wait compiles its kernels meanwhile)."""
+    folder = None if out is None else Path(out)
     jobs = []
+    if any(kernel_family(cases[n]) in ("compiled loop", "cable events") for n in PAPER_CASES + EXTRA_CASES):
+        groups = [g for g in COMPILE_GROUPS if g != "plant step" or plant in (None, "own")]
+        jobs += [Job(f"compile {g}", "", 0.0, 0, "compile", compile=g) for g in groups]
 
     def add(key: str, name: str, **kw: Any) -> None:
         c = cases[name]
@@ -106,26 +151,45 @@ def reproduction_jobs(cases: dict[str, Case], bounds: Sequence[float], plant: st
         jobs.append(Job(key, name, dur, steps, kernel_family(c), plant=plant, **kw))
 
     for n in PAPER_CASES:
-        add(n, n)
-        other = "force" if cases[n].winch_mode == "length" else "length"
+        c = cases[n]
+        drawn = {} if folder is None else {"figure": str(folder / f"{c.figure}.png")}
+        if folder is not None and c.figure == "fig9":  # the disturbance case with LBSC, animated
+            drawn["animation"] = str(folder / "fig9.gif")
+        add(n, n, **drawn)
+        other = "force" if c.winch_mode == "length" else "length"
         add(f"{n} ({other})", n, winch_mode=other)
     for n in EXTRA_CASES:
-        add(n, n)
+        add(n, n, **({} if folder is None else {"figure": str(folder / f"{n}.png")}))
     for mode in ("length", "force"):
         for b in bounds:
             add(f"sweep {mode} {b:g}", "disturbance_lbsc", winch_mode=mode, tension_options={"sigma_min": float(b)})
-    if workspace_figure is not None:
-        jobs.append(Job("workspace", "", 0.0, 0, "workspace", figure=str(workspace_figure)))
+    if folder is not None:
+        jobs.append(Job("workspace", "", 0.0, 0, "workspace", figure=str(folder / "workspace.png")))
     return jobs
 
 
 def _run(job: Job, progress: Any = None) -> Any:
+    if job.compile:
+        return compile_ahead(job.compile)
     if job.key == "workspace":
         from ..workspace import paper_figure
 
         return paper_figure(job.figure)
-    return run_case(load_case(job.case), plant=job.plant, winch_mode=job.winch_mode, duration=job.duration,
-                    tension_options=job.tension_options or None, progress=progress)
+    case = load_case(job.case)
+    res = run_case(case, plant=job.plant, winch_mode=job.winch_mode, duration=job.duration,
+                   tension_options=job.tension_options or None, progress=progress)
+    if job.figure:
+        from ..plotting import plot_result, save_png
+
+        if job.case in PAPER_CASES:  # the paper's figure: stiffness beside it but in Fig. 6, its peak error
+            fig = plot_result(res, title=case.title, stiffness=(case.figure != "fig6"),
+                              paper_max_error_m=case.paper.get("max_error_m"))
+        else:
+            fig = plot_result(res, title=case.title)
+        save_png(fig, job.figure)
+    if job.animation:
+        res.animate(job.animation, case.robot, fps=10, speed=0.5, width=640, height=480)
+    return res
 
 
 _WORKER_QUEUE: Any = None
@@ -149,9 +213,11 @@ def run_jobs(jobs: Sequence[Job], workers: int = 1, bar: StepProgress | None = N
              ) -> Iterator[tuple[Job, Any]]:
     """Run ``jobs``, yielding ``(job, result)`` as each finishes (in order when ``workers == 1``).
 
-    With ``workers > 1`` the first job of each kernel family runs first; the others of a
-    family start once it has finished (its kernels are then in the cache; see the module
-    docstring).  An error in any run is raised here once the others are cancelled.
+    With ``workers > 1`` the compile jobs and the first job of each kernel family run
+    first, in the order of ``jobs`` (a family of :data:`FAMILY_AFTER` once the first jobs
+    of the families it names are done); the others of a family start once its first has
+    finished (its kernels are then in the cache; see the module docstring).  An error in
+    any run is raised here once the others are cancelled.
     """
     if workers <= 1 or len(jobs) <= 1:
         for job in jobs:
@@ -179,22 +245,42 @@ def run_jobs(jobs: Sequence[Job], workers: int = 1, bar: StepProgress | None = N
 
     first: dict[str, Job] = {}
     for job in jobs:
-        first.setdefault(job.family, job)
-    waiting = [j for j in jobs if first[j.family] is not j]
+        if job.family != "compile":
+            first.setdefault(job.family, job)
+    waiting = [j for j in jobs if j.family != "compile" and first[j.family] is not j]
+    # first jobs that wait for the first jobs of other families (of those in this list)
+    needs = {j.family: {f for f in FAMILY_AFTER.get(j.family, ()) if f in first} for j in first.values()}
+    held = [j for j in first.values() if needs[j.family]]
+    finished: set[str] = set()
     drainer = threading.Thread(target=drain, daemon=True) if queue is not None else None
     if drainer is not None:
         drainer.start()
     pool = ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_worker_init, initargs=(queue,))
     try:
-        pending: dict[Future, Job] = {pool.submit(_worker_run, j): j for j in first.values()}
+        # jobs are handed to the workers one at a time, as they come free, from this list
+        ready = [j for j in jobs if j.family == "compile" or (first.get(j.family) is j and j not in held)]
+        pending: dict[Future, Job] = {}
+
+        def hand_out() -> None:
+            while ready and len(pending) < workers:
+                j = ready.pop(0)
+                pending[pool.submit(_worker_run, j)] = j
+
+        hand_out()
         while pending:
             done, _ = wait(pending, return_when=FIRST_COMPLETED)
             for fut in done:
                 job = pending.pop(fut)
-                if job is first[job.family]:  # its family's kernels are in the cache: release the rest
-                    for j in [j for j in waiting if j.family == job.family]:
-                        waiting.remove(j)
-                        pending[pool.submit(_worker_run, j)] = j
+                if first.get(job.family) is job:  # its family's kernels are in the cache: release the rest
+                    finished.add(job.family)
+                    # a first job that waited goes first; of a family, those that draw go before the others
+                    released = [j for j in held if needs[j.family] <= finished]
+                    ready[:0] = released
+                    family = [j for j in waiting if j.family == job.family]
+                    ready += sorted(family, key=lambda j: (not j.animation, not j.figure))
+                    for j in released + family:
+                        (held if j in held else waiting).remove(j)
+                hand_out()
                 if bar is not None:
                     bar.label(f"{job.key} done")
                 yield job, fut.result()
@@ -231,14 +317,16 @@ def reproduce_paper(
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     bounds = DEFAULT_SWEEP if sweep_bounds is None else [float(b) for b in sweep_bounds]
-    job_list = reproduction_jobs(cases, bounds, plant, duration, workspace_figure=str(out / "workspace.png"))
+    job_list = reproduction_jobs(cases, bounds, plant, duration, out)
     bar = StepProgress(sum(j.steps for j in job_list), progress, desc="cdpr reproduce")
-    from ..plotting import plot_result, plot_sweep, save_png
+    from ..plotting import plot_sweep, save_png
 
     try:
         metrics: dict[str, Any] = {"cases": {}, "extra_cases": {}}
         sweep_runs: dict[str, dict[str, Any]] = {}
         for job, res in run_jobs(job_list, jobs, bar):
+            if job.compile:  # kernels compiled ahead: nothing to write
+                continue
             if job.key == "workspace":  # the figure is written; its numbers and sentences
                 metrics["workspace"] = res
                 continue
@@ -251,15 +339,10 @@ def reproduce_paper(
                 m["plant"] = res.metadata["plant"]
                 m["min_eig_rotation_share"] = rotation_share(c, res)
                 metrics["cases"][job.key] = m
-                save_png(plot_result(res, title=c.title, stiffness=(c.figure != "fig6"),
-                                     paper_max_error_m=c.paper.get("max_error_m")), out / f"{c.figure}.png")
-                if c.figure == "fig9":  # the disturbance case with LBSC, animated
-                    res.animate(out / "fig9.gif", c.robot, fps=10, speed=0.5, width=640, height=480)
             elif job.key in EXTRA_CASES:
                 res.save(out, job.key)
                 metrics["extra_cases"][job.key] = case_metrics(res, c.metrics_window) | {
                     "title": c.title, "events": res.metadata.get("events", []), "message": res.message}
-                save_png(plot_result(res, title=c.title), out / f"{job.key}.png")
             elif job.key.startswith("sweep "):
                 sweep_runs[job.key] = case_metrics(res, c.metrics_window)
             else:  # a paper case with the other winch mode
