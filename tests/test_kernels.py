@@ -93,6 +93,34 @@ def test_small_solvers_match_numpy(m):
     assert not ok
 
 
+@pytest.mark.parametrize("m", [1, 2, 3, 6])
+def test_copy_sort_max_and_matrix_solve_match_numpy(m):
+    """The loops kernels use instead of slice assignment, np.sort, np.abs().max() and
+    np.linalg.solve (their compile time; docs/architecture.md)."""
+    rng = np.random.default_rng(40 + m)
+    for _ in range(10):
+        A, B = rng.normal(size=(m, m)), rng.normal(size=(m, 2 * m))
+        dst = rng.normal(size=(m + 3, 3 * m + 1))
+        ref = dst.copy()
+        ref[2:2 + m, 1:1 + 2 * m] = B
+        la.copy_block(dst, 2, 1, B)
+        np.testing.assert_array_equal(dst, ref)
+        v, w = rng.normal(size=m + 4), rng.normal(size=m)
+        ref = v.copy()
+        ref[3:3 + m] = w
+        la.copy_segment(v, 3, w)
+        np.testing.assert_array_equal(v, ref)
+        x = np.concatenate([rng.normal(size=m), [0.0, -0.0, 1.0, 1.0]])
+        np.testing.assert_array_equal(la.sort_small(x), np.sort(x))
+        assert la.abs_max(A) == np.abs(A).max() and la.abs_max(x) == np.abs(x).max()
+        ok, X = la.solve_columns(A, B)
+        assert ok
+        np.testing.assert_allclose(X, np.linalg.solve(A, B), rtol=1e-9, atol=1e-11)
+    assert la.abs_max(np.empty(0)) == 0.0 and la.sort_small(np.empty(0)).shape == (0,)
+    ok, _ = la.solve_columns(np.zeros((m, m)), np.ones((m, 2)))
+    assert not ok
+
+
 def test_three_by_three_helpers_match_numpy():
     rng = np.random.default_rng(5)
     for _ in range(20):

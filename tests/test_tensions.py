@@ -314,6 +314,29 @@ def test_psd_interval_against_its_definition(m):
     assert checked > 100
 
 
+@pytest.mark.parametrize("m", [2, 3, 4, 6])
+def test_psd_interval_of_a_singular_pencil(m):
+    """A and B with a common null vector: det(A + alpha B) = 0 for every alpha, so the ends
+    are no eigenvalues of the pencil; they are found by bisection (lambda_min concave)."""
+    rng = np.random.default_rng(70 + m)
+    Q = np.linalg.qr(rng.normal(size=(m, m)))[0]
+    for k in range(6):
+        a = rng.uniform(0.5, 3.0, size=m - 1)
+        b = rng.uniform(-2.0, 2.0, size=m - 1)
+        b[0] = [1.0, -1.0, 0.5, -0.5, 2.0, -2.0][k]
+        A = Q @ np.diag(np.r_[a, 0.0]) @ Q.T  # the last column of Q: null for both
+        B = Q @ np.diag(np.r_[b, 0.0]) @ Q.T
+        lo, hi = cdpr.tensions.psd_interval(A, B)
+        # the exact interval: a_i + alpha b_i >= 0 for every i
+        lo_ref = max([-a[i] / b[i] for i in range(m - 1) if b[i] > 0], default=-np.inf)
+        hi_ref = min([-a[i] / b[i] for i in range(m - 1) if b[i] < 0], default=np.inf)
+        assert lo == pytest.approx(lo_ref, rel=1e-7, abs=1e-7)
+        assert hi == pytest.approx(hi_ref, rel=1e-7, abs=1e-7)
+    empty_A = Q @ np.diag(np.r_[-np.ones(m - 1), 0.0]) @ Q.T  # negative whatever alpha
+    lo, hi = cdpr.tensions.psd_interval(empty_A, np.zeros((m, m)))
+    assert lo > hi
+
+
 @pytest.mark.parametrize("method", ["lbsc", "closed-form", "lp"])
 def test_bad_arrays_refused_on_the_compiled_routes_too(paper_robot, method):
     kw = {"sigma_min": 1.0} if method == "lbsc" else {}

@@ -129,6 +129,36 @@ def _interval_from_candidates(A, B, cand, tol):
 
 
 @njit(cache=True)
+def _interval_by_bisection(A, B, tol, scale):
+    """The PSD interval of A + alpha B for a singular pencil (det(A + alpha B) = 0 for
+    every alpha): lambda_min is concave in alpha, so its maximiser on a wide bracket is
+    inside the interval when the interval is not empty, and bisection finds each end (an
+    end still inside at the bracket's edge, 1e6 (1 + scale) away, is infinite).  Membership
+    allows for the rounding of lambda_min at large alpha: ``>= -(tol + 1e-13 |alpha| scale)``."""
+    R = 1e6 * (1.0 + scale)
+    best, fbest = maximise_lam_1d(A, B, -R, R)
+    if fbest < -(tol + 1e-13 * abs(best) * scale):
+        return np.inf, -np.inf
+    ends = np.empty(2)
+    for side in range(2):
+        edge = -R if side == 0 else R
+        if lam_min(A + edge * B) >= -(tol + 1e-13 * R * scale):
+            ends[side] = -np.inf if side == 0 else np.inf
+            continue
+        inside, outside = best, edge
+        for _ in range(200):
+            mid = 0.5 * (inside + outside)
+            if mid == inside or mid == outside:
+                break
+            if lam_min(A + mid * B) >= -(tol + 1e-13 * abs(mid) * scale):
+                inside = mid
+            else:
+                outside = mid
+        ends[side] = inside
+    return ends[0], ends[1]
+
+
+@njit(cache=True)
 def psd_interval_1d(A, B, tol):
     """{alpha : A + alpha B >= -tol I} for symmetric A, B: (lo, hi), lo > hi when empty.
 
@@ -137,10 +167,24 @@ def psd_interval_1d(A, B, tol):
     make lambda_min vanish, else the general route is taken); otherwise, with a shift mu
     at which ``A + mu B`` is invertible, ``alpha = mu - 1/nu`` for the non-zero
     eigenvalues nu of ``(A + mu B)^-1 B``.  The feasible set is an interval (lambda_min
-    is concave in alpha); probes between consecutive candidates find it.
+    is concave in alpha); probes between consecutive candidates find it.  A singular
+    pencil (no shift makes ``A + mu B`` invertible: a null vector common to A and B) has
+    no such ends: bisection finds them (:func:`_interval_by_bisection`).
     """
     m = A.shape[0]
     scale = max(1.0, abs_max(A), abs_max(B))
+    mu = 0.0
+    regular = False
+    for trial in range(8):
+        least = np.inf
+        for e in sym_eigvals(A + mu * B):
+            least = min(least, abs(e))
+        if least > 1e-10 * scale:
+            regular = True
+            break
+        mu = 0.37 * (trial + 1) * scale / max(abs_max(B), 1e-300)
+    if not regular:  # A + mu B singular at every shift tried: a singular pencil, its ends are no eigenvalues
+        return _interval_by_bisection(A, B, tol, scale)
     if m == 3:
         lo, hi = _interval_from_candidates(A, B, pencil_roots3(A, B), tol)
         ok = True
@@ -149,17 +193,9 @@ def psd_interval_1d(A, B, tol):
                 ok = False
         if ok:
             return lo, hi
-    mu = 0.0
-    for trial in range(8):
-        least = np.inf
-        for e in sym_eigvals(A + mu * B):
-            least = min(least, abs(e))
-        if least > 1e-10 * scale:
-            break
-        mu = 0.37 * (trial + 1) * scale / max(abs_max(B), 1e-300)
     ok, X = solve_columns(A + mu * B, B)
-    if not ok:  # A + mu B singular at every shift tried: a singular pencil, no ends to find
-        return _interval_from_candidates(A, B, np.empty(0), tol)
+    if not ok:
+        return _interval_by_bisection(A, B, tol, scale)
     nu = np.linalg.eigvals(X.astype(np.complex128))
     cand = np.empty(m)
     k = 0
