@@ -58,3 +58,14 @@ def test_compiles_once_when_several_threads_call_first():
     assert len(loop._compiled) == 1
     for o in outs:
         np.testing.assert_allclose(o, np.sqrt(3.0))
+
+
+def test_other_argument_types_compile_another_loop():
+    X = np.arange(6.0).reshape(2, 3)
+    out = np.empty(2)
+    loop = AddressCalls(_rows, (_weighted_norm, _norm_types), cache=False)
+    loop(X, 2.0, out)
+    np.testing.assert_allclose(out, np.sqrt(2.0 * (X ** 2).sum(axis=1)))
+    loop(X, 3, out)  # an integer weight: numba finds no matching loop, a second one is compiled
+    np.testing.assert_allclose(out, np.sqrt(3.0 * (X ** 2).sum(axis=1)))
+    assert len(loop._compiled) == 2

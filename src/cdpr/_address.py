@@ -10,8 +10,9 @@ function, and calls it through its compiled address: compiling the loop is then
 compiling the loop alone (docs/architecture.md, "Compile time").
 
 The call through the address costs nothing measurable per step, but handing the kernels
-over from Python costs about 20 us a call (numba looks their addresses up): this is for
-kernels that Python calls once per chunk, never once per step.
+over from Python costs about 0.1 ms a call for kernels that take a robot model (numba
+looks their addresses up by signature): this is for kernels that Python calls once per
+chunk, never once per step.
 """
 
 from __future__ import annotations
@@ -52,13 +53,17 @@ class AddressCalls:
         self._lock = threading.Lock()  # batches start on several threads at once: compile once
 
     def __call__(self, *args: Any) -> Any:
-        key = tuple(typeof(a) for a in args)
-        loop = self._compiled.get(key)
-        if loop is None:
-            with self._lock:
-                loop = self._compiled.get(key)
-                if loop is None:
-                    loop = self._compiled[key] = self.compile(*args)
+        for loop in list(self._compiled.values()):  # almost always one: numba matches the types
+            try:
+                return loop(*self._kernels, *args)
+            except TypeError as exc:
+                if "No matching definition" not in str(exc):
+                    raise
+        key = tuple(typeof(a) for a in args)  # about 0.3 ms: only to compile
+        with self._lock:
+            loop = self._compiled.get(key)
+            if loop is None:
+                loop = self._compiled[key] = self.compile(*args)
         return loop(*self._kernels, *args)
 
     def compile(self, *args: Any) -> Any:

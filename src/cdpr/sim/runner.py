@@ -30,6 +30,9 @@ _LOG_FIELDS = ("time", "pose", "reference", "error", "twist", "commanded", "actu
                "status")
 #: control steps the compiled loop runs per call (bounds the memory of its disturbance samples)
 CHUNK_STEPS = 20000
+#: the fewest control steps of a compiled call while progress is shown (a call from Python
+#: costs about 0.2 ms: handing the loop its kernels by address)
+PROGRESS_CHUNK_STEPS = 500
 #: default share of the steps on which the controller may fail before a run counts as failed
 MAX_FAILURE_FRACTION = 0.05
 #: default speeds above which the platform has left any cable robot's workspace, m/s and rad/s
@@ -263,7 +266,7 @@ def _simulate_compiled(controller, plant: OwnPlant, steps: int, period: float, p
     k, count = 0, steps
     # chunks: for the progress bar, and so that the disturbance samples never need memory in
     # proportion to the whole run (at most CHUNK_STEPS steps of them at a time)
-    chunk = max(1, min(steps // 50 if progress is not None else steps, CHUNK_STEPS))
+    chunk = max(1, min(max(steps // 50, PROGRESS_CHUNK_STEPS) if progress is not None else steps, CHUNK_STEPS))
     first_basis = np.ones((n, 1))
     while k < steps:
         k1 = min(k + chunk, steps)
