@@ -66,6 +66,10 @@ def test_other_argument_types_compile_another_loop():
     loop = AddressCalls(_rows, (_weighted_norm, _norm_types), cache=False)
     loop(X, 2.0, out)
     np.testing.assert_allclose(out, np.sqrt(2.0 * (X ** 2).sum(axis=1)))
-    loop(X, 3, out)  # an integer weight: numba finds no matching loop, a second one is compiled
+    loop(X, 3, out)  # an integer weight: numba converts it, the same loop
     np.testing.assert_allclose(out, np.sqrt(3.0 * (X ** 2).sum(axis=1)))
+    assert len(loop._compiled) == 1
+    out32 = np.empty(2, dtype=np.float32)  # arrays are not converted: a second loop is compiled
+    loop(X, 2.0, out32)
+    np.testing.assert_allclose(out32, np.sqrt(2.0 * (X ** 2).sum(axis=1)), rtol=1e-6)
     assert len(loop._compiled) == 2
