@@ -121,6 +121,26 @@ def test_copy_sort_max_and_matrix_solve_match_numpy(m):
     assert not ok
 
 
+@pytest.mark.parametrize("m", [1, 3, 6])
+def test_array_expression_loops_equal_numpy_bit_for_bit(m):
+    """The loops kernels use instead of array expressions (their compile time;
+    docs/architecture.md) do the same floating-point operations: equal, not just close."""
+    rng = np.random.default_rng(70 + m)
+    for _ in range(10):
+        A, B = rng.normal(size=(m, m)), rng.normal(size=(m, m))
+        a = float(rng.normal())
+        np.testing.assert_array_equal(la.pencil_at(A, B, a), A + a * B)
+        F = A.copy()
+        la.add_scaled(F, a, B)
+        np.testing.assert_array_equal(F, A + a * B)
+        np.testing.assert_array_equal(la.sym_part(A), 0.5 * (A + A.T))
+        x, d = rng.normal(size=m), rng.normal(size=m)
+        np.testing.assert_array_equal(la.vec_axpy(x, a, d), x + a * d)
+        assert la.vec_min(x) == x.min()
+        assert la.vec_sum(x) == sum(x.tolist())
+    assert np.isnan(la.vec_min(np.array([1.0, np.nan, -1.0]))) and la.vec_min(np.empty(0)) == np.inf
+
+
 def test_three_by_three_helpers_match_numpy():
     rng = np.random.default_rng(5)
     for _ in range(20):

@@ -270,3 +270,53 @@ def test_unknown_compile_group():
 
     with pytest.raises(ValueError, match="compile group 'nope': expected one of plant step, lbsc r=1"):
         compile_ahead("nope")
+
+
+def _drain(schedule, workers=2):
+    """Simulated workers: each takes the next ready job, the earliest started finishes
+    first; returns the events ("start" or "end", key) in order."""
+    events, running = [], []
+    while True:
+        while len(running) < workers:
+            j = schedule.take()
+            if j is None:
+                break
+            events.append(("start", j.key))
+            running.append(j)
+        if not running:
+            return events
+        j = running.pop(0)
+        events.append(("end", j.key))
+        schedule.finished(j)
+
+
+def test_schedule_waits_for_the_compile_jobs_and_draws_first(tmp_path):
+    from cdpr.reproduce.run import JobSchedule, check_reproduction, reproduction_jobs
+
+    jobs = reproduction_jobs(check_reproduction(), [0.0, 50.0], None, None, tmp_path)
+    events = _drain(JobSchedule(jobs))
+    order = [k for e, k in events if e == "start"]
+    assert sorted(order) == sorted(j.key for j in jobs)  # every job, once
+    at = {e: i for i, e in enumerate(events)}
+    assert order[:2] == ["compile plant step", "compile lbsc r=1"]
+    # nothing starts to compile what a compile job is compiling, a run with cable events
+    # starts once the first runs of both loops are done
+    for run, before in [("spatial_lbsc", ["compile plant step"]),
+                        ("tracking", ["compile plant step", "compile lbsc r=1"]),
+                        ("workspace", ["compile lbsc r=1"]), ("cable_break", ["tracking", "spatial_lbsc"]),
+                        ("point_mass_lbsc", ["spatial_lbsc"]), ("sweep length 0", ["tracking"])]:
+        assert all(at[("start", run)] > at[("end", b)] for b in before), (run, events)
+    # of a family's other runs, the animated one first, then those that draw, then the rest
+    rest = [k for k in order if k in {"disturbance_lbsc", "tracking_lbsc", "disturbance", "sweep length 0",
+                                      "tracking (force)"}]
+    assert rest == ["disturbance_lbsc", "tracking_lbsc", "disturbance", "tracking (force)", "sweep length 0"]
+
+
+def test_schedule_without_the_own_plant_has_no_plant_compile_job():
+    from cdpr.reproduce.run import JobSchedule, check_reproduction, reproduction_jobs
+
+    jobs = reproduction_jobs(check_reproduction(), [0.0], "mujoco", None, None)
+    assert [j.key for j in jobs if j.compile] == ["compile lbsc r=1"]
+    order = [k for e, k in _drain(JobSchedule(jobs), workers=3) if e == "start"]
+    assert sorted(order) == sorted(j.key for j in jobs)
+    assert order[:2] == ["compile lbsc r=1", "spatial_lbsc"]  # the Python loop waits for no plant compile

@@ -10,26 +10,32 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from ._linalg import mat3
+from ._linalg import add_scaled, mat3
 from ._model import MOTION_1R2T, MOTION_2T, MOTION_3R3T
 
 
 @njit(cache=True)
 def rotation_from_coords(motion, x):
     """3-D rotation matrix (3, 3) of an array-form pose x (m,) (3R3T: rotation vector)."""
-    R = np.eye(3)
+    R = np.zeros((3, 3))
+    R[0, 0] = R[1, 1] = R[2, 2] = 1.0
     if motion == MOTION_1R2T:
         c, s = np.cos(x[2]), np.sin(x[2])
         R[0, 0], R[0, 1], R[1, 0], R[1, 1] = c, -s, s, c
     elif motion == MOTION_3R3T:
-        th = x[3:6]
-        a = np.sqrt(th[0] ** 2 + th[1] ** 2 + th[2] ** 2)
+        # Rodrigues: R = I + sin(a)/a K + (1 - cos a)/a^2 K^2, K the cross-product matrix of theta
+        t0, t1, t2 = x[3], x[4], x[5]
         K = np.zeros((3, 3))
-        K[0, 1], K[0, 2], K[1, 0], K[1, 2], K[2, 0], K[2, 1] = -th[2], th[1], th[2], -th[0], -th[1], th[0]
+        K[0, 1], K[0, 2], K[1, 0], K[1, 2], K[2, 0], K[2, 1] = -t2, t1, t2, -t0, -t1, t0
+        a = np.sqrt(t0 ** 2 + t1 ** 2 + t2 ** 2)
         if a < 1e-12:
-            R = R + K
+            add_scaled(R, 1.0, K)
         else:
-            R = R + np.sin(a) / a * K + (1.0 - np.cos(a)) / (a * a) * mat3(K, K)
+            KK = mat3(K, K)
+            f, g = np.sin(a) / a, (1.0 - np.cos(a)) / (a * a)
+            for i in range(3):
+                for j in range(3):
+                    R[i, j] = R[i, j] + f * K[i, j] + g * KK[i, j]
     return R
 
 
@@ -64,21 +70,28 @@ def rotation_log(R):
     c = 0.5 * (R[0, 0] + R[1, 1] + R[2, 2] - 1.0)
     c = min(1.0, max(-1.0, c))
     ang = np.arccos(c)
-    v = np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]])
+    v0, v1, v2 = R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]
+    out = np.empty(3)
     if ang < 1e-7:
-        return 0.5 * v
+        out[0], out[1], out[2] = 0.5 * v0, 0.5 * v1, 0.5 * v2
+        return out
     if np.pi - ang < 1e-6:
         # near pi: axis from the largest diagonal of (R + I) / 2
-        B = 0.5 * (R + np.eye(3))
         k = 0
         for j in range(1, 3):
-            if B[j, j] > B[k, k]:
+            if 0.5 * (R[j, j] + 1.0) > 0.5 * (R[k, k] + 1.0):
                 k = j
-        axis = B[:, k] / np.sqrt(max(B[k, k], 1e-300))
-        if axis[0] * v[0] + axis[1] * v[1] + axis[2] * v[2] < 0:
-            axis = -axis
-        return ang * axis / np.sqrt(axis[0] ** 2 + axis[1] ** 2 + axis[2] ** 2)
-    return ang / (2.0 * np.sin(ang)) * v
+        d = np.sqrt(max(0.5 * (R[k, k] + 1.0), 1e-300))
+        e0, e1, e2 = (1.0 if k == 0 else 0.0), (1.0 if k == 1 else 0.0), (1.0 if k == 2 else 0.0)  # column k of I
+        a0, a1, a2 = 0.5 * (R[0, k] + e0) / d, 0.5 * (R[1, k] + e1) / d, 0.5 * (R[2, k] + e2) / d
+        if a0 * v0 + a1 * v1 + a2 * v2 < 0:
+            a0, a1, a2 = -a0, -a1, -a2
+        norm = np.sqrt(a0 ** 2 + a1 ** 2 + a2 ** 2)
+        out[0], out[1], out[2] = ang * a0 / norm, ang * a1 / norm, ang * a2 / norm
+        return out
+    f = ang / (2.0 * np.sin(ang))
+    out[0], out[1], out[2] = f * v0, f * v1, f * v2
+    return out
 
 
 @njit(cache=True)

@@ -7,9 +7,12 @@ package builds on these; this module imports nothing of ``cdpr``.
 What the kernels do not use, because of its compile time (measured at numba's level 1,
 first use in a process; see docs/architecture.md "Compile time"): assignment of an array
 into a slice (``M[:3, 3:] = S``: its shape check formats an error message, about 2 s),
-``np.sort`` (0.9 s), ``np.abs(A).max()`` (0.4 s) and ``np.linalg.solve`` (2 s); the
-loops below (:func:`copy_block`, :func:`copy_segment`, :func:`sort_small`,
-:func:`abs_max`, :func:`solve_columns`) do the same.
+``np.sort`` (0.9 s), ``np.abs(A).max()`` (0.4 s), ``x.min()`` (0.4 s), ``np.linalg.solve`` (2 s) and array
+expressions (``A + a * B``, ``P / L``: a broadcasting loop each, about 0.3 s a function);
+the loops below (:func:`copy_block`, :func:`copy_segment`, :func:`sort_small`,
+:func:`abs_max`, :func:`solve_columns`, :func:`pencil_at`, :func:`add_scaled`,
+:func:`vec_axpy`, :func:`sym_part`, :func:`vec_min`, :func:`vec_sum`) do the same,
+with the same floating-point operations in the same order.
 """
 
 from __future__ import annotations
@@ -55,6 +58,68 @@ def abs_max(A):
         if abs(v) > best:
             best = abs(v)
     return best
+
+
+@njit(cache=True)
+def pencil_at(A, B, a):
+    """A + a B, a new matrix (A, B of one shape, a a number)."""
+    r, c = A.shape
+    out = np.empty((r, c))
+    for i in range(r):
+        for j in range(c):
+            out[i, j] = A[i, j] + a * B[i, j]
+    return out
+
+
+@njit(cache=True)
+def add_scaled(F, a, M):
+    """F += a M in place (F, M of one shape, a a number)."""
+    r, c = F.shape
+    for i in range(r):
+        for j in range(c):
+            F[i, j] += a * M[i, j]
+
+
+@njit(cache=True)
+def vec_axpy(x, a, d):
+    """x + a d, a new vector (x, d (k,), a a number)."""
+    out = np.empty(x.shape[0])
+    for i in range(x.shape[0]):
+        out[i] = x[i] + a * d[i]
+    return out
+
+
+@njit(cache=True)
+def sym_part(K):
+    """0.5 (K + K^T), a new matrix (K square)."""
+    m = K.shape[0]
+    out = np.empty((m, m))
+    for i in range(m):
+        for j in range(m):
+            out[i, j] = 0.5 * (K[i, j] + K[j, i])
+    return out
+
+
+@njit(cache=True)
+def vec_min(x):
+    """The least entry of x (k,), NaN if any entry is NaN (as ``x.min()``); inf when empty."""
+    best = np.inf
+    for i in range(x.shape[0]):
+        v = x[i]
+        if np.isnan(v):
+            return v
+        if v < best:
+            best = v
+    return best
+
+
+@njit(cache=True)
+def vec_sum(x):
+    """x[0] + x[1] + ... in order (as numba's ``x.sum()``)."""
+    total = 0.0
+    for i in range(x.shape[0]):
+        total += x[i]
+    return total
 
 
 @njit(cache=True)
@@ -229,7 +294,7 @@ def lam_min(S):
 @njit(cache=True)
 def sym_eig_extremes(K):
     """(lambda_min, lambda_max) of sym(K)."""
-    ev = sym_eigvals(0.5 * (K + K.T))
+    ev = sym_eigvals(sym_part(K))
     return ev[0], ev[-1]
 
 

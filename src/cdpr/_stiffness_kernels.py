@@ -24,11 +24,10 @@ def derivative_blocks(model, r, u, L):
     D = np.empty((n, m, m))
     D6 = np.empty((6, 6))
     for i in range(n):
-        P = np.eye(3)
+        Pl = np.empty((3, 3))  # (I - u u^T) / L
         for a in range(3):
             for b in range(3):
-                P[a, b] -= u[i, a] * u[i, b]
-        Pl = P / L[i]
+                Pl[a, b] = ((1.0 if a == b else 0.0) - u[i, a] * u[i, b]) / L[i]
         Sr = skew3(r[i])
         Su = skew3(u[i])
         PlSr = mat3(Pl, Sr)

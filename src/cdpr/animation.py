@@ -1,4 +1,4 @@
-"""Animations of simulation runs (matplotlib's animation writers, Agg).
+"""Animations of simulation runs (matplotlib's Agg canvas; Pillow and ffmpeg write the frames).
 
 :func:`animate_result` draws the robot of a :class:`~cdpr.sim.result.SimulationResult`
 step by step: in its plane (``2T``, ``1R2T``) or in 3-D (``3T``, ``3R3T``); the frame and
@@ -6,6 +6,7 @@ anchors, the platform, the cables coloured by tension between the limits (slack 
 grey and dashed), the reference path and the path travelled so far, with the time and
 the position error written in a corner.  ``.mp4`` is encoded by the ffmpeg binary that
 the ``imageio-ffmpeg`` package ships (``pip install -e '.[viewer]'``); ``.gif`` by Pillow.
+The figure is drawn once and each frame draws only what moves over a copy of it.
 
 One frame per ``1 / fps`` s of the run times ``speed`` (the run's step nearest each
 frame's time): ``frames = floor(duration * fps / speed) + 1``.
@@ -62,20 +63,62 @@ def frame_times(result: "SimulationResult", fps: int, speed: float) -> tuple[NDA
     return times, idx
 
 
-def _writer(path: Path, fps: int) -> Any:
-    from matplotlib import animation
+class _GifFrames:
+    """Frames kept in memory and written by Pillow at the end (one palette per frame)."""
 
-    suffix = path.suffix.lower()
-    if suffix == ".gif":
-        return animation.PillowWriter(fps=fps)
-    if suffix == ".mp4":
+    def __init__(self, fps: int) -> None:
+        self.fps = fps
+
+    def open(self, target: Path, width: int, height: int) -> None:
+        self._target, self._size = target, (width, height)
+        self._frames: list[Any] = []
+
+    def add(self, rgba: memoryview) -> None:
+        from PIL import Image
+
+        self._frames.append(Image.frombuffer("RGBA", self._size, bytes(rgba), "raw", "RGBA", 0, 1))
+
+    def abort(self) -> None:
+        self._frames = []
+
+    def close(self) -> None:
+        first, *rest = self._frames
+        first.save(self._target, format="GIF", save_all=True, append_images=rest, duration=int(1000 / self.fps),
+                   loop=0)
+
+
+class _Mp4Frames:
+    """Frames piped to the ffmpeg binary of ``imageio-ffmpeg`` (H.264, yuv420p)."""
+
+    def __init__(self, fps: int) -> None:
         try:
             import imageio_ffmpeg
         except ImportError:
             raise ValueError("writing .mp4 needs imageio-ffmpeg (pip install -e '.[viewer]'); .gif needs nothing")\
                 from None
-        matplotlib.rcParams["animation.ffmpeg_path"] = imageio_ffmpeg.get_ffmpeg_exe()
-        return animation.FFMpegWriter(fps=fps, codec="libx264", extra_args=["-pix_fmt", "yuv420p"])
+        self.fps = fps
+        self._ffmpeg = imageio_ffmpeg
+
+    def open(self, target: Path, width: int, height: int) -> None:
+        self._gen = self._ffmpeg.write_frames(str(target), (width, height), pix_fmt_in="rgba", fps=self.fps,
+                                              codec="libx264", macro_block_size=1)
+        self._gen.send(None)
+
+    def add(self, rgba: memoryview) -> None:
+        self._gen.send(bytes(rgba))
+
+    def close(self) -> None:
+        self._gen.close()
+
+    abort = close  # what was written goes with the temporary file
+
+
+def _writer(path: Path, fps: int) -> Any:
+    suffix = path.suffix.lower()
+    if suffix == ".gif":
+        return _GifFrames(fps)
+    if suffix == ".mp4":
+        return _Mp4Frames(fps)
     raise ValueError(f"{path}: expected a .mp4 or .gif file name")
 
 
@@ -218,16 +261,32 @@ def animate_result(result: "SimulationResult", path: str | Path, robot: "CableRo
         text.set_text(f"t = {result.time[k]:6.3f} s\nerror {1e3 * err[k]:7.2f} mm"
                       + (f"\n{int(sl.sum())} cable(s) slack" if sl.any() else ""))
 
+    # the moving artists are drawn over a copy of the rest, drawn once (blitting)
+    moving: list[Any] = [trail, dot, ref_dot, text]
+    moving += [cables, plat] if planar else [*cable_lines, *plat_lines]
+    for artist in moving:
+        artist.set_animated(True)
+    canvas: Any = fig.canvas  # Agg's (matplotlib.use above): it can copy and restore regions
     path.parent.mkdir(parents=True, exist_ok=True)
     target = path
     try:
         with atomic_path(path) as tmp:
             # the writer picks its format from the suffix: keep it on the temporary name
             target = tmp.with_name(tmp.name + path.suffix) if tmp.suffix.lower() != path.suffix.lower() else tmp
-            with writer.saving(fig, str(target), dpi):
+            canvas.draw()
+            background = canvas.copy_from_bbox(fig.bbox)
+            writer.open(target, *canvas.get_width_height())
+            try:
                 for frame in range(len(idx)):
                     draw(frame)
-                    writer.grab_frame()
+                    canvas.restore_region(background)
+                    for artist in moving:
+                        (artist.axes or fig).draw_artist(artist)
+                    writer.add(canvas.buffer_rgba())
+            except BaseException:
+                writer.abort()
+                raise
+            writer.close()
             if target != tmp:
                 target.replace(tmp)
     finally:

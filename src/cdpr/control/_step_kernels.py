@@ -64,7 +64,9 @@ class StepParams(NamedTuple):
 @njit(cache=True)
 def pose_error(motion, xd, x):
     """e = X_d - X (m,): angles wrapped (1R2T), rotations as the rotation vector of R_d R^T (3R3T)."""
-    e = xd - x
+    e = np.empty(x.shape[0])
+    for j in range(x.shape[0]):
+        e[j] = xd[j] - x[j]
     if motion == MOTION_1R2T:
         e[2] = (e[2] + np.pi) % (2.0 * np.pi) - np.pi
     elif motion == MOTION_3R3T:
@@ -97,13 +99,17 @@ def control_step_1d(model, params, x, v, xd, vd, ad, prevN):
     idx = model.idx
     m = idx.shape[0]
     e = pose_error(model.motion, xd, x)
-    a = ad + params.kd * (vd - v) + params.kp * e
+    a = np.empty(m)
+    for j in range(m):
+        a[j] = ad[j] + params.kd[j] * (vd[j] - v[j]) + params.kp[j] * e[j]
     R = rotation_from_coords(model.motion, x)
     tw = np.zeros(6)
     for j in range(m):
         tw[idx[j]] = v[j]
     M, bias = dynamics_terms(model, R, tw)
-    w = matvec(M, a) + bias
+    w = matvec(M, a)  # M a + bias
+    for j in range(m):
+        w[j] += bias[j]
     p = position_from_coords(model.motion, x)
     r, u, L = cable_geometry(model, p, R)
     AT = structure(model, r, u)
@@ -119,7 +125,8 @@ def control_step_1d(model, params, x, v, xd, vd, ad, prevN):
     for i in range(n):
         dot += prevN[i, 0] * N[i, 0]
     if dot < 0:
-        N = -N
+        for i in range(n):
+            N[i, 0] = -N[i, 0]
     for i in range(n):
         slope += N[i, 0] * params.cost[i]
     D = derivative_blocks(model, r, u, L)

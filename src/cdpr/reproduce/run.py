@@ -3,17 +3,16 @@
 Each run of the reproduction (a case in its winch mode, again with the other winch mode,
 the extra cases, the LBSC-bound sweep) is a :class:`Job`.  ``jobs=1`` runs them one after
 the other here; ``jobs=N`` runs them in N worker processes (``spawn``), which share the
-numba cache on disk.  The first run on a machine spends most of its time compiling: the
-first job of each *kernel family* (runs that compile the same kernels: the compiled
-closed loop at redundancy 1, the Python loop with the barrier LBSC above it, a run with
-cable events, the workspace figure) goes first, as workers come free, and the other jobs
-of a family start once its first has finished, so that no worker waits while another
-compiles what it needs.  Before them, *compile jobs* compile a big subtree of the
-compiled loop's kernels (the plant's step, LBSC at r = 1) for the one signature its runs
-use (:func:`compile_ahead`): the compiled loop's compilation, the longest, is then shared
-between two workers.  A run with cable events, which uses the kernels of both loops,
-starts once their first runs are done (:data:`FAMILY_AFTER`).  Every run is
-deterministic: the results are the same whichever way they ran.
+numba cache on disk.  The first run on a machine spends most of its time compiling, so
+the workers take the jobs in the order of a :class:`JobSchedule`: first two *compile
+jobs* (:func:`compile_ahead`: the own plant's step and LBSC at r = 1, for the one
+signature the runs use), then the first job of each *kernel family* (runs that compile
+the same kernels: the compiled closed loop at redundancy 1, the Python loop with the
+barrier LBSC above it, a run with cable events, the workspace figure) once the jobs it
+builds on are done (:data:`FAMILY_AFTER`), so that no worker compiles what another is
+compiling; the other jobs of a family start once its first has finished and load its
+kernels from the cache.  Every run is deterministic: the results are the same whichever
+way they ran.
 """
 
 from __future__ import annotations
@@ -34,7 +33,7 @@ from ..robot_file import save_robot
 from .metrics import case_metrics, comparable, rotation_share
 from .report import report_text
 
-__all__ = ["PAPER_CASES", "EXTRA_CASES", "DEFAULT_SWEEP", "Job", "check_reproduction", "reproduce_paper",
+__all__ = ["PAPER_CASES", "EXTRA_CASES", "DEFAULT_SWEEP", "Job", "JobSchedule", "check_reproduction", "reproduce_paper",
            "reproduction_jobs", "run_jobs", "default_jobs"]
 
 PAPER_CASES = ["tracking", "tracking_lbsc", "disturbance", "disturbance_lbsc"]
@@ -52,7 +51,7 @@ class Job:
     where it ran (figures are most of the work left once the kernels are compiled).  The
     job ``workspace`` (``case`` empty) makes the workspace figure into ``figure``
     (:func:`cdpr.workspace.paper_figure`) instead of a run; a job with ``compile`` (family
-    ``"compile"``, ``case`` empty) compiles that group of kernels (:func:`compile_ahead`).
+    ``"compile <group>"``, ``case`` empty) compiles that group of kernels (:func:`compile_ahead`).
     """
 
     key: str
@@ -68,10 +67,17 @@ class Job:
     compile: str = ""
 
 
-#: families whose first job starts only once the first jobs of these families are done
-FAMILY_AFTER = {"cable events": ("compiled loop", "python loop")}
-#: the groups of :func:`compile_ahead`
+#: the groups of :func:`compile_ahead` (a compile job's family is ``"compile <group>"``)
 COMPILE_GROUPS = ("plant step", "lbsc r=1")
+#: families whose first job starts only once the first jobs of these families are done (a
+#: family not in the job list is not waited for): a run compiles nothing a compile job is
+#: compiling meanwhile, and a run with cable events uses the kernels of both loops
+FAMILY_AFTER = {
+    "compiled loop": ("compile plant step", "compile lbsc r=1"),
+    "python loop": ("compile plant step",),
+    "workspace": ("compile lbsc r=1",),
+    "cable events": ("compiled loop", "python loop"),
+}
 
 
 def kernel_family(case: Case) -> str:
@@ -143,7 +149,7 @@ def reproduction_jobs(cases: dict[str, Case], bounds: Sequence[float], plant: st
     jobs = []
     if any(kernel_family(cases[n]) in ("compiled loop", "cable events") for n in PAPER_CASES + EXTRA_CASES):
         groups = [g for g in COMPILE_GROUPS if g != "plant step" or plant in (None, "own")]
-        jobs += [Job(f"compile {g}", "", 0.0, 0, "compile", compile=g) for g in groups]
+        jobs += [Job(f"compile {g}", "", 0.0, 0, f"compile {g}", compile=g) for g in groups]
 
     def add(key: str, name: str, **kw: Any) -> None:
         c = cases[name]
@@ -209,15 +215,53 @@ def _worker_run(job: Job) -> Any:
     return _run(job, None if q is None else step_counter(q.put, every=100))
 
 
+class JobSchedule:
+    """The order in which worker processes take ``jobs`` (a free worker takes the next).
+
+    The first job of each family (in the order of ``jobs``) is ready at once, or, for a
+    family of :data:`FAMILY_AFTER`, once the first jobs of the families it names have
+    finished; the other jobs of a family once its first has finished (its kernels are then
+    in the cache).  Of the ready jobs, first jobs go first, then those that make an
+    animation, then those that draw a figure, then the others, each in the order of ``jobs``.
+    """
+
+    def __init__(self, jobs: Sequence[Job]) -> None:
+        self._order = {id(j): i for i, j in enumerate(jobs)}
+        self._first: dict[str, Job] = {}
+        for job in jobs:
+            self._first.setdefault(job.family, job)
+        self._needs = {f: {g for g in FAMILY_AFTER.get(f, ()) if g in self._first} for f in self._first}
+        self._waiting = [j for j in jobs if self._first[j.family] is not j]
+        self._held = [j for j in self._first.values() if self._needs[j.family]]
+        self._ready = [j for j in self._first.values() if not self._needs[j.family]]
+        self._finished: set[str] = set()
+
+    def take(self) -> Job | None:
+        """The next job to start, or None while none is ready."""
+        return self._ready.pop(0) if self._ready else None
+
+    def finished(self, job: Job) -> None:
+        """``job`` is done: release what waited for it."""
+        if self._first.get(job.family) is not job:
+            return
+        self._finished.add(job.family)
+        released = [j for j in self._held if self._needs[j.family] <= self._finished]
+        released += [j for j in self._waiting if j.family == job.family]
+        for j in released:
+            (self._held if j in self._held else self._waiting).remove(j)
+        self._ready += released
+        self._ready.sort(key=lambda j: (self._first[j.family] is not j, not j.animation, not j.figure,
+                                        self._order[id(j)]))
+
+
 def run_jobs(jobs: Sequence[Job], workers: int = 1, bar: StepProgress | None = None
              ) -> Iterator[tuple[Job, Any]]:
     """Run ``jobs``, yielding ``(job, result)`` as each finishes (in order when ``workers == 1``).
 
-    With ``workers > 1`` the compile jobs and the first job of each kernel family run
-    first, in the order of ``jobs`` (a family of :data:`FAMILY_AFTER` once the first jobs
-    of the families it names are done); the others of a family start once its first has
-    finished (its kernels are then in the cache; see the module docstring).  An error in
-    any run is raised here once the others are cancelled.
+    With ``workers > 1`` the workers take them in the order of a :class:`JobSchedule`
+    (first jobs of each kernel family first, the others of a family once its kernels are
+    in the cache; see the module docstring).  An error in any run is raised here once the
+    others are cancelled.
     """
     if workers <= 1 or len(jobs) <= 1:
         for job in jobs:
@@ -243,27 +287,20 @@ def run_jobs(jobs: Sequence[Job], workers: int = 1, bar: StepProgress | None = N
             if bar is not None:
                 bar.advance(n)
 
-    first: dict[str, Job] = {}
-    for job in jobs:
-        if job.family != "compile":
-            first.setdefault(job.family, job)
-    waiting = [j for j in jobs if j.family != "compile" and first[j.family] is not j]
-    # first jobs that wait for the first jobs of other families (of those in this list)
-    needs = {j.family: {f for f in FAMILY_AFTER.get(j.family, ()) if f in first} for j in first.values()}
-    held = [j for j in first.values() if needs[j.family]]
-    finished: set[str] = set()
+    schedule = JobSchedule(jobs)
     drainer = threading.Thread(target=drain, daemon=True) if queue is not None else None
     if drainer is not None:
         drainer.start()
     pool = ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_worker_init, initargs=(queue,))
+    finished_all = False
     try:
-        # jobs are handed to the workers one at a time, as they come free, from this list
-        ready = [j for j in jobs if j.family == "compile" or (first.get(j.family) is j and j not in held)]
         pending: dict[Future, Job] = {}
 
-        def hand_out() -> None:
-            while ready and len(pending) < workers:
-                j = ready.pop(0)
+        def hand_out() -> None:  # jobs are handed to the workers one at a time, as they come free
+            while len(pending) < workers:
+                j = schedule.take()
+                if j is None:
+                    return
                 pending[pool.submit(_worker_run, j)] = j
 
         hand_out()
@@ -271,25 +308,19 @@ def run_jobs(jobs: Sequence[Job], workers: int = 1, bar: StepProgress | None = N
             done, _ = wait(pending, return_when=FIRST_COMPLETED)
             for fut in done:
                 job = pending.pop(fut)
-                if first.get(job.family) is job:  # its family's kernels are in the cache: release the rest
-                    finished.add(job.family)
-                    # a first job that waited goes first; of a family, those that draw go before the others
-                    released = [j for j in held if needs[j.family] <= finished]
-                    ready[:0] = released
-                    family = [j for j in waiting if j.family == job.family]
-                    ready += sorted(family, key=lambda j: (not j.animation, not j.figure))
-                    for j in released + family:
-                        (held if j in held else waiting).remove(j)
+                schedule.finished(job)
                 hand_out()
                 if bar is not None:
                     bar.label(f"{job.key} done")
                 yield job, fut.result()
+        finished_all = True
     except BaseException:  # an error in a run, or Ctrl-C: stop the other runs now
         for proc in list(getattr(pool, "_processes", {}).values()):
             proc.terminate()
         raise
     finally:
-        pool.shutdown(wait=True, cancel_futures=True)
+        # once every job is done the idle workers exit while the caller writes its outputs
+        pool.shutdown(wait=not finished_all, cancel_futures=True)
         stop.set()
         if drainer is not None:
             drainer.join(timeout=2.0)
@@ -324,6 +355,24 @@ def reproduce_paper(
     try:
         metrics: dict[str, Any] = {"cases": {}, "extra_cases": {}}
         sweep_runs: dict[str, dict[str, Any]] = {}
+
+        def draw_sweep() -> None:  # once the sweep's runs and the paper's Fig. 9 case are in
+            sweep = _sweep_rows(sweep_runs, bounds)
+            metrics["sweep"] = sweep
+            paper = {0.0: cases["disturbance"].paper.get("max_error_m"),
+                     float(cases["disturbance_lbsc"].tension_options["sigma_min"]):
+                         cases["disturbance_lbsc"].paper.get("max_error_m")}
+            ref = metrics["cases"]["disturbance_lbsc"]
+            title = (f"LBSC bound against peak disturbance error ({ref['window_s'][0]:g}-{ref['window_s'][1]:g} s) "
+                     "and tension cost (paper robot)")
+            if not comparable(ref):  # the paper's values are not drawn beside numbers they cannot be compared with
+                title += "\nshortened runs: not comparable with the paper's values"
+            save_png(plot_sweep(bounds, {f"{mode} winches": sweep[mode] for mode in ("length", "force")},
+                                title=title,
+                                paper={b: v for b, v in paper.items() if v is not None} if comparable(ref) else None),
+                     out / "sweep.png")
+            atomic_write_text(out / "sweep.json", json.dumps({"bounds": bounds, **sweep}, indent=2))
+
         for job, res in run_jobs(job_list, jobs, bar):
             if job.compile:  # kernels compiled ahead: nothing to write
                 continue
@@ -349,26 +398,18 @@ def reproduce_paper(
                 m2 = case_metrics(res, c.metrics_window)
                 m2["winch_mode"] = job.winch_mode
                 metrics.setdefault(f"{job.winch_mode}_mode", {})[job.case] = m2
+            if ("sweep" not in metrics and len(sweep_runs) == 2 * len(bounds)
+                    and "disturbance_lbsc" in metrics["cases"]):
+                draw_sweep()  # while the last runs run
         # the mappings in the order of the job list, whatever order the runs finished in
         metrics["cases"] = {n: metrics["cases"][n] for n in PAPER_CASES}
         metrics["extra_cases"] = {n: metrics["extra_cases"][n] for n in EXTRA_CASES}
         for mode in ("force_mode", "length_mode"):
             if mode in metrics:
                 metrics[mode] = {n: metrics[mode][n] for n in PAPER_CASES}
-        sweep = _sweep_rows(sweep_runs, bounds)
-        metrics["sweep"] = sweep
-        paper = {0.0: cases["disturbance"].paper.get("max_error_m"),
-                 float(cases["disturbance_lbsc"].tension_options["sigma_min"]):
-                     cases["disturbance_lbsc"].paper.get("max_error_m")}
-        ref = metrics["cases"]["disturbance_lbsc"]
-        title = (f"LBSC bound against peak disturbance error ({ref['window_s'][0]:g}-{ref['window_s'][1]:g} s) "
-                 "and tension cost (paper robot)")
-        if not comparable(ref):  # the paper's values are not drawn beside numbers they cannot be compared with
-            title += "\nshortened runs: not comparable with the paper's values"
-        save_png(plot_sweep(bounds, {f"{mode} winches": sweep[mode] for mode in ("length", "force")}, title=title,
-                            paper={b: v for b, v in paper.items() if v is not None} if comparable(ref) else None),
-                 out / "sweep.png")
-        atomic_write_text(out / "sweep.json", json.dumps({"bounds": bounds, **sweep}, indent=2))
+        if "sweep" not in metrics:
+            draw_sweep()
+        metrics["sweep"] = metrics.pop("sweep")  # last, wherever it was drawn
         save_robot(cases["tracking"].robot, out / "robot.yaml")
         atomic_write_text(out / "metrics.json", json.dumps(metrics, indent=2))
         atomic_write_text(out / "report.md", report_text(metrics, cases, bounds))

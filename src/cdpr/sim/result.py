@@ -100,8 +100,7 @@ class SimulationResult:
         buf = io.StringIO()
         w = csv.writer(buf, lineterminator="\n")
         w.writerow(cols)
-        for row in data:
-            w.writerow([repr(float(v)) for v in row])
+        w.writerows([repr(v) for v in row] for row in data.tolist())  # shortest round-trip text
         csv_bytes = buf.getvalue().encode("utf-8")
         meta = {"format": _FORMAT, "version": _VERSION, "motion": self.motion, "cable_names": list(self.cable_names),
                 "completed": bool(self.completed), "message": self.message,

@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from .._linalg import abs_max, chol_inverse, cholesky, copy_block, copy_segment, solve_small
+from .._linalg import abs_max, add_scaled, chol_inverse, cholesky, copy_block, copy_segment, solve_small, vec_axpy
 from .._model import BOUND_UNREACHABLE, HAND_OVER, INFEASIBLE, OPTIMAL, SOLVER_ERROR
 from ._lbsc_kernels import lam_min_affine
 from ._lp_kernels import lp_vertices
@@ -30,7 +30,7 @@ def _barrier_value(F0, Fj, G, h, z):
         val -= np.log(s)
     F = F0.copy()
     for j in range(z.shape[0]):
-        F += z[j] * Fj[j]
+        add_scaled(F, z[j], Fj[j])
     ok, L = cholesky(F)
     if not ok:
         return False, np.inf
@@ -63,7 +63,7 @@ def _barrier(F0, Fj, G, h, z):
                 H[j, k] += G[i, j] * G[i, k] / (s * s)
     F = F0.copy()
     for j in range(d):
-        F += z[j] * Fj[j]
+        add_scaled(F, z[j], Fj[j])
     ok, L = cholesky(F)
     if not ok:
         return False, np.inf, g, H
@@ -118,8 +118,12 @@ def barrier_lmi(c, F0, Fj, G, h, z0, gap_tol, stop_above, gap0):
         stalled = False
         for it in range(50):
             ok, val, g, H = _barrier(F0, Fj, G, h, z)
-            grad = t * c + g
-            okc, dz = solve_small(H, -grad)
+            grad = np.empty(d)
+            rhs = np.empty(d)
+            for j in range(d):
+                grad[j] = t * c[j] + g[j]
+                rhs[j] = -grad[j]
+            okc, dz = solve_small(H, rhs)
             steps += 1
             if not okc:
                 stalled = True
@@ -133,7 +137,7 @@ def barrier_lmi(c, F0, Fj, G, h, z0, gap_tol, stop_above, gap0):
             a = 1.0
             accepted = False
             for ls in range(30):
-                zn = z + a * dz
+                zn = vec_axpy(z, a, dz)
                 okn, vn = _barrier_value(F0, Fj, G, h, zn)
                 # the change of t c^T z + barrier, without forming the (large) values themselves
                 if okn and t * a * cdz + (vn - val) <= -0.25 * a * dec:
@@ -157,11 +161,14 @@ def barrier_lmi(c, F0, Fj, G, h, z0, gap_tol, stop_above, gap0):
         # predictor: follow the central path's tangent dz/dt = -H^-1 c toward the next t
         t_new = 20.0 * t
         ok, val, g, H = _barrier(F0, Fj, G, h, z)
-        okc, dzdt = solve_small(H, -c)
+        rhs = np.empty(d)
+        for j in range(d):
+            rhs[j] = -c[j]
+        okc, dzdt = solve_small(H, rhs)
         if okc:
             a = 0.5 * (t_new - t)
             for ls in range(20):
-                zn = z + a * dzdt
+                zn = vec_axpy(z, a, dzdt)
                 okn, vn = _barrier_value(F0, Fj, G, h, zn)
                 if okn:
                     z = zn
@@ -238,7 +245,9 @@ def lbsc_barrier(S0, Sk, tp, N, tmin, tmax, cost, sigma):
     gap0 = max(gap0 / 1e4, 1e-9 * max(1.0, abs(cost0)))
     # equilibrate the LMI (D^-1/2 F D^-1/2, D its diagonal at the start): the same set and
     # barrier up to a constant, better conditioned in floating point near the optimum
-    F0 = S0 - sigma * np.eye(m)
+    F0 = S0.copy()  # S0 - sigma I
+    for a in range(m):
+        F0[a, a] = S0[a, a] - sigma
     sc = np.empty(m)
     for a in range(m):
         dd = F0[a, a]

@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from .._linalg import abs_max, det3, lam_min, solve_columns, sort_small, sym_eigvals
+from .._linalg import abs_max, det3, lam_min, pencil_at, solve_columns, sort_small, sym_eigvals
 from .._model import BOUND_UNREACHABLE, INFEASIBLE, OPTIMAL, UNBOUNDED
 from .._stiffness_kernels import affine_symmetric
 from ._problem_kernels import alpha_interval, interval_is_empty, pick_alpha
@@ -114,13 +114,13 @@ def _interval_from_candidates(A, B, cand, tol):
             probe = c[k - 1] + pad
         else:
             probe = 0.5 * (c[j - 1] + c[j])
-        if lam_min(A + probe * B) >= -tol:
+        if lam_min(pencil_at(A, B, probe)) >= -tol:
             if first < 0:
                 first = j
             last = j
     if first < 0:
         for j in range(k):
-            if lam_min(A + c[j] * B) >= -tol:
+            if lam_min(pencil_at(A, B, c[j])) >= -tol:
                 return c[j], c[j]
         return np.inf, -np.inf
     lo = -np.inf if first == 0 else c[first - 1]
@@ -142,7 +142,7 @@ def _interval_by_bisection(A, B, tol, scale):
     ends = np.empty(2)
     for side in range(2):
         edge = -R if side == 0 else R
-        if lam_min(A + edge * B) >= -(tol + 1e-13 * R * scale):
+        if lam_min(pencil_at(A, B, edge)) >= -(tol + 1e-13 * R * scale):
             ends[side] = -np.inf if side == 0 else np.inf
             continue
         inside, outside = best, edge
@@ -150,7 +150,7 @@ def _interval_by_bisection(A, B, tol, scale):
             mid = 0.5 * (inside + outside)
             if mid == inside or mid == outside:
                 break
-            if lam_min(A + mid * B) >= -(tol + 1e-13 * abs(mid) * scale):
+            if lam_min(pencil_at(A, B, mid)) >= -(tol + 1e-13 * abs(mid) * scale):
                 inside = mid
             else:
                 outside = mid
@@ -177,7 +177,7 @@ def psd_interval_1d(A, B, tol):
     regular = False
     for trial in range(8):
         least = np.inf
-        for e in sym_eigvals(A + mu * B):
+        for e in sym_eigvals(pencil_at(A, B, mu)):
             least = min(least, abs(e))
         if least > 1e-10 * scale:
             regular = True
@@ -189,11 +189,11 @@ def psd_interval_1d(A, B, tol):
         lo, hi = _interval_from_candidates(A, B, pencil_roots3(A, B), tol)
         ok = True
         for e in (lo, hi):
-            if np.isfinite(e) and abs(lam_min(A + e * B)) > 1e-8 * scale * (1.0 + abs(e)):
+            if np.isfinite(e) and abs(lam_min(pencil_at(A, B, e))) > 1e-8 * scale * (1.0 + abs(e)):
                 ok = False
         if ok:
             return lo, hi
-    ok, X = solve_columns(A + mu * B, B)
+    ok, X = solve_columns(pencil_at(A, B, mu), B)
     if not ok:
         return _interval_by_bisection(A, B, tol, scale)
     nu = np.linalg.eigvals(X.astype(np.complex128))
@@ -213,7 +213,7 @@ def maximise_lam_1d(S0, S1, lo, hi):
     a, b = lo, hi
     c = b - g * (b - a)
     d = a + g * (b - a)
-    fc, fd = lam_min(S0 + c * S1), lam_min(S0 + d * S1)
+    fc, fd = lam_min(pencil_at(S0, S1, c)), lam_min(pencil_at(S0, S1, d))
     tol = 1e-13 * max(1.0, abs(lo), abs(hi))
     for _ in range(200):
         if b - a <= tol:
@@ -221,15 +221,15 @@ def maximise_lam_1d(S0, S1, lo, hi):
         if fc > fd:
             b, d, fd = d, c, fc
             c = b - g * (b - a)
-            fc = lam_min(S0 + c * S1)
+            fc = lam_min(pencil_at(S0, S1, c))
         else:
             a, c, fc = c, d, fd
             d = a + g * (b - a)
-            fd = lam_min(S0 + d * S1)
+            fd = lam_min(pencil_at(S0, S1, d))
     best = 0.5 * (a + b)
-    fbest = lam_min(S0 + best * S1)
+    fbest = lam_min(pencil_at(S0, S1, best))
     for e in (lo, hi):
-        fe = lam_min(S0 + e * S1)
+        fe = lam_min(pencil_at(S0, S1, e))
         if fe > fbest:
             best, fbest = e, fe
     return best, fbest
@@ -253,11 +253,13 @@ def lbsc_1d(AT, D, k, tp, N, tmin, tmax, weights, sigma, slope):
     S1 = Sk[0]
     a_lp, ok = pick_alpha(lo_t, hi_t, slope)
     if ok:
-        lam = lam_min(S0 + a_lp * S1)
+        lam = lam_min(pencil_at(S0, S1, a_lp))
         if lam >= sigma:
             return OPTIMAL, a_lp, lam
     m = S0.shape[0]
-    A = S0 - sigma * np.eye(m)
+    A = S0.copy()  # S0 - sigma I
+    for i in range(m):
+        A[i, i] = S0[i, i] - sigma
     scale = max(1.0, abs_max(A), abs_max(S1))
     lo_k, hi_k = psd_interval_1d(A, S1, 1e-10 * scale)
     lo, hi = max(lo_t, lo_k), min(hi_t, hi_k)
@@ -266,7 +268,7 @@ def lbsc_1d(AT, D, k, tp, N, tmin, tmax, weights, sigma, slope):
         a, ok = pick_alpha(lo, hi, slope)
         if not ok:
             return UNBOUNDED, 0.0, np.nan
-        return OPTIMAL, a, lam_min(S0 + a * S1)
+        return OPTIMAL, a, lam_min(pencil_at(S0, S1, a))
     lo_t, hi_t = finite_interval(lo_t, hi_t)
     a, lam = maximise_lam_1d(S0, S1, lo_t, hi_t)
     return BOUND_UNREACHABLE, a, lam
@@ -295,6 +297,9 @@ def finite_interval(lo, hi):
 def lam_min_affine(S0, Sk, a):
     """lambda_min(S0 + sum_k a_k Sk[k])."""
     S = S0.copy()
+    m = S.shape[0]
     for k in range(Sk.shape[0]):
-        S += a[k] * Sk[k]
+        for i in range(m):
+            for j in range(m):
+                S[i, j] += a[k] * Sk[k, i, j]
     return lam_min(S)

@@ -11,6 +11,7 @@ import numpy as np
 from numba import njit
 
 from .._kinematics_kernels import cable_geometry, frame, structure
+from .._linalg import vec_min
 from .._model import CERT_LIMITS, CERT_NOT_FINITE, CERT_OK, CERT_RESIDUAL, RANK_TOL
 
 
@@ -31,7 +32,10 @@ def factor_structure(AT, w):
         ck /= s[k]
         for i in range(n):
             tp[i] += Vt[k, i] * ck
-    N = np.ascontiguousarray(Vt[m:].T)
+    N = np.empty((n, n - m))  # the last n - m rows of Vt, as columns
+    for i in range(n):
+        for k in range(n - m):
+            N[i, k] = Vt[m + k, i]
     return tp, N, s
 
 
@@ -49,7 +53,7 @@ def problem_at_frame(model, p, R, w):
     the caller, seeing the length, says so."""
     r, u, L = cable_geometry(model, p, R)
     AT = structure(model, r, u)
-    lmin = L.min()
+    lmin = vec_min(L)
     if not lmin > 1e-12:
         m, n = AT.shape
         return AT, np.zeros(n), np.zeros((n, n - m)), np.zeros(m), lmin

@@ -30,7 +30,7 @@ import numpy as np
 from numba import njit
 
 from .._kinematics_kernels import cable_geometry, frame, structure
-from .._linalg import solve_small_inplace
+from .._linalg import solve_small_inplace, vec_min
 from .._model import INFEASIBLE, OPTIMAL
 
 #: relative size below which a set of m - 1 columns counts as linearly dependent
@@ -117,7 +117,7 @@ def structure_at(model, x):
     """(A^T (m, n), shortest cable length m) at an array-form pose x (m,)."""
     p, R = frame(model, x)
     r, u, L = cable_geometry(model, p, R)
-    return structure(model, r, u), L.min()
+    return structure(model, r, u), vec_min(L)
 
 
 @njit(cache=True)
@@ -397,7 +397,7 @@ def margin_batch(model, X, offsets, box, box_centre, box_half, use_gravity, weig
         x = X[q]
         p, R = frame(model, x)
         r, u, L = cable_geometry(model, p, R)
-        if not (L.min() > 0.0):
+        if not (vec_min(L) > 0.0):
             out[q] = -np.inf
             continue
         AT = structure(model, r, u)

@@ -13,7 +13,7 @@ from numba import njit, typeof
 
 from .._address import VEC, AddressCalls
 from .._kinematics_kernels import cable_geometry, frame, structure
-from .._linalg import lam_min
+from .._linalg import lam_min, vec_min, vec_sum
 from .._model import BOUND_UNREACHABLE, HAND_OVER, INFEASIBLE, OPTIMAL
 from .._stiffness_kernels import affine_symmetric, derivative_blocks
 from ..tensions._barrier_kernels import lbsc_barrier
@@ -61,7 +61,7 @@ def stiffness_problem_at(model, x, offset, use_gravity):
     p, R = frame(model, x)
     r_, u, L = cable_geometry(model, p, R)
     AT = structure(model, r_, u)
-    if not (L.min() > 0.0):
+    if not (vec_min(L) > 0.0):
         return False, AT, np.zeros((0, m, m)), np.zeros(0), np.zeros((0, 0))
     w = np.zeros(m)
     if use_gravity:
@@ -107,14 +107,14 @@ def stiffness_low_at(model, x, offset, use_gravity, weights, sigma, want_feasibl
             lam_best = lam
             if lam >= sigma:
                 code = FEASIBLE
-                cost = tp.sum()
+                cost = vec_sum(tp)
         return code, cost, lam_best, OPTIMAL
-    slope = N[:, 0].sum()
+    slope = vec_sum(N[:, 0])
     if want_feasible:
         kc, a, lam = lbsc_1d(AT, D, model.stiffness, tp, N, tmin, tmax, weights, sigma, slope)
         if kc == OPTIMAL:
             code = FEASIBLE
-            cost = tp.sum() + a * slope
+            cost = vec_sum(tp) + a * slope
         elif kc == BOUND_UNREACHABLE:
             lam_best = lam
     if want_max:
