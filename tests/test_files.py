@@ -379,3 +379,20 @@ def test_mjcf_home_keyframe_is_the_home_pose(name):
     if robot.motion.rot_dof == 3:
         q = Rotation.from_rotvec(x[3:]).as_quat()
         np.testing.assert_allclose(np.abs(data.xquat[body] @ np.array([q[3], q[0], q[1], q[2]])), 1.0, atol=1e-12)
+
+
+def test_a_file_read_again_is_parsed_once_and_each_caller_owns_its_copy(tmp_path):
+    from cdpr import _files
+
+    f = tmp_path / "a.yaml"
+    f.write_text("a: [1, 2]\nb: {c: 3}\n")
+    first = _files.load_yaml_file(f)
+    hits = _files._parse_yaml_file_text.cache_info().hits
+    first["a"].append(99)
+    second = _files.load_yaml_file(f)
+    assert second == {"a": [1, 2], "b": {"c": 3}} and _files._parse_yaml_file_text.cache_info().hits == hits + 1
+    f.write_text("a: [1, 3]\nb: {c: 3}\n")  # the same size, another text: parsed anew
+    assert _files.load_yaml_file(f) == {"a": [1, 3], "b": {"c": 3}}
+    f.write_text("a: [1, 2\n")
+    with pytest.raises(_files.FileLoadError, match="not valid YAML"):
+        _files.load_yaml_file(f)

@@ -241,8 +241,8 @@ def test_cli_refuses_bad_jobs(tmp_path):
 
 
 def test_compile_jobs_compile_the_signatures_the_runs_use():
-    """In a fresh process: after the compile jobs, a run of the compiled loop (and of LBSC
-    at r = 1) compiles no other signature of the kernels they compiled."""
+    """In a fresh process: after the compile jobs, a run of the compiled loop (LBSC at
+    r = 1) and one of the Python loop compile no other signature of the kernels they compiled."""
     import subprocess
     import sys
 
@@ -252,13 +252,21 @@ from cdpr.reproduce.run import COMPILE_GROUPS, compile_ahead
 from cdpr.sim._loop_kernels import closed_loop_1d
 from cdpr.sim._plant_kernels import advance_checked
 from cdpr.tensions._lbsc_kernels import lbsc_1d
+from cdpr.tensions._problem_kernels import factor_structure
+from cdpr._dynamics_kernels import dynamics_terms
+from cdpr._kinematics_kernels import position_from_coords, structure
+from cdpr.control._step_kernels import pose_error
+from cdpr._stiffness_kernels import derivative_blocks
+kernels = (advance_checked, lbsc_1d, factor_structure, dynamics_terms, structure, pose_error, position_from_coords,
+           derivative_blocks)
 for g in COMPILE_GROUPS:
     compile_ahead(g)
-ahead = (list(advance_checked.signatures), list(lbsc_1d.signatures))
-res = run_case(load_case("tracking_lbsc"), duration=0.05)
+ahead = [list(k.signatures) for k in kernels]
+res = run_case(load_case("tracking_lbsc"), duration=0.05)  # the compiled loop
 assert res.completed and closed_loop_1d._compiled, res.message
-assert (list(advance_checked.signatures), list(lbsc_1d.signatures)) == ahead, (ahead, lbsc_1d.signatures)
-assert len(ahead[0]) == 1 and len(ahead[1]) == 1, ahead
+run_case(load_case("spatial_lbsc"), duration=0.05)  # the Python loop (its first steps fail: cables slack)
+assert [list(k.signatures) for k in kernels] == ahead, (ahead, [k.signatures for k in kernels])
+assert all(len(a) == 1 for a in ahead), ahead
 print("ok")
 """
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=600)
@@ -268,7 +276,7 @@ print("ok")
 def test_unknown_compile_group():
     from cdpr.reproduce.run import compile_ahead
 
-    with pytest.raises(ValueError, match="compile group 'nope': expected one of plant step, lbsc r=1"):
+    with pytest.raises(ValueError, match="compile group 'nope': expected one of plant and structure, lbsc r=1"):
         compile_ahead("nope")
 
 
@@ -298,12 +306,13 @@ def test_schedule_waits_for_the_compile_jobs_and_draws_first(tmp_path):
     order = [k for e, k in events if e == "start"]
     assert sorted(order) == sorted(j.key for j in jobs)  # every job, once
     at = {e: i for i, e in enumerate(events)}
-    assert order[:2] == ["compile plant step", "compile lbsc r=1"]
+    assert order[:2] == ["compile plant and structure", "compile lbsc r=1"]
     # nothing starts to compile what a compile job is compiling, a run with cable events
     # starts once the first runs of both loops are done
-    for run, before in [("spatial_lbsc", ["compile plant step"]),
-                        ("tracking", ["compile plant step", "compile lbsc r=1"]),
-                        ("workspace", ["compile lbsc r=1"]), ("cable_break", ["tracking", "spatial_lbsc"]),
+    for run, before in [("spatial_lbsc", ["compile plant and structure"]),
+                        ("tracking", ["compile plant and structure", "compile lbsc r=1"]),
+                        ("workspace", ["compile plant and structure", "compile lbsc r=1"]),
+                        ("cable_break", ["tracking", "spatial_lbsc"]),
                         ("point_mass_lbsc", ["spatial_lbsc"]), ("sweep length 0", ["tracking"])]:
         assert all(at[("start", run)] > at[("end", b)] for b in before), (run, events)
     # of a family's other runs, the animated one first, then those that draw, then the rest

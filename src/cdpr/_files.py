@@ -19,6 +19,8 @@
 from __future__ import annotations
 
 import contextlib
+import copy
+import functools
 import os
 import reprlib
 import secrets
@@ -215,7 +217,20 @@ def load_yaml_file(path: str | os.PathLike, what: str = "YAML file", *, max_byte
         text = data.decode("utf-8")
     except UnicodeDecodeError as exc:
         raise FileLoadError(f"{p}: not a text file (not UTF-8 at byte {exc.start}); expected a {what}") from None
-    return load_yaml_text(text, str(p), max_nodes=max_nodes)
+    if len(text) > _PARSED_CACHE_MAX_CHARS:
+        return load_yaml_text(text, str(p), max_nodes=max_nodes)
+    # the same text parses to the same document: parsed once per process (a run reads its
+    # case and robot files again in every job), each caller gets its own copy
+    return copy.deepcopy(_parse_yaml_file_text(text, str(p), max_nodes))
+
+
+#: files up to this many characters keep their parsed document (64 of them at most)
+_PARSED_CACHE_MAX_CHARS = 256 * 1024
+
+
+@functools.lru_cache(maxsize=64)
+def _parse_yaml_file_text(text: str, source: str, max_nodes: int) -> Any:
+    return load_yaml_text(text, source, max_nodes=max_nodes)
 
 
 # --- names ------------------------------------------------------------------------------

@@ -68,14 +68,14 @@ class Job:
 
 
 #: the groups of :func:`compile_ahead` (a compile job's family is ``"compile <group>"``)
-COMPILE_GROUPS = ("plant step", "lbsc r=1")
+COMPILE_GROUPS = ("plant and structure", "lbsc r=1")
 #: families whose first job starts only once the first jobs of these families are done (a
 #: family not in the job list is not waited for): a run compiles nothing a compile job is
 #: compiling meanwhile, and a run with cable events uses the kernels of both loops
 FAMILY_AFTER = {
-    "compiled loop": ("compile plant step", "compile lbsc r=1"),
-    "python loop": ("compile plant step",),
-    "workspace": ("compile lbsc r=1",),
+    "compiled loop": ("compile plant and structure", "compile lbsc r=1"),
+    "python loop": ("compile plant and structure",),
+    "workspace": ("compile plant and structure", "compile lbsc r=1"),
     "cable events": ("compiled loop", "python loop"),
 }
 
@@ -91,24 +91,40 @@ def kernel_family(case: Case) -> str:
 
 def compile_ahead(group: str) -> None:
     """Compile a group of kernels (:data:`COMPILE_GROUPS`) for the signature every run
-    uses (one dtype and layout per argument): ``"plant step"`` the own plant's checked RK4
-    step (:func:`cdpr.sim._plant_kernels.advance_checked`), ``"lbsc r=1"`` LBSC at degree
-    of redundancy 1 (:func:`cdpr.tensions._lbsc_kernels.lbsc_1d`).  The tests check that
-    a run then compiles no other signature of them."""
+    uses (one dtype and layout per argument): ``"plant and structure"`` the own plant's
+    checked RK4 step (:func:`cdpr.sim._plant_kernels.advance_checked`) and the kernels
+    the controllers of both loops share (the pose error, the structure matrix and its
+    factorisation :func:`cdpr.tensions._problem_kernels.factor_structure`, the dynamics
+    terms :func:`cdpr._dynamics_kernels.dynamics_terms`), ``"lbsc r=1"`` LBSC at degree of
+    redundancy 1 (:func:`cdpr.tensions._lbsc_kernels.lbsc_1d`) and the derivative blocks it
+    takes (:func:`cdpr._stiffness_kernels.derivative_blocks`).  The tests check that a
+    run then compiles no other signature of them."""
     from numba import float64, int64, typeof
 
     from .._address import MAT, TENSOR3, VEC
 
-    if group == "plant step":
+    if group == "plant and structure":
+        from .._dynamics_kernels import dynamics_terms
+        from .._kinematics_kernels import position_from_coords, structure
         from .._model import robot_model
+        from ..control._step_kernels import pose_error
         from ..sim._plant_kernels import advance_checked
+        from ..tensions._problem_kernels import factor_structure
 
         model = typeof(robot_model(load_case("tracking").robot))
         advance_checked.compile((model, int64, VEC, TENSOR3, VEC, float64))
+        factor_structure.compile((MAT, VEC))
+        dynamics_terms.compile((model, MAT, VEC))
+        structure.compile((model, MAT, MAT))
+        pose_error.compile((int64, VEC, VEC))  # with the rotation's kernels
+        position_from_coords.compile((int64, VEC))
     elif group == "lbsc r=1":
+        from .._model import robot_model
+        from .._stiffness_kernels import derivative_blocks
         from ..tensions._lbsc_kernels import lbsc_1d
 
         lbsc_1d.compile((MAT, TENSOR3, VEC, VEC, MAT, VEC, VEC, VEC, float64, float64))
+        derivative_blocks.compile((typeof(robot_model(load_case("tracking").robot)), MAT, MAT, VEC))
     else:
         raise ValueError(f"compile group {group!r}: expected one of {', '.join(COMPILE_GROUPS)}")
 
@@ -148,7 +164,7 @@ def reproduction_jobs(cases: dict[str, Case], bounds: Sequence[float], plant: st
     folder = None if out is None else Path(out)
     jobs = []
     if any(kernel_family(cases[n]) in ("compiled loop", "cable events") for n in PAPER_CASES + EXTRA_CASES):
-        groups = [g for g in COMPILE_GROUPS if g != "plant step" or plant in (None, "own")]
+        groups = [g for g in COMPILE_GROUPS if g != "plant and structure" or plant in (None, "own")]
         jobs += [Job(f"compile {g}", "", 0.0, 0, f"compile {g}", compile=g) for g in groups]
 
     def add(key: str, name: str, **kw: Any) -> None:
@@ -350,13 +366,14 @@ def reproduce_paper(
     bounds = DEFAULT_SWEEP if sweep_bounds is None else [float(b) for b in sweep_bounds]
     job_list = reproduction_jobs(cases, bounds, plant, duration, out)
     bar = StepProgress(sum(j.steps for j in job_list), progress, desc="cdpr reproduce")
-    from ..plotting import plot_sweep, save_png
 
     try:
         metrics: dict[str, Any] = {"cases": {}, "extra_cases": {}}
         sweep_runs: dict[str, dict[str, Any]] = {}
 
         def draw_sweep() -> None:  # once the sweep's runs and the paper's Fig. 9 case are in
+            from ..plotting import plot_sweep, save_png  # here: the workers start without waiting for it
+
             sweep = _sweep_rows(sweep_runs, bounds)
             metrics["sweep"] = sweep
             paper = {0.0: cases["disturbance"].paper.get("max_error_m"),

@@ -248,7 +248,7 @@ def _simulate_compiled(controller, plant: OwnPlant, steps: int, period: float, p
     times = np.asarray(period * np.arange(steps), dtype=np.float64)
     refs = np.empty((steps, 3, m))
     for s, t in enumerate(times):
-        refs[s] = np.stack(controller.trajectory.evaluate(float(t)))
+        refs[s, 0], refs[s, 1], refs[s, 2] = controller.trajectory.evaluate(float(t))
     h = plant.step
     offs = h * np.arange(sub)
 
