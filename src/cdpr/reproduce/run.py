@@ -215,6 +215,23 @@ def _run(job: Job, progress: Any = None) -> Any:
 
 
 _WORKER_QUEUE: Any = None
+#: what the worker processes need, imported once by the fork server they are forked from
+_WORKER_PRELOAD = ["cdpr.reproduce.run", "cdpr.plotting", "cdpr.workspace"]
+
+
+def _worker_context() -> Any:
+    """Worker processes forked from a fresh server process that has imported what runs need
+    (``forkserver``: each worker starts with numba, the kernels' modules and matplotlib
+    loaded, and no state of this process), or spawned where there is no fork server."""
+    import multiprocessing
+
+    try:
+        ctx = multiprocessing.get_context("forkserver")
+    except ValueError:  # no fork server on this platform (Windows)
+        return multiprocessing.get_context("spawn")
+    ctx.set_forkserver_preload(_WORKER_PRELOAD)
+    return ctx
+
 
 
 def _worker_init(queue: Any) -> None:
@@ -283,9 +300,7 @@ def run_jobs(jobs: Sequence[Job], workers: int = 1, bar: StepProgress | None = N
         for job in jobs:
             yield job, _run(job, None if bar is None else bar.runner(job.key))
         return
-    import multiprocessing
-
-    ctx = multiprocessing.get_context("spawn")
+    ctx = _worker_context()
     queue = ctx.Queue() if bar is not None and bar.enabled else None
     stop = threading.Event()
 
@@ -372,7 +387,7 @@ def reproduce_paper(
         sweep_runs: dict[str, dict[str, Any]] = {}
 
         def draw_sweep() -> None:  # once the sweep's runs and the paper's Fig. 9 case are in
-            from ..plotting import plot_sweep, save_png  # here: the workers start without waiting for it
+            from ..plotting import plot_sweep, save_png
 
             sweep = _sweep_rows(sweep_runs, bounds)
             metrics["sweep"] = sweep
