@@ -2,8 +2,9 @@
 
 Each run of the reproduction (a case in its winch mode, again with the other winch mode,
 the extra cases, the LBSC-bound sweep) is a :class:`Job`.  ``jobs=1`` runs them one after
-the other here; ``jobs=N`` runs them in N worker processes (``spawn``), which share the
-numba cache on disk.  The first run on a machine spends most of its time compiling, so
+the other here; ``jobs=N`` runs them in N worker processes (forked from a fork server
+that has imported what the runs need, :func:`_worker_context`), which share the numba
+cache on disk.  The first run on a machine spends most of its time compiling, so
 the workers take the jobs in the order of a :class:`JobSchedule`: first two *compile
 jobs* (:func:`compile_ahead`: the own plant's step and LBSC at r = 1, for the one
 signature the runs use), then the first job of each *kernel family* (runs that compile
