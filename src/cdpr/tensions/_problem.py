@@ -45,6 +45,8 @@ def check_wrench(robot: CableRobot, wrench: ArrayLike) -> NDArray[np.float64]:
 
 def check_limits(robot: CableRobot, tmin: ArrayLike | None, tmax: ArrayLike | None) -> tuple[NDArray, NDArray]:
     """Tension limits (n,) each, from the robot unless given; refuses min > max or min < 0."""
+    if tmin is None and tmax is None:  # the robot's own, checked when it was built (_robot_validation)
+        return robot.tension_min.copy(), robot.tension_max.copy()
     n = robot.n_cables
     lo = robot.tension_min if tmin is None else np.asarray(tmin, dtype=float)
     hi = robot.tension_max if tmax is None else np.asarray(tmax, dtype=float)
