@@ -329,3 +329,22 @@ def test_schedule_without_the_own_plant_has_no_plant_compile_job():
     order = [k for e, k in _drain(JobSchedule(jobs), workers=3) if e == "start"]
     assert sorted(order) == sorted(j.key for j in jobs)
     assert order[:2] == ["compile lbsc r=1", "spatial_lbsc"]  # the Python loop waits for no plant compile
+
+
+def test_workers_come_from_a_fork_server_with_the_runs_modules_or_are_spawned(monkeypatch):
+    import multiprocessing
+
+    from cdpr.reproduce import run
+
+    ctx = run._worker_context()
+    assert ctx.get_start_method() == "forkserver"
+    assert "cdpr.reproduce.run" in run._WORKER_PRELOAD and "cdpr.plotting" in run._WORKER_PRELOAD
+    real = multiprocessing.get_context
+
+    def no_fork_server(method=None):
+        if method == "forkserver":
+            raise ValueError("cannot find context for 'forkserver'")
+        return real(method)
+
+    monkeypatch.setattr(multiprocessing, "get_context", no_fork_server)
+    assert run._worker_context().get_start_method() == "spawn"
