@@ -134,6 +134,7 @@ def test_array_expression_loops_equal_numpy_bit_for_bit(m):
         la.add_scaled(F, a, B)
         np.testing.assert_array_equal(F, A + a * B)
         np.testing.assert_array_equal(la.sym_part(A), 0.5 * (A + A.T))
+        np.testing.assert_array_equal(la.minus_identity(A, a), A - a * np.eye(m))
         x, d = rng.normal(size=m), rng.normal(size=m)
         np.testing.assert_array_equal(la.vec_axpy(x, a, d), x + a * d)
         assert la.vec_min(x) == x.min()

@@ -11,7 +11,7 @@ into a slice (``M[:3, 3:] = S``: its shape check formats an error message, about
 expressions (``A + a * B``, ``P / L``: a broadcasting loop each, about 0.3 s a function);
 the loops below (:func:`copy_block`, :func:`copy_segment`, :func:`sort_small`,
 :func:`abs_max`, :func:`solve_columns`, :func:`pencil_at`, :func:`add_scaled`,
-:func:`vec_axpy`, :func:`sym_part`, :func:`vec_min`, :func:`vec_sum`) do the same,
+:func:`minus_identity`, :func:`vec_axpy`, :func:`sym_part`, :func:`vec_min`, :func:`vec_sum`) do the same,
 with the same floating-point operations in the same order.
 """
 
@@ -78,6 +78,15 @@ def add_scaled(F, a, M):
     for i in range(r):
         for j in range(c):
             F[i, j] += a * M[i, j]
+
+
+@njit(cache=True)
+def minus_identity(S, s):
+    """S - s I, a new matrix (S square, s a number)."""
+    out = S.copy()
+    for i in range(S.shape[0]):
+        out[i, i] = S[i, i] - s
+    return out
 
 
 @njit(cache=True)

@@ -6,14 +6,14 @@ the other here; ``jobs=N`` runs them in N worker processes (forked from a fork s
 that has imported what the runs need, :func:`_worker_context`), which share the numba
 cache on disk.  The first run on a machine spends most of its time compiling, so
 the workers take the jobs in the order of a :class:`JobSchedule`: first two *compile
-jobs* (:func:`compile_ahead`: the own plant's step and LBSC at r = 1, for the one
-signature the runs use), then the first job of each *kernel family* (runs that compile
-the same kernels: the compiled closed loop at redundancy 1, the Python loop with the
-barrier LBSC above it, a run with cable events, the workspace figure) once the jobs it
-builds on are done (:data:`FAMILY_AFTER`), so that no worker compiles what another is
-compiling; the other jobs of a family start once its first has finished and load its
-kernels from the cache.  Every run is deterministic: the results are the same whichever
-way they ran.
+jobs* (:func:`compile_ahead`: the own plant's step with the kernels both loops'
+controllers share, and LBSC at r = 1, for the one signature the runs use), then the
+first job of each *kernel family* (runs that compile the same kernels: the compiled
+closed loop at redundancy 1, the Python loop with the barrier LBSC above it, a run with
+cable events, the workspace figure) once the jobs it builds on are done
+(:data:`FAMILY_AFTER`), so that no worker compiles what another is compiling; the other
+jobs of a family start once its first has finished and load its kernels from the cache.
+Every run is deterministic: the results are the same whichever way they ran.
 """
 
 from __future__ import annotations
@@ -100,34 +100,33 @@ def compile_ahead(group: str) -> None:
     redundancy 1 (:func:`cdpr.tensions._lbsc_kernels.lbsc_1d`) and the derivative blocks it
     takes (:func:`cdpr._stiffness_kernels.derivative_blocks`).  The tests check that a
     run then compiles no other signature of them."""
+    if group not in COMPILE_GROUPS:
+        raise ValueError(f"compile group {group!r}: expected one of {', '.join(COMPILE_GROUPS)}")
     from numba import float64, int64, typeof
 
     from .._address import MAT, TENSOR3, VEC
+    from .._model import robot_model
 
+    model = typeof(robot_model(load_case("tracking").robot))
     if group == "plant and structure":
         from .._dynamics_kernels import dynamics_terms
         from .._kinematics_kernels import position_from_coords, structure
-        from .._model import robot_model
         from ..control._step_kernels import pose_error
         from ..sim._plant_kernels import advance_checked
         from ..tensions._problem_kernels import factor_structure
 
-        model = typeof(robot_model(load_case("tracking").robot))
         advance_checked.compile((model, int64, VEC, TENSOR3, VEC, float64))
         factor_structure.compile((MAT, VEC))
         dynamics_terms.compile((model, MAT, VEC))
         structure.compile((model, MAT, MAT))
         pose_error.compile((int64, VEC, VEC))  # with the rotation's kernels
         position_from_coords.compile((int64, VEC))
-    elif group == "lbsc r=1":
-        from .._model import robot_model
+    else:  # "lbsc r=1"
         from .._stiffness_kernels import derivative_blocks
         from ..tensions._lbsc_kernels import lbsc_1d
 
         lbsc_1d.compile((MAT, TENSOR3, VEC, VEC, MAT, VEC, VEC, VEC, float64, float64))
-        derivative_blocks.compile((typeof(robot_model(load_case("tracking").robot)), MAT, MAT, VEC))
-    else:
-        raise ValueError(f"compile group {group!r}: expected one of {', '.join(COMPILE_GROUPS)}")
+        derivative_blocks.compile((model, MAT, MAT, VEC))
 
 
 def default_jobs() -> int:
@@ -232,7 +231,6 @@ def _worker_context() -> Any:
         return multiprocessing.get_context("spawn")
     ctx.set_forkserver_preload(_WORKER_PRELOAD)
     return ctx
-
 
 
 def _worker_init(queue: Any) -> None:

@@ -11,7 +11,17 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from .._linalg import abs_max, add_scaled, chol_inverse, cholesky, copy_block, copy_segment, solve_small, vec_axpy
+from .._linalg import (
+    abs_max,
+    add_scaled,
+    chol_inverse,
+    cholesky,
+    copy_block,
+    copy_segment,
+    minus_identity,
+    solve_small,
+    vec_axpy,
+)
 from .._model import BOUND_UNREACHABLE, HAND_OVER, INFEASIBLE, OPTIMAL, SOLVER_ERROR
 from ._lbsc_kernels import lam_min_affine
 from ._lp_kernels import lp_vertices
@@ -245,9 +255,7 @@ def lbsc_barrier(S0, Sk, tp, N, tmin, tmax, cost, sigma):
     gap0 = max(gap0 / 1e4, 1e-9 * max(1.0, abs(cost0)))
     # equilibrate the LMI (D^-1/2 F D^-1/2, D its diagonal at the start): the same set and
     # barrier up to a constant, better conditioned in floating point near the optimum
-    F0 = S0.copy()  # S0 - sigma I
-    for a in range(m):
-        F0[a, a] = S0[a, a] - sigma
+    F0 = minus_identity(S0, sigma)
     sc = np.empty(m)
     for a in range(m):
         dd = F0[a, a]

@@ -11,7 +11,17 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from .._linalg import abs_max, det3, lam_min, pencil_at, solve_columns, sort_small, sym_eigvals
+from .._linalg import (
+    abs_max,
+    add_scaled,
+    det3,
+    lam_min,
+    minus_identity,
+    pencil_at,
+    solve_columns,
+    sort_small,
+    sym_eigvals,
+)
 from .._model import BOUND_UNREACHABLE, INFEASIBLE, OPTIMAL, UNBOUNDED
 from .._stiffness_kernels import affine_symmetric
 from ._problem_kernels import alpha_interval, interval_is_empty, pick_alpha
@@ -256,10 +266,7 @@ def lbsc_1d(AT, D, k, tp, N, tmin, tmax, weights, sigma, slope):
         lam = lam_min(pencil_at(S0, S1, a_lp))
         if lam >= sigma:
             return OPTIMAL, a_lp, lam
-    m = S0.shape[0]
-    A = S0.copy()  # S0 - sigma I
-    for i in range(m):
-        A[i, i] = S0[i, i] - sigma
+    A = minus_identity(S0, sigma)
     scale = max(1.0, abs_max(A), abs_max(S1))
     lo_k, hi_k = psd_interval_1d(A, S1, 1e-10 * scale)
     lo, hi = max(lo_t, lo_k), min(hi_t, hi_k)
@@ -297,9 +304,6 @@ def finite_interval(lo, hi):
 def lam_min_affine(S0, Sk, a):
     """lambda_min(S0 + sum_k a_k Sk[k])."""
     S = S0.copy()
-    m = S.shape[0]
     for k in range(Sk.shape[0]):
-        for i in range(m):
-            for j in range(m):
-                S[i, j] += a[k] * Sk[k, i, j]
+        add_scaled(S, a[k], Sk[k])
     return lam_min(S)
