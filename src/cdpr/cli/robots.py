@@ -8,6 +8,7 @@ import click
 import numpy as np
 
 from .._files import short_repr
+from ..statics import EQUILIBRIUM_METHODS
 from ._base import CliError, _parse_pose, friendly, main, resolve_robot
 
 
@@ -26,28 +27,39 @@ def models_cmd() -> None:
 @main.command("info")
 @click.argument("robot")
 @click.option("--pose", help="pose as comma-separated numbers (array form); default: the home pose")
-@click.option("--tension", type=float, default=None, help="uniform tension for the stiffness, N (default: min limit)")
+@click.option("--lbsc", "sigma_min", type=float, default=None,
+              help="also LBSC's tensions holding the load with lambda_min(sym K) >= this bound (N/m)")
+@click.option("--method", type=click.Choice(EQUILIBRIUM_METHODS), default="lp", show_default=True,
+              help="tension method of the equilibrium (lp: least cost, min sum t)")
+@click.option("--tension", type=float, default=None,
+              help="also the stiffness at this uniform tension per cable, N (it need not hold the load)")
 @friendly
-def info_cmd(robot: str, pose: str | None, tension: float | None) -> None:
-    """Describe ROBOT (a robot file or a model name): motion, redundancy, closure, stiffness."""
-    from ..kinematics import wrench_closure
+def info_cmd(robot: str, pose: str | None, sigma_min: float | None, method: str, tension: float | None) -> None:
+    """Describe ROBOT (a robot file or a model name): motion, redundancy, closure, and the static
+    equilibrium at the pose (tensions holding gravity, their stiffness, capacity margin)."""
+    from ..statics import static_equilibrium
     from ..stiffness import stiffness
 
     if tension is not None and not (np.isfinite(tension) and tension >= 0):
         raise CliError(f"--tension {tension:g} N: expected a finite tension >= 0 N (cables only pull)")
+    if sigma_min is not None and not np.isfinite(sigma_min):
+        raise CliError(f"--lbsc {sigma_min:g}: expected a finite stiffness bound, N/m")
     r = resolve_robot(robot)
     x = r.home() if pose is None else _parse_pose(pose, r)
     # everything is computed before anything is printed: an error leaves no half report
     try:
         lengths = r.cable_lengths(x)
-        wc = wrench_closure(r, x)
-        t = np.full(r.n_cables, r.tension_min.max() if tension is None else tension)
-        S = stiffness(r, x, t)
+        eq = static_equilibrium(r, x, sigma_min=sigma_min, method=method)
+        uniform = None if tension is None else stiffness(r, x, np.full(r.n_cables, tension))
     except ValueError as exc:
         if pose is None:
             raise
         raise CliError(f"--pose {short_repr(pose)}: {str(exc).strip().splitlines()[0]}") from None
+    wc = eq.closure
     red = r.redundancy
+    closure = f"{'yes' if wc.closure else 'no'} ({wc.message})"
+    if not wc.closure and eq.gravity and eq.least_cost.success:
+        closure += "; suspended: gravity keeps the cables taut"
     lines = [
         f"robot:        {r.name}",
         f"motion:       {r.motion.name} ({r.dof} degrees of freedom)",
@@ -55,12 +67,14 @@ def info_cmd(robot: str, pose: str | None, tension: float | None) -> None:
         f"mass:         {r.mass:g} kg",
         f"pose:         {np.array2string(x, precision=4)}",
         f"lengths:      {np.array2string(lengths, precision=4)} m",
-        f"closure:      {'yes' if wc.closure else 'no'} ({wc.message})",
-        f"stiffness at {t[0]:g} N per cable: eigenvalues of sym(K) "
-        f"{np.array2string(S.eigenvalues, precision=4)} ({'N/m' if r.motion.is_point else 'N/m, N m/rad'})",
+        f"closure:      {closure}",
+        eq.summary(),
     ]
+    if uniform is not None:
+        lines.append(f"stiffness at {tension:g} N per cable (not an equilibrium unless it holds the load): "
+                     f"eigenvalues of sym(K) {np.array2string(uniform.eigenvalues, precision=4)} "
+                     f"({'N/m' if r.motion.is_point else 'N/m, N m/rad'})")
     click.echo("\n".join(lines))
-
 
 
 @main.command("export-mjcf")

@@ -1,0 +1,287 @@
+"""Static equilibrium at a pose: whether and how the cables hold the platform's weight.
+
+At rest the dynamics ``M Xdd + C + g(X) = A^T t + w_ext`` (paper eqs. 2-3) reduce to
+``A^T t = w`` with ``w = g(X) - w_ext``: the wrench the cables must produce (the gravity
+load of :func:`cdpr.gravity_term`, COM offset included, less any external wrench on the
+platform).  :func:`static_equilibrium` answers a designer's first questions about a pose
+from the pieces that already answer them one by one:
+
+* the least-cost tensions within the limits that hold the load (``distribute_tensions``,
+  ``method="lp"`` by default: ``min sum t`` s.t. ``A^T t = w``, ``t_min <= t <= t_max``,
+  eqs. 9-10) and, given a bound ``sigma_min``, LBSC's (``cdpr.lbsc``: the least cost with
+  ``lambda_min(sym K) >= sigma_min``);
+* the physical stiffness ``K = -dw/dX`` at those tensions (``cdpr.stiffness``, paper eqs.
+  16-18 with the physical sign) and the eigenvalues of ``sym(K)``;
+* wrench feasibility and the capacity margin of the load (the workspace's
+  ``wrench-feasible`` condition and ``capacity-margin`` metric, Guay et al. 2014: the
+  smallest signed distance, N and N m, from ``w`` to a facet of the available wrench set
+  ``{A^T t : t within the limits}``, positive inside);
+* wrench closure (``cdpr.wrench_closure``): a suspended robot is not wrench-closure, and
+  this is what it needs instead.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from ._files import short_repr
+from .dynamics import gravity_term
+from .kinematics import WrenchClosureResult, structure_matrix, wrench_closure
+from .robot import CableRobot, Pose, pose_arrays, pose_coordinates
+from .stiffness import StiffnessResult, stiffness
+from .tensions import METHODS, Status, TensionResult, distribute_tensions, lbsc
+
+__all__ = ["EquilibriumReport", "HoldingTensions", "static_equilibrium", "EQUILIBRIUM_METHODS"]
+
+#: tension methods that take no option beyond the limits and so can hold a load on their own
+EQUILIBRIUM_METHODS = ("lp", "qp", "closed-form", "improved-closed-form", "pinv")
+
+
+@dataclass(frozen=True)
+class HoldingTensions:
+    """One set of tensions asked to hold the load at the pose, and what they give.
+
+    ``label`` says which (e.g. ``"least-cost (lp)"``); ``result`` the
+    :class:`~cdpr.TensionResult`; ``stiffness`` the :class:`~cdpr.StiffnessResult` at
+    ``result.tensions`` (None where the result has no tensions); ``residual`` the wrench
+    residual ``|A^T t - w|`` (N, N m; None without tensions).
+    """
+
+    label: str
+    result: TensionResult
+    stiffness: StiffnessResult | None
+    residual: float | None
+
+    @property
+    def success(self) -> bool:
+        return bool(self.result.success)
+
+    @property
+    def status(self) -> Status:
+        return self.result.status
+
+    @property
+    def message(self) -> str:
+        return self.result.message
+
+    @property
+    def tensions(self) -> NDArray[np.float64] | None:
+        """(n,) N, or None."""
+        return self.result.tensions
+
+    @property
+    def stiffness_matrix(self) -> NDArray[np.float64] | None:
+        """K (m, m), physical sign; None without tensions."""
+        return None if self.stiffness is None else self.stiffness.K
+
+    @property
+    def eigenvalues(self) -> NDArray[np.float64] | None:
+        """Ascending eigenvalues of ``sym(K)`` (m,), N/m (and N m/rad); None without tensions."""
+        return None if self.stiffness is None else self.stiffness.eigenvalues
+
+
+@dataclass(frozen=True)
+class EquilibriumReport:
+    """The static equilibrium of a robot at one pose (see :func:`static_equilibrium`).
+
+    * ``robot_name``, ``motion`` (name), ``pose`` (m,) array form, ``wrench`` (m,) the wrench
+      ``A^T t`` must equal (N, N m), ``gravity`` whether the robot has gravity;
+    * ``least_cost`` (:class:`HoldingTensions`, by ``method``) and ``lbsc`` (the same for
+      LBSC at ``sigma_min``; None without a bound);
+    * ``feasible``: the workspace's ``wrench-feasible`` condition at the pose (some t within
+      the limits has ``A^T t = w``), decided independently of the tension method;
+    * ``capacity_margin`` (N, N m; positive inside, None where it is not computed, with the
+      reason in ``capacity_margin_note``);
+    * ``closure`` the :class:`~cdpr.kinematics.WrenchClosureResult` at the pose.
+
+    ``success`` is True when the least-cost tensions hold the load and, with a bound, LBSC
+    meets it; ``status`` and ``message`` say what failed first otherwise.  ``tensions``,
+    ``stiffness_matrix`` and ``eigenvalues`` are those of the least-cost tensions.
+    ``str(report)`` (= :meth:`summary`) is what ``cdpr info`` prints.
+    """
+
+    robot_name: str
+    motion: str
+    pose: NDArray[np.float64]
+    wrench: NDArray[np.float64]
+    gravity: bool
+    method: str
+    least_cost: HoldingTensions
+    lbsc: HoldingTensions | None
+    sigma_min: float | None
+    feasible: bool
+    capacity_margin: float | None
+    capacity_margin_note: str
+    closure: WrenchClosureResult
+
+    @property
+    def success(self) -> bool:
+        return self.least_cost.success and (self.lbsc is None or self.lbsc.success)
+
+    @property
+    def status(self) -> Status:
+        if not self.least_cost.success or self.lbsc is None:
+            return self.least_cost.status
+        return self.lbsc.status
+
+    @property
+    def message(self) -> str:
+        if not self.least_cost.success:
+            return f"the cables cannot hold the load at this pose: {self.least_cost.message}"
+        held = "holds the load" if self.gravity else "balances (no gravity: zero load)"
+        if self.lbsc is None:
+            return f"the pose {held} ({self.least_cost.label})"
+        if self.lbsc.success:
+            return f"the pose {held}, and LBSC meets lambda_min >= {self.sigma_min:g}"
+        return f"the pose {held}, but LBSC cannot meet lambda_min >= {self.sigma_min:g}: {self.lbsc.message}"
+
+    @property
+    def tensions(self) -> NDArray[np.float64] | None:
+        """The least-cost tensions (n,) N, or None."""
+        return self.least_cost.tensions
+
+    @property
+    def stiffness_matrix(self) -> NDArray[np.float64] | None:
+        """K (m, m) at the least-cost tensions, or None."""
+        return self.least_cost.stiffness_matrix
+
+    @property
+    def eigenvalues(self) -> NDArray[np.float64] | None:
+        """Eigenvalues of ``sym(K)`` (m,) at the least-cost tensions, or None."""
+        return self.least_cost.eigenvalues
+
+    def summary(self) -> str:
+        """A few lines for a person (what ``cdpr info`` prints)."""
+        point = self.motion in ("2T", "3T")
+        k_unit = "N/m" if point else "N/m, N m/rad"
+        w_unit = "N" if point else "N, N m"
+        load = "gravity load" if self.gravity else "no gravity: zero wrench"
+        lines = [
+            f"equilibrium:  {'held' if self.least_cost.success else 'NOT held'} -- {self.message}",
+            f"  wrench the cables must produce ({load}): {_vec(self.wrench)} {w_unit}",
+            f"  wrench-feasible: {'yes' if self.feasible else 'no'}; capacity margin: "
+            + (f"{self.capacity_margin:.4g} {w_unit} ({'inside' if self.capacity_margin >= 0 else 'outside'} "
+               f"the available wrench set)" if self.capacity_margin is not None else self.capacity_margin_note),
+        ]
+        for h in (self.least_cost, self.lbsc):
+            if h is None:
+                continue
+            if h.tensions is None:
+                lines.append(f"  {h.label}: no tensions ({h.message})")
+                continue
+            ok = "" if h.success else f" [{h.status.name}: the best effort, see above]"
+            lines.append(f"  {h.label} tensions: {_vec(h.tensions)} N (sum {float(np.sum(h.tensions)):.4g} N, "
+                         f"residual {h.residual:.2g}){ok}")
+            lines.append(f"  {h.label} stiffness: eigenvalues of sym(K) {_vec(h.eigenvalues)} ({k_unit})")
+        return "\n".join(lines)
+
+    def __str__(self) -> str:
+        return self.summary()
+
+
+def _vec(a: ArrayLike | None) -> str:
+    return "-" if a is None else np.array2string(np.asarray(a, dtype=float), precision=4)
+
+
+def _hold(robot: CableRobot, pose: Pose | NDArray, w: NDArray, label: str, result: TensionResult) -> HoldingTensions:
+    t = result.tensions
+    if t is None:
+        return HoldingTensions(label, result, None, None)
+    residual = float(np.linalg.norm(structure_matrix(robot, pose) @ t - w))
+    return HoldingTensions(label, result, stiffness(robot, pose, t), residual)
+
+
+def _feasibility(robot: CableRobot, x: NDArray[np.float64],
+                 external: NDArray[np.float64]) -> tuple[bool, float | None, str]:
+    """(wrench-feasible, capacity margin or None, why no margin) from the workspace's condition
+    and metric at the array-form pose x, for the load ``g(X) - external``."""
+    from . import workspace as ws
+    from .workspace.conditions import MAX_COMBINATIONS, make_spec
+
+    cond = ws.WrenchFeasible(wrenches=-external[None, :], gravity=True)
+    try:
+        make_spec(robot, [cond], ["capacity-margin"])
+    except ValueError as exc:  # too many facets to enumerate: the condition alone (its LP fallback)
+        res = ws.evaluate(robot, x[None, :], [cond])
+        note = (f"not computed ({robot.n_cables} cables give more facets than MAX_COMBINATIONS = "
+                f"{MAX_COMBINATIONS})" if "MAX_COMBINATIONS" in str(exc) else f"not computed ({exc})")
+        return bool(res.masks["wrench-feasible"][0]), None, note
+    res = ws.evaluate(robot, x[None, :], [cond], metrics=["capacity-margin"])
+    margin = float(res.metrics["capacity-margin"][0])
+    return bool(res.masks["wrench-feasible"][0]), margin, ""
+
+
+def static_equilibrium(
+    robot: CableRobot,
+    pose: Pose | ArrayLike | None = None,
+    *,
+    sigma_min: float | None = None,
+    method: str = "lp",
+    external_wrench: ArrayLike | None = None,
+) -> EquilibriumReport:
+    """The static equilibrium of ``robot`` at ``pose`` (default its home pose).
+
+    The cables must produce ``w = g(X) - w_ext`` (m,), N and N m: the gravity load
+    (:func:`cdpr.gravity_term`) less ``external_wrench`` (m,), a wrench applied to the
+    platform at rest (default none).  Computed at the pose, from the existing pieces:
+
+    * ``method`` (default ``"lp"``, the least-cost tensions ``min sum t`` within the limits,
+      eqs. 9-10; any of :data:`EQUILIBRIUM_METHODS`): the tensions that hold ``w``;
+    * with ``sigma_min`` (N/m, N m/rad): LBSC's tensions, the least cost meeting
+      ``lambda_min(sym K) >= sigma_min`` (``cdpr.lbsc``);
+    * at each: the stiffness ``K = -dw/dX`` (``cdpr.stiffness``), its ``sym(K)``
+      eigenvalues, the residual ``|A^T t - w|``;
+    * ``feasible`` (the workspace's ``wrench-feasible``) and the capacity margin of ``w``;
+    * wrench closure.
+
+    An infeasible pose is a report with ``success=False`` and ``feasible=False``, not an
+    exception.  Bad arguments (a pose that does not fit the motion pattern or puts the
+    platform on an anchor, an unknown method, a bad bound) raise ``ValueError``.
+    """
+    if not isinstance(robot, CableRobot):
+        raise ValueError(f"robot: expected a cdpr.CableRobot; got {short_repr(robot)}")
+    if method not in EQUILIBRIUM_METHODS:
+        known = ", ".join(EQUILIBRIUM_METHODS)
+        extra = " (LBSC: give sigma_min)" if method == "lbsc" else ""
+        if method not in METHODS:
+            raise ValueError(f"method: unknown tension method {short_repr(method)}; known here: {known}")
+        raise ValueError(f"method: {method!r} needs options of its own; equilibrium methods: {known}{extra}")
+    if sigma_min is not None:
+        if isinstance(sigma_min, bool) or not isinstance(sigma_min, (int, float, np.integer, np.floating)) \
+                or not np.isfinite(sigma_min):
+            raise ValueError(f"sigma_min: expected a finite stiffness bound (N/m); got {short_repr(sigma_min)}")
+        sigma_min = float(sigma_min)
+    p, R, batched = pose_arrays(robot, robot.home() if pose is None else pose)
+    if batched:
+        raise ValueError("pose: static_equilibrium takes one pose, not a batch")
+    x = pose_coordinates(robot.motion, p, R)[0]
+    m = robot.dof
+    if external_wrench is None:
+        external = np.zeros(m)
+    else:
+        try:
+            external = np.array(external_wrench, dtype=np.float64)
+        except (TypeError, ValueError):
+            raise ValueError(f"external_wrench: expected {m} numbers; got {short_repr(external_wrench)}") from None
+        if external.shape != (m,) or not np.all(np.isfinite(external)):
+            raise ValueError(f"external_wrench: expected {m} finite numbers (N, N m); "
+                             f"got {short_repr(external_wrench)}")
+    if np.any(robot.cable_lengths(x) <= 0.0):
+        raise ValueError(f"pose {short_repr(x.tolist())}: a cable has zero length (the platform point is on "
+                         "its anchor)")
+    w = np.asarray(gravity_term(robot, x), dtype=np.float64) - external + 0.0  # + 0.0: no -0 printed
+    least = _hold(robot, x, w, f"least-cost ({method})" if method == "lp" else method,
+                  distribute_tensions(robot, x, w, method=method))
+    held_lbsc = None
+    if sigma_min is not None:
+        held_lbsc = _hold(robot, x, w, f"LBSC (lambda_min >= {sigma_min:g})", lbsc(robot, x, w, sigma_min))
+    feasible, margin, note = _feasibility(robot, x, external)
+    return EquilibriumReport(
+        robot_name=robot.name, motion=robot.motion.name, pose=x, wrench=w,
+        gravity=bool(np.any(np.asarray(robot.gravity) != 0.0)), method=method, least_cost=least, lbsc=held_lbsc,
+        sigma_min=sigma_min, feasible=feasible, capacity_margin=margin, capacity_margin_note=note,
+        closure=wrench_closure(robot, x),
+    )
