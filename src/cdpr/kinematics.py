@@ -15,6 +15,13 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.optimize import least_squares, linprog
 
+# re-exported (``dynamics``, ``stiffness`` and users import them from here)
+from ._geometry import CableGeometry as CableGeometry
+from ._geometry import cross2 as cross2
+from ._geometry import cross3 as cross3
+from ._geometry import geometry_arrays as _geometry_arrays
+from ._geometry import lengths_arrays as _lengths_arrays
+from ._geometry import structure_from_geometry as structure_from_geometry
 from .robot import CableRobot, Pose, perturb_pose, pose_arrays, pose_coordinates, so3_left_jacobian
 
 __all__ = [
@@ -33,48 +40,6 @@ __all__ = [
 ]
 
 
-def cross2(a: NDArray[np.float64], b: NDArray[np.float64]) -> NDArray[np.float64]:
-    """Planar cross product ``a_x b_y - a_y b_x`` over the last axis."""
-    return a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
-
-
-def cross3(a: NDArray[np.float64], b: NDArray[np.float64]) -> NDArray[np.float64]:
-    """Spatial cross product over the last axis (faster than ``np.cross`` for small batches)."""
-    return np.stack(
-        [
-            a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1],
-            a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2],
-            a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0],
-        ],
-        axis=-1,
-    )
-
-
-@dataclass(frozen=True)
-class CableGeometry:
-    """Cable geometry at a batch of N poses (n cables, d dimensions).
-
-    ``r`` (N, n, d): attachment offsets ``R b_i`` in the base frame, m.
-    ``vectors`` (N, n, d): ``a_i - p - R b_i``, m.  ``lengths`` (N, n), m.
-    ``units`` (N, n, d): unit vectors toward the anchors.
-    """
-
-    r: NDArray[np.float64]
-    vectors: NDArray[np.float64]
-    lengths: NDArray[np.float64]
-    units: NDArray[np.float64]
-
-
-def _geometry_arrays(robot: CableRobot, p: NDArray, R: NDArray) -> CableGeometry:
-    r = np.einsum("kij,nj->kni", R, robot.attachments)
-    c = robot.anchors[None, :, :] - p[:, None, :] - r
-    lengths = np.sqrt(np.einsum("kni,kni->kn", c, c))
-    if np.any(lengths <= 1e-12):
-        raise ValueError("a cable has zero length at this pose (attachment on its anchor)")
-    u = c / lengths[..., None]
-    return CableGeometry(r, c, lengths, u)
-
-
 def cable_geometry(robot: CableRobot, pose: Pose | ArrayLike) -> CableGeometry:
     """Cable geometry for a batch of poses (always batched, N >= 1)."""
     p, R, _ = pose_arrays(robot, pose)
@@ -91,16 +56,9 @@ def cable_vectors(robot: CableRobot, pose: Pose | ArrayLike) -> NDArray[np.float
     return _unbatch(_geometry_arrays(robot, p, R).vectors, batched)
 
 
-def _lengths_arrays(robot: CableRobot, p: NDArray, R: NDArray) -> NDArray[np.float64]:
-    r = np.einsum("kij,nj->kni", R, robot.attachments)
-    c = robot.anchors[None, :, :] - p[:, None, :] - r
-    return np.sqrt(np.einsum("kni,kni->kn", c, c))
-
-
 def cable_lengths(robot: CableRobot, pose: Pose | ArrayLike) -> NDArray[np.float64]:
-    """Cable lengths (n,) or (N, n), m."""
-    p, R, batched = pose_arrays(robot, pose)
-    return _unbatch(_lengths_arrays(robot, p, R), batched)
+    """Cable lengths (n,) or (N, n), m (the same as ``robot.cable_lengths``)."""
+    return robot.cable_lengths(pose)
 
 
 def unit_vectors(robot: CableRobot, pose: Pose | ArrayLike) -> NDArray[np.float64]:
@@ -109,28 +67,15 @@ def unit_vectors(robot: CableRobot, pose: Pose | ArrayLike) -> NDArray[np.float6
     return _unbatch(_geometry_arrays(robot, p, R).units, batched)
 
 
-def structure_from_geometry(robot: CableRobot, g: CableGeometry) -> NDArray[np.float64]:
-    """Structure matrix ``A^T`` (N, m, n) from a :class:`CableGeometry`."""
-    mp = robot.motion
-    u = g.units
-    if mp.is_point:
-        cols = u
-    elif mp.dim == 2:
-        cols = np.concatenate([u, cross2(g.r, u)[..., None]], axis=-1)
-    else:
-        cols = np.concatenate([u, cross3(g.r, u)], axis=-1)
-    return np.swapaxes(cols, -1, -2)
-
-
 def structure_matrix(robot: CableRobot, pose: Pose | ArrayLike) -> NDArray[np.float64]:
-    """Structure matrix ``A^T = -J^T`` (m, n) or (N, m, n); the cable wrench is ``A^T t``."""
-    p, R, batched = pose_arrays(robot, pose)
-    return _unbatch(structure_from_geometry(robot, _geometry_arrays(robot, p, R)), batched)
+    """Structure matrix ``A^T = -J^T`` (m, n) or (N, m, n); the cable wrench is ``A^T t``
+    (the same as ``robot.structure_matrix``)."""
+    return robot.structure_matrix(pose)
 
 
 def jacobian(robot: CableRobot, pose: Pose | ArrayLike) -> NDArray[np.float64]:
-    """Jacobian ``J = dl/dX`` (n, m) or (N, n, m), paper eq. (1)."""
-    return -np.swapaxes(structure_matrix(robot, pose), -1, -2)
+    """Jacobian ``J = dl/dX`` (n, m) or (N, n, m), paper eq. (1) (the same as ``robot.jacobian``)."""
+    return robot.jacobian(pose)
 
 
 def inverse_kinematics(robot: CableRobot, poses: Pose | ArrayLike) -> NDArray[np.float64]:

@@ -100,8 +100,7 @@ def plot_result(
     orientation error [rad] (rigid bodies); commanded and actual tensions [N] on equal axes,
     with the steps where a cable is slack marked; eigenvalues of ``sym(K)`` with the bound.
     """
-    from .reproduce.metrics import measured_window
-    from .reproduce.report import percent
+    from ._metrics import measured_window, percent
 
     if len(res.time) == 0:
         raise ValueError("the result has no steps: nothing to plot")

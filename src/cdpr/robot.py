@@ -23,6 +23,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.spatial.transform import Rotation
 
+from ._geometry import geometry_arrays, lengths_arrays, structure_from_geometry
 from ._robot_validation import RobotValidationError, field_label, validate_robot
 from .motion import MOTION_PATTERNS, MotionPattern
 from .motion import motion_of as _motion
@@ -306,21 +307,19 @@ class CableRobot:
 
     def cable_lengths(self, pose: Pose | ArrayLike) -> NDArray[np.float64]:
         """Cable lengths ``l`` (n,) or (N, n), m."""
-        from .kinematics import cable_lengths
-
-        return cable_lengths(self, pose)
+        p, R, batched = pose_arrays(self, pose)
+        lengths = lengths_arrays(self, p, R)
+        return lengths if batched else lengths[0]
 
     def jacobian(self, pose: Pose | ArrayLike) -> NDArray[np.float64]:
         """Jacobian ``J = dl/dX`` (n, m) or (N, n, m); paper eq. (1)."""
-        from .kinematics import jacobian
-
-        return jacobian(self, pose)
+        return -np.swapaxes(self.structure_matrix(pose), -1, -2)
 
     def structure_matrix(self, pose: Pose | ArrayLike) -> NDArray[np.float64]:
         """Structure matrix ``A^T = -J^T`` (m, n) or (N, m, n); paper eq. (6)."""
-        from .kinematics import structure_matrix
-
-        return structure_matrix(self, pose)
+        p, R, batched = pose_arrays(self, pose)
+        AT = structure_from_geometry(self, geometry_arrays(self, p, R))
+        return AT if batched else AT[0]
 
     def __repr__(self) -> str:
         return (

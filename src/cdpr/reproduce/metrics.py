@@ -5,38 +5,12 @@ from __future__ import annotations
 from typing import Any, Sequence
 
 import numpy as np
-from numpy.typing import NDArray
 
+from .._metrics import control_period, measured_window
 from ..cases import Case
 from ..sim import SimulationResult
 
 __all__ = ["case_metrics", "measured_window", "window_label", "comparable", "rotation_share", "control_period"]
-
-
-def control_period(res: SimulationResult) -> float:
-    """The control period of a run (s): from its metadata, else from its time stamps."""
-    T = res.metadata.get("control_period") if res.metadata else None
-    if T is None:
-        T = float(np.median(np.diff(res.time))) if len(res.time) > 1 else 0.0
-    return float(T)
-
-
-def measured_window(res: SimulationResult, window: Sequence[float]) -> tuple[NDArray[np.bool_], float, float, bool]:
-    """The steps over which a run's peak error is measured.
-
-    ``window`` (start, end) in s.  Returns ``(mask (k,), start s, end s, full)``: the steps of
-    the window the run reached, with the times of its first and last; a run that ends
-    before the window starts is measured over all of it.  ``full`` is True when the run
-    covers the whole window (its last step within one control period of the window's end).
-    """
-    if len(res.time) == 0:
-        return np.zeros(0, dtype=bool), 0.0, 0.0, False
-    w = res.window(float(window[0]), float(window[1]))
-    if not np.any(w):
-        w = np.ones_like(res.time, dtype=bool)
-    t = res.time[w]
-    full = bool(res.time[0] <= window[0] + 1e-12 and res.time[-1] >= window[1] - control_period(res) - 1e-12)
-    return w, float(t[0]), float(t[-1]), full
 
 
 def window_label(m: dict[str, Any]) -> str:

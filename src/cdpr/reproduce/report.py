@@ -7,6 +7,7 @@ from typing import Any, Callable
 
 import numpy as np
 
+from .._metrics import percent
 from ..cases import Case
 from .metrics import comparable, window_label
 
@@ -28,15 +29,6 @@ def _fmt(v: Any) -> str:
 
 def _mm(x: float) -> str:
     return f"{x * 1e3:.2f} mm"
-
-
-def percent(x: float) -> str:
-    """A fraction as a percentage; a small non-zero one is not rounded to 0%."""
-    if x == 0:
-        return "0%"
-    if x < 0.01:
-        return f"{x * 100:.1f}%"
-    return f"{x * 100:.0f}%"
 
 
 def _effect(without: float, with_: float, subject: str = "LBSC") -> str:
