@@ -348,3 +348,51 @@ def test_workers_come_from_a_fork_server_with_the_runs_modules_or_are_spawned(mo
 
     monkeypatch.setattr(multiprocessing, "get_context", no_fork_server)
     assert run._worker_context().get_start_method() == "spawn"
+
+
+def test_item11_workspace_figure_takes_the_cases_trajectory():
+    """The workspace figure's trajectory is read from the tracking case, not typed: change the
+    case and it follows; a trajectory it cannot draw is refused by name."""
+    from dataclasses import replace
+
+    from cdpr.cases import load_case
+    from cdpr.control.trajectories import LinearTrajectory
+    from cdpr.reproduce.run import paper_trajectory
+
+    case = load_case("tracking")
+    ends = case.trajectory.sample([0.0, case.duration])
+    got = paper_trajectory(case)
+    assert got["x"] == ends[0, 0] == ends[1, 0] and got["y_start"] == ends[0, 1] and got["duration"] == case.duration
+    assert got["y_start"] + got["speed"] * got["duration"] == pytest.approx(ends[1, 1], abs=1e-12)
+    other = replace(case, duration=1.25, trajectory=LinearTrajectory(case.robot.motion, np.array([0.6, 0.4, 0.0]),
+                                                                     np.array([0.0, 0.05, 0.0])))
+    assert paper_trajectory(other) == {"x": 0.6, "y_start": 0.4, "speed": 0.05, "duration": 1.25}
+    with pytest.raises(ValueError, match="case 'spatial_lbsc'.*1R2T line"):
+        paper_trajectory(load_case("spatial_lbsc"))
+
+
+def test_item11_report_gives_the_trajectory_of_the_case_everywhere(outdir):
+    """report.md gave y = 0.5 ... 0.75 m once (a typed note) and 0.5 ... 0.7 m elsewhere."""
+    import re
+
+    from cdpr.cases import load_case
+
+    case = load_case("tracking")
+    y0, y1 = case.trajectory.sample([0.0, case.duration])[:, 1]
+    text = (outdir / "report.md").read_text()
+    ranges = re.findall(r"y = ([0-9.]+) \.\.\. ([0-9.]+) m", text)
+    assert ranges, "the report states the trajectory"
+    assert set(ranges) == {(f"{y0:g}", f"{y1:g}")}
+
+
+def test_item11_circle_titles_say_how_much_of_the_circle_runs():
+    """spatial_lbsc runs 2 s of a 4 s circle: its title says half a circle, not a circle."""
+    from cdpr.cases import list_cases, load_case
+    from cdpr.control.trajectories import CircleTrajectory
+
+    circles = [load_case(n) for n in list_cases() if isinstance(load_case(n).trajectory, CircleTrajectory)]
+    assert "spatial_lbsc" in [c.name for c in circles]
+    for c in circles:
+        turns = c.duration / c.trajectory.period
+        words = "half a circle" if turns == 0.5 else "a full circle" if turns == 1 else None
+        assert words is not None and words in c.title, (c.name, turns, c.title)

@@ -1,5 +1,5 @@
 name: spatial_lbsc
-title: IPAnema 2 (3R3T, 8 cables) tracking a circle under a disturbance, with LBSC
+title: IPAnema 2 (3R3T, 8 cables) tracking half a circle under a disturbance, with LBSC
 robot: ipanema2
 trajectory: {type: circle, center: [0.0, 0.0, 3.0, 0.0, 0.0, 0.0], radius: 0.2, period: 4.0, axes: [0, 1]}
 initial_pose: [0.18, 0.0, 3.0, 0.0, 0.0, 0.02]

@@ -35,7 +35,7 @@ notes:
     paper, to the smallest eigenvalue of the unweighted stiffness, which for a plate is the
     rotational one (N m/rad); on a plate much smaller than this no tensions within the limits
     reach 50 (0.10 m x 0.05 m tops out near 20 at 100 N), while the paper reports the bound
-    met. The plate stays inside the frame along the trajectory x = 0.55 m, y = 0.5 ... 0.75 m.
+    met. The plate stays inside the frame along the paper's trajectory (the case files').
   wiring: >
     Not given. Each cable goes to the plate corner nearest its motor ('straight' wiring),
     which keeps the plate's rotation stiff under tension and gives wrench closure over the

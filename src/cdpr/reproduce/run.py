@@ -35,7 +35,7 @@ from .metrics import case_metrics, comparable, rotation_share
 from .report import report_text
 
 __all__ = ["PAPER_CASES", "EXTRA_CASES", "DEFAULT_SWEEP", "Job", "JobSchedule", "check_reproduction", "reproduce_paper",
-           "reproduction_jobs", "run_jobs", "default_jobs"]
+           "reproduction_jobs", "run_jobs", "default_jobs", "paper_trajectory"]
 
 PAPER_CASES = ["tracking", "tracking_lbsc", "disturbance", "disturbance_lbsc"]
 EXTRA_CASES = ["spatial_lbsc", "point_mass_lbsc", "cable_break"]
@@ -190,13 +190,31 @@ def reproduction_jobs(cases: dict[str, Case], bounds: Sequence[float], plant: st
     return jobs
 
 
+def paper_trajectory(case: Case) -> dict[str, float]:
+    """The paper's trajectory as the workspace figure takes it (:func:`cdpr.workspace.paper_figure`:
+    ``x`` m held, ``y = y_start + speed t`` m/s, phi = 0, for ``duration`` s), read from ``case``
+    (a line at constant x and phi on a 1R2T robot), so that the report states the case's
+    trajectory, not a typed copy of it."""
+    from ..control.trajectories import LinearTrajectory
+
+    traj = case.trajectory
+    if not (isinstance(traj, LinearTrajectory) and case.robot.motion.name == "1R2T"
+            and traj.velocity[0] == 0.0 and traj.velocity[2] == 0.0 and traj.start[2] == 0.0):
+        raise ValueError(f"case {case.name!r}: the workspace figure takes a 1R2T line along y at constant x and "
+                         f"phi = 0; got {case.trajectory_spec!r}")
+    return {"x": float(traj.start[0]), "y_start": float(traj.start[1]), "speed": float(traj.velocity[1]),
+            "duration": float(case.duration)}
+
+
 def _run(job: Job, progress: Any = None) -> Any:
     if job.compile:
         return compile_ahead(job.compile)
     if job.key == "workspace":
         from ..workspace import paper_figure
 
-        return paper_figure(job.figure)
+        traj = paper_trajectory(load_case(PAPER_CASES[0]))
+        return paper_figure(job.figure, x=traj["x"], y_start=traj["y_start"], speed=traj["speed"],
+                            duration=traj["duration"])
     case = load_case(job.case)
     res = run_case(case, plant=job.plant, winch_mode=job.winch_mode, duration=job.duration,
                    tension_options=job.tension_options or None, progress=progress)
