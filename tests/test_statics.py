@@ -279,3 +279,21 @@ def test_cli_info_infeasible_pose_and_bad_bound():
     assert r.exit_code == 0 and "equilibrium:  NOT held" in r.output and "wrench-feasible: no" in r.output
     bad = run_cli("info", "spatial_point", "--lbsc", "inf")
     assert bad.exit_code == 2 and "--lbsc inf" in bad.output and "Traceback" not in bad.output
+
+
+def test_singular_pose_and_unreachable_bound_are_reported():
+    """A point on the line of its three anchors: rank 1, no tensions, not feasible; an LBSC
+    bound beyond reach: held, but the report says the bound is not met."""
+    from cdpr.robot import MOTION_PATTERNS, CableRobot
+
+    line = CableRobot(name="line", motion=MOTION_PATTERNS["2T"], anchors=np.array([[0.0, 0.0], [1.0, 0.0], [2.0, 0.0]]),
+                      attachments=np.zeros((3, 2)), cable_stiffness=np.full(3, 100.0), tension_min=np.full(3, 1.0),
+                      tension_max=np.full(3, 100.0), mass=1.0, inertia=np.zeros((0, 0)), center_of_mass=np.zeros(2),
+                      gravity=np.array([0.0, -9.81]))
+    rep = static_equilibrium(line, [0.5, 0.0])
+    assert not rep.success and rep.status == cdpr.Status.SINGULAR and rep.tensions is None and not rep.feasible
+    assert rep.eigenvalues is None and "no tensions" in str(rep)
+    robot = cdpr.models.load("caspr_example_point_xz")
+    rep = static_equilibrium(robot, sigma_min=1e7)
+    assert rep.least_cost.success and not rep.success and rep.status == cdpr.Status.INFEASIBLE
+    assert "LBSC cannot meet" in rep.message and rep.lbsc.eigenvalues[0] < 1e7
