@@ -97,3 +97,32 @@ def test_cli_scheduler(client, tmp_path):
     local = ws.evaluate(cdpr.models.load("paper_planar"), ws.Grid([0, 0], [1, 1], 0.05), ["stiffness-feasible:50"])
     assert summary["results"]["stiffness-feasible"]["count"] == local.count("stiffness-feasible")
     assert summary["scheduler"] == client.scheduler.address
+
+
+def test_documented_local_cluster_script_runs(tmp_path):
+    """The LocalCluster script of docs/workspace.md, as printed (with its __main__ guard), on a
+    coarse grid, in a fresh interpreter (its workers are spawned and import it again)."""
+    import os
+    import re
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    doc = (Path(__file__).resolve().parents[1] / "docs" / "workspace.md").read_text()
+    blocks = re.findall(r"```python\n(# ws_cluster\.py.*?)```", doc, flags=re.S)
+    assert len(blocks) == 1
+    script = blocks[0]
+    assert 'if __name__ == "__main__":' in script and "LocalCluster(" in script
+    fine = "ws.Grid([0, 0], [1, 1], 0.002, orientation=0.0)"
+    assert fine in script
+    (tmp_path / "ws_cluster.py").write_text(script.replace(fine, "ws.Grid([0, 0], [1, 1], 0.1, orientation=0.0)"))
+    env = dict(os.environ)
+    src = str(Path(cdpr.__file__).resolve().parents[1])
+    env["PYTHONPATH"] = src + os.pathsep + env.get("PYTHONPATH", "")
+    r = subprocess.run([sys.executable, "ws_cluster.py"], cwd=tmp_path, env=env, capture_output=True, text=True,
+                       timeout=300)
+    assert r.returncode == 0, r.stderr[-2000:]
+    ref = ws.evaluate(cdpr.models.load("paper_planar"), ws.Grid([0, 0], [1, 1], 0.1, orientation=0.0),
+                      ["stiffness-feasible:50"])
+    assert f"'count': {ref.count('stiffness-feasible')}," in r.stdout, r.stdout
+    assert ws.load(tmp_path / "grid.zarr").count("stiffness-feasible") == ref.count("stiffness-feasible")

@@ -116,8 +116,12 @@ def animate_cmd(result: str, out: str, robot: str | None, fps: int, speed: float
 @main.command("workspace")
 @click.argument("robot")
 @click.option("--condition", "conditions", multiple=True,
-              help="wrench-closure | wrench-feasible | interference-free[:d] | stiffness-feasible:SIGMA "
-                   "(repeat; default wrench-closure)")
+              help="wrench-closure | wrench-feasible[:KEY=VALUE...] | interference-free[:D] | "
+                   "stiffness-feasible:SIGMA[:KEY=VALUE...] (repeat; default wrench-closure). Keys, "
+                   "separated by ':': wrench=W1,...,Wm (a required wrench, N and N m; repeat for "
+                   "several), box=LO1,...,LOm/HI1,...,HIm (a box of wrenches; wrench-feasible only), "
+                   "gravity=yes|no (offsets from the gravity load; default yes), weights=W1,...,Wm. "
+                   "E.g. wrench-feasible:box=-5,-5,-0.2/5,5,0.2 or stiffness-feasible:50:weights=1,1,10")
 @click.option("--metric", "metrics", multiple=True,
               help="condition-number | capacity-margin | max-min-eigenvalue | lbsc-cost (repeat)")
 @click.option("--lower", default=None, help="box lower corner, comma-separated m (default: the anchors' box)")

@@ -2,8 +2,9 @@
 
 :func:`run_workspace` evaluates a grid, then writes into a folder: the result file
 (``workspace.npz``, or the Zarr store ``workspace.zarr`` written chunk by chunk),
-``summary.json`` (per condition: poses tried, count, fraction, volume, time) and the
-figure ``workspace.png``.  Every file is written atomically: an interrupted run leaves no
+``summary.json`` (per condition: poses tried, count, fraction, volume, time; written before
+the figure, so a figure that fails leaves the numbers) and the figure ``workspace.png``
+(drawn from a subsample of a large grid).  Every file is written atomically: an interrupted run leaves no
 half-written file (and, for the store, no store at all).
 """
 
@@ -95,15 +96,17 @@ def run_workspace(robot: Any, out: str | os.PathLike, *, conditions: Sequence[st
         files.append("workspace.npz")
     else:
         files.append("workspace.zarr")
+    # the summary first (a figure that fails leaves the numbers), again once the figure is there
+    summary["files"] = files + ["summary.json"]
+    atomic_write_text(outp / "summary.json", json.dumps(summary, indent=2))
     import matplotlib.pyplot as plt
 
-    fig = res.plot()
+    fig = res.plot()  # from a subsample of a large grid: reads only the values it draws
     try:
         with atomic_path(outp / "workspace.png") as tmp:
             fig.savefig(tmp, dpi=110, format="png")
     finally:
         plt.close(fig)
-    files += ["summary.json", "workspace.png"]
-    summary["files"] = files
+    summary["files"] = files + ["summary.json", "workspace.png"]
     atomic_write_text(outp / "summary.json", json.dumps(summary, indent=2))
     return summary

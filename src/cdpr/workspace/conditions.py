@@ -28,6 +28,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .._files import short_repr
+from .grid import number_array
 
 __all__ = [
     "CONDITION_NAMES", "METRIC_NAMES", "Condition", "WrenchClosure", "WrenchFeasible", "InterferenceFree",
@@ -42,10 +43,7 @@ METRIC_SOURCE = {"capacity-margin": "wrench-feasible", "max-min-eigenvalue": "st
 
 
 def _float_vector(name: str, value: Any, size: int | None = None) -> NDArray[np.float64]:
-    try:
-        a = np.array(value, dtype=np.float64)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name}: expected numbers; got {short_repr(value)}") from None
+    a = number_array(name, value)
     if a.ndim != 1 or (size is not None and a.shape[0] != size):
         want = f"{size} numbers" if size is not None else "a list of numbers"
         raise ValueError(f"{name}: expected {want}; got {short_repr(value)}")
@@ -100,11 +98,7 @@ class WrenchFeasible(Condition):
         """The vertices (k, m) as an array, checked."""
         if self.wrenches is None:
             return np.zeros((1, m))
-        try:
-            W = np.array(self.wrenches, dtype=np.float64)
-        except (TypeError, ValueError):
-            raise ValueError(f"wrench-feasible.wrenches: expected a (k, {m}) array of numbers; "
-                             f"got {short_repr(self.wrenches)}") from None
+        W = number_array("wrench-feasible.wrenches", self.wrenches)
         if W.ndim == 1:
             W = W[None, :]
         if W.ndim != 2 or W.shape[1] != m or W.shape[0] < 1:
@@ -131,7 +125,8 @@ class InterferenceFree(Condition):
 
     def check(self, robot: Any) -> None:
         d = self.min_distance
-        if not isinstance(d, (int, float, np.floating, np.integer)) or not np.isfinite(d) or d < 0:
+        if isinstance(d, (bool, np.bool_)) or not isinstance(d, (int, float, np.floating, np.integer)) \
+                or not np.isfinite(d) or d < 0:
             raise ValueError(f"interference-free.min_distance: expected a finite distance >= 0 m; got {short_repr(d)}")
         if robot.motion.is_point:
             raise ValueError(f"interference-free does not apply to motion pattern {robot.motion.name}: "
@@ -158,6 +153,8 @@ class StiffnessFeasible(Condition):
         if s is None:
             raise ValueError("stiffness-feasible.sigma_min: a stiffness bound is needed (N/m), e.g. "
                              "StiffnessFeasible(sigma_min=50.0) or 'stiffness-feasible:50'")
+        if isinstance(s, (bool, np.bool_)):
+            raise ValueError(f"stiffness-feasible.sigma_min: expected a number; got {short_repr(s)}")
         try:
             v = float(s)
         except (TypeError, ValueError):
@@ -178,7 +175,8 @@ class StiffnessFeasible(Condition):
         _weights("stiffness-feasible", self.weights, robot.dof)
 
 
-def wrench_box(lower: Sequence[float], upper: Sequence[float]) -> NDArray[np.float64]:
+def wrench_box(lower: Sequence[float] | NDArray[np.float64],
+               upper: Sequence[float] | NDArray[np.float64]) -> NDArray[np.float64]:
     """The 2^m vertices (2^m, m) of the box of wrenches ``lower <= w <= upper``."""
     lo = _float_vector("wrench_box.lower", lower)
     hi = _float_vector("wrench_box.upper", upper, lo.shape[0])
@@ -187,23 +185,100 @@ def wrench_box(lower: Sequence[float], upper: Sequence[float]) -> NDArray[np.flo
     return np.array(list(itertools.product(*zip(lo, hi))), dtype=np.float64)
 
 
+#: the command-line form of the conditions (also in ``cdpr workspace --help`` and docs/workspace.md)
+CONDITION_SYNTAX = (
+    "wrench-closure | wrench-feasible[:KEY=VALUE...] | interference-free[:D] | "
+    "stiffness-feasible:SIGMA[:KEY=VALUE...]; keys (separated by ':'): wrench=W1,...,Wm (one required "
+    "wrench, N and N m; repeat for several vertices), box=LO1,...,LOm/HI1,...,HIm (a box of wrenches), "
+    "gravity=yes|no (offsets from the gravity load, default yes), weights=W1,...,Wm (capacity-margin "
+    "weights for wrench-feasible; the W of lambda_min(W sym(K) W) for stiffness-feasible); "
+    "stiffness-feasible takes one wrench= at most and no box=")
+
+_KEYS = {"wrench-feasible": ("wrench", "box", "gravity", "weights"),
+         "stiffness-feasible": ("wrench", "gravity", "weights")}
+
+
 def parse_condition(text: str) -> Condition:
-    """A condition from its command-line form: ``wrench-closure``, ``wrench-feasible``,
-    ``interference-free[:d]``, ``stiffness-feasible:sigma``."""
+    """A condition from its command-line form (:data:`CONDITION_SYNTAX`): ``wrench-closure``,
+    ``wrench-feasible[:wrench=...][:box=LO/HI][:gravity=no][:weights=...]``,
+    ``interference-free[:d]``, ``stiffness-feasible:sigma[:wrench=...][:gravity=no][:weights=...]``.
+    Every malformed form is a one-line ``ValueError`` quoting the text."""
     if not isinstance(text, str):
         raise ValueError(f"condition: expected a name; got {short_repr(text)}")
     name, _, arg = text.strip().partition(":")
     if name not in CONDITION_NAMES:
         raise ValueError(f"unknown condition {short_repr(text)}; known: {', '.join(CONDITION_NAMES)}")
-    if name in ("wrench-closure", "wrench-feasible"):
+    if name == "wrench-closure":
         if arg:
             raise ValueError(f"condition {short_repr(text)}: {name} takes no argument")
-        return WrenchClosure() if name == "wrench-closure" else WrenchFeasible()
+        return WrenchClosure()
     if name == "interference-free":
         return InterferenceFree(_number(text, arg) if arg else 0.0)
-    if not arg:
-        raise ValueError(f"condition {short_repr(text)}: give the bound, e.g. stiffness-feasible:50")
-    return StiffnessFeasible(sigma_min=_number(text, arg))
+    items = arg.split(":") if arg else []
+    sigma = None
+    if name == "stiffness-feasible":
+        if not items or not items[0].strip() or "=" in items[0]:
+            raise ValueError(f"condition {short_repr(text)}: give the bound first, e.g. stiffness-feasible:50")
+        sigma = _number(text, items.pop(0))
+    values = _key_values(text, name, items)
+    gravity = values.get("gravity", "yes")
+    if gravity not in ("yes", "no"):
+        raise ValueError(f"condition {short_repr(text)}: gravity={short_repr(gravity)}: expected yes or no")
+    weights = None if "weights" not in values else _numbers(text, "weights", values["weights"])
+    wrenches = [_numbers(text, "wrench", w) for w in values.get("wrench", [])]
+    if name == "stiffness-feasible":
+        if len(wrenches) > 1:
+            raise ValueError(f"condition {short_repr(text)}: stiffness-feasible takes one wrench= at most")
+        return StiffnessFeasible(sigma_min=sigma, wrench=wrenches[0] if wrenches else None,
+                                 gravity=gravity == "yes", weights=weights)
+    if "box" in values:
+        lo_text, slash, hi_text = values["box"].partition("/")
+        if not slash:
+            raise ValueError(f"condition {short_repr(text)}: box={short_repr(values['box'])}: expected "
+                             "LO1,...,LOm/HI1,...,HIm (lower and upper corners split by '/')")
+        lo, hi = _numbers(text, "box", lo_text), _numbers(text, "box", hi_text)
+        if lo.shape != hi.shape or np.any(lo > hi):
+            raise ValueError(f"condition {short_repr(text)}: box={short_repr(values['box'])}: expected "
+                             "two corners of the same size with lower <= upper")
+        wrenches += list(wrench_box(lo, hi))
+    if len({w.shape[0] for w in wrenches}) > 1:
+        raise ValueError(f"condition {short_repr(text)}: the wrenches have different sizes "
+                         f"({', '.join(str(w.shape[0]) for w in wrenches)} numbers)")
+    return WrenchFeasible(wrenches=np.array(wrenches) if wrenches else None, gravity=gravity == "yes",
+                          weights=weights)
+
+
+def _key_values(text: str, name: str, items: list[str]) -> dict[str, Any]:
+    """``KEY=VALUE`` items as a dict (``wrench`` as a list: it may repeat; other keys may not)."""
+    out: dict[str, Any] = {}
+    for item in items:
+        key, eq, value = item.partition("=")
+        key, value = key.strip(), value.strip()
+        if not eq or not value:
+            raise ValueError(f"condition {short_repr(text)}: {short_repr(item)}: expected KEY=VALUE "
+                             f"({', '.join(_KEYS[name])})")
+        if key not in _KEYS[name]:
+            raise ValueError(f"condition {short_repr(text)}: unknown key {short_repr(key)} for {name}; "
+                             f"known: {', '.join(_KEYS[name])}")
+        if key == "wrench":
+            out.setdefault("wrench", []).append(value)
+        elif key in out:
+            raise ValueError(f"condition {short_repr(text)}: {key}= given twice")
+        else:
+            out[key] = value
+    return out
+
+
+def _numbers(text: str, key: str, value: str) -> NDArray[np.float64]:
+    parts = [p.strip() for p in value.split(",")]
+    try:
+        v = np.array([float(p) for p in parts], dtype=np.float64)
+    except ValueError:
+        raise ValueError(f"condition {short_repr(text)}: {key}={short_repr(value)}: expected "
+                         "comma-separated numbers") from None
+    if not np.all(np.isfinite(v)):
+        raise ValueError(f"condition {short_repr(text)}: {key}={short_repr(value)}: expected finite numbers")
+    return v
 
 
 def _number(text: str, arg: str) -> float:

@@ -30,12 +30,13 @@ from . import _kernels as K
 from . import _stiffness_kernels as KS
 from ._lp import closure_lp_batch, feasible_lp_batch
 from .conditions import Spec, make_spec
-from .grid import Grid, as_pose_array
+from .grid import MAX_IN_MEMORY_BYTES, Grid, as_pose_array
 from .result import WorkspaceResult, _meta, open_store
 
-__all__ = ["evaluate", "evaluate_poses", "DEFAULT_CHUNK"]
+__all__ = ["evaluate", "evaluate_poses", "DEFAULT_CHUNK", "MAX_IN_MEMORY_BYTES", "positions_per_chunk"]
 
-#: poses per chunk (grid positions; times the orientations for a total-orientation grid)
+#: poses per chunk: a chunk of a total-orientation grid holds chunk // orientations positions
+#: (at least one), so its arrays are bounded by poses, not by positions
 DEFAULT_CHUNK = 65_536
 _POOL: ThreadPoolExecutor | None = None
 _POOL_LOCK = threading.Lock()
@@ -260,13 +261,30 @@ def _write_region(store: str, start: int, stop: int, masks: dict, metrics: dict)
     g = zarr.open_group(store, mode="r+")
     for key, v in [(f"masks/{n}", v) for n, v in masks.items()] + [(f"metrics/{n}", v) for n, v in metrics.items()]:
         arr: Any = g[key]
-        arr[start:stop] = v
+        # every chunk is written, also one equal to the fill value: a missing chunk is an error on load
+        arr.with_config({"write_empty_chunks": True})[start:stop] = v
 
 
 def _check_chunk(chunk_size: Any) -> int:
     if isinstance(chunk_size, bool) or not isinstance(chunk_size, (int, np.integer)) or chunk_size < 1:
         raise ValueError(f"chunk_size: expected a positive whole number of poses; got {short_repr(chunk_size)}")
     return int(chunk_size)
+
+
+def positions_per_chunk(robot: Any, grid: Grid | None, chunk_size: int) -> int:
+    """Positions per chunk: ``chunk_size`` poses over the grid's orientations (at least 1)."""
+    q = grid.n_orientations if grid is not None and not robot.motion.is_point else 1
+    return max(1, int(chunk_size) // q)
+
+
+def _check_memory(total: int, spec: Spec) -> None:
+    per = len(spec.conditions) + 8 * len(spec.metrics)
+    need = total * per
+    if need > MAX_IN_MEMORY_BYTES:
+        raise ValueError(f"grid: {total} positions x {per} bytes of masks and metrics = {need / 2**30:.3g} GiB "
+                         f"in memory, more than MAX_IN_MEMORY_BYTES = {MAX_IN_MEMORY_BYTES / 2**30:g} GiB; "
+                         "write a Zarr store chunk by chunk (out='x.zarr', on the command line --zarr) "
+                         "or take a coarser step")
 
 
 def evaluate(robot: Any, poses_or_grid: Any, conditions: Any = None, metrics: Any = None, *,
@@ -281,10 +299,12 @@ def evaluate(robot: Any, poses_or_grid: Any, conditions: Any = None, metrics: An
     its workers.  ``out`` a path ending in ``.zarr``: the masks and metrics are written
     there chunk by chunk (never held whole in memory) and the result reads them from it;
     the store appears only when complete (an interrupted run leaves none).
-    ``chunk_size`` poses (positions) per chunk; ``progress(done, total)`` is called after
-    each chunk; ``timeout`` s bounds a cluster run (``TimeoutError`` past it).  Returns a
-    :class:`WorkspaceResult`: ``masks[name]`` (N,) bool,
-    ``metrics[name]`` (N,) float.
+    ``chunk_size`` poses per chunk (a total-orientation grid: ``chunk_size // orientations``
+    positions, at least one); without ``out`` the masks and metrics must fit
+    :data:`MAX_IN_MEMORY_BYTES` (else ``ValueError`` naming it, before anything runs);
+    ``progress(done, total)`` is called after each chunk (positions); ``timeout`` s bounds
+    a cluster run (``TimeoutError`` past it).  Returns a :class:`WorkspaceResult`:
+    ``masks[name]`` (N,) bool, ``metrics[name]`` (N,) float.
     """
     spec = make_spec(robot, conditions, metrics)
     chunk = _check_chunk(chunk_size)
@@ -297,6 +317,9 @@ def evaluate(robot: Any, poses_or_grid: Any, conditions: Any = None, metrics: An
     else:
         X = as_pose_array(robot, poses_or_grid)
         total = X.shape[0]
+    chunk = positions_per_chunk(robot, grid, chunk)
+    if out is None:
+        _check_memory(total, spec)
     if out is not None and not str(out).endswith(".zarr"):
         raise ValueError(f"out: expected a path ending in .zarr; got {short_repr(str(out))}")
     if out is not None and grid is None:

@@ -20,14 +20,48 @@ from numpy.typing import NDArray
 
 from .._files import short_repr
 
-__all__ = ["Grid", "box_of", "as_pose_array"]
+__all__ = ["Grid", "box_of", "as_pose_array", "number_array", "MAX_GRID_POSES", "MAX_IN_MEMORY_BYTES"]
+
+#: most poses (positions times orientations) a grid may have
+MAX_GRID_POSES = 10**13
+#: most bytes of masks and metrics a result held in memory may have (1 per condition and 8 per
+#: metric for each position, 8 per coordinate of plain poses): ``evaluate`` without ``out=``
+#: refuses a larger grid, ``load`` a larger ``.npz``, a stored array is not read whole beyond it
+MAX_IN_MEMORY_BYTES = 1 << 30
+
+
+def _holds_bool(value: Any) -> bool:
+    """Whether a (nested) list or tuple holds a boolean anywhere (numpy would make it 1.0)."""
+    stack = [value]
+    while stack:
+        v = stack.pop()
+        if isinstance(v, (bool, np.bool_)):
+            return True
+        if isinstance(v, (list, tuple)):
+            stack.extend(v)
+        elif isinstance(v, np.ndarray) and v.dtype.kind in "bO":
+            return True
+    return False
+
+
+def number_array(name: str, value: Any) -> NDArray[np.float64]:
+    """``value`` as a new float64 array; ``ValueError`` naming ``name`` for anything that is
+    not made of numbers: booleans (``True`` is not 1 rad), strings, None, ragged lists."""
+    if value is None or isinstance(value, (str, bytes)):
+        raise ValueError(f"{name}: expected numbers; got {short_repr(value)}")
+    try:
+        a = np.asarray(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name}: expected numbers; got {short_repr(value)}") from None
+    if a.dtype.kind == "b" or (not isinstance(value, np.ndarray) and _holds_bool(value)):
+        raise ValueError(f"{name}: expected numbers, not booleans; got {short_repr(value)}")
+    if a.dtype.kind not in "iuf":
+        raise ValueError(f"{name}: expected numbers; got {short_repr(value)}")
+    return np.array(a, dtype=np.float64)
 
 
 def _vector(name: str, value: Any, size: int | None = None) -> NDArray[np.float64]:
-    try:
-        a = np.array(value, dtype=np.float64)
-    except (TypeError, ValueError):
-        raise ValueError(f"Grid.{name}: expected numbers; got {short_repr(value)}") from None
+    a = number_array(f"Grid.{name}", value)
     if a.ndim == 0 and size is not None:
         a = np.full(size, float(a))
     if a.ndim != 1 or (size is not None and a.shape[0] != size):
@@ -63,24 +97,24 @@ class Grid:
         if np.any(lo > hi):
             raise ValueError(f"Grid.lower {short_repr(self.lower)} exceeds Grid.upper {short_repr(self.upper)}")
         counts = np.floor((hi - lo) / st * (1 + 1e-12) + 1e-9).astype(np.int64) + 1
-        if float(np.prod(counts.astype(float))) > 1e13:
-            raise ValueError(f"Grid.step: {short_repr(self.step)} gives {np.prod(counts.astype(float)):.3g} "
-                             "positions, more than 1e13")
+        rot = self._orientations(self.orientation, d)
+        n_rot = 1 if rot is None else rot.shape[0]
+        n_pos = float(np.prod(counts.astype(float)))
+        if n_pos * n_rot > MAX_GRID_POSES:
+            raise ValueError(f"Grid.step: {short_repr(self.step)} gives {n_pos:.3g} positions x {n_rot} "
+                             f"orientation(s), more than MAX_GRID_POSES = {MAX_GRID_POSES:.0e} poses")
         object.__setattr__(self, "lower", lo)
         object.__setattr__(self, "upper", hi)
         object.__setattr__(self, "step", st)
         object.__setattr__(self, "_shape", tuple(int(c) for c in counts))
-        object.__setattr__(self, "orientation", self._orientations(self.orientation, d))
+        object.__setattr__(self, "orientation", rot)
 
     @staticmethod
     def _orientations(value: Any, d: int) -> NDArray[np.float64] | None:
         if value is None:
             return None
         r = 1 if d == 2 else 3
-        try:
-            a = np.array(value, dtype=np.float64)
-        except (TypeError, ValueError):
-            raise ValueError(f"Grid.orientation: expected numbers; got {short_repr(value)}") from None
+        a = number_array("Grid.orientation", value)
         if d == 2:
             a = a.reshape(-1, 1) if a.ndim <= 1 else a
         elif a.ndim == 1:
@@ -91,6 +125,11 @@ class Grid:
         if not np.all(np.isfinite(a)):
             raise ValueError(f"Grid.orientation: expected finite numbers; got {short_repr(value)}")
         return np.ascontiguousarray(a)
+
+    @property
+    def n_poses(self) -> int:
+        """Poses evaluated: positions times orientations (1 without orientations)."""
+        return len(self) * self.n_orientations
 
     @property
     def dim(self) -> int:
@@ -179,10 +218,7 @@ def box_of(robot: Any) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
 
 def as_pose_array(robot: Any, poses: Any) -> NDArray[np.float64]:
     """Array-form poses (N, m) of ``robot`` from an array (N, m) or (m,); checked."""
-    try:
-        X = np.array(poses, dtype=np.float64)
-    except (TypeError, ValueError):
-        raise ValueError(f"poses: expected an (N, {robot.dof}) array of numbers; got {short_repr(poses)}") from None
+    X = number_array("poses", poses)
     if X.ndim == 1:
         X = X[None, :]
     if X.ndim != 2 or X.shape[1] != robot.dof:

@@ -4,26 +4,56 @@ Planar robots: one panel per condition (where it holds) and per metric (heat map
 the anchors, the frame (the anchors' bounding box) and, where asked, a trajectory drawn on
 it.  Spatial robots: per name, slices at chosen heights (default: the lowest, middle and
 highest grid levels) and, for conditions, a 3D view of the positions where they hold.
+
+A grid is drawn from a subsample (every k-th point per axis, at most :data:`MAX_PIXELS` per
+axis of a map, :data:`MAX_3D_PER_AXIS` per axis of a 3D view): only the values drawn are
+read, so the figure of a streamed Zarr result of any size needs little memory (the title
+says when it is subsampled).  A panel where nothing holds, or no value is defined, says so
+("no poses satisfy ...") instead of showing a colour bar of nothing.
+
+This module knows a result only by the attributes it reads (:class:`ResultLike`), so it
+does not import :mod:`.result` (which imports this one to draw ``res.plot()``).
 """
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Any, Sequence
+from typing import TYPE_CHECKING, Any, Protocol, Sequence
 
 import numpy as np
+
+from .grid import Grid
 
 if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.figure import Figure
 
-    from .result import WorkspaceResult
+__all__ = ["plot_workspace", "MAX_PIXELS", "MAX_3D_PER_AXIS", "ResultLike"]
 
-__all__ = ["plot_workspace"]
+#: most grid points drawn along an axis of a map (a finer grid is subsampled)
+MAX_PIXELS = 500
+#: most grid points drawn along an axis of a 3D view
+MAX_3D_PER_AXIS = 40
+
+
+class ResultLike(Protocol):
+    """What a figure reads of a :class:`~cdpr.workspace.WorkspaceResult`."""
+
+    robot: Any
+    grid: Grid | None
+    masks: dict
+    metrics: dict
+    parameters: dict
+
+    @property
+    def names(self) -> list[str]: ...
+
+    @property
+    def positions(self) -> np.ndarray: ...
 
 _UNITS = {"condition-number": "", "capacity-margin": "N, N m", "max-min-eigenvalue": "N/m, N m/rad",
           "lbsc-cost": "N (sum of tensions)"}
 
 
-def _names(res: "WorkspaceResult", names: Any) -> list[str]:
+def _names(res: ResultLike, names: Any) -> list[str]:
     if names is None:
         return res.names
     if isinstance(names, str):
@@ -35,9 +65,45 @@ def _names(res: "WorkspaceResult", names: Any) -> list[str]:
     return out
 
 
-def _values(res: "WorkspaceResult", name: str) -> np.ndarray:
+def _values(res: ResultLike, name: str) -> np.ndarray:
+    """All values of ``name`` (plain poses only: they are in memory already)."""
     v = res.masks[name] if name in res.masks else res.metrics[name]
     return np.asarray(v[:])
+
+
+def _stride(n: int, most: int) -> int:
+    return max(1, -(-n // most))
+
+
+def _sample(res: ResultLike, name: str, index: Sequence[np.ndarray]) -> np.ndarray:
+    """The values of ``name`` at the grid points ``index`` (one index array per axis; their
+    product, C order), reading only those (a stored array: the chunks that hold them)."""
+    assert res.grid is not None
+    v = res.masks[name] if name in res.masks else res.metrics[name]
+    flat = np.ravel_multi_index(np.ix_(*index), res.grid.shape).reshape(-1)
+    if hasattr(v, "get_coordinate_selection"):
+        out = v.get_coordinate_selection(flat)
+    else:
+        out = np.asarray(v)[flat]
+    return np.asarray(out).reshape([len(i) for i in index])
+
+
+def _nothing(res: ResultLike, name: str) -> str:
+    """Why a panel of ``name`` has nothing to show."""
+    if name in res.masks:
+        return f"no poses satisfy {name} here"
+    if name == "lbsc-cost":
+        sigma = (res.parameters.get("stiffness-feasible") or {}).get("sigma_min")
+        bound = f" (sigma_min = {sigma:g} N/m)" if isinstance(sigma, (int, float)) else ""
+        return f"no poses satisfy\nstiffness-feasible{bound}\nhere: no LBSC cost defined"
+    if name == "max-min-eigenvalue":
+        return "no poses satisfy the required wrench\nwithin the tension limits here"
+    return f"no pose has a finite\n{name} here"
+
+
+def _say(ax: Any, text: str) -> None:
+    ax.text(0.5, 0.5, text, transform=ax.transAxes, ha="center", va="center", fontsize=9, color="0.15",
+            bbox={"boxstyle": "round", "facecolor": "white", "edgecolor": "0.6", "alpha": 0.9}, zorder=5)
 
 
 def _draw_frame(ax: Any, robot: Any, dims: tuple[int, int] = (0, 1)) -> None:
@@ -58,7 +124,7 @@ def _draw_trajectory(ax: Any, trajectory: Any, dims: tuple[int, int] = (0, 1)) -
     ax.plot(T[:, dims[0]], T[:, dims[1]], color="crimson", lw=2.2, label="trajectory")
 
 
-def _panel(fig: Any, ax: Any, res: "WorkspaceResult", name: str, img: np.ndarray, extent: list[float],
+def _panel(fig: Any, ax: Any, res: ResultLike, name: str, img: np.ndarray, extent: list[float],
            what: str) -> None:
     from matplotlib.colors import ListedColormap
 
@@ -68,14 +134,22 @@ def _panel(fig: Any, ax: Any, res: "WorkspaceResult", name: str, img: np.ndarray
                   interpolation="nearest", aspect="equal")
         frac = float(np.mean(img)) if img.size else 0.0
         ax.set_title(f"{name} {what}\n(holds at {100 * frac:.1f}% of the slice)", fontsize=9)
+        if not np.any(img):
+            _say(ax, _nothing(res, name))
     else:
         import matplotlib
 
         data = np.where(np.isfinite(img), img, np.nan)
         cmap = matplotlib.colormaps["viridis"].with_extremes(bad="#d9d9d9")
         fin = data[np.isfinite(data)]
-        vmin, vmax = (np.percentile(fin, 1), np.percentile(fin, 99)) if fin.size else (0.0, 1.0)
-        if name == "condition-number" and fin.size:
+        if not fin.size:  # nothing defined: no colour bar of nothing, say why
+            ax.imshow(np.zeros(data.shape), origin="lower", extent=extent, cmap=ListedColormap(["#d9d9d9"]),
+                      interpolation="nearest", aspect="equal")
+            ax.set_title(f"{name} {what}\n(grey: not defined)", fontsize=9)
+            _say(ax, _nothing(res, name))
+            return
+        vmin, vmax = np.percentile(fin, 1), np.percentile(fin, 99)
+        if name == "condition-number":
             vmin, vmax = fin.min(), np.percentile(fin, 95)
         im = ax.imshow(data, origin="lower", extent=extent, cmap=cmap, vmin=vmin, vmax=vmax,
                        interpolation="nearest", aspect="equal")
@@ -84,7 +158,7 @@ def _panel(fig: Any, ax: Any, res: "WorkspaceResult", name: str, img: np.ndarray
         ax.set_title(f"{name} {what}\n(grey: not defined)", fontsize=9)
 
 
-def plot_workspace(res: "WorkspaceResult", names: Any = None, *, trajectory: Any = None,
+def plot_workspace(res: ResultLike, names: Any = None, *, trajectory: Any = None,
                    heights: Sequence[float] | None = None, title: str | None = None) -> "Figure":
     """A figure of ``names`` (default all) of ``res``.
 
@@ -107,13 +181,17 @@ def plot_workspace(res: "WorkspaceResult", names: Any = None, *, trajectory: Any
         fig, axes = plt.subplots(rows, cols, figsize=(4.6 * cols, 4.2 * rows), squeeze=False)
         for k, name in enumerate(names):
             ax = axes[k // cols][k % cols]
-            v = _values(res, name)
             if grid is not None and all(s > 1 for s in grid.shape):
                 xs, ys = grid.axes()
-                img = v.reshape(grid.shape).T
-                hx, hy = grid.step[0] / 2, grid.step[1] / 2
-                _panel(fig, ax, res, name, img, [xs[0] - hx, xs[-1] + hx, ys[0] - hy, ys[-1] + hy], "")
+                kx, ky = _stride(grid.shape[0], MAX_PIXELS), _stride(grid.shape[1], MAX_PIXELS)
+                ix, iy = np.arange(0, grid.shape[0], kx), np.arange(0, grid.shape[1], ky)
+                img = _sample(res, name, [ix, iy]).T
+                hx, hy = kx * grid.step[0] / 2, ky * grid.step[1] / 2
+                every = "" if kx == ky == 1 else f"(1 in {kx} x, 1 in {ky} y points drawn)"
+                _panel(fig, ax, res, name, img, [xs[ix[0]] - hx, xs[ix[-1]] + hx, ys[iy[0]] - hy, ys[iy[-1]] + hy],
+                       every)
             else:
+                v = _values(res, name)
                 P = res.positions
                 if name in res.masks:
                     ax.scatter(P[:, 0], P[:, 1], c=np.where(v, "#2a9d8f", "#bbbbbb"), s=6)
@@ -142,7 +220,7 @@ def plot_workspace(res: "WorkspaceResult", names: Any = None, *, trajectory: Any
     return fig
 
 
-def _plot_spatial(res: "WorkspaceResult", names: list[str], trajectory: Any, heights: Any) -> "Figure":
+def _plot_spatial(res: ResultLike, names: list[str], trajectory: Any, heights: Any) -> "Figure":
     import matplotlib.pyplot as plt
 
     grid = res.grid
@@ -168,34 +246,37 @@ def _plot_spatial(res: "WorkspaceResult", names: list[str], trajectory: Any, hei
         levels = sorted({int(np.argmin(np.abs(zs - float(h)))) for h in heights})
     ncols = len(levels) + 1
     fig = plt.figure(figsize=(4.2 * ncols, 3.8 * len(names)))
-    hx, hy = grid.step[0] / 2, grid.step[1] / 2
-    extent = [xs[0] - hx, xs[-1] + hx, ys[0] - hy, ys[-1] + hy]
-    PG: np.ndarray | None = None
+    kx, ky = _stride(grid.shape[0], MAX_PIXELS), _stride(grid.shape[1], MAX_PIXELS)
+    ix, iy = np.arange(0, grid.shape[0], kx), np.arange(0, grid.shape[1], ky)
+    hx, hy = kx * grid.step[0] / 2, ky * grid.step[1] / 2
+    extent = [xs[ix[0]] - hx, xs[ix[-1]] + hx, ys[iy[0]] - hy, ys[iy[-1]] + hy]
+    every = "" if kx == ky == 1 else f"\n(1 in {kx} x, 1 in {ky} y points drawn)"
+    # the 3D view: a subsample of at most MAX_3D_PER_AXIS points per axis
+    sub = [np.arange(0, n, _stride(n, MAX_3D_PER_AXIS)) for n in grid.shape]
+    PG = np.stack(np.meshgrid(xs[sub[0]], ys[sub[1]], zs[sub[2]], indexing="ij"), axis=-1).reshape(-1, 3)
+    thinned = any(len(i) < n for i, n in zip(sub, grid.shape))
     for r, name in enumerate(names):
-        v = _values(res, name).reshape(grid.shape)
         for c, lv in enumerate(levels):
             ax = fig.add_subplot(len(names), ncols, r * ncols + c + 1)
-            _panel(fig, ax, res, name, v[:, :, lv].T, extent, f"at z = {zs[lv]:.3g} m")
+            img = _sample(res, name, [ix, iy, np.array([lv])])[:, :, 0].T
+            _panel(fig, ax, res, name, img, extent, f"at z = {zs[lv]:.3g} m{every}")
             _draw_frame(ax, robot)
             _draw_trajectory(ax, trajectory)
             ax.set_xlabel("x (m)")
             ax.set_ylabel("y (m)")
         ax3 = fig.add_subplot(len(names), ncols, r * ncols + ncols, projection="3d")
-        if PG is None:
-            PG = grid.positions()
-        flat = v.reshape(-1)
+        flat = _sample(res, name, sub).reshape(-1)
+        note = " (subsampled)" if thinned else ""
         if name in res.masks:
             idx = np.flatnonzero(flat)
-            if idx.size > 20000:
-                idx = idx[:: idx.size // 20000 + 1]
             ax3.scatter(PG[idx, 0], PG[idx, 1], PG[idx, 2], s=2, c="#2a9d8f", alpha=0.35)
-            ax3.set_title(f"{name}: 3D view", fontsize=9)
+            ax3.set_title(f"{name}: 3D view{note}", fontsize=9)
         else:
             idx = np.flatnonzero(np.isfinite(flat))
-            if idx.size > 20000:
-                idx = idx[:: idx.size // 20000 + 1]
             ax3.scatter(PG[idx, 0], PG[idx, 1], PG[idx, 2], s=2, c=flat[idx], cmap="viridis", alpha=0.5)
-            ax3.set_title(f"{name}: 3D view (finite values)", fontsize=9)
+            ax3.set_title(f"{name}: 3D view (finite values){note}", fontsize=9)
+        if not idx.size:
+            ax3.text2D(0.5, 0.5, _nothing(res, name), transform=ax3.transAxes, ha="center", va="center", fontsize=8)
         A = np.asarray(robot.anchors)
         ax3.scatter(A[:, 0], A[:, 1], A[:, 2], marker="^", c="k", s=25)
         if trajectory is not None:

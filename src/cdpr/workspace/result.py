@@ -7,27 +7,45 @@ names, the resolved parameters, times), ``poses`` (N, m) when no grid made them,
 ``evaluate(..., out="x.zarr")`` holds the same under ``masks/<name>``, ``metrics/<name>``
 and the attribute ``cdpr_workspace``.  Both are read back field by field: a missing or
 malformed field is a ``ValueError`` naming the file and the field.
+
+Nothing read is trusted: an ``.npz`` is read member by member through :mod:`zipfile`, each
+member's ``.npy`` header (dtype, shape) is checked against the metadata and the member's
+size before its data are read (no allocation a file can choose beyond
+:data:`~cdpr.workspace.grid.MAX_IN_MEMORY_BYTES`), the metadata JSON is refused past
+:data:`MAX_JSON_DEPTH` levels; a store's arrays are checked against its grid (shape, dtype,
+chunk size) and every chunk must be a file (a missing chunk is an error, not a fill value);
+a chunk that does not decode is a ``ValueError`` when it is read.
 """
 
 from __future__ import annotations
 
 import io
 import json
+import math
 import os
+import re
+import stat
+import zipfile
 from pathlib import Path
-from typing import Any
+from typing import Any, Iterator
 
 import numpy as np
 from numpy.typing import NDArray
 
-from .._files import atomic_path, short_repr
+from .._files import MAX_FILE_BYTES, atomic_path, short_repr
 from .conditions import CONDITION_NAMES, METRIC_NAMES
-from .grid import Grid
+from .grid import MAX_IN_MEMORY_BYTES, Grid
 
-__all__ = ["WorkspaceResult", "load", "open_store", "FORMAT", "VERSION"]
+__all__ = ["WorkspaceResult", "load", "open_store", "FORMAT", "VERSION", "MAX_JSON_DEPTH", "MAX_STORE_CHUNKS"]
 
 FORMAT = "cdpr-workspace"
 VERSION = 1
+#: deepest nesting of lists and objects the metadata JSON may have
+MAX_JSON_DEPTH = 64
+#: most chunks one array of a Zarr store may have (each is checked to be a file when loaded)
+MAX_STORE_CHUNKS = 10_000_000
+#: values read per block when a stored array is scanned (count, summary)
+_BLOCK = 1 << 20
 
 
 def _meta(robot: Any, grid: Grid | None, spec: Any, total: int) -> dict[str, Any]:
@@ -42,7 +60,12 @@ def _jsonable(x: Any) -> Any:
     return json.loads(json.dumps(x, default=lambda v: v.tolist() if hasattr(v, "tolist") else str(v)))
 
 
-def _chunked(a: Any, size: int = 1 << 20):
+def _chunked(a: Any, size: int = _BLOCK) -> Iterator[NDArray]:
+    """The values of a 1-D array (in memory or stored) in blocks of about ``size``, aligned
+    to the store's chunks."""
+    chunks = getattr(a, "chunks", None)
+    if chunks and isinstance(chunks[0], int) and chunks[0] > 0:
+        size = max(1, size // chunks[0]) * chunks[0]
     for s in range(0, a.shape[0], size):
         yield np.asarray(a[s:s + size])
 
@@ -87,6 +110,7 @@ class WorkspaceResult:
         if self.grid is None:
             assert self.poses_array is not None
             return self.poses_array
+        self._check_whole(self.robot.dof)
         if self.total_orientation:
             return self.grid.positions()
         return self.grid.poses(0, len(self.grid), self.robot.motion)
@@ -95,8 +119,16 @@ class WorkspaceResult:
     def positions(self) -> NDArray[np.float64]:
         """Positions (N, d) m."""
         if self.grid is not None:
+            self._check_whole(self.grid.dim)
             return self.grid.positions()
         return self.poses[:, : self.robot.motion.dim]
+
+    def _check_whole(self, columns: int) -> None:
+        need = len(self) * columns * 8
+        if need > MAX_IN_MEMORY_BYTES:
+            raise ValueError(f"{self.source or 'result'}: its {len(self)} poses ({need / 2**30:.3g} GiB) are more than "
+                             f"MAX_IN_MEMORY_BYTES = {MAX_IN_MEMORY_BYTES / 2**30:g} GiB to build whole; "
+                             "use grid.positions(start, stop) by chunks")
 
     @property
     def names(self) -> list[str]:
@@ -139,10 +171,14 @@ class WorkspaceResult:
                 row["volume_unit"] = "m^2" if self.grid.dim == 2 or 1 in self.grid.shape else "m^3"
             out[n] = row
         for n, v in self.metrics.items():
-            vals = np.concatenate(list(_chunked(v))) if len(self) else np.zeros(0)
-            fin = vals[np.isfinite(vals)]
-            out[n] = {"poses": len(self), "finite": int(fin.size), "min": float(fin.min()) if fin.size else None,
-                      "max": float(fin.max()) if fin.size else None, "time_s": self.times.get(n)}
+            finite, lo, hi = 0, math.inf, -math.inf
+            for block in _chunked(v):
+                fin = block[np.isfinite(block)]
+                if fin.size:
+                    finite += int(fin.size)
+                    lo, hi = min(lo, float(fin.min())), max(hi, float(fin.max()))
+            out[n] = {"poses": len(self), "finite": finite, "min": lo if finite else None,
+                      "max": hi if finite else None, "time_s": self.times.get(n)}
         return out
 
     def plot(self, names: Any = None, **kwargs: Any):
@@ -220,8 +256,8 @@ def _check_meta(meta: Any, source: str) -> tuple[Any, Grid | None, int, list[str
     if not isinstance(params, dict):
         raise _fail(source, "parameters", "an object", params)
     times = meta.get("times", {})
-    if not isinstance(times, dict) or not all(isinstance(k, str) and (t is None or isinstance(t, (int, float)))
-                                              for k, t in times.items()):
+    if not isinstance(times, dict) or not all(isinstance(k, str) and (t is None or (
+            isinstance(t, (int, float)) and not isinstance(t, bool))) for k, t in times.items()):
         raise _fail(source, "times", "an object of seconds", times)
     wall = meta.get("wall_time", 0.0)
     if isinstance(wall, bool) or not isinstance(wall, (int, float)):
@@ -240,73 +276,283 @@ def _check_array(source: str, fld: str, a: Any, n: int, kind: str) -> None:
         raise _fail(source, fld, "float64 numbers", str(a.dtype))
 
 
+def _regular_file(path: Path, what: str) -> os.stat_result:
+    """``os.stat`` of ``path``, refused unless a regular file (a FIFO would block ``open``
+    for ever).  A local check until ``cdpr._files.check_regular_file`` is merged."""
+    try:
+        st = os.stat(path)
+    except OSError as exc:
+        raise ValueError(f"{path}: cannot read the {what}: {exc.strerror or exc}") from None
+    if not stat.S_ISREG(st.st_mode):
+        raise ValueError(f"{path}: the {what} is not a regular file")
+    return st
+
+
+_JSON_TOKENS = re.compile(r'"(?:[^"\\]|\\.)*"|[\[\]{}]')
+
+
+def _json_depth(text: str) -> int:
+    """The deepest nesting of lists and objects in a JSON text (strings skipped)."""
+    depth = deepest = 0
+    for tok in _JSON_TOKENS.finditer(text):
+        c = tok.group()[0]
+        if c in "[{":
+            depth += 1
+            deepest = max(deepest, depth)
+        elif c in "]}":
+            depth -= 1
+    return deepest
+
+
+def _parse_meta(source: str, text: str) -> Any:
+    if _json_depth(text) > MAX_JSON_DEPTH:
+        raise _fail(source, "meta", f"a JSON text nested at most {MAX_JSON_DEPTH} deep (MAX_JSON_DEPTH)",
+                    f"deeper ({_json_depth(text)} levels)")
+    try:
+        return json.loads(text)
+    except (ValueError, RecursionError) as exc:
+        raise _fail(source, "meta", "a JSON text", str(exc)) from None
+
+
+def _broken(source: str, what: str, exc: BaseException) -> ValueError:
+    msg = str(exc).splitlines()[0] if str(exc).strip() else ""
+    return ValueError(f"{source}: {what}: {type(exc).__name__}{': ' + short_repr(msg, 120) if msg else ''}")
+
+
+def _read_member(zf: zipfile.ZipFile, info: zipfile.ZipInfo, source: str, fld: str, dtype: Any,
+                 shape: tuple[int, ...] | None, max_bytes: int) -> NDArray:
+    """One ``.npy`` member: header checked (dtype ``dtype`` or, for None, any unicode text;
+    shape ``shape`` or, for None, 0-d), its size against ``max_bytes`` and the member's, then
+    the data read into an array of exactly that size."""
+    try:
+        with zf.open(info) as zfile:
+            f: Any = zfile  # a ZipExtFile (readinto)
+            version = np.lib.format.read_magic(f)
+            if version == (1, 0):
+                hdr = np.lib.format.read_array_header_1_0(f)
+            elif version == (2, 0):
+                hdr = np.lib.format.read_array_header_2_0(f)
+            else:
+                raise _fail(source, fld, ".npy format 1.0 or 2.0", f"version {version}")
+            got_shape, fortran, got_dtype = hdr
+            want_shape = () if shape is None else shape
+            if tuple(got_shape) != want_shape:
+                raise _fail(source, fld, f"shape {want_shape}", tuple(got_shape))
+            if shape is None:
+                if got_dtype.kind != "U" or got_dtype.byteorder == ">":
+                    raise _fail(source, fld, "a text", str(got_dtype))
+            elif got_dtype != np.dtype(dtype) or got_dtype.byteorder == ">":
+                raise _fail(source, fld, str(np.dtype(dtype)), str(got_dtype))
+            count = math.prod(want_shape)
+            nbytes = count * got_dtype.itemsize
+            if nbytes > max_bytes:
+                raise _fail(source, fld, f"at most {max_bytes} bytes", f"{nbytes} bytes")
+            if info.file_size != f.tell() + nbytes:
+                raise _fail(source, fld, f"{f.tell() + nbytes} bytes (header and data)",
+                            f"a member of {info.file_size} bytes")
+            buf = np.empty(nbytes, dtype=np.uint8)
+            view, done = buf.data, 0
+            while done < nbytes:
+                k = f.readinto(view[done:])
+                if not k:
+                    raise _fail(source, fld, f"{nbytes} bytes of data", f"{done} (truncated)")
+                done += k
+            if f.read(1):  # also makes zipfile check the CRC
+                raise _fail(source, fld, f"{nbytes} bytes of data", "more")
+    except ValueError as exc:
+        if str(exc).startswith(source):
+            raise
+        raise _broken(source, f"member {fld!r} unreadable", exc) from None
+    except Exception as exc:  # zipfile, zlib, bz2, lzma raise many types on a corrupt member
+        raise _broken(source, f"member {fld!r} unreadable", exc) from None
+    if got_dtype == np.bool_ and nbytes and int(buf.max()) > 1:
+        raise _fail(source, fld, "booleans (bytes 0 or 1)", f"byte value {int(buf.max())}")
+    a = buf.view(got_dtype)
+    return a.reshape(want_shape, order="F" if fortran else "C")
+
+
 def load(path: str | os.PathLike) -> WorkspaceResult:
     """Read a result written by :meth:`WorkspaceResult.save` (``.npz``) or a store written by
-    ``evaluate(..., out=...)`` (``.zarr``), checked field by field."""
+    ``evaluate(..., out=...)`` (``.zarr``), checked field by field.  Any corrupt, tampered or
+    oversized file is one ``ValueError`` naming the file and what is wrong."""
     p = Path(path)
     if p.suffix == ".zarr" or (p.is_dir() and (p / "zarr.json").exists()):
         return open_store(p)
     src = str(p)
+    _regular_file(p, "workspace result (.npz)")
     try:
-        z = np.load(p, allow_pickle=False)
-    except (OSError, ValueError, EOFError) as exc:
-        raise ValueError(f"{src}: not a readable workspace result (.npz): {str(exc).splitlines()[0]}") from None
-    with z:
-        files = set(z.files)
-        if "meta" not in files:
-            raise _fail(src, "meta", "a JSON text (missing)")
+        zf = zipfile.ZipFile(p)
+    except Exception as exc:  # BadZipFile, OSError, EOFError, struct and overflow errors
+        raise _broken(src, "not a readable workspace result (.npz)", exc) from None
+    with zf:
         try:
-            meta = json.loads(str(z["meta"][()]))
-        except (ValueError, TypeError) as exc:
-            raise _fail(src, "meta", "a JSON text", str(exc)) from None
+            infos = zf.infolist()
+        except Exception as exc:  # pragma: no cover - infolist is a list already read
+            raise _broken(src, "not a readable workspace result (.npz)", exc) from None
+        members: dict[str, zipfile.ZipInfo] = {}
+        for info in infos:
+            name = info.filename[:-4] if info.filename.endswith(".npy") else info.filename
+            if name in members:
+                raise ValueError(f"{src}: member {short_repr(name)} appears twice")
+            members[name] = info
+        if "meta" not in members:
+            raise _fail(src, "meta", "a JSON text (missing)")
+        raw = _read_member(zf, members["meta"], src, "meta", None, None, 4 * MAX_FILE_BYTES)
+        meta = _parse_meta(src, str(raw[()]))
         robot, grid, n, conds, mets, params, times, wall = _check_meta(meta, src)
+        expected = {"meta"} | {f"mask:{c}" for c in conds} | {f"metric:{m}" for m in mets}
+        if grid is None:
+            expected.add("poses")
+        extra = sorted(set(members) - expected)
+        if extra:
+            raise ValueError(f"{src}: unexpected member {short_repr(extra[0])} (the metadata names "
+                             f"{', '.join(sorted(expected))})")
+        per_position = len(conds) + 8 * len(mets) + (8 * robot.dof if grid is None else 0)
+        if n * per_position > MAX_IN_MEMORY_BYTES:
+            raise _fail(src, "n", f"a result of at most MAX_IN_MEMORY_BYTES = {MAX_IN_MEMORY_BYTES} bytes "
+                        f"in memory ({per_position} bytes per pose)", n)
+
+        def member(fld: str, dtype: Any, shape: tuple[int, ...]) -> NDArray:
+            if fld not in members:
+                raise _fail(src, fld, f"an array of shape {shape} (missing)")
+            return _read_member(zf, members[fld], src, fld, dtype, shape, MAX_IN_MEMORY_BYTES)
+
         poses = None
         if grid is None:
-            if "poses" not in files:
-                raise _fail(src, "poses", f"an ({n}, {robot.dof}) array (missing)")
-            poses = z["poses"]
-            if poses.shape != (n, robot.dof) or poses.dtype != np.float64 or not np.all(np.isfinite(poses)):
-                raise _fail(src, "poses", f"an ({n}, {robot.dof}) array of finite float64", poses.shape)
-        masks, metrics = {}, {}
-        for c in conds:
-            a = z[f"mask:{c}"] if f"mask:{c}" in files else None
-            _check_array(src, f"mask:{c}", a, n, "bool")
-            masks[c] = a
-        for m in mets:
-            a = z[f"metric:{m}"] if f"metric:{m}" in files else None
-            _check_array(src, f"metric:{m}", a, n, "float")
-            metrics[m] = a
+            poses = member("poses", np.float64, (n, robot.dof))
+            if not np.all(np.isfinite(poses)):
+                raise _fail(src, "poses", f"an ({n}, {robot.dof}) array of finite float64", "non-finite values")
+        masks = {c: member(f"mask:{c}", np.bool_, (n,)) for c in conds}
+        metrics = {m: member(f"metric:{m}", np.float64, (n,)) for m in mets}
     return WorkspaceResult(robot, grid, poses, masks, metrics, params, times, wall, source=src)
 
 
+class StoredArray:
+    """A 1-D array of a Zarr store, read by slices or coordinates; a chunk that does not
+    decode is a ``ValueError`` naming the store and the field.  Read whole (``np.asarray``)
+    only within :data:`~cdpr.workspace.grid.MAX_IN_MEMORY_BYTES`."""
+
+    def __init__(self, array: Any, source: str, fld: str) -> None:
+        self._array = array
+        self.source = source
+        self.field = fld
+        self.shape: tuple[int, ...] = tuple(array.shape)
+        self.dtype = np.dtype(array.dtype)
+        self.chunks: tuple[int, ...] = tuple(array.chunks)
+
+    def __len__(self) -> int:
+        return self.shape[0]
+
+    def _read(self, how: Any, key: Any) -> NDArray:
+        try:
+            return np.asarray(how(key))
+        except Exception as exc:  # codecs raise RuntimeError, ValueError, ...; a chunk turned into a folder OSError
+            raise _broken(self.source, f"field '{self.field}': a chunk cannot be read", exc) from None
+
+    def __getitem__(self, key: Any) -> NDArray:
+        return self._read(self._array.__getitem__, key)
+
+    def get_coordinate_selection(self, index: Any) -> NDArray:
+        """The values at the flat indices ``index`` (reads only the chunks holding them)."""
+        return self._read(self._array.get_coordinate_selection, np.asarray(index, dtype=np.int64))
+
+    def __array__(self, dtype: Any = None, copy: Any = None) -> NDArray:
+        nbytes = self.shape[0] * self.dtype.itemsize
+        if nbytes > MAX_IN_MEMORY_BYTES:
+            raise ValueError(f"{self.source}: field '{self.field}': {self.shape[0]} values "
+                             f"({nbytes / 2**30:.3g} GiB) are more than MAX_IN_MEMORY_BYTES = "
+                             f"{MAX_IN_MEMORY_BYTES / 2**30:g} GiB to read whole; read it by slices")
+        a = self[:]
+        return a if dtype is None else a.astype(dtype)
+
+
+def _check_store_array(src: str, root: Path, g: Any, fld: str, n: int, kind: str) -> StoredArray:
+    """The array ``fld`` of the store: a 1-D array of ``n`` values of its kind in chunks of at
+    least one value, at most :data:`MAX_STORE_CHUNKS` of them, every one a regular file."""
+    import zarr
+
+    md = root / fld / "zarr.json"
+    try:
+        if md.exists() and _regular_file(md, "array metadata").st_size > MAX_FILE_BYTES:
+            raise ValueError(f"{md}: the array metadata has more than {MAX_FILE_BYTES} bytes")
+        a = g.get(fld)
+    except ValueError as exc:
+        if str(exc).startswith(str(md)) or str(exc).startswith(src):
+            raise
+        raise _broken(src, f"field '{fld}': not a readable array", exc) from None
+    except Exception as exc:  # zarr raises many types on broken metadata (ZeroDivisionError for a 0 chunk)
+        raise _broken(src, f"field '{fld}': not a readable array", exc) from None
+    if a is not None and not isinstance(a, zarr.Array):
+        raise _fail(src, fld, "an array", type(a).__name__)
+    _check_array(src, fld, a, n, kind)
+    assert a is not None
+    try:
+        chunks = tuple(int(c) for c in a.chunks)
+        shards = getattr(a, "shards", None)
+    except Exception as exc:
+        raise _broken(src, f"field '{fld}': no readable chunk shape", exc) from None
+    if len(chunks) != 1 or chunks[0] < 1 or shards is not None:
+        raise _fail(src, fld, "chunks of at least one value (unsharded)", chunks)
+    count = -(-n // chunks[0])
+    if count > MAX_STORE_CHUNKS:
+        raise _fail(src, fld, f"at most MAX_STORE_CHUNKS = {MAX_STORE_CHUNKS} chunks",
+                    f"{count} chunks of {chunks[0]}")
+    for k in range(count):
+        key = a.metadata.encode_chunk_key((k,))
+        chunk = root / fld / key
+        try:
+            st = os.stat(chunk)
+        except OSError:
+            raise _fail(src, fld, f"all {count} chunks written", f"chunk {k} ({fld}/{key}) missing") from None
+        if not stat.S_ISREG(st.st_mode):
+            raise _fail(src, fld, f"all {count} chunks written", f"chunk {k} ({fld}/{key}) not a regular file")
+    return StoredArray(a, src, fld)
+
+
+def _nesting(value: Any) -> int:
+    """The deepest nesting of lists and dicts in a parsed JSON value (iterative)."""
+    deepest, stack = 0, [(value, 1)]
+    while stack:
+        v, d = stack.pop()
+        if isinstance(v, (list, dict)):
+            deepest = max(deepest, d)
+            if d <= MAX_JSON_DEPTH:
+                stack.extend((x, d + 1) for x in (v.values() if isinstance(v, dict) else v))
+    return deepest
+
+
 def open_store(path: Path) -> WorkspaceResult:
-    """A result backed by a Zarr store (masks and metrics stay on disk, read by chunks)."""
+    """A result backed by a Zarr store (masks and metrics stay on disk, read by chunks),
+    checked against its grid; every chunk must be there."""
     try:
         import zarr
     except ImportError:  # pragma: no cover - the optional extra
         raise ValueError("reading a .zarr store needs zarr: pip install 'cdpr[distributed]'") from None
     src = str(path)
+    if not path.is_dir():
+        raise ValueError(f"{src}: not a readable Zarr store (no such folder)")
+    top = path / "zarr.json"
+    if top.exists():
+        st = _regular_file(top, "store metadata")
+        if st.st_size > MAX_FILE_BYTES:
+            raise ValueError(f"{top}: the store metadata has {st.st_size} bytes, more than {MAX_FILE_BYTES}")
     try:
         g = zarr.open_group(src, mode="r")
+        raw: Any = g.attrs.get("cdpr_workspace")
+        times_raw, wall_raw = g.attrs.get("times", {}), g.attrs.get("wall_time", 0.0)
     except Exception as exc:  # zarr raises several types for a missing or broken store
-        raise ValueError(f"{src}: not a readable Zarr store: {str(exc).splitlines()[0] if str(exc) else exc!r}") \
-            from None
-    raw: Any = g.attrs.get("cdpr_workspace")
+        raise _broken(src, "not a readable Zarr store", exc) from None
     meta = dict(raw) if isinstance(raw, dict) else {}
     if not meta:
         raise _fail(src, "cdpr_workspace", "the workspace attributes (missing)")
-    meta["times"] = g.attrs.get("times", {})
-    meta["wall_time"] = g.attrs.get("wall_time", 0.0)
+    meta["times"] = times_raw
+    meta["wall_time"] = wall_raw
+    if _nesting(meta) > MAX_JSON_DEPTH:
+        raise _fail(src, "cdpr_workspace", f"attributes nested at most {MAX_JSON_DEPTH} deep (MAX_JSON_DEPTH)",
+                    "deeper")
     robot, grid, n, conds, mets, params, times, wall = _check_meta(meta, src)
     if grid is None:
         raise _fail(src, "grid", "a grid (stores hold grid results)")
-    masks, metrics = {}, {}
-    for c in conds:
-        a = g.get(f"masks/{c}")
-        _check_array(src, f"masks/{c}", a, n, "bool")
-        masks[c] = a
-    for m in mets:
-        a = g.get(f"metrics/{m}")
-        _check_array(src, f"metrics/{m}", a, n, "float")
-        metrics[m] = a
+    masks = {c: _check_store_array(src, path, g, f"masks/{c}", n, "bool") for c in conds}
+    metrics = {m: _check_store_array(src, path, g, f"metrics/{m}", n, "float") for m in mets}
     return WorkspaceResult(robot, grid, None, masks, metrics, params, times, wall, source=src)
