@@ -316,7 +316,8 @@ def _parse_meta(source: str, text: str) -> Any:
 
 def _broken(source: str, what: str, exc: BaseException) -> ValueError:
     msg = str(exc).splitlines()[0] if str(exc).strip() else ""
-    return ValueError(f"{source}: {what}: {type(exc).__name__}{': ' + short_repr(msg, 120) if msg else ''}")
+    kind = type(exc).__name__ if type(exc).__module__ == "builtins" else f"{type(exc).__module__}.{type(exc).__name__}"
+    return ValueError(f"{source}: {what}: {kind}{': ' + short_repr(msg, 120) if msg else ''}")
 
 
 def _read_member(zf: zipfile.ZipFile, info: zipfile.ZipInfo, source: str, fld: str, dtype: Any,
