@@ -25,9 +25,6 @@ SRC = Path(cdpr.__file__).resolve().parent.parent
 #: circles that remain in files other helpers own, each named with the reason; the lead removes
 #: an entry once the branch that breaks it is merged (a new circle, or a larger one, fails)
 ALLOWED = {
-    # workspace/plot.py imports WorkspaceResult for its type hints, workspace/result.py draws
-    # with plot_workspace: the workspace helper's (issue 18 item 13)
-    frozenset({"cdpr.workspace.plot", "cdpr.workspace.result"}),
     # tensions/_batch.py imports Method from the package for a type hint (tensions/ is another
     # helper's)
     frozenset({"cdpr.tensions", "cdpr.tensions._batch"}),
