@@ -8,11 +8,13 @@ differences of that length under cdpr's pose perturbation (``p + dp``, ``R <- G(
 
 from __future__ import annotations
 
+import os
 import re
 import socket
 import subprocess
 import sys
 import tracemalloc
+import warnings
 import xml.etree.ElementTree as ET
 import zlib
 from importlib import resources
@@ -631,6 +633,11 @@ def test_cli_list_sets(tmp_path):
     (["--cable-set", "nope", "--out", "x.yaml"], r"unknown cable set 'nope'"),
     ([], r"--out ROBOT.yaml is required"),
     (["--stiffness", "-1", "--out", "x.yaml"], r"--stiffness -1: expected a positive finite stiffness"),
+    (["--stiffness", "nan", "--out", "x.yaml"], r"--stiffness nan: expected a positive finite stiffness"),
+    (["--stiffness", "1e999", "--out", "x.yaml"], r"--stiffness inf: expected a positive finite stiffness"),
+    (["--stiffness", "0", "--out", "x.yaml"], r"--stiffness 0: expected a positive finite stiffness"),
+    (["--stiffness", "abc", "--out", "x.yaml"], r"Invalid value for '--stiffness': 'abc' is not a valid float"),
+    (["--name", "", "--out", "x.yaml"], r"argument name: expected a non-empty string; got ''"),
 ])
 def test_cli_errors_are_one_line(tmp_path, extra, match):
     b, c = write(tmp_path)
@@ -693,3 +700,275 @@ def test_workspace_box_in_robot_files_refused_by_field(tmp_path, box, match):
 def test_cli_help():
     r = run("import-caspr", "--help")
     assert r.exit_code == 0 and "--list-sets" in r.output and "--cable-set" in r.output
+
+
+# --- hostile and malformed input (issues 18 and 19) ---------------------------------------------------
+def run_bounded(args, timeout=120):
+    """A real process, killed after ``timeout`` s: a file that blocks ``open()`` cannot hang the test."""
+    try:
+        return subprocess.run([sys.executable, *map(str, args)], capture_output=True, text=True, timeout=timeout)
+    except subprocess.TimeoutExpired:
+        pytest.fail(f"still running after {timeout} s (blocked?): {args}")
+
+
+def test_fifo_refused_before_it_is_opened(tmp_path):
+    b, c = write(tmp_path)
+    fifo = tmp_path / "pipe_bodies.xml"
+    os.mkfifo(fifo)
+    script = ("import sys\nfrom cdpr.caspr import list_cable_sets, load_caspr\n"
+              "fifo, bodies, cables = sys.argv[1:]\n"
+              "for call in (lambda: load_caspr(fifo, cables), lambda: load_caspr(bodies, fifo),"
+              " lambda: list_cable_sets(fifo)):\n"
+              "    try:\n        call()\n    except ValueError as exc:\n        print(exc)\n")
+    p = run_bounded(["-c", script, fifo, b, c])
+    assert p.returncode == 0, p.stderr
+    lines = p.stdout.splitlines()
+    assert len(lines) == 3 and all(ln == f"{fifo}: is a FIFO (named pipe), not a CASPR XML file (a regular file)"
+                                   for ln in lines), p.stdout
+    p = run_bounded(["-m", "cdpr", "import-caspr", fifo, c, "--out", tmp_path / "x.yaml"])
+    assert p.returncode == 2 and p.stdout == "" and p.stderr.count("\n") == 1, p.stderr
+    assert "is a FIFO (named pipe), not a CASPR XML file" in p.stderr and not (tmp_path / "x.yaml").exists()
+    p = run_bounded(["-m", "cdpr", "import-caspr", b, fifo, "--list-sets"])
+    assert p.returncode == 2 and "is a FIFO (named pipe)" in p.stderr and p.stderr.count("\n") == 1
+    # other files that are not regular files, refused without reading them
+    with pytest.raises(CasprError, match=r"dir: is a directory, not a CASPR XML file \(a regular file\)"):
+        load_caspr(b, tmp_path.joinpath("dir").mkdir() or tmp_path / "dir")
+    if Path("/dev/zero").exists():  # reading it would never end
+        with pytest.raises(CasprError, match=r"^/dev/zero: is a device, not a CASPR XML file"):
+            load_caspr("/dev/zero", c)
+
+
+@pytest.mark.parametrize("encoding,reason", [
+    ("x-no-such", "unknown encoding: x-no-such"),
+    ("utf-7", "multi-byte encodings are not supported"),
+    ("rot13", "'rot13' is not a text encoding"),
+])
+def test_unknown_encoding_refused_by_name(tmp_path, encoding, reason):
+    b, c = write(tmp_path, bodies_xml().replace('encoding="utf-8"', f'encoding="{encoding}"'))
+    with pytest.raises(CasprError) as info:
+        load_caspr(b, c)
+    assert str(info.value).startswith(f"{b}: the XML declares the encoding '{encoding}', which cannot be read")
+    assert reason in str(info.value)
+    r = run("import-caspr", b, c, "--out", tmp_path / "x.yaml")
+    assert r.exit_code == 2 and r.output.count("\n") == 1 and f"the encoding '{encoding}'" in r.output
+
+
+def test_unknown_encoding_in_a_real_process(tmp_path):
+    b, c = write(tmp_path, None, cables_xml().replace('encoding="utf-8"', 'encoding="x-no-such"'))
+    p = run_bounded(["-m", "cdpr", "import-caspr", b, c, "--out", tmp_path / "x.yaml"])
+    assert p.returncode == 2 and p.stdout == "" and "Traceback" not in p.stderr
+    assert p.stderr == (f"cdpr: error: {c}: the XML declares the encoding 'x-no-such', which cannot be read (unknown "
+                        "encoding: x-no-such); CASPR files are UTF-8 (or another encoding of one byte per character)\n")
+
+
+@pytest.mark.parametrize("where,tag,child_path", [
+    ("mass", "mass", r"bodies_system/links/link_rigid\[@name='Link 1'\]/physical/mass/b"),
+    ("Ixx", "Ixx", r"bodies_system/links/link_rigid\[@name='Link 1'\]/physical/inertia/Ixx/b"),
+    ("location", "location", r"bodies_system/links/link_rigid\[@name='Link 1'\]/parent/location/b"),
+    ("anchor", "location", r"cables/cable_set\[@id='a'\]/cable_ideal\[@name='cable 4'\]/attachments/attachment/"
+                           r"location/b"),
+    ("force_max", "force_max", r"cables/cable_set\[@id='a'\]/cable_ideal\[@name='cable 4'\]/properties/force_max/b"),
+    ("link", "link", r"cables/cable_set\[@id='a'\]/cable_ideal\[@name='cable 4'\]/attachments/attachment/link/b"),
+])
+def test_a_value_holding_elements_is_refused_by_name(tmp_path, where, tag, child_path):
+    """``<mass>1<b>5</b>0</mass>`` was imported as mass 10 (the child's text dropped)."""
+    bodies = {"mass": bodies_xml(mass="1<b>5</b>0"), "Ixx": bodies_xml(inertia=("0.<b>1</b>5", 0.2, 0.3, 0, 0, 0)),
+              "location": bodies_xml(parent="0.0 <b>1.0</b> 0.0 0.0")}.get(where)
+    fourth = {"anchor": cable("cable 4", "0 <b>1</b> 0", "0 0 0"), "force_max": cable("cable 4", "0 1 0", "0 0 0",
+                                                                                       fmax="1<b>5</b>0"),
+              "link": cable("cable 4", "0 1 0", "0 0 0", link0="0<b/>")}.get(where, cable("cable 4", "0 1 0", "0 0 0"))
+    b, c = write(tmp_path, bodies, cables_xml({"a": three_plus(fourth)}))
+    with pytest.raises(CasprError, match=loc_re(b if bodies else c, tag) + rf"holds the element <b> \({child_path}, "
+                                                                           r"line \d+\) where .* is expected"):
+        load_caspr(b, c)
+
+
+def test_duplicate_cable_set_ids_refused(tmp_path):
+    sets = cables_xml({"a": three_plus(cable("cable 4", "0 1 0", "0 0 0"))})
+    second = '\n  <cable_set id=" a ">' + three_plus(cable("cable 4", "0 2 0", "0 0 0")) + "\n  </cable_set>"
+    b, c = write(tmp_path, None, sets.replace("\n</cables>", second + "\n</cables>"))
+    match = (loc_re(c, "cable_set") + r"a second cable set with id 'a' \(the first at line 4\): the ids of a cables "
+             r"file's cable sets must be unique")
+    with pytest.raises(CasprError, match=match):
+        load_caspr(b, c)  # the first used to be taken silently
+    with pytest.raises(CasprError, match=match):
+        list_cable_sets(c)
+    r = run("import-caspr", b, c, "--list-sets")
+    assert r.exit_code == 2 and "a second cable set with id 'a'" in r.output
+
+
+@pytest.mark.parametrize("names,second,unnamed", [
+    (["cable 1", "cable 2", "cable 3", "cable 1"], "cable 1", False),
+    (["x", "y", "z", " y "], "y", False),  # names are compared without their surrounding blanks
+    (["cable 2", "", "p", "q"], "cable 2", True),  # the second cable, unnamed, gets "cable 2"
+])
+def test_duplicate_cable_names_refused(tmp_path, names, second, unnamed):
+    body = "".join(cable(name, a, p) for name, (a, p) in zip(names, SQUARE))
+    b, c = write(tmp_path, None, cables_xml({"a": body}))
+    how = r" \(the name an unnamed cable gets from its place in the set\)" if unnamed else ""
+    with pytest.raises(CasprError, match=loc_re(c, "cable_ideal") + rf"a second cable named '{second}'{how} in cable "
+                                         r"set 'a' \(the first at line \d+\): cable names must be unique"):
+        load_caspr(b, c)
+    # the same names in different cable sets are what CASPR's files have: accepted
+    other = "".join(cable(f"cable {i + 1}", a, p) for i, (a, p) in enumerate(SQUARE))
+    b, c = write(tmp_path, None, cables_xml({"a": other, "b": other}))
+    assert load_caspr(b, c, "b").cable_names == ["cable 1", "cable 2", "cable 3", "cable 4"]
+
+
+# hostile files of 10 MB, under the file-size limit
+HOSTILE_BYTES = 10_000_000
+XML_HEAD = '<?xml version="1.0"?>\n'
+
+
+def hostile(kind, root):
+    """A 10 MB file of one kind of abuse under the root element ``root``."""
+    room = HOSTILE_BYTES - len(XML_HEAD) - 2 * len(root) - 5
+    if kind == "flat":  # millions of small elements
+        return f"{XML_HEAD}<{root}>{'<a/>' * (room // 4)}</{root}>"
+    if kind == "nested":  # nested a million levels deep
+        n = room // 7
+        return f"{XML_HEAD}<{root}>{'<a>' * n}{'</a>' * n}</{root}>"
+    if kind == "attributes":  # one element with 800,000 attributes
+        n = (room - 10) // 12
+        return f"{XML_HEAD}<{root}>" + "<a" + "".join(f' a{i:07d}=""' for i in range(n)) + f"/></{root}>"
+    if kind == "text":  # one value of 5 million numbers
+        return f"{XML_HEAD}<{root}><mass>{'1 ' * ((room - 20) // 2)}</mass></{root}>"
+    raise AssertionError(kind)
+
+
+def traced_peak(fn):
+    """Peak traced memory (bytes) while ``fn`` runs."""
+    tracemalloc.start()
+    try:
+        fn()
+        return tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+
+
+@pytest.mark.parametrize("kind,limit", [
+    ("flat", rf"more than {cdpr.caspr.MAX_XML_ELEMENTS} elements \(<a> at line 2\); the limit of a CASPR file "
+             rf"\(MAX_XML_ELEMENTS\) is {cdpr.caspr.MAX_XML_ELEMENTS}"),
+    ("nested", rf"elements nested more than {cdpr.caspr.MAX_XML_DEPTH} deep \(<a> at line 2\); the limit of a CASPR "
+               rf"file \(MAX_XML_DEPTH\) is {cdpr.caspr.MAX_XML_DEPTH}"),
+    ("attributes", r"bytes without a '<' from line 2 on \(a tag, text or comment that long\); the limit of a CASPR "
+                   r"file \(MAX_XML_TOKEN_BYTES\) is 262144 bytes"),
+    ("text", r"bytes without a '<' from line 2 on .*\(MAX_XML_TOKEN_BYTES\)"),
+])
+@pytest.mark.parametrize("which", ["bodies", "cables"])
+def test_hostile_10_mb_files_refused_while_parsing(tmp_path, kind, limit, which):
+    """Refused before the tree is built: the memory stays near the file's own 10 MB (it was 770-840 MB,
+    with 17-25 s, before the limits; the time is measured in the report, not asserted here)."""
+    b, c = write(tmp_path)
+    bad = tmp_path / f"hostile_{which}.xml"
+    bad.write_text(hostile(kind, "bodies_system" if which == "bodies" else "cables"))
+    assert bad.stat().st_size <= HOSTILE_BYTES
+    load_caspr(b, c)  # warm
+
+    def refuse():
+        with pytest.raises(CasprError, match=rf"^{re.escape(str(bad))}: refused: .*{limit}"):
+            load_caspr(*((bad, c) if which == "bodies" else (b, bad)))
+
+    assert traced_peak(refuse) < bad.stat().st_size + 8 * 2**20
+
+
+def padded(bodies, extra):
+    """The bodies file with ``extra`` (elements the importer ignores) before its <links>."""
+    assert bodies.count("<links>") == 1
+    return bodies.replace("<links>", extra + "<links>")
+
+
+def test_parse_limits_are_exact(tmp_path):
+    """At each limit accepted, one past it refused with the limit named."""
+    import xml.etree.ElementTree as StdET
+
+    from cdpr.caspr import MAX_XML_ATTRIBUTES, MAX_XML_DEPTH, MAX_XML_ELEMENTS, MAX_XML_TOKEN_BYTES
+
+    _, c = write(tmp_path)
+    base = bodies_xml()
+    base_elements = sum(1 for _ in StdET.fromstring(base.split("\n", 2)[2]).iter())
+    pad = MAX_XML_ELEMENTS - base_elements - 1  # the padding's own element and its children
+    deep = MAX_XML_DEPTH - 1  # the root is level 1
+    attrs = "".join(f' a{i}="{i}"' for i in range(MAX_XML_ATTRIBUTES))
+    comment = "x" * (MAX_XML_TOKEN_BYTES - 6)  # "!--" + comment + "-->" between two '<'
+    for text, match in [
+        (padded(base, "<operational_spaces>" + "<x/>" * pad + "</operational_spaces>"), r"\(MAX_XML_ELEMENTS\)"),
+        (padded(base, "<d>" * deep + "</d>" * deep), r"\(MAX_XML_DEPTH\)"),
+        (padded(base, f"<o{attrs}/>"), r"\(MAX_XML_ATTRIBUTES\) is 64"),
+        (padded(base, f"<!--{comment}-->"), r"\(MAX_XML_TOKEN_BYTES\)"),
+    ]:
+        b, _ = write(tmp_path, text, None)
+        assert load_caspr(b, c).mass == 2.0
+        over = (text.replace("<x/>", "<x/><x/>", 1) if "MAX_XML_ELEMENTS" in match else
+                text.replace("<d>", "<d><d>", 1).replace("</d>", "</d></d>", 1) if "DEPTH" in match else
+                text.replace("<o ", '<o z="" ', 1) if "ATTRIBUTES" in match else
+                text.replace("<!--", "<!--x", 1))
+        b, _ = write(tmp_path, over, None)
+        with pytest.raises(CasprError, match=rf"{b.name}: refused: .*{match}"):
+            load_caspr(b, c)
+
+
+@pytest.mark.parametrize("change,tag,match", [
+    ("anchor", "location", r"coordinate 2 = 1e\+300 m of cables/cable_set\[@id='a'\]/cable_ideal\[@name='cable 4'\]/"
+                           r"attachments/attachment/location is out of range: cdpr takes coordinates of at most "
+                           r"1e\+06 m in absolute value \(MAX_COORDINATE\)"),
+    ("platform", "location", r"coordinate 3 = -2e\+06 m of .*cable_ideal\[@name='cable 4'\]/attachments/attachment/"
+                             r"location is out of range"),
+    ("parent", "location", r"coordinate 1 = 1e\+300 m of bodies_system/links/link_rigid\[@name='Link 1'\]/parent/"
+                           r"location is out of range"),
+    ("com", "com_location", r"coordinate 2 = 5e\+10 m of .*physical/com_location is out of range"),
+    ("q_max", "joint", r"attribute q_max of a PLANAR_XY joint: coordinate 2 = 1e\+300 m is out of range: cdpr takes "
+                       r"positions of at most 1e\+06 m"),
+    ("q_initial", "joint", r"attribute q_initial of a PLANAR_XY joint: coordinate 1 = -1e\+07 m is out of range"),
+    ("many", "location", r"expected 3 numbers; got more than 3"),
+])
+def test_locations_out_of_range_are_named(tmp_path, change, tag, match):
+    """A location of 1e300 was refused as "cable_stiffness[3] ... got 0.0", with overflow warnings."""
+    bodies = {"parent": bodies_xml(parent="1e300 0 0"), "com": bodies_xml(com="0 5e10 0"),
+              "q_max": bodies_xml(qmax="1 1e300 1"), "q_initial": bodies_xml(q="-1e7 0.5 0.5")}.get(change)
+    one = {"anchor": cable("cable 4", "0 1e300 0", "0 0 0"), "platform": cable("cable 4", "0 1 0", "0 0 -2e6"),
+           "many": cable("cable 4", " ".join(["1"] * 5000), "0 0 0")}.get(change, cable("cable 4", "0 1 0", "0 0 0"))
+    b, c = write(tmp_path, bodies, cables_xml({"a": three_plus(one)}))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # no overflow on the way
+        with pytest.raises(CasprError, match=loc_re(b if bodies else c, tag) + match):
+            load_caspr(b, c)
+
+
+def test_locations_at_the_bound_and_infinite_joint_bounds_accepted(tmp_path):
+    sq = "".join(cable(f"cable {i + 1}", a.replace("1 1 0", "1e6 1 0"), p) for i, (a, p) in enumerate(SQUARE))
+    b, c = write(tmp_path, bodies_xml(qmin="-inf -inf -3", qmax="inf inf 3"), cables_xml({"a": sq}))
+    r = load_caspr(b, c)
+    assert r.anchors[2].tolist() == [1e6, 1.0] and r.workspace_box is None
+
+
+@pytest.mark.parametrize("value", ["abc", "3000", b"3000", 1j, [1j, 2, 3, 4], {"a": 1}, {1.0, 2.0}, True, np.True_,
+                                   [True, True, True, True], [1000.0, True, 1000.0, 1000.0], [[1.0, 2.0], [3.0, 4.0]],
+                                   [1.0, None, 1.0, 1.0], [1.0, [2.0], 1.0, 1.0], object()])
+def test_stiffness_argument_must_be_real_numbers(tmp_path, value):
+    b, c = write(tmp_path)
+    with pytest.raises(CasprError, match=r"^argument stiffness: expected a positive number or a list of positive "
+                                         r"numbers \(N/m\); got "):
+        load_caspr(b, c, stiffness=value)
+
+
+def test_other_arguments_of_load_caspr_and_caspr_pose(tmp_path):
+    b, c = write(tmp_path)
+    with pytest.raises(CasprError, match=r"^argument cable_set: expected a string or None; got 5"):
+        load_caspr(b, c, cable_set=5)
+    with pytest.raises(CasprError, match=r"^argument name: expected a string or None; got \['x'\]"):
+        load_caspr(b, c, name=["x"])
+    with pytest.raises(CasprError, match=r"^argument name: expected a non-empty string; got ''"):
+        load_caspr(b, c, name="")
+    with pytest.raises(CasprError, match=r"^argument stiffness: expected positive finite numbers \(N/m\); got \[nan"):
+        load_caspr(b, c, stiffness=[np.nan, 1.0, 1.0, 1.0])
+    assert load_caspr(b, c, stiffness=np.int64(7)).cable_stiffness.tolist() == [7.0] * 4  # integers are numbers
+    for q, match in [("abc", r"argument q: expected 3 numbers"), ([True, 0.0, 0.0], r"argument q: expected 3"),
+                     ([1.0, 2.0], r"argument q: a PLANAR_XY joint has 3 coordinates; got shape \(2,\)"),
+                     ([np.nan, 0.0, 0.0], r"expected finite numbers")]:
+        with pytest.raises(ValueError, match=match):
+            caspr_pose("PLANAR_XY", q)
+    with pytest.raises(ValueError, match=r"argument parent_location: expected 3 numbers \(m\); got \{"):
+        caspr_pose("T_XYZ", [0.0, 0.0, 0.0], {"x": 1})
+    with pytest.raises(ValueError, match=r"joint type \['T_XYZ'\]: supported"):
+        caspr_pose(["T_XYZ"], [0.0, 0.0, 0.0])

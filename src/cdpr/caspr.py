@@ -35,11 +35,18 @@ Refused, by name, never half-imported: several links, revolute, universal and sp
 joints (and every other joint type), actuated joints, cables of other kinds than
 ``cable_ideal`` and ``cable_linear_spring`` (variable-stiffness and passive-spring cables,
 muscles), cables with other than two attachments or not between the base and the platform,
-missing or non-numeric values, locations without three coordinates, unknown cable sets.
-Errors are :class:`CasprError` (a ``ValueError``) naming the file, the XML element and its
-line.  The XML is parsed with ``defusedxml``: the DOCTYPE's external DTD is never fetched or
-read, and any entity declaration (entity-expansion bombs, external entities) is refused
-before anything is expanded.
+missing or non-numeric values, a value element holding elements (``<mass>1<b>5</b>0</mass>``),
+locations without three coordinates or with one over :data:`MAX_COORDINATE` (1e6 m) in
+absolute value, unknown cable sets, two cable sets with the same id, two cables of a set with
+the same name.  Errors are :class:`CasprError` (a ``ValueError``) naming the file, the XML
+element and its line.  The XML is parsed with ``defusedxml``: the DOCTYPE's external DTD is
+never fetched or read, and any entity declaration (entity-expansion bombs, external
+entities) is refused before anything is expanded.  Only regular files are read (a FIFO is
+refused before it is opened); an encoding the XML declares that cannot be read is refused by
+name; a file with more than :data:`MAX_XML_ELEMENTS` elements, nested deeper than
+:data:`MAX_XML_DEPTH`, with an element of more than :data:`MAX_XML_ATTRIBUTES` attributes or
+a stretch of more than :data:`MAX_XML_TOKEN_BYTES` without a ``<`` is refused while it is
+parsed, before its tree is built.
 
 Stiffness: CASPR's ``cable_linear_spring`` has ``<K>`` in N (CASPR's
 ``CableModelLinearSpring`` uses ``K / length`` as the stiffness in N/m); ``cdpr`` cables have
@@ -55,7 +62,7 @@ from __future__ import annotations
 import math
 import os
 import re
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -64,13 +71,28 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.spatial.transform import Rotation
 
-from ._caspr_xml import CasprError, _Node, _parse, _Reader
+from ._caspr_xml import (
+    MAX_COORDINATE,
+    MAX_XML_ATTRIBUTES,
+    MAX_XML_DEPTH,
+    MAX_XML_ELEMENTS,
+    MAX_XML_TOKEN_BYTES,
+    CasprError,
+    _Node,
+    _parse,
+    _Reader,
+)
 from ._files import short_repr
 from .robot import MOTION_PATTERNS, CableRobot, RobotValidationError, field_label
 
 __all__ = [
     "CasprError",
     "CASPR_REFERENCE",
+    "MAX_XML_ELEMENTS",
+    "MAX_XML_DEPTH",
+    "MAX_XML_ATTRIBUTES",
+    "MAX_XML_TOKEN_BYTES",
+    "MAX_COORDINATE",
     "SUPPORTED_JOINTS",
     "SUPPORTED_CABLES",
     "DEFAULT_STRAIN",
@@ -195,6 +217,14 @@ def _read_bodies(path: Path) -> _Body:
         # bounds may be infinite (no limit); the home pose must be finite
         qs[key] = rd.numbers(jn, jn.attrib.get(key), f"attribute {key} of a {jtype} joint", joint.nq,
                              finite=(key == "q_initial"))
+    npos = len(joint.axes)
+    for key, q in qs.items():
+        big = np.flatnonzero(np.isfinite(q[:npos]) & (np.abs(q[:npos]) > MAX_COORDINATE))
+        if big.size:
+            i = int(big[0])
+            raise rd.fail(jn, f"attribute {key} of a {jtype} joint: coordinate {i + 1} = {q[i]:g} m is out of range: "
+                              f"cdpr takes positions of at most {MAX_COORDINATE:g} m in absolute value "
+                              "(MAX_COORDINATE; an infinite q_min / q_max is no bound)")
     bad = np.flatnonzero(qs["q_min"] > qs["q_max"])
     if bad.size:
         raise rd.fail(jn, f"q_min > q_max in coordinate {int(bad[0]) + 1}")
@@ -203,7 +233,7 @@ def _read_bodies(path: Path) -> _Body:
     mass_node = rd.one(phys, "mass")
     mass = rd.number(mass_node)
     com_node = rd.one(phys, "com_location")
-    com = rd.numbers(com_node, com_node.text, "", 3)
+    com = rd.vector(com_node, 3)
     inode = rd.one(phys, "inertia")
     ref = inode.attrib.get("ref", "").strip()
     if ref not in ("com", "joint"):
@@ -244,9 +274,15 @@ def _cable_sets(rd: _Reader) -> tuple[list[_Node], str | None]:
     sets = rd.children(root, "cable_set")
     if not sets:
         raise rd.fail(root, "no <cable_set>")
+    first: dict[str, _Node] = {}
     for s in sets:
-        if not s.attrib.get("id", "").strip():
+        sid = s.attrib.get("id", "").strip()
+        if not sid:
             raise rd.fail(s, "a <cable_set> without an id")
+        if sid in first:
+            raise rd.fail(s, f"a second cable set with id {short_repr(sid)} (the first at line {first[sid].line}): "
+                             "the ids of a cables file's cable sets must be unique")
+        first[sid] = s
     default = root.attrib.get("default_cable_set")
     return sets, (default.strip() if default is not None else None)
 
@@ -278,12 +314,20 @@ def _choose_set(rd: _Reader, cable_set: str | None) -> _Node:
 def _read_cables(path: Path, body: _Body, cable_set: str | None) -> tuple[str, list[_Cable], _Reader]:
     rd = _Reader(path, _parse(path))
     cset = _choose_set(rd, cable_set)
+    set_id = cset.attrib["id"].strip()
     cables: list[_Cable] = []
+    named: dict[str, _Cable] = {}
     for c in cset.children:
         if c.tag not in SUPPORTED_CABLES:
             what = _REFUSED_CABLES.get(c.tag, f"cable kind <{c.tag}>")
             raise rd.fail(c, f"{what} is not supported; supported cable kinds: {', '.join(SUPPORTED_CABLES)}")
-        name = c.attrib.get("name", "").strip() or f"cable {len(cables) + 1}"
+        given = c.attrib.get("name", "").strip()
+        name = given or f"cable {len(cables) + 1}"
+        if name in named:
+            how = "" if given else " (the name an unnamed cable gets from its place in the set)"
+            raise rd.fail(c, f"a second cable named {short_repr(name)}{how} in cable set {short_repr(set_id)} (the "
+                             f"first at line {named[name].node.line}): cable names must be unique, a case's events "
+                             "and the results name cables")
         ref = c.attrib.get("attachment_reference", "").strip()
         if ref not in ("joint", "com"):
             raise rd.fail(c, f"attachment_reference={short_repr(ref)}: supported: 'joint' or 'com'")
@@ -309,9 +353,10 @@ def _read_cables(path: Path, body: _Body, cable_set: str | None) -> tuple[str, l
             ends[link] = rd.child_vector(a, "location")
         b = ends[1.0] + (body.com if ref == "com" else 0.0)
         cables.append(_Cable(name, c.tag, c, ends[0.0], b, fmin, fmax, K))
+        named[name] = cables[-1]
     if not cables:
         raise rd.fail(cset, "a cable set with no cables")
-    return cset.attrib["id"].strip(), cables, rd
+    return set_id, cables, rd
 
 
 # --- geometry --------------------------------------------------------------------------
@@ -349,13 +394,19 @@ def caspr_pose(joint_type: str, q: ArrayLike, parent_location: ArrayLike = (0.0,
     ``(x, y, phi)`` in the plane's two base axes, ``SPATIAL_EULER_XYZ`` gives the position
     and the rotation vector of ``Rx(q4) Ry(q5) Rz(q6)``.
     """
-    if joint_type not in SUPPORTED_JOINTS:
+    if not isinstance(joint_type, str) or joint_type not in SUPPORTED_JOINTS:
         raise ValueError(f"joint type {short_repr(joint_type)}: supported: {', '.join(SUPPORTED_JOINTS)}")
     j = SUPPORTED_JOINTS[joint_type]
-    q = np.asarray(q, dtype=float)
+    q = _real_argument("q", q, f"{j.nq} numbers (m, rad)")
     if q.shape != (j.nq,):
-        raise ValueError(f"a {joint_type} joint has {j.nq} coordinates; got shape {q.shape}")
-    p3 = np.asarray(parent_location, dtype=float) + _joint_translation(joint_type, q)
+        raise ValueError(f"argument q: a {joint_type} joint has {j.nq} coordinates; got shape {q.shape}")
+    loc = _real_argument("parent_location", parent_location, "3 numbers (m)")
+    if loc.shape != (3,):
+        raise ValueError(f"argument parent_location: expected 3 numbers (m); got shape {loc.shape}")
+    if not (np.all(np.isfinite(q)) and np.all(np.isfinite(loc))):
+        raise ValueError(f"arguments q and parent_location: expected finite numbers; got {short_repr(q.tolist())} "
+                         f"and {short_repr(loc.tolist())}")
+    p3 = loc + _joint_translation(joint_type, q)
     pos = p3[list(j.axes)]
     if j.motion == "1R2T":
         return np.append(pos, j.phi_sign * q[2])
@@ -374,6 +425,40 @@ def _lengths_3d(body: _Body, cables: list[_Cable], q: NDArray[np.float64]) -> ND
 
 def _fmt(x: float) -> str:
     return f"{x:.6g}"
+
+
+def _text_argument(what: str, value: Any) -> str | None:
+    """``value`` of the argument ``what``: a string or None, else a :class:`CasprError` naming it."""
+    if value is not None and not isinstance(value, str):
+        raise CasprError(f"argument {what}: expected a string or None; got {short_repr(value)}")
+    return value
+
+
+def _real_argument(what: str, value: Any, expected: str) -> NDArray[np.float64]:
+    """The argument ``what`` as a float array of at most one dimension: real numbers only, never
+    a bool, a string, a mapping, None or a complex number (a :class:`CasprError` naming it)."""
+    refused = CasprError(f"argument {what}: expected {expected}; got {short_repr(value)}")
+    if value is None or isinstance(value, (str, bytes, Mapping, bool, np.bool_)):
+        raise refused
+    if isinstance(value, (list, tuple)) and any(isinstance(v, (bool, np.bool_)) for v in value):
+        raise refused  # [1, True] would become the integers [1, 1]
+    try:
+        a = np.asarray(value)
+    except (TypeError, ValueError):  # ragged lists
+        raise refused from None
+    if a.dtype.kind not in "iuf" or a.ndim > 1:
+        raise refused
+    return np.array(a, dtype=float)
+
+
+def _stiffness_argument(value: Any) -> NDArray[np.float64] | None:
+    """The ``stiffness`` argument (N/m) as a float array (0-d or 1-d), positive and finite."""
+    if value is None:
+        return None
+    ks = _real_argument("stiffness", value, "a positive number or a list of positive numbers (N/m)")
+    if not np.all(np.isfinite(ks) & (ks > 0)):
+        raise CasprError(f"argument stiffness: expected positive finite numbers (N/m); got {short_repr(ks.tolist())}")
+    return ks
 
 
 def load_caspr(bodies_xml: str | os.PathLike, cables_xml: str | os.PathLike, cable_set: str | None = None,
@@ -395,8 +480,13 @@ def load_caspr(bodies_xml: str | os.PathLike, cables_xml: str | os.PathLike, cab
     are finite), gravity ``-9.81 m/s^2`` along the base z axis (CASPR's convention) as seen in
     the robot's coordinates, ``references`` naming CASPR and the source files, and ``notes``
     for every choice.  Raises :class:`CasprError` (a ``ValueError``) naming the file, the
-    element, its line and what is supported.
+    element, its line and what is supported; an argument of the wrong kind (``stiffness``
+    that is not real positive numbers, a bool among them; ``cable_set`` or ``name`` that is not
+    a string) is a :class:`CasprError` naming the argument.
     """
+    cable_set = _text_argument("cable_set", cable_set)
+    name = _text_argument("name", name)
+    stiffness_given = _stiffness_argument(stiffness)
     bpath, cpath = Path(bodies_xml), Path(cables_xml)
     body = _read_bodies(bpath)
     set_id, cables, crd = _read_cables(cpath, body, cable_set)
@@ -494,24 +584,22 @@ def load_caspr(bodies_xml: str | os.PathLike, cables_xml: str | os.PathLike, cab
     for i, c in enumerate(cables):
         if c.K is not None:
             k[i] = c.K / l_ref[i]
-    if not ideal and stiffness is not None:
+    if not ideal and stiffness_given is not None:
         notes["stiffness"] = ("Every cable is a linear spring with its own <K>: the stiffness given at import was "
                               "not used.")
     if len(ideal) < n:
         notes["stiffness_springs"] = ("cable_linear_spring: CASPR's <K> (N) over the cable's length at the home pose, "
                                       "the stiffness K / l (N/m) CASPR's CableModelLinearSpring uses there.")
     if ideal:
-        if stiffness is not None:
-            ks = np.asarray(stiffness, dtype=float)
+        if stiffness_given is not None:
+            ks = stiffness_given
             if ks.ndim == 0:
                 ks = np.full(len(ideal), float(ks))
             elif ks.shape == (n,):
                 ks = ks[ideal]
             elif ks.shape != (len(ideal),):
-                raise CasprError(f"stiffness: expected one number or {n} numbers (one per cable of set "
+                raise CasprError(f"argument stiffness: expected one number or {n} numbers (one per cable of set "
                                  f"{short_repr(set_id)}), N/m; got shape {ks.shape}")
-            if not np.all(np.isfinite(ks) & (ks > 0)):
-                raise CasprError(f"stiffness: expected positive finite numbers (N/m); got {short_repr(ks.tolist())}")
             k[ideal] = ks
             notes["stiffness"] = ("CASPR's ideal cables have no stiffness; given by the caller at import: "
                                   f"{', '.join(_fmt(v) for v in ks)} N/m.")
@@ -562,6 +650,8 @@ def _element_error(exc: RobotValidationError, body: _Body, cables: list[_Cable],
     tail = "" if exc.got is None else f"; got {exc.got}"
     what = f"{exc.expected}{tail} (cdpr field '{field_label(exc.path)}')"
     brd = _Reader(bpath, body.joint_node)
+    if head == "name":  # the name comes from the argument (a name from the file's stem is never empty)
+        return CasprError(f"argument name: expected {exc.expected}{tail}")
     if head == "mass":
         return brd.fail(body.mass_node, what)
     if head == "inertia":
