@@ -854,7 +854,7 @@ def traced_peak(fn):
     ("attributes", r"bytes without a '<' from line 2 on \(a tag, text or comment that long\); the limit of a CASPR "
                    r"file \(MAX_XML_TOKEN_BYTES\) is 262144 bytes"),
     ("text", r"bytes without a '<' from line 2 on .*\(MAX_XML_TOKEN_BYTES\)"),
-])
+], ids=["flat", "nested", "attributes", "text"])
 @pytest.mark.parametrize("which", ["bodies", "cables"])
 def test_hostile_10_mb_files_refused_while_parsing(tmp_path, kind, limit, which):
     """Refused before the tree is built: the memory stays near the file's own 10 MB (it was 770-840 MB,
