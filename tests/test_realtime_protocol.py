@@ -35,22 +35,23 @@ F = {0.0: "00 00 00 00 00 00 00 00", 0.25: "00 00 00 00 00 00 d0 3f", 0.5: "00 0
      0.001: "fc a9 f1 d2 4d 62 50 3f", 1e-4: "2d 43 1c eb e2 36 1a 3f"}
 NAN = "00 00 00 00 00 00 f8 7f"
 
-HELLO = h("43 44 50 52  01 00  01  03  04  00  28 00  01 00 00 00" + F[0.25]
+HELLO = h("43 44 50 52  02 00  01  03  04  00  28 00  01 00 00 00" + F[0.25]
           + F[0.001] + "01 00 00 00  00 00 00 00")
-# STATE, m = 2, n = 3: 88 + 32 + 48 = 168 bytes (0xa8)
-STATE = h("43 44 50 52  01 00  02  02  03  00  a8 00  05 00 00 00" + F[1.0]
+# STATE, m = 2, n = 3: 96 + 32 + 48 = 176 bytes (0xb0)
+STATE = h("43 44 50 52  02 00  02  02  03  00  b0 00  05 00 00 00" + F[1.0]
           + "03 00 00 00  02 00 00 00" + F[0.5] + "04 00 00 00  04 00 00 00" + F[0.25]
           + "0a 00 00 00  01 00 00 00  02 00 00 00  03 00 00 00  04 00 00 00  05 00 00 00  06 00 00 00  07 00 00 00"
+          + "08 00 00 00  00 00 00 00"
           + F[1.0] + F[-1.0] + F[0.5] + F[0.25] + F[1.0] + F[2.0] + F[3.0] + F[4.0] + F[0.5] + F[1.5])
 # COMMAND, n = 2, length mode: 48 + 32 = 80 bytes (0x50); the example of docs/protocol.md with n = 2
-COMMAND = h("43 44 50 52  01 00  03  00  02  00  50 00  07 00 00 00" + F[0.5]
+COMMAND = h("43 44 50 52  02 00  03  00  02  00  50 00  07 00 00 00" + F[0.5]
             + "03 00 00 00  06 00 00 00" + F[1e-4] + "01 00 00 00  00 00 00 00"
             + F[1.0] + F[2.0] + F[0.5] + F[1.5])
-COMMAND_FORCE = h("43 44 50 52  01 00  03  00  02  00  50 00  08 00 00 00" + F[0.5]
+COMMAND_FORCE = h("43 44 50 52  02 00  03  00  02  00  50 00  08 00 00 00" + F[0.5]
                   + "04 00 00 00  07 00 00 00" + F[0.0] + "00 00 00 00  01 00 00 00"
                   + F[3.0] + F[4.0] + NAN + NAN)
-BYE = h("43 44 50 52  01 00  04  03  04  00  20 00  09 00 00 00" + F[2.0] + "01 00 00 00  00 00 00 00")
-REFUSE = h("43 44 50 52  01 00  05  03  04  00  60 00  02 00 00 00" + F[0.0] + "03 00 00 00  00 00 00 00"
+BYE = h("43 44 50 52  02 00  04  03  04  00  20 00  09 00 00 00" + F[2.0] + "01 00 00 00  00 00 00 00")
+REFUSE = h("43 44 50 52  02 00  05  03  04  00  60 00  02 00 00 00" + F[0.0] + "03 00 00 00  00 00 00 00"
            + "6e 6f" + "00" * 62)
 
 
@@ -65,11 +66,11 @@ def test_state_bytes():
     assert isinstance(msg, P.State)
     assert (msg.seq, msg.stamp, msg.step, msg.status, msg.time) == (5, 1.0, 3, P.StateFlag.RUNNING, 0.5)
     assert (msg.applied_seq, msg.echo_seq, msg.echo_rtt) == (4, 4, 0.25)
-    assert msg.counters == P.LinkCounters(10, 1, 2, 3, 4, 5, 6, 7)
+    assert msg.counters == P.LinkCounters(10, 1, 2, 3, 4, 5, 6, 7, 8)
     assert msg.pose.tolist() == [1.0, -1.0] and msg.twist.tolist() == [0.5, 0.25]
     assert msg.lengths.tolist() == [1.0, 2.0, 3.0] and msg.tensions.tolist() == [4.0, 0.5, 1.5]
     assert msg.has(P.StateFlag.RUNNING) and not msg.has(P.StateFlag.SAFE)
-    assert P.encode(msg) == STATE and len(STATE) == P.message_size(P.Kind.STATE, 2, 3) == 168
+    assert P.encode(msg) == STATE and len(STATE) == P.message_size(P.Kind.STATE, 2, 3) == 176
 
 
 def test_command_bytes():
@@ -149,18 +150,18 @@ def test_documented_tables_are_the_dtypes(m, n):
 
 def test_worked_example_in_the_document():
     text = DOC.read_text(encoding="utf-8")
-    assert "**200 bytes**" in text and "**112 bytes**" in text
-    assert P.message_size(P.Kind.STATE, 3, 4) == 200 and P.message_size(P.Kind.COMMAND, 0, 4) == 112
+    assert "**208 bytes**" in text and "**112 bytes**" in text
+    assert P.message_size(P.Kind.STATE, 3, 4) == 208 and P.message_size(P.Kind.COMMAND, 0, 4) == 112
     msg = P.CommandMessage(7, 0.5, 3, 6, 1e-4, "length", 0, np.array([1.0, 2.0, 3.0, 4.0]), np.full(4, 0.5))
     data = P.encode(msg)
-    assert data[:16] == h("43 44 50 52 01 00 03 00 04 00 70 00 07 00 00 00")
+    assert data[:16] == h("43 44 50 52 02 00 03 00 04 00 70 00 07 00 00 00")
     assert data[16:48] == h(F[0.5] + "03 00 00 00 06 00 00 00" + F[1e-4] + "01 00 00 00 00 00 00 00")
 
 
 @pytest.mark.parametrize("data,reason", [
     (HELLO[:10], "size"),
     (b"CDPX" + HELLO[4:], "magic"),
-    (HELLO[:4] + b"\x02\x00" + HELLO[6:], "version"),
+    (HELLO[:4] + b"\x01\x00" + HELLO[6:], "version"),
     (HELLO[:6] + b"\x09" + HELLO[7:], "kind"),
     (HELLO + b"\x00", "length"),
     (STATE[:-8], "length"),

@@ -92,7 +92,8 @@ def serve_plant_cmd(spec: str, plant: str | None, port: int, host: str, step: fl
     click.echo(f"session: {record.outcome}: {record.message}")
     click.echo(f"  commands received {c.get('received', 0)}, lost {c.get('lost', 0)}, duplicated "
                f"{c.get('duplicated', 0)}, out of order {c.get('out_of_order', 0)}, late {c.get('late', 0)}, "
-               f"malformed {c.get('malformed', 0)}, foreign {c.get('foreign', 0)}; plant overruns "
+               f"malformed {c.get('malformed', 0)}, refused {c.get('refused', 0)}, foreign {c.get('foreign', 0)}; "
+               f"plant overruns "
                f"{c.get('overruns', 0)} of {len(record.steps)} ticks")
     if record.outcome != "bye":
         sys.exit(1)
@@ -153,7 +154,7 @@ def control_cmd(case: str, url: str, rate: float | None, duration: float | None,
     for who, cnt in (("states (controller)", run.counters), ("commands (plant)", run.plant_counters)):
         lines.append(f"  {who}: received {cnt['received']}, lost {cnt['lost']}, duplicated {cnt['duplicated']}, "
                      f"out of order {cnt['out_of_order']}, late {cnt['late']}, malformed {cnt['malformed']}, "
-                     f"foreign {cnt['foreign']}")
+                     f"refused {cnt['refused']}, foreign {cnt['foreign']}")
     lines.append(f"  wrote {paths[0]}, .json and {paths[2].name}")
     click.echo("\n".join(lines))
     if not res.completed:

@@ -30,6 +30,15 @@ and not answered; a state that arrives more than ``late_limit`` periods after it
 is counted ``late`` and still answered if it is the newest.  No state for
 ``timeout`` s stops the run with its log (``completed=False`` and a message), as does a
 plant that reports DIVERGED, SAFE or ENDED.  A malformed datagram is counted and dropped.
+
+Trust nothing that arrives (``docs/protocol.md``).  A state with a non-finite number is
+malformed (:func:`~.protocol.decode`).  A state is refused (counted ``refused``, by reason
+in the log's metadata, and dropped, its flags too) when its sequence number jumps more than
+:func:`~.link.jump_window` ahead, when its step is one the plant cannot have reached
+(``step T > (1 + CLOCK_RATE_TOLERANCE) (t - c) + T``, ``t`` its arrival and ``c`` when the
+command for step 0 was first sent: the plant's clock starts when that command arrives), or
+when its time is not ``step T`` (to half a period).  A controller step that fails on a
+state (a ``ValueError`` or arithmetic error) stops the run with its log (``completed=False``).
 """
 
 from __future__ import annotations
@@ -46,7 +55,7 @@ import numpy as np
 from ..control.controller import FeedbackLinearizationController, pose_error
 from ..messages import MeasuredState
 from ..sim.result import SimulationResult
-from .link import Counters, SequenceTracker, is_loopback
+from .link import Counters, SequenceTracker, is_loopback, jump_window
 from .protocol import (
     Bye,
     ByeReason,
@@ -60,7 +69,12 @@ from .protocol import (
 )
 from .timing import DatagramPump, TimingRecord, clock, setup_realtime
 
-__all__ = ["ControllerConfig", "ControllerClient", "PlantRefused", "PlantUnreachable", "RealtimeRun"]
+__all__ = ["ControllerConfig", "ControllerClient", "PlantRefused", "PlantUnreachable", "RealtimeRun",
+           "CLOCK_RATE_TOLERANCE"]
+
+#: how much faster than this machine's clock the plant's may run, relative (crystal clocks
+#: differ by well under 1e-4); a state for a step further ahead than that allows is refused
+CLOCK_RATE_TOLERANCE = 1e-3
 
 
 class PlantRefused(ValueError):
@@ -150,7 +164,7 @@ class ControllerClient:
     def _reset_session(self) -> None:
         self.seq_out = 0
         self.counters = Counters()
-        self.state_seq = SequenceTracker()
+        self.state_seq = SequenceTracker(jump_window(self.config.timeout, self.config.control_period))
         self.plant_counters = LinkCounters()
         self.timing = TimingRecord(self.config.control_period)
         self.sent: dict[int, _Sent] = {}
@@ -161,6 +175,7 @@ class ControllerClient:
         self.plant_bye = False
         self.stop_flags = 0
         self.answered = -1               # the newest plant step answered with a command
+        self.cmd0_sent_at: float | None = None  # when the command for step 0 first left (the plant starts after)
         self.c0: float | None = None     # the schedule: state of step s due at c0 + s T
 
     @staticmethod
@@ -201,7 +216,7 @@ class ControllerClient:
             return False
         if isinstance(msg, Refuse):
             if self.ready is not None:  # the session is open: a stray refusal says nothing
-                c.malformed += 1
+                c.count_malformed("kind")
                 return False
             self.refused = msg
             return True
@@ -209,7 +224,7 @@ class ControllerClient:
             self.plant_bye = True
             return True
         if not isinstance(msg, State):
-            c.malformed += 1
+            c.count_malformed("kind")
             return False
         if msg.has(StateFlag.READY) and not msg.has(StateFlag.RUNNING):
             if self.ready is not None:  # a repeated READY: already answered
@@ -220,6 +235,14 @@ class ControllerClient:
         if verdict == "duplicate":
             return False
         c.received += 1
+        if verdict == "refused":
+            return False
+        problem = self._state_problem(msg, t)
+        if problem is not None:
+            reason, text = problem
+            if c.count_refused(reason):
+                self._say(f"refused a state: {text} (dropped; counted; said once per reason)")
+            return False
         self.plant_counters = msg.counters
         sent = self.sent.get(msg.echo_seq)
         if sent is not None and sent.cycle >= 0 and not math.isnan(msg.echo_rtt):
@@ -235,6 +258,20 @@ class ControllerClient:
         if self.newest is None or msg.step > self.newest[0].step:
             self.newest = (msg, t)
         return self.newest[0].step > self.answered or self.stop_flags != 0
+
+    def _state_problem(self, msg: State, t: float) -> tuple[str, str] | None:
+        """Why a running state ``msg`` (finite, in sequence) that arrived at ``t`` cannot be
+        the plant's, as (reason, text); None if it can."""
+        T = self.config.control_period
+        if self.cmd0_sent_at is None:
+            return "step", f"a running state (step {msg.step}) before the plant's clock could start"
+        reachable = (1.0 + CLOCK_RATE_TOLERANCE) * (t - self.cmd0_sent_at) / T + 1.0
+        if msg.step > reachable:
+            return "step", (f"step {msg.step}, which the plant cannot have reached {t - self.cmd0_sent_at:.4g} s "
+                            f"after its clock could start (at most step {math.floor(reachable)})")
+        if not abs(msg.time - msg.step * T) <= 0.5 * T:
+            return "time", f"time {msg.time!r} s at step {msg.step}; expected {msg.step * T:.6g} s (step x period)"
+        return None
 
     # --- the run -------------------------------------------------------------------------
     def run(self) -> RealtimeRun:
@@ -278,6 +315,7 @@ class ControllerClient:
                 raise PlantUnreachable(f"no answer from a plant at {where} within {cfg.connect_timeout:g} s")
         ready, t_ready = self.ready
         cmd0 = self._command(ready, 0, t_ready, cycle=-1)
+        self.cmd0_sent_at = clock()
         while self.newest is None:
             self._send(cmd0)
             pump.wait_until(min(give_up, clock() + 0.05), 0.0)
@@ -325,10 +363,8 @@ class ControllerClient:
                     return False, (f"no state from the plant at {where} for {(start - arrived) * 1e3:.0f} ms "
                                    f"(timeout {cfg.timeout * 1e3:g} ms) after plant time {state.time:.4f} s: "
                                    "the controller stopped; the log up to then is kept")
-                j += 1
-                if j >= steps + 2:
-                    return True, "completed"
-                continue
+                j += 1  # (the run is complete only once a state of its last step or later came: a
+                continue  # plant that ticks on sends one; one that stopped ends the run on the timeout)
             s = state.step
             err = arrived - (c0 + s * T)  # track the plant's clock, at most 10 us per cycle: a late
             c0 += max(-10e-6, min(10e-6, 0.02 * err))  # state moves it little, a lasting offset is followed
@@ -338,7 +374,12 @@ class ControllerClient:
             if s >= steps - 1:  # the last step of the run has been measured
                 self.timing.add(s, d, start, math.nan, False)
                 return True, "completed"
-            data = self._command(state, s + 1, arrived, len(self.timing.step))
+            try:
+                data = self._command(state, s + 1, arrived, len(self.timing.step))
+            except (ValueError, ArithmeticError) as exc:  # the log up to then is kept
+                self.timing.add(s, d, start, math.nan, True)
+                return False, (f"the controller failed on the state of plant step {s} from {where}: {exc}; "
+                               "the controller stopped; the log up to then is kept")
             self._send(data)
             sent = clock()
             self.timing.add(s, d, start, sent, sent > d + T)
@@ -386,7 +427,7 @@ class ControllerClient:
             "spin_s": self.config.spin, "late_limit_periods": self.config.late_limit, "timeout_s": self.config.timeout,
             "scheduling": scheduling, "timing": summary, "controller_counters": self.counters.snapshot(
                 self.state_seq).as_dict(), "plant_counters": self.plant_counters.as_dict(),
-            "one_period_delay": True}
+            "controller_reasons": self.counters.reasons(self.state_seq), "one_period_delay": True}
         return SimulationResult(
             motion=robot.motion.name, cable_names=list(robot.cable_names), time=time, pose=pose, reference=reference,
             error=error, twist=twist, commanded=commanded, actual=actual, slack=actual <= 0.0, lam_min=lam_min,

@@ -26,6 +26,18 @@ it engages), says so on stderr, sets the SAFE flag in every later state and igno
 controller from then on (latched); it ends the session ``safe_hold`` s later.  A plant
 that diverges sends one state with DIVERGED and ENDED and ends.  A malformed datagram is
 counted and dropped.  A BYE from the peer ends the session.
+
+Trust nothing that arrives (the rules are in ``docs/protocol.md``).  A HELLO whose period
+is outside ``[MIN_CONTROL_PERIOD, timeout)`` or needs more than ``MAX_STEPS_PER_PERIOD``
+plant steps is refused (``PERIOD_RANGE``).  A COMMAND is refused — counted (``refused``,
+by reason in the record), never applied, and no sign of life for the silence timer — when
+its sequence number jumps more than :func:`~.link.jump_window` ahead, when it is for a step
+more than ``PENDING_STEPS`` ahead, when a tension is outside the cable's limits, or (length
+mode) a rest length is not in ``(0, max_cable_length]``; the plant holds its last command
+(and, after ``timeout`` s without an acceptable one, applies its safe command).  A command
+with a non-finite number is malformed (:func:`~.protocol.decode`).  The pending commands
+are those for the next steps only: a newer command for a step at or before a pending
+one's replaces it, so the list never holds more than ``PENDING_STEPS + 1``.
 """
 
 from __future__ import annotations
@@ -44,7 +56,7 @@ from .._kinematics_kernels import cable_lengths_at
 from .._model import robot_model
 from ..messages import Command
 from ..sim.plant import Plant, PlantDiverged
-from .link import Counters, SequenceTracker
+from .link import Counters, SequenceTracker, jump_window
 from .protocol import (
     Bye,
     CommandMessage,
@@ -57,9 +69,22 @@ from .protocol import (
 )
 from .timing import DatagramPump, clock, setup_realtime
 
-__all__ = ["PlantServerConfig", "PlantServer", "PlantRecord", "safe_command"]
+__all__ = ["PlantServerConfig", "PlantServer", "PlantRecord", "safe_command", "MIN_CONTROL_PERIOD",
+           "MAX_STEPS_PER_PERIOD", "PENDING_STEPS", "TENSION_TOLERANCE"]
 
 _RING = 1024  # sent-state times kept for the round trip (by sequence number modulo this)
+
+#: the shortest control period served, s (the controller's highest rate, 100 kHz)
+MIN_CONTROL_PERIOD = 1e-5
+#: the most plant steps one tick integrates (so what a tick allocates and computes is bounded
+#: whatever period a HELLO asks for: at most a few MB, for 3R3T)
+MAX_STEPS_PER_PERIOD = 100_000
+#: a command is kept for at most this many steps ahead of the step in progress (a bounded
+#: window); one for a later step is refused
+PENDING_STEPS = 16
+#: a commanded tension may be outside its limits by this much, relative to max(1, |limit|) N,
+#: and still be within them (the tension solvers certify their answers to the same)
+TENSION_TOLERANCE = 1e-9
 
 
 @dataclass
@@ -106,7 +131,8 @@ class PlantRecord:
     ``wall``, ``lateness`` (tick start minus its schedule), ``applied`` (sequence number of
     the command applied; 0 for a safe tension), ``flags``; ``safe``: when the safe command
     engaged (``last_command``, ``previous_tick``, ``engaged`` on the same clock, and the
-    command), ``events``: lines said on stderr; ``counters``: the final link counters.
+    command), ``events``: lines said on stderr; ``counters``: the final link counters;
+    ``reasons``: the malformed and refused datagrams by reason.
     """
 
     outcome: str = "no session"
@@ -125,6 +151,7 @@ class PlantRecord:
     scheduling: list[str] = field(default_factory=list)
     refused: int = 0
     ignored_after_safe: int = 0
+    reasons: dict = field(default_factory=dict)
 
     def as_dict(self) -> dict:
         """A JSON-ready dict (per-tick lists included)."""
@@ -163,6 +190,9 @@ class PlantServer:
         robot = plant.robot
         self.m, self.n = robot.dof, robot.n_cables
         self._model = robot_model(robot)
+        lo, hi = self._model.tension_min, self._model.tension_max
+        self._tension_lo = (lo - TENSION_TOLERANCE * np.maximum(1.0, np.abs(lo))).tolist()  # (lists: checked
+        self._tension_hi = (hi + TENSION_TOLERANCE * np.maximum(1.0, np.abs(hi))).tolist()  # faster than arrays)
         self._reset_session()
         self._warm_up()
         self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
@@ -240,12 +270,21 @@ class PlantServer:
         if msg.winch_mode != plant.winch_mode:
             self._refuse(addr, RefuseReason.WINCH_MODE, f"plant winches are {plant.winch_mode}, not {msg.winch_mode}")
             return False
-        sub = round(msg.control_period / plant.step)
+        period = msg.control_period
+        longest = MAX_STEPS_PER_PERIOD * plant.step  # and shorter than the silence timeout
+        if not (MIN_CONTROL_PERIOD <= period < self.config.timeout and period <= longest * (1 + 1e-9)):
+            self._refuse(addr, RefuseReason.PERIOD_RANGE,
+                         f"period {period:.3g} s is outside [{MIN_CONTROL_PERIOD:g}, "
+                         f"{min(longest, self.config.timeout):.3g}) s here")
+            return False
+        sub = round(period / plant.step)
         if sub < 1 or abs(sub * plant.step - msg.control_period) > 1e-9 * msg.control_period:
             self._refuse(addr, RefuseReason.PERIOD,
                          f"period {msg.control_period:g} s is not a multiple of the step {plant.step:g} s")
             return False
         self.peer, self.period = addr, float(msg.control_period)
+        self.seq_out = 0  # the session's own numbering (refusals to others before it do not count)
+        self.cmd_seq = SequenceTracker(jump_window(self.config.timeout, self.period))
         self.record.peer, self.record.control_period, self.record.plant_step = f"{addr[0]}:{addr[1]}", self.period, \
             plant.step
         plant.reset(self.initial_pose, self.initial_twist)
@@ -277,26 +316,59 @@ class PlantServer:
         if isinstance(msg, Bye):
             self.bye = True
             return True
-        if not isinstance(msg, CommandMessage) or msg.winch_mode != self.plant.winch_mode:
-            c.malformed += 1  # a plant accepts commands only
+        if not isinstance(msg, CommandMessage):
+            c.count_malformed("kind")  # a plant accepts commands only
+            return False
+        if msg.winch_mode != self.plant.winch_mode:
+            c.count_malformed("value")
             return False
         verdict = self.cmd_seq.observe(msg.seq)
         if verdict == "duplicate":
             return False
         c.received += 1
+        if verdict == "refused":
+            if self.cmd_seq.refused == 1:
+                self._event(f"refused a command with sequence number {msg.seq}, more than "
+                            f"{self.cmd_seq.max_jump} ahead of {self.cmd_seq.highest or 0} (counted; said once)")
+            return False
         i = msg.state_seq % _RING
-        if self.sent_seq[i] == msg.state_seq:  # round trip without the controller's hold (its own clock)
+        if self.sent_seq[i] == msg.state_seq and msg.hold >= 0:  # round trip without the controller's hold
             self.echo_seq, self.echo_rtt = msg.seq, t - self.sent_at[i] - msg.hold
-        self.last_command_at = t
         if self.safe:
             self.record.ignored_after_safe += 1
             return False
         if verdict == "out_of_order":
             return False
+        problem = self._command_problem(msg)
+        if problem is not None:
+            reason, text = problem
+            if c.count_refused(reason):
+                self._event(f"refused a command: {text} (not applied; counted; said once per reason)")
+            return False
+        self.last_command_at = t  # only an acceptable command is a sign of life
         if self.started and msg.for_step <= self.k:
             c.late += 1
+        # a newer command for a step at or before a pending one's is chosen wherever that one would be
+        self.pending = [p for p in self.pending if p.for_step < msg.for_step]
         self.pending.append(msg)
         return not self.started and msg.for_step == 0
+
+    def _command_problem(self, msg: CommandMessage) -> tuple[str, str] | None:
+        """Why ``msg`` (finite, in sequence) cannot be applied, as (reason, text); None if it can."""
+        base = max(self.k, 0)
+        if msg.for_step > base + PENDING_STEPS:
+            return "step", f"for step {msg.for_step}, more than {PENDING_STEPS} steps ahead of step {base}"
+        for i, (v, lo, hi) in enumerate(zip(msg.tensions.tolist(), self._tension_lo, self._tension_hi)):
+            if not lo <= v <= hi:
+                lo, hi = self._model.tension_min[i], self._model.tension_max[i]
+                return "tension", f"tension {v:.6g} N on cable {i} is outside its limits [{lo:g}, {hi:g}] N"
+        if self.plant.winch_mode == "length":
+            longest = self.plant.max_cable_length
+            for i, v in enumerate(msg.rest_lengths.tolist()):
+                if not 0.0 < v <= longest:
+                    return "rest_length", (f"rest length {v:.6g} m of cable {i} is outside (0, {longest:.4g}] m, "
+                                           "what a cable here can have")
+        return None
 
     def _remember_sent(self, seq: int, t: float) -> None:
         i = seq % _RING
@@ -398,10 +470,9 @@ class PlantServer:
             assert self.held is not None
             try:
                 plant.advance(T, self.held)
-            except PlantDiverged as exc:
-                st = plant.state()
+            except PlantDiverged as exc:  # the state of step k again (finite), now with DIVERGED and ENDED
                 last = self._state_message(k, self.held_seq, StateFlag.RUNNING | StateFlag.DIVERGED | StateFlag.ENDED,
-                                           st, cable_lengths_at(self._model, st.pose), plant.cable_tensions())
+                                           st, out.lengths, out.tensions)
                 self._send(encode(last))
                 rec.outcome, rec.message = "diverged", str(exc)
                 self._event(f"the plant diverged: {exc}")
@@ -431,6 +502,7 @@ class PlantServer:
     def _finish(self) -> PlantRecord:
         rec = self.record
         rec.counters = self.counters.snapshot(self.cmd_seq).as_dict()
+        rec.reasons = self.counters.reasons(self.cmd_seq)
         if rec.outcome == "bye" or rec.outcome == "safe":
             self._event(rec.message)
         elif rec.outcome == "no session":

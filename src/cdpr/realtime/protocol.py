@@ -38,15 +38,16 @@ __all__ = [
     "MAGIC", "VERSION", "HEADER_SIZE", "MAX_DATAGRAM", "Kind", "StateFlag", "ByeReason", "RefuseReason",
     "MALFORMED_REASONS", "ProtocolError", "LinkCounters", "Hello", "State", "CommandMessage", "Bye", "Refuse",
     "Message", "encode", "decode", "header_dtype", "hello_dtype", "state_dtype", "command_dtype", "bye_dtype",
-    "refuse_dtype", "message_size",
+    "refuse_dtype", "message_size", "COUNTER_MAX",
 ]
 
 MAGIC = b"CDPR"
 #: protocol version carried in every header; a datagram of another version is malformed
-VERSION = 1
+#: (2: STATE carries the ``refused`` counter; every number must be finite)
+VERSION = 2
 HEADER_SIZE = 24
 #: the largest datagram any robot can need (m <= 6, n <= 255), s. ``message_size``
-MAX_DATAGRAM = 88 + 16 * 6 + 16 * 255
+MAX_DATAGRAM = 96 + 16 * 6 + 16 * 255
 #: text bytes in a REFUSE datagram (UTF-8, NUL padded)
 REFUSE_TEXT_BYTES = 64
 
@@ -87,6 +88,7 @@ class RefuseReason(IntEnum):
     DIMENSIONS = 2     #: the HELLO's m or n are not the plant's
     WINCH_MODE = 3     #: the HELLO's winch mode is not the plant's
     PERIOD = 4         #: the control period is not a whole number of plant steps
+    PERIOD_RANGE = 5   #: the control period is outside the plant's bounds (too short, too long)
 
 
 #: reasons :class:`ProtocolError` gives for a datagram a receiver must count and drop
@@ -103,7 +105,10 @@ class ProtocolError(ValueError):
 
 _HEADER_FIELDS = [("magic", "S4"), ("version", "<u2"), ("kind", "u1"), ("m", "u1"), ("n", "u1"),
                   ("flags", "u1"), ("length", "<u2"), ("seq", "<u4"), ("stamp", "<f8")]
-_COUNTER_NAMES = ("received", "lost", "duplicated", "out_of_order", "late", "malformed", "foreign", "overruns")
+_COUNTER_NAMES = ("received", "lost", "duplicated", "out_of_order", "late", "malformed", "foreign", "overruns",
+                  "refused")
+#: the largest value a counter can carry (a larger count is sent as this: counters saturate, never wrap)
+COUNTER_MAX = 2 ** 32 - 1
 
 
 def header_dtype() -> np.dtype:
@@ -118,10 +123,10 @@ def hello_dtype() -> np.dtype:
 
 @lru_cache(maxsize=64)
 def state_dtype(m: int, n: int) -> np.dtype:
-    """STATE for ``m`` coordinates and ``n`` cables: ``88 + 16 m + 16 n`` bytes."""
+    """STATE for ``m`` coordinates and ``n`` cables: ``96 + 16 m + 16 n`` bytes."""
     return np.dtype(_HEADER_FIELDS + [
         ("step", "<u4"), ("status", "<u4"), ("time", "<f8"), ("applied_seq", "<u4"), ("echo_seq", "<u4"),
-        ("echo_rtt", "<f8")] + [(c, "<u4") for c in _COUNTER_NAMES] + [
+        ("echo_rtt", "<f8")] + [(c, "<u4") for c in _COUNTER_NAMES] + [("reserved", "<u4"),
         ("pose", "<f8", (m,)), ("twist", "<f8", (m,)), ("lengths", "<f8", (n,)), ("tensions", "<f8", (n,))])
 
 
@@ -169,7 +174,10 @@ class LinkCounters:
     ``out_of_order``: older than the newest one seen (dropped); ``late``: arrived after the
     step it was for had begun; ``malformed``: refused by :func:`decode` (or of the wrong
     kind or dimensions); ``foreign``: from an address other than the peer's (dropped);
-    ``overruns``: the receiver's own periods that started more than one period late.
+    ``overruns``: the receiver's own periods that started more than one period late;
+    ``refused``: well-formed datagrams of the session refused for what they say (a value out
+    of range, a step outside the window, a sequence number too far ahead; see
+    ``docs/protocol.md``).  Each counts from 0 and saturates at :data:`COUNTER_MAX`.
     """
 
     received: int = 0
@@ -180,6 +188,7 @@ class LinkCounters:
     malformed: int = 0
     foreign: int = 0
     overruns: int = 0
+    refused: int = 0
 
     def as_dict(self) -> dict[str, int]:
         return {f.name: int(getattr(self, f.name)) for f in fields(self)}
@@ -341,8 +350,8 @@ def encode(msg: Message) -> bytes:
              "applied_seq": _u32(msg.applied_seq, "applied_seq"), "echo_seq": _u32(msg.echo_seq, "echo_seq"),
              "echo_rtt": float(msg.echo_rtt), "pose": msg.pose, "twist": msg.twist, "lengths": msg.lengths,
              "tensions": msg.tensions}
-        for name in _COUNTER_NAMES:
-            f[name] = min(_u32(getattr(msg.counters, name), name), 2 ** 32 - 1)
+        for name in _COUNTER_NAMES:  # saturate, never wrap (nor fail) on a count beyond 32 bits
+            f[name] = min(max(int(getattr(msg.counters, name)), 0), COUNTER_MAX)
         return _pack(Kind.STATE, m, n, msg.seq, msg.stamp, f)
     if isinstance(msg, CommandMessage):
         n = len(msg.tensions)
@@ -369,6 +378,12 @@ assert _HEADER.size == HEADER_SIZE == header_dtype().itemsize
 def decode(data: bytes | bytearray | memoryview, m: int | None = None, n: int | None = None) -> Message:
     """The message in one datagram; :class:`ProtocolError` for anything else.
 
+    Every number a message carries must be finite (reason ``value`` otherwise): the stamp,
+    a STATE's time, pose, twist, lengths and tensions (its ``echo_rtt`` may be NaN: none
+    measured), a COMMAND's hold and tensions, and its rest lengths in ``length`` mode (in
+    ``force`` mode they are not used and may be NaN); a HELLO's period must be positive.
+    Whether a value is in range for the session is the receiver's to check.
+
     ``m``, ``n``: the session's dimensions; a STATE or COMMAND for other dimensions is
     refused (reason ``dimensions``).  HELLO, BYE and REFUSE carry the sender's and are not
     checked here.
@@ -393,21 +408,34 @@ def decode(data: bytes | bytearray | memoryview, m: int | None = None, n: int | 
         raise ProtocolError("dimensions", f"{Kind(kind).name} for m = {hm}, n = {hn}; the session has m = {m}, n = {n}")
     flat = layout.unpack(buf)
     r: dict = {}
+    raw: dict = {}  # the float64 arrays as tuples of floats (checked much faster than as arrays)
     i = 0
     for name, k in names:
         if k:
-            r[name] = np.array(flat[i:i + k], dtype=np.float64)
+            raw[name] = flat[i:i + k]
+            r[name] = np.array(raw[name], dtype=np.float64)
             i += k
         else:
             r[name] = flat[i]
             i += 1
     seq, stamp = r["seq"], r["stamp"]
+    _finite(kind, "stamp", (stamp,))
     if kind == Kind.STATE:
+        _finite(kind, "time", (r["time"],))
+        for name in ("pose", "twist", "lengths", "tensions"):
+            _finite(kind, name, raw[name])
+        if math.isinf(r["echo_rtt"]):  # NaN: no round trip measured
+            raise ProtocolError("value", f"STATE with echo_rtt {r['echo_rtt']!r} s; expected a number or NaN")
         return State(seq, stamp, r["step"], r["status"], r["time"], r["applied_seq"], r["echo_seq"], r["echo_rtt"],
                      LinkCounters(*(r[c] for c in _COUNTER_NAMES)), r["pose"], r["twist"], r["lengths"],
                      r["tensions"])
     if kind == Kind.COMMAND:
-        return CommandMessage(seq, stamp, r["for_step"], r["state_seq"], r["hold"], _winch(r["winch_mode"]),
+        winch = _winch(r["winch_mode"])
+        _finite(kind, "hold", (r["hold"],))
+        _finite(kind, "tensions", raw["tensions"])
+        if winch == "length":  # (in force mode the rest lengths are not used: NaN by convention)
+            _finite(kind, "rest_lengths", raw["rest_lengths"])
+        return CommandMessage(seq, stamp, r["for_step"], r["state_seq"], r["hold"], winch,
                               r["status"], r["tensions"], r["rest_lengths"])
     if kind == Kind.HELLO:
         period = r["control_period"]
@@ -418,6 +446,15 @@ def decode(data: bytes | bytearray | memoryview, m: int | None = None, n: int | 
         return Bye(seq, stamp, r["reason"], hm, hn)
     text = r["text"].rstrip(b"\0").decode("utf-8", "replace")
     return Refuse(seq, stamp, r["reason"], text, hm, hn)
+
+
+def _finite(kind: int, name: str, values: tuple[float, ...]) -> None:
+    """``ProtocolError`` (reason ``value``) unless every number of a field is finite."""
+    if all(map(math.isfinite, values)):
+        return
+    i = next(j for j, v in enumerate(values) if not math.isfinite(v))
+    where = name if len(values) == 1 and name in ("stamp", "time", "hold") else f"{name}[{i}]"
+    raise ProtocolError("value", f"{Kind(kind).name} with {where} = {values[i]!r}; expected a finite number")
 
 
 def _winch(code: int) -> str:
