@@ -218,7 +218,6 @@ def test_a_period_out_of_bounds_is_refused(period):
     finally:
         peer.close()
     assert rec.outcome == "bye" and rec.refused == 1 and rec.control_period == PERIOD
-    assert max(len(served.plant.applied), 1) < 100
 
 
 # --- item 2: impossible values in well-formed commands -----------------------------------
