@@ -171,9 +171,9 @@ def start(peer: Peer) -> P.State:
     return first
 
 
-def drive(peer: Peer, state: P.State, periods: int, answer) -> P.State | None:
+def drive(peer: Peer, state: P.State, periods: int, answer, seen: list | None = None) -> P.State | None:
     """Answer ``periods`` states with the datagrams ``answer(state)`` gives; returns the last
-    state (None: the plant ended the session first)."""
+    state (None: the plant ended the session first); the states received go to ``seen``."""
     for _ in range(periods):
         for data in answer(state):
             peer.send(data)
@@ -181,6 +181,8 @@ def drive(peer: Peer, state: P.State, periods: int, answer) -> P.State | None:
         if not isinstance(nxt, P.State):
             return None
         state = nxt
+        if seen is not None:
+            seen.append(state)
         if state.has(P.StateFlag.ENDED):
             return None
     return state
@@ -288,6 +290,27 @@ def test_impossible_commands_are_counted_and_not_applied(field, cable, value, re
     if reason != "value":
         said = [ln for ln in served.lines if "refused a command" in ln]
         assert len(said) == 1 and str(cable) in said[0]  # said once, naming the cable
+
+
+@pytest.mark.parametrize("hold", [1e300, -1.0])
+def test_a_hold_longer_than_the_round_trip_measures_nothing(hold):
+    """A finite hold is no reason to refuse a command, but one longer than the round trip (or
+    negative) gave an echo_rtt of -1e300 s: now the plant measures nothing for it."""
+    served = Served()
+    peer = Peer(served.address)
+    seen: list[P.State] = []
+    try:
+        state = start(peer)
+        state = drive(peer, state, 5, valid_answer(peer))
+        state = drive(peer, state, 5, lambda s: [_hostile(peer, s, "hold", 0, hold, valid=True)], seen)
+        peer.bye()
+        rec = served.finish()
+    finally:
+        peer.close()
+    assert rec.outcome == "bye" and rec.counters["refused"] == rec.counters["malformed"] == 0
+    assert_applied_only_valid(served, peer)
+    rtt = np.array([st.echo_rtt for st in seen])
+    assert np.all((rtt >= 0) & (rtt < 1.0))  # the last good measurement, never the hostile one
 
 
 def test_only_impossible_commands_engage_the_safe_command():
@@ -427,9 +450,10 @@ def test_fuzzed_command_values(plant):
         out.append(peer.command(s, valid=True))  # the period's good command, last
         return out
 
+    seen: list[P.State] = []
     try:
         state = start(peer)
-        state = drive(peer, state, 120, answer)
+        state = drive(peer, state, 120, answer, seen)
         assert state is not None
         peer.bye()
         rec = served.finish()
@@ -440,6 +464,8 @@ def test_fuzzed_command_values(plant):
     assert rec.reasons["refused"] == expected["refused"] and len(expected["refused"]) == 4
     assert rec.counters["refused"] == sum(expected["refused"].values())
     assert_applied_only_valid(served, peer)
+    rtt = np.array([st.echo_rtt for st in seen])  # a hostile hold (1e300 s, -1 s) measures nothing
+    assert np.all(np.isnan(rtt) | ((rtt >= 0) & (rtt < 1.0))) and np.any(np.isfinite(rtt))
     for tens, rest in served.plant.applied[1:]:
         assert all(1.0 <= t <= 100.0 for t in tens)
         assert rest is not None and all(0 < r <= served.plant.max_cable_length for r in rest)

@@ -245,7 +245,8 @@ class ControllerClient:
             return False
         self.plant_counters = msg.counters
         sent = self.sent.get(msg.echo_seq)
-        if sent is not None and sent.cycle >= 0 and not math.isnan(msg.echo_rtt):
+        if sent is not None and sent.cycle >= 0 and self.cmd0_sent_at is not None \
+                and 0.0 <= msg.echo_rtt <= t - self.cmd0_sent_at:  # (NaN: none; never longer than the session)
             self.timing.set_rtt(sent.cycle, msg.echo_rtt)
         if msg.has(StateFlag.DIVERGED) or msg.has(StateFlag.ENDED) or msg.has(StateFlag.SAFE):
             self.stop_flags = msg.status

@@ -332,8 +332,10 @@ class PlantServer:
                             f"{self.cmd_seq.max_jump} ahead of {self.cmd_seq.highest or 0} (counted; said once)")
             return False
         i = msg.state_seq % _RING
-        if self.sent_seq[i] == msg.state_seq and msg.hold >= 0:  # round trip without the controller's hold
-            self.echo_seq, self.echo_rtt = msg.seq, t - self.sent_at[i] - msg.hold
+        if self.sent_seq[i] == msg.state_seq:  # round trip without the controller's hold (its own clock)
+            rtt = t - self.sent_at[i] - msg.hold
+            if msg.hold >= 0 and rtt >= 0:  # (a hold longer than the round trip is no measurement)
+                self.echo_seq, self.echo_rtt = msg.seq, rtt
         if self.safe:
             self.record.ignored_after_safe += 1
             return False
