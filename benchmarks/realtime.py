@@ -100,7 +100,7 @@ def main() -> None:
           f"{t['empty_slots']} empty slots)   goal: < 0.1 %: {'met' if frac < 0.001 else 'NOT met'}")
     pc = meta["plant_counters"]
     print(f"plant: commands received {pc['received']}, late {pc['late']}, lost {pc['lost']}, "
-          f"overruns (ticks more than a period late) {pc['overruns']}")
+          f"refused {pc.get('refused', 0)}, overruns (ticks more than a period late) {pc['overruns']}")
 
 
 if __name__ == "__main__":

@@ -623,3 +623,29 @@ def test_the_controller_drops_impossible_states_and_keeps_its_log(tmp_path: Path
     counts = res.metadata["realtime"]["controller_counters"]
     reasons = res.metadata["realtime"]["controller_reasons"]
     assert counts[counter] == 1 and reasons["malformed" if counter == "malformed" else "refused"] == {reason: 1}
+
+
+def test_a_controller_step_that_fails_stops_the_run_with_its_log(tmp_path: Path):
+    """A tension solver's error on some state: the run stops as not completed, with its log."""
+    from cdpr.control import FeedbackLinearizationController
+    from cdpr.realtime import ControllerClient, ControllerConfig
+
+    class FailsLater(FeedbackLinearizationController):
+        def step(self, t, state, **kw):
+            if t > 0.0205:
+                raise ValueError("the solver gave up")
+            return super().step(t, state, **kw)
+
+    c = load_case(CASE)
+    ctl = FailsLater(c.robot, c.trajectory, c.kp, c.kd, tension_method=c.tension_method,
+                     tension_options=c.tension_options, winch_mode=c.winch_mode)
+    plant = FakePlant(200, {})
+    try:
+        client = ControllerClient(ctl, ("127.0.0.1", plant.port),
+                                  ControllerConfig(0.001, 0.06, spin=0.0, realtime=False, connect_timeout=240))
+        run = client.run()
+    finally:
+        plant.thread.join(30)
+    res = run.result
+    assert not res.completed and "the solver gave up" in res.message and "log up to then is kept" in res.message
+    assert 15 <= len(res.time) < 60 and res.time[-1] >= 0.02 and np.all(np.isfinite(res.pose))
