@@ -266,6 +266,18 @@ def test_refused_session_is_one_line_exit_2(tmp_path):
     assert "Traceback" not in r.output
 
 
+def test_a_period_the_plant_cannot_serve_is_refused_in_one_line(tmp_path):
+    """--rate 5 asks for 0.2 s periods, longer than the plant's 0.1 s silence timeout."""
+    plant, port = start_plant(tmp_path, CASE, "--wait", "30")
+    try:
+        r = CliRunner().invoke(main, ["control", CASE, "--plant", f"udp://127.0.0.1:{port}", "--no-realtime",
+                                      "--rate", "5", "--connect-timeout", "30", "--out", str(tmp_path / "c")])
+    finally:
+        plant.kill()
+    errors = [ln for ln in r.output.splitlines() if ln.startswith("cdpr: error:")]
+    assert r.exit_code == 2 and len(errors) == 1 and "period 0.2 s is outside" in errors[0], r.output
+
+
 @pytest.mark.parametrize("args,match", [
     (["serve-plant", "nope"], "no such case, robot file or model"),
     (["serve-plant", CASE, "--port", "70000"], "--port"),

@@ -39,7 +39,8 @@ def _seconds(name: str, value: float | None, *, zero: bool = False) -> None:
 @click.option("--winch-mode", type=click.Choice(["force", "length"]), default=None,
               help="winch mode (default: the case's, or force)")
 @click.option("--timeout", type=float, default=0.1, show_default=True,
-              help="controller silence, s, before the safe command")
+              help="controller silence (no acceptable command), s, before the safe command; "
+                   "a session's control period must be shorter")
 @click.option("--safe-tension", type=float, default=None,
               help="safe command: this tension on every cable, N (default: hold the last command)")
 @click.option("--safe-hold", type=float, default=0.5, show_default=True,
