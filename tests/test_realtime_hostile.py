@@ -222,6 +222,27 @@ def test_a_period_out_of_bounds_is_refused(period):
     assert rec.outcome == "bye" and rec.refused == 1 and rec.control_period == PERIOD
 
 
+def test_refusals_before_the_session_do_not_number_its_states():
+    """Sequence numbers are per session: after 300 refused HELLOs (more than the controller's
+    jump window) from someone else, READY is still 1, so the session's states are adopted."""
+    served = Served()
+    other, peer = Peer(served.address), Peer(served.address)
+    try:
+        for _ in range(300):
+            assert isinstance(other.hello(1e6), P.Refuse)
+        ready = peer.hello()
+        assert isinstance(ready, P.State) and ready.seq == 1
+        peer.send(peer.command(ready, for_step=0, valid=True))
+        first = peer.receive()
+        assert isinstance(first, P.State) and first.seq == 2
+        peer.bye()
+        rec = served.finish()
+    finally:
+        other.close()
+        peer.close()
+    assert rec.refused == 300 and rec.outcome == "bye"
+
+
 # --- item 2: impossible values in well-formed commands -----------------------------------
 HOSTILE = [  # (field, cable, value, counted as)
     ("rest", 0, -1.0, "rest_length"),
