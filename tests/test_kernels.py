@@ -323,10 +323,14 @@ def test_interval_emptiness_and_the_pick():
     assert not tk.interval_is_empty(1.0 + 1e-14, 1.0)  # rounding
     assert tk.interval_is_empty(np.nan, 1.0)
     assert not tk.interval_is_empty(-np.inf, np.inf)
-    assert tk.pick_alpha(-1.0, 2.0, 3.0) == (-1.0, True)
-    assert tk.pick_alpha(-1.0, 2.0, -3.0) == (2.0, True)
-    assert tk.pick_alpha(-1.0, np.inf, -3.0)[1] is False
-    assert tk.pick_alpha(-np.inf, np.inf, 0.0) == (0.0, True)
+    assert tk.pick_alpha(-1.0, 2.0, 3.0, 4.0, 0.5) == (-1.0, True)
+    assert tk.pick_alpha(-1.0, 2.0, -3.0, 4.0, 0.5) == (2.0, True)
+    assert tk.pick_alpha(-1.0, np.inf, -3.0, 4.0, 0.5)[1] is False
+    assert tk.pick_alpha(-np.inf, np.inf, 0.0, 4.0, 0.0) == (0.0, True)
+    # a flat cost (to rounding, relative to its norm): every alpha is optimal, the one closest to aref
+    assert tk.pick_alpha(-1.0, 2.0, 1e-15, 4.0, 0.5) == (0.5, True)
+    assert tk.pick_alpha(-1.0, 2.0, -1e-15, 4.0, 7.0) == (2.0, True)
+    assert tk.pick_alpha(-1.0, 2.0, 1e-15, 1e-6, 0.5) == (-1.0, True)  # not flat against a small cost
 
 
 def r1_robots():

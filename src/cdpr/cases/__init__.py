@@ -37,7 +37,7 @@ _KEYS = {"name", "title", "figure", "robot", "trajectory", "initial_pose", "dura
 _EVENT_KEYS = {"time", "cable", "kind", "detected_after"}
 _EVENT_REQUIRED = {"time", "cable", "kind"}
 _PLANT_KEYS = {"type", "step", "winch_mode"}
-_CTRL_KEYS = {"kp", "kd", "tension_method", "tension_options", "compensate"}
+_CTRL_KEYS = {"kp", "kd", "tension_method", "tension_options", "compensate", "max_tension_step"}
 
 
 class CaseFileError(ValueError):
@@ -102,6 +102,8 @@ class Case:
     paper: dict[str, Any] = field(default_factory=dict)
     source: str = ""
     events: list[CableEvent] = field(default_factory=list)
+    #: the tension-step bound, N per control period (controller.max_tension_step; None: none)
+    max_tension_step: float | None = None
 
     @property
     def disturbance_window(self) -> tuple[float, float] | None:
@@ -254,6 +256,10 @@ def case_from_dict(data: Any, source: str = "", base: Path | None = None) -> Cas
         if "sigma_min" not in opts:
             raise fail("controller.tension_options.sigma_min", "the LBSC bound (N/m)")
         _num(fail, "controller.tension_options.sigma_min", opts["sigma_min"])  # any finite bound (N/m)
+    step_bound = ctrl.get("max_tension_step")
+    if step_bound is not None and (isinstance(step_bound, bool) or not isinstance(step_bound, (int, float))
+                                   or not (math.isfinite(step_bound) and step_bound > 0)):
+        raise fail("controller.max_tension_step", "a positive number, N per control period", step_bound)
     try:
         dist = disturbance_from_dict(data.get("disturbance"), m)
     except ValueError as exc:
@@ -279,6 +285,7 @@ def case_from_dict(data: Any, source: str = "", base: Path | None = None) -> Cas
         disturbance_spec=data.get("disturbance"), figure=data.get("figure"),
         metrics_window=(float(win[0]), float(win[1])), notes={str(k): str(v) for k, v in notes.items()},
         paper=dict(paper), source=source, events=events,
+        max_tension_step=None if step_bound is None else float(step_bound),
     )
 
 
@@ -358,7 +365,8 @@ def run_case(case: Case, *, plant: str | None = None, winch_mode: str | None = N
         opts.update(tension_options)
     ctl = FeedbackLinearizationController(case.robot, case.trajectory, case.kp, case.kd,
                                           tension_method=case.tension_method, tension_options=opts,
-                                          winch_mode=mode, compensate=case.compensate)
+                                          winch_mode=mode, compensate=case.compensate,
+                                          max_tension_step=case.max_tension_step)
     pl = make_plant(plant or case.plant, case.robot, mode, case.plant_step, case.disturbance)
     meta = {"case": case.name, "title": case.title, "plant": plant or case.plant, "winch_mode": mode,
             "tension_method": case.tension_method, "control_period": case.control_period,
@@ -368,5 +376,7 @@ def run_case(case: Case, *, plant: str | None = None, winch_mode: str | None = N
         meta["disturbance_window"] = [start, end if math.isfinite(end) else None]
     if "sigma_min" in opts:
         meta["sigma_min"] = float(opts["sigma_min"])
+    if case.max_tension_step is not None:
+        meta["max_tension_step"] = case.max_tension_step
     return simulate(ctl, pl, dur, case.control_period, initial_pose=case.initial_pose,
                     progress=progress, metadata=meta, events=[e for e in case.events if e.time < dur])

@@ -32,6 +32,8 @@ def cases_cmd() -> None:
 def simulate_cmd(case: str, out: str, plant: str | None, winch_mode: str | None, duration: float | None,
                  quiet: bool) -> None:
     """Run CASE (a case file or the name of a shipped case) and save its log and figure."""
+    import numpy as np
+
     from .._progress import StepProgress
     from ..cases import load_case, run_case, run_length
     from ..plotting import plot_result, save_png
@@ -59,6 +61,10 @@ def simulate_cmd(case: str, out: str, plant: str | None, winch_mode: str | None,
         held = "held" if m["bound_violations"] == 0 else f"NOT held at {m['bound_violations']} of {m['steps']} steps"
         eig += f" (LBSC bound {m['bound']:g}: {held})"
     lines.append(f"{eig}, solver failures {m['solver_failures']}")
+    if c.max_tension_step is not None and len(res.commanded) > 1:
+        worst = float(np.abs(np.diff(res.commanded, axis=0)).max())
+        lines.append(f"  tension step bound {c.max_tension_step:g} N per control period: largest commanded step "
+                     f"{worst:.4g} N")
     lines.append(f"  wrote {outp / (c.name + '.csv')}, .json and .png")
     click.echo("\n".join(lines))
     if not res.completed:

@@ -38,10 +38,12 @@ from ..tensions._lbsc_kernels import lbsc_1d
 from ..tensions._problem_kernels import (
     alpha_interval,
     certify,
+    cost_slope,
     factor_structure,
     interval_is_empty,
     is_singular,
     pick_alpha,
+    step_limits,
 )
 
 
@@ -50,7 +52,7 @@ class StepParams(NamedTuple):
 
     ``kp``, ``kd`` (m,) 1/s^2, 1/s; ``tension_step`` a ``TENSION_STEP_*`` code (``lp`` or
     ``lbsc``); ``sigma`` the LBSC bound; ``weights`` (m,) LBSC weights; ``cost`` (n,) the
-    tension cost.
+    tension cost; ``max_step`` the tension-step bound N per control period (inf: none).
     """
 
     kp: np.ndarray
@@ -59,6 +61,7 @@ class StepParams(NamedTuple):
     sigma: float
     weights: np.ndarray
     cost: np.ndarray
+    max_step: float = np.inf
 
 
 @njit(cache=True)
@@ -86,9 +89,12 @@ def pose_errors(motion, refs, poses):
 
 
 @njit(cache=True)
-def control_step_1d(model, params, x, v, xd, vd, ad, prevN):
+def control_step_1d(model, params, x, v, xd, vd, ad, prevN, prevT):
     """One controller step at the measured pose x and twist v (m,) for the reference
-    (xd, vd, ad); ``prevN`` (n, 1) the last null-space basis (sign continuity).
+    (xd, vd, ad); ``prevN`` (n, 1) the last null-space basis (sign continuity); ``prevT``
+    (n,) the previous commanded tensions N (NaN before the first): the tie-break's reference
+    and, with ``params.max_step`` finite, the centre of the tension-step bound (as
+    ``distribute_tensions(..., previous=prevT, max_tension_step=params.max_step)``).
 
     Returns (code, tensions (n,), N (n, 1), lambda_min, lambda_max of sym K, cable lengths
     (n,) m at the reference pose xd (for the rest lengths of length winches; valid with
@@ -121,26 +127,34 @@ def control_step_1d(model, params, x, v, xd, vd, ad, prevN):
     tp, N, s = factor_structure(AT, w)
     if is_singular(s):
         return SINGULAR, t, N, 0.0, 0.0, t
-    dot, slope = 0.0, 0.0
+    dot = 0.0
     for i in range(n):
         dot += prevN[i, 0] * N[i, 0]
     if dot < 0:
         for i in range(n):
             N[i, 0] = -N[i, 0]
-    for i in range(n):
-        slope += N[i, 0] * params.cost[i]
+    slope, cost_norm = cost_slope(N, params.cost)
     D = derivative_blocks(model, r, u, L)
     tmin, tmax = model.tension_min, model.tension_max
+    aref = 0.0  # the tie-break's reference: the previous tensions' alpha, else the least-norm tensions'
+    if not np.isnan(prevT[0]):
+        prev = np.empty(n)
+        for i in range(n):
+            prev[i] = min(max(prevT[i], tmin[i]), tmax[i])
+            aref += N[i, 0] * (prev[i] - tp[i])
+        if np.isfinite(params.max_step):
+            tmin, tmax = step_limits(tmin, tmax, prev, params.max_step)
     if params.tension_step == TENSION_STEP_LP:
         lo, hi = alpha_interval(tp, N[:, 0], tmin, tmax)
         if interval_is_empty(lo, hi):
             return INFEASIBLE, t, N, 0.0, 0.0, t
         hi = max(lo, hi)
-        al, ok = pick_alpha(lo, hi, slope)
+        al, ok = pick_alpha(lo, hi, slope, cost_norm, aref)
         if not ok:
             return UNBOUNDED, t, N, 0.0, 0.0, t
     else:
-        code, al, lam = lbsc_1d(AT, D, model.stiffness, tp, N, tmin, tmax, params.weights, params.sigma, slope)
+        code, al, lam = lbsc_1d(AT, D, model.stiffness, tp, N, tmin, tmax, params.weights, params.sigma, slope,
+                                cost_norm, aref)
         if code != OPTIMAL:
             return code, t, N, 0.0, 0.0, t
     for i in range(n):

@@ -49,6 +49,15 @@ def pose_errors(motion: str, references: ArrayLike, poses: ArrayLike) -> NDArray
     return _step_kernels.pose_errors(MOTION_CODES[str(motion)], kernel_array(references, 2), kernel_array(poses, 2))
 
 
+def check_tension_step(value: object) -> float | None:
+    """The tension-step bound: None, or a positive number (N per control period; inf is none)."""
+    if value is None:
+        return None
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)) or not value > 0:
+        raise ValueError(f"max_tension_step must be a positive number (N per control period); got {value!r}")
+    return None if np.isinf(value) else float(value)
+
+
 def _gains(name: str, value: ArrayLike, m: int) -> NDArray[np.float64]:
     g = np.asarray(value, dtype=float)
     if not (g.ndim == 0 or g.shape == (m,)) or not np.all(np.isfinite(g)) or np.any(g < 0):
@@ -93,7 +102,12 @@ class FeedbackLinearizationController:
     Parameters: ``robot``; ``trajectory``; ``kp``, ``kd`` (1/s^2, 1/s; scalars or one per
     coordinate); ``tension_method`` and ``tension_options`` (e.g. ``{"sigma_min": 50}``
     for ``lbsc``); ``winch_mode`` ``force`` | ``length``; ``compensate`` (gravity and
-    Coriolis compensation, default True).
+    Coriolis compensation, default True); ``max_tension_step`` (N per control period, optional):
+    every commanded tension stays within it of the previous command (docs/conventions.md,
+    "Continuous tensions").  After the first step the controller passes its previous command
+    to the tension method (``previous=``), so that where the optimum is not unique the one
+    closest to it is taken; a step the bound makes infeasible commands the tensions within the
+    bound closest to the wrench and is counted as a failure (its message says so).
 
     Compiled step: when the registry says the method has a compiled step serving this
     robot and these options (``lp`` and ``lbsc`` at degree of redundancy 1) and
@@ -103,7 +117,8 @@ class FeedbackLinearizationController:
 
     def __init__(self, robot: CableRobot, trajectory: Trajectory, kp: ArrayLike, kd: ArrayLike, *,
                  tension_method: str = "lp", tension_options: Mapping[str, Any] | None = None,
-                 winch_mode: str = "force", compensate: bool = True) -> None:
+                 winch_mode: str = "force", compensate: bool = True,
+                 max_tension_step: float | None = None) -> None:
         if tension_method not in METHODS:
             raise ValueError(f"unknown tension method {tension_method!r}; known: {', '.join(METHODS)}")
         check_winch_mode(winch_mode)
@@ -116,8 +131,14 @@ class FeedbackLinearizationController:
         self.kd = _gains("kd", kd, m)
         self.tension_method = tension_method
         self.tension_options = dict(tension_options or {})
+        for key in ("previous", "max_tension_step"):
+            if key in self.tension_options:
+                raise ValueError(f"tension option {key!r} is the controller's own (it passes its previous command; "
+                                 "give max_tension_step to the controller)")
         self.winch_mode = winch_mode
         self.compensate = compensate
+        self.max_tension_step = check_tension_step(max_tension_step)
+        self.previous_tensions: NDArray[np.float64] | None = None  # the last command (None before the first)
         self.tracker = NullSpaceTracker()
         self.log = StepLog()
         self.last_reference: NDArray[np.float64] | None = None
@@ -143,13 +164,15 @@ class FeedbackLinearizationController:
                 raise ValueError(f"cost must have shape ({n},) and weights ({m},); got {cost.shape}, {weights.shape}")
             step = METHODS[self.tension_method].compiled_step
             assert step is not None  # self.compiled says so
-            self._params = StepParams(self.kp, self.kd, step.code, float(opts.get("sigma_min", 0.0)), weights, cost)
+            self._params = StepParams(self.kp, self.kd, step.code, float(opts.get("sigma_min", 0.0)), weights, cost,
+                                      np.inf if self.max_tension_step is None else self.max_tension_step)
         return self._params
 
     def reset(self) -> None:
         """Forget the past (null-space basis, log, last command, failed cables)."""
         self.tracker.reset()
         self.log = StepLog()
+        self.previous_tensions = None
         self.loss = None
         self.compiled = self._compiled_serves
 
@@ -164,6 +187,17 @@ class FeedbackLinearizationController:
         self.tracker.reset()
         self._first_basis = np.ones((self.robot.n_cables, 1))  # the sign reference before any basis
 
+    def _continuity(self, cables: NDArray[np.intp] | None) -> dict[str, Any]:
+        """The options ``previous`` and ``max_tension_step`` for the tension method (of the
+        ``cables`` still commanded, all when None); none before the first command."""
+        if self.previous_tensions is None:
+            return {}
+        prev = self.previous_tensions if cables is None else self.previous_tensions[cables]
+        out: dict[str, Any] = {"previous": prev}
+        if self.max_tension_step is not None:
+            out["max_tension_step"] = self.max_tension_step
+        return out
+
     def wrench(self, t: float, state: MeasuredState, reference=None) -> tuple[NDArray, NDArray]:
         """The task-space wrench (m,) the cables must produce, and the reference pose."""
         xd, vd, ad = self.trajectory.evaluate(t) if reference is None else reference
@@ -177,8 +211,9 @@ class FeedbackLinearizationController:
 
     def _compiled_step(self, state: MeasuredState, xd, vd, ad):
         prev = self.tracker.last(self._first_basis)
+        last = np.full(self.robot.n_cables, np.nan) if self.previous_tensions is None else self.previous_tensions
         code, tens, N, lo, hi, lengths = control_step_1d(robot_model(self.robot), self.step_params(), state.pose,
-                                                         state.twist, xd, vd, ad, prev)
+                                                         state.twist, xd, vd, ad, prev, last)
         if code != OPTIMAL:
             return None
         self.tracker.accept(N)
@@ -206,7 +241,8 @@ class FeedbackLinearizationController:
         else:
             w, _ = self.wrench(t, state, ref)
             res = distribute_tensions(self.robot, state.pose, w, method=self.tension_method,
-                                      direct=compiled is not False, tracker=self.tracker, **self.tension_options)
+                                      direct=compiled is not False, tracker=self.tracker,
+                                      **self._continuity(None), **self.tension_options)
             tens = res.tensions if res.tensions is not None else self._last
             tens = kernel_array(np.clip(tens, model.tension_min, model.tension_max))
             lo, hi = stiffness_extremes_at(model, state.pose, tens)
@@ -214,6 +250,7 @@ class FeedbackLinearizationController:
                                   and res.wrench_residual <= 1e-6 * max(1.0, float(np.linalg.norm(w))))
             self.log.record(res.status, lo, hi, None if res.success else res.message, wrench_met=met)
         self._last = tens
+        self.previous_tensions = tens
         rest = None
         if self.winch_mode == "length":
             rest = (cable_lengths_at(model, xd) if lengths is None else lengths) - tens / model.stiffness
@@ -235,7 +272,7 @@ class FeedbackLinearizationController:
         else:
             w_rest = loss.remaining_wrench(state.pose, w, tens)
             res = distribute_tensions(sub, state.pose, w_rest, method=self.tension_method, tracker=self.tracker,
-                                      **loss.options(self.tension_options))
+                                      **self._continuity(loss.commanded), **loss.options(self.tension_options))
             mine = res.tensions if res.tensions is not None else self._last[loss.commanded]
             tens[loss.commanded] = np.clip(mine, sub.tension_min, sub.tension_max)
             met = res.success or (res.tensions is not None and res.wrench_residual is not None
@@ -248,6 +285,7 @@ class FeedbackLinearizationController:
         self.log.record(status, lo, hi, message, wrench_met=met)
         tens = kernel_array(tens)
         self._last = tens
+        self.previous_tensions = tens
         rest = None
         if self.winch_mode == "length":
             rest = cable_lengths_at(model, xd) - tens / model.stiffness

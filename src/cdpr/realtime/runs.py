@@ -75,7 +75,8 @@ def case_controller(case: Case, winch_mode: str | None = None) -> FeedbackLinear
     """The case's controller (gains, tension method and options, compensation)."""
     return FeedbackLinearizationController(case.robot, case.trajectory, case.kp, case.kd,
                                            tension_method=case.tension_method, tension_options=case.tension_options,
-                                           winch_mode=winch_mode or case.winch_mode, compensate=case.compensate)
+                                           winch_mode=winch_mode or case.winch_mode, compensate=case.compensate,
+                                           max_tension_step=case.max_tension_step)
 
 
 def control_length(case: Case, duration: float | None, rate: float | None) -> tuple[float, float]:

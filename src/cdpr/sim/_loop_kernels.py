@@ -43,6 +43,9 @@ def _closed_loop_1d(step, advance, model, params, mode, h, max_len, y0, k0, k1, 
     is ``OPTIMAL`` when the steps ran, else the controller step's code at ``next step``
     (the general path must do that step); the plant code ``PLANT_OK``, ``PLANT_NAN`` or
     ``PLANT_ESCAPED`` (the step before ``next step`` ended there).  ``step`` and
+    The previous commanded tensions the step takes (tie-break, tension-step bound) are the
+    log's row before step s (NaN at step 0: the controller, reset at the start of a run, has
+    none).  ``step`` and
     ``advance`` are :func:`~cdpr.control._step_kernels.control_step_1d` and
     :func:`~._plant_kernels.advance_checked`, passed by address (:data:`closed_loop_1d`).
     """
@@ -50,12 +53,14 @@ def _closed_loop_1d(step, advance, model, params, mode, h, max_len, y0, k0, k1, 
     N = prevN.copy()
     cmd = cmd0.copy()
     n = model.anchors.shape[0]
+    none = np.full(n, np.nan)
     for s in range(k0, k1):
         x, v = state_coords(model.motion, y)
         copy_segment(log.poses[s], 0, x)
         copy_segment(log.twists[s], 0, v)
         copy_segment(log.actual[s], 0, state_tensions(model, mode, y, cmd))
-        code, t, Nn, lo, hi, Ld = step(model, params, x, v, refs[s, 0], refs[s, 1], refs[s, 2], N)
+        prevT = log.commanded[s - 1] if s > 0 else none
+        code, t, Nn, lo, hi, Ld = step(model, params, x, v, refs[s, 0], refs[s, 1], refs[s, 2], N, prevT)
         if code != OPTIMAL:
             return s, y, N, cmd, code, PLANT_OK
         N = Nn
@@ -77,7 +82,7 @@ def _closed_loop_1d(step, advance, model, params, mode, h, max_len, y0, k0, k1, 
 
 def _step_types(model, params, *_rest):
     """The argument types of the controller step inside the loop."""
-    return typeof(model), typeof(params), VEC, VEC, VEC, VEC, VEC, MAT
+    return typeof(model), typeof(params), VEC, VEC, VEC, VEC, VEC, MAT, VEC
 
 
 def _advance_types(model, *_rest):

@@ -294,6 +294,7 @@ def _simulate_compiled(controller, plant: OwnPlant, steps: int, period: float, p
             log.poses[s], log.twists[s] = st.pose, st.twist
             log.actual[s] = plant.cable_tensions()
             before = len(controller.log.status)
+            controller.previous_tensions = log.commanded[s - 1].copy() if s else None  # the loop's last command
             cmd_obj = controller.step(float(times[s]), st, compiled=False)
             status[s] = controller.log.status[before]
             if before in controller.log.messages:

@@ -17,7 +17,10 @@ method                    problem
 ========================  ==============================================================
 
 Options common to all methods: ``tension_min``, ``tension_max`` (default: the robot's),
-``tracker`` (a :class:`NullSpaceTracker` keeping N continuous along a trajectory).
+``tracker`` (a :class:`NullSpaceTracker` keeping N continuous along a trajectory),
+``previous`` (n,) N (the previous tensions: where the optimum is not unique, the one closest
+to them is returned; without them the least-norm optimum) and ``max_tension_step`` N (keep
+every tension within it of ``previous``; see :mod:`._continuity`).
 
 Compiled routes.  A method may register a *direct route* (:class:`DirectRoute`: the whole
 request from an array-form pose in one compiled call, for the requests its ``serves``
@@ -137,7 +140,7 @@ register_method("lbsc", solve_lbsc, ("sigma_min", "weights", "cost", "beta"),
                 direct=DirectRoute(lbsc_direct_serves, solve_lbsc_direct, solve_lbsc_batch, LBSC_OPTIMAL_1D),
                 compiled_step=CompiledStep(TENSION_STEP_LBSC, frozenset({"cost", "sigma_min", "weights"})))
 
-_COMMON = ("tension_min", "tension_max", "tracker")
+_COMMON = ("tension_min", "tension_max", "tracker", "previous", "max_tension_step")
 
 
 def distribute_tensions(
@@ -179,7 +182,8 @@ def distribute_tensions(
         if done is not None:
             return done
     problem = build_problem(robot, pose, wrench, options.pop("tension_min", None),
-                            options.pop("tension_max", None), options.pop("tracker", None))
+                            options.pop("tension_max", None), options.pop("tracker", None),
+                            options.pop("previous", None), options.pop("max_tension_step", None))
     return spec.solve(problem, **options)
 
 

@@ -200,7 +200,7 @@ def lbsc_barrier(S0, Sk, tp, N, tmin, tmax, cost, sigma):
     """
     n, r = N.shape
     m = S0.shape[0]
-    found, a_lp, centre = lp_vertices(tp, N, tmin, tmax, cost)
+    found, a_lp, centre, _ = lp_vertices(tp, N, tmin, tmax, cost)
     if not found:
         return INFEASIBLE, a_lp, np.nan, 0
     lam_lp = lam_min_affine(S0, Sk, a_lp)

@@ -13,6 +13,7 @@ import numpy as np
 
 from .. import _model
 from .._model import finite_tension_max, robot_model
+from ._continuity import limits_phrase
 from ._direct_kernels import closed_form_batch, closed_form_direct, closed_form_tensions
 from ._fallback import singular_result, wrench_infeasible_result
 from ._problem import TensionProblem
@@ -30,7 +31,7 @@ def solve_pinv(problem: TensionProblem) -> TensionResult:
     i = int(np.argmax(np.maximum(problem.tmin - t, t - problem.tmax)))
     return problem.result(
         "pinv", t, Status.INFEASIBLE,
-        f"minimum-norm tensions break the limits (cable {i}: {t[i]:.4g} N outside "
+        f"minimum-norm tensions break {limits_phrase(problem)} (cable {i}: {t[i]:.4g} N outside "
         f"[{problem.tmin[i]:.4g}, {problem.tmax[i]:.4g}]); use 'lp', 'qp' or a closed form",
         alpha=np.zeros(problem.r))
 
@@ -81,7 +82,7 @@ def _closed_form_outcome(problem: TensionProblem, t: np.ndarray, within: bool) -
     if within:
         return problem.result("closed-form", t, Status.OPTIMAL, CLOSED_FORM_OK)
     return problem.result("closed-form", np.clip(t, problem.tmin, problem.tmax), Status.INFEASIBLE,
-                          "closed-form tensions break the limits (returned clipped to the limits, "
+                          f"closed-form tensions break {limits_phrase(problem)} (returned clipped to them, "
                           "which does not produce the wrench); try 'improved-closed-form' or 'lp'")
 
 

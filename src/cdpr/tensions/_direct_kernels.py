@@ -22,7 +22,15 @@ from .._linalg import all_finite
 from .._model import BOUND_TOL, CERT_NOT_FINITE, CERT_OK, HAND_OVER, INFEASIBLE, OPTIMAL, SINGULAR, UNBOUNDED
 from .._stiffness_kernels import derivative_blocks_at
 from ._lbsc_kernels import lbsc_1d
-from ._problem_kernels import alpha_interval, certify, interval_is_empty, is_singular, pick_alpha, problem_at_coords
+from ._problem_kernels import (
+    alpha_interval,
+    certify,
+    cost_slope,
+    interval_is_empty,
+    is_singular,
+    pick_alpha,
+    problem_at_coords,
+)
 
 
 @njit(cache=True)
@@ -77,11 +85,9 @@ def lbsc_1d_direct(model, x, w, weights, sigma, cost):
     if not ok:
         return code, 0.0, np.nan, t, p, R, AT, tp, N, s, CERT_NOT_FINITE, np.inf
     D = derivative_blocks_at(model, p, R)
-    slope = 0.0
-    for i in range(n):
-        slope += N[i, 0] * cost[i]
+    slope, cost_norm = cost_slope(N, cost)
     code, a, lam = lbsc_1d(AT, D, model.stiffness, tp, N, model.tension_min, model.tension_max,
-                           weights, sigma, slope)
+                           weights, sigma, slope, cost_norm, 0.0)
     for i in range(n):
         t[i] = min(max(tp[i] + a * N[i, 0], model.tension_min[i]), model.tension_max[i])
     cert, res, _ = certify(AT, t, w, model.tension_min, model.tension_max)
@@ -122,10 +128,8 @@ def lp_1d_direct(model, x, w, cost):
     lo, hi = alpha_interval(tp, N[:, 0], model.tension_min, model.tension_max)
     if interval_is_empty(lo, hi):
         return INFEASIBLE, 0.0, t, p, R, AT, tp, N, s, CERT_NOT_FINITE, np.inf
-    slope = 0.0
-    for i in range(n):
-        slope += N[i, 0] * cost[i]
-    a, bounded = pick_alpha(lo, max(lo, hi), slope)
+    slope, cost_norm = cost_slope(N, cost)
+    a, bounded = pick_alpha(lo, max(lo, hi), slope, cost_norm, 0.0)  # ties: the least-norm optimum
     if not bounded:
         return UNBOUNDED, 0.0, t, p, R, AT, tp, N, s, CERT_NOT_FINITE, np.inf
     for i in range(n):

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from ._backends import closest_within_limits
+from ._continuity import step_bound_note
 from ._problem import TensionProblem
 from ._result import Status, TensionResult
 
@@ -19,6 +20,8 @@ def wrench_infeasible_result(problem: TensionProblem, method: str, why: str = ""
     """The wrench cannot be produced within the limits: the closest wrench that can."""
     t = closest_within_limits(problem.AT, problem.wrench, problem.tmin, problem.tmax)
     res = problem.residual(t)
-    msg = (f"infeasible: the wrench cannot be produced with tensions within the limits{why}; "
-           f"returned the tensions within the limits closest to it (wrench error {res:.3g})")
+    bound = step_bound_note(problem)
+    within = "the limits and the step bound" if bound else "the limits"
+    msg = (f"infeasible: the wrench cannot be produced with tensions within the limits{bound}{why}; "
+           f"returned the tensions within {within} closest to it (wrench error {res:.3g})")
     return problem.result(method, t, Status.INFEASIBLE, msg)

@@ -28,10 +28,12 @@ from .._model import BOUND_TOL, kernel_array, robot_model
 from .._stiffness_kernels import affine_symmetric
 from ._backends import clarabel_solve, svec
 from ._barrier_kernels import lbsc_barrier
+from ._continuity import closest_optimum, limits_phrase, tie_note
 from ._direct_kernels import lbsc_1d_batch, lbsc_1d_direct
 from ._fallback import singular_result, wrench_infeasible_result
 from ._lbsc_kernels import lam_min_affine, lbsc_1d, psd_interval_1d
 from ._linear import tension_cost, vertex_enumeration_applies
+from ._lp_kernels import lp_vertices
 from ._problem import TensionProblem
 from ._result import Status, TensionResult
 
@@ -87,8 +89,9 @@ def psd_interval(A: np.ndarray, B: np.ndarray) -> tuple[float, float]:
 LBSC_OPTIMAL_1D = "optimal (exact: tension interval and matrix pencil, degree of redundancy 1)"
 
 
-def _unreachable_message(sigma: float, lam: float) -> str:
-    return (f"infeasible: stiffness bound {sigma:.4g} unreachable within the tension limits; "
+def _unreachable_message(sigma: float, lam: float, problem: TensionProblem | None = None) -> str:
+    within = "the tension limits" if problem is None else limits_phrase(problem)
+    return (f"infeasible: stiffness bound {sigma:.4g} unreachable within {within}; "
             f"returned the tensions that maximise lambda_min ({lam:.4g})")
 
 
@@ -102,7 +105,7 @@ def _lbsc_1d_outcome(problem: TensionProblem, code: int, a: float, lam: float, s
         return problem.result("lbsc", None, Status.UNBOUNDED, "unbounded: the cost decreases without limit")
     alpha = np.array([a])
     t = np.clip(problem.tension_of(alpha), problem.tmin, problem.tmax)
-    msg = LBSC_OPTIMAL_1D if code == _model.OPTIMAL else _unreachable_message(sigma, lam)
+    msg = LBSC_OPTIMAL_1D if code == _model.OPTIMAL else _unreachable_message(sigma, lam, problem)
     return problem.result("lbsc", t, Status.from_code(code), msg, alpha=alpha, min_eigenvalue=float(lam), bound=sigma)
 
 
@@ -181,7 +184,8 @@ def solve_lbsc(problem: TensionProblem, sigma_min=None, weights=None, cost=None,
     if r == 1:
         code, a, lam = lbsc_1d(problem.AT, problem.derivative_blocks, robot_model(problem.robot).stiffness,
                                problem.particular, problem.null_space, problem.tmin, problem.tmax,
-                               _check_weights(problem, weights), sigma, float(problem.null_space[:, 0] @ c))
+                               _check_weights(problem, weights), sigma, float(problem.null_space[:, 0] @ c),
+                               float(np.linalg.norm(c)), float(problem.reference_alpha()[0]))
         return _lbsc_1d_outcome(problem, code, a, lam, sigma)
     return _lbsc_conic(problem, sigma, S0, Sk, c, finish)
 
@@ -205,10 +209,19 @@ def _lbsc_barrier(problem: TensionProblem, sigma: float, S0, Sk, c) -> TensionRe
         return None
     t = np.clip(problem.tension_of(alpha), problem.tmin, problem.tmax)
     if code == _model.BOUND_UNREACHABLE:
-        return problem.result("lbsc", t, Status.INFEASIBLE, _unreachable_message(sigma, lam), alpha=alpha,
+        return problem.result("lbsc", t, Status.INFEASIBLE, _unreachable_message(sigma, lam, problem), alpha=alpha,
                               min_eigenvalue=float(lam), iterations=steps)
     msg = ("optimal (bound inactive at the least-cost tensions)" if steps == 0 else
            f"optimal (compiled interior-point method, {steps} Newton steps)")
+    if steps == 0 and lp_vertices(problem.particular, problem.null_space, problem.tmin, problem.tmax,
+                                  kernel_array(c))[3]:
+        # a face of least-cost vertices: the optimum closest to the reference within the bound
+        sv_k = np.array([svec(S) for S in Sk]).T
+        closest = closest_optimum(problem, c, alpha, (-sv_k, svec(S0) - sigma * svec(np.eye(problem.m))))
+        if closest is not None:
+            alpha, msg = closest, msg + tie_note(problem)
+            t = np.clip(problem.tension_of(alpha), problem.tmin, problem.tmax)
+            lam = float(lam_min_affine(S0, Sk, alpha))
     return problem.result("lbsc", t, Status.OPTIMAL, msg, alpha=alpha, min_eigenvalue=float(lam), iterations=steps,
                           bound=sigma)
 
@@ -249,5 +262,5 @@ def _lbsc_conic(problem, sigma, S0, Sk, c, finish) -> TensionResult:
         return problem.result("lbsc", None, Status.SOLVER_ERROR, "Clarabel could not maximise lambda_min",
                               iterations=iters + it2)
     res = finish(x2[:r], Status.INFEASIBLE, "", iters + it2)
-    res.message = _unreachable_message(sigma, res.min_eigenvalue)
+    res.message = _unreachable_message(sigma, res.min_eigenvalue, problem)
     return res

@@ -246,12 +246,14 @@ def maximise_lam_1d(S0, S1, lo, hi):
 
 
 @njit(cache=True)
-def lbsc_1d(AT, D, k, tp, N, tmin, tmax, weights, sigma, slope):
+def lbsc_1d(AT, D, k, tp, N, tmin, tmax, weights, sigma, slope, cost_norm, aref):
     """LBSC for degree of redundancy 1, end to end (exact: tension interval and matrix pencil).
 
     ``AT`` (m, n), ``D`` (n, m, m) the derivative blocks, ``k`` (n,) N/m, ``tp`` (n,),
     ``N`` (n, 1), limits (n,) N, ``weights`` (m,), ``sigma`` the bound, ``slope`` the cost's
-    derivative along N.  Returns (code, alpha, lambda_min): ``OPTIMAL``;
+    derivative along N, ``cost_norm`` the cost's 2-norm and ``aref`` the alpha of the
+    tie-break's reference (:func:`~._problem_kernels.pick_alpha`: where the cost is flat
+    along N, the feasible alpha closest to ``aref``).  Returns (code, alpha, lambda_min): ``OPTIMAL``;
     ``BOUND_UNREACHABLE`` (alpha maximises lambda_min within the limits); ``INFEASIBLE``
     (the wrench is out of reach); ``UNBOUNDED``.
     """
@@ -261,7 +263,7 @@ def lbsc_1d(AT, D, k, tp, N, tmin, tmax, weights, sigma, slope):
     hi_t = max(lo_t, hi_t)
     S0, Sk = affine_symmetric(AT, k, D, tp, N, weights)
     S1 = Sk[0]
-    a_lp, ok = pick_alpha(lo_t, hi_t, slope)
+    a_lp, ok = pick_alpha(lo_t, hi_t, slope, cost_norm, aref)
     if ok:
         lam = lam_min(pencil_at(S0, S1, a_lp))
         if lam >= sigma:
@@ -272,7 +274,7 @@ def lbsc_1d(AT, D, k, tp, N, tmin, tmax, weights, sigma, slope):
     lo, hi = max(lo_t, lo_k), min(hi_t, hi_k)
     if not interval_is_empty(lo, hi):
         hi = max(lo, hi)
-        a, ok = pick_alpha(lo, hi, slope)
+        a, ok = pick_alpha(lo, hi, slope, cost_norm, aref)
         if not ok:
             return UNBOUNDED, 0.0, np.nan
         return OPTIMAL, a, lam_min(pencil_at(S0, S1, a))

@@ -20,6 +20,7 @@ import numpy as np
 from .. import _model
 from .._model import kernel_array, robot_model
 from ._backends import highs_lp
+from ._continuity import closest_optimum, tie_note
 from ._direct_kernels import lp_1d_batch, lp_1d_direct
 from ._fallback import singular_result, wrench_infeasible_result
 from ._lp_kernels import lp_vertices
@@ -69,23 +70,34 @@ def solve_lp(problem: TensionProblem, cost=None, beta=None) -> TensionResult:
         if interval_is_empty(lo, hi):
             return wrench_infeasible_result(problem, "lp")
         hi = max(lo, hi)
-        a, bounded = pick_alpha(lo, hi, float(problem.null_space[:, 0] @ c))
+        a, bounded = pick_alpha(lo, hi, float(problem.null_space[:, 0] @ c), float(np.linalg.norm(c)),
+                                float(problem.reference_alpha()[0]))
         if not bounded:
             return problem.result("lp", None, Status.UNBOUNDED, "unbounded: the cost decreases without limit")
         alpha = np.array([a])
         t = np.clip(problem.tension_of(alpha), problem.tmin, problem.tmax)
         return problem.result("lp", t, Status.OPTIMAL, LP_OPTIMAL_1D, alpha=alpha)
     if vertex_enumeration_applies(problem):
-        found, alpha, _ = lp_vertices(problem.particular, problem.null_space, problem.tmin, problem.tmax,
-                                      kernel_array(c))
+        found, alpha, _, tied = lp_vertices(problem.particular, problem.null_space, problem.tmin, problem.tmax,
+                                            kernel_array(c))
         if not found:
             return wrench_infeasible_result(problem, "lp")
+        msg = f"optimal (exact vertex enumeration, degree of redundancy {problem.r})"
+        if tied:  # a face of optima: the one closest to the reference (tie-break, _continuity)
+            closest = closest_optimum(problem, c, alpha)
+            if closest is not None:
+                alpha, msg = closest, msg + tie_note(problem)
         t = np.clip(problem.tension_of(alpha), problem.tmin, problem.tmax)
-        return problem.result("lp", t, Status.OPTIMAL,
-                              f"optimal (exact vertex enumeration, degree of redundancy {problem.r})", alpha=alpha)
+        return problem.result("lp", t, Status.OPTIMAL, msg, alpha=alpha)
     status, x, iters, msg = highs_lp(c, problem.AT, problem.wrench, problem.wrench, problem.tmin, problem.tmax)
-    if status == Status.OPTIMAL:
-        return problem.result("lp", x, status, f"optimal (HiGHS, {iters} iterations)", iterations=iters)
+    if status == Status.OPTIMAL and x is not None:
+        # HiGHS says nothing of other optima: the second stage takes the one closest to the reference
+        closest = closest_optimum(problem, c, problem.alpha_of(x))
+        if closest is not None:
+            x = np.clip(problem.tension_of(closest), problem.tmin, problem.tmax)
+        return problem.result("lp", x, status, f"optimal (HiGHS, {iters} iterations; the optimum closest to the "
+                              f"{'previous' if problem.previous is not None else 'least-norm'} tensions)",
+                              iterations=iters)
     if status == Status.INFEASIBLE:
         return wrench_infeasible_result(problem, "lp")
     return problem.result("lp", None, status, f"HiGHS: {msg}", iterations=iters)

@@ -19,8 +19,11 @@ def lp_vertices(tp, N, tmin, tmax, cost):
 
     For a bounded polytope (finite ``tmax``) in few dimensions r: every vertex lies on r
     active limits; all C(2n, r) choices are solved and checked.  Returns (found, alpha,
-    centroid): the optimal vertex and the mean of all vertices (an interior point when the
-    polytope is full-dimensional, used to start the LBSC interior-point method).
+    centroid, tied): the optimal vertex, the mean of all vertices (an interior point when the
+    polytope is full-dimensional, used to start the LBSC interior-point method), and whether
+    another vertex, apart from the optimal one by more than the tolerance, has the optimal cost
+    to 1e-9 of the cost's scale (the optimum is then a face, not unique: see the tie-break of
+    :func:`cdpr.tensions._linear.solve_lp`).
     """
     n, r = N.shape
     q = np.zeros(r)
@@ -31,6 +34,11 @@ def lp_vertices(tp, N, tmin, tmax, cost):
     for i in range(n):
         scale = max(scale, abs(tmin[i]), abs(tmax[i]), abs(tp[i]))
     tol = 1e-9 * scale
+    cost_scale = 0.0
+    for i in range(n):
+        cost_scale += abs(cost[i])
+    obj_tol = 1e-9 * max(1.0, cost_scale * scale)
+    tied = False
     idx = np.arange(r)
     best = np.inf
     best_a = np.zeros(r)
@@ -63,6 +71,14 @@ def lp_vertices(tp, N, tmin, tmax, cost):
                 obj = 0.0
                 for c in range(r):
                     obj += q[c] * a[c]
+                if found and abs(obj - best) <= obj_tol:
+                    apart = 0.0
+                    for c in range(r):
+                        apart = max(apart, abs(a[c] - best_a[c]))
+                    if apart > tol:  # a second optimal vertex (not the same point found again)
+                        tied = True
+                if obj < best - obj_tol or (not found):
+                    tied = False
                 if obj < best:
                     best = obj
                     copy_segment(best_a, 0, a)
@@ -78,4 +94,4 @@ def lp_vertices(tp, N, tmin, tmax, cost):
             idx[j] = idx[j - 1] + 1
     if count:
         centroid /= count
-    return found, best_a, centroid
+    return found, best_a, centroid, tied

@@ -25,6 +25,7 @@ from ._problem_kernels import (
     is_singular,
     problem_at_coords,
     problem_at_frame,
+    step_limits,
     wrench_residual,
 )
 from ._result import Status, TensionResult
@@ -102,6 +103,13 @@ class TensionProblem:
     particular: NDArray[np.float64]
     null_space: NDArray[np.float64]
     singular_values: NDArray[np.float64]
+    #: the previous tensions (n,) N, within the limits: the tie-break's reference (None: the
+    #: least-norm optimum) and the centre of the tension-step bound
+    previous: NDArray[np.float64] | None = None
+    #: the tension-step bound N (``tmin``/``tmax`` are then the limits within it of ``previous``)
+    max_step: float | None = None
+    #: the tension limits before the step bound narrowed them (with ``max_step`` only)
+    base_limits: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None
 
     @property
     def n(self) -> int:
@@ -124,6 +132,13 @@ class TensionProblem:
 
     def alpha_of(self, t: NDArray[np.float64]) -> NDArray[np.float64]:
         return self.null_space.T @ (t - self.particular)
+
+    def reference_alpha(self) -> NDArray[np.float64]:
+        """The alpha (r,) of the tie-break's reference: the previous tensions' (projected on
+        the null space), or 0 without them (the least-norm tensions, ``N^T t_p = 0``)."""
+        if self.previous is None:
+            return np.zeros(self.r)
+        return self.alpha_of(self.previous)
 
     def polish(self, alpha: NDArray[np.float64], tol: float = 1e-6) -> NDArray[np.float64]:
         """Move an interior-point alpha onto the limits it (nearly) touches, wrench kept exact.
@@ -237,8 +252,15 @@ def build_problem(
     tension_min: ArrayLike | None = None,
     tension_max: ArrayLike | None = None,
     tracker: "NullSpaceTracker | None" = None,
+    previous: ArrayLike | None = None,
+    max_tension_step: float | None = None,
 ) -> TensionProblem:
-    """Validate the inputs and factor the structure matrix at one pose."""
+    """Validate the inputs and factor the structure matrix at one pose.
+
+    ``previous`` (n,) N: the previous tensions (clipped to the limits), the tie-break's
+    reference; ``max_tension_step`` N: keep every tension within it of ``previous`` (the
+    limits are narrowed to ``[max(t_min, t_prev - d), min(t_max, t_prev + d)]``).
+    """
     model = robot_model(robot)
     w = check_wrench_fast(robot, wrench)
     if isinstance(pose, Pose):
@@ -257,4 +279,33 @@ def build_problem(
         lo, hi = check_limits(robot, tension_min, tension_max)
     if tracker is not None:
         N = tracker.align(N)
-    return TensionProblem(robot, p3, R3, w, lo, hi, AT, tp, N, s)
+    prev, step = check_continuity(robot, previous, max_tension_step)
+    if prev is None:
+        return TensionProblem(robot, p3, R3, w, lo, hi, AT, tp, N, s)
+    prev = np.clip(prev, lo, hi)
+    if step is None:
+        return TensionProblem(robot, p3, R3, w, lo, hi, AT, tp, N, s, prev)
+    slo, shi = step_limits(lo, hi, prev, step)
+    return TensionProblem(robot, p3, R3, w, slo, shi, AT, tp, N, s, prev, step, (lo, hi))
+
+
+def check_continuity(robot: CableRobot, previous: ArrayLike | None,
+                     max_tension_step: float | None) -> tuple[NDArray[np.float64] | None, float | None]:
+    """``previous`` (n,) finite N and ``max_tension_step`` (a positive number, N; it needs
+    ``previous``), checked; ``ValueError`` saying what is wrong."""
+    prev = None
+    if previous is not None:
+        prev = np.asarray(previous, dtype=float)
+        if prev.shape != (robot.n_cables,) or not np.all(np.isfinite(prev)):
+            raise ValueError(f"previous must be {robot.n_cables} finite tensions (N); got shape {prev.shape}")
+    if max_tension_step is None:
+        return prev, None
+    if isinstance(max_tension_step, bool) or not isinstance(max_tension_step, (int, float, np.floating,
+                                                                                np.integer)):
+        raise ValueError(f"max_tension_step must be a positive number (N per step); got {max_tension_step!r}")
+    step = float(max_tension_step)
+    if not step > 0 or np.isnan(step):
+        raise ValueError(f"max_tension_step must be a positive number (N per step); got {max_tension_step!r}")
+    if prev is None:
+        raise ValueError("max_tension_step bounds the change from the previous tensions: give previous too")
+    return prev, (None if np.isinf(step) else step)

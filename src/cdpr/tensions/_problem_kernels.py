@@ -101,17 +101,47 @@ def interval_is_empty(lo, hi):
     return False
 
 
+#: the least-cost optimum is not unique when the cost's component along the null space is at
+#: most this fraction of the cost's norm (rounding level): every alpha of the interval is optimal
+TIE_TOL = 1e-12
+
+
 @njit(cache=True)
-def pick_alpha(lo, hi, slope):
-    """Minimiser of ``slope * alpha`` over [lo, hi]: (alpha, bounded).  A zero slope takes
-    the lower end (or the upper, or 0 when both are infinite); ``bounded`` is False when
-    the minimum is at an infinite end."""
-    if abs(slope) <= 1e-14:
-        if np.isfinite(lo):
-            return lo, True
-        return (hi if np.isfinite(hi) else 0.0), True
+def pick_alpha(lo, hi, slope, cost_norm, aref):
+    """Minimiser of ``slope * alpha`` over [lo, hi] closest to ``aref``: (alpha, bounded).
+
+    ``cost_norm`` the 2-norm of the cost on tensions (``slope`` is its component along the
+    unit null-space direction).  When ``|slope| <= TIE_TOL * cost_norm`` every alpha of the
+    interval is optimal (the optimum is not unique) and the one closest to ``aref`` is taken
+    (docs/conventions.md, "Continuous tensions"); otherwise the end the cost favours.
+    ``bounded`` is False when that end is infinite."""
+    if abs(slope) <= TIE_TOL * cost_norm:
+        return min(max(aref, lo), hi), True
     a = lo if slope > 0 else hi
     return a, np.isfinite(a)
+
+
+@njit(cache=True)
+def cost_slope(N, cost):
+    """(slope, norm) of the cost (n,) on tensions: its derivative along the null-space
+    direction ``N[:, 0]`` and its 2-norm (for the tie test of :func:`pick_alpha`)."""
+    slope, sq = 0.0, 0.0
+    for i in range(N.shape[0]):
+        slope += N[i, 0] * cost[i]
+        sq += cost[i] * cost[i]
+    return slope, np.sqrt(sq)
+
+
+@njit(cache=True)
+def step_limits(tmin, tmax, prev, max_step):
+    """The limits (n,) each within ``max_step`` N of the previous tensions ``prev`` (n,):
+    ``max(tmin, prev - max_step)`` and ``min(tmax, prev + max_step)`` (the tension-step bound)."""
+    n = tmin.shape[0]
+    lo, hi = np.empty(n), np.empty(n)
+    for i in range(n):
+        lo[i] = max(tmin[i], prev[i] - max_step)
+        hi[i] = min(tmax[i], prev[i] + max_step)
+    return lo, hi
 
 
 @njit(cache=True)
