@@ -198,6 +198,7 @@ def lbsc(
     (a batch of poses gives a :class:`TensionBatchResult`).
 
     Options: ``weights`` (m,) for mixed units (see :func:`cdpr.rotation_weights`; default
-    none, as in the paper), ``cost`` or ``beta``, ``tension_min``, ``tension_max``, ``tracker``.
+    none, as in the paper), ``cost`` or ``beta``, ``tension_min``, ``tension_max``, ``tracker``,
+    ``previous``, ``max_tension_step``.
     """
     return distribute_tensions(robot, pose, wrench, method="lbsc", sigma_min=sigma_min, **options)
