@@ -125,7 +125,7 @@ def compile_ahead(group: str) -> None:
         from .._stiffness_kernels import derivative_blocks
         from ..tensions._lbsc_kernels import lbsc_1d
 
-        lbsc_1d.compile((MAT, TENSOR3, VEC, VEC, MAT, VEC, VEC, VEC, float64, float64))
+        lbsc_1d.compile((MAT, TENSOR3, VEC, VEC, MAT, VEC, VEC, VEC, float64, float64, float64, float64))
         derivative_blocks.compile((model, MAT, MAT, VEC))
 
 

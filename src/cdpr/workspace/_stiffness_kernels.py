@@ -111,7 +111,8 @@ def stiffness_low_at(model, x, offset, use_gravity, weights, sigma, want_feasibl
         return code, cost, lam_best, OPTIMAL
     slope = vec_sum(N[:, 0])
     if want_feasible:
-        kc, a, lam = lbsc_1d(AT, D, model.stiffness, tp, N, tmin, tmax, weights, sigma, slope)
+        # the cost is the sum of tensions (norm sqrt n); ties do not change the least cost
+        kc, a, lam = lbsc_1d(AT, D, model.stiffness, tp, N, tmin, tmax, weights, sigma, slope, np.sqrt(n), 0.0)
         if kc == OPTIMAL:
             code = FEASIBLE
             cost = vec_sum(tp) + a * slope
