@@ -19,7 +19,7 @@ from cdpr.cases import CaseFileError, case_from_dict
 from cdpr.control import FeedbackLinearizationController
 from cdpr.control.trajectories import CircleTrajectory
 from cdpr.robot_file import robot_from_dict
-from cdpr.sim import make_plant, simulate
+from cdpr.sim import CableEvent, make_plant, simulate
 
 SUSPENDED = {"name": "suspended", "motion": "3T", "gravity": [0.0, 0.0, -9.81], "platform": {"mass": 1.0},
              "tension_limits": [2.0, 100.0],
@@ -174,12 +174,12 @@ def test_an_infeasible_step_bound_says_so(suspended):
         cdpr.distribute_tensions(suspended, CENTRE, HOLD, "lp", previous=[1.0, 2.0])
 
 
-def circle_run(robot, method, options, duration, max_step=None, compiled=True):
+def circle_run(robot, method, options, duration, max_step=None, compiled=True, events=()):
     traj = CircleTrajectory(robot.motion, CENTRE.copy(), 0.1, 4.0)
     ctl = FeedbackLinearizationController(robot, traj, 100.0, 20.0, tension_method=method, tension_options=options,
                                           max_tension_step=max_step)
     return simulate(ctl, make_plant("own", robot, "force", 1e-4), duration, 1e-3,
-                    initial_pose=traj.evaluate(0.0)[0], compiled=compiled)
+                    initial_pose=traj.evaluate(0.0)[0], compiled=compiled, events=events)
 
 
 def largest_step(res):
@@ -207,6 +207,16 @@ def test_compiled_loop_equals_python_loop_with_the_step_bound(suspended, method,
     np.testing.assert_allclose(fused.commanded, python.commanded, atol=1e-9, rtol=0)
     np.testing.assert_allclose(fused.pose, python.pose, atol=1e-9, rtol=0)
     np.testing.assert_array_equal(fused.status, python.status)
+
+
+def test_the_bound_holds_across_the_hand_over_to_the_python_loop(suspended):
+    """A cable event ends the compiled loop; the Python loop goes on from its last command
+    (here amid the bounded move from one least-cost vertex to the other after t = 1.001 s)."""
+    events = [CableEvent(1.1, 1, "winch_lock", 0.3)]
+    fused = circle_run(suspended, "lp", {}, 1.2, max_step=0.05, events=events)
+    python = circle_run(suspended, "lp", {}, 1.2, max_step=0.05, compiled=False, events=events)
+    np.testing.assert_allclose(fused.commanded, python.commanded, atol=1e-9, rtol=0)
+    assert largest_step(fused) <= 0.05 + 1e-9
 
 
 def test_infeasible_steps_under_the_bound_are_failures_within_it(suspended):

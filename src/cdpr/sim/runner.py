@@ -310,6 +310,7 @@ def _simulate_compiled(controller, plant: OwnPlant, steps: int, period: float, p
         k = knext
         if progress is not None:
             progress(k, total)
+    controller.previous_tensions = log.commanded[count - 1].copy() if count else None  # for the Python loop after
     sl = slice(0, count)
     err = pose_errors(robot.motion, refs[sl, 0], log.poses[sl])
     return SimulationResult(
