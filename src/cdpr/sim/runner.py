@@ -294,6 +294,7 @@ def _simulate_compiled(controller, plant: OwnPlant, steps: int, period: float, p
             log.poses[s], log.twists[s] = st.pose, st.twist
             log.actual[s] = plant.cable_tensions()
             before = len(controller.log.status)
+            controller.previous_tensions = log.commanded[s - 1].copy() if s else None  # the loop's last command
             cmd_obj = controller.step(float(times[s]), st, compiled=False)
             status[s] = controller.log.status[before]
             if before in controller.log.messages:
@@ -309,6 +310,7 @@ def _simulate_compiled(controller, plant: OwnPlant, steps: int, period: float, p
         k = knext
         if progress is not None:
             progress(k, total)
+    controller.previous_tensions = log.commanded[count - 1].copy() if count else None  # for the Python loop after
     sl = slice(0, count)
     err = pose_errors(robot.motion, refs[sl, 0], log.poses[sl])
     return SimulationResult(
