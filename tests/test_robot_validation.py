@@ -231,7 +231,7 @@ def test_random_robots_round_trip(tmp_path, motion):
         r.tension_min = rng.uniform(0.0, 5.0, r.n_cables)
         r.tension_max = np.where(rng.uniform(size=r.n_cables) < 0.3, np.inf, rng.uniform(5.0, 1e4, r.n_cables))
         if k % 3 == 0:
-            r.home_pose = rng.normal(size=r.dof) * 0.1
+            r.home_pose = r.home() + rng.normal(size=r.dof) * 0.01  # near the anchors' centroid, within reach
         if k % 4 == 0:
             r.description = "  spaces and ünïcode: \u2603 \x85 \ud800 'quotes' \"dq\" # not a comment"
             r.notes = {"1": "yes", "no": "~", "k": "null"}

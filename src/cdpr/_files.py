@@ -1,5 +1,8 @@
 """Private file helpers shared by every reader and writer of ``cdpr`` files.
 
+* :func:`check_regular_file`: a path that a reader is about to open must be a regular file
+  (not missing, not a directory, FIFO, socket or device: a FIFO would block ``open()`` for
+  ever); every reader calls it (or :func:`read_bytes_limited`, which calls it) first.
 * :func:`load_yaml_file` / :func:`load_yaml_text`: YAML with the safe loader and bounds:
   at most :data:`MAX_FILE_BYTES` bytes, at most :data:`MAX_YAML_NODES` nodes once aliases
   are expanded (a "billion laughs" document is refused while it is still a few hundred
@@ -14,6 +17,10 @@
 * :func:`check_output_name`: a name that becomes a file name must be a plain file name.
 * :func:`short_repr`: a bounded ``repr`` for error messages (never formats an unbounded
   value).
+* :class:`FieldError`, :func:`number_field`, :func:`numbers_field`, :func:`text_field`: the
+  checks of one field of a parsed file (a number that is a number, not a boolean; a list of
+  them; a string), each refusal a ``ValueError`` that names the field
+  (``field 'trajectory.center[1]': expected a finite number; got {}``).
 """
 
 from __future__ import annotations
@@ -21,9 +28,11 @@ from __future__ import annotations
 import contextlib
 import copy
 import functools
+import math
 import os
 import reprlib
 import secrets
+import stat
 import threading
 import unicodedata
 from collections.abc import Iterator, Mapping
@@ -34,8 +43,10 @@ import yaml
 
 __all__ = [
     "MAX_FILE_BYTES", "MAX_YAML_NODES", "MAX_YAML_DEPTH", "MAX_NAME_LENGTH", "FileLoadError",
-    "short_repr", "read_bytes_limited", "load_yaml_text", "load_yaml_file", "check_output_name", "file_mode",
+    "short_repr", "check_regular_file", "read_bytes_limited", "load_yaml_text", "load_yaml_file",
+    "check_output_name", "file_mode",
     "atomic_write_bytes", "atomic_write_text", "atomic_write_files", "atomic_path",
+    "FieldError", "number_field", "numbers_field", "text_field",
 ]
 
 #: largest input file read (bytes): robot and case files are a few kB
@@ -86,18 +97,69 @@ def _megabytes(n: int) -> str:
     return f"{n / (1024 * 1024):g} MB"
 
 
+def _not_regular(mode: int) -> str | None:
+    """What a file of ``st_mode`` ``mode`` is, when it is not a regular file; else None."""
+    if stat.S_ISREG(mode):
+        return None
+    if stat.S_ISDIR(mode):
+        return "a directory"
+    if stat.S_ISFIFO(mode):
+        return "a FIFO (named pipe)"
+    if stat.S_ISSOCK(mode):
+        return "a socket"
+    if stat.S_ISCHR(mode):
+        return "a character device"
+    if stat.S_ISBLK(mode):
+        return "a block device"
+    return "a special file (not a regular file)"
+
+
+def check_regular_file(path: str | os.PathLike, what: str = "file") -> Path:
+    """``Path(path)`` if it names an existing regular file (symbolic links followed), else
+    :class:`FileLoadError` (a ``ValueError``) naming the file and what it is instead.
+
+    Call it before opening a file to read: ``open()`` of a FIFO blocks until a writer
+    comes, for ever if none does, and a device may never end.  ``what`` names the kind of
+    file in the message (``"robot file"``, ``"case file"``, ``"result file"``), e.g.
+    ``run/robot.yaml: is a FIFO (named pipe), not a robot file``.  Refused: a missing path, a
+    directory, a FIFO, a socket, a character or block device, a path that cannot be
+    examined (permissions, a loop of links, a name too long).  The path is never shortened.
+    """
+    p = Path(path)
+    try:
+        mode = os.stat(p).st_mode
+    except FileNotFoundError:
+        raise FileLoadError(f"{p}: no such {what}") from None
+    except (OSError, ValueError) as exc:  # ValueError: a NUL byte in the name
+        reason = exc.strerror if isinstance(exc, OSError) and exc.strerror else str(exc)
+        raise FileLoadError(f"{p}: cannot read the {what} ({_clip(reason)})") from None
+    kind = _not_regular(mode)
+    if kind is not None:
+        raise FileLoadError(f"{p}: is {kind}, not a {what}")
+    return p
+
+
 def read_bytes_limited(path: str | os.PathLike, what: str = "file", limit: int = MAX_FILE_BYTES) -> bytes:
     """The bytes of ``path``, refusing (:class:`FileLoadError`) a file over ``limit`` bytes.
 
     Never reads more than ``limit + 1`` bytes, whatever the file claims to be; a missing
-    file, a directory or an unreadable file is refused with a message naming ``path``.
+    file, a directory, a FIFO or device (:func:`check_regular_file`) or an unreadable file
+    is refused with a message naming ``path``.  The file is opened without blocking and
+    checked again on its descriptor, so a FIFO put in its place after the check is refused
+    too, not waited on.
     """
-    p = Path(path)
+    p = check_regular_file(path, what)
+    flags = os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_CLOEXEC", 0) | getattr(os, "O_BINARY", 0)
     try:
-        with open(p, "rb") as fh:
-            size = os.fstat(fh.fileno()).st_size
-            if size > limit:
-                raise FileLoadError(f"{p}: the {what} is {_megabytes(size)}, over the limit of {_megabytes(limit)}")
+        fd = os.open(p, flags)
+        with open(fd, "rb") as fh:
+            st = os.fstat(fh.fileno())
+            kind = _not_regular(st.st_mode)
+            if kind is not None:
+                raise FileLoadError(f"{p}: is {kind}, not a {what}")
+            if st.st_size > limit:
+                raise FileLoadError(f"{p}: the {what} is {_megabytes(st.st_size)}, "
+                                    f"over the limit of {_megabytes(limit)}")
             data = fh.read(limit + 1)
     except FileNotFoundError:
         raise FileLoadError(f"{p}: no such {what}") from None
@@ -233,6 +295,62 @@ def _parse_yaml_file_text(text: str, source: str, max_nodes: int) -> Any:
     return load_yaml_text(text, source, max_nodes=max_nodes)
 
 
+# --- fields of a parsed file ------------------------------------------------------------
+_MISSING = object()
+
+
+class FieldError(ValueError):
+    """A field of a parsed file whose value breaks its rule.
+
+    ``field`` names it as the file's reader shows it (``trajectory.center[1]``), ``expected``
+    says what is expected; the message is ``field 'F': expected E; got V`` with the value
+    bounded by :func:`short_repr`.  A reader puts the file's name in front.
+    """
+
+    def __init__(self, field: str, expected: str, got: Any = _MISSING) -> None:
+        self.field = field
+        self.expected = expected
+        tail = "" if got is _MISSING else f"; got {short_repr(got)}"
+        super().__init__(f"field '{field}': expected {expected}{tail}")
+
+
+def number_field(field: str, value: Any, *, minimum: float | None = None, positive: bool = False,
+                 infinite: bool = False, unit: str = "") -> float:
+    """``value`` as a float if it is a number read from YAML (an int or a float, not a boolean:
+    ``true`` is not 1), finite (``infinite``: ``+inf`` too), ``> 0`` if ``positive``, ``>=
+    minimum`` if given; else :class:`FieldError` naming ``field``.  ``unit`` (e.g. ``" s"``)
+    goes into the message."""
+    what = "a positive number" if positive else "a number" if minimum is None else f"a number >= {minimum:g}"
+    what += unit
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise FieldError(field, what, value)
+    try:
+        x = float(value)
+    except OverflowError:  # an integer beyond the float range
+        raise FieldError(field, f"{what}, finite", value) from None
+    if math.isnan(x) or (math.isinf(x) and not (infinite and x > 0)):
+        raise FieldError(field, f"{what}, finite" + (" (or .inf)" if infinite else ""), value)
+    if (positive and not x > 0) or (minimum is not None and not x >= minimum):
+        raise FieldError(field, what, value)
+    return x
+
+
+def numbers_field(field: str, value: Any, size: int | None = None, **rule: Any) -> list[float]:
+    """``value`` as a list of floats, each checked by :func:`number_field` (``rule``: its
+    keywords) under the name ``field[i]``; ``size`` (if given) the length it must have."""
+    what = "a list of numbers" if size is None else f"a list of {size} numbers"
+    if not isinstance(value, list) or (size is not None and len(value) != size):
+        raise FieldError(field, what, value)
+    return [number_field(f"{field}[{i}]", v, **rule) for i, v in enumerate(value)]
+
+
+def text_field(field: str, value: Any, what: str = "a string") -> str:
+    """``value`` if it is a string, else :class:`FieldError` naming ``field``."""
+    if not isinstance(value, str):
+        raise FieldError(field, what, value)
+    return value
+
+
 # --- names ------------------------------------------------------------------------------
 def check_output_name(name: Any) -> str:
     """``name`` if it is a plain file name (a single path component), else ``ValueError``.
@@ -243,7 +361,7 @@ def check_output_name(name: Any) -> str:
     """
     if not isinstance(name, str):
         raise ValueError(f"an output name must be a string; got {short_repr(name)}")
-    shown = short_repr(name)
+    shown = repr(name) if len(name) <= MAX_NAME_LENGTH else short_repr(name)  # a file name: whole where it can be
     if not name:
         raise ValueError("an output name must not be empty")
     if name in (".", ".."):

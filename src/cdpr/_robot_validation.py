@@ -14,7 +14,7 @@ from ._files import short_repr
 from .motion import MOTION_PATTERNS, MotionPattern
 from .motion import motion_of as _motion
 
-__all__ = ["RobotValidationError", "field_label", "validate_robot"]
+__all__ = ["RobotValidationError", "field_label", "home_reach", "validate_robot"]
 
 #: the array fields of a robot (validated into read-only float arrays)
 _ARRAY_FIELDS = ("anchors", "attachments", "cable_stiffness", "tension_min", "tension_max", "inertia",
@@ -151,7 +151,11 @@ def validate_robot(values: Mapping[str, Any]) -> dict[str, Any]:
       strings; ``references`` a list of strings;
     * ``workspace_box`` None or a (2, d) array of finite m: the lower and the upper corner
       of the box of platform positions (base frame) that the robot is meant to work in,
-      lower <= upper in each coordinate (the default grid of a workspace analysis).
+      lower <= upper in each coordinate (the default grid of a workspace analysis);
+    * the position of ``home_pose`` within ``workspace_box`` (when both are given) and within
+      :func:`home_reach`: between the anchors (their bounding box grown by the largest
+      attachment distance), unbounded only in the direction gravity pulls;
+    * cable names all different (a case event names a cable by its name).
 
     Raises :class:`RobotValidationError` (a ``ValueError``) naming the first field that
     breaks a rule, what was expected and the value.
@@ -237,6 +241,13 @@ def validate_robot(values: Mapping[str, Any]) -> dict[str, Any]:
         if not isinstance(names, (list, tuple)) or len(names) != n:
             raise RobotValidationError(("cable_names",), f"a list of {n} names, one per cable", short_repr(names))
         out["cable_names"] = [_text(("cable_names", i), v) for i, v in enumerate(names)]
+    first: dict[str, int] = {}
+    for i, name in enumerate(out["cable_names"]):
+        if name in first:
+            raise RobotValidationError(
+                ("cable_names", i), f"a name no other cable has (cables[{first[name]}] has it too; an unnamed "
+                "cable k is called 'cable k')", repr(name) if len(name) <= 200 else short_repr(name))
+        first[name] = i
     home = values["home_pose"]
     out["home_pose"] = None if home is None else _vector(("home_pose",), home, m, f" (the {mp.name} array form)")
     desc = values["description"]
@@ -254,6 +265,8 @@ def validate_robot(values: Mapping[str, Any]) -> dict[str, Any]:
         raise RobotValidationError(("references",), "a list of strings", short_repr(refs))
     out["references"] = list(refs)
     out["workspace_box"] = _workspace_box(values["workspace_box"], d)
+    if out["home_pose"] is not None:
+        _check_home_position(out["home_pose"][:d], out)
 
     for key in _ARRAY_FIELDS:
         if out[key] is not None:
@@ -278,6 +291,49 @@ def _workspace_box(value: Any, d: int) -> NDArray[np.float64] | None:
                                    f"lower <= upper in each coordinate (lower[{i}] > upper[{i}])",
                                    short_repr({"lower": box[0].tolist(), "upper": box[1].tolist()}))
     return box
+
+
+def home_reach(anchors: NDArray[np.float64], attachments: NDArray[np.float64],
+               gravity: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """The box ``(lower, upper)`` (each (d,), m, base frame) in which a platform's reference
+    point can sit: the anchors' bounding box grown on every side by the largest distance of an
+    attachment point from the reference point (the cables' ends may then still lie between
+    the anchors), and open below along gravity (a suspended platform hangs under its
+    anchors): in a coordinate in which gravity pulls, the side it pulls toward is unbounded.
+    """
+    grow = float(np.linalg.norm(attachments, axis=1).max()) if attachments.size else 0.0
+    lower = anchors.min(axis=0) - grow
+    upper = anchors.max(axis=0) + grow
+    lower = np.where(gravity < 0, -np.inf, lower)
+    upper = np.where(gravity > 0, np.inf, upper)
+    return lower, upper
+
+
+_AXES = "xyz"
+
+
+def _check_home_position(position: NDArray[np.float64], out: Mapping[str, Any]) -> None:
+    """The home position lies within the ``workspace_box`` when there is one, and within
+    :func:`home_reach` of the anchors (not above a suspended robot's anchors, not outside a
+    planar frame)."""
+    box = out["workspace_box"]
+    shown = short_repr(out["home_pose"].tolist())
+    if box is not None:
+        bad = np.flatnonzero((position < box[0]) | (position > box[1]))
+        if bad.size:
+            i = int(bad[0])
+            raise RobotValidationError(
+                ("home_pose",), f"a position within the workspace_box (its {_AXES[i]} = {position[i]:g} m is "
+                f"outside [{box[0][i]:g}, {box[1][i]:g}] m)", shown)
+    lower, upper = home_reach(out["anchors"], out["attachments"], out["gravity"])
+    bad = np.flatnonzero((position < lower) | (position > upper))
+    if bad.size:
+        i = int(bad[0])
+        side = f"above the highest anchor's reach {upper[i]:g} m" if position[i] > upper[i] else \
+            f"below the lowest anchor's reach {lower[i]:g} m"
+        raise RobotValidationError(
+            ("home_pose",), "a position between the anchors (their bounding box grown by the largest attachment "
+            f"distance, open below along gravity): its {_AXES[i]} = {position[i]:g} m is {side}", shown)
 
 
 def _frozen(a: NDArray[np.float64]) -> NDArray[np.float64]:

@@ -30,6 +30,7 @@ Optional cable keys: ``name``, ``tension_limits``.  Anything else is refused.
 from __future__ import annotations
 
 import os
+import shlex
 from pathlib import Path
 from typing import Any
 
@@ -39,7 +40,8 @@ import yaml
 from ._files import MAX_FILE_BYTES, FileLoadError, atomic_write_text, load_yaml_file, load_yaml_text, short_repr
 from .robot import MOTION_PATTERNS, CableRobot, RobotValidationError, _motion
 
-__all__ = ["RobotFileError", "load_robot", "robot_from_dict", "robot_to_dict", "save_robot", "dump_robot"]
+__all__ = ["RobotFileError", "ROBOT_ONLY_KEYS", "shown_name", "load_robot", "robot_from_dict", "robot_to_dict",
+           "save_robot", "dump_robot"]
 
 _TOP_KEYS = {"name", "motion", "gravity", "platform", "tension_limits", "cables",
              "description", "notes", "references", "home_pose", "workspace_box"}
@@ -47,6 +49,10 @@ _PLATFORM_KEYS = {"mass", "inertia", "center_of_mass"}
 _CABLE_KEYS = {"anchor", "attachment", "stiffness", "tension_limits", "name"}
 _BOX_KEYS = {"lower", "upper"}
 _NOTHING = object()
+#: keys that a case file has and a robot file never has: a case file given as a robot file
+_CASE_ONLY_KEYS = frozenset({"trajectory", "controller", "control_period", "plant", "duration", "robot"})
+#: keys that a robot file has and a case file never has (:mod:`cdpr.cases` recognises a robot file by them)
+ROBOT_ONLY_KEYS = frozenset({"motion", "platform", "cables", "tension_limits", "gravity"})
 
 
 class RobotFileError(ValueError):
@@ -141,6 +147,7 @@ def robot_from_dict(data: Any, source: str = "") -> CableRobot:
     whose errors come back as :class:`RobotFileError` naming ``source`` and the file's field.
     """
     ck = _Checker(source)
+    _refuse_a_case(data, source)
     data = ck.mapping("", data, _TOP_KEYS, {"name", "motion", "platform", "cables"})
     try:
         mp = _motion(data["motion"]) if isinstance(data["motion"], str) else None
@@ -205,6 +212,24 @@ def robot_from_dict(data: Any, source: str = "") -> CableRobot:
         return CableRobot(**fields)
     except RobotValidationError as exc:
         raise _file_error(source, _file_field(exc.path, uses_default), exc.expected, exc.got) from None
+
+
+def shown_name(value: Any, limit: int = 4096) -> str:
+    """A file or model name for a message, whole (``repr``) when it is a string of at most
+    ``limit`` characters (no path is that long), else bounded by :func:`short_repr`."""
+    return repr(value) if isinstance(value, str) and len(value) <= limit else short_repr(value)
+
+
+def _refuse_a_case(data: Any, source: str) -> None:
+    """A case file's mapping (it has case keys and no ``cables``) is refused as what it is:
+    the message names its robot and the command that runs it."""
+    if not isinstance(data, dict) or "cables" in data or not (_CASE_ONLY_KEYS & set(data)):
+        return
+    what = f"{source}: is a case file" if source else "this mapping is a case"
+    robot = f"its robot is {shown_name(data['robot'])}" if "robot" in data else "it names no robot"
+    run = f"`cdpr simulate {shlex.quote(source)}`" if source else "cdpr.cases.case_from_dict"
+    raise RobotFileError(f"{what}, not a robot file; {robot}; load the case with cdpr.cases.load_case or run it "
+                         f"with {run}")
 
 
 def load_robot(path: str | os.PathLike) -> CableRobot:

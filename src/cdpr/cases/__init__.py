@@ -9,6 +9,8 @@ paper does not give, ``paper`` the values the paper reports.  See ``docs/cases.m
 from __future__ import annotations
 
 import math
+import os
+import shlex
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
@@ -16,10 +18,10 @@ from typing import Any, Callable
 
 import numpy as np
 
-from .._files import check_output_name, short_repr
+from .._files import FieldError, FileLoadError, check_output_name, check_regular_file, number_field, short_repr
 from ..control import FeedbackLinearizationController, Trajectory, trajectory_from_dict
 from ..robot import CableRobot
-from ..robot_file import load_robot
+from ..robot_file import ROBOT_ONLY_KEYS, shown_name
 from ..sim import Disturbance, SimulationResult, disturbance_from_dict, make_plant, simulate
 from ..sim.events import EVENT_KINDS, CableEvent, check_events
 from ..tensions import METHODS
@@ -38,6 +40,7 @@ _EVENT_KEYS = {"time", "cable", "kind", "detected_after"}
 _EVENT_REQUIRED = {"time", "cable", "kind"}
 _PLANT_KEYS = {"type", "step", "winch_mode"}
 _CTRL_KEYS = {"kp", "kd", "tension_method", "tension_options", "compensate"}
+_NOTHING = object()
 
 
 class CaseFileError(ValueError):
@@ -122,52 +125,69 @@ def list_cases() -> list[str]:
 
 
 def case_path(name_or_path: str | Path) -> Path:
-    """A case file by path, or a shipped case by name."""
+    """A case file by path, or a shipped case by name.
+
+    A path that exists, or a name ending in ``.yaml``/``.yml``, must be a regular file
+    (:func:`cdpr._files.check_regular_file`: a directory, a FIFO or a device is refused
+    before anything opens it); otherwise a shipped case's name.  A shipped robot model's
+    name is refused as what it is (the message says how to look at it and that a case
+    file names it in its ``robot`` field)."""
     p = Path(name_or_path)
-    if p.suffix in (".yaml", ".yml") or p.exists():
-        if p.is_dir():
-            raise CaseFileError(f"{p}: a directory, not a case file")
-        if p.exists() and not p.is_file():
-            raise CaseFileError(f"{p}: not a regular file, not a case file")
-        return p
-    q = _cases_dir() / f"{name_or_path}.yaml"
-    if q.is_file():
-        return q
-    raise CaseFileError(f"{name_or_path}: no such case file or shipped case (shipped: {', '.join(list_cases())})")
-
-
-def _resolve_robot(spec: str, base: Path) -> CableRobot:
+    if p.suffix in (".yaml", ".yml") or os.path.lexists(p):
+        try:
+            return check_regular_file(p, "case file")
+        except FileLoadError as exc:
+            raise CaseFileError(str(exc)) from None
+    name = str(name_or_path)
+    if name in list_cases():
+        return _cases_dir() / f"{name}.yaml"
     from .. import models
 
-    p = Path(spec)
-    if not p.is_absolute():
-        p = base / p
-    if p.suffix in (".yaml", ".yml") and p.exists():
-        return load_robot(p)
-    if spec in models.list_models():
-        return models.load(spec)
-    raise ValueError(f"no such robot file or model {spec!r} (models: {', '.join(models.list_models())})")
+    if name in models.list_models():
+        raise CaseFileError(f"{name}: a shipped robot model, not a case; a case file names its robot in its "
+                            f"'robot' field; look at the robot with `cdpr info {name}` (shipped cases: "
+                            f"{', '.join(list_cases())})")
+    raise CaseFileError(f"{name}: no such case file or shipped case (shipped: {', '.join(list_cases())})")
+
+
+def _resolve_robot(spec: Any, base: Path, source: str) -> CableRobot:
+    """The case's ``robot`` field: a robot file (relative to the case file's folder) or a
+    shipped model (:func:`cdpr.models.resolve`); :class:`CaseFileError` naming the field and
+    the path it looked for, whole."""
+    from .. import models
+
+    label = f"{source}: field 'robot'"
+    if not isinstance(spec, str) or not spec or len(spec) > 4096:
+        raise CaseFileError(f"{label}: expected a robot file or a shipped model's name (a non-empty string of at "
+                            f"most 4096 characters); got {short_repr(spec)}")
+    try:
+        return models.resolve(spec, label=label, base=base)
+    except ValueError as exc:
+        msg = str(exc)
+        if msg.startswith(label):
+            raise CaseFileError(msg) from None
+        raise CaseFileError(f"{label}: the robot {shown_name(spec)} does not load: {msg}") from None
 
 
 def _num(ck, field, value, positive=False):
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not np.isfinite(value):
-        raise ck(field, "a finite number", value)
-    if positive and not value > 0:
-        raise ck(field, "a positive number", value)
-    return float(value)
+    try:
+        return number_field(field, value, positive=positive)
+    except FieldError as exc:
+        raise ck(field, exc.expected, value) from None
 
 
 def case_from_dict(data: Any, source: str = "", base: Path | None = None) -> Case:
     """Validate a parsed case mapping; :class:`CaseFileError` names the field."""
     base = base or Path(".")
 
-    def fail(field, expected, got=None):
-        tail = "" if got is None else f"; got {short_repr(got)}"
+    def fail(field, expected, got=_NOTHING):
+        tail = "" if got is _NOTHING else f"; got {short_repr(got)}"
         return CaseFileError(f"{source}: field '{field}': expected {expected}{tail}")
 
     if not isinstance(data, dict):
         raise fail("<top level>", "a mapping", data)
-    unknown = sorted(set(data) - _KEYS)
+    _refuse_a_robot_file(data, source)
+    unknown = sorted(str(k) for k in set(data) - _KEYS)
     if unknown:
         raise fail(unknown[0], f"no such key (allowed: {', '.join(sorted(_KEYS))})")
     for k in ("name", "robot", "trajectory", "duration", "control_period", "plant", "controller"):
@@ -179,10 +199,9 @@ def case_from_dict(data: Any, source: str = "", base: Path | None = None) -> Cas
                 check_output_name(data[k])
             except ValueError as exc:
                 raise CaseFileError(f"{source}: field '{k}': {exc}") from None
-    try:
-        robot = _resolve_robot(str(data["robot"]), base)
-    except ValueError as exc:
-        raise fail("robot", "a robot file or model name", f"{data['robot']} ({exc})") from None
+    if "title" in data and not isinstance(data["title"], str):
+        raise fail("title", "a string", data["title"])
+    robot = _resolve_robot(data["robot"], base, source)
     m = robot.dof
     try:
         traj = trajectory_from_dict(robot.motion, data["trajectory"])
@@ -202,7 +221,7 @@ def case_from_dict(data: Any, source: str = "", base: Path | None = None) -> Cas
         value = data[name]
         if not isinstance(value, dict):
             raise fail(name, f"a mapping with keys among {', '.join(sorted(allowed))}", value)
-        bad = sorted(set(value) - allowed)
+        bad = sorted(str(k) for k in set(value) - allowed)
         if bad:
             raise fail(f"{name}.{bad[0]}", f"no such key (allowed: {', '.join(sorted(allowed))})")
         return value
@@ -236,24 +255,30 @@ def case_from_dict(data: Any, source: str = "", base: Path | None = None) -> Cas
         vals = v if isinstance(v, list) else [v] * m
         if len(vals) != m:
             raise fail(f"controller.{g}", f"a number or a list of {m}", v)
-        arr = np.array([_num(fail, f"controller.{g}", x) for x in vals])
+        arr = np.array([_num(fail, f"controller.{g}" + (f"[{i}]" if isinstance(v, list) else ""), x)
+                        for i, x in enumerate(vals)])
         if np.any(arr < 0):
             raise fail(f"controller.{g}", "non-negative gains", v)
         gains[g] = arr
     method = ctrl.get("tension_method", "lp")
-    if method not in METHODS:
+    if not isinstance(method, str) or method not in METHODS:
         raise fail("controller.tension_method", f"one of {', '.join(METHODS)}", method)
     opts = ctrl.get("tension_options", {}) or {}
     if not isinstance(opts, dict):
         raise fail("controller.tension_options", "a mapping", opts)
     allowed_opts = set(METHODS[method].options) | {"tension_min", "tension_max"}
-    bad = sorted(set(opts) - allowed_opts)
+    bad = sorted(str(k) for k in set(opts) - allowed_opts)
     if bad:
         raise fail(f"controller.tension_options.{bad[0]}", f"an option of {method} ({', '.join(sorted(allowed_opts))})")
+    for name, value in opts.items():
+        _check_tension_option(fail, str(name), value, robot)
     if method == "lbsc":
         if "sigma_min" not in opts:
             raise fail("controller.tension_options.sigma_min", "the LBSC bound (N/m)")
         _num(fail, "controller.tension_options.sigma_min", opts["sigma_min"])  # any finite bound (N/m)
+    compensate = ctrl.get("compensate", True)
+    if not isinstance(compensate, bool):
+        raise fail("controller.compensate", "true or false", compensate)
     try:
         dist = disturbance_from_dict(data.get("disturbance"), m)
     except ValueError as exc:
@@ -263,23 +288,109 @@ def case_from_dict(data: Any, source: str = "", base: Path | None = None) -> Cas
             or any(isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) for v in win)
             or not 0 <= win[0] < win[1]):
         raise fail("metrics_window", "[start, end] in s, finite, with 0 <= start < end", win)
-    notes = data.get("notes", {}) or {}
-    if not isinstance(notes, dict):
-        raise fail("notes", "a mapping of topic to text", notes)
-    paper = data.get("paper", {}) or {}
-    if not isinstance(paper, dict):
-        raise fail("paper", "a mapping of reported quantities", paper)
+    notes = _notes(fail, data.get("notes"))
+    paper = _paper(fail, data.get("paper"))
     events = _events_from_list(fail, data.get("events"), robot, duration)
     return Case(
         name=data["name"], title=str(data.get("title", data["name"])), robot=robot,
         robot_spec=str(data["robot"]), trajectory=traj, trajectory_spec=dict(data["trajectory"]),
         initial_pose=init, duration=duration, control_period=period, plant=kind, plant_step=step,
         winch_mode=mode, kp=gains["kp"], kd=gains["kd"], tension_method=method, tension_options=dict(opts),
-        compensate=bool(ctrl.get("compensate", True)), disturbance=dist,
+        compensate=compensate, disturbance=dist,
         disturbance_spec=data.get("disturbance"), figure=data.get("figure"),
-        metrics_window=(float(win[0]), float(win[1])), notes={str(k): str(v) for k, v in notes.items()},
+        metrics_window=(float(win[0]), float(win[1])), notes=notes,
         paper=dict(paper), source=source, events=events,
     )
+
+
+def _refuse_a_robot_file(data: dict, source: str) -> None:
+    """A robot file's mapping (robot keys and no ``trajectory``) is refused as what it is."""
+    if "trajectory" in data or not (ROBOT_ONLY_KEYS & set(data)):
+        return
+    what = f"{source}: is a robot file" if source else "this mapping is a robot"
+    name = data.get("name")
+    called = f" (robot {shown_name(name, 200)})" if isinstance(name, str) else ""
+    look = f"`cdpr info {shlex.quote(source)}`" if source else "cdpr.robot_from_dict"
+    raise CaseFileError(f"{what}{called}, not a case file; a case file names its robot in its 'robot' field; "
+                        f"look at the robot with {look} or cdpr.load_robot")
+
+
+#: the value each tension option takes, by the sizes n (cables), m (degrees of freedom), r = n - m
+def _option_shapes(n: int, m: int) -> dict[str, tuple[int, ...]]:
+    return {"sigma_min": (), "tol": (), "cost": (n,), "reference": (n,), "beta": (n - m,), "weights": (m,),
+            "desired_stiffness": (m, m)}
+
+
+def _check_tension_option(fail, name: str, value: Any, robot: CableRobot) -> None:
+    """A tension option's value: numbers (not booleans) of the shape the method takes;
+    ``tension_min``/``tension_max`` a number or one per cable (N, ``tension_max`` may be
+    ``.inf``).  An option without a known shape: a number or a list of numbers."""
+    field = f"controller.tension_options.{name}"
+    n = robot.n_cables
+    if name in ("tension_min", "tension_max"):
+        rule = {"minimum": 0.0, "infinite": name == "tension_max", "unit": " (N)"}
+        if isinstance(value, list):
+            if len(value) != n:
+                raise fail(field, f"a number or a list of {n} numbers, one per cable (N)", value)
+            for i, v in enumerate(value):
+                _rule(fail, f"{field}[{i}]", v, rule)
+        else:
+            _rule(fail, field, value, rule)
+        return
+    shape = _option_shapes(n, robot.dof).get(name)
+    _numbers_of_shape(fail, field, value, shape)
+
+
+def _rule(fail, field: str, value: Any, rule: dict) -> float:
+    try:
+        return number_field(field, value, **rule)
+    except FieldError as exc:
+        raise fail(exc.field, exc.expected, value) from None
+
+
+def _numbers_of_shape(fail, field: str, value: Any, shape: tuple[int, ...] | None) -> None:
+    """``value`` a number (shape ``()``), a list of ``shape[0]`` such values, ...; ``shape``
+    None: any rectangular nesting of numbers."""
+    if shape == () or (shape is None and not isinstance(value, list)):
+        _rule(fail, field, value, {})
+        return
+    size = None if shape is None else shape[0]
+    what = "numbers" if shape is None else f"a list of {size}" + (" numbers" if len(shape) == 1 else " rows")
+    if not isinstance(value, list) or (size is not None and len(value) != size) or not value:
+        raise fail(field, what, value)
+    for i, v in enumerate(value):
+        _numbers_of_shape(fail, f"{field}[{i}]", v, None if shape is None else shape[1:])
+
+
+def _notes(fail, raw: Any) -> dict[str, str]:
+    """``notes``: a mapping of topic (a string) to text (a string); null: none."""
+    if raw is None:
+        return {}
+    if not isinstance(raw, dict):
+        raise fail("notes", "a mapping of topic to text", raw)
+    for k, v in raw.items():
+        if not isinstance(k, str):
+            raise fail(f"notes.{k}", "a topic that is a string (quote it)", k)
+        if not isinstance(v, str):
+            raise fail(f"notes.{k}", "text (a string)", v)
+    return dict(raw)
+
+
+def _paper(fail, raw: Any) -> dict[str, Any]:
+    """``paper``: a mapping of a reported quantity (a string) to a finite number, a string or
+    true/false; ``max_error_m`` (drawn in the figures) a positive number; null: none."""
+    if raw is None:
+        return {}
+    if not isinstance(raw, dict):
+        raise fail("paper", "a mapping of reported quantities", raw)
+    for k, v in raw.items():
+        if not isinstance(k, str):
+            raise fail(f"paper.{k}", "a quantity's name that is a string (quote it)", k)
+        if k == "max_error_m":
+            _rule(fail, "paper.max_error_m", v, {"positive": True, "unit": " (m)"})
+        elif not isinstance(v, (str, bool)):
+            _rule(fail, f"paper.{k}", v, {})
+    return dict(raw)
 
 
 def _events_from_list(fail, raw, robot: CableRobot, duration: float) -> list[CableEvent]:
@@ -296,7 +407,7 @@ def _events_from_list(fail, raw, robot: CableRobot, duration: float) -> list[Cab
         where = f"events[{k}]"
         if not isinstance(e, dict):
             raise fail(where, "a mapping {time, cable, kind}", e)
-        bad = sorted(set(e) - _EVENT_KEYS) or sorted(_EVENT_REQUIRED - set(e))
+        bad = sorted(str(k) for k in set(e) - _EVENT_KEYS) or sorted(_EVENT_REQUIRED - set(e))
         if bad:
             raise fail(f"{where}.{bad[0]}", "the keys time, cable, kind and (optional) detected_after", e)
         t = e["time"]

@@ -10,28 +10,77 @@ Types: :class:`LinearTrajectory` (constant velocity, the paper's straight line),
 :class:`QuinticTrajectory` (rest-to-rest point to point), :class:`CircleTrajectory`
 and :class:`WaypointTrajectory` (piecewise quintic through waypoints, rest at each).
 :func:`trajectory_from_dict` builds one from a case file's ``trajectory`` mapping.
+
+The line and the circle move at full speed from ``t = 0``; their ``ramp_in`` (s) starts
+them from rest instead, through the time warp :func:`ramp_in_warp`.
 """
 
 from __future__ import annotations
 
+import math
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from .._files import FieldError, number_field, numbers_field, short_repr
 from ..robot import MOTION_PATTERNS, MotionPattern, so3_left_jacobian
 
 __all__ = [
     "Trajectory", "LinearTrajectory", "QuinticTrajectory", "CircleTrajectory", "WaypointTrajectory",
-    "trajectory_from_dict", "so3_left_jacobian",
+    "trajectory_from_dict", "ramp_in_warp", "so3_left_jacobian",
 ]
 
 
+def ramp_in_warp(t: float, ramp: float) -> tuple[float, float, float]:
+    """The time warp of a ramp-in of ``ramp`` s: ``(s(t), ds/dt, d2s/dt2)``.
+
+    A trajectory ``q(t)`` followed as ``q(s(t))`` starts from rest and reaches its own speed
+    after ``ramp`` s.  The warp's rate ``ds/dt`` rises from 0 to 1 along the quintic blend
+    ``10 u^3 - 15 u^4 + 6 u^5`` of ``u = t / ramp`` in [0, 1], so that
+    ``s(t) = ramp (5/2 u^4 - 3 u^5 + u^6)``; afterwards ``s = t - ramp / 2`` (the warped
+    motion runs ``ramp / 2`` s behind the unwarped one); before ``t = 0`` it stays at 0.
+    The rate and its first two derivatives are 0 at ``t = 0``; at ``t = ramp`` the rate is 1
+    and its first two derivatives 0: the position, velocity, acceleration (and jerk) of
+    ``q(s(t))`` are continuous, with zero velocity and acceleration at ``t = 0``.
+    ``ramp = 0``: no warp, ``(t, 1, 0)``.
+    """
+    if ramp <= 0.0:
+        return t, 1.0, 0.0
+    if t <= 0.0:
+        return 0.0, 0.0, 0.0
+    if t >= ramp:
+        return t - 0.5 * ramp, 1.0, 0.0
+    u = t / ramp
+    return (ramp * u**4 * (2.5 - 3.0 * u + u * u), u**3 * (10.0 - 15.0 * u + 6.0 * u * u),
+            30.0 * u * u * (1.0 - u) ** 2 / ramp)
+
+
+def _warped(coordinates, t: float, ramp: float) -> tuple[NDArray, NDArray, NDArray]:
+    """``coordinates`` (a function of time giving q and its first two derivatives) followed
+    through :func:`ramp_in_warp`, by the chain rule: ``dq/dt = q_s s_t``,
+    ``d2q/dt2 = q_ss s_t^2 + q_s s_tt`` (subscripts: derivatives)."""
+    s, ds, dds = ramp_in_warp(t, ramp)
+    q, dq, ddq = coordinates(s)
+    if ramp <= 0.0:
+        return q, dq, ddq
+    return q, dq * ds, ddq * ds * ds + dq * dds
+
+
+def _check_ramp(ramp: float) -> float:
+    if isinstance(ramp, bool) or not isinstance(ramp, (int, float, np.integer, np.floating)) \
+            or not (math.isfinite(ramp) and ramp >= 0):
+        raise ValueError(f"ramp_in must be a finite number of s >= 0 (0: no ramp-in); got {short_repr(ramp)}")
+    return float(ramp)
+
+
 def _vec(name: str, x: ArrayLike, size: int) -> NDArray[np.float64]:
+    if isinstance(x, list):  # from a file: each entry a number, not a boolean (numbers_field says which)
+        return np.array(numbers_field(name, x, size))
     a = np.asarray(x, dtype=float)
     if a.shape != (size,) or not np.all(np.isfinite(a)):
-        raise ValueError(f"trajectory {name} must be {size} finite numbers; got {x!r}")
+        raise FieldError(name, f"{size} finite numbers", x)
     return a
 
 
@@ -69,14 +118,25 @@ class Trajectory(ABC):
 
 @dataclass
 class LinearTrajectory(Trajectory):
-    """``X(t) = start + velocity * t`` (the paper's case: x = 0.55, y = 0.5 + 0.1 t, phi = 0)."""
+    """``X(t) = start + velocity * t`` (the paper's case: x = 0.55, y = 0.5 + 0.1 t, phi = 0).
+
+    ``ramp_in`` (s, default 0): start from rest and reach ``velocity`` after ``ramp_in`` s
+    (:func:`ramp_in_warp`; the line is then followed ``ramp_in / 2`` s behind).
+    """
 
     motion: MotionPattern
     start: NDArray[np.float64]
     velocity: NDArray[np.float64]
+    ramp_in: float = 0.0
+
+    def __post_init__(self):
+        self.ramp_in = _check_ramp(self.ramp_in)
+
+    def _line(self, t):
+        return self.start + self.velocity * t, self.velocity.copy(), np.zeros_like(self.start)
 
     def coordinates(self, t):
-        return self.start + self.velocity * t, self.velocity.copy(), np.zeros_like(self.start)
+        return _warped(self._line, t, self.ramp_in)
 
 
 def _quintic(s: float) -> tuple[float, float, float]:
@@ -114,7 +174,10 @@ class CircleTrajectory(Trajectory):
     """A circle of ``radius`` m about ``center`` (a full pose: its other coordinates are held).
 
     The circle lies in the plane of coordinates ``axes`` (default the first two),
-    starting at angle ``phase`` rad, one turn per ``period`` s.
+    starting at angle ``phase`` rad, one turn per ``period`` s.  ``ramp_in`` (s, default 0):
+    start from rest at the starting point and reach the circle's speed after ``ramp_in`` s
+    (:func:`ramp_in_warp`: position, velocity and acceleration continuous, zero velocity and
+    acceleration at ``t = 0``; the turn is then ``ramp_in / 2`` s behind the unramped one).
     """
 
     motion: MotionPattern
@@ -123,8 +186,10 @@ class CircleTrajectory(Trajectory):
     period: float
     axes: tuple[int, int] = (0, 1)
     phase: float = 0.0
+    ramp_in: float = 0.0
 
     def __post_init__(self):
+        self.ramp_in = _check_ramp(self.ramp_in)
         if not self.period > 0 or not self.radius >= 0:
             raise ValueError(f"circle needs period > 0 and radius >= 0; got {self.period}, {self.radius}")
         d = self.motion.dim
@@ -132,6 +197,9 @@ class CircleTrajectory(Trajectory):
             raise ValueError(f"circle axes must be two different position axes below {d}; got {self.axes}")
 
     def coordinates(self, t):
+        return _warped(self._circle, t, self.ramp_in)
+
+    def _circle(self, t):
         w = 2 * np.pi / self.period
         a = w * t + self.phase
         q, dq, ddq = self.center.copy(), np.zeros_like(self.center), np.zeros_like(self.center)
@@ -168,33 +236,67 @@ class WaypointTrajectory(Trajectory):
         return seg.coordinates(t)
 
 
+_ALLOWED = {"line": {"start", "velocity", "ramp_in"}, "quintic": {"start", "end", "duration"},
+            "circle": {"center", "radius", "period", "axes", "phase", "ramp_in"}, "waypoints": {"times", "poses"}}
+_REQUIRED = {"line": {"start", "velocity"}, "quintic": {"start", "end", "duration"},
+             "circle": {"center", "radius", "period"}, "waypoints": {"times", "poses"}}
+
+
+def _axes(field: str, value, dim: int) -> tuple[int, int]:
+    what = f"two different position axes, integers from 0 to {dim - 1}"
+    if not isinstance(value, list) or len(value) != 2 or any(isinstance(a, bool) or not isinstance(a, int)
+                                                              for a in value):
+        raise FieldError(field, what, value)
+    if not all(0 <= a < dim for a in value) or value[0] == value[1]:
+        raise FieldError(field, what, value)
+    return int(value[0]), int(value[1])
+
+
 def trajectory_from_dict(motion: MotionPattern | str, spec: dict, where: str = "trajectory") -> Trajectory:
-    """Build a trajectory from a mapping with ``type`` line | quintic | circle | waypoints."""
+    """Build a trajectory from a mapping with ``type`` line | quintic | circle | waypoints.
+
+    Every field is checked (numbers are numbers, not booleans; sizes; ``axes`` integers);
+    a refusal is a :class:`~cdpr._files.FieldError` (a ``ValueError``) naming the field,
+    e.g. ``field 'trajectory.center[1]': expected a number, finite; got nan``.  ``line`` and
+    ``circle`` take an optional ``ramp_in`` (s >= 0, :func:`ramp_in_warp`).
+    """
     mp = MOTION_PATTERNS[motion] if isinstance(motion, str) else motion
-    if not isinstance(spec, dict) or "type" not in spec:
-        raise ValueError(f"{where}: expected a mapping with a 'type' (line, quintic, circle, waypoints)")
+    kinds = ", ".join(_ALLOWED)
+    if not isinstance(spec, dict):
+        raise FieldError(where, f"a mapping with a 'type' ({kinds})", spec)
+    if "type" not in spec:
+        raise FieldError(f"{where}.type", f"one of {kinds} (required key is missing)")
     kind = spec["type"]
-    m = mp.dof
-    allowed = {"line": {"start", "velocity"}, "quintic": {"start", "end", "duration"},
-               "circle": {"center", "radius", "period", "axes", "phase"}, "waypoints": {"times", "poses"}}
-    if kind not in allowed:
-        raise ValueError(f"{where}.type: expected one of {', '.join(allowed)}; got {kind!r}")
-    extra = sorted(set(spec) - allowed[kind] - {"type"})
+    if not isinstance(kind, str) or kind not in _ALLOWED:
+        raise FieldError(f"{where}.type", f"one of {kinds}", kind)
+    extra = sorted(str(k) for k in set(spec) - _ALLOWED[kind] - {"type"})
     if extra:
-        raise ValueError(f"{where}.{extra[0]}: no such key for a {kind} trajectory "
-                         f"(allowed: {', '.join(sorted(allowed[kind]))})")
-    try:
-        if kind == "line":
-            return LinearTrajectory(mp, _vec("start", spec["start"], m), _vec("velocity", spec["velocity"], m))
-        if kind == "quintic":
-            return QuinticTrajectory(mp, _vec("start", spec["start"], m), _vec("end", spec["end"], m),
-                                     float(spec["duration"]))
-        if kind == "circle":
-            return CircleTrajectory(mp, _vec("center", spec["center"], m), float(spec["radius"]),
-                                    float(spec["period"]), tuple(spec.get("axes", (0, 1))),
-                                    float(spec.get("phase", 0.0)))
-        return WaypointTrajectory(mp, np.asarray(spec["times"], float), np.asarray(spec["poses"], float))
-    except KeyError as exc:
-        raise ValueError(f"{where}.{exc.args[0]}: missing for a {kind} trajectory") from None
-    except (TypeError, ValueError) as exc:
-        raise ValueError(f"{where}: {exc}") from None
+        raise FieldError(f"{where}.{extra[0]}", f"no such key for a {kind} trajectory "
+                         f"(allowed: {', '.join(sorted(_ALLOWED[kind]))})")
+    missing = sorted(_REQUIRED[kind] - set(spec))
+    if missing:
+        raise FieldError(f"{where}.{missing[0]}", f"a value (required for a {kind} trajectory)")
+    m = mp.dof
+    f = f"{where}."
+    ramp = number_field(f + "ramp_in", spec["ramp_in"], minimum=0.0, unit=" (s)") if "ramp_in" in spec else 0.0
+    if kind == "line":
+        return LinearTrajectory(mp, _vec(f + "start", spec["start"], m), _vec(f + "velocity", spec["velocity"], m),
+                                ramp)
+    if kind == "quintic":
+        return QuinticTrajectory(mp, _vec(f + "start", spec["start"], m), _vec(f + "end", spec["end"], m),
+                                 number_field(f + "duration", spec["duration"], positive=True, unit=" (s)"))
+    if kind == "circle":
+        axes = _axes(f + "axes", spec["axes"], mp.dim) if "axes" in spec else (0, 1)
+        phase = number_field(f + "phase", spec["phase"], unit=" (rad)") if "phase" in spec else 0.0
+        return CircleTrajectory(mp, _vec(f + "center", spec["center"], m),
+                                number_field(f + "radius", spec["radius"], minimum=0.0, unit=" (m)"),
+                                number_field(f + "period", spec["period"], positive=True, unit=" (s)"),
+                                axes, phase, ramp)
+    times = numbers_field(f + "times", spec["times"])
+    poses = spec["poses"]
+    if not isinstance(poses, list) or len(poses) != len(times):
+        raise FieldError(f + "poses", f"a list of {len(times)} poses, one per time", poses)
+    rows = [numbers_field(f"{f}poses[{k}]", p, m) for k, p in enumerate(poses)]
+    if len(times) < 2 or any(b <= a for a, b in zip(times, times[1:])):
+        raise FieldError(f + "times", "at least two increasing times (s)", times)
+    return WaypointTrajectory(mp, np.array(times), np.array(rows))

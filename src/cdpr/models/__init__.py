@@ -8,11 +8,13 @@ models are converted from CASPR's model files (BSD-3; licence in ``CASPR_LICENSE
 
 from __future__ import annotations
 
+import os
 from importlib import resources
 from pathlib import Path
 
+from .._files import load_yaml_file, short_repr
 from ..robot import CableRobot
-from ..robot_file import load_robot
+from ..robot_file import RobotFileError, load_robot
 
 __all__ = ["list_models", "load", "path", "describe", "source", "resolve"]
 
@@ -39,17 +41,48 @@ def load(name: str) -> CableRobot:
     return load_robot(path(name))
 
 
-def resolve(spec: str, label: str | None = None) -> CableRobot:
+def resolve(spec: str | os.PathLike, label: str | None = None, base: str | os.PathLike | None = None) -> CableRobot:
     """A robot from a robot file's path or a shipped model's name (what the command line takes).
 
-    A ``.yaml``/``.yml`` name or an existing path is read as a robot file; otherwise a
-    model name.  ``ValueError`` starting with ``label`` (default ``spec``) when it is neither."""
-    p = Path(spec)
-    if p.suffix in (".yaml", ".yml") or p.exists():
+    A path that exists, or a name ending in ``.yaml``/``.yml``, is read as a robot file (a
+    relative path from the folder ``base`` when it is given, as a case file's ``robot``
+    field is, else from the working directory); otherwise ``spec`` is a shipped model's
+    name.  Refused with a ``ValueError`` that starts with ``label`` (default ``spec``) and
+    names the path it looked for, whole: a robot file that does not exist, a name that is
+    neither a file nor a model, and the name of a shipped case (the message names the
+    case's robot and the command that runs the case).  A robot file that cannot be loaded
+    raises :class:`~cdpr.robot_file.RobotFileError` (a case file given here says so)."""
+    text = os.fspath(spec)
+    where = text if label is None else label
+    p = Path(text)
+    relative = base is not None and not p.is_absolute()
+    if relative:
+        p = Path(base) / p  # type: ignore[arg-type]
+    if os.path.lexists(p):  # whatever it is: load_robot refuses a directory, a FIFO, a device
         return load_robot(p)
-    if spec in list_models():
-        return load(spec)
-    raise ValueError(f"{label or spec}: no such robot file or model (models: {', '.join(list_models())})")
+    if p.suffix in (".yaml", ".yml"):
+        taken = f" ({text!r} is taken relative to the folder {base})" if relative else ""
+        raise RobotFileError(f"{where}: no such robot file {p}{taken}")
+    if text in list_models():
+        return load(text)
+    case_robot = _shipped_case_robot(text)
+    if case_robot is not None:
+        raise RobotFileError(f"{where}: {text!r} is a shipped case, not a robot; its robot is {case_robot}; "
+                             f"run the case with `cdpr simulate {text}` or look at its robot with "
+                             f"`cdpr info {case_robot}`")
+    raise RobotFileError(f"{where}: no such robot file or model (models: {', '.join(list_models())})")
+
+
+def _shipped_case_robot(name: str) -> str | None:
+    """The ``robot`` field of the shipped case called ``name`` (as it is written), None when no
+    shipped case has that name.  The cases are read from their folder in the package without
+    importing :mod:`cdpr.cases` (which sits above this module)."""
+    folder = Path(str(resources.files("cdpr"))) / "cases"
+    if name not in {q.stem for q in folder.glob("*.yaml")}:
+        return None
+    data = load_yaml_file(folder / f"{name}.yaml", "case file")
+    robot = data.get("robot") if isinstance(data, dict) else None
+    return robot if isinstance(robot, str) else short_repr(robot)
 
 
 def describe() -> list[tuple[str, str, int, str]]:

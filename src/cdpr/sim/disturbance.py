@@ -11,6 +11,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from .._files import FieldError, number_field, numbers_field
+
 __all__ = ["Disturbance", "NoDisturbance", "SinusoidDisturbance", "ConstantDisturbance", "disturbance_from_dict"]
 
 
@@ -71,30 +73,50 @@ class ConstantDisturbance(Disturbance):
 
 
 def _vec(where: str, x: ArrayLike, m: int) -> NDArray[np.float64]:
+    if isinstance(x, list):  # from a file: each entry a number, not a boolean (numbers_field says which)
+        return np.array(numbers_field(where, x, m, unit=" (N or N m)"))
     a = np.asarray(x, dtype=float)
     if a.shape != (m,) or not np.all(np.isfinite(a)):
-        raise ValueError(f"{where}: expected {m} finite numbers (a wrench in the robot's coordinates); got {x!r}")
+        raise FieldError(where, f"{m} finite numbers (a wrench in the robot's coordinates)", x)
     return a
 
 
+_ALLOWED = {"sinusoid": {"type", "amplitude", "frequency", "start", "end", "phase"},
+            "constant": {"type", "wrench", "start", "end"}, "none": {"type"}}
+_REQUIRED = {"sinusoid": {"amplitude", "frequency"}, "constant": {"wrench"}, "none": set()}
+
+
 def disturbance_from_dict(spec: dict | None, dof: int, where: str = "disturbance") -> Disturbance:
-    """``{type: sinusoid, amplitude, frequency, start, end, phase}`` or ``{type: constant, wrench, start, end}``."""
+    """``{type: sinusoid, amplitude, frequency, start, end, phase}`` or ``{type: constant, wrench, start, end}``.
+
+    ``amplitude`` / ``wrench``: ``dof`` numbers (N, N m); ``frequency`` Hz; ``start``, ``end``
+    s (``end`` may be ``.inf``, default: never), ``start < end``; ``phase`` rad.  Every field is
+    checked (numbers are numbers, not booleans); a refusal is a
+    :class:`~cdpr._files.FieldError` (a ``ValueError``) naming the field.
+    """
     if spec is None:
         return NoDisturbance(dof)
-    if not isinstance(spec, dict) or spec.get("type") not in ("sinusoid", "constant", "none"):
-        raise ValueError(f"{where}.type: expected sinusoid, constant or none; got {spec!r}")
-    allowed = {"sinusoid": {"type", "amplitude", "frequency", "start", "end", "phase"},
-               "constant": {"type", "wrench", "start", "end"}, "none": {"type"}}[spec["type"]]
-    extra = sorted(set(spec) - allowed)
+    if not isinstance(spec, dict):
+        raise FieldError(where, "a mapping with a 'type' (sinusoid, constant or none), or null", spec)
+    kind = spec.get("type")
+    if not isinstance(kind, str) or kind not in _ALLOWED:
+        raise FieldError(f"{where}.type", "sinusoid, constant or none", kind)
+    extra = sorted(str(k) for k in set(spec) - _ALLOWED[kind])
     if extra:
-        raise ValueError(f"{where}.{extra[0]}: no such key (allowed: {', '.join(sorted(allowed))})")
-    try:
-        if spec["type"] == "none":
-            return NoDisturbance(dof)
-        start, end = float(spec.get("start", 0.0)), float(spec.get("end", np.inf))
-        if spec["type"] == "sinusoid":
-            return SinusoidDisturbance(_vec(f"{where}.amplitude", spec["amplitude"], dof),
-                                       float(spec["frequency"]), start, end, float(spec.get("phase", 0.0)))
-        return ConstantDisturbance(_vec(f"{where}.wrench", spec["wrench"], dof), start, end)
-    except KeyError as exc:
-        raise ValueError(f"{where}.{exc.args[0]}: missing") from None
+        raise FieldError(f"{where}.{extra[0]}", f"no such key (allowed: {', '.join(sorted(_ALLOWED[kind]))})")
+    missing = sorted(_REQUIRED[kind] - set(spec))
+    if missing:
+        raise FieldError(f"{where}.{missing[0]}", f"a value (required for a {kind} disturbance)")
+    if kind == "none":
+        return NoDisturbance(dof)
+    f = f"{where}."
+    start = number_field(f + "start", spec["start"], unit=" (s)") if "start" in spec else 0.0
+    end = number_field(f + "end", spec["end"], infinite=True, unit=" (s)") if "end" in spec else np.inf
+    if not start < end:
+        raise FieldError(f + "end", f"a time after start ({start:g} s)", spec.get("end"))
+    if kind == "sinusoid":
+        return SinusoidDisturbance(_vec(f + "amplitude", spec["amplitude"], dof),
+                                   number_field(f + "frequency", spec["frequency"], minimum=0.0, unit=" (Hz)"),
+                                   start, end,
+                                   number_field(f + "phase", spec["phase"], unit=" (rad)") if "phase" in spec else 0.0)
+    return ConstantDisturbance(_vec(f + "wrench", spec["wrench"], dof), start, end)
