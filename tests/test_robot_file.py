@@ -68,7 +68,7 @@ def test_good_file_loads(tmp_path):
     (edited(platform__mass=0.0), r"field 'platform.mass'.*positive"),
     (edited(platform__inertia=-1.0), r"field 'platform.inertia'.*positive"),
     (edited(tension_limits=[5.0, 1.0]), r"field 'tension_limits'.*min <= max"),
-    (edited(tension_limits=[-1.0, 10.0]), r"field 'tension_limits'.*>= 0"),
+    (edited(tension_limits=[-1.0, 10.0]), r"field 'tension_limits\[0\]'.*>= 0"),
     (edited(tension_limits=KeyError), r"field 'cables\[0\].tension_limits'"),
     (edited(cables__3=dict(GOOD["cables"][1])),
      r"field 'cables\[3\]'.*different from cables\[1\].*same anchor and attachment"),

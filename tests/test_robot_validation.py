@@ -119,11 +119,11 @@ def test_file_and_constructor_share_the_rules(tmp_path):
     """The same rule speaks in both: the constructor's words, the file's field names."""
     d = robot_to_dict(build())
     d["tension_limits"] = [-50.0, 10.0]
-    with pytest.raises(RobotFileError, match=r"src.yaml: field 'tension_limits': expected a minimum tension >= 0"):
+    with pytest.raises(RobotFileError, match=r"src.yaml: field 'tension_limits\[0\]': expected a minimum tension >= 0"):
         robot_from_dict(d, "src.yaml")
     d = robot_to_dict(build())
     d["cables"][2]["tension_limits"] = [1.0, float("nan")]
-    with pytest.raises(RobotFileError, match=r"field 'cables\[2\].tension_limits': expected a number, not NaN"):
+    with pytest.raises(RobotFileError, match=r"field 'cables\[2\].tension_limits\[1\]': expected a number, not NaN"):
         robot_from_dict(d, "src.yaml")
     d = robot_to_dict(build())
     d["cables"][1]["stiffness"] = -2.0

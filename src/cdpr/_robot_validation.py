@@ -48,7 +48,7 @@ def field_label(path: tuple) -> str:
     head, *index = path
     if head == "tension_limits":  # the pair (tension_min[i], tension_max[i])
         return ", ".join(f"{f}[{index[0]}]" for f in ("tension_min", "tension_max")) if index else "tension_limits"
-    return str(head) + "".join(f"[{i}]" for i in index)
+    return str(head) + "".join(f".{i}" if isinstance(i, str) else f"[{i}]" for i in index)
 
 
 def _float_array(path: tuple, value: Any, what: str) -> NDArray[np.float64]:
@@ -255,14 +255,21 @@ def validate_robot(values: Mapping[str, Any]) -> dict[str, Any]:
     notes = values["notes"]
     if notes is None:
         notes = {}
-    if not isinstance(notes, Mapping) or not all(isinstance(k, str) and isinstance(v, str) for k, v in notes.items()):
+    if not isinstance(notes, Mapping):
         raise RobotValidationError(("notes",), "a mapping of topic to text (strings)", short_repr(notes))
+    for key, text in notes.items():
+        if not (isinstance(key, str) and isinstance(text, str)):
+            raise RobotValidationError(("notes", str(key)), "a topic (a string) and its text (a string)",
+                                       short_repr(text if isinstance(key, str) else key))
     out["notes"] = dict(notes)
     refs = values["references"]
     if refs is None:
         refs = []
-    if not isinstance(refs, (list, tuple)) or not all(isinstance(v, str) for v in refs):
+    if not isinstance(refs, (list, tuple)):
         raise RobotValidationError(("references",), "a list of strings", short_repr(refs))
+    for i, ref in enumerate(refs):
+        if not isinstance(ref, str):
+            raise RobotValidationError(("references", i), "a reference (a string)", short_repr(ref))
     out["references"] = list(refs)
     out["workspace_box"] = _workspace_box(values["workspace_box"], d)
     if out["home_pose"] is not None:

@@ -120,19 +120,20 @@ def _file_field(path: tuple, default_limits: list[bool]) -> str:
         if not index:
             return "tension_limits"
         i = index[0]
-        return "tension_limits" if default_limits[i] else f"cables[{i}].tension_limits"
+        field = "tension_limits" if default_limits[i] else f"cables[{i}].tension_limits"
+        return field + {"tension_min": "[0]", "tension_max": "[1]", "tension_limits": ""}[head]
     if head in _CABLE_FIELDS:
         if not index:
             return "cables"
         return f"cables[{index[0]}].{_CABLE_FIELDS[head]}" + "".join(f"[{j}]" for j in index[1:])
-    return _TOP_FIELDS.get(head, str(head)) + "".join(f"[{j}]" for j in index)
+    return _TOP_FIELDS.get(head, str(head)) + "".join(f".{j}" if isinstance(j, str) else f"[{j}]" for j in index)
 
 
 def _inertia(ck: _Checker, value: Any, rot_dof: int) -> Any:
     field = "platform.inertia"
     if rot_dof == 1:
         return ck.number(field, value)
-    if isinstance(value, (list, tuple)) and len(value) == 3 and not isinstance(value[0], (list, tuple)):
+    if isinstance(value, (list, tuple)) and len(value) == 3 and not any(isinstance(v, (list, tuple)) for v in value):
         return np.diag(ck.vector(field, value, 3))
     if isinstance(value, (list, tuple)) and len(value) == 3:
         return np.array([ck.vector(f"{field}[{i}]", row, 3) for i, row in enumerate(value)])

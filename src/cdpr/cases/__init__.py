@@ -284,9 +284,10 @@ def case_from_dict(data: Any, source: str = "", base: Path | None = None) -> Cas
     except ValueError as exc:
         raise CaseFileError(f"{source}: {exc}") from None
     win = data.get("metrics_window", [0.0, duration])
-    if (not isinstance(win, list) or len(win) != 2
-            or any(isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) for v in win)
-            or not 0 <= win[0] < win[1]):
+    if not isinstance(win, list) or len(win) != 2:
+        raise fail("metrics_window", "[start, end] in s, finite, with 0 <= start < end", win)
+    win = [_rule(fail, f"metrics_window[{i}]", v, {"unit": " (s)"}) for i, v in enumerate(win)]
+    if not 0 <= win[0] < win[1]:
         raise fail("metrics_window", "[start, end] in s, finite, with 0 <= start < end", win)
     notes = _notes(fail, data.get("notes"))
     paper = _paper(fail, data.get("paper"))

@@ -78,10 +78,14 @@ def _check_ramp(ramp: float) -> float:
 def _vec(name: str, x: ArrayLike, size: int) -> NDArray[np.float64]:
     if isinstance(x, list):  # from a file: each entry a number, not a boolean (numbers_field says which)
         return np.array(numbers_field(name, x, size))
-    a = np.asarray(x, dtype=float)
-    if a.shape != (size,) or not np.all(np.isfinite(a)):
+    try:
+        a = np.asarray(x)
+        ok = a.dtype.kind in "iuf" and a.shape == (size,)
+    except (TypeError, ValueError):
+        ok = False
+    if not ok or not np.all(np.isfinite(a)):
         raise FieldError(name, f"{size} finite numbers", x)
-    return a
+    return np.array(a, dtype=float)
 
 
 class Trajectory(ABC):
@@ -244,10 +248,12 @@ _REQUIRED = {"line": {"start", "velocity"}, "quintic": {"start", "end", "duratio
 
 def _axes(field: str, value, dim: int) -> tuple[int, int]:
     what = f"two different position axes, integers from 0 to {dim - 1}"
-    if not isinstance(value, list) or len(value) != 2 or any(isinstance(a, bool) or not isinstance(a, int)
-                                                              for a in value):
+    if not isinstance(value, list) or len(value) != 2:
         raise FieldError(field, what, value)
-    if not all(0 <= a < dim for a in value) or value[0] == value[1]:
+    for i, a in enumerate(value):
+        if isinstance(a, bool) or not isinstance(a, int) or not 0 <= a < dim:
+            raise FieldError(f"{field}[{i}]", f"a position axis, an integer from 0 to {dim - 1}", a)
+    if value[0] == value[1]:
         raise FieldError(field, what, value)
     return int(value[0]), int(value[1])
 

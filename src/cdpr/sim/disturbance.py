@@ -75,10 +75,14 @@ class ConstantDisturbance(Disturbance):
 def _vec(where: str, x: ArrayLike, m: int) -> NDArray[np.float64]:
     if isinstance(x, list):  # from a file: each entry a number, not a boolean (numbers_field says which)
         return np.array(numbers_field(where, x, m, unit=" (N or N m)"))
-    a = np.asarray(x, dtype=float)
-    if a.shape != (m,) or not np.all(np.isfinite(a)):
+    try:
+        a = np.asarray(x)
+        ok = a.dtype.kind in "iuf" and a.shape == (m,)
+    except (TypeError, ValueError):
+        ok = False
+    if not ok or not np.all(np.isfinite(a)):
         raise FieldError(where, f"{m} finite numbers (a wrench in the robot's coordinates)", x)
-    return a
+    return np.array(a, dtype=float)
 
 
 _ALLOWED = {"sinusoid": {"type", "amplitude", "frequency", "start", "end", "phase"},
