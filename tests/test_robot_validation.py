@@ -78,7 +78,9 @@ def test_the_issue_reproducers_are_refused():
     (dict(home_pose=[0.5, 0.5]), r"'home_pose'.*3 numbers"),
     (dict(home_pose=[0.5, NAN, 0.0]), r"'home_pose\[1\]'.*finite"),
     (dict(description=3), r"'description'.*string"),
-    (dict(notes={"a": 1}), r"'notes'"),
+    (dict(notes={"a": 1}), r"'notes.a'.*a string"),
+    (dict(notes=["a"]), r"'notes'"),
+    (dict(references=["a", 2]), r"'references\[1\]'"),
     (dict(references="a ref"), r"'references'.*list of strings"),
 ])
 def test_constructor_refuses_with_field_and_value(changes, match):
