@@ -23,7 +23,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.spatial.transform import Rotation
 
-from ._robot_validation import RobotValidationError, field_label, validate_robot
+from ._robot_validation import RobotValidationError, field_label, home_reach, validate_robot
 from .motion import MOTION_PATTERNS, MotionPattern
 from .motion import motion_of as _motion
 
@@ -35,6 +35,7 @@ __all__ = [
     "RobotValidationError",
     "field_label",
     "validate_robot",
+    "home_reach",
     "check_rotation",
     "ROTATION_TOL",
     "pose_arrays",
