@@ -106,7 +106,8 @@ def test_no_reader_blocks_on_a_fifo(tmp_path, fifo):
     case = tmp_path / "case.yaml"
     os.mkfifo(case)
     readers = [(cdpr.load_robot, fifo), (cdpr.models.resolve, str(fifo)), (load_case, case), (case_path, case),
-               (_files.load_yaml_file, fifo), (_files.read_bytes_limited, fifo)]
+               (_files.load_yaml_file, fifo), (_files.read_bytes_limited, fifo),
+               (lambda p: cdpr.load_caspr(p, p), fifo)]  # the CASPR reader reads through read_bytes_limited
     for fn, path in readers:
         err = _within(10.0, fn, path)
         assert isinstance(err, ValueError) and "FIFO" in str(err) and str(path) in str(err), (fn, err)
@@ -305,3 +306,13 @@ def test_booleans_are_not_numbers_in_the_constructor():
         with pytest.raises(RobotValidationError, match=field):
             CableRobot(**{**_fields(r), field: value})
     assert robot_to_dict(r)["cables"][0]["stiffness"] == float(r.cable_stiffness[0])
+
+
+def test_an_output_name_in_a_message_is_whole():
+    name = "results-of-a-long-study-" * 6 + "/x"  # 146 characters, refused for its separator
+    with pytest.raises(ValueError) as info:
+        _files.check_output_name(name)
+    assert repr(name) in str(info.value)
+    with pytest.raises(CaseFileError, match="field 'name'") as info:
+        cdpr.cases.case_from_dict({**CIRCLE, "robot": "spatial_point", "name": name}, "c.yaml")
+    assert repr(name) in str(info.value)
