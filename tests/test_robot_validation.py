@@ -78,7 +78,9 @@ def test_the_issue_reproducers_are_refused():
     (dict(home_pose=[0.5, 0.5]), r"'home_pose'.*3 numbers"),
     (dict(home_pose=[0.5, NAN, 0.0]), r"'home_pose\[1\]'.*finite"),
     (dict(description=3), r"'description'.*string"),
-    (dict(notes={"a": 1}), r"'notes'"),
+    (dict(notes={"a": 1}), r"'notes.a'.*a string"),
+    (dict(notes=["a"]), r"'notes'"),
+    (dict(references=["a", 2]), r"'references\[1\]'"),
     (dict(references="a ref"), r"'references'.*list of strings"),
 ])
 def test_constructor_refuses_with_field_and_value(changes, match):
@@ -119,11 +121,11 @@ def test_file_and_constructor_share_the_rules(tmp_path):
     """The same rule speaks in both: the constructor's words, the file's field names."""
     d = robot_to_dict(build())
     d["tension_limits"] = [-50.0, 10.0]
-    with pytest.raises(RobotFileError, match=r"src.yaml: field 'tension_limits': expected a minimum tension >= 0"):
+    with pytest.raises(RobotFileError, match=r"src.yaml: field 'tension_limits\[0\]': expected a minimum tension >= 0"):
         robot_from_dict(d, "src.yaml")
     d = robot_to_dict(build())
     d["cables"][2]["tension_limits"] = [1.0, float("nan")]
-    with pytest.raises(RobotFileError, match=r"field 'cables\[2\].tension_limits': expected a number, not NaN"):
+    with pytest.raises(RobotFileError, match=r"field 'cables\[2\].tension_limits\[1\]': expected a number, not NaN"):
         robot_from_dict(d, "src.yaml")
     d = robot_to_dict(build())
     d["cables"][1]["stiffness"] = -2.0
@@ -231,7 +233,7 @@ def test_random_robots_round_trip(tmp_path, motion):
         r.tension_min = rng.uniform(0.0, 5.0, r.n_cables)
         r.tension_max = np.where(rng.uniform(size=r.n_cables) < 0.3, np.inf, rng.uniform(5.0, 1e4, r.n_cables))
         if k % 3 == 0:
-            r.home_pose = rng.normal(size=r.dof) * 0.1
+            r.home_pose = r.home() + rng.normal(size=r.dof) * 0.01  # near the anchors' centroid, within reach
         if k % 4 == 0:
             r.description = "  spaces and ünïcode: \u2603 \x85 \ud800 'quotes' \"dq\" # not a comment"
             r.notes = {"1": "yes", "no": "~", "k": "null"}

@@ -24,7 +24,7 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.spatial.transform import Rotation
 
 from ._geometry import geometry_arrays, lengths_arrays, structure_from_geometry
-from ._robot_validation import RobotValidationError, field_label, validate_robot
+from ._robot_validation import RobotValidationError, field_label, home_reach, validate_robot
 from .motion import MOTION_PATTERNS, MotionPattern
 from .motion import motion_of as _motion
 
@@ -36,6 +36,7 @@ __all__ = [
     "RobotValidationError",
     "field_label",
     "validate_robot",
+    "home_reach",
     "check_rotation",
     "ROTATION_TOL",
     "pose_arrays",
