@@ -27,6 +27,7 @@ from click.testing import CliRunner
 from scipy.spatial.transform import Rotation
 
 import cdpr
+from cdpr._robot_validation import home_reach
 from cdpr.caspr import CasprError, caspr_pose, list_cable_sets, load_caspr
 from cdpr.cli import main
 from cdpr.robot import Pose
@@ -190,8 +191,17 @@ def check_values(robot, ref):
         assert robot.inertia.shape == (0, 0)
     np.testing.assert_array_equal(robot.workspace_box[0], ref.parent[ref.axes] + ref.q_min[: len(ref.axes)])
     np.testing.assert_array_equal(robot.workspace_box[1], ref.parent[ref.axes] + ref.q_max[: len(ref.axes)])
-    np.testing.assert_allclose(robot.cable_lengths(robot.home()), ref.lengths(ref.p(ref.q_initial),
-                                                                              ref.R(ref.q_initial)), rtol=1e-12)
+    if robot.home_pose is None:
+        # q_initial out of the anchors' reach (CASPR's Example_point_XZ starts at (1, 1) between anchors at
+        # +-0.5): no home pose, and the notes say why
+        position = caspr_pose(ref.jtype, ref.q_initial, ref.parent)[: len(ref.axes)]
+        lower, upper = home_reach(robot.anchors, robot.attachments, robot.gravity)
+        assert np.any((position < lower) | (position > upper)) or np.any(
+            (position < robot.workspace_box[0]) | (position > robot.workspace_box[1]))
+        assert "has no home pose" in robot.notes["home_pose"]
+    else:
+        np.testing.assert_allclose(robot.cable_lengths(robot.home()), ref.lengths(ref.p(ref.q_initial),
+                                                                                  ref.R(ref.q_initial)), rtol=1e-12)
 
 
 # --- every model and cable set of the subset ------------------------------------------------------

@@ -83,6 +83,7 @@ from ._caspr_xml import (
     _Reader,
 )
 from ._files import short_repr
+from ._robot_validation import home_reach
 from .robot import MOTION_PATTERNS, CableRobot, RobotValidationError, field_label
 
 __all__ = [
@@ -461,6 +462,29 @@ def _stiffness_argument(value: Any) -> NDArray[np.float64] | None:
     return ks
 
 
+def _reachable_home(home: NDArray[np.float64] | None, d: int, anchors: NDArray[np.float64],
+                    attachments: NDArray[np.float64], gravity: NDArray[np.float64],
+                    box: NDArray[np.float64] | None, notes: dict[str, str]) -> NDArray[np.float64] | None:
+    """CASPR's ``q_initial`` as the home pose where cdpr accepts it as one; None (and a note
+    saying why) where its position lies outside the ``workspace_box`` or out of the anchors'
+    reach (:func:`cdpr._robot_validation.home_reach`), as in CASPR's examples whose
+    ``q_initial`` is a joint-space default rather than a pose between the anchors."""
+    if home is None:
+        return None
+    position = home[:d]
+    lower, upper = home_reach(anchors, attachments, gravity)
+    where = ""
+    if box is not None and np.any((position < box[0]) | (position > box[1])):
+        where = "outside the workspace box of q_min / q_max"
+    elif np.any((position < lower) | (position > upper)):
+        where = "out of the anchors' reach (cdpr's home_pose rule, docs/caspr.md)"
+    if not where:
+        return home
+    notes["home_pose"] += (f" Its position {position.tolist()} m lies {where}, so the robot has no home pose; "
+                           "CASPR's q_initial still sets the ideal cables' default stiffness.")
+    return None
+
+
 def load_caspr(bodies_xml: str | os.PathLike, cables_xml: str | os.PathLike, cable_set: str | None = None,
                stiffness: float | Sequence[float] | ArrayLike | None = None, *, name: str | None = None) -> CableRobot:
     """A :class:`~cdpr.robot.CableRobot` from a CASPR bodies file and cables file.
@@ -529,7 +553,7 @@ def load_caspr(bodies_xml: str | os.PathLike, cables_xml: str | os.PathLike, cab
                             f"{body.parent_location.tolist()} m is added to the platform position.")
 
     # pose, workspace box
-    home = caspr_pose(body.joint_type, body.q_initial, body.parent_location)
+    home: NDArray[np.float64] | None = caspr_pose(body.joint_type, body.q_initial, body.parent_location)
     lo = body.parent_location[axes] + body.q_min[: len(axes)]
     hi = body.parent_location[axes] + body.q_max[: len(axes)]
     box = np.array([lo, hi]) if np.all(np.isfinite(lo)) and np.all(np.isfinite(hi)) else None
@@ -624,6 +648,7 @@ def load_caspr(bodies_xml: str | os.PathLike, cables_xml: str | os.PathLike, cab
         notes["ignored"] = ("Elements of the bodies file that describe no part of the robot, not imported: "
                             + ", ".join(f"<{t}>" for t in body.ignored) + ".")
 
+    home = _reachable_home(home, len(axes), anchors, attachments, gravity, box, notes)
     generic = not body.link_name or re.fullmatch(r"link\s*\d*", body.link_name, flags=re.IGNORECASE)
     label = stem if generic else body.link_name
     rname = name if name is not None else re.sub(r"[^A-Za-z0-9]+", "-", stem).strip("-").lower() or "caspr-robot"
