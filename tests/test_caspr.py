@@ -733,7 +733,7 @@ def test_fifo_refused_before_it_is_opened(tmp_path):
     p = run_bounded(["-c", script, fifo, b, c])
     assert p.returncode == 0, p.stderr
     lines = p.stdout.splitlines()
-    assert len(lines) == 3 and all(ln == f"{fifo}: is a FIFO (named pipe), not a CASPR XML file (a regular file)"
+    assert len(lines) == 3 and all(ln == f"{fifo}: is a FIFO (named pipe), not a CASPR XML file"
                                    for ln in lines), p.stdout
     p = run_bounded(["-m", "cdpr", "import-caspr", fifo, c, "--out", tmp_path / "x.yaml"])
     assert p.returncode == 2 and p.stdout == "" and p.stderr.count("\n") == 1, p.stderr
@@ -741,10 +741,10 @@ def test_fifo_refused_before_it_is_opened(tmp_path):
     p = run_bounded(["-m", "cdpr", "import-caspr", b, fifo, "--list-sets"])
     assert p.returncode == 2 and "is a FIFO (named pipe)" in p.stderr and p.stderr.count("\n") == 1
     # other files that are not regular files, refused without reading them
-    with pytest.raises(CasprError, match=r"dir: is a directory, not a CASPR XML file \(a regular file\)"):
+    with pytest.raises(CasprError, match=r"dir: is a directory, not a CASPR XML file$"):
         load_caspr(b, tmp_path.joinpath("dir").mkdir() or tmp_path / "dir")
     if Path("/dev/zero").exists():  # reading it would never end
-        with pytest.raises(CasprError, match=r"^/dev/zero: is a device, not a CASPR XML file"):
+        with pytest.raises(CasprError, match=r"^/dev/zero: is a character device, not a CASPR XML file"):
             load_caspr("/dev/zero", c)
 
 

@@ -206,12 +206,12 @@ def test_cli_view_of_tampered_files_is_one_line(tmp_path, stored):
 def test_fifo_result_is_refused_before_open(tmp_path):
     fifo = tmp_path / "r.npz"
     os.mkfifo(fifo)
-    with pytest.raises(ValueError, match=r"r\.npz.*not a regular file"):
+    with pytest.raises(ValueError, match=r"r\.npz: is a FIFO"):
         ws.load(fifo)
     store = tmp_path / "s.zarr"
     store.mkdir()
     os.mkfifo(store / "zarr.json")
-    with pytest.raises(ValueError, match=r"zarr\.json.*not a regular file"):
+    with pytest.raises(ValueError, match=r"zarr\.json: is a FIFO"):
         ws.load(store)
 
 

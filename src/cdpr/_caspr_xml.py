@@ -15,9 +15,7 @@ XML declaration names that Python cannot decode is refused by name.
 
 from __future__ import annotations
 
-import os
 import re
-import stat
 import xml.etree.ElementTree as _stdlib_et
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -123,23 +121,6 @@ class _Builder:
         return self.root
 
 
-def _check_regular_file(path: Path, what: str) -> None:
-    """Refuse a path that exists and is not a regular file (a FIFO would block ``open()``).
-
-    Local to the CASPR importer until a general check for every reader replaces it.
-    """
-    try:
-        mode = os.stat(path).st_mode
-    except OSError:
-        return  # missing or unreadable: the reader's own message names it
-    if stat.S_ISREG(mode):
-        return
-    kind = ("a directory" if stat.S_ISDIR(mode) else "a FIFO (named pipe)" if stat.S_ISFIFO(mode) else
-            "a socket" if stat.S_ISSOCK(mode) else "a device" if stat.S_ISCHR(mode) or stat.S_ISBLK(mode) else
-            "not a regular file")
-    raise CasprError(f"{path}: is {kind}, not a {what} (a regular file)")
-
-
 def _untagged_run(data: bytes, limit: int) -> tuple[int, int] | None:
     """A stretch of more than ``limit`` bytes of ``data`` without a ``<`` (its length and its
     first byte's offset), or None.
@@ -182,7 +163,6 @@ def _parse(path: Path, *, max_elements: int = MAX_XML_ELEMENTS, max_depth: int =
     """The file's element tree; DTDs are never fetched, entity declarations are refused, and a tree
     over ``max_elements`` elements or ``max_depth`` levels is refused while it is being parsed."""
     what = "CASPR XML file"
-    _check_regular_file(path, what)
     try:
         data = read_bytes_limited(path, what, MAX_FILE_BYTES)
     except FileLoadError as exc:

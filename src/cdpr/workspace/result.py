@@ -32,7 +32,7 @@ from typing import Any, Iterator
 import numpy as np
 from numpy.typing import NDArray
 
-from .._files import MAX_FILE_BYTES, atomic_path, short_repr
+from .._files import MAX_FILE_BYTES, atomic_path, check_regular_file, short_repr
 from .conditions import CONDITION_NAMES, METRIC_NAMES
 from .grid import MAX_IN_MEMORY_BYTES, Grid
 
@@ -277,15 +277,9 @@ def _check_array(source: str, fld: str, a: Any, n: int, kind: str) -> None:
 
 
 def _regular_file(path: Path, what: str) -> os.stat_result:
-    """``os.stat`` of ``path``, refused unless a regular file (a FIFO would block ``open``
-    for ever).  A local check until ``cdpr._files.check_regular_file`` is merged."""
-    try:
-        st = os.stat(path)
-    except OSError as exc:
-        raise ValueError(f"{path}: cannot read the {what}: {exc.strerror or exc}") from None
-    if not stat.S_ISREG(st.st_mode):
-        raise ValueError(f"{path}: the {what} is not a regular file")
-    return st
+    """``os.stat`` of ``path``, refused unless a regular file (:func:`cdpr._files.check_regular_file`:
+    a FIFO would block ``open`` for ever)."""
+    return os.stat(check_regular_file(path, what))
 
 
 _JSON_TOKENS = re.compile(r'"(?:[^"\\]|\\.)*"|[\[\]{}]')
