@@ -15,6 +15,7 @@ frame's time): ``frames = floor(duration * fps / speed) + 1``.
 from __future__ import annotations
 
 import math
+import textwrap
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -159,13 +160,14 @@ def animate_result(result: "SimulationResult", path: str | Path, robot: "CableRo
 
     planar = robot.motion.dim == 2
     dpi = 100
-    fig = plt.figure(figsize=(width / dpi, height / dpi), dpi=dpi)
-    ax: Any = fig.add_axes((0.06, 0.08, 0.74, 0.84), projection=None if planar else "3d")
-    cax = fig.add_axes((0.85, 0.15, 0.03, 0.7))
+    # constrained layout, run once when the background is drawn: the labels, the colour bar,
+    # the title and the text of the frame (sized by its longest form) all inside the picture
+    fig = plt.figure(figsize=(width / dpi, height / dpi), dpi=dpi, layout="constrained")
+    ax: Any = fig.add_subplot(projection=None if planar else "3d")
     tmin, tmax = float(robot.tension_min.min()), float(robot.tension_max.max())
     norm = Normalize(vmin=tmin, vmax=tmax if tmax > tmin else tmin + 1.0)
     cmap = colormaps[COLORMAP]
-    fig.colorbar(matplotlib.cm.ScalarMappable(norm=norm, cmap=cmap), cax=cax,
+    fig.colorbar(matplotlib.cm.ScalarMappable(norm=norm, cmap=cmap), ax=ax, shrink=0.8,
                  label=f"{tensions} cable tension [N]")
     T = np.asarray(result.actual if tensions == "actual" else result.commanded, dtype=float)
     slack_all = (np.asarray(result.slack, dtype=bool) if tensions == "actual"
@@ -188,7 +190,7 @@ def animate_result(result: "SimulationResult", path: str | Path, robot: "CableRo
         for e in edges:
             ax.plot(e[:, 0], e[:, 1], color="0.35", lw=1.2)
         ax.plot(anchors[:, 0], anchors[:, 1], "s", color="0.15", ms=6)
-        ax.plot(ref[:, 0], ref[:, 1], "--", color="m", lw=1.2, label="reference")
+        (ref_line,) = ax.plot(ref[:, 0], ref[:, 1], "--", color="m", lw=1.2, label="reference")
         (trail,) = ax.plot([], [], "-", color="k", lw=1.0, label="actual")
         cables = LineCollection([], lw=2.5)
         ax.add_collection(cables)
@@ -200,12 +202,11 @@ def animate_result(result: "SimulationResult", path: str | Path, robot: "CableRo
         ax.set_aspect("equal")
         ax.set_xlabel("x [m]")
         ax.set_ylabel("y [m]")
-        ax.legend(loc="lower right", fontsize=8)
     else:
         for e in edges:
             ax.plot(e[:, 0], e[:, 1], e[:, 2], color="0.35", lw=1.0)
         ax.plot(anchors[:, 0], anchors[:, 1], anchors[:, 2], "s", color="0.15", ms=5)
-        ax.plot(ref[:, 0], ref[:, 1], ref[:, 2], "--", color="m", lw=1.2, label="reference")
+        (ref_line,) = ax.plot(ref[:, 0], ref[:, 1], ref[:, 2], "--", color="m", lw=1.2, label="reference")
         (trail,) = ax.plot([], [], [], "-", color="k", lw=1.0, label="actual")
         cable_lines = [ax.plot([], [], [], lw=2.5)[0] for _ in range(robot.n_cables)]
         plat_lines = [ax.plot([], [], [], color="#4a6a9a", lw=1.5)[0] for _ in (pairs if box is not None else [])]
@@ -213,15 +214,28 @@ def animate_result(result: "SimulationResult", path: str | Path, robot: "CableRo
         (ref_dot,) = ax.plot([], [], [], "o", color="m", ms=4)
         for k, setter in enumerate((ax.set_xlim, ax.set_ylim, ax.set_zlim)):
             setter(lo[k] - pad, hi[k] + pad)
-        ax.set_box_aspect(tuple(np.maximum(hi - lo + 2 * pad, 1e-3)))
+        ax.set_box_aspect(tuple(np.maximum(hi - lo + 2 * pad, 1e-3)), zoom=0.85)  # room for the z label
         ax.set_xlabel("x [m]")
         ax.set_ylabel("y [m]")
         ax.set_zlabel("z [m]")
-        ax.legend(loc="lower right", fontsize=8)
-    text = fig.text(0.01, 0.985, "", va="top", ha="left", fontsize=9, family="monospace")
-    fig.suptitle(title if title is not None else str((result.metadata or {}).get("title", "")), fontsize=10,
-                 x=0.55)
+    # below the plot, not over it
+    fig.legend(handles=[ref_line, trail], loc="outside lower center", ncols=2, fontsize=8, frameon=False)
     err = np.asarray(result.position_error, dtype=float)
+
+    # on one line where the plot is wide enough for it (9 pt monospace at 100 dpi: 7.5 px a character)
+    one_line = 7.5 * len(f"t = {result.time[-1]:6.3f} s   error 0000.00 mm   {robot.n_cables} cable(s) slack") \
+        <= 0.55 * width
+    sep = "   " if one_line else "\n"
+
+    def status(k: int, slack: int) -> str:
+        return (f"t = {result.time[k]:6.3f} s{sep}error {1e3 * err[k]:7.2f} mm"
+                + (f"{sep}{slack} cable(s) slack" if slack else ""))
+
+    # the layout makes room for the longest form
+    text = ax.set_title(status(len(err) - 1, robot.n_cables), fontsize=9, family="monospace")
+    heading = title if title is not None else str((result.metadata or {}).get("title", ""))
+    # wrapped to the picture's width (10 pt at 100 dpi: about 8 px a character)
+    fig.suptitle(textwrap.fill(heading, max(16, int(width / 8))), fontsize=10)
 
     def draw(frame: int) -> None:
         k = int(idx[frame])
@@ -258,8 +272,7 @@ def animate_result(result: "SimulationResult", path: str | Path, robot: "CableRo
             dot.set_data_3d([x[0]], [x[1]], [x[2]])
             ref_dot.set_data_3d([ref[k, 0]], [ref[k, 1]], [ref[k, 2]])
             trail.set_data_3d(act[: k + 1, 0], act[: k + 1, 1], act[: k + 1, 2])
-        text.set_text(f"t = {result.time[k]:6.3f} s\nerror {1e3 * err[k]:7.2f} mm"
-                      + (f"\n{int(sl.sum())} cable(s) slack" if sl.any() else ""))
+        text.set_text(status(k, int(sl.sum())))
 
     # the moving artists are drawn over a copy of the rest, drawn once (blitting)
     moving: list[Any] = [trail, dot, ref_dot, text]

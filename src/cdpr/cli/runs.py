@@ -23,7 +23,7 @@ def cases_cmd() -> None:
 @main.command("simulate")
 @click.argument("case")
 @click.option("--out", type=click.Path(file_okay=False), default="out", show_default=True,
-              help="folder for <case>.csv, <case>.json and <case>.png")
+              help="folder for <case>.csv, <case>.json, <case>.robot.yaml and <case>.png")
 @click.option("--plant", type=click.Choice(["own", "mujoco"]), default=None, help="override the case's plant")
 @click.option("--winch-mode", type=click.Choice(["force", "length"]), default=None, help="override the winch mode")
 @click.option("--duration", type=float, default=None, help="override the duration, s")
@@ -35,7 +35,7 @@ def simulate_cmd(case: str, out: str, plant: str | None, winch_mode: str | None,
     from .._progress import StepProgress
     from ..cases import load_case, run_case, run_length
     from ..plotting import plot_result, save_png
-    from ..reproduce import case_metrics, percent, window_label
+    from ..reproduce import case_metrics
 
     c = load_case(case)
     dur, steps = run_length(c, duration, "--duration")  # checked before anything runs or is written
@@ -46,23 +46,84 @@ def simulate_cmd(case: str, out: str, plant: str | None, winch_mode: str | None,
         res = run_case(c, plant=plant, winch_mode=winch_mode, duration=dur, progress=bar.runner(c.name))
     finally:
         bar.close()
+    warnings = _late_case_events(c, steps, res)
     res.save(outp, c.name)
     save_png(plot_result(res, title=c.title, paper_max_error_m=c.paper.get("max_error_m")), outp / f"{c.name}.png")
     m = case_metrics(res, c.metrics_window)
-    lines = [f"{c.name}: {'completed' if res.completed else 'STOPPED: ' + res.message}",
-             f"  peak position error {m['max_error_m']:.4g} m over {window_label(m)}, final {m['final_error_m']:.3g} m",
-             f"  commanded tensions {m['min_commanded_tension_n']:.4g} to {m['max_commanded_tension_n']:.4g} N; "
-             f"actual (plant) tensions {m['min_actual_tension_run_n']:.4g} to {m['max_actual_tension_n']:.4g} N, "
-             f"at least one cable slack in {percent(m['slack_fraction'])} of the window's steps"]
-    eig = f"  smallest stiffness eigenvalue {m['min_stiffness_eig']:.4g}"
-    if m["bound"] is not None:
-        held = "held" if m["bound_violations"] == 0 else f"NOT held at {m['bound_violations']} of {m['steps']} steps"
-        eig += f" (LBSC bound {m['bound']:g}: {held})"
-    lines.append(f"{eig}, solver failures {m['solver_failures']}")
-    lines.append(f"  wrote {outp / (c.name + '.csv')}, .json and .png")
-    click.echo("\n".join(lines))
+    click.echo("\n".join(summary_lines(c.name, res, m, warnings, outp)))
     if not res.completed:
         sys.exit(1)
+
+
+def _late_case_events(case, steps: int, res) -> list[str]:
+    """The result's warnings, with a line for the case's cable events at or after the run's
+    end (a shortened ``--duration``), which did not happen; the line is added to the
+    result's metadata too, so the stored result says so."""
+    from ..sim.events import event_steps
+    from ..sim.runner import late_event_warning
+
+    late = [e for e, at in zip(case.events, event_steps(case.events, case.control_period)) if at >= steps]
+    warnings = list(res.metadata.get("warnings") or [])
+    if late:
+        line = late_event_warning(late, steps * case.control_period, case.robot.cable_names)
+        if line not in warnings:
+            warnings.append(line)
+            res.metadata["warnings"] = warnings
+    return warnings
+
+
+def summary_lines(name: str, res, m: dict, warnings: list[str], out: Path) -> list[str]:
+    """What ``cdpr simulate`` prints about a run: its outcome and the plant that ran, warnings,
+    the error, the tensions (a broken cable named as broken, not counted as slack), the
+    stiffness against the LBSC bound on the steps whose tensions were solved."""
+    import numpy as np
+
+    from ..reproduce import percent, window_label
+    from ..sim.events import CableEvent, describe_event
+
+    meta = res.metadata or {}
+    step = meta.get("plant_step")
+    plant = f"{meta.get('plant', '?')} plant, {meta.get('winch_mode', '?')} winches" + (
+        f", step {step:g} s" if isinstance(step, (int, float)) else "")
+    lines = [f"{name}: {'completed' if res.completed else 'STOPPED: ' + res.message} ({plant})"]
+    lines += [f"  warning: {w}" for w in warnings]
+    lines.append(f"  peak position error {m['max_error_m']:.4g} m over {window_label(m)}, "
+                 f"final {m['final_error_m']:.3g} m")
+    broken = res.broken
+    k = len(res.time)
+    # the window's steps under a command (as the metrics count the plant's tensions)
+    under = res.window(*m["window_s"])
+    if k > 1:
+        under[0] = False
+    if not under.any():
+        under = res.window(*m["window_s"])
+    slack = np.any(res.slack & ~broken, axis=1)[under]
+    breaks = [CableEvent(**e) for e in meta.get("events") or [] if e.get("kind") == "cable_break"]
+    gone = ""
+    if breaks:
+        gone = (f" (not counting the broken: {'; '.join(describe_event(e, res.cable_names) for e in breaks)})")
+    lines.append(f"  commanded tensions {m['min_commanded_tension_n']:.4g} to {m['max_commanded_tension_n']:.4g} N; "
+                 f"actual (plant) tensions {m['min_actual_tension_run_n']:.4g} to {m['max_actual_tension_n']:.4g} N, "
+                 f"at least one cable slack in {percent(float(slack.mean()) if slack.size else 0.0)} of the "
+                 f"window's steps{gone}")
+    eig = f"  smallest stiffness eigenvalue {m['min_stiffness_eig']:.4g}"
+    failures = int(res.solver_failures)
+    if m["bound"] is not None:
+        bound = float(m["bound"])
+        held = res.lam_min >= bound - 1e-6 * max(1.0, abs(bound))
+        solved = res.status == 0
+        n_solved, n_held = int(solved.sum()), int((held & solved).sum())
+        if n_solved == k:
+            verdict = (f"held on all {k} steps" if n_held == k else f"NOT held on {k - n_held} of {k} steps")
+        elif n_held == n_solved:
+            verdict = f"held on {n_held} of {n_solved} steps that succeeded; {k - n_solved} of {k} failed"
+        else:
+            verdict = (f"NOT held on {n_solved - n_held} of {n_solved} steps that succeeded; "
+                       f"{k - n_solved} of {k} failed")
+        eig += f" (LBSC bound {bound:g}: {verdict})"
+    lines.append(f"{eig}, solver failures {failures} of {k} steps")
+    lines.append(f"  wrote {out / (name + '.csv')}, .json, .robot.yaml and .png")
+    return lines
 
 
 @main.command("reproduce")

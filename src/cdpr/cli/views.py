@@ -23,6 +23,13 @@ def _parse_size(text: str, what: str) -> tuple[int, int]:
     return w, h
 
 
+def _robot_option(spec: str):
+    """The robot named by ``--robot`` (a model or a robot file); CliError naming the option."""
+    from .. import models
+
+    return models.resolve(spec, label=f"--robot {spec}")
+
+
 @main.command("view")
 @click.argument("target")
 @click.option("--port", type=int, default=8080, show_default=True, help="port to serve the viewer on")
@@ -43,14 +50,17 @@ def view_cmd(target: str, port: int, bind: str, robot: str | None, method: str |
     import time
 
     from ..viewer.server import METHOD_CHOICES
-    from ..viewer.sources import resolve_view_source
+    from ..viewer.sources import NoRobotError, resolve_view_source
 
     width, height = _parse_size(size, "--size")
     if method is not None and method not in METHOD_CHOICES:
         raise CliError(f"--method {short_repr(method)}: expected one of {', '.join(METHOD_CHOICES)}")
     if sigma_min is not None and not (np.isfinite(sigma_min) and sigma_min >= 0):
         raise CliError(f"--sigma-min {sigma_min:g}: expected a finite bound >= 0")
-    src = resolve_view_source(target, robot=robot)
+    try:
+        src = resolve_view_source(target, robot=None if robot is None else _robot_option(robot))
+    except NoRobotError as exc:
+        raise CliError(f"{exc} (--robot MODEL|FILE)") from None
     if pose is not None:
         if src.result is not None:
             raise CliError("--pose: a result is played back from its own poses")
@@ -100,13 +110,17 @@ def animate_cmd(result: str, out: str, robot: str | None, fps: int, speed: float
                 tensions: str) -> None:
     """Animate RESULT (a result directory or its .json) into an .mp4 or .gif."""
     from ..animation import animate_result
-    from ..viewer.sources import _robot_from_spec, load_result_path, robot_for_result
+    from ..viewer.sources import NoRobotError, load_result_path, robot_for_result
 
     width, height = _parse_size(size, "--size")
     if Path(out).suffix.lower() not in (".mp4", ".gif"):
         raise CliError(f"--out {short_repr(out)}: expected a .mp4 or .gif file name")
+    given = None if robot is None else _robot_option(robot)
     res, folder = load_result_path(result)
-    r = robot_for_result(res, folder, None if robot is None else _robot_from_spec(robot))
+    try:
+        r = robot_for_result(res, folder, given)
+    except NoRobotError as exc:
+        raise CliError(f"{exc} (--robot MODEL|FILE)") from None
     info = animate_result(res, out, r, fps=fps, speed=speed, width=width, height=height, tensions=tensions)
     click.echo(f"wrote {info.path}: {info.frames} frames, {info.width}x{info.height}, {info.fps:g} frames/s")
 

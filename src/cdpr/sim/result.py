@@ -1,8 +1,20 @@
 """The record of a simulation run: arrays, metrics, plots, saving and loading.
 
-Saved as ``<name>.csv`` (one row per control step) and ``<name>.json`` (metadata with a
-manifest of the CSV: SHA-256, rows, columns), both written in full to temporary files and
-then renamed into place together; :meth:`SimulationResult.load` checks the pair whole.
+Saved as ``<name>.csv`` (one row per control step), ``<name>.json`` (metadata with a
+manifest of the CSV: SHA-256, rows, columns) and, when the result knows its robot,
+``<name>.robot.yaml`` (the robot file, its SHA-256 in the manifest too).  The robot file is
+written first, then the CSV and the JSON are written in full to temporary files and renamed
+into place together; :meth:`SimulationResult.load` checks the set whole.
+
+What :meth:`SimulationResult.load` refuses, with a ``ValueError`` naming the file and the
+fault, before anything large is allocated: a file that is not a regular file (a FIFO, a
+device: refused without opening it for reading, so nothing blocks), metadata over
+:data:`MAX_METADATA_BYTES` or nested deeper than :data:`MAX_JSON_DEPTH`, a CSV over
+:data:`MAX_RESULT_BYTES` or claiming more than :data:`MAX_RESULT_ROWS` rows, and any number
+the format does not allow: every column must be finite (``lam_min`` and ``lam_max`` may be
+NaN, for a step without stiffness), ``t`` strictly increasing, ``slack`` 0 or 1, ``status``
+an integer.  The CSV is read twice in blocks (checksum, then parse), so memory is the
+result's arrays plus one block.
 """
 
 from __future__ import annotations
@@ -11,19 +23,44 @@ import csv
 import hashlib
 import io
 import json
+import math
+import os
+import re
+import stat
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any, BinaryIO
 
 import numpy as np
 from numpy.typing import NDArray
 
-from .._files import atomic_write_files, check_output_name, short_repr
+from .._files import MAX_FILE_BYTES, atomic_write_files, check_output_name, short_repr
+from .events import EVENT_KINDS
 
-__all__ = ["SimulationResult"]
+if TYPE_CHECKING:
+    from ..robot import CableRobot
+
+__all__ = ["SimulationResult", "find_results", "MAX_RESULT_ROWS", "MAX_RESULT_BYTES", "MAX_METADATA_BYTES",
+           "MAX_JSON_DEPTH", "MAX_SAVED_MESSAGES"]
+
+#: ``save``'s name when none is given (None is refused like any other name that is not text)
+_DEFAULT_NAME: Any = object()
 
 _COORDS = {"2T": ["x", "y"], "1R2T": ["x", "y", "phi"], "3T": ["x", "y", "z"],
            "3R3T": ["x", "y", "z", "rx", "ry", "rz"]}
+
+#: most rows (control steps) of a stored result: twice the most a run may have (``cdpr.cases.MAX_CONTROL_STEPS``)
+MAX_RESULT_ROWS = 2_000_000
+#: largest result CSV read (bytes)
+MAX_RESULT_BYTES = 2 * 1024**3
+#: largest result metadata (JSON) read or written (bytes)
+MAX_METADATA_BYTES = 16 * 1024 * 1024
+#: deepest nesting of arrays and objects in the metadata (a result's own is 4 levels deep)
+MAX_JSON_DEPTH = 32
+#: failure messages kept in a saved result (the first ones; every step keeps its status code)
+MAX_SAVED_MESSAGES = 10_000
+#: bytes of the CSV parsed at a time
+_BLOCK_BYTES = 1 << 20
 
 
 @dataclass
@@ -33,10 +70,14 @@ class SimulationResult:
     ``time`` (k,) s; ``pose``, ``reference``, ``error`` (= reference - pose, rotations as
     rotation vectors), ``twist`` (k, m); ``commanded`` and ``actual`` tensions (k, n) N
     (actual: in the plant at the start of the step, under the previous command); ``slack``
-    (k, n) bool; ``lam_min``, ``lam_max`` (k,) eigenvalue extremes of ``sym(K)`` at the
-    commanded tensions; ``status`` (k,) tension-solver status per step (0 = optimal);
-    ``messages`` {step: solver message} for failed steps; ``completed``: False when the
-    plant diverged, with ``message`` saying why (the log is kept up to that point).
+    (k, n) bool (the plant's tension is zero: a broken cable is slack too, see
+    :attr:`broken`); ``lam_min``, ``lam_max`` (k,) eigenvalue extremes of ``sym(K)`` at the
+    commanded tensions (NaN for a step without stiffness); ``status`` (k,) tension-solver
+    status per step (0 = optimal); ``messages`` {step: solver message} for failed steps;
+    ``completed``: False when the plant diverged, with ``message`` saying why (the log is
+    kept up to that point).  ``robot``: the :class:`~cdpr.CableRobot` it ran on (None when
+    not known, e.g. a result saved without one); :func:`~cdpr.sim.simulate` sets it,
+    :meth:`save` writes it beside the log and :meth:`load` reads it back.
     """
 
     motion: str
@@ -56,6 +97,7 @@ class SimulationResult:
     completed: bool = True
     message: str = "completed"
     metadata: dict[str, Any] = field(default_factory=dict)
+    robot: "CableRobot | None" = field(default=None, repr=False, compare=False)
 
     @property
     def coordinate_names(self) -> list[str]:
@@ -71,6 +113,19 @@ class SimulationResult:
     def solver_failures(self) -> int:
         return int(np.sum(self.status != 0))
 
+    @property
+    def broken(self) -> NDArray[np.bool_]:
+        """(k, n) bool: the cable is broken at that step (a ``cable_break`` event of the
+        metadata's ``events`` at or before the step's time).  A broken cable carries no
+        tension, so it is also ``slack``; ``slack & ~broken`` is the cables that went slack."""
+        out = np.zeros((len(self.time), len(self.cable_names)), dtype=bool)
+        t = np.asarray(self.time, dtype=float)
+        tol = 1e-9 * (float(t[1] - t[0]) if len(t) > 1 else 1.0)
+        for e in (self.metadata or {}).get("events") or []:
+            if isinstance(e, dict) and e.get("kind") == "cable_break":
+                out[:, int(e["cable"])] |= t >= float(e["time"]) - tol
+        return out
+
     def window(self, start: float = -np.inf, end: float = np.inf) -> NDArray[np.bool_]:
         """Mask of the steps with ``start <= t <= end``."""
         return (self.time >= start - 1e-12) & (self.time <= end + 1e-12)
@@ -83,80 +138,105 @@ class SimulationResult:
                                 self.status.astype(float)])
         return cols, data
 
-    def save(self, folder: str | Path, name: str) -> tuple[Path, Path]:
-        """Write ``<name>.csv`` and ``<name>.json`` into ``folder`` as one commit.
+    def save(self, folder: str | Path, name: Any = _DEFAULT_NAME) -> tuple[Path, Path]:
+        """Write ``<name>.csv``, ``<name>.json`` and (with a robot) ``<name>.robot.yaml`` into ``folder``.
 
-        ``name`` must be a plain file name (``ValueError`` otherwise: no ``..``, no path
-        separators).  Both texts are built first (an unserialisable metadata value raises
-        ``TypeError`` before anything is written), then written to temporary files in
-        ``folder`` and renamed into place, CSV first.  The JSON carries a manifest of the
-        CSV (SHA-256, row count, columns) that :meth:`load` checks, so a save interrupted
-        between the two renames leaves a pair that :meth:`load` refuses, never new rows
-        read with old metadata.  Files get the ordinary mode ``0o666 & ~umask``.
+        ``name`` (left out: the metadata's ``case``, else ``"result"``) must be a plain file
+        name (``ValueError`` otherwise: no ``..``, no path separators).  Returns the paths of
+        the CSV and the JSON.  Refused before anything is written: a log that :meth:`load`
+        would refuse (``ValueError``: non-finite numbers, time not increasing, over the
+        limits), metadata JSON cannot encode (``TypeError``) or over
+        :data:`MAX_METADATA_BYTES`, a robot its file cannot describe.  The robot file is
+        written first (:func:`cdpr.save_robot`); then the CSV and the JSON are written to
+        temporary files in ``folder`` and renamed into place, CSV first.  The JSON carries
+        a manifest of the CSV and the robot file (SHA-256, row count, columns) that
+        :meth:`load` checks, so a save interrupted between the renames leaves a set that
+        :meth:`load` refuses, never new rows read with old metadata.  At most
+        :data:`MAX_SAVED_MESSAGES` failure messages are kept (the first; the metadata's
+        ``messages_omitted`` counts the others).  Files get the mode ``0o666 & ~umask``.
         """
+        if name is _DEFAULT_NAME:
+            case = (self.metadata or {}).get("case")
+            name = case if isinstance(case, str) and case else "result"
         check_output_name(name)
         folder = Path(folder)
         cols, data = self._columns()
+        _check_rows(f"result {name!r}", cols, data)
         buf = io.StringIO()
         w = csv.writer(buf, lineterminator="\n")
         w.writerow(cols)
         w.writerows([repr(v) for v in row] for row in data.tolist())  # shortest round-trip text
         csv_bytes = buf.getvalue().encode("utf-8")
-        meta = {"format": _FORMAT, "version": _VERSION, "motion": self.motion, "cable_names": list(self.cable_names),
-                "completed": bool(self.completed), "message": self.message,
-                "messages": {str(k): v for k, v in self.messages.items()}, "metadata": self.metadata,
-                "csv": {"file": f"{name}.csv", "sha256": hashlib.sha256(csv_bytes).hexdigest(),
-                        "rows": int(data.shape[0]), "columns": cols}}
-        json_text = json.dumps(meta, indent=2, default=_json_default)
+        steps = sorted(self.messages)
+        kept = {str(k): self.messages[k] for k in steps[:MAX_SAVED_MESSAGES]}
+        meta: dict[str, Any] = {
+            "format": _FORMAT, "version": _VERSION, "motion": self.motion, "cable_names": list(self.cable_names),
+            "completed": bool(self.completed), "message": self.message, "messages": kept,
+            "metadata": self.metadata,
+            "csv": {"file": f"{name}.csv", "sha256": hashlib.sha256(csv_bytes).hexdigest(),
+                    "rows": int(data.shape[0]), "columns": cols}}
+        if len(steps) > MAX_SAVED_MESSAGES:
+            meta["messages_omitted"] = len(steps) - MAX_SAVED_MESSAGES
+        json_text = json.dumps(meta, indent=2, default=_json_default)  # a TypeError before anything is written
         csv_path, json_path = folder / f"{name}.csv", folder / f"{name}.json"
+        if self.robot is not None:
+            from ..robot_file import save_robot
+
+            if len(json_text) > MAX_METADATA_BYTES:
+                raise ValueError(f"{json_path}: the metadata would be over the limit of "
+                                 f"{_megabytes(MAX_METADATA_BYTES)}; not written")
+            robot_path = folder / f"{name}{ROBOT_SUFFIX}"
+            save_robot(self.robot, robot_path)
+            meta["robot"] = {"file": robot_path.name, "sha256": hashlib.sha256(robot_path.read_bytes()).hexdigest()}
+            json_text = json.dumps(meta, indent=2, default=_json_default)
+        if len(json_text) > MAX_METADATA_BYTES:
+            raise ValueError(f"{json_path}: the metadata would be over the limit of "
+                             f"{_megabytes(MAX_METADATA_BYTES)}; not written")
         atomic_write_files({csv_path: csv_bytes, json_path: json_text})
         return csv_path, json_path
 
     @classmethod
-    def load(cls, folder: str | Path, name: str) -> "SimulationResult":
-        """Read a result written by :meth:`save`, checking it whole.
+    def load(cls, folder: str | Path, name: str | None = None) -> "SimulationResult":
+        """Read a result written by :meth:`save`, checking it whole (see the module docstring).
 
-        ``ValueError`` naming the file and the fault for: a missing file, JSON that does
-        not parse or lacks a field, a CSV whose SHA-256 or row count differs from the
-        manifest (truncated, changed, or an interrupted save), missing or unexpected
-        columns, rows with the wrong number of cells and cells that are not numbers.
+        ``name`` None: the one result in ``folder`` (``ValueError`` when it holds none or
+        several: :func:`find_results` lists them).  ``ValueError`` naming the file and the
+        fault for: a missing file or one that is not a regular file, JSON that does not parse,
+        is too large or too deep or lacks a field, a CSV whose SHA-256 or row count differs
+        from the manifest (truncated, changed, or an interrupted save), missing or unexpected
+        columns, rows with the wrong number of cells, cells that are not numbers or numbers
+        the format does not allow; a robot file that differs from its manifest, does not load
+        or does not fit the log.  The robot of a result saved with one is in :attr:`robot`.
         """
-        check_output_name(name)
         folder = Path(folder)
+        if name is None:
+            name = _only_result(folder)
+        check_output_name(name)
         json_path, csv_path = folder / f"{name}.json", folder / f"{name}.csv"
         meta = _read_meta(json_path)
-        try:
-            raw = csv_path.read_bytes()
-        except FileNotFoundError:
-            raise ValueError(f"{csv_path}: no such result file (the rows of {json_path.name})") from None
-        except OSError as exc:
-            raise ValueError(f"{csv_path}: cannot read the result ({exc.strerror or exc})") from None
         manifest = meta["csv"]
-        if hashlib.sha256(raw).hexdigest() != manifest["sha256"]:
-            raise ValueError(f"{csv_path}: does not match its metadata {json_path.name} (SHA-256 differs): "
-                             "the file was truncated or changed, or a save was interrupted")
-        data = _parse_rows(csv_path, raw, _column_names(meta["motion"], len(meta["cable_names"])), manifest)
-        col = {h: i for i, h in enumerate(manifest["columns"])}
+        expected = _column_names(meta["motion"], len(meta["cable_names"]))
+        data = _read_rows(csv_path, json_path.name, expected, manifest)
+        col = {h: i for i, h in enumerate(expected)}
         names = _COORDS[meta["motion"]]
         n = len(meta["cable_names"])
 
         def pick(keys: list[str]) -> NDArray[np.float64]:
             return data[:, [col[k] for k in keys]]
 
-        slack = pick([f"slack{i + 1}" for i in range(n)])
-        status = data[:, col["status"]]
-        if not np.all((slack == 0) | (slack == 1)):
-            raise ValueError(f"{csv_path}: slack columns must hold 0 or 1")
-        if not np.all(np.isfinite(status) & (status == np.round(status))):
-            raise ValueError(f"{csv_path}: the status column must hold integers")
+        robot = None
+        if "robot" in meta:
+            robot = _read_robot(folder, json_path, meta)
         return cls(
             motion=meta["motion"], cable_names=meta["cable_names"], time=data[:, col["t"]],
             pose=pick(names), reference=pick([f"{c}_ref" for c in names]), error=pick([f"e_{c}" for c in names]),
             twist=pick([f"v_{c}" for c in names]), commanded=pick([f"t{i + 1}" for i in range(n)]),
-            actual=pick([f"t{i + 1}_actual" for i in range(n)]), slack=slack.astype(bool),
-            lam_min=data[:, col["lam_min"]], lam_max=data[:, col["lam_max"]], status=status.astype(np.int64),
+            actual=pick([f"t{i + 1}_actual" for i in range(n)]),
+            slack=pick([f"slack{i + 1}" for i in range(n)]).astype(bool),
+            lam_min=data[:, col["lam_min"]], lam_max=data[:, col["lam_max"]],
+            status=data[:, col["status"]].astype(np.int64),
             messages={int(k): v for k, v in meta["messages"].items()}, completed=meta["completed"],
-            message=meta["message"], metadata=meta["metadata"],
+            message=meta["message"], metadata=meta["metadata"], robot=robot,
         )
 
     def plot(self, title: str | None = None, stiffness: bool = True):
@@ -168,9 +248,9 @@ class SimulationResult:
     def animate(self, path: str | Path, robot: Any = None, **options: Any) -> Any:
         """Write an ``.mp4`` or ``.gif`` animation of the run (:func:`cdpr.animation.animate_result`).
 
-        ``robot``: the robot it ran on (default: the shipped case named in the metadata);
-        ``options``: ``fps``, ``speed``, ``width``, ``height``, ``tensions``, ``title``.
-        Returns the :class:`~cdpr.animation.AnimationInfo`.
+        ``robot``: the robot it ran on (default: :attr:`robot`, else the shipped case named
+        in the metadata); ``options``: ``fps``, ``speed``, ``width``, ``height``,
+        ``tensions``, ``title``.  Returns the :class:`~cdpr.animation.AnimationInfo`.
         """
         from ..animation import animate_result
 
@@ -179,6 +259,12 @@ class SimulationResult:
 
 _FORMAT = "cdpr simulation result"
 _VERSION = 1
+#: the robot file of result ``<name>`` is ``<name>`` + this
+ROBOT_SUFFIX = ".robot.yaml"
+
+
+def _megabytes(n: int) -> str:
+    return f"{n / (1024 * 1024):g} MB"
 
 
 def _column_names(motion: str, n: int) -> list[str]:
@@ -190,6 +276,32 @@ def _column_names(motion: str, n: int) -> list[str]:
             + ["lam_min", "lam_max", "status"])
 
 
+def _check_rows(where: str, cols: list[str], data: NDArray[np.float64]) -> None:
+    """``ValueError`` naming ``where`` and the column when ``data`` (k, columns) holds a
+    number the format does not allow (see the module docstring)."""
+    if data.shape[0] > MAX_RESULT_ROWS:
+        raise ValueError(f"{where}: {data.shape[0]} rows, over the limit of {MAX_RESULT_ROWS:,}")
+    may_be_nan = {"lam_min", "lam_max"}
+    for j, c in enumerate(cols):
+        v = data[:, j]
+        ok = np.isfinite(v) | (np.isnan(v) if c in may_be_nan else False)
+        if not np.all(ok):
+            i = int(np.argmin(ok))
+            allowed = "finite numbers or NaN" if c in may_be_nan else "finite numbers"
+            raise ValueError(f"{where}: data row {i + 1}, column '{c}': {v[i]!r}; the column holds {allowed}")
+        if c.startswith("slack") and not np.all((v == 0) | (v == 1)):
+            i = int(np.argmax((v != 0) & (v != 1)))
+            raise ValueError(f"{where}: data row {i + 1}, column '{c}': {v[i]!r}; slack columns hold 0 or 1")
+        if c == "status" and not np.all((v == np.round(v)) & (np.abs(v) < 2**31)):
+            i = int(np.argmax((v != np.round(v)) | (np.abs(v) >= 2**31)))
+            raise ValueError(f"{where}: data row {i + 1}, column 'status': {v[i]!r}; the status column holds integers")
+    t = data[:, 0]
+    if len(t) > 1 and not np.all(np.diff(t) > 0):
+        i = int(np.argmin(np.diff(t) > 0))
+        raise ValueError(f"{where}: data row {i + 2}, column 't': {t[i + 1]!r} after {t[i]!r}; "
+                         "the time must increase strictly")
+
+
 def _json_default(value: Any) -> Any:
     """JSON for NumPy values in metadata; anything else is a ``TypeError`` naming its type."""
     if isinstance(value, np.ndarray):
@@ -199,20 +311,82 @@ def _json_default(value: Any) -> Any:
     raise TypeError(f"metadata value of type {type(value).__name__} is not JSON serialisable: {short_repr(value)}")
 
 
-def _read_meta(path: Path) -> dict[str, Any]:
-    """The JSON metadata of a result, every field checked; ``ValueError`` naming ``path`` and the field."""
+# --- reading files ------------------------------------------------------------------------
+def _open_regular(path: Path, what: str) -> BinaryIO:
+    """``path`` opened for reading in binary if it is a regular file; ``ValueError`` naming it otherwise.
+
+    Opened without blocking (``O_NONBLOCK``) and checked on the open descriptor, so a FIFO
+    or a device is refused and never waited on."""
+    flags = os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_CLOEXEC", 0) | getattr(os, "O_BINARY", 0)
     try:
-        text = path.read_text(encoding="utf-8")
+        fd = os.open(path, flags)
     except FileNotFoundError:
-        raise ValueError(f"{path}: no such result metadata file") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ValueError(f"{path}: cannot read the result metadata ({short_repr(str(exc), 120)})") from None
+        raise ValueError(f"{path}: no such {what}") from None
+    except IsADirectoryError:
+        raise ValueError(f"{path}: is a directory, not a {what}") from None
+    except OSError as exc:
+        raise ValueError(f"{path}: cannot read the {what} ({exc.strerror or exc})") from None
     try:
-        meta = json.loads(text)
+        mode = os.fstat(fd).st_mode
+        if not stat.S_ISREG(mode):
+            kind = ("a directory" if stat.S_ISDIR(mode) else "a FIFO" if stat.S_ISFIFO(mode)
+                    else "a socket" if stat.S_ISSOCK(mode) else "a device" if stat.S_ISCHR(mode) or stat.S_ISBLK(mode)
+                    else "not a regular file")
+            raise ValueError(f"{path}: is {kind}, not a {what} (a regular file)")
+        if hasattr(os, "set_blocking"):
+            os.set_blocking(fd, True)
+        return os.fdopen(fd, "rb")
+    except BaseException:
+        os.close(fd)
+        raise
+
+
+def _read_limited(path: Path, what: str, limit: int) -> bytes:
+    """The bytes of the regular file ``path``, refusing one over ``limit`` bytes (``ValueError``)."""
+    with _open_regular(path, what) as fh:
+        size = os.fstat(fh.fileno()).st_size
+        if size > limit:
+            raise ValueError(f"{path}: the {what} is {_megabytes(size)}, over the limit of {_megabytes(limit)}")
+        data = fh.read(limit + 1)
+    if len(data) > limit:
+        raise ValueError(f"{path}: the {what} is over the limit of {_megabytes(limit)}")
+    return data
+
+
+def _json_depth_over(value: Any, limit: int) -> bool:
+    """True when ``value`` (parsed JSON) nests arrays and objects deeper than ``limit`` (no recursion)."""
+    stack = [(value, 1)]
+    while stack:
+        v, d = stack.pop()
+        if isinstance(v, (dict, list)):
+            if d > limit:
+                return True
+            stack.extend((c, d + 1) for c in (v.values() if isinstance(v, dict) else v))
+    return False
+
+
+def _parse_json(path: Path, data: bytes, what: str) -> Any:
+    """JSON of at most :data:`MAX_JSON_DEPTH` levels; ``ValueError`` naming ``path`` otherwise."""
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ValueError(f"{path}: not a text file (not UTF-8 at byte {exc.start}); expected {what}") from None
+    try:
+        value = json.loads(text)
     except json.JSONDecodeError as exc:
         raise ValueError(f"{path}: not valid JSON ({exc.msg} at line {exc.lineno}, column {exc.colno})") from None
     except RecursionError:
-        raise ValueError(f"{path}: not valid JSON (nested too deeply)") from None
+        raise ValueError(f"{path}: JSON nested deeper than {MAX_JSON_DEPTH} levels") from None
+    except ValueError as exc:  # e.g. an integer over Python's digit limit
+        raise ValueError(f"{path}: not valid JSON ({short_repr(str(exc), 120)})") from None
+    if _json_depth_over(value, MAX_JSON_DEPTH):
+        raise ValueError(f"{path}: JSON nested deeper than {MAX_JSON_DEPTH} levels")
+    return value
+
+
+def _read_meta(path: Path) -> dict[str, Any]:
+    """The JSON metadata of a result, every field checked; ``ValueError`` naming ``path`` and the field."""
+    meta = _parse_json(path, _read_limited(path, "result metadata file", MAX_METADATA_BYTES), "result metadata")
 
     def bad(field: str, expected: str) -> ValueError:
         got = short_repr(meta.get(field)) if isinstance(meta, dict) and field in meta else "nothing"
@@ -234,55 +408,188 @@ def _read_meta(path: Path) -> dict[str, Any]:
     if not isinstance(meta.get("message"), str):
         raise bad("message", "a string")
     msgs = meta.get("messages")
-    if not isinstance(msgs, dict) or not all(isinstance(v, str) and k.lstrip("-").isdigit() for k, v in msgs.items()):
+    if not isinstance(msgs, dict) or not all(isinstance(v, str) and k.lstrip("-").isdigit() and len(k) < 20
+                                             for k, v in msgs.items()):
         raise bad("messages", "a mapping of step numbers to strings")
+    omitted = meta.get("messages_omitted", 0)
+    if isinstance(omitted, bool) or not isinstance(omitted, int) or omitted < 0:
+        raise bad("messages_omitted", "a count >= 0")
     if not isinstance(meta.get("metadata"), dict):
         raise bad("metadata", "a mapping")
+    _check_events(path, meta["metadata"].get("events"), len(names))
     man = meta["csv"]
     if (not isinstance(man, dict) or not isinstance(man.get("sha256"), str)
             or not isinstance(man.get("rows"), int) or isinstance(man.get("rows"), bool) or man["rows"] < 0
             or not isinstance(man.get("columns"), list) or not all(isinstance(c, str) for c in man["columns"])):
         raise bad("csv", "a manifest with 'sha256' (text), 'rows' (an integer >= 0) and 'columns' (a list of names)")
+    if man["rows"] > MAX_RESULT_ROWS:
+        raise bad("csv", f"at most {MAX_RESULT_ROWS:,} rows")
+    if "robot" in meta:
+        rb = meta["robot"]
+        if (not isinstance(rb, dict) or not isinstance(rb.get("sha256"), str) or not isinstance(rb.get("file"), str)
+                or rb["file"] != path.stem + ROBOT_SUFFIX):
+            raise bad("robot", f"a manifest with 'file' ({path.stem + ROBOT_SUFFIX!r}) and 'sha256' (text)")
     return meta
 
 
-def _parse_rows(path: Path, raw: bytes, expected: list[str], manifest: dict[str, Any]) -> NDArray[np.float64]:
-    """The numbers of a result CSV (k, columns); ``ValueError`` naming ``path``, row and column."""
-    try:
-        text = raw.decode("utf-8")
-    except UnicodeDecodeError as exc:
-        raise ValueError(f"{path}: not a text file (not UTF-8 at byte {exc.start})") from None
-    try:
-        rows = list(csv.reader(io.StringIO(text, newline="")))
-    except csv.Error as exc:
-        raise ValueError(f"{path}: not a valid CSV file ({exc})") from None
-    if not rows:
-        raise ValueError(f"{path}: empty: no header row")
-    header = rows[0]
-    if header != expected or manifest["columns"] != expected:
-        missing = [c for c in expected if c not in header]
-        extra = [c for c in header if c not in expected]
-        detail = (f"missing {short_repr(missing)}" if missing else "") + (
-            f"{'; ' if missing else ''}unexpected {short_repr(extra)}" if extra else "")
-        raise ValueError(f"{path}: the columns are not those of a {len(expected)}-column result "
-                         f"({detail or 'in another order'})")
-    body = rows[1:]
+def _check_events(path: Path, events: Any, n: int) -> None:
+    """The metadata's ``events`` (as :func:`~cdpr.sim.simulate` writes them), if any."""
+    if events is None:
+        return
+    ok = isinstance(events, list)
+    for e in events if ok else []:
+        ok = ok and isinstance(e, dict) and e.get("kind") in EVENT_KINDS
+        ok = ok and isinstance(e.get("cable"), int) and not isinstance(e.get("cable"), bool) and 0 <= e["cable"] < n
+        t = e.get("time") if isinstance(e, dict) else None
+        ok = ok and isinstance(t, (int, float)) and not isinstance(t, bool) and math.isfinite(t) and t >= 0
+    if not ok:
+        raise ValueError(f"{path}: field 'metadata.events': expected a list of events (time >= 0 s, cable index "
+                         f"from 0 to {n - 1}, kind {' or '.join(EVENT_KINDS)}); got {short_repr(events)}")
+
+
+def _read_rows(path: Path, meta_name: str, expected: list[str], manifest: dict[str, Any]) -> NDArray[np.float64]:
+    """The numbers of a result CSV (k, columns), checked; ``ValueError`` naming ``path``, row and column.
+
+    Read in blocks twice: the SHA-256 first, then the rows into an array of the manifest's
+    row count (checked against the file's size before it is allocated)."""
+    with _open_regular(path, f"result file (the rows of {meta_name})") as fh:
+        size = os.fstat(fh.fileno()).st_size
+        if size > MAX_RESULT_BYTES:
+            raise ValueError(f"{path}: the result file is {_megabytes(size)}, over the limit of "
+                             f"{_megabytes(MAX_RESULT_BYTES)}")
+        digest = hashlib.sha256()
+        read = 0
+        for block in iter(lambda: fh.read(_BLOCK_BYTES), b""):
+            digest.update(block)
+            read += len(block)
+            if read > MAX_RESULT_BYTES:
+                raise ValueError(f"{path}: the result file is over the limit of {_megabytes(MAX_RESULT_BYTES)}")
+        if digest.hexdigest() != manifest["sha256"]:
+            raise ValueError(f"{path}: does not match its metadata {meta_name} (SHA-256 differs): "
+                             "the file was truncated or changed, or a save was interrupted")
+        fh.seek(0)
+        head = fh.readline(64 * 1024)
+        if not head:
+            raise ValueError(f"{path}: empty: no header row")
+        try:
+            header = head.decode("utf-8").rstrip("\r\n").split(",")
+        except UnicodeDecodeError as exc:
+            raise ValueError(f"{path}: not a text file (not UTF-8 at byte {exc.start})") from None
+        if header != expected or manifest["columns"] != expected:
+            missing = [c for c in expected if c not in header]
+            extra = [c for c in header if c not in expected]
+            detail = (f"missing {short_repr(missing)}" if missing else "") + (
+                f"{'; ' if missing else ''}unexpected {short_repr(extra)}" if extra else "")
+            raise ValueError(f"{path}: the columns are not those of a {len(expected)}-column result "
+                             f"({detail or 'in another order'})")
+        rows, width = manifest["rows"], len(expected)
+        if rows * 2 * width > size:  # each row holds width cells of a character and their separators
+            raise ValueError(f"{path}: its metadata {meta_name} says {rows} data rows, more than a file of "
+                             f"{size} bytes can hold")
+        out = np.empty((rows, width))
+        done = 0
+        while True:
+            lines = fh.readlines(_BLOCK_BYTES)
+            if not lines:
+                break
+            if done + len(lines) > rows:
+                raise ValueError(f"{path}: has more than {rows} data rows; its metadata says {rows}")
+            out[done: done + len(lines)] = _parse_block(path, lines, header, done)
+            done += len(lines)
+        if done != rows:
+            raise ValueError(f"{path}: has {done} data rows; its metadata says {rows}")
+    _check_rows(str(path), expected, out)
+    return out
+
+
+def _parse_block(path: Path, lines: list[bytes], header: list[str], first: int) -> NDArray[np.float64]:
+    """Rows ``first + 1 ...`` of a result CSV as numbers (len(lines), width); the fast parser
+    first, then cell by cell to name the row and column of a fault."""
     width = len(header)
-    for i, row in enumerate(body, start=1):
-        if len(row) != width:
-            raise ValueError(f"{path}: data row {i} has {len(row)} cells, expected {width}")
-    if len(body) != manifest["rows"]:
-        raise ValueError(f"{path}: has {len(body)} data rows; its metadata says {manifest['rows']}")
     try:
-        return np.array(body, dtype=float).reshape(len(body), width)
+        text = b"".join(lines).decode("utf-8")
+    except UnicodeDecodeError:
+        for i, ln in enumerate(lines):
+            try:
+                ln.decode("utf-8")
+            except UnicodeDecodeError as exc:
+                raise ValueError(f"{path}: data row {first + i + 1} is not text (not UTF-8 at its byte "
+                                 f"{exc.start})") from None
+        raise
+    try:
+        block = np.loadtxt(io.StringIO(text), delimiter=",", comments=None, dtype=np.float64, ndmin=2)
+        if block.shape == (len(lines), width):
+            return block
     except ValueError:
         pass
-    out = np.empty((len(body), width))
-    for i, row in enumerate(body, start=1):  # the slow way: Python's float, naming the bad cell
-        for j, cell in enumerate(row):
+    out = np.empty((len(lines), width))
+    for i, raw in enumerate(lines):  # the slow way: Python's float, naming the bad cell
+        cells = raw.decode("utf-8").rstrip("\r\n").split(",")
+        if len(cells) != width:
+            raise ValueError(f"{path}: data row {first + i + 1} has {len(cells)} cells, expected {width}")
+        for j, cell in enumerate(cells):
             try:
-                out[i - 1, j] = float(cell)
+                out[i, j] = float(cell)
             except ValueError:
-                raise ValueError(f"{path}: data row {i}, column '{header[j]}': {short_repr(cell)} is not a number") \
-                    from None
+                raise ValueError(f"{path}: data row {first + i + 1}, column '{header[j]}': {short_repr(cell)} is not "
+                                 "a number") from None
     return out
+
+
+def _read_robot(folder: Path, json_path: Path, meta: dict[str, Any]) -> "CableRobot":
+    """The robot file named by the manifest: its SHA-256 checked, then loaded; it must fit the log."""
+    from .._files import FileLoadError, load_yaml_text
+    from ..robot_file import RobotFileError, robot_from_dict
+
+    path = folder / meta["robot"]["file"]
+    data = _read_limited(path, f"robot file (the robot of {json_path.name})", MAX_FILE_BYTES)
+    if hashlib.sha256(data).hexdigest() != meta["robot"]["sha256"]:
+        raise ValueError(f"{path}: does not match its result {json_path.name} (SHA-256 differs): the file was "
+                         "changed or a save was interrupted")
+    try:
+        robot = robot_from_dict(load_yaml_text(data.decode("utf-8"), str(path)), str(path))
+    except UnicodeDecodeError as exc:
+        raise ValueError(f"{path}: not a text file (not UTF-8 at byte {exc.start}); expected a robot file") from None
+    except (FileLoadError, RobotFileError) as exc:
+        raise ValueError(str(exc)) from None
+    if robot.motion.name != meta["motion"] or list(robot.cable_names) != list(meta["cable_names"]):
+        raise ValueError(f"{path}: the robot ({robot.motion.name}, cables {short_repr(list(robot.cable_names))}) "
+                         f"does not fit its result {json_path.name} ({meta['motion']}, cables "
+                         f"{short_repr(meta['cable_names'])})")
+    return robot
+
+
+#: how much of a JSON file :func:`find_results` reads to tell a result's metadata
+_HEAD_BYTES = 4096
+
+
+def find_results(folder: str | Path) -> list[str]:
+    """Names of the results (``<name>.json`` written by :meth:`SimulationResult.save`) in ``folder``.
+
+    Only regular files are opened (a FIFO is skipped, never waited on), and only their
+    first bytes read: the format line :meth:`SimulationResult.save` writes first."""
+    folder = Path(folder)
+    names = []
+    marker = re.compile(rb'"format"\s*:\s*' + json.dumps(_FORMAT).encode())
+    for p in sorted(folder.glob("*.json")):
+        try:
+            with _open_regular(p, "file") as fh:
+                head = fh.read(_HEAD_BYTES)
+        except ValueError:
+            continue
+        if marker.search(head):
+            names.append(p.stem)
+    return names
+
+
+def _only_result(folder: Path) -> str:
+    """The name of the one result in ``folder``; ``ValueError`` when there is none or several."""
+    if not folder.is_dir():
+        raise ValueError(f"{folder}: no such result directory")
+    names = find_results(folder)
+    if not names:
+        raise ValueError(f"{folder}: no simulation result in this directory (no <name>.json written by "
+                         "SimulationResult.save)")
+    if len(names) > 1:
+        raise ValueError(f"{folder}: holds {len(names)} results ({short_repr(', '.join(names), 200)}); name one")
+    return names[0]

@@ -33,22 +33,51 @@ CHUNK_STEPS = 20000
 #: the fewest control steps of a compiled call while progress is shown (a call from Python
 #: costs about 0.2 ms: handing the loop its kernels by address)
 PROGRESS_CHUNK_STEPS = 500
-#: default share of the steps on which the controller may fail before a run counts as failed
+#: default share of the steps of any :data:`FAILURE_WINDOW` on which the controller may fail
+#: before a run counts as failed
 MAX_FAILURE_FRACTION = 0.05
+#: the window (s) over which the controller's failures are counted (see :func:`judge_run`)
+FAILURE_WINDOW = 1.0
 #: default speeds above which the platform has left any cable robot's workspace, m/s and rad/s
 MAX_SPEED = 100.0
 MAX_ANGULAR_SPEED = 1000.0
 
 
+def failure_burst(failed: np.ndarray, window_steps: int) -> tuple[int, int]:
+    """The most failures within ``window_steps`` consecutive steps of ``failed`` (k,) bool, and
+    the first step of the first window holding that many.  A run shorter than the window is
+    one window (as if it went on without failure): the count never depends on how long the
+    run is, only on the steps it has."""
+    f = np.asarray(failed, dtype=np.int64)
+    k, w = len(f), max(1, int(window_steps))
+    if k == 0:
+        return 0, 0
+    s = np.concatenate([[0], np.cumsum(f)])
+    if k <= w:
+        return int(s[-1]), 0
+    counts = s[w:] - s[:-w]
+    i = int(np.argmax(counts))
+    return int(counts[i]), i
+
+
 def judge_run(res: SimulationResult, anchors: np.ndarray, missed: list[int],
               max_failure_fraction: float = MAX_FAILURE_FRACTION, max_speed: float = MAX_SPEED,
-              max_angular_speed: float = MAX_ANGULAR_SPEED, events: Sequence[CableEvent] = ()) -> SimulationResult:
+              max_angular_speed: float = MAX_ANGULAR_SPEED, events: Sequence[CableEvent] = (), *,
+              control_period: float | None = None, failure_window: float = FAILURE_WINDOW) -> SimulationResult:
     """The run's outcome by the rules of :func:`simulate`: ``res`` itself, or a copy cut at
     the step where the platform left the workspace, with ``completed=False`` and the reason.
 
     ``missed``: the steps where the controller failed (its tensions do not produce the
     wrench it asked for; ``StepLog.wrench_missed``); ``events`` the run's cable events,
-    named in the message of a run that failed after one."""
+    named in the message of a run that failed after one.
+
+    The controller's failures are counted in every window of ``failure_window`` s
+    (``W = round(failure_window / control_period)`` consecutive steps; ``control_period``
+    default: the log's time step): the run fails when some window holds more than
+    ``max_failure_fraction * W`` of them (:func:`failure_burst`).  A count over a window of
+    fixed length, not a fraction of the whole run, so the verdict does not flip with the
+    run's length: the 13 start-up failures of a short run are judged as those of a long one,
+    and 980 failures in one second are not diluted by a long quiet run after them."""
     k = len(res.time)
     if k == 0:
         return res
@@ -72,12 +101,21 @@ def judge_run(res: SimulationResult, anchors: np.ndarray, missed: list[int],
         return replace(res, **cut, messages={s: v for s, v in res.messages.items() if s <= i}, completed=False,
                        message=f"the platform left the workspace at t = {res.time[i]:.6g} s: {why} "
                                f"(limits {max_speed:g} m/s, {max_angular_speed:g} rad/s){after}")
-    fails = sum(1 for s in missed if s < k)
-    if res.completed and fails > max_failure_fraction * k:
-        first = res.messages.get(min(missed), "")
+    period = control_period if control_period is not None else (
+        float(res.time[1] - res.time[0]) if k > 1 else failure_window)
+    window = max(1, int(round(failure_window / period)))
+    failed = np.zeros(k, dtype=bool)
+    failed[[s for s in missed if 0 <= s < k]] = True
+    fails, start = failure_burst(failed, window)
+    if res.completed and fails > max_failure_fraction * window:
+        span = min(window, k)
+        first = res.messages.get(start + int(np.argmax(failed[start:start + span])), "")
+        where = (f"from t = {res.time[start]:.6g} s to {res.time[start + span - 1]:.6g} s" if span > 1
+                 else f"at t = {res.time[start]:.6g} s")
         return replace(res, completed=False,
-                       message=f"the controller failed on {fails} of {k} steps (more than the "
-                               f"{max_failure_fraction:.0%} allowed){after}; the first: {first}")
+                       message=f"the controller failed on {fails} of the {span} steps {where} (more than the "
+                               f"{max_failure_fraction:.0%} allowed in any {failure_window:g} s, "
+                               f"{window} steps){after}; the first: {first}")
     return res
 
 
@@ -99,6 +137,7 @@ def simulate(
     max_speed: float = MAX_SPEED,
     max_angular_speed: float = MAX_ANGULAR_SPEED,
     events: Sequence[CableEvent] = (),
+    failure_window: float = FAILURE_WINDOW,
 ) -> SimulationResult:
     """Run the closed loop for ``duration`` s; returns a :class:`SimulationResult`.
 
@@ -109,9 +148,14 @@ def simulate(
 
     A run is judged when it ends (:func:`judge_run`): it is not ``completed`` when the
     controller failed (no tensions within the limits met its request) on more than
-    ``max_failure_fraction`` of the steps, or when the platform left the workspace (its
-    position outside the anchors' bounding box grown by the box's size on every side, or a
-    speed above ``max_speed`` m/s or ``max_angular_speed`` rad/s: the log is cut at that step).
+    ``max_failure_fraction`` of the steps of some ``failure_window`` s of the run (a run
+    shorter than the window: of the window's steps), or when the platform left the workspace
+    (its position outside the anchors' bounding box grown by the box's size on every side, or
+    a speed above ``max_speed`` m/s or ``max_angular_speed`` rad/s: the log is cut at that step).
+
+    The result carries the robot (:attr:`SimulationResult.robot`, the plant's) and says in its
+    metadata which plant ran: ``plant`` (``own``, ``mujoco``, else the plant's class name),
+    ``plant_step`` (s) and ``winch_mode``.
 
     With the own plant, no noise or delay, and a controller whose tension step has a
     compiled form (``lp`` or ``lbsc`` at degree of redundancy 1), the loop runs compiled
@@ -123,12 +167,15 @@ def simulate(
     control step at or after its time: the plant applies it, then the controller is told
     (:meth:`~cdpr.control.FeedbackLinearizationController.lose_cable`).  The compiled loop
     runs up to the first event and the step-by-step loop from there; the events are in the
-    result's metadata.
+    result's metadata.  An event at or after the run's end cannot happen: it is not applied,
+    and the metadata's ``warnings`` (a list of lines) say so.
     """
     if not control_period > 0 or not duration > 0:
         raise ValueError(f"duration and control_period must be positive; got {duration}, {control_period}")
     if delay_steps < 0:
         raise ValueError(f"delay_steps must be >= 0; got {delay_steps}")
+    if not (np.isfinite(failure_window) and failure_window > 0):
+        raise ValueError(f"failure_window must be a positive number of s; got {failure_window}")
     if controller.winch_mode != plant.winch_mode:
         raise ValueError(f"the controller commands {controller.winch_mode!r} winches but the plant's are "
                          f"{plant.winch_mode!r}: use the same winch mode for both")
@@ -141,6 +188,13 @@ def simulate(
     plant.clear_cable_failures()
     controller.reset()
     meta = dict(metadata or {})
+    meta.update(plant=plant_name(plant), plant_step=float(plant.step), winch_mode=plant.winch_mode)
+    late = [e for e, at in zip(events, at_step) if at >= steps]
+    if late:
+        events = [e for e in events if e not in late]
+        at_step = event_steps(events, control_period)
+        meta["warnings"] = list(meta.get("warnings") or []) + [
+            late_event_warning(late, steps * control_period, robot.cable_names)]
     if events:
         meta["events"] = [e.as_dict() for e in events]
     rng = np.random.default_rng(seed)
@@ -160,7 +214,23 @@ def simulate(
         parts.append(_simulate_python(controller, plant, k0, steps, control_period, noise, delay_steps, rng,
                                       progress, meta, list(zip(at_step, told, events))))
     res = parts[0] if len(parts) == 1 else _joined(parts)
-    return judge_run(res, *judge, events=events)
+    return judge_run(replace(res, robot=robot), *judge, events=events, control_period=control_period,
+                     failure_window=failure_window)
+
+
+def plant_name(plant: Plant) -> str:
+    """Which plant it is: ``own`` (:class:`~cdpr.sim.plant.OwnPlant`), ``mujoco``
+    (:class:`~cdpr.sim.mujoco_plant.MujocoPlant`), else the class's name."""
+    if isinstance(plant, OwnPlant):
+        return "own"
+    name = type(plant).__name__
+    return "mujoco" if name == "MujocoPlant" and type(plant).__module__.endswith("mujoco_plant") else name
+
+
+def late_event_warning(late: Sequence[CableEvent], end: float, names: Sequence[str] | None = None) -> str:
+    """The line that says cable events at or after a run's end (``end`` s) were not applied."""
+    what = "; ".join(describe_event(e, names) for e in late)
+    return (f"{len(late)} cable event(s) at or after the run's end (t = {end:g} s) not applied: {what}")
 
 
 def _joined(parts: list[SimulationResult]) -> SimulationResult:

@@ -9,7 +9,6 @@ Every failure is a ``ValueError`` with a one-line message.
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -18,11 +17,10 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..robot import CableRobot
-from ..sim.result import SimulationResult
+from ..sim.result import SimulationResult, find_results
 
-__all__ = ["ViewSource", "find_results", "load_result_path", "resolve_view_source", "robot_for_result"]
-
-_RESULT_FORMAT = "cdpr simulation result"
+__all__ = ["NoRobotError", "ViewSource", "find_results", "load_result_path", "resolve_view_source",
+           "robot_for_result"]
 
 
 @dataclass
@@ -42,57 +40,64 @@ class ViewSource:
     workspace: Any = None
 
 
-def find_results(folder: Path) -> list[str]:
-    """Names of the results (``<name>.json`` written by ``SimulationResult.save``) in ``folder``."""
-    names = []
-    for p in sorted(folder.glob("*.json")):
-        try:
-            with open(p, encoding="utf-8") as f:
-                head = json.load(f)
-        except (OSError, ValueError):
-            continue
-        if isinstance(head, dict) and head.get("format") == _RESULT_FORMAT:
-            names.append(p.stem)
-    return names
+class NoRobotError(ValueError):
+    """A result whose robot cannot be found (it carries none, names no shipped case, and its
+    folder holds no ``robot.yaml``): the caller must give it."""
 
 
 def load_result_path(path: str | Path) -> tuple[SimulationResult, Path]:
     """A result from a folder holding exactly one (or a ``<name>.json`` file); returns it and its folder."""
     p = Path(path)
-    if p.is_file() and p.suffix == ".json":
+    if p.suffix == ".json" and not p.is_dir():
         return SimulationResult.load(p.parent, p.stem), p.parent
     if not p.is_dir():
         raise ValueError(f"{p}: no such result directory")
     names = find_results(p)
-    if not names:
-        raise ValueError(f"{p}: no simulation result in this directory (no <name>.json written by 'cdpr simulate')")
     if len(names) > 1:
         raise ValueError(f"{p}: holds {len(names)} results ({', '.join(names)}); name one: {p / names[0]}.json")
-    return SimulationResult.load(p, names[0]), p
+    return SimulationResult.load(p), p
 
 
 def robot_for_result(result: SimulationResult, folder: Path | None = None,
                      robot: CableRobot | None = None) -> CableRobot:
-    """The robot of a result: ``robot`` if given, else the robot of the shipped case named in
-    its metadata, else ``robot.yaml`` in its folder; it must fit the result's motion and cables."""
+    """The robot of a result: ``robot`` if given, else the one the result carries
+    (:attr:`SimulationResult.robot`, read back from its ``<name>.robot.yaml``), else the robot
+    of the shipped case named in its metadata, else ``robot.yaml`` in ``folder`` (results
+    saved before results carried their robot); it must fit the result's motion and cables.
+    :class:`NoRobotError` when none is found."""
     from ..cases import list_cases, load_case
-    from ..robot_file import load_robot
 
-    found = robot
-    where = "--robot"
+    found, where = robot, "given"
+    if found is None and result.robot is not None:
+        found, where = result.robot, "the result carries"
     if found is None:
         case = (result.metadata or {}).get("case")
         if isinstance(case, str) and case in list_cases():
-            found, where = load_case(case).robot, f"case {case!r}"
-    if found is None and folder is not None and (folder / "robot.yaml").is_file():
-        found, where = load_robot(folder / "robot.yaml"), str(folder / "robot.yaml")
+            found, where = load_case(case).robot, f"of case {case!r}"
+    if found is None and folder is not None and (folder / "robot.yaml").exists():
+        found, where = _load_robot_file(folder / "robot.yaml"), f"of {folder / 'robot.yaml'}"
     if found is None:
-        raise ValueError("the result names no shipped case and its folder has no robot.yaml: give the robot "
-                         "(--robot MODEL|FILE)")
+        raise NoRobotError("the result carries no robot (saved without one), names no shipped case, and its folder "
+                           "has no robot.yaml: give the robot it ran on")
     if found.motion.name != result.motion or found.n_cables != len(result.cable_names):
-        raise ValueError(f"the robot of {where} ({found.motion.name}, {found.n_cables} cables) does not fit the "
+        raise ValueError(f"the robot {where} ({found.motion.name}, {found.n_cables} cables) does not fit the "
                          f"result ({result.motion}, {len(result.cable_names)} cables)")
     return found
+
+
+def _load_robot_file(path: Path) -> CableRobot:
+    """A robot file, refused (``ValueError``) without opening it when it is not a regular file."""
+    import stat
+
+    from ..robot_file import load_robot
+
+    try:
+        mode = path.stat().st_mode
+    except OSError as exc:
+        raise ValueError(f"{path}: cannot read the robot file ({exc.strerror or exc})") from None
+    if not stat.S_ISREG(mode):
+        raise ValueError(f"{path}: not a regular file, not a robot file")
+    return load_robot(path)
 
 
 def _is_case_file(p: Path) -> bool:
@@ -105,13 +110,14 @@ def _is_case_file(p: Path) -> bool:
     return isinstance(data, dict) and "trajectory" in data
 
 
-def resolve_view_source(spec: str, *, robot: str | None = None) -> ViewSource:
+def resolve_view_source(spec: str, *, robot: CableRobot | str | None = None) -> ViewSource:
     """The robot, model, case or result named by ``spec`` (see ``cdpr view --help``).
 
     A ``.npz`` file or ``.zarr`` store is a workspace result (:mod:`cdpr.workspace`); a
     directory or ``.json`` file is a simulation result; a ``.yaml`` file is a case when it has a
     trajectory, else a robot; a bare name is a shipped model, then a shipped case.
-    ``robot`` (a model name or robot file) gives a result's robot when it cannot be found.
+    ``robot`` (a robot, a model name or a robot file) gives a result's robot (default: the
+    one :func:`robot_for_result` finds).  A result without steps is refused (``ValueError``).
     """
     from .. import models
     from ..cases import list_cases, load_case
@@ -127,7 +133,9 @@ def resolve_view_source(spec: str, *, robot: str | None = None) -> ViewSource:
         return ViewSource(ws.robot, ws.robot.home(), "lp", 0.0, workspace=ws, title=f"{ws.robot.name}: workspace")
     if p.is_dir() or p.suffix == ".json":
         res, folder = load_result_path(p)
-        given = None if robot is None else _robot_from_spec(robot)
+        if len(res.time) == 0:
+            raise ValueError(f"{p}: the result has no steps to show")
+        given = _robot_from_spec(robot) if isinstance(robot, str) else robot
         r = robot_for_result(res, folder, given)
         sigma = float((res.metadata or {}).get("sigma_min") or 0.0)
         method = str((res.metadata or {}).get("tension_method") or "lp")
@@ -136,7 +144,7 @@ def resolve_view_source(spec: str, *, robot: str | None = None) -> ViewSource:
     if p.suffix in (".yaml", ".yml") or p.exists():
         if p.exists() and p.is_file() and _is_case_file(p):
             return _case_source(load_case(p))
-        r = load_robot(p)
+        r = _load_robot_file(p) if p.exists() else load_robot(p)
         return ViewSource(r, r.home(), "lp", 0.0, title=r.name)
     if spec in models.list_models():
         r = models.load(spec)
@@ -150,7 +158,7 @@ def resolve_view_source(spec: str, *, robot: str | None = None) -> ViewSource:
 def _robot_from_spec(spec: str) -> CableRobot:
     from .. import models
 
-    return models.resolve(spec, label=f"--robot {spec}")
+    return models.resolve(spec, label=f"robot {spec}")
 
 
 def _case_source(case) -> ViewSource:
