@@ -114,3 +114,90 @@ def test_item15_controller_and_plant_winch_modes_must_agree(P, compiled):
         ctl = _controller(P, winch_mode=ctl_mode)
         with pytest.raises(ValueError, match="use the same winch mode for both"):
             simulate(ctl, OwnPlant(P, plant_mode), duration=0.01, control_period=1e-3, compiled=compiled)
+
+
+# --- issue 18, item 6: the failure fraction does not flip with the run's length ---------------
+def _hanging_point():
+    """A point mass hung from four cables (tensions >= 0.5 N): it cannot be pulled down faster
+    than gravity, so a circle in a vertical plane started at full speed downwards fails for its
+    first steps, until the platform catches up."""
+    anchors = np.array([[0.0, 0.0, 1.0], [1.0, 0.0, 1.0], [1.0, 1.0, 1.0], [0.0, 1.0, 1.0]])
+    return cdpr.CableRobot(name="hanging", motion=cdpr.robot.MOTION_PATTERNS["3T"], anchors=anchors,
+                           attachments=np.zeros((4, 3)), cable_stiffness=np.full(4, 2000.0),
+                           tension_min=np.full(4, 0.5), tension_max=np.full(4, 100.0), mass=0.5,
+                           inertia=np.zeros((0, 0)), center_of_mass=np.zeros(3), gravity=np.array([0, 0, -9.81]))
+
+
+def test_item6_start_up_failures_judged_the_same_in_a_short_and_a_long_run():
+    from cdpr.control.trajectories import CircleTrajectory
+
+    robot = _hanging_point()
+    traj = CircleTrajectory(robot.motion, np.array([0.5, 0.5, 0.5]), 0.055, 1.0, (0, 2), np.pi)
+    runs = []
+    for duration in (0.2, 1.5):
+        ctl = FeedbackLinearizationController(robot, traj, [100.0] * 3, [20.0] * 3)
+        runs.append(simulate(ctl, OwnPlant(robot), duration, 1e-3, initial_pose=traj.evaluate(0.0)[0]))
+    short, long = runs
+    # the same 13 start-up failures: more than 5% of the short run's 200 steps, less of the long run's
+    assert short.solver_failures == long.solver_failures == 13
+    assert np.flatnonzero(short.status).max() < 20
+    assert short.completed and long.completed, (short.message, long.message)
+
+
+def _log(k: int, failed) -> tuple:
+    res = cdpr.sim.SimulationResult(
+        motion="2T", cable_names=["a", "b", "c"], time=np.arange(k) * 1e-3, pose=np.full((k, 2), 0.5),
+        reference=np.full((k, 2), 0.5), error=np.zeros((k, 2)), twist=np.zeros((k, 2)), commanded=np.ones((k, 3)),
+        actual=np.ones((k, 3)), slack=np.zeros((k, 3), bool), lam_min=np.ones(k), lam_max=np.ones(k),
+        status=np.zeros(k, np.int64), messages={int(s): f"failed at {s}" for s in failed})
+    return res, np.array([[0.0, 0.0], [1.0, 0.0], [0.5, 1.0]]), [int(s) for s in failed]
+
+
+def test_item6_a_burst_of_failures_is_not_diluted_by_a_long_run():
+    """60 failures within 0.1 s of a 20 s run (0.3% of it) fail it: more than 5% of one second."""
+    res, anchors, missed = _log(20_000, np.arange(10_000, 10_060))
+    out = runner_module.judge_run(res, anchors, missed, control_period=1e-3)
+    assert not out.completed
+    assert "failed on 60 steps between t = 10 s and 10.059 s" in out.message
+    assert "5%, 50 of 1000 steps, allowed in any 1 s" in out.message and "the first: failed at 10000" in out.message
+    # 50 (5% of a window) is allowed, 51 not
+    assert runner_module.judge_run(*_log(20_000, np.arange(5000, 5050)), control_period=1e-3).completed
+    assert not runner_module.judge_run(*_log(20_000, np.arange(5000, 5051)), control_period=1e-3).completed
+
+
+def test_item6_property_a_longer_run_never_turns_a_failure_into_a_success():
+    """Random failure patterns: the verdict on every prefix of a log is monotone in its length
+    (once a run has failed, a longer one with the same steps has failed too), and a prefix is
+    judged by its steps alone (the same count of start-up failures in any length)."""
+    rng = np.random.default_rng(6)
+    for _ in range(20):
+        k = 3000
+        failed = np.flatnonzero(rng.uniform(size=k) < rng.uniform(0.0, 0.08))
+        verdicts = []
+        for length in range(50, k + 1, 50):
+            res, anchors, missed = _log(length, failed[failed < length])
+            verdicts.append(runner_module.judge_run(res, anchors, missed, control_period=1e-3).completed)
+        assert all(not b for a, b in zip(verdicts, verdicts[1:]) if not a)  # once False, False after
+        counts = [runner_module.failure_burst(np.isin(np.arange(n), failed), 1000)[0] for n in range(50, k + 1, 50)]
+        assert verdicts == [c <= 50 for c in counts]
+
+
+def test_item6_failure_window_is_a_parameter_and_checked(P):
+    with pytest.raises(ValueError, match="failure_window"):
+        simulate(_controller(P), OwnPlant(P), duration=0.01, control_period=1e-3, failure_window=0.0)
+    weak = dataclasses.replace(P, tension_max=np.full(4, 1.2))
+    res = simulate(_controller(weak), OwnPlant(weak), duration=0.05, control_period=1e-3,
+                   initial_pose=[0.55, 0.5, 0.0], failure_window=10.0)  # 50 failures of a 10 000-step window
+    assert res.completed and res.solver_failures == 50
+
+
+# --- issue 18, item 10: which plant ran ------------------------------------------------------
+def test_item10_the_result_says_which_plant_ran(P):
+    res = simulate(_controller(P), OwnPlant(P), duration=0.01, control_period=1e-3, initial_pose=[0.5, 0.5, 0.0],
+                   metadata={"plant": "something else"})
+    assert res.metadata["plant"] == "own" and res.metadata["plant_step"] == 1e-4
+    assert res.metadata["winch_mode"] == "force" and res.robot is P
+    from cdpr.sim.mujoco_plant import MujocoPlant
+
+    res = simulate(_controller(P), MujocoPlant(P), duration=0.01, control_period=1e-3, initial_pose=[0.5, 0.5, 0.0])
+    assert res.metadata["plant"] == "mujoco"

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import math
 import textwrap
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -286,7 +287,9 @@ def animate_result(result: "SimulationResult", path: str | Path, robot: "CableRo
         with atomic_path(path) as tmp:
             # the writer picks its format from the suffix: keep it on the temporary name
             target = tmp.with_name(tmp.name + path.suffix) if tmp.suffix.lower() != path.suffix.lower() else tmp
-            canvas.draw()
+            with warnings.catch_warnings():  # a picture too small for its labels: drawn as it comes
+                warnings.filterwarnings("ignore", message="constrained_layout not applied")
+                canvas.draw()
             background = canvas.copy_from_bbox(fig.bbox)
             writer.open(target, *canvas.get_width_height())
             try:

@@ -108,14 +108,15 @@ def judge_run(res: SimulationResult, anchors: np.ndarray, missed: list[int],
     failed[[s for s in missed if 0 <= s < k]] = True
     fails, start = failure_burst(failed, window)
     if res.completed and fails > max_failure_fraction * window:
-        span = min(window, k)
-        first = res.messages.get(start + int(np.argmax(failed[start:start + span])), "")
-        where = (f"from t = {res.time[start]:.6g} s to {res.time[start + span - 1]:.6g} s" if span > 1
-                 else f"at t = {res.time[start]:.6g} s")
+        inside = start + np.flatnonzero(failed[start:start + window])
+        first, last = int(inside[0]), int(inside[-1])
+        where = (f"between t = {res.time[first]:.6g} s and {res.time[last]:.6g} s" if last > first
+                 else f"at t = {res.time[first]:.6g} s")
+        allowed = int(np.floor(max_failure_fraction * window + 1e-9))
         return replace(res, completed=False,
-                       message=f"the controller failed on {fails} of the {span} steps {where} (more than the "
-                               f"{max_failure_fraction:.0%} allowed in any {failure_window:g} s, "
-                               f"{window} steps){after}; the first: {first}")
+                       message=f"the controller failed on {fails} steps {where} (more than the "
+                               f"{max_failure_fraction:.0%}, {allowed} of {window} steps, allowed in any "
+                               f"{failure_window:g} s){after}; the first: {res.messages.get(first, '')}")
     return res
 
 

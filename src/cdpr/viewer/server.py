@@ -37,7 +37,7 @@ from ..tensions import METHODS, distribute_tensions
 from . import scene as sc
 from .sources import ViewSource
 
-__all__ = ["METHOD_CHOICES", "Viewer", "check_port_free"]
+__all__ = ["METHOD_CHOICES", "Viewer", "check_port_free", "slider_box"]
 
 #: the tension methods the viewer offers (those that need no option beyond the LBSC bound)
 METHOD_CHOICES = tuple(m for m in ("lp", "lbsc", "qp", "closed-form", "improved-closed-form", "pinv") if m in METHODS)
@@ -66,6 +66,31 @@ def check_port_free(host: str, port: int) -> None:
             if exc.errno in (98, 48, 10048):  # EADDRINUSE on Linux, macOS, Windows
                 raise ValueError(f"port {port} on {host} is in use; choose another with --port") from None
             raise ValueError(f"cannot listen on {host}:{port} ({exc.strerror or exc})") from None
+
+
+def slider_box(robot: CableRobot) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """The range (lower, upper corner, m) of the position sliders: the robot's
+    ``workspace_box``, else the anchors' bounding box; a side of the anchors' box that is
+    flat (all anchors at one height) is opened by half the frame's size, along gravity only
+    when gravity acts along it (a suspended robot hangs below its anchors).  Along gravity,
+    the range never goes above the highest anchor."""
+    a = robot.anchors
+    size = sc.frame_size(robot)
+    g = np.zeros(robot.motion.dim) if robot.gravity is None else np.asarray(robot.gravity, dtype=float)
+    if robot.workspace_box is not None:
+        lo, hi = (np.array(v, dtype=float) for v in robot.workspace_box)
+    else:
+        lo, hi = a.min(axis=0).astype(float), a.max(axis=0).astype(float)
+        for i in np.flatnonzero(hi - lo < 1e-9):
+            lo[i] -= 0.5 * size if g[i] <= 0 else 0.0
+            hi[i] += 0.5 * size if g[i] >= 0 else 0.0
+    down, up = g < 0, g > 0  # gravity along -axis: the anchors are the top; along +axis: the bottom
+    hi[down] = np.minimum(hi[down], a.max(axis=0)[down])
+    lo[up] = np.maximum(lo[up], a.min(axis=0)[up])
+    flat = hi - lo < 1e-9
+    lo[flat] -= 0.5 * size * ~up[flat]
+    hi[flat] += 0.5 * size * ~down[flat]
+    return lo, hi
 
 
 def _rotation_wxyz(axes: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -113,6 +138,8 @@ class Viewer:
         self.tensions: NDArray[np.float64] | None = None
         self.solution: Any = None
         self.scene_state: sc.RobotScene | None = None
+        #: which tensions the cables, the ellipsoid and its eigenvalue shown are of, in words
+        self.tension_label = ""
         self._lock = threading.RLock()
         self._closed = threading.Event()
         self._size = sc.frame_size(self.robot)
@@ -207,8 +234,7 @@ class Viewer:
 
     def _build_pose_controls(self) -> None:
         r, g = self.robot, self.server.gui
-        lo = r.anchors.min(axis=0)
-        hi = r.anchors.max(axis=0)
+        lo, hi = slider_box(r)
         names = {"2T": ["x", "y"], "1R2T": ["x", "y", "phi"], "3T": ["x", "y", "z"],
                  "3R3T": ["x", "y", "z", "rx", "ry", "rz"]}[r.motion.name]
         x0 = np.asarray(self.source.pose, dtype=float)
@@ -217,8 +243,6 @@ class Viewer:
             for i, name in enumerate(names):
                 if i < r.motion.dim:
                     a, b, unit = float(lo[i]), float(hi[i]), "m"
-                    if b - a < 1e-9:
-                        a, b = a - 0.5 * self._size, b + 0.5 * self._size
                     step = (b - a) / 1000.0
                 else:
                     a, b, unit, step = -0.6, 0.6, "rad", 0.001
@@ -365,8 +389,11 @@ class Viewer:
                 err = float(res.position_error[k])
                 extra = f"t = {res.time[k]:.3f} s, position error {1e3 * err:.2f} mm"
                 self._message = ""
+                self.tension_label = ("the actual (plant) tensions, slack cables left out" if actual
+                                      else "the commanded tensions")
             else:
                 t = self._solve(x)
+                self.tension_label = f"the tensions of {self.method.value} for the static wrench"
             try:
                 state = sc.robot_scene(self.robot, x, t, scale=self._scale, slack=slack,
                                        sigma_min=self.sigma_min() or None)
@@ -436,7 +463,15 @@ class Viewer:
         bound = "" if not sigma else (f" vs LBSC bound {sigma:g}: **{'met' if ell.meets_bound else 'NOT met'}**")
         shape = (f"ellipsoid: {ell.drawn}; longest axis = least stiff" if ell.definite
                  else "not positive definite: no ellipsoid (the least stiff axis is drawn capped)")
-        self._stiffness_md.content = f"smallest eigenvalue of sym(K): {ell.lam_min:.4g} {unit}{bound}  \n{shape}"
+        logged = ""
+        res = self.source.result
+        if res is not None and str(self.tension_source.value).startswith("actual"):
+            # what the controller logged (and what ``cdpr simulate`` reports): at its commanded tensions
+            lam = float(res.lam_min[self.frame_index()])
+            met = "" if not sigma else f": {'met' if lam >= sigma - 1e-6 * max(1.0, abs(sigma)) else 'NOT met'}"
+            logged = f"  \nat the commanded tensions (the controller's, as logged): {lam:.4g} {unit}{met}"
+        self._stiffness_md.content = (f"smallest eigenvalue of sym(K) at {html.escape(self.tension_label)}: "
+                                      f"{ell.lam_min:.4g} {unit}{bound}{logged}  \n{shape}")
 
     # --- playback ------------------------------------------------------------------
     def toggle_play(self) -> None:
