@@ -110,3 +110,44 @@ def test_cli_animate(planar_run, tmp_path):
         assert r.exit_code == 2
         err = r.stderr.strip()
         assert err.count("\n") == 0 and err.startswith("cdpr: error:") and match in err, err
+
+
+# --- issue 18, item 11: every label inside the frame ------------------------------------------
+@pytest.mark.parametrize("size", [(640, 480), (800, 600), (480, 360)])
+@pytest.mark.parametrize("which", ["planar", "spatial"])
+def test_item11_labels_are_inside_the_frame(planar_run, spatial_run, tmp_path, monkeypatch, size, which):
+    """fig9.gif (640x480) cut its x label: every text of the figure lies inside the picture."""
+    import matplotlib.pyplot as plt
+
+    from cdpr import animation
+
+    kept = []
+    monkeypatch.setattr(animation.plt, "close", lambda fig: kept.append(fig))
+    run = planar_run if which == "planar" else spatial_run
+    animate_result(run, tmp_path / "a.gif", fps=10, speed=0.5, width=size[0], height=size[1])
+    (fig,) = kept
+    renderer = fig.canvas.get_renderer()
+    texts = [fig._suptitle, *fig.legends[0].get_texts()]
+    for ax in fig.axes:
+        texts += [ax.title, ax._left_title, ax._right_title]
+        for axis in (ax.xaxis, ax.yaxis, getattr(ax, "zaxis", None)):
+            if axis is None or not axis.get_visible():
+                continue
+            lo, hi = sorted(axis.get_view_interval())
+            texts.append(axis.label)
+            texts += [t.label1 for t in axis.get_major_ticks() if lo - 1e-9 <= t.get_loc() <= hi + 1e-9]
+    texts = [t for t in texts if t is not None and t.get_text().strip() and t.get_visible()]
+    labels = {t.get_text() for t in texts}
+    assert {"x [m]", "y [m]", "reference", "actual", "actual cable tension [N]"} <= labels
+    for t in texts:
+        box = t.get_window_extent(renderer)
+        assert box.x0 >= -1 and box.y0 >= -1 and box.x1 <= size[0] + 1 and box.y1 <= size[1] + 1, (t.get_text(), box)
+    plt.close(fig)
+
+
+def test_item7_a_time_that_is_not_finite_is_refused(planar_run, tmp_path):
+    import dataclasses
+
+    bad = dataclasses.replace(planar_run, time=np.concatenate([planar_run.time[:-1], [np.inf]]))
+    with pytest.raises(ValueError, match="finite and increasing"):
+        animate_result(bad, tmp_path / "a.gif")

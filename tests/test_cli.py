@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+import json
 import subprocess
 import sys
 
 import mujoco
+import numpy as np
 import pytest
 from click.testing import CliRunner
 
@@ -209,3 +211,70 @@ def test_usage_errors_are_one_line_too(args, fragment):
     assert proc.returncode == 2
     lines = [ln for ln in proc.stderr.splitlines() if ln.strip()]
     assert len(lines) == 1 and lines[0].startswith("cdpr: error: ") and fragment in lines[0], proc.stderr
+
+
+# --- issue 18, items 7 and 10: the summary says what was measured, and which plant ran -----------
+_HANGING = """\
+name: hanging-point
+motion: 3T
+gravity: [0.0, 0.0, -9.81]
+platform: {mass: 0.5}
+tension_limits: [0.5, 100.0]
+cables:
+  - {anchor: [0.0, 0.0, 1.0], stiffness: 2000.0, name: south-west}
+  - {anchor: [1.0, 0.0, 1.0], stiffness: 2000.0, name: south-east}
+  - {anchor: [1.0, 1.0, 1.0], stiffness: 2000.0, name: north-east}
+  - {anchor: [0.0, 1.0, 1.0], stiffness: 2000.0, name: north-west}
+"""
+
+
+def _hanging_case(tmp_path, robot=_HANGING, extra="", sigma=10.0):
+    (tmp_path / "r.yaml").write_text(robot)
+    (tmp_path / "c.yaml").write_text(f"""\
+name: c
+title: hanging point holding a pose
+robot: r.yaml
+trajectory: {{type: line, start: [0.6, 0.6, 0.5], velocity: [0.0, 0.0, 0.0]}}
+initial_pose: [0.6, 0.6, 0.5]
+duration: 0.05
+control_period: 0.001
+metrics_window: [0.0, 0.05]
+plant: {{type: own, step: 0.0001, winch_mode: force}}
+controller: {{kp: 100.0, kd: 20.0, tension_method: lbsc, tension_options: {{sigma_min: {sigma}}}}}
+""" + extra)
+    return tmp_path / "c.yaml"
+
+
+def test_item7_bound_held_on_the_steps_that_succeeded(tmp_path):
+    weak = _HANGING.replace("[0.5, 100.0]", "[0.5, 1.0]")  # 4 x 1 N cannot hold 0.5 kg
+    r = run_split("simulate", str(_hanging_case(tmp_path, weak)), "--out", str(tmp_path / "o"), "--quiet")
+    assert r.exit_code == 1, r.output
+    assert "LBSC bound 10: not measured: none of the 50 steps succeeded" in r.stdout
+    assert "solver failures 50 of 50 steps" in r.stdout and ": held" not in r.stdout
+    ok = run_split("simulate", str(_hanging_case(tmp_path)), "--out", str(tmp_path / "o"), "--quiet")
+    assert ok.exit_code == 0, ok.output
+    assert "LBSC bound 10: held on all 50 steps" in ok.stdout and "solver failures 0 of 50 steps" in ok.stdout
+    high = run_split("simulate", str(_hanging_case(tmp_path, sigma=1e6)), "--out", str(tmp_path / "o"), "--quiet")
+    assert "LBSC bound 1e+06: NOT held on 50 of 50 steps" in high.stdout or \
+        "LBSC bound 1e+06: not measured" in high.stdout, high.stdout
+
+
+def test_item7_a_broken_cable_is_reported_broken_not_slack(tmp_path):
+    event = "events:\n  - {time: 0.02, cable: south-west, kind: cable_break}\n"
+    r = run_split("simulate", str(_hanging_case(tmp_path, extra=event)), "--out", str(tmp_path / "o"), "--quiet")
+    assert r.exit_code == 0, r.output
+    assert "at least one cable slack in 0% of the window's steps (not counting the broken: south-west (index 0) " \
+           "breaks at t = 0.02 s)" in r.stdout, r.stdout
+    from cdpr.sim import SimulationResult
+
+    res = SimulationResult.load(tmp_path / "o")
+    assert res.slack[:, 0].sum() >= 29 and np.array_equal(res.broken[:, 0], res.time >= 0.02 - 1e-12)
+
+
+def test_item10_simulate_says_which_plant_ran(tmp_path):
+    r = run_split("simulate", str(_hanging_case(tmp_path)), "--out", str(tmp_path / "o"), "--quiet",
+                  "--plant", "mujoco")
+    assert r.exit_code == 0, r.output
+    assert r.stdout.splitlines()[0] == "c: completed (mujoco plant, force winches, step 0.0001 s)"
+    meta = json.loads((tmp_path / "o" / "c.json").read_text())["metadata"]
+    assert meta["plant"] == "mujoco" and meta["plant_step"] == 1e-4

@@ -154,15 +154,16 @@ def _log(k: int, failed) -> tuple:
 
 
 def test_item6_a_burst_of_failures_is_not_diluted_by_a_long_run():
-    """60 failures within 0.1 s of a 20 s run (0.3% of it) fail it: more than 5% of one second."""
+    """60 failures within 0.1 s of a 20 s run (0.3% of it) fail it: more than 5% of half a second."""
     res, anchors, missed = _log(20_000, np.arange(10_000, 10_060))
     out = runner_module.judge_run(res, anchors, missed, control_period=1e-3)
     assert not out.completed
     assert "failed on 60 steps between t = 10 s and 10.059 s" in out.message
-    assert "5%, 50 of 1000 steps, allowed in any 1 s" in out.message and "the first: failed at 10000" in out.message
-    # 50 (5% of a window) is allowed, 51 not
-    assert runner_module.judge_run(*_log(20_000, np.arange(5000, 5050)), control_period=1e-3).completed
-    assert not runner_module.judge_run(*_log(20_000, np.arange(5000, 5051)), control_period=1e-3).completed
+    assert "5%, 25 of 500 steps, allowed in any 0.5 s" in out.message and "the first: failed at 10000" in out.message
+    # 25 (5% of a window) is allowed, 26 not, in a long run and in a short one
+    for k in (20_000, 100):
+        assert runner_module.judge_run(*_log(k, np.arange(50, 75)), control_period=1e-3).completed
+        assert not runner_module.judge_run(*_log(k, np.arange(50, 76)), control_period=1e-3).completed
 
 
 def test_item6_property_a_longer_run_never_turns_a_failure_into_a_success():
@@ -178,8 +179,11 @@ def test_item6_property_a_longer_run_never_turns_a_failure_into_a_success():
             res, anchors, missed = _log(length, failed[failed < length])
             verdicts.append(runner_module.judge_run(res, anchors, missed, control_period=1e-3).completed)
         assert all(not b for a, b in zip(verdicts, verdicts[1:]) if not a)  # once False, False after
-        counts = [runner_module.failure_burst(np.isin(np.arange(n), failed), 1000)[0] for n in range(50, k + 1, 50)]
-        assert verdicts == [c <= 50 for c in counts]
+        counts = []
+        for n in range(50, k + 1, 50):  # the most failures in any 500 consecutive steps, by brute force
+            mask = np.isin(np.arange(n), failed).astype(int)
+            counts.append(max(mask[i:i + 500].sum() for i in range(max(1, n - 499))))
+        assert verdicts == [c <= 25 for c in counts]
 
 
 def test_item6_failure_window_is_a_parameter_and_checked(P):

@@ -388,3 +388,71 @@ def test_cli_screenshot(tmp_path):
 def test_help(cmd):
     r = _cli(cmd, "--help")
     assert r.exit_code == 0 and "Usage" in r.output and ("--bind" in r.output or cmd == "animate")
+
+
+# --- issue 18, items 8 and 11: sliders within the workspace box; which tensions an eigenvalue is of ---
+def _hanging(box=None):
+    anchors = np.array([[0.0, 0.0, 1.0], [1.0, 0.0, 1.0], [1.0, 1.0, 1.0], [0.0, 1.0, 1.0]])
+    return cdpr.CableRobot(name="hanging", motion=cdpr.robot.MOTION_PATTERNS["3T"], anchors=anchors,
+                           attachments=np.zeros((4, 3)), cable_stiffness=np.full(4, 2000.0),
+                           tension_min=np.full(4, 0.5), tension_max=np.full(4, 100.0), mass=0.5,
+                           inertia=np.zeros((0, 0)), center_of_mass=np.zeros(3), gravity=np.array([0, 0, -9.81]),
+                           home_pose=np.array([0.5, 0.5, 0.5]), workspace_box=box)
+
+
+def test_item8_sliders_follow_the_workspace_box_and_stay_below_the_anchors():
+    from cdpr.viewer.server import slider_box
+
+    # no box: the anchors' flat top opened downwards (along gravity) only
+    lo, hi = slider_box(_hanging())
+    size = sc.frame_size(_hanging())
+    np.testing.assert_allclose(lo, [0.0, 0.0, 1.0 - 0.5 * size])
+    np.testing.assert_allclose(hi, [1.0, 1.0, 1.0])
+    lo, hi = slider_box(_hanging(np.array([[0.2, 0.3, 0.1], [0.8, 0.7, 0.9]])))
+    np.testing.assert_allclose(lo, [0.2, 0.3, 0.1]) and np.testing.assert_allclose(hi, [0.8, 0.7, 0.9])
+    lo, hi = slider_box(_hanging(np.array([[0.2, 0.3, 0.1], [0.8, 0.7, 1.5]])))
+    assert hi[2] == 1.0  # never above the highest anchor
+    lo, hi = slider_box(PAPER)  # a robot without gravity or box: the anchors' box
+    np.testing.assert_allclose(lo, PAPER.anchors.min(axis=0)) and np.testing.assert_allclose(hi,
+                                                                                             PAPER.anchors.max(axis=0))
+
+
+def test_item8_the_viewer_uses_the_box():
+    pytest.importorskip("viser")
+    from cdpr.viewer.server import Viewer
+    from cdpr.viewer.sources import ViewSource
+
+    r = _hanging(np.array([[0.2, 0.3, 0.1], [0.8, 0.7, 0.9]]))
+    v = Viewer(ViewSource(r, r.home()), port=0)
+    try:
+        ranges = [(h.min, h.max) for h in v.pose_sliders]
+        np.testing.assert_allclose(ranges, [(0.2, 0.8), (0.3, 0.7), (0.1, 0.9)])
+    finally:
+        v.close()
+
+
+def test_item11_viewer_says_which_tensions_its_eigenvalue_is_of(tmp_path):
+    pytest.importorskip("viser")
+    from cdpr.viewer.server import Viewer
+
+    res = run_case(load_case("disturbance_lbsc"), duration=0.05)
+    res.save(tmp_path, "run")
+    v = Viewer(resolve_view_source(str(tmp_path)), port=0)
+    try:
+        k = v.frame_index()
+        text = v._stiffness_md.content
+        assert f"at the actual (plant) tensions, slack cables left out: {v.scene_state.ellipsoid.lam_min:.4g}" in text
+        # what the controller logged, the number ``cdpr simulate`` judged the bound by
+        assert f"at the commanded tensions (the controller's, as logged): {res.lam_min[k]:.4g}" in text
+        assert res.lam_min[k] >= 50.0 - 1e-6 and f"{res.lam_min[k]:.4g} N/m, N m/rad: met" in text
+        v.tension_source.value = "commanded"
+        text = v._stiffness_md.content
+        assert "smallest eigenvalue of sym(K) at the commanded tensions:" in text and "as logged" not in text
+        np.testing.assert_allclose(v.scene_state.ellipsoid.lam_min, res.lam_min[k], rtol=1e-6)
+    finally:
+        v.close()
+    p = Viewer(resolve_view_source("paper_planar"), port=0)
+    try:
+        assert "at the tensions of lp for the static wrench" in p._stiffness_md.content
+    finally:
+        p.close()

@@ -55,6 +55,8 @@ def frame_times(result: "SimulationResult", fps: int, speed: float) -> tuple[NDA
     t = np.asarray(result.time, dtype=float)
     if len(t) == 0:
         raise ValueError("the result has no steps to animate")
+    if not (np.all(np.isfinite(t)) and np.all(np.diff(t) > 0)):
+        raise ValueError("the result's time must be finite and increasing to be animated")
     duration = float(t[-1] - t[0])
     count = int(math.floor(duration * fps / speed + 1e-9)) + 1
     if count > MAX_FRAMES:

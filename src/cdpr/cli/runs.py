@@ -113,7 +113,9 @@ def summary_lines(name: str, res, m: dict, warnings: list[str], out: Path) -> li
         held = res.lam_min >= bound - 1e-6 * max(1.0, abs(bound))
         solved = res.status == 0
         n_solved, n_held = int(solved.sum()), int((held & solved).sum())
-        if n_solved == k:
+        if n_solved == 0:
+            verdict = f"not measured: none of the {k} steps succeeded"
+        elif n_solved == k:
             verdict = (f"held on all {k} steps" if n_held == k else f"NOT held on {k - n_held} of {k} steps")
         elif n_held == n_solved:
             verdict = f"held on {n_held} of {n_solved} steps that succeeded; {k - n_solved} of {k} failed"

@@ -37,7 +37,7 @@ PROGRESS_CHUNK_STEPS = 500
 #: before a run counts as failed
 MAX_FAILURE_FRACTION = 0.05
 #: the window (s) over which the controller's failures are counted (see :func:`judge_run`)
-FAILURE_WINDOW = 1.0
+FAILURE_WINDOW = 0.5
 #: default speeds above which the platform has left any cable robot's workspace, m/s and rad/s
 MAX_SPEED = 100.0
 MAX_ANGULAR_SPEED = 1000.0
@@ -77,7 +77,9 @@ def judge_run(res: SimulationResult, anchors: np.ndarray, missed: list[int],
     ``max_failure_fraction * W`` of them (:func:`failure_burst`).  A count over a window of
     fixed length, not a fraction of the whole run, so the verdict does not flip with the
     run's length: the 13 start-up failures of a short run are judged as those of a long one,
-    and 980 failures in one second are not diluted by a long quiet run after them."""
+    and 980 failures in one second are not diluted by a long quiet run after them.  A run
+    shorter than the window is judged by the same count (at most 25 failures at the defaults
+    and a 1 ms period, however short the run)."""
     k = len(res.time)
     if k == 0:
         return res
