@@ -61,7 +61,7 @@ def frame_times(result: "SimulationResult", fps: int, speed: float) -> tuple[NDA
     count = int(math.floor(duration * fps / speed + 1e-9)) + 1
     if count > MAX_FRAMES:
         raise ValueError(f"{count} frames at {fps:g} frames/s and speed {speed:g}: at most {MAX_FRAMES}; "
-                         "lower --fps or raise --speed")
+                         "lower fps or raise speed")
     times = t[0] + np.arange(count) * speed / fps
     idx = np.clip(np.searchsorted(t, times - 1e-9), 0, len(t) - 1)
     return times, idx

@@ -78,6 +78,12 @@ def view_cmd(target: str, port: int, bind: str, robot: str | None, method: str |
     from ..viewer.server import screenshot as take_screenshot
 
     logging.getLogger("websockets.server").setLevel(logging.CRITICAL)  # a browser's aborted pre-connections
+    from ..viewer.server import check_port_free
+
+    try:
+        check_port_free(bind, port)
+    except ValueError as exc:
+        raise CliError(f"{exc} (--port, --bind)") from None
     viewer = Viewer(src, host=bind, port=port)
     try:
         if screenshot is not None:

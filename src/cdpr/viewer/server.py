@@ -56,7 +56,7 @@ _ELLIPSOID_COLOR = (110, 190, 120)
 def check_port_free(host: str, port: int) -> None:
     """``ValueError`` when ``port`` on ``host`` cannot be bound (in use, or not an address here)."""
     if not 0 <= port <= 65535:
-        raise ValueError(f"--port {port}: expected a port number from 0 to 65535")
+        raise ValueError(f"port {port}: expected a port number from 0 to 65535")
     family = socket.AF_INET6 if ":" in host else socket.AF_INET
     with socket.socket(family, socket.SOCK_STREAM) as s:
         s.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)  # as the server's own socket does
@@ -64,7 +64,7 @@ def check_port_free(host: str, port: int) -> None:
             s.bind((host, port))
         except OSError as exc:
             if exc.errno in (98, 48, 10048):  # EADDRINUSE on Linux, macOS, Windows
-                raise ValueError(f"port {port} on {host} is in use; choose another with --port") from None
+                raise ValueError(f"port {port} on {host} is in use; choose another port") from None
             raise ValueError(f"cannot listen on {host}:{port} ({exc.strerror or exc})") from None
 
 
@@ -147,7 +147,7 @@ class Viewer:
             self.server = viser.ViserServer(host=host, port=port, verbose=verbose, label="cdpr viewer")
         if port and self.server.get_port() != port:  # viser moves on to the next port when one is taken
             self.server.stop()
-            raise ValueError(f"port {port} on {host} is in use; choose another with --port")
+            raise ValueError(f"port {port} on {host} is in use; choose another port")
         self.host, self.port = host, self.server.get_port()
         try:
             self._build()
