@@ -386,3 +386,35 @@ def test_item10_simulate_says_so_too(tmp_path):
                                         "south-east (index 1) breaks at t = 0.5 s"]
     np.testing.assert_array_equal(res.broken[:, 0], res.time >= 0.01 - 1e-12)
     assert res.broken[:, 0].any() and not res.broken[:, 1:].any()
+
+
+# --- issue 18, item 7: a broken cable is shown as broken -----------------------------------------
+def test_item7_viewer_and_animation_say_broken_not_slack(tmp_path, monkeypatch):
+    case = hanging_case(tmp_path / "user", duration=0.05,
+                        events="events:\n  - {time: 0.02, cable: south-west, kind: cable_break}\n")
+    c = load_case(case)
+    c.initial_pose = np.array([0.6, 0.6, 0.5])
+    from cdpr.control.trajectories import LinearTrajectory
+
+    c.trajectory = LinearTrajectory(c.robot.motion, np.array([0.6, 0.6, 0.5]), np.zeros(3))
+    res = run_case(c)
+    assert res.completed and res.slack[-1, 0] and res.broken[-1, 0] and not res.slack[-1, 1:].any()
+    from cdpr import animation
+
+    kept = []
+    monkeypatch.setattr(animation.plt, "close", lambda fig: kept.append(fig))
+    res.animate(tmp_path / "a.gif", fps=100, width=640, height=480)  # its last frame at t = 0.04 s
+    title = kept[0].axes[0].title.get_text()
+    assert title.endswith("1 broken") and "slack" not in title, title
+    monkeypatch.undo()
+    pytest.importorskip("viser")
+    from cdpr.viewer.server import Viewer
+
+    res.save(tmp_path / "run")
+    v = Viewer(resolve_view_source(str(tmp_path / "run")), port=0)
+    try:
+        v.time_slider.value = 0.04
+        table = v._table.content
+        assert "south-west" in table and "broken" in table and " slack" not in table
+    finally:
+        v.close()

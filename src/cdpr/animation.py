@@ -230,9 +230,13 @@ def animate_result(result: "SimulationResult", path: str | Path, robot: "CableRo
         <= 0.55 * width
     sep = "   " if one_line else "\n"
 
+    broken_all = np.asarray(result.broken, dtype=bool)  # a broken cable is said broken, not slack
+
     def status(k: int, slack: int) -> str:
+        gone = int(broken_all[k].sum())
         return (f"t = {result.time[k]:6.3f} s{sep}error {1e3 * err[k]:7.2f} mm"
-                + (f"{sep}{slack} cable(s) slack" if slack else ""))
+                + (f"{sep}{slack - gone} cable(s) slack" if slack > gone else "")
+                + (f"{sep}{gone} broken" if gone else ""))
 
     # the layout makes room for the longest form
     text = ax.set_title(status(len(err) - 1, robot.n_cables), fontsize=9, family="monospace")
@@ -275,7 +279,7 @@ def animate_result(result: "SimulationResult", path: str | Path, robot: "CableRo
             dot.set_data_3d([x[0]], [x[1]], [x[2]])
             ref_dot.set_data_3d([ref[k, 0]], [ref[k, 1]], [ref[k, 2]])
             trail.set_data_3d(act[: k + 1, 0], act[: k + 1, 1], act[: k + 1, 2])
-        text.set_text(status(k, int(sl.sum())))
+        text.set_text(status(k, int((sl | broken_all[k]).sum())))
 
     # the moving artists are drawn over a copy of the rest, drawn once (blitting)
     moving: list[Any] = [trail, dot, ref_dot, text]

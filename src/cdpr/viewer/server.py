@@ -315,6 +315,7 @@ class Viewer:
             self.tension_source = g.add_dropdown("tensions", ("actual (plant)", "commanded"),
                                                  initial_value="actual (plant)")
             self.tension_source.on_update(self._redraw)
+        self._broken = res.broken  # (k, n): cables broken at each step (cable events of the run)
         sigma = float(self.source.sigma_min)
         ref = sigma if sigma > 0 else float(np.nanmedian(res.lam_min)) if len(res.lam_min) else 1.0
         self._scale = sc.ellipsoid_scale(self.robot, ref)
@@ -443,12 +444,15 @@ class Viewer:
         r = self.robot
         rows = []
         t = self.tensions
+        broken = self._broken[self.frame_index()] if self.result_mode else None
         for i in range(r.n_cables):
             shown = sc.displayed_colors(sc.vertex_colors(state.colors[i]))
             rgb = "rgb({},{},{})".format(*(int(v) for v in shown))
             name = r.cable_names[i] if i < len(r.cable_names) and r.cable_names[i] else f"cable {i + 1}"
             value = "&ndash;" if t is None else f"{t[i]:.3f} N"
             mark = " slack" if state.slack[i] and t is not None else ""
+            if broken is not None and broken[i]:
+                mark = " broken"
             rows.append(f'<tr><td><span style="display:inline-block;width:1.6em;height:0.7em;background:{rgb}">'
                         f'</span></td><td>{html.escape(name)}</td>'
                         f'<td style="text-align:right;font-variant-numeric:tabular-nums">{value}{mark}</td></tr>')
