@@ -227,7 +227,7 @@ def animate_result(result: "SimulationResult", path: str | Path, robot: "CableRo
 
     # on one line where the plot is wide enough for it (9 pt monospace at 100 dpi: 7.5 px a character)
     one_line = 7.5 * len(f"t = {result.time[-1]:6.3f} s   error 0000.00 mm   {robot.n_cables} cable(s) slack") \
-        <= 0.55 * width
+        <= 0.7 * width
     sep = "   " if one_line else "\n"
 
     broken_all = np.asarray(result.broken, dtype=bool)  # a broken cable is said broken, not slack
