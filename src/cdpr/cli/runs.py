@@ -98,7 +98,8 @@ def summary_lines(name: str, res, m: dict, warnings: list[str], out: Path) -> li
     if not under.any():
         under = res.window(*m["window_s"])
     slack = np.any(res.slack & ~broken, axis=1)[under]
-    breaks = [CableEvent(**e) for e in meta.get("events") or [] if e.get("kind") == "cable_break"]
+    breaks = [CableEvent(**e) for e in meta.get("events") or []  # those the run reached
+              if e.get("kind") == "cable_break" and k and e["time"] <= res.time[-1] + 1e-12]
     gone = ""
     if breaks:
         gone = (f" (not counting the broken: {'; '.join(describe_event(e, res.cable_names) for e in breaks)})")
