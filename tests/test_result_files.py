@@ -418,3 +418,17 @@ def test_item7_viewer_and_animation_say_broken_not_slack(tmp_path, monkeypatch):
         assert "south-west" in table and "broken" in table and " slack" not in table
     finally:
         v.close()
+
+
+@pytest.mark.skipif(not hasattr(os, "mkfifo"), reason="no FIFOs here")
+def test_item7_a_fifo_robot_yaml_beside_an_older_result_or_named_is_refused(tmp_path):
+    res = small_result()
+    res.metadata["case"] = "not-shipped"
+    res.save(tmp_path, "run")  # no robot of its own: the folder's robot.yaml would be read
+    os.mkfifo(tmp_path / "robot.yaml")
+    script = ("import sys\nfrom cdpr.viewer.sources import resolve_view_source\n"
+              "try:\n    resolve_view_source(sys.argv[1])\nexcept ValueError as exc:\n    print(exc)\n")
+    for target in (tmp_path, tmp_path / "robot.yaml"):  # beside the result; a robot file named on its own
+        proc = subprocess.run([sys.executable, "-c", script, str(target)], capture_output=True, text=True,
+                              timeout=120)  # a FIFO opened for reading would block here for ever
+        assert "robot.yaml: not a regular file" in proc.stdout, proc.stdout + proc.stderr
