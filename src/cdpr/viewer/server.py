@@ -37,7 +37,7 @@ from ..tensions import METHODS, distribute_tensions
 from . import scene as sc
 from .sources import ViewSource
 
-__all__ = ["METHOD_CHOICES", "Viewer", "check_port_free"]
+__all__ = ["METHOD_CHOICES", "Viewer", "check_port_free", "slider_box"]
 
 #: the tension methods the viewer offers (those that need no option beyond the LBSC bound)
 METHOD_CHOICES = tuple(m for m in ("lp", "lbsc", "qp", "closed-form", "improved-closed-form", "pinv") if m in METHODS)
@@ -56,7 +56,7 @@ _ELLIPSOID_COLOR = (110, 190, 120)
 def check_port_free(host: str, port: int) -> None:
     """``ValueError`` when ``port`` on ``host`` cannot be bound (in use, or not an address here)."""
     if not 0 <= port <= 65535:
-        raise ValueError(f"--port {port}: expected a port number from 0 to 65535")
+        raise ValueError(f"port {port}: expected a port number from 0 to 65535")
     family = socket.AF_INET6 if ":" in host else socket.AF_INET
     with socket.socket(family, socket.SOCK_STREAM) as s:
         s.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)  # as the server's own socket does
@@ -64,8 +64,33 @@ def check_port_free(host: str, port: int) -> None:
             s.bind((host, port))
         except OSError as exc:
             if exc.errno in (98, 48, 10048):  # EADDRINUSE on Linux, macOS, Windows
-                raise ValueError(f"port {port} on {host} is in use; choose another with --port") from None
+                raise ValueError(f"port {port} on {host} is in use; choose another port") from None
             raise ValueError(f"cannot listen on {host}:{port} ({exc.strerror or exc})") from None
+
+
+def slider_box(robot: CableRobot) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """The range (lower, upper corner, m) of the position sliders: the robot's
+    ``workspace_box``, else the anchors' bounding box; a side of the anchors' box that is
+    flat (all anchors at one height) is opened by half the frame's size, along gravity only
+    when gravity acts along it (a suspended robot hangs below its anchors).  Along gravity,
+    the range never goes above the highest anchor."""
+    a = robot.anchors
+    size = sc.frame_size(robot)
+    g = np.zeros(robot.motion.dim) if robot.gravity is None else np.asarray(robot.gravity, dtype=float)
+    if robot.workspace_box is not None:
+        lo, hi = (np.array(v, dtype=float) for v in robot.workspace_box)
+    else:
+        lo, hi = a.min(axis=0).astype(float), a.max(axis=0).astype(float)
+        for i in np.flatnonzero(hi - lo < 1e-9):
+            lo[i] -= 0.5 * size if g[i] <= 0 else 0.0
+            hi[i] += 0.5 * size if g[i] >= 0 else 0.0
+    down, up = g < 0, g > 0  # gravity along -axis: the anchors are the top; along +axis: the bottom
+    hi[down] = np.minimum(hi[down], a.max(axis=0)[down])
+    lo[up] = np.maximum(lo[up], a.min(axis=0)[up])
+    flat = hi - lo < 1e-9
+    lo[flat] -= 0.5 * size * ~up[flat]
+    hi[flat] += 0.5 * size * ~down[flat]
+    return lo, hi
 
 
 def _rotation_wxyz(axes: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -113,6 +138,8 @@ class Viewer:
         self.tensions: NDArray[np.float64] | None = None
         self.solution: Any = None
         self.scene_state: sc.RobotScene | None = None
+        #: which tensions the cables, the ellipsoid and its eigenvalue shown are of, in words
+        self.tension_label = ""
         self._lock = threading.RLock()
         self._closed = threading.Event()
         self._size = sc.frame_size(self.robot)
@@ -120,7 +147,7 @@ class Viewer:
             self.server = viser.ViserServer(host=host, port=port, verbose=verbose, label="cdpr viewer")
         if port and self.server.get_port() != port:  # viser moves on to the next port when one is taken
             self.server.stop()
-            raise ValueError(f"port {port} on {host} is in use; choose another with --port")
+            raise ValueError(f"port {port} on {host} is in use; choose another port")
         self.host, self.port = host, self.server.get_port()
         try:
             self._build()
@@ -207,8 +234,7 @@ class Viewer:
 
     def _build_pose_controls(self) -> None:
         r, g = self.robot, self.server.gui
-        lo = r.anchors.min(axis=0)
-        hi = r.anchors.max(axis=0)
+        lo, hi = slider_box(r)
         names = {"2T": ["x", "y"], "1R2T": ["x", "y", "phi"], "3T": ["x", "y", "z"],
                  "3R3T": ["x", "y", "z", "rx", "ry", "rz"]}[r.motion.name]
         x0 = np.asarray(self.source.pose, dtype=float)
@@ -217,8 +243,6 @@ class Viewer:
             for i, name in enumerate(names):
                 if i < r.motion.dim:
                     a, b, unit = float(lo[i]), float(hi[i]), "m"
-                    if b - a < 1e-9:
-                        a, b = a - 0.5 * self._size, b + 0.5 * self._size
                     step = (b - a) / 1000.0
                 else:
                     a, b, unit, step = -0.6, 0.6, "rad", 0.001
@@ -291,6 +315,7 @@ class Viewer:
             self.tension_source = g.add_dropdown("tensions", ("actual (plant)", "commanded"),
                                                  initial_value="actual (plant)")
             self.tension_source.on_update(self._redraw)
+        self._broken = res.broken  # (k, n): cables broken at each step (cable events of the run)
         sigma = float(self.source.sigma_min)
         ref = sigma if sigma > 0 else float(np.nanmedian(res.lam_min)) if len(res.lam_min) else 1.0
         self._scale = sc.ellipsoid_scale(self.robot, ref)
@@ -365,8 +390,11 @@ class Viewer:
                 err = float(res.position_error[k])
                 extra = f"t = {res.time[k]:.3f} s, position error {1e3 * err:.2f} mm"
                 self._message = ""
+                self.tension_label = ("the actual (plant) tensions, slack cables left out" if actual
+                                      else "the commanded tensions")
             else:
                 t = self._solve(x)
+                self.tension_label = f"the tensions of {self.method.value} for the static wrench"
             try:
                 state = sc.robot_scene(self.robot, x, t, scale=self._scale, slack=slack,
                                        sigma_min=self.sigma_min() or None)
@@ -416,12 +444,15 @@ class Viewer:
         r = self.robot
         rows = []
         t = self.tensions
+        broken = self._broken[self.frame_index()] if self.result_mode else None
         for i in range(r.n_cables):
             shown = sc.displayed_colors(sc.vertex_colors(state.colors[i]))
             rgb = "rgb({},{},{})".format(*(int(v) for v in shown))
             name = r.cable_names[i] if i < len(r.cable_names) and r.cable_names[i] else f"cable {i + 1}"
             value = "&ndash;" if t is None else f"{t[i]:.3f} N"
             mark = " slack" if state.slack[i] and t is not None else ""
+            if broken is not None and broken[i]:
+                mark = " broken"
             rows.append(f'<tr><td><span style="display:inline-block;width:1.6em;height:0.7em;background:{rgb}">'
                         f'</span></td><td>{html.escape(name)}</td>'
                         f'<td style="text-align:right;font-variant-numeric:tabular-nums">{value}{mark}</td></tr>')
@@ -436,7 +467,15 @@ class Viewer:
         bound = "" if not sigma else (f" vs LBSC bound {sigma:g}: **{'met' if ell.meets_bound else 'NOT met'}**")
         shape = (f"ellipsoid: {ell.drawn}; longest axis = least stiff" if ell.definite
                  else "not positive definite: no ellipsoid (the least stiff axis is drawn capped)")
-        self._stiffness_md.content = f"smallest eigenvalue of sym(K): {ell.lam_min:.4g} {unit}{bound}  \n{shape}"
+        logged = ""
+        res = self.source.result
+        if res is not None and str(self.tension_source.value).startswith("actual"):
+            # what the controller logged (and what ``cdpr simulate`` reports): at its commanded tensions
+            lam = float(res.lam_min[self.frame_index()])
+            met = "" if not sigma else f": {'met' if lam >= sigma - 1e-6 * max(1.0, abs(sigma)) else 'NOT met'}"
+            logged = f"  \nat the commanded tensions (the controller's, as logged): {lam:.4g} {unit}{met}"
+        self._stiffness_md.content = (f"smallest eigenvalue of sym(K) at {html.escape(self.tension_label)}: "
+                                      f"{ell.lam_min:.4g} {unit}{bound}{logged}  \n{shape}")
 
     # --- playback ------------------------------------------------------------------
     def toggle_play(self) -> None:
