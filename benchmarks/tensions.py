@@ -1,6 +1,7 @@
 """Benchmark of the tension methods against generic baselines, in one process.
 
-Run: ``python benchmarks/tensions.py`` (``--quick`` for fewer repetitions).
+Run: ``python benchmarks/tensions.py`` (``--quick`` for fewer repetitions, ``--robots
+paper_planar`` for some of the robots only).
 
 Robots: the paper's planar 4-cable robot (degree of redundancy 1), IPAnema 2 and CoGiRo
 (8 cables, 3R3T, degree 2; on IPAnema 2 tension only lowers the smallest eigenvalue, so
@@ -84,9 +85,11 @@ def cvxpy_lbsc(robot: cdpr.CableRobot, sigma: float):
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="fewer poses and repetitions")
+    ap.add_argument("--robots", nargs="+", default=["paper_planar", "ipanema2", "cogiro"],
+                    help="models to run (default: paper_planar ipanema2 cogiro)")
     args = ap.parse_args()
     count, repeat = (20, 2) if args.quick else (100, 3)
-    setups = ["paper_planar", "ipanema2", "cogiro"]
+    setups = args.robots
     print(f"{'robot':13s} {'method':22s} {'median/call':>12s} {'baseline':>24s} {'ratio':>7s}  check")
     for name in setups:
         robot = cdpr.models.load(name)

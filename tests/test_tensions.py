@@ -358,3 +358,76 @@ def test_compiled_routes_agree_with_the_general_path(paper_robot):
             b = cdpr.distribute_tensions(paper_robot, list(x), list(w), method=method, **kw)
             assert a.success == b.success and a.status == b.status
             np.testing.assert_allclose(a.tensions, b.tensions, rtol=1e-10, atol=1e-9)
+
+
+def _no_redundancy_cases(seed: int, count: int):
+    """Seeded robots with n = m cables (degree of redundancy 0) of every motion pattern, a
+    well-conditioned pose, and a wrench made by tensions within the limits."""
+    rng = np.random.default_rng(seed)
+    out = []
+    while len(out) < count:
+        motion = ["2T", "1R2T", "3T", "3R3T"][len(out) % 4]
+        robot = random_robot(rng, motion, cdpr.robot.MOTION_PATTERNS[motion].dof)
+        x = random_pose(rng, robot)
+        if np.linalg.cond(robot.structure_matrix(x)) > 1e4:
+            continue
+        w = robot.structure_matrix(x) @ rng.uniform(5.0, 500.0, robot.n_cables)
+        out.append((robot, x, w))
+    return out
+
+
+@pytest.mark.parametrize("k,case", list(enumerate(_no_redundancy_cases(seed=19, count=12))))
+def test_stiffness_equality_without_redundancy(k, case):
+    """Issue 19 item 9: at r = 0 the unique tensions decide, as for the other methods (it
+    raised "cannot reshape array of size 0")."""
+    robot, x, w = case
+    assert robot.redundancy == 0
+    lp = cdpr.distribute_tensions(robot, x, w, method="lp")
+    assert lp.success, lp.message
+    Kd = cdpr.stiffness(robot, x, lp.tensions).K  # the stiffness at the unique tensions
+    res = cdpr.distribute_tensions(robot, x, w, method="stiffness-equality", desired_stiffness=Kd)
+    assert res.success and res.status == Status.OPTIMAL, res.message
+    np.testing.assert_allclose(res.tensions, lp.tensions, rtol=1e-12, atol=1e-9)
+    check_feasible(robot, x, w, res.tensions)
+    for other in ["pinv", "qp"]:
+        np.testing.assert_allclose(cdpr.distribute_tensions(robot, x, w, method=other).tensions, res.tensions,
+                                   rtol=1e-9, atol=1e-9)
+    # another stiffness cannot be had: INFEASIBLE, with the unique tensions (they still hold the wrench)
+    far = cdpr.distribute_tensions(robot, x, w, method="stiffness-equality",
+                                   desired_stiffness=Kd + np.eye(robot.dof) * 1e3)
+    assert not far.success and far.status == Status.INFEASIBLE and "no redundancy" in far.message
+    np.testing.assert_allclose(far.tensions, lp.tensions, rtol=1e-12, atol=1e-9)
+    # a wrench the unique tensions cannot hold within the limits: INFEASIBLE as lp says
+    big = w * 1e3
+    lp_big = cdpr.distribute_tensions(robot, x, big, method="lp")
+    se_big = cdpr.distribute_tensions(robot, x, big, method="stiffness-equality", desired_stiffness=Kd)
+    assert lp_big.status == se_big.status == Status.INFEASIBLE
+    np.testing.assert_allclose(se_big.tensions, lp_big.tensions, rtol=1e-9, atol=1e-9)
+
+
+def test_lbsc_one_call_route_gives_the_general_paths_whole_result(paper_robot):
+    """The r = 1 LBSC route packs the problem's arrays into one from the kernel (issue 18 item
+    21): every field of its result, on every outcome (met, bound unreachable, wrench out of
+    reach) and with a tracker, is the general path's."""
+    rng = np.random.default_rng(21)
+    fields = ["tensions", "alpha", "null_space", "particular", "min_eigenvalue", "wrench_residual"]
+    seen = set()
+    for k in range(30):
+        x = np.array([rng.uniform(0.4, 0.6), rng.uniform(0.4, 0.7), rng.uniform(-0.1, 0.1)])
+        w = rng.normal(size=3) * [2.0, 2.0, 0.05] * (1e3 if k % 5 == 4 else 1.0)
+        sigma = [40.0, 1e6, -50.0][k % 3]
+        ta, tb = cdpr.NullSpaceTracker(), cdpr.NullSpaceTracker()
+        for tracker_a, tracker_b in [(None, None), (ta, tb), (ta, tb)]:
+            kw_a = {} if tracker_a is None else {"tracker": tracker_a}
+            kw_b = {} if tracker_b is None else {"tracker": tracker_b}
+            a = cdpr.lbsc(paper_robot, x, w, sigma, **kw_a)
+            b = cdpr.lbsc(paper_robot, list(x), list(w), sigma, **kw_b)
+            seen.add(a.status)
+            assert (a.success, a.status, a.message) == (b.success, b.status, b.message)
+            for f in fields:
+                va, vb = getattr(a, f), getattr(b, f)
+                assert (va is None) == (vb is None), f
+                if va is not None:
+                    np.testing.assert_allclose(va, vb, rtol=1e-9, atol=1e-9, err_msg=f)
+            np.testing.assert_allclose(ta.last(a.null_space), tb.last(b.null_space), atol=1e-12)
+    assert seen == {Status.OPTIMAL, Status.INFEASIBLE}

@@ -113,12 +113,15 @@ class Method:
 
 
 METHODS: dict[str, Method] = {}
+_COMMON = ("tension_min", "tension_max", "tracker")
+_ACCEPTED: dict[str, frozenset[str]] = {}  # each method's options and the common ones (checked on every call)
 
 
 def register_method(name: str, solve: Callable[..., TensionResult], options: tuple[str, ...], summary: str, *,
                     direct: DirectRoute | None = None, compiled_step: CompiledStep | None = None) -> None:
     """Add a method to the registry (``solve(problem, **options) -> TensionResult``)."""
     METHODS[name] = Method(name, solve, options, summary, direct, compiled_step)
+    _ACCEPTED[name] = frozenset(options + _COMMON)
 
 
 register_method("pinv", solve_pinv, (), "minimum-norm solution (eq. 7)")
@@ -136,8 +139,6 @@ register_method("lbsc", solve_lbsc, ("sigma_min", "weights", "cost", "beta"),
                 "lower-bound stiffness control: lambda_min(sym K) >= sigma_min at least cost",
                 direct=DirectRoute(lbsc_direct_serves, solve_lbsc_direct, solve_lbsc_batch, LBSC_OPTIMAL_1D),
                 compiled_step=CompiledStep(TENSION_STEP_LBSC, frozenset({"cost", "sigma_min", "weights"})))
-
-_COMMON = ("tension_min", "tension_max", "tracker")
 
 
 def distribute_tensions(
@@ -166,8 +167,8 @@ def distribute_tensions(
     if method not in METHODS:
         raise ValueError(f"unknown tension method {method!r}; known methods: {', '.join(METHODS)}")
     spec = METHODS[method]
-    unknown = sorted(set(options) - set(spec.options) - set(_COMMON)) if options else None
-    if unknown:
+    if options and not options.keys() <= _ACCEPTED[method]:
+        unknown = sorted(set(options) - _ACCEPTED[method])
         allowed = ", ".join(spec.options + _COMMON)
         raise ValueError(f"unknown option {unknown[0]!r} for method {method!r} (accepted: {allowed})")
     if is_batch(robot, pose):

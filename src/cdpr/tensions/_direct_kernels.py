@@ -166,3 +166,44 @@ def closed_form_batch(model, X, W, T, lam, res, codes):
         T[k] = t
         lam[k] = np.nan
         res[k] = r
+
+
+@njit(cache=True)
+def lbsc_1d_packed(model, x, w, weights, sigma, cost):
+    """:func:`lbsc_1d_direct` with its arrays packed into one: (code, alpha, lambda_min, cert,
+    residual, packed).  Python boxes one array instead of seven (about 1.3 us each), and
+    :func:`unpack_1d` and :func:`unpack_1d_problem` view the parts: ``packed`` is
+    ``[t (n), tp (n), N (n), alpha (1), p (3), R (9), AT (m n), s (m)]``, R and AT in C order."""
+    code, a, lam, t, p, R, AT, tp, N, s, cert, res = lbsc_1d_direct(model, x, w, weights, sigma, cost)
+    n, m = t.shape[0], AT.shape[0]
+    out = np.empty(3 * n + 13 + m * n + m)
+    for i in range(n):
+        out[i] = t[i]
+        out[n + i] = tp[i]
+        out[2 * n + i] = N[i, 0]
+    k = 3 * n
+    out[k] = a
+    for i in range(3):
+        out[k + 1 + i] = p[i]
+        for j in range(3):
+            out[k + 4 + 3 * i + j] = R[i, j]
+    k += 13
+    for i in range(m):
+        for j in range(n):
+            out[k + i * n + j] = AT[i, j]
+        out[k + m * n + i] = s[i]
+    return code, a, lam, cert, res, out
+
+
+def unpack_1d(packed: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Views (t (n,), tp (n,), N (n, 1), alpha (1,)) of :func:`lbsc_1d_packed`'s ``packed``
+    array (no copies): what a certified result carries."""
+    return packed[:n], packed[n:2 * n], packed[2 * n:3 * n].reshape(n, 1), packed[3 * n:3 * n + 1]
+
+
+def unpack_1d_problem(packed: np.ndarray, n: int, m: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Views (p (3,), R (3, 3), AT (m, n), s (m,)) of :func:`lbsc_1d_packed`'s ``packed``
+    array (no copies): the rest of the problem, for the outcomes that need it."""
+    k = 3 * n + 13
+    return (packed[3 * n + 1:3 * n + 4], packed[3 * n + 4:k].reshape(3, 3), packed[k:k + m * n].reshape(m, n),
+            packed[k + m * n:])

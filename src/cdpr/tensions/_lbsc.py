@@ -20,6 +20,9 @@ either side; what its text and results mean is "meet the bound at least cost".
 
 from __future__ import annotations
 
+import functools
+import math
+
 import numpy as np
 
 from .. import _model
@@ -28,7 +31,7 @@ from .._model import BOUND_TOL, kernel_array, robot_model
 from .._stiffness_kernels import affine_symmetric
 from ._backends import clarabel_solve, svec
 from ._barrier_kernels import lbsc_barrier
-from ._direct_kernels import lbsc_1d_batch, lbsc_1d_direct
+from ._direct_kernels import lbsc_1d_batch, lbsc_1d_packed, unpack_1d, unpack_1d_problem
 from ._fallback import singular_result, wrench_infeasible_result
 from ._lbsc_kernels import lam_min_affine, lbsc_1d, psd_interval_1d
 from ._linear import tension_cost, vertex_enumeration_applies
@@ -110,39 +113,56 @@ def lbsc_direct_serves(robot, options) -> bool:
     """The compiled one-call route serves degree of redundancy 1 with the robot's limits,
     no ``beta`` and valid ``sigma_min``, ``weights``, ``cost`` (anything else, bad input
     included, takes the general path, which says what is wrong)."""
-    if robot.redundancy != 1 or not set(options) <= {"sigma_min", "weights", "cost", "tracker"}:
+    if robot.redundancy != 1 or not options.keys() <= _DIRECT_OPTIONS:
         return False
     sigma = options.get("sigma_min")
-    try:
-        sigma = float(sigma)
-    except (TypeError, ValueError):
+    if type(sigma) is not float:  # the common case needs no conversion; bool, str, None... are refused below
+        try:
+            sigma = float(sigma)
+        except (TypeError, ValueError):
+            return False
+        if isinstance(options.get("sigma_min"), bool):
+            return False
+    if not math.isfinite(sigma):
         return False
-    if isinstance(options.get("sigma_min"), bool) or not np.isfinite(sigma):
-        return False
-    if _valid_weights(options.get("weights"), robot.dof) is None:
+    weights = options.get("weights")
+    if weights is not None and _valid_weights(weights, robot.dof) is None:
         return False
     cost = options.get("cost")
     return cost is None or (np.shape(cost) == (robot.n_cables,) and bool(np.all(np.isfinite(cost))))
+
+
+_DIRECT_OPTIONS = frozenset({"sigma_min", "weights", "cost", "tracker"})
 
 
 def solve_lbsc_direct(robot, x, w, sigma_min=None, weights=None, cost=None, tracker=None) -> TensionResult | None:
     """The r = 1 LBSC in one compiled call (see :func:`lbsc_direct_serves`); None hands over."""
     model = robot_model(robot)
     sigma = float(sigma_min)
-    c = np.ones(robot.n_cables) if cost is None else kernel_array(cost)
-    code, a, lam, t, p, R, AT, tp, N, s, cert, res = lbsc_1d_direct(model, x, w, _valid_weights(weights, robot.dof),
-                                                                    sigma, c)
+    n, m = model.anchors.shape[0], model.idx.shape[0]
+    c = _ones(n) if cost is None else kernel_array(cost)
+    code, a, lam, cert, res, packed = lbsc_1d_packed(model, x, w, _ones(m) if weights is None else
+                                                     _valid_weights(weights, m), sigma, c)
     if code == _model.HAND_OVER:
         return None
+    t, tp, N, alpha = unpack_1d(packed, n)
     if tracker is not None:
         N, a = tracker.align_1d(N, a)
+        alpha[0] = a
     if code == _model.OPTIMAL and cert == _model.CERT_OK and lam >= sigma - BOUND_TOL * max(1.0, abs(sigma)):
         # the common case, certified in the kernel: the result without a second pass
         return TensionResult(tensions=t, success=True, status=Status.OPTIMAL, message=LBSC_OPTIMAL_1D, method="lbsc",
-                             alpha=np.array([a]), null_space=N, particular=tp, min_eigenvalue=float(lam),
-                             wrench_residual=float(res))
+                             alpha=alpha, null_space=N, particular=tp, min_eigenvalue=lam, wrench_residual=res)
+    p, R, AT, s = unpack_1d_problem(packed, n, m)
     problem = TensionProblem(robot, p, R, w, model.tension_min, model.tension_max, AT, tp, N, s)
     return _lbsc_1d_outcome(problem, code, a, lam, sigma)
+
+
+@functools.lru_cache(maxsize=16)
+def _ones(size: int) -> np.ndarray:
+    """A vector of ones (size,) for the kernels' default cost and weights (made once; the
+    kernels only read it, and it is never handed to a caller)."""
+    return np.ones(size)
 
 
 def solve_lbsc_batch(robot, X, W, T, lam, res, codes, sigma_min=None, weights=None, cost=None) -> None:

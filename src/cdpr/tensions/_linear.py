@@ -150,9 +150,11 @@ def solve_stiffness_equality(problem: TensionProblem, desired_stiffness=None, co
         return singular_result(problem, method)
     c = tension_cost(problem, cost, beta)
     K0, Kk = problem.affine_stiffness()
-    G = Kk.reshape(problem.r, -1).T  # (m*m, r)
+    G = Kk.reshape(problem.r, m * m).T  # (m*m, r)
     rhs = (Kd - K0).reshape(-1)
     scale = max(1.0, float(np.abs(Kd).max()), float(np.abs(K0).max()))
+    if problem.r == 0:
+        return _stiffness_equality_unique(problem, Kd, K0, tol * scale)
     if problem.r:
         a_ls, *_ = np.linalg.lstsq(G, rhs, rcond=None)
     else:
@@ -187,3 +189,22 @@ def solve_stiffness_equality(problem: TensionProblem, desired_stiffness=None, co
         return problem.result(method, None, status,
                               "infeasible: the desired stiffness needs tensions outside the limits")
     return problem.result(method, None, status, f"HiGHS: {msg}", iterations=iters)
+
+
+def _stiffness_equality_unique(problem: TensionProblem, Kd: np.ndarray, K0: np.ndarray, tol: float) -> TensionResult:
+    """Stiffness equality with no redundancy (n = m): the unique tensions ``t_p`` decide.
+
+    Outside the limits the wrench itself is out of reach (the closest wrench within them, as
+    ``lp`` gives); within them, ``OPTIMAL`` if ``K(t_p)`` is ``K_d`` to ``tol`` in every entry,
+    else ``INFEASIBLE`` with the unique tensions (they hold the wrench, not the stiffness)."""
+    method = "stiffness-equality"
+    t = problem.particular.copy()
+    if not problem.within_limits(t):
+        return wrench_infeasible_result(problem, method, " (no redundancy: the unique tensions break them)")
+    diff = float(np.abs(K0 - Kd).max())
+    if diff > tol:
+        return problem.result(method, t, Status.INFEASIBLE,
+                              f"infeasible: no redundancy, and the unique tensions give a stiffness that differs "
+                              f"from the desired one by {diff:.3g} in some entry (tolerance {tol:.3g})")
+    return problem.result(method, t, Status.OPTIMAL,
+                          "no redundancy: the unique tensions within the limits give the desired stiffness")
