@@ -273,3 +273,38 @@ def state_coords(motion, y):
         return x, y[7:13].copy()
     m = y.shape[0] // 2
     return y[:m].copy(), y[m:].copy()
+
+
+@njit(cache=True)
+def command_fault(values, lo, hi, tol, zero_ok, start):
+    """The first entry ``i >= start`` of a command's values (n,) a plant must not apply:
+    ``(code, i)``, code 0 (none, i = -1), 1 (not finite), 2 (outside ``[lo_i, hi_i]`` by more
+    than ``tol max(1, |limit|)``).  ``zero_ok``: an exact 0 is accepted too (a winch off)."""
+    for i in range(start, values.shape[0]):
+        v = values[i]
+        if not np.isfinite(v):
+            return 1, i
+        if zero_ok and v == 0.0:
+            continue
+        if v < lo[i] - tol * max(1.0, abs(lo[i])) or v > hi[i] + tol * max(1.0, abs(hi[i])):
+            return 2, i
+    return 0, -1
+
+
+@njit(cache=True)
+def mujoco_state_fault(qpos, qvel, lengths):
+    """After MuJoCo steps: (state finite, index of the longest tendon, its length m)."""
+    finite = True
+    for v in qpos:
+        if not np.isfinite(v):
+            finite = False
+    for v in qvel:
+        if not np.isfinite(v):
+            finite = False
+    i_max, longest = -1, -np.inf
+    for i in range(lengths.shape[0]):
+        if lengths[i] > longest or not np.isfinite(lengths[i]):
+            i_max, longest = i, lengths[i]
+            if not np.isfinite(longest):
+                break
+    return finite, i_max, longest

@@ -1,28 +1,78 @@
 """The virtual prototype: a MuJoCo model generated from the robot file (see :mod:`.mjcf`).
 
 It stands where the paper used MSC visualNastran: an independent physics engine, driven
-only through its actuators (``ctrl``) and ``xfrc_applied``, read only through ``qpos`` and
-``qvel``.  MuJoCo applies ``xfrc_applied`` at the body's centre of mass, so a disturbance
-``(F, tau_p)`` about the reference point is applied as ``(F, tau_p - r_c x F)`` with
-``r_c = R c``.  The disturbance is held over each MuJoCo step (evaluated at its start);
-the free joint's angular velocity is in the body frame and is converted.
+only through its actuators (``ctrl``) and applied forces, read only through ``qpos`` and
+``qvel``.  The disturbance is held over each MuJoCo step (evaluated at its start):
+
+* planar and point robots: the joints are the pose coordinates (slides along the base
+  axes and a hinge about z through the reference point), so the disturbance wrench about
+  the reference point *is* the generalised force, ``qfrc_applied = w``, whatever the
+  pose.  A control period with a disturbance is then one call into MuJoCo
+  (``mujoco.rollout`` with the commands and the generalised forces of each step), as one
+  without is (``mj_step`` with ``nstep``): no Python per MuJoCo step.
+* ``3R3T``: MuJoCo applies ``xfrc_applied`` at the body's centre of mass, so a disturbance
+  ``(F, tau_p)`` about the reference point is applied as ``(F, tau_p - r_c x F)`` with
+  ``r_c = R c``, step by step (it depends on the rotation); the free joint's angular
+  velocity is in the body frame and is converted.
+
+Commands are checked before they are applied (:meth:`~cdpr.sim.plant.Plant.check_command`).
+MuJoCo's own warnings (its ``mjData.warning`` counters: a NaN or huge control, position,
+velocity or acceleration, which MuJoCo answers by resetting the simulation) are read after
+every control period: one of those ends the run as :class:`~cdpr.sim.plant.PlantDiverged`
+naming the warning; the others are counted in :attr:`MujocoPlant.warnings`.  MuJoCo's
+warning text goes to this module's handler (:func:`mujoco_messages`), never to the
+``MUJOCO_LOG.TXT`` file MuJoCo writes in the working directory by default.
 """
 
 from __future__ import annotations
 
+import collections
+import threading
+
 import mujoco
 import numpy as np
+from mujoco import rollout as _rollout
 from scipy.spatial.transform import Rotation
 
 from .._model import robot_model
 from ..messages import MeasuredState, check_winch_mode
 from ..robot import CableRobot
-from ._plant_kernels import com_wrench
+from ._plant_kernels import com_wrench, mujoco_state_fault
 from .disturbance import Disturbance, NoDisturbance
 from .mjcf import robot_to_mjcf
 from .plant import Plant, PlantDiverged, _steps
 
-__all__ = ["MujocoPlant"]
+__all__ = ["MujocoPlant", "mujoco_messages"]
+
+#: MuJoCo's warnings by their ``mjtWarning`` index, in words
+WARNING_NAMES = {int(w): name for name, w in mujoco.mjtWarning.__members__.items() if name != "mjNWARNING"}
+#: the warnings after which MuJoCo has reset the simulation (or would integrate garbage), with
+#: the word MuJoCo's text of each contains
+FATAL_WARNINGS = {int(mujoco.mjtWarning.mjWARN_BADQPOS): "QPOS", int(mujoco.mjtWarning.mjWARN_BADQVEL): "QVEL",
+                  int(mujoco.mjtWarning.mjWARN_BADQACC): "QACC", int(mujoco.mjtWarning.mjWARN_BADCTRL): "CTRL"}
+
+_MESSAGES: collections.deque[str] = collections.deque(maxlen=100)
+_HANDLER_LOCK = threading.Lock()
+
+
+def _record_message(message: str) -> None:
+    _MESSAGES.append(str(message))
+
+
+def _capture_mujoco_warnings() -> None:
+    """Install :func:`_record_message` as MuJoCo's warning handler unless another is installed
+    (MuJoCo's default writes ``MUJOCO_LOG.TXT`` in the working directory).  The handler is
+    global to the process, as MuJoCo's is."""
+    with _HANDLER_LOCK:
+        if mujoco.get_mju_user_warning() is None:
+            mujoco.set_mju_user_warning(_record_message)
+
+
+def mujoco_messages() -> list[str]:
+    """The last (up to 100) warning texts MuJoCo gave in this process, oldest first (MuJoCo
+    gives the text the first time a warning occurs in a simulation; the counts are in
+    :attr:`MujocoPlant.warnings`)."""
+    return list(_MESSAGES)
 
 
 class MujocoPlant(Plant):
@@ -33,6 +83,7 @@ class MujocoPlant(Plant):
     def __init__(self, robot: CableRobot, winch_mode: str = "force", step: float = 1e-4,
                  disturbance: Disturbance | None = None) -> None:
         check_winch_mode(winch_mode)
+        _capture_mujoco_warnings()
         self.robot = robot
         self.winch_mode = winch_mode
         self.step = float(step)
@@ -43,6 +94,15 @@ class MujocoPlant(Plant):
         self._body = self.model.body("platform").id
         self.max_cable_length = self._limit_length()
         self.time = 0.0
+        self._spatial = robot.motion.name == "3R3T"
+        # one call into MuJoCo per control period with a disturbance (planar and point robots)
+        self._state_spec = int(mujoco.mjtState.mjSTATE_FULLPHYSICS)
+        self._control_spec = int(mujoco.mjtState.mjSTATE_CTRL | mujoco.mjtState.mjSTATE_QFRC_APPLIED)
+        self._state0 = np.empty((1, mujoco.mj_stateSize(self.model, self._state_spec)))
+        self._control = np.zeros((1, 0, self.model.nu + self.model.nv))
+        self._offsets: np.ndarray = np.zeros(0)
+        self._rollout: _rollout.Rollout | None = None
+        self._applied = False  # qfrc_applied or xfrc_applied may be non-zero
         if winch_mode == "length":
             self.data.ctrl[:] = 1e6  # rest lengths far beyond reach: slack until commanded
         self.reset(robot.home())
@@ -52,8 +112,9 @@ class MujocoPlant(Plant):
         x = np.asarray(pose, dtype=float).reshape(m)
         v = np.zeros(m) if twist is None else np.asarray(twist, dtype=float).reshape(m)
         d = self.data
-        mujoco.mj_resetData(self.model, d)
-        if self.robot.motion.name == "3R3T":
+        mujoco.mj_resetData(self.model, d)  # also the warning counters
+        self._applied = False
+        if self._spatial:
             R = Rotation.from_rotvec(x[3:])
             q = R.as_quat()
             d.qpos[:] = np.concatenate([x[:3], [q[3], q[0], q[1], q[2]]])
@@ -66,40 +127,90 @@ class MujocoPlant(Plant):
         mujoco.mj_forward(self.model, d)
         self.time = float(time)
 
+    @property
+    def warnings(self) -> dict[str, int]:
+        """MuJoCo's warnings since the last :meth:`reset`: ``mjtWarning`` name -> count
+        (only those that occurred)."""
+        counts = self.data.warning.number
+        return {WARNING_NAMES[i]: int(c) for i, c in enumerate(counts) if c and i in WARNING_NAMES}
+
     def _held_value(self, cable: int) -> float:
         return float(self.data.ctrl[cable])
 
     def state(self):
         d = self.data
-        if self.robot.motion.name == "3R3T":
+        if self._spatial:
             q = d.qpos
             R = Rotation.from_quat([q[4], q[5], q[6], q[3]])
             return MeasuredState(np.concatenate([q[:3], R.as_rotvec()]),
                                  np.concatenate([d.qvel[:3], R.as_matrix() @ d.qvel[3:6]]))
         return MeasuredState(d.qpos.copy(), d.qvel.copy())
 
+    def _disturbance_over(self, k: int) -> np.ndarray | None:
+        """The disturbance (k, m) at the starts of the next k MuJoCo steps; None where it is zero."""
+        if isinstance(self.disturbance, NoDisturbance):
+            return None
+        if self._offsets.shape[0] != k:
+            self._offsets = self.step * np.arange(k)
+        wext = self.disturbance.at(self.time + self._offsets)
+        return wext if wext.any() else None
+
     def advance(self, duration, command):
         cmd = self._check_mode(command)
         k = _steps(duration, self.step)
-        d = self.data
-        d.ctrl[:] = cmd
-        times = self.time + self.step * np.arange(k)
-        wext = self.disturbance.at(times)
-        if not np.any(wext):
-            d.xfrc_applied[self._body] = 0.0
-            mujoco.mj_step(self.model, d, nstep=k)
+        d, model = self.data, self.model
+        wext = self._disturbance_over(k)
+        if wext is None:
+            if self._applied:
+                d.qfrc_applied[:] = 0.0
+                d.xfrc_applied[self._body] = 0.0
+                self._applied = False
+            d.ctrl[:] = cmd
+            mujoco.mj_step(model, d, nstep=k)
+        elif not self._spatial:
+            self._step_with_generalised_forces(cmd, wext, k)
         else:
-            model, body = robot_model(self.robot), self._body
+            d.ctrl[:] = cmd
+            rm, body = robot_model(self.robot), self._body
+            self._applied = True
             for s in range(k):
-                d.xfrc_applied[body] = com_wrench(model.motion, model.idx, model.com, d.qpos, wext[s])
-                mujoco.mj_step(self.model, d)
+                d.xfrc_applied[body] = com_wrench(rm.motion, rm.idx, rm.com, d.qpos, wext[s])
+                mujoco.mj_step(model, d)
         self.time += k * self.step
-        if not (np.all(np.isfinite(d.qpos)) and np.all(np.isfinite(d.qvel))):
+        self._check_after_steps()
+
+    def _step_with_generalised_forces(self, cmd: np.ndarray, wext: np.ndarray, k: int) -> None:
+        """k MuJoCo steps in one call: the commands ``cmd`` (nu,) held, the disturbance
+        ``wext`` (k, m) as the generalised forces of each step (see the module)."""
+        model, d = self.model, self.data
+        control = self._control
+        if control.shape[1] != k:
+            control = self._control = np.zeros((1, k, model.nu + model.nv))
+        control[0, :, :model.nu] = cmd
+        control[0, :, model.nu:] = wext
+        if self._rollout is None:
+            self._rollout = _rollout.Rollout(nthread=0)  # runs on this thread
+        mujoco.mj_getState(model, d, self._state0[0], self._state_spec)
+        # skip_checks: the arrays are made here in the shapes rollout takes; it leaves d at the last step
+        self._rollout.rollout([model], [d], self._state0, control, control_spec=self._control_spec,
+                              skip_checks=True, nstep=k)
+        self._applied = True
+
+    def _check_after_steps(self) -> None:
+        """Raise :class:`PlantDiverged` on a non-finite state, an escaped platform or a
+        MuJoCo warning after which its state cannot be trusted (see the module)."""
+        d = self.data
+        counts = d.warning.number
+        for w, word in FATAL_WARNINGS.items():
+            if counts[w]:
+                text = next((m for m in reversed(_MESSAGES) if word in m), "")
+                raise PlantDiverged(f"MuJoCo warned {WARNING_NAMES[w]} ({int(counts[w])} times) before "
+                                    f"t = {self.time:.6g} s{': ' + text if text else ''}")
+        finite, i, longest = mujoco_state_fault(d.qpos, d.qvel, d.ten_length)
+        if not finite:
             raise PlantDiverged(f"MuJoCo state became NaN or infinite before t = {self.time:.6g} s")
-        L = d.ten_length
-        if L.max() > self.max_cable_length:
-            i = int(np.argmax(L))
-            raise PlantDiverged(f"cable {i} is {L[i]:.3g} m long at t = {self.time:.6g} s, longer than "
+        if not longest <= self.max_cable_length:
+            raise PlantDiverged(f"cable {i} is {longest:.3g} m long at t = {self.time:.6g} s, longer than "
                                 f"physically possible here ({self.max_cable_length:.3g} m): the platform has escaped")
 
     def cable_tensions(self):

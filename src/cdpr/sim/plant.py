@@ -24,6 +24,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.spatial.transform import Rotation
 
+from .._files import short_repr
 from .._model import kernel_array, robot_model
 from ..messages import Command, MeasuredState, check_winch_mode, winch_code
 from ..robot import CableRobot
@@ -94,15 +95,16 @@ class Plant(ABC):
 
     def _check_mode(self, command: Command) -> NDArray[np.float64]:
         """The command's values (n,) as the plant applies them: a broken cable slack, a
-        locked winch at its held value."""
+        locked winch at its held value.
+
+        A command the plant cannot carry out is refused (``ValueError`` naming the field and
+        the cable) before anything is applied, the last line of defence behind the
+        controller and the UDP plant server (see :meth:`check_command`)."""
         if command.mode != self.winch_mode:
             raise ValueError(f"plant runs in {self.winch_mode!r} mode but the command is for {command.mode!r}")
-        if self.winch_mode == "length":
-            if command.rest_lengths is None:
-                raise ValueError("length mode needs rest lengths in the command")
-            cmd = kernel_array(command.rest_lengths)
-        else:
-            cmd = kernel_array(command.tensions)
+        if self.winch_mode == "length" and command.rest_lengths is None:
+            raise ValueError("length mode needs rest lengths in the command")
+        cmd = self.check_command(command)
         if self.failed_cables:
             cmd = cmd.copy()
             for i, (kind, held) in self.failed_cables.items():
@@ -111,6 +113,74 @@ class Plant(ABC):
                 else:
                     cmd[i] = self.slack_rest_length if self.winch_mode == "length" else 0.0
         return cmd
+
+    def check_command(self, command: Command) -> NDArray[np.float64]:
+        """The values (n,) of ``command`` the plant applies (tensions N in ``force`` mode, rest
+        lengths m in ``length`` mode), checked; ``ValueError`` naming the field and the cable
+        of the first value the plant must not apply:
+
+        * ``tensions``: every value finite; in ``force`` mode each 0 (the winch off: the
+          cable slack) or within the cable's limits ``[t_min, t_max]`` (to 1e-9 of the limit,
+          or of 1 N);
+        * ``rest_lengths`` (``length`` mode): every value finite, positive and at most
+          :attr:`max_cable_length`.
+
+        The values of a cable that has failed (:meth:`fail_cable`) are not checked: the plant
+        replaces them.
+        """
+        n = self.robot.n_cables
+        model = robot_model(self.robot)
+        force = self.winch_mode == "force"
+        tens = self._command_field(command.tensions, "tensions", n)
+        if force:
+            self._refuse_fault(tens, "tensions", "N", model.tension_min, model.tension_max, 1e-9, True)
+            return tens
+        bounds = self._length_bounds()
+        self._refuse_fault(tens, "tensions", "N", bounds[0], bounds[1], 0.0, False)  # finite
+        rest = self._command_field(command.rest_lengths, "rest_lengths", n)
+        self._refuse_fault(rest, "rest_lengths", "m", bounds[2], bounds[3], 0.0, False)
+        return rest
+
+    _bounds_cache: tuple | None = None
+
+    def _length_bounds(self) -> tuple:
+        """(-inf, inf, smallest positive, max_cable_length), each (n,): the bounds of a
+        length-mode command's tensions (any finite number) and rest lengths, made once."""
+        n, longest = self.robot.n_cables, self.max_cable_length
+        b = self._bounds_cache
+        if b is None or b[2].shape[0] != n or b[3][0] != longest:
+            b = self._bounds_cache = (np.full(n, -np.inf), np.full(n, np.inf), np.full(n, np.finfo(float).tiny),
+                                      np.full(n, longest))
+        return b
+
+    @staticmethod
+    def _command_field(values, field: str, n: int) -> NDArray[np.float64]:
+        try:
+            a = kernel_array(values)
+        except (TypeError, ValueError):
+            raise ValueError(f"command field {field!r}: expected {n} numbers; got {short_repr(values)}") from None
+        if a.shape != (n,):
+            raise ValueError(f"command field {field!r}: expected {n} numbers (one per cable); got shape {a.shape}")
+        return a
+
+    def _refuse_fault(self, values, field: str, unit: str, lo, hi, tol: float, zero_ok: bool) -> None:
+        start = 0
+        while True:
+            code, i = _plant_kernels.command_fault(values, lo, hi, tol, zero_ok, start)
+            if code == 0:
+                return
+            if i not in self.failed_cables:
+                break
+            start = i + 1
+        v = float(values[i])
+        if code == 1:
+            raise ValueError(f"command field {field!r}, cable {i}: {v!r} is not a finite number; command refused")
+        if field == "rest_lengths":
+            raise ValueError(f"command field 'rest_lengths', cable {i}: {v:.6g} m is not a rest length this cable "
+                             f"can have (positive, at most {hi[i]:.6g} m, the longest cable possible here); "
+                             "command refused")
+        raise ValueError(f"command field {field!r}, cable {i}: {v:.6g} {unit} is outside the cable's limits "
+                         f"[{lo[i]:.6g}, {hi[i]:.6g}] {unit} (nor 0, the winch off); command refused")
 
     def _limit_length(self) -> float:
         """See :attr:`max_cable_length`: ten times the frame's span plus the platform's size."""
