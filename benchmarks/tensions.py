@@ -1,7 +1,8 @@
 """Benchmark of the tension methods against generic baselines, in one process.
 
 Run: ``python benchmarks/tensions.py`` (``--quick`` for fewer repetitions, ``--robots
-paper_planar`` for some of the robots only).
+paper_planar`` for some of the robots only, ``--clock cpu`` to time with the process's CPU
+time, steadier than the wall clock on a shared, loaded machine).
 
 Robots: the paper's planar 4-cable robot (degree of redundancy 1), IPAnema 2 and CoGiRo
 (8 cables, 3R3T, degree 2; on IPAnema 2 tension only lowers the smallest eigenvalue, so
@@ -28,14 +29,16 @@ from scipy.optimize import linprog
 import cdpr
 from cdpr.tensions._problem import build_problem
 
+CLOCK = time.perf_counter  # --clock cpu: time.process_time
+
 
 def median_time(fn, items, repeat: int) -> float:
     times = []
     for _ in range(repeat):
         for it in items:
-            t0 = time.perf_counter()
+            t0 = CLOCK()
             fn(it)
-            times.append(time.perf_counter() - t0)
+            times.append(CLOCK() - t0)
     return statistics.median(times)
 
 
@@ -87,9 +90,14 @@ def main() -> None:
     ap.add_argument("--quick", action="store_true", help="fewer poses and repetitions")
     ap.add_argument("--robots", nargs="+", default=["paper_planar", "ipanema2", "cogiro"],
                     help="models to run (default: paper_planar ipanema2 cogiro)")
+    ap.add_argument("--clock", choices=["wall", "cpu"], default="wall",
+                    help="wall clock (default) or the process's CPU time (steadier on a shared, loaded machine)")
     args = ap.parse_args()
+    global CLOCK
+    CLOCK = time.process_time if args.clock == "cpu" else time.perf_counter
     count, repeat = (20, 2) if args.quick else (100, 3)
     setups = args.robots
+    print(f"{args.clock} clock")
     print(f"{'robot':13s} {'method':22s} {'median/call':>12s} {'baseline':>24s} {'ratio':>7s}  check")
     for name in setups:
         robot = cdpr.models.load(name)

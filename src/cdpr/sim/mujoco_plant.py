@@ -31,7 +31,6 @@ import threading
 
 import mujoco
 import numpy as np
-from mujoco import rollout as _rollout
 from scipy.spatial.transform import Rotation
 
 from .._model import robot_model
@@ -51,6 +50,11 @@ WARNING_NAMES = {int(w): name for name, w in mujoco.mjtWarning.__members__.items
 FATAL_WARNINGS = {int(mujoco.mjtWarning.mjWARN_BADQPOS): "QPOS", int(mujoco.mjtWarning.mjWARN_BADQVEL): "QVEL",
                   int(mujoco.mjtWarning.mjWARN_BADQACC): "QACC", int(mujoco.mjtWarning.mjWARN_BADCTRL): "CTRL"}
 
+try:  # one call into MuJoCo per control period (mujoco.rollout's Rollout: MuJoCo 3.3 and later)
+    from mujoco.rollout import Rollout as _Rollout
+except ImportError:  # pragma: no cover - older MuJoCo: the same forces, one Python call per step
+    _Rollout = None
+
 _MESSAGES: collections.deque[str] = collections.deque(maxlen=100)
 _HANDLER_LOCK = threading.Lock()
 
@@ -64,7 +68,7 @@ def _capture_mujoco_warnings() -> None:
     (MuJoCo's default writes ``MUJOCO_LOG.TXT`` in the working directory).  The handler is
     global to the process, as MuJoCo's is."""
     with _HANDLER_LOCK:
-        if mujoco.get_mju_user_warning() is None:
+        if getattr(mujoco, "get_mju_user_warning", lambda: None)() is None:
             mujoco.set_mju_user_warning(_record_message)
 
 
@@ -101,7 +105,7 @@ class MujocoPlant(Plant):
         self._state0 = np.empty((1, mujoco.mj_stateSize(self.model, self._state_spec)))
         self._control = np.zeros((1, 0, self.model.nu + self.model.nv))
         self._offsets: np.ndarray = np.zeros(0)
-        self._rollout: _rollout.Rollout | None = None
+        self._rollout = None if _Rollout is None else _Rollout(nthread=0)  # runs on the calling thread
         self._applied = False  # qfrc_applied or xfrc_applied may be non-zero
         if winch_mode == "length":
             self.data.ctrl[:] = 1e6  # rest lengths far beyond reach: slack until commanded
@@ -188,13 +192,17 @@ class MujocoPlant(Plant):
             control = self._control = np.zeros((1, k, model.nu + model.nv))
         control[0, :, :model.nu] = cmd
         control[0, :, model.nu:] = wext
-        if self._rollout is None:
-            self._rollout = _rollout.Rollout(nthread=0)  # runs on this thread
+        self._applied = True
+        if self._rollout is None:  # pragma: no cover - older MuJoCo
+            d.ctrl[:] = cmd
+            for s in range(k):
+                d.qfrc_applied[:] = wext[s]
+                mujoco.mj_step(model, d)
+            return
         mujoco.mj_getState(model, d, self._state0[0], self._state_spec)
         # skip_checks: the arrays are made here in the shapes rollout takes; it leaves d at the last step
         self._rollout.rollout([model], [d], self._state0, control, control_spec=self._control_spec,
                               skip_checks=True, nstep=k)
-        self._applied = True
 
     def _check_after_steps(self) -> None:
         """Raise :class:`PlantDiverged` on a non-finite state, an escaped platform or a
