@@ -180,3 +180,29 @@ def test_the_generalised_force_of_a_wrench_about_the_reference_point_is_the_wren
         mujoco.mj_applyFT(plant.model, plant.data, ft[:3].copy(), ft[3:].copy(), plant.data.xipos[body].copy(),
                           body, qfrc)
         np.testing.assert_allclose(qfrc, w, rtol=1e-12, atol=1e-12)
+
+
+def test_mujoco_disturbance_evaluated_ahead_follows_resets_and_replacements():
+    """The MuJoCo plant evaluates its disturbance for many periods at once: a reset to
+    another time, or another disturbance object, is seen at once (compared with fresh
+    plants that start there)."""
+    robot = cdpr.models.load("paper_planar")
+    x0 = np.array([0.5, 0.5, 0.0])
+    t = np.full(4, 20.0)
+    cmd = Command(t, None, "force")
+    first = SinusoidDisturbance(np.array([0.0, 5.0, 0.0]), 2.0, 0.0, 10.0)
+    second = SinusoidDisturbance(np.array([3.0, 0.0, 0.1]), 5.0, 0.0, 10.0)
+
+    def run(plant, time, periods):
+        plant.reset(x0, time=time)
+        for _ in range(periods):
+            plant.advance(1e-3, cmd)
+        return plant.state().pose
+
+    plant = make_plant("mujoco", robot, "force", 1e-4, first)
+    run(plant, 0.0, 30)
+    for time, dist in [(0.37, first), (0.0, first), (0.2, second)]:
+        plant.disturbance = dist
+        fresh = make_plant("mujoco", robot, "force", 1e-4, dist)
+        np.testing.assert_array_equal(run(plant, time, 20), run(fresh, time, 20))
+    assert np.abs(run(plant, 0.2, 20) - run(make_plant("mujoco", robot, "force", 1e-4, first), 0.2, 20)).max() > 1e-6

@@ -104,7 +104,7 @@ class MujocoPlant(Plant):
         self._control_spec = int(mujoco.mjtState.mjSTATE_CTRL | mujoco.mjtState.mjSTATE_QFRC_APPLIED)
         self._state0 = np.empty((1, mujoco.mj_stateSize(self.model, self._state_spec)))
         self._control = np.zeros((1, 0, self.model.nu + self.model.nv))
-        self._offsets: np.ndarray = np.zeros(0)
+        self._block: tuple | None = None  # the disturbance evaluated ahead (see _disturbance_over)
         self._rollout = None if _Rollout is None else _Rollout(nthread=0)  # runs on the calling thread
         self._applied = False  # qfrc_applied or xfrc_applied may be non-zero
         if winch_mode == "length":
@@ -150,14 +150,31 @@ class MujocoPlant(Plant):
                                  np.concatenate([d.qvel[:3], R.as_matrix() @ d.qvel[3:6]]))
         return MeasuredState(d.qpos.copy(), d.qvel.copy())
 
+    #: control periods whose disturbance is evaluated in one call (see :meth:`_disturbance_over`)
+    DISTURBANCE_BLOCK = 100
+
     def _disturbance_over(self, k: int) -> np.ndarray | None:
-        """The disturbance (k, m) at the starts of the next k MuJoCo steps; None where it is zero."""
+        """The disturbance (k, m) at the starts of the next k MuJoCo steps; None where it is zero.
+
+        Evaluated ahead for :attr:`DISTURBANCE_BLOCK` periods of k steps at once, at the
+        times the plant will have (its clock advanced period by period, as :meth:`advance`
+        does); a clock that went elsewhere (a reset), another k or another disturbance
+        object starts a new block."""
         if isinstance(self.disturbance, NoDisturbance):
             return None
-        if self._offsets.shape[0] != k:
-            self._offsets = self.step * np.arange(k)
-        wext = self.disturbance.at(self.time + self._offsets)
-        return wext if wext.any() else None
+        block = self._block
+        j = -1
+        if block is not None and block[0] is self.disturbance and block[1] == k:
+            j = int(np.searchsorted(block[2], self.time))
+            if j >= block[2].shape[0] or block[2][j] != self.time:
+                j = -1
+        if j < 0:
+            starts = np.add.accumulate(np.r_[self.time, np.full(self.DISTURBANCE_BLOCK - 1, k * self.step)])
+            times = (starts[:, None] + self.step * np.arange(k)[None, :]).reshape(-1)
+            w = self.disturbance.at(times).reshape(self.DISTURBANCE_BLOCK, k, -1)
+            block = self._block = (self.disturbance, k, starts, w, w.any(axis=(1, 2)))
+            j = 0
+        return block[3][j] if block[4][j] else None
 
     def advance(self, duration, command):
         cmd = self._check_mode(command)
