@@ -164,11 +164,11 @@ class MujocoPlant(Plant):
             return None
         block = self._block
         j = -1
-        if block is not None and block[0] is self.disturbance and block[1] == k:
+        if block is not None and block[0] is self.disturbance and block[1] == k:  # where the clock is in it
             j = int(np.searchsorted(block[2], self.time))
             if j >= block[2].shape[0] or block[2][j] != self.time:
                 j = -1
-        if j < 0:
+        if block is None or j < 0:
             starts = np.add.accumulate(np.r_[self.time, np.full(self.DISTURBANCE_BLOCK - 1, k * self.step)])
             times = (starts[:, None] + self.step * np.arange(k)[None, :]).reshape(-1)
             w = self.disturbance.at(times).reshape(self.DISTURBANCE_BLOCK, k, -1)
