@@ -295,6 +295,7 @@ def test_a_period_the_plant_cannot_serve_is_refused_in_one_line(tmp_path):
     (["serve-plant", CASE, "--bind", "example.com"], "--bind"),
     (["serve-plant", CASE, "--timeout", "0"], "--timeout"),
     (["serve-plant", CASE, "--safe-tension", "-1"], "--safe-tension"),
+    (["serve-plant", CASE, "--safe-tension", "1e4"], "within every cable's limits"),  # the plant would refuse it
     (["control", CASE, "--plant", "http://127.0.0.1:5"], "udp://HOST:PORT"),
     (["control", CASE, "--plant", "udp://127.0.0.1:5005", "--rate", "-5"], "--rate"),
     (["control", CASE, "--plant", "udp://127.0.0.1:5005", "--duration", "nan"], "--duration"),

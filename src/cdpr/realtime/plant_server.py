@@ -193,6 +193,11 @@ class PlantServer:
         lo, hi = self._model.tension_min, self._model.tension_max
         self._tension_lo = (lo - TENSION_TOLERANCE * np.maximum(1.0, np.abs(lo))).tolist()  # (lists: checked
         self._tension_hi = (hi + TENSION_TOLERANCE * np.maximum(1.0, np.abs(hi))).tolist()  # faster than arrays)
+        st = config.safe_tension
+        if st is not None and st != 0 and not (float(lo.max()) <= st <= float(hi.min())):
+            # the safe command goes to the plant as it is: 0 (winches off) or a tension every cable may carry
+            raise ValueError(f"safe tension {st:g} N: expected 0 (winches off) or a tension within every cable's "
+                             f"limits, {float(lo.max()):g} to {float(hi.min()):g} N")
         self._reset_session()
         self._warm_up()
         self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
