@@ -1,0 +1,145 @@
+"""Compiled pulley geometry at one pose: the swivelling exit pulley of docs/pulleys.md.
+
+The batched NumPy function :func:`cdpr.pulleys.pulley_geometry` is the definition; the
+kernel :func:`pulley_geometry_into` computes the same quantities for one pose (every
+cable), in 3-D form (planar robots embedded with z = 0, their axes in the plane), with the
+same floating-point operations in the same order, and ``tests/test_pulleys.py`` binds the
+two.  Loops and scalars only (no array expressions, slices or ``np.linalg``: see
+docs/architecture.md, "Compile time").
+
+The status codes and the tolerance live here, at the bottom, so that the kernels and
+:mod:`cdpr.pulleys` share one definition.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+__all__ = ["PULLEY_OK", "PULLEY_ON_AXIS", "PULLEY_INSIDE", "PULLEY_TOL", "pulley_geometry_into",
+           "pulley_geometry_batch"]
+
+PULLEY_OK = 0       #: B outside the wheel's circle and off the swivel axis
+PULLEY_ON_AXIS = 1  #: singular: B on the swivel axis (the swivel angle is undefined)
+PULLEY_INSIDE = 2   #: invalid: B inside or on the wheel's circle (no free segment); r = 0: B on A
+#: m: B within this distance of the swivel axis is on it; a free segment this short is none
+PULLEY_TOL = 1e-12
+
+
+@njit(cache=True)
+def pulley_cable_into(i, anchors, axes, references, radii, offsets, points, swivel, centers, exit_points,
+                      units, normals, unit_derivatives, scalars, status):
+    """Pulley geometry of cable i at one pose, written into row i of the outputs.
+
+    Inputs (3-D form): ``anchors``, ``axes`` (unit), ``references`` (unit, perpendicular to
+    the axes), ``points`` (n, 3) m; ``radii``, ``offsets`` (n,) m.  Outputs: ``swivel`` e,
+    ``centers`` M, ``exit_points`` C, ``units`` u (toward the pulley), ``normals`` n (n, 3);
+    ``unit_derivatives`` du/dB (n, 3, 3) 1/m; ``scalars`` (n, 4): wrap angle beta rad, free
+    length |B - C| m, cable length m, swivel angle rad; ``status`` (n,) a ``PULLEY_*`` code.
+    """
+    a0, a1, a2 = axes[i, 0], axes[i, 1], axes[i, 2]
+    q0 = points[i, 0] - anchors[i, 0]
+    q1 = points[i, 1] - anchors[i, 1]
+    q2 = points[i, 2] - anchors[i, 2]
+    r = radii[i]
+    h = q0 * a0 + q1 * a1 + q2 * a2
+    w0, w1, w2 = q0 - h * a0, q1 - h * a1, q2 - h * a2
+    c = w0 * a0 + w1 * a1 + w2 * a2  # projected again: e perpendicular to the axis to rounding
+    w0, w1, w2 = w0 - c * a0, w1 - c * a1, w2 - c * a2
+    h = h + c
+    rho = np.sqrt(w0 * w0 + w1 * w1 + w2 * w2)
+    code = PULLEY_OK
+    if rho > PULLEY_TOL:
+        e0, e1, e2 = w0 / rho, w1 / rho, w2 / rho
+    else:
+        e0, e1, e2 = references[i, 0], references[i, 1], references[i, 2]
+        if r > 0.0:
+            code = PULLEY_ON_AXIS
+            rho = 0.0
+    free2 = h * h + rho * (rho - 2.0 * r)
+    if free2 <= PULLEY_TOL * PULLEY_TOL:
+        code = PULLEY_INSIDE
+        free = 0.0
+    else:
+        free = np.sqrt(free2)
+    beta = np.pi + np.arctan2(-h, rho - r) - np.arctan2(free, r)
+    if beta < 0.0:
+        beta = 0.0
+    cb, sb = np.cos(beta), np.sin(beta)
+    c2, s2 = np.cos(0.5 * beta), np.sin(0.5 * beta)
+    lift = 2.0 * r * s2 * s2  # r (1 - cos beta)
+    t0, t1, t2 = cb * a0 + sb * e0, cb * a1 + sb * e1, cb * a2 + sb * e2
+    n0, n1, n2 = sb * a0 - cb * e0, sb * a1 - cb * e1, sb * a2 - cb * e2
+    b0, b1, b2 = a1 * e2 - a2 * e1, a2 * e0 - a0 * e2, a0 * e1 - a1 * e0
+    swivel[i, 0], swivel[i, 1], swivel[i, 2] = e0, e1, e2
+    centers[i, 0], centers[i, 1], centers[i, 2] = anchors[i, 0] + r * e0, anchors[i, 1] + r * e1, anchors[i, 2] + r * e2
+    exit_points[i, 0] = anchors[i, 0] + r * sb * a0 + lift * e0
+    exit_points[i, 1] = anchors[i, 1] + r * sb * a1 + lift * e1
+    exit_points[i, 2] = anchors[i, 2] + r * sb * a2 + lift * e2
+    normals[i, 0], normals[i, 1], normals[i, 2] = n0, n1, n2
+    if r == 0.0:  # a point anchor: u = (A - B) / |A - B|, du/dB = -(I - u u^T) / |A - B|
+        free = np.sqrt(q0 * q0 + q1 * q1 + q2 * q2)
+        if free > PULLEY_TOL:
+            code = PULLEY_OK
+            units[i, 0], units[i, 1], units[i, 2] = -q0 / free, -q1 / free, -q2 / free
+            for j in range(3):
+                for k in range(3):
+                    unit_derivatives[i, j, k] = units[i, j] * units[i, k] / free
+                unit_derivatives[i, j, j] = unit_derivatives[i, j, j] - 1.0 / free
+        else:
+            code = PULLEY_INSIDE
+            units[i, 0], units[i, 1], units[i, 2] = -t0, -t1, -t2
+            for j in range(3):
+                for k in range(3):
+                    unit_derivatives[i, j, k] = 0.0
+    else:
+        units[i, 0], units[i, 1], units[i, 2] = -t0, -t1, -t2
+        # du/dB = -(n n^T / |B - C| + sin(beta) / rho  b b^T), sin(beta) / rho = c2 / (free c2 + r s2)
+        kn = 0.0 if code == PULLEY_INSIDE else 1.0 / free
+        kb = 0.0
+        if code == PULLEY_OK or (code == PULLEY_ON_AXIS and h > 0.0):
+            den = free * c2 + r * s2
+            if den > 0.0:
+                kb = c2 / den
+        nv = (n0, n1, n2)
+        bv = (b0, b1, b2)
+        for j in range(3):
+            for k in range(3):
+                unit_derivatives[i, j, k] = -(kn * nv[j] * nv[k] + kb * bv[j] * bv[k])
+    # swivel angle: e from the reference f about the axis (right hand): atan2((a x f).e, f.e)
+    f0, f1, f2 = references[i, 0], references[i, 1], references[i, 2]
+    g0, g1, g2 = a1 * f2 - a2 * f1, a2 * f0 - a0 * f2, a0 * f1 - a1 * f0
+    scalars[i, 0] = beta
+    scalars[i, 1] = free
+    scalars[i, 2] = r * beta + free + offsets[i]
+    scalars[i, 3] = np.arctan2(g0 * e0 + g1 * e1 + g2 * e2, f0 * e0 + f1 * e1 + f2 * e2)
+    status[i] = code
+
+
+@njit(cache=True)
+def pulley_geometry_into(anchors, axes, references, radii, offsets, points, swivel, centers, exit_points,
+                         units, normals, unit_derivatives, scalars, status):
+    """Pulley geometry of every cable at one pose (see :func:`pulley_cable_into`)."""
+    for i in range(anchors.shape[0]):
+        pulley_cable_into(i, anchors, axes, references, radii, offsets, points, swivel, centers, exit_points,
+                          units, normals, unit_derivatives, scalars, status)
+
+
+@njit(cache=True)
+def pulley_geometry_batch(anchors, axes, references, radii, offsets, points, units, lengths, status):
+    """Lengths (N, n) m, unit vectors (N, n, 3) and status (N, n) at N poses of points
+    (N, n, 3) m: the quantities the Jacobian needs, one pose at a time (benchmarks)."""
+    n = anchors.shape[0]
+    swivel = np.empty((n, 3))
+    centers = np.empty((n, 3))
+    exit_points = np.empty((n, 3))
+    normals = np.empty((n, 3))
+    unit_derivatives = np.empty((n, 3, 3))
+    scalars = np.empty((n, 4))
+    code = np.empty(n, dtype=np.int64)
+    for k in range(points.shape[0]):
+        pulley_geometry_into(anchors, axes, references, radii, offsets, points[k], swivel, centers, exit_points,
+                             units[k], normals, unit_derivatives, scalars, code)
+        for i in range(n):
+            lengths[k, i] = scalars[i, 2]
+            status[k, i] = code[i]
