@@ -25,6 +25,7 @@ from cdpr.pulleys import (
     check_pulleys,
     kernel_arrays,
     pulley_geometry,
+    pulley_lengths_and_units,
     swivel_references,
 )
 
@@ -467,17 +468,30 @@ def test_kernel_matches_the_definition(d):
         np.testing.assert_allclose(theirs, ours, rtol=1e-13, atol=1e-13, err_msg=name)
 
 
-def test_batch_kernel_matches_the_definition():
+def test_lengths_kernel_matches_the_definition():
+    """The lean kernel (lengths, unit vectors, codes: the Jacobian's) against the NumPy
+    definition and its own light NumPy form, singular and invalid poses included."""
     rng = np.random.default_rng(299)
     anchors, axes, radii = random_pulleys(rng, 8, 3)
+    radii[0] = 0.0
+    offsets = rng.uniform(0.0, 1.0, 8)
     B = random_points(rng, anchors, 25)
-    P = kernel_arrays(anchors, axes, radii)
-    units, lengths, status = np.empty((25, 8, 3)), np.empty((25, 8)), np.empty((25, 8), dtype=np.int64)
-    pk.pulley_geometry_batch(P.anchors, P.axes, P.references, P.radii, P.offsets, B, units, lengths, status)
-    g = pulley_geometry(anchors, axes, radii, B)
-    np.testing.assert_allclose(lengths, g.lengths, rtol=1e-14)
-    np.testing.assert_allclose(units, g.units, atol=1e-14)
+    B[1, 1] = anchors[1] - 0.7 * axes[1]
+    B[2, 2] = anchors[2]
+    P = kernel_arrays(anchors, axes, radii, offsets)
+    g = pulley_geometry(anchors, axes, radii, B, offsets)
+    lengths, units, status = pulley_lengths_and_units(anchors, axes, radii, B, offsets)
+    np.testing.assert_array_equal(lengths, g.lengths)
+    np.testing.assert_array_equal(units, g.units)
     np.testing.assert_array_equal(status, g.status)
+    for k in range(B.shape[0]):
+        u, L, st = np.empty((8, 3)), np.empty(8), np.empty(8, dtype=np.int64)
+        pk.pulley_lengths_into(P.anchors, P.axes, P.references, P.radii, P.offsets, np.ascontiguousarray(B[k]),
+                               u, L, st)
+        np.testing.assert_allclose(L, g.lengths[k], rtol=1e-14)
+        np.testing.assert_allclose(u, g.units[k], atol=1e-14)
+        np.testing.assert_array_equal(st, g.status[k])
+    assert {PULLEY_ON_AXIS, PULLEY_INSIDE} <= set(g.status.ravel().tolist())
 
 
 def test_tolerance_is_the_documented_one():

@@ -16,8 +16,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-__all__ = ["PULLEY_OK", "PULLEY_ON_AXIS", "PULLEY_INSIDE", "PULLEY_TOL", "pulley_geometry_into",
-           "pulley_geometry_batch"]
+__all__ = ["PULLEY_OK", "PULLEY_ON_AXIS", "PULLEY_INSIDE", "PULLEY_TOL", "pulley_cable", "pulley_lengths_into",
+           "pulley_cable_into", "pulley_geometry_into"]
 
 PULLEY_OK = 0       #: B outside the wheel's circle and off the swivel axis
 PULLEY_ON_AXIS = 1  #: singular: B on the swivel axis (the swivel angle is undefined)
@@ -27,15 +27,15 @@ PULLEY_TOL = 1e-12
 
 
 @njit(cache=True)
-def pulley_cable_into(i, anchors, axes, references, radii, offsets, points, swivel, centers, exit_points,
-                      units, normals, unit_derivatives, scalars, status):
-    """Pulley geometry of cable i at one pose, written into row i of the outputs.
+def pulley_cable(i, anchors, axes, references, radii, offsets, points):
+    """What lengths and unit vectors need, for cable i at one pose (scalars only).
 
     Inputs (3-D form): ``anchors``, ``axes`` (unit), ``references`` (unit, perpendicular to
-    the axes), ``points`` (n, 3) m; ``radii``, ``offsets`` (n,) m.  Outputs: ``swivel`` e,
-    ``centers`` M, ``exit_points`` C, ``units`` u (toward the pulley), ``normals`` n (n, 3);
-    ``unit_derivatives`` du/dB (n, 3, 3) 1/m; ``scalars`` (n, 4): wrap angle beta rad, free
-    length |B - C| m, cable length m, swivel angle rad; ``status`` (n,) a ``PULLEY_*`` code.
+    the axes), ``points`` (n, 3) m; ``radii``, ``offsets`` (n,) m.  Returns ``(h, rho, e0,
+    e1, e2, free, cb, sb, beta, length, u0, u1, u2, code)``: B's coordinates along and away
+    from the axis (m), the swivel e, the free length |B - C| (m), cos and sin of the wrap
+    angle beta (rad), the cable length (m), the unit vector u toward the pulley and the
+    ``PULLEY_*`` code.
     """
     a0, a1, a2 = axes[i, 0], axes[i, 1], axes[i, 2]
     q0 = points[i, 0] - anchors[i, 0]
@@ -50,57 +50,98 @@ def pulley_cable_into(i, anchors, axes, references, radii, offsets, points, swiv
     rho = np.sqrt(w0 * w0 + w1 * w1 + w2 * w2)
     code = PULLEY_OK
     if rho > PULLEY_TOL:
-        e0, e1, e2 = w0 / rho, w1 / rho, w2 / rho
+        inv = 1.0 / rho
+        e0, e1, e2 = w0 * inv, w1 * inv, w2 * inv
     else:
         e0, e1, e2 = references[i, 0], references[i, 1], references[i, 2]
         if r > 0.0:
             code = PULLEY_ON_AXIS
             rho = 0.0
+    vr = rho - r
     free2 = h * h + rho * (rho - 2.0 * r)
+    dist2 = h * h + vr * vr  # |B - M|^2
     if free2 <= PULLEY_TOL * PULLEY_TOL:
         code = PULLEY_INSIDE
         free = 0.0
+        scale = np.sqrt(dist2) * r
+        if not scale > 0.0:
+            scale = 1.0
     else:
         free = np.sqrt(free2)
-    beta = np.pi + np.arctan2(-h, rho - r) - np.arctan2(free, r)
-    if beta < 0.0:
-        beta = 0.0
-    cb, sb = np.cos(beta), np.sin(beta)
-    c2, s2 = np.cos(0.5 * beta), np.sin(0.5 * beta)
-    lift = 2.0 * r * s2 * s2  # r (1 - cos beta)
-    t0, t1, t2 = cb * a0 + sb * e0, cb * a1 + sb * e1, cb * a2 + sb * e2
+        scale = dist2
+    # t = cos(beta) a + sin(beta) e = (free (B - M) + r (B - M) turned by +90 deg) / |B - M|^2
+    inv_scale = 1.0 / scale
+    cb = (free * h - r * vr) * inv_scale
+    sb = (free * vr + r * h) * inv_scale
+    if code == PULLEY_INSIDE and not dist2 > 0.0:
+        cb = 1.0  # B on the centre: any tangent; the axis's
+    beta = np.arctan2(sb, cb)
+    if beta < 0.0:  # beyond 270 degrees (h < 0), or rounding in front of A
+        beta = beta + 2.0 * np.pi if h < 0.0 else 0.0
+    u0, u1, u2 = -(cb * a0 + sb * e0), -(cb * a1 + sb * e1), -(cb * a2 + sb * e2)
+    if r == 0.0:  # a point anchor: u = (A - B) / |A - B|
+        free = np.sqrt(q0 * q0 + q1 * q1 + q2 * q2)
+        if free > PULLEY_TOL:
+            code = PULLEY_OK
+            u0, u1, u2 = -q0 / free, -q1 / free, -q2 / free
+        else:
+            code = PULLEY_INSIDE
+    return h, rho, e0, e1, e2, free, cb, sb, beta, r * beta + free + offsets[i], u0, u1, u2, code
+
+
+@njit(cache=True)
+def pulley_lengths_into(anchors, axes, references, radii, offsets, points, units, lengths, status):
+    """Lengths (n,) m, unit vectors (n, 3) and codes (n,) of every cable at one pose: what the
+    Jacobian and the cable forces need (arguments as :func:`pulley_cable`)."""
+    for i in range(anchors.shape[0]):
+        _, _, _, _, _, _, _, _, _, length, u0, u1, u2, code = pulley_cable(i, anchors, axes, references, radii,
+                                                                           offsets, points)
+        units[i, 0], units[i, 1], units[i, 2] = u0, u1, u2
+        lengths[i] = length
+        status[i] = code
+
+
+@njit(cache=True)
+def pulley_cable_into(i, anchors, axes, references, radii, offsets, points, swivel, centers, exit_points,
+                      units, normals, unit_derivatives, scalars, status):
+    """The whole pulley geometry of cable i at one pose, written into row i of the outputs.
+
+    Inputs as :func:`pulley_cable`.  Outputs: ``swivel`` e, ``centers`` M, ``exit_points``
+    C, ``units`` u (toward the pulley), ``normals`` n (n, 3); ``unit_derivatives`` du/dB
+    (n, 3, 3) 1/m; ``scalars`` (n, 4): wrap angle beta rad, free length |B - C| m, cable
+    length m, swivel angle rad; ``status`` (n,) a ``PULLEY_*`` code.
+    """
+    h, rho, e0, e1, e2, free, cb, sb, beta, length, u0, u1, u2, code = pulley_cable(
+        i, anchors, axes, references, radii, offsets, points)
+    a0, a1, a2 = axes[i, 0], axes[i, 1], axes[i, 2]
+    r = radii[i]
     n0, n1, n2 = sb * a0 - cb * e0, sb * a1 - cb * e1, sb * a2 - cb * e2
     b0, b1, b2 = a1 * e2 - a2 * e1, a2 * e0 - a0 * e2, a0 * e1 - a1 * e0
+    lift = r * (1.0 - cb)
     swivel[i, 0], swivel[i, 1], swivel[i, 2] = e0, e1, e2
     centers[i, 0], centers[i, 1], centers[i, 2] = anchors[i, 0] + r * e0, anchors[i, 1] + r * e1, anchors[i, 2] + r * e2
     exit_points[i, 0] = anchors[i, 0] + r * sb * a0 + lift * e0
     exit_points[i, 1] = anchors[i, 1] + r * sb * a1 + lift * e1
     exit_points[i, 2] = anchors[i, 2] + r * sb * a2 + lift * e2
     normals[i, 0], normals[i, 1], normals[i, 2] = n0, n1, n2
-    if r == 0.0:  # a point anchor: u = (A - B) / |A - B|, du/dB = -(I - u u^T) / |A - B|
-        free = np.sqrt(q0 * q0 + q1 * q1 + q2 * q2)
-        if free > PULLEY_TOL:
-            code = PULLEY_OK
-            units[i, 0], units[i, 1], units[i, 2] = -q0 / free, -q1 / free, -q2 / free
-            for j in range(3):
-                for k in range(3):
-                    unit_derivatives[i, j, k] = units[i, j] * units[i, k] / free
+    units[i, 0], units[i, 1], units[i, 2] = u0, u1, u2
+    if r == 0.0:  # a point anchor: du/dB = -(I - u u^T) / |A - B|
+        for j in range(3):
+            for k in range(3):
+                unit_derivatives[i, j, k] = units[i, j] * units[i, k] / free if code == PULLEY_OK else 0.0
+            if code == PULLEY_OK:
                 unit_derivatives[i, j, j] = unit_derivatives[i, j, j] - 1.0 / free
-        else:
-            code = PULLEY_INSIDE
-            units[i, 0], units[i, 1], units[i, 2] = -t0, -t1, -t2
-            for j in range(3):
-                for k in range(3):
-                    unit_derivatives[i, j, k] = 0.0
     else:
-        units[i, 0], units[i, 1], units[i, 2] = -t0, -t1, -t2
-        # du/dB = -(n n^T / |B - C| + sin(beta) / rho  b b^T), sin(beta) / rho = c2 / (free c2 + r s2)
+        # du/dB = -(n n^T / free + sin(beta) / rho  b b^T); sin(beta) / rho as
+        # (1 + cb) / (free (1 + cb) + r sb) where cos(beta) >= 0 (finite as B nears the axis in front)
         kn = 0.0 if code == PULLEY_INSIDE else 1.0 / free
+        if cb >= 0.0:
+            num, den = 1.0 + cb, free * (1.0 + cb) + r * sb
+        else:
+            num, den = sb, rho
         kb = 0.0
-        if code == PULLEY_OK or (code == PULLEY_ON_AXIS and h > 0.0):
-            den = free * c2 + r * s2
-            if den > 0.0:
-                kb = c2 / den
+        if (code == PULLEY_OK or (code == PULLEY_ON_AXIS and h > 0.0)) and den > 0.0:
+            kb = num / den
         nv = (n0, n1, n2)
         bv = (b0, b1, b2)
         for j in range(3):
@@ -111,7 +152,7 @@ def pulley_cable_into(i, anchors, axes, references, radii, offsets, points, swiv
     g0, g1, g2 = a1 * f2 - a2 * f1, a2 * f0 - a0 * f2, a0 * f1 - a1 * f0
     scalars[i, 0] = beta
     scalars[i, 1] = free
-    scalars[i, 2] = r * beta + free + offsets[i]
+    scalars[i, 2] = length
     scalars[i, 3] = np.arctan2(g0 * e0 + g1 * e1 + g2 * e2, f0 * e0 + f1 * e1 + f2 * e2)
     status[i] = code
 
@@ -119,27 +160,7 @@ def pulley_cable_into(i, anchors, axes, references, radii, offsets, points, swiv
 @njit(cache=True)
 def pulley_geometry_into(anchors, axes, references, radii, offsets, points, swivel, centers, exit_points,
                          units, normals, unit_derivatives, scalars, status):
-    """Pulley geometry of every cable at one pose (see :func:`pulley_cable_into`)."""
+    """The whole pulley geometry of every cable at one pose (see :func:`pulley_cable_into`)."""
     for i in range(anchors.shape[0]):
         pulley_cable_into(i, anchors, axes, references, radii, offsets, points, swivel, centers, exit_points,
                           units, normals, unit_derivatives, scalars, status)
-
-
-@njit(cache=True)
-def pulley_geometry_batch(anchors, axes, references, radii, offsets, points, units, lengths, status):
-    """Lengths (N, n) m, unit vectors (N, n, 3) and status (N, n) at N poses of points
-    (N, n, 3) m: the quantities the Jacobian needs, one pose at a time (benchmarks)."""
-    n = anchors.shape[0]
-    swivel = np.empty((n, 3))
-    centers = np.empty((n, 3))
-    exit_points = np.empty((n, 3))
-    normals = np.empty((n, 3))
-    unit_derivatives = np.empty((n, 3, 3))
-    scalars = np.empty((n, 4))
-    code = np.empty(n, dtype=np.int64)
-    for k in range(points.shape[0]):
-        pulley_geometry_into(anchors, axes, references, radii, offsets, points[k], swivel, centers, exit_points,
-                             units[k], normals, unit_derivatives, scalars, code)
-        for i in range(n):
-            lengths[k, i] = scalars[i, 2]
-            status[k, i] = code[i]

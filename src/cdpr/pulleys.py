@@ -8,14 +8,17 @@ attachment point B = p + R b (m, base frame, one per pose).  With ``q = B - A``:
 * ``h = q . a`` and ``rho = |q - h a|``: B's coordinates along and away from the axis;
 * the swivel ``e = (q - h a) / rho``: the wheel's plane contains the axis and B, and the
   wheel lies on B's side of the axis; its centre is ``M = A + r e`` (it touches the axis at A);
-* in the wheel's plane, with the free length ``lf = |B - C| = sqrt(h^2 + rho (rho - 2 r))``,
-  the wrap angle is ``beta = pi + atan2(-h, rho - r) - atan2(lf, r)`` in ``[0, 2 pi)`` (the
-  angle of ``B - M`` seen from M, counted from ``A - M`` about ``b = a x e``, less the angle
-  ``atan2(lf, r)`` between ``C - M`` and ``B - M``);
-* the exit point ``C = A + r sin(beta) a + r (1 - cos(beta)) e`` and the free segment's
-  direction of travel ``t = cos(beta) a + sin(beta) e`` (from C toward B); the unit vector
-  ``u = -t`` points from the platform toward the pulley, as ``u_i`` points toward the
-  anchor in the point-anchor model (docs/conventions.md);
+* in the wheel's plane (coordinates along a and e, ``B - M = (h, rho - r)``), the cable
+  wraps the wheel from A by the wrap angle beta (about ``b = a x e``) to the exit point
+  ``C = A + r sin(beta) a + r (1 - cos(beta)) e`` and leaves it along the tangent
+  ``t = cos(beta) a + sin(beta) e`` (from C toward B) over the free length
+  ``lf = |B - C| = sqrt(|B - M|^2 - r^2) = sqrt(h^2 + rho (rho - 2 r))``.  From
+  ``B - M = r n + lf t`` (n the wheel's outward normal at C, t that normal turned by +90
+  degrees): ``t = (lf (B - M) + r (B - M)') / |B - M|^2`` with ``(x, y)' = (-y, x)``, no
+  trigonometry; ``beta = atan2(sin, cos)`` taken in ``[0, 2 pi)`` (a wrap beyond 270 degrees
+  has h < 0; rounding below 0 in front of A is 0);
+* the unit vector ``u = -t`` points from the platform toward the pulley, as ``u_i`` points
+  toward the anchor in the point-anchor model (docs/conventions.md);
 * the length ``l = r beta + lf + length_offset`` (``length_offset``: winch to A, default 0);
 * the swivel angle ``phi = atan2((a x f) . e, f . e)``: the rotation of e about the axis
   (right hand) from the reference ``f`` of :func:`swivel_references`.
@@ -40,8 +43,9 @@ The derivatives, derived (the tests check both against finite differences):
   ``de = b b^T dB / rho`` (e's derivative).  A point anchor has ``-(I - u u^T) / l =
   -(n n^T + b b^T) / l``: the pulley changes both terms (C moves with B, and the plane
   swivels about the axis, not about A); ``r -> 0`` gives back the point anchor.
-  ``sin(beta) / rho`` is computed as ``cos(beta/2) / (lf cos(beta/2) + r sin(beta/2))``,
-  finite where B approaches the axis in front of A (limit ``1 / lf``).  Planar: the ``b``
+  Where ``cos(beta) >= 0``, ``sin(beta) / rho`` is computed as ``(1 + cos beta) /
+  (lf (1 + cos beta) + r sin beta)``, finite where B approaches the axis in front of A
+  (limit ``1 / lf``).  Planar: the ``b``
   term is out of the plane and the in-plane block is ``-n n^T / lf``.
 
 Poses where the model has no answer are flagged, never NaN (``status``):
@@ -252,81 +256,139 @@ def _lift(v: NDArray[np.float64]) -> NDArray[np.float64]:
     return np.ascontiguousarray(np.concatenate([v, np.zeros(v.shape[:-1] + (1,))], axis=-1))
 
 
-def _inputs(anchors: Any, axes: Any, radii: Any, length_offsets: Any) -> tuple[PulleyArrays, int]:
+def _inputs(anchors: Any, axes: Any, radii: Any, length_offsets: Any) -> tuple[NDArray[np.float64], Pulleys]:
     A = np.asarray(anchors, dtype=float)
     if A.ndim != 2 or A.shape[1] not in (2, 3):
         raise ValueError(f"anchors: expected a (k, 2) or (k, 3) array (m); got shape {A.shape}")
     if not np.all(np.isfinite(A)):
         raise ValueError("anchors: expected finite numbers (m)")
-    d = A.shape[1]
-    p = _validated(radii, axes, d, length_offsets, None, point_radius=True, count=A.shape[0])
-    return PulleyArrays(_lift(A), _lift(p.axes), _lift(p.references), p.radii, p.length_offsets), d
+    return A, _validated(radii, axes, A.shape[1], length_offsets, None, point_radius=True, count=A.shape[0])
 
 
 def kernel_arrays(anchors: ArrayLike, axes: ArrayLike, radii: ArrayLike,
                   length_offsets: ArrayLike | None = None) -> PulleyArrays:
     """The pulleys of k cables in the kernels' form (3-D, unit axes, references), checked
     as :func:`pulley_geometry` checks them (radius 0: a point anchor)."""
-    return _inputs(anchors, axes, radii, length_offsets)[0]
+    A, p = _inputs(anchors, axes, radii, length_offsets)
+    return PulleyArrays(_lift(A), _lift(p.axes), _lift(p.references), p.radii, p.length_offsets)
 
 
-def _geometry3(P: PulleyArrays, B: NDArray[np.float64]) -> tuple[NDArray, ...]:
-    """The definition on 3-D arrays: ``B`` (N, k, 3); the same operations, in the same order,
-    as :func:`cdpr._pulley_kernels.pulley_cable_into`."""
-    A, a, f, r, off = P.anchors, P.axes, P.references, P.radii, P.offsets
-    a0, a1, a2 = a[:, 0], a[:, 1], a[:, 2]
-    q0, q1, q2 = B[..., 0] - A[:, 0], B[..., 1] - A[:, 1], B[..., 2] - A[:, 2]
-    h = q0 * a0 + q1 * a1 + q2 * a2
-    w0, w1, w2 = q0 - h * a0, q1 - h * a1, q2 - h * a2
-    c = w0 * a0 + w1 * a1 + w2 * a2  # projected again: e perpendicular to the axis to rounding
-    w0, w1, w2 = w0 - c * a0, w1 - c * a1, w2 - c * a2
+def _points(points: Any, k: int, d: int) -> NDArray[np.float64]:
+    B = np.asarray(points, dtype=float)
+    if B.shape == (k, d):
+        B = B[None]
+    if B.ndim != 3 or B.shape[1:] != (k, d):
+        raise ValueError(f"points: expected a ({k}, {d}) or (N, {k}, {d}) array (m); got shape {B.shape}")
+    return B
+
+
+def _dot(x: list, y: list) -> Any:
+    out = x[0] * y[0]
+    for j in range(1, len(x)):
+        out = out + x[j] * y[j]
+    return out
+
+
+class _Core(NamedTuple):
+    """What lengths and unit vectors need, cable-major: each array (k, N), vectors as lists
+    of their d components (per-cable constants then broadcast along rows, which NumPy does
+    several times faster than across the last axis)."""
+
+    q: list
+    h: NDArray[np.float64]
+    rho: NDArray[np.float64]
+    e: list
+    free: NDArray[np.float64]
+    cb: NDArray[np.float64]
+    sb: NDArray[np.float64]
+    beta: NDArray[np.float64]
+    status: NDArray[np.int64]
+    units: list
+
+
+def _core(A: NDArray[np.float64], p: Pulleys, B: NDArray[np.float64]) -> _Core:
+    """The definition, d = 2 or 3, B (N, k, d): the same operations in the same order as
+    :func:`cdpr._pulley_kernels.pulley_cable_into` (which has z = 0 for planar robots)."""
+    d = A.shape[1]
+    r = p.radii[:, None]
+    a = [p.axes[:, j, None] for j in range(d)]
+    f = [p.references[:, j, None] for j in range(d)]
+    q = [B[:, :, j].T - A[:, j, None] for j in range(d)]
+    h = _dot(q, a)
+    w = [q[j] - h * a[j] for j in range(d)]
+    c = _dot(w, a)  # projected again: e perpendicular to the axis to rounding
+    w = [w[j] - c * a[j] for j in range(d)]
     h = h + c
-    rho = np.sqrt(w0 * w0 + w1 * w1 + w2 * w2)
+    rho = np.sqrt(_dot(w, w))
+    status = np.zeros(h.shape, dtype=np.int64)
     far = rho > PULLEY_TOL
-    safe = np.where(far, rho, 1.0)
-    e0 = np.where(far, w0 / safe, f[:, 0])
-    e1 = np.where(far, w1 / safe, f[:, 1])
-    e2 = np.where(far, w2 / safe, f[:, 2])
-    on_axis = ~far & (r > 0.0)
-    rho = np.where(on_axis, 0.0, rho)
+    if np.all(far):
+        inv = 1.0 / rho
+        e = [w[j] * inv for j in range(d)]
+    else:
+        inv = 1.0 / np.where(far, rho, 1.0)
+        e = [np.where(far, w[j] * inv, f[j]) for j in range(d)]
+        on_axis = ~far & (r > 0.0)
+        rho = np.where(on_axis, 0.0, rho)
+        status[on_axis] = PULLEY_ON_AXIS
+    vr = rho - r
     free2 = h * h + rho * (rho - 2.0 * r)
+    dist2 = h * h + vr * vr  # |B - M|^2
     inside = free2 <= PULLEY_TOL * PULLEY_TOL
-    free = np.where(inside, 0.0, np.sqrt(np.where(inside, 0.0, free2)))
-    beta = np.pi + np.arctan2(-h, rho - r) - np.arctan2(free, r)
-    beta = np.where(beta < 0.0, 0.0, beta)
-    cb, sb = np.cos(beta), np.sin(beta)
-    c2, s2 = np.cos(0.5 * beta), np.sin(0.5 * beta)
-    lift = 2.0 * r * s2 * s2
-    t = np.stack([cb * a0 + sb * e0, cb * a1 + sb * e1, cb * a2 + sb * e2], axis=-1)
-    n = np.stack([sb * a0 - cb * e0, sb * a1 - cb * e1, sb * a2 - cb * e2], axis=-1)
-    b = np.stack([a1 * e2 - a2 * e1, a2 * e0 - a0 * e2, a0 * e1 - a1 * e0], axis=-1)
-    e = np.stack([e0, e1, e2], axis=-1)
-    centers = np.stack([A[:, 0] + r * e0, A[:, 1] + r * e1, A[:, 2] + r * e2], axis=-1)
-    exits = np.stack([A[:, 0] + r * sb * a0 + lift * e0, A[:, 1] + r * sb * a1 + lift * e1,
-                      A[:, 2] + r * sb * a2 + lift * e2], axis=-1)
-    status = np.where(inside, PULLEY_INSIDE, np.where(on_axis, PULLEY_ON_AXIS, PULLEY_OK))
-    kn = np.where(inside, 0.0, 1.0 / np.where(inside, 1.0, free))
-    den = free * c2 + r * s2
-    use_b = ((status == PULLEY_OK) | ((status == PULLEY_ON_AXIS) & (h > 0.0))) & (den > 0.0)
-    kb = np.where(use_b, c2 / np.where(use_b, den, 1.0), 0.0)
-    units = -t
-    dudB = -(kn[..., None, None] * n[..., :, None] * n[..., None, :]
-             + kb[..., None, None] * b[..., :, None] * b[..., None, :])
-    point = r == 0.0
-    if np.any(point):  # point anchors: u = (A - B) / |A - B|, du/dB = -(I - u u^T) / |A - B|
-        dist = np.sqrt(q0 * q0 + q1 * q1 + q2 * q2)
-        good = point & (dist > PULLEY_TOL)
+    if not np.any(inside):
+        free = np.sqrt(free2)
+        scale = dist2
+    else:
+        free = np.where(inside, 0.0, np.sqrt(np.where(inside, 0.0, free2)))
+        scale = np.where(inside, np.sqrt(dist2) * r, dist2)
+        scale = np.where(scale > 0.0, scale, 1.0)
+        status[inside] = PULLEY_INSIDE
+    # t = cos(beta) a + sin(beta) e = (free (B - M) + r (B - M) turned by +90 deg) / |B - M|^2
+    inv_scale = 1.0 / scale
+    cb = (free * h - r * vr) * inv_scale
+    sb = (free * vr + r * h) * inv_scale
+    if np.any(inside):
+        cb = np.where(dist2 > 0.0, cb, 1.0)  # B on the centre: any tangent; the axis's
+    beta = np.arctan2(sb, cb)
+    negative = beta < 0.0
+    if np.any(negative):  # beyond 270 degrees (h < 0), or rounding in front of A
+        beta[negative] = np.where(h[negative] < 0.0, beta[negative] + 2.0 * np.pi, 0.0)
+    units = [-(cb * a[j] + sb * e[j]) for j in range(d)]
+    point = p.radii == 0.0
+    if np.any(point):  # point anchors: u = (A - B) / |A - B|
+        dist = np.sqrt(_dot(q, q))
+        good = point[:, None] & (dist > PULLEY_TOL)
         ds = np.where(good, dist, 1.0)
-        up = np.stack([-q0 / ds, -q1 / ds, -q2 / ds], axis=-1)
-        units = np.where(good[..., None], up, units)
-        dp = up[..., :, None] * up[..., None, :] / ds[..., None, None] - np.eye(3) * (1.0 / ds)[..., None, None]
-        dudB = np.where(good[..., None, None], dp, np.where(point[..., None, None], 0.0, dudB))
-        free = np.where(point, dist, free)
-        status = np.where(point, np.where(good, PULLEY_OK, PULLEY_INSIDE), status)
-    g = np.stack([a1 * f[:, 2] - a2 * f[:, 1], a2 * f[:, 0] - a0 * f[:, 2], a0 * f[:, 1] - a1 * f[:, 0]], axis=-1)
-    swivel_angle = np.arctan2(g[:, 0] * e0 + g[:, 1] * e1 + g[:, 2] * e2, f[:, 0] * e0 + f[:, 1] * e1 + f[:, 2] * e2)
-    lengths = r * beta + free + off
-    return e, centers, exits, units, n, dudB, beta, free, lengths, swivel_angle, status.astype(np.int64)
+        units = [np.where(good, -q[j] / ds, units[j]) for j in range(d)]
+        free = np.where(point[:, None], dist, free)
+        status = np.where(point[:, None], np.where(good, PULLEY_OK, PULLEY_INSIDE), status)
+    return _Core(q, h, rho, e, free, cb, sb, beta, status, units)
+
+
+def _poses_first(x: NDArray) -> NDArray:
+    """A cable-major (k, N) array as (N, k), C-contiguous."""
+    return np.ascontiguousarray(x.T)
+
+
+def _vectors(components: list) -> NDArray[np.float64]:
+    """d cable-major (k, N) components as one (N, k, d) array."""
+    k, N = components[0].shape
+    out = np.empty((N, k, len(components)))
+    for j, x in enumerate(components):
+        out[:, :, j] = x.T
+    return out
+
+
+def pulley_lengths_and_units(anchors: ArrayLike, axes: ArrayLike, radii: ArrayLike, points: ArrayLike,
+                             length_offsets: ArrayLike | None = None
+                             ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.int64]]:
+    """``(lengths (N, k) m, units (N, k, d), status (N, k))``: what the Jacobian needs, the
+    same numbers as :func:`pulley_geometry`'s (arguments as there) without the rest."""
+    A, p = _inputs(anchors, axes, radii, length_offsets)
+    B = _points(points, A.shape[0], A.shape[1])
+    core = _core(A, p, B)
+    lengths = p.radii[:, None] * core.beta + core.free + p.length_offsets[:, None]
+    return _poses_first(lengths), _vectors(core.units), _poses_first(core.status)
 
 
 def pulley_geometry(anchors: ArrayLike, axes: ArrayLike, radii: ArrayLike, points: ArrayLike,
@@ -340,14 +402,48 @@ def pulley_geometry(anchors: ArrayLike, axes: ArrayLike, radii: ArrayLike, point
     Bad pulley values are ``ValueError``\\ s naming the field; singular and invalid poses are
     flagged in ``status``, never NaN.
     """
-    P, d = _inputs(anchors, axes, radii, length_offsets)
-    B = np.asarray(points, dtype=float)
-    k = P.radii.shape[0]
-    if B.shape == (k, d):
-        B = B[None]
-    if B.ndim != 3 or B.shape[1:] != (k, d):
-        raise ValueError(f"points: expected a ({k}, {d}) or (N, {k}, {d}) array (m); got shape {B.shape}")
-    e, M, C, u, n, dudB, beta, free, lengths, phi, status = _geometry3(P, _lift(B))
-    if d == 2:
-        e, M, C, u, n, dudB = e[..., :2], M[..., :2], C[..., :2], u[..., :2], n[..., :2], dudB[..., :2, :2]
-    return PulleyGeometry(e, M, C, u, n, dudB, beta, free, lengths, phi, status)
+    A, p = _inputs(anchors, axes, radii, length_offsets)
+    d = A.shape[1]
+    B = _points(points, A.shape[0], d)
+    core = _core(A, p, B)
+    e, cb, sb, status = core.e, core.cb, core.sb, core.status
+    r = p.radii[:, None]
+    a = [p.axes[:, j, None] for j in range(d)]
+    f = [p.references[:, j, None] for j in range(d)]
+    n = [sb * a[j] - cb * e[j] for j in range(d)]
+    centers = [A[:, j, None] + r * e[j] for j in range(d)]
+    lift = r * (1.0 - cb)
+    exits = [A[:, j, None] + r * sb * a[j] + lift * e[j] for j in range(d)]
+    # du/dB = -(n n^T / free + sin(beta) / rho  b b^T); sin(beta) / rho as (1 + cb) / (free (1 + cb) + r sb)
+    # where cos(beta) >= 0 (finite as B nears the axis in front of A)
+    inside = status == PULLEY_INSIDE
+    kn = np.where(inside, 0.0, 1.0 / np.where(inside, 1.0, core.free))
+    den = np.where(cb >= 0.0, core.free * (1.0 + cb) + r * sb, core.rho)
+    num = np.where(cb >= 0.0, 1.0 + cb, sb)
+    use_b = ((status == PULLEY_OK) | ((status == PULLEY_ON_AXIS) & (core.h > 0.0))) & (den > 0.0)
+    kb = np.where(use_b, num / np.where(use_b, den, 1.0), 0.0)
+    N = B.shape[0]
+    dudB = np.empty((N, A.shape[0], d, d))
+    if d == 3:
+        b = [a[1] * e[2] - a[2] * e[1], a[2] * e[0] - a[0] * e[2], a[0] * e[1] - a[1] * e[0]]
+        for j in range(d):
+            for m in range(d):
+                dudB[:, :, j, m] = (-(kn * n[j] * n[m] + kb * b[j] * b[m])).T
+        g = [a[1] * f[2] - a[2] * f[1], a[2] * f[0] - a[0] * f[2], a[0] * f[1] - a[1] * f[0]]
+        phi = np.arctan2(_dot(g, e), _dot(f, e))
+    else:  # b = a x e is normal to the plane: no in-plane term
+        for j in range(d):
+            for m in range(d):
+                dudB[:, :, j, m] = (-(kn * n[j] * n[m])).T
+        phi = np.arctan2(np.zeros_like(cb), _dot(f, e))
+    point = p.radii == 0.0
+    if np.any(point):  # point anchors: du/dB = -(I - u u^T) / |A - B|
+        good = _poses_first(point[:, None] & (status == PULLEY_OK))
+        u = _vectors(core.units)
+        ds = np.where(good, _poses_first(core.free), 1.0)
+        dp = u[..., :, None] * u[..., None, :] / ds[..., None, None] - np.eye(d) * (1.0 / ds)[..., None, None]
+        dudB = np.where(good[..., None, None], dp, np.where(point[:, None, None], 0.0, dudB))
+    lengths = r * core.beta + core.free + p.length_offsets[:, None]
+    return PulleyGeometry(_vectors(e), _vectors(centers), _vectors(exits), _vectors(core.units), _vectors(n), dudB,
+                          _poses_first(core.beta), _poses_first(core.free), _poses_first(lengths),
+                          _poses_first(phi), _poses_first(status))
