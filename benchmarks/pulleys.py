@@ -41,13 +41,16 @@ from cdpr.pulleys import kernel_arrays, pulley_lengths_and_units
 from cdpr.robot import pose_arrays
 
 
-def best_time(fn, repeat: int) -> float:
-    best = np.inf
+def paired_best_times(base, ours, repeat: int) -> tuple[float, float]:
+    """The best of ``repeat`` timings of each, taken in turn (a shared machine's load then
+    weighs on both alike)."""
+    best = [np.inf, np.inf]
     for _ in range(repeat):
-        t0 = time.perf_counter()
-        fn()
-        best = min(best, time.perf_counter() - t0)
-    return best
+        for j, fn in enumerate((base, ours)):
+            t0 = time.perf_counter()
+            fn()
+            best[j] = min(best[j], time.perf_counter() - t0)
+    return best[0], best[1]
 
 
 def poses(robot: cdpr.CableRobot, count: int, rng: np.random.Generator) -> np.ndarray:
@@ -172,8 +175,7 @@ def main() -> None:
         for route, (base, ours) in {"numpy": (numpy_point, numpy_pulley),
                                     "compiled": (compiled_point, compiled_pulley),
                                     "compiled+": (compiled_point, compiled_full)}.items():
-            t_base = best_time(base, 5) / count
-            t_ours = best_time(ours, 5) / count
+            t_base, t_ours = (t / count for t in paired_best_times(base, ours, 7))
             ratio = t_ours / t_base
             print(f"{name:14s} {route:10s} {1 / t_base:12.3g}/s {1 / t_ours:12.3g}/s {ratio:7.2f} "
                   f"{'met' if ratio <= 2 else 'NOT met'}")

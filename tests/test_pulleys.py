@@ -22,6 +22,7 @@ from cdpr.pulleys import (
     PULLEY_OK,
     PULLEY_ON_AXIS,
     PULLEY_TOL,
+    STATUS_TEXT,
     check_pulleys,
     kernel_arrays,
     pulley_geometry,
@@ -195,12 +196,15 @@ def test_radius_to_zero_is_the_point_anchor(motion):
 # --- derivatives against finite differences ----------------------------------------------
 
 def central_difference(fun, B, step=1e-6):
-    """d fun / dB (..., d) per coordinate of the points B (N, k, d), by central differences."""
+    """d fun / dB (..., d) per coordinate of the points B (N, k, d), by central differences
+    (``step`` m, a number or one per cable (k,))."""
+    step = np.broadcast_to(np.asarray(step, dtype=float), B.shape[1:2])
     out = []
     for j in range(B.shape[-1]):
         dB = np.zeros_like(B)
         dB[..., j] = step
-        out.append((fun(B + dB) - fun(B - dB)) / (2 * step))
+        diff = fun(B + dB) - fun(B - dB)
+        out.append(diff / (2 * step).reshape(step.shape + (1,) * (diff.ndim - 2)))
     return np.stack(out, axis=-1)
 
 
@@ -240,6 +244,32 @@ def test_unit_vector_derivative_matches_finite_differences(d):
         np.testing.assert_allclose(g.unit_derivatives, fixed_exit, atol=1e-14)
     else:
         assert np.max(np.abs(g.unit_derivatives - fixed_exit)) > 1e-3
+
+
+@pytest.mark.parametrize("d", [2, 3])
+def test_derivatives_of_large_wraps(d):
+    """B close behind the anchor, near the axis: wraps beyond 180 and 270 degrees (cos and
+    sin of beta negative), where sin(beta) / rho is negative."""
+    rng = np.random.default_rng(255 + d)
+    anchors, axes, radii = random_pulleys(rng, 6, d)
+    f = swivel_references(axes)
+    side = np.cross(axes, f) if d == 3 else f
+    B = []
+    for _ in range(20):
+        h = -radii * rng.uniform(0.5, 3.0, 6)
+        rho = radii * rng.uniform(0.01, 0.05, 6)
+        turn = rng.uniform(-np.pi, np.pi, 6)[:, None] if d == 3 else np.pi * rng.integers(0, 2, 6)[:, None]
+        B.append(anchors + h[:, None] * axes + rho[:, None] * (np.cos(turn) * f + np.sin(turn) * side))
+    B = np.array(B)
+    g = pulley_geometry(anchors, axes, radii, B)
+    assert np.all(g.ok)
+    assert np.max(g.wrap_angles) > 1.5 * np.pi and np.min(g.wrap_angles) < 1.5 * np.pi
+    step = 1e-5 * radii
+    geo = lambda X: pulley_geometry(anchors, axes, radii, X)
+    np.testing.assert_allclose(central_difference(lambda X: geo(X).lengths, B, step), -g.units, atol=1e-6)
+    du = central_difference(lambda X: geo(X).units, B, step)
+    scale = np.max(np.abs(g.unit_derivatives), axis=(-1, -2), keepdims=True)
+    np.testing.assert_allclose(du / scale, g.unit_derivatives / scale, atol=1e-6)
 
 
 def test_swivel_angle_and_symmetry_about_the_axis():
@@ -413,6 +443,10 @@ def test_geometry_refuses_bad_input_by_name():
         pulley_geometry([[np.nan, 0, 0], [0, 0, 0]], GOOD_AXES, [0.05, 0.05], B)
     with pytest.raises(ValueError, match="radii"):
         pulley_geometry(A, GOOD_AXES, [0.05, 0.05, 0.05], B)
+    with pytest.raises(ValueError, match=r"points: expected finite numbers.*points\[0, 1, 2\] is nan"):
+        pulley_geometry(A, GOOD_AXES, [0.05, 0.05], np.array([[[1.0, 1, 1], [1, 1, np.nan]]]))
+    with pytest.raises(ValueError, match="points: expected finite"):
+        pulley_lengths_and_units(A, GOOD_AXES, [0.05, 0.05], np.array([[1.0, 1, 1], [np.inf, 1, 1]]))
     # unnormalised axes are normalised; a radius of 0 is a point anchor
     g = pulley_geometry(A, [[0, 0, 5.0], [2.0, 2.0, 0]], [0.0, 0.05], B)
     assert g.lengths.shape == (1, 2) and np.all(g.status == PULLEY_OK)
@@ -492,6 +526,10 @@ def test_lengths_kernel_matches_the_definition():
         np.testing.assert_allclose(u, g.units[k], atol=1e-14)
         np.testing.assert_array_equal(st, g.status[k])
     assert {PULLEY_ON_AXIS, PULLEY_INSIDE} <= set(g.status.ravel().tolist())
+
+
+def test_every_status_has_its_text():
+    assert set(STATUS_TEXT) == {PULLEY_OK, PULLEY_ON_AXIS, PULLEY_INSIDE}
 
 
 def test_tolerance_is_the_documented_one():

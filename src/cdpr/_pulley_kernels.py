@@ -140,7 +140,7 @@ def pulley_cable_into(i, anchors, axes, references, radii, offsets, points, swiv
         else:
             num, den = sb, rho
         kb = 0.0
-        if (code == PULLEY_OK or (code == PULLEY_ON_AXIS and h > 0.0)) and den > 0.0:
+        if (code == PULLEY_OK or (code == PULLEY_ON_AXIS and h > 0.0)) and den != 0.0:
             kb = num / den
         nv = (n0, n1, n2)
         bv = (b0, b1, b2)

@@ -45,8 +45,8 @@ The derivatives, derived (the tests check both against finite differences):
   swivels about the axis, not about A); ``r -> 0`` gives back the point anchor.
   Where ``cos(beta) >= 0``, ``sin(beta) / rho`` is computed as ``(1 + cos beta) /
   (lf (1 + cos beta) + r sin beta)``, finite where B approaches the axis in front of A
-  (limit ``1 / lf``).  Planar: the ``b``
-  term is out of the plane and the in-plane block is ``-n n^T / lf``.
+  (limit ``1 / lf``).  Planar: the ``b`` term is out of the plane and the in-plane block is
+  ``-n n^T / lf = -(I - u u^T) / lf``, a point anchor's at C.
 
 Poses where the model has no answer are flagged, never NaN (``status``):
 ``PULLEY_ON_AXIS`` (singular; B within ``PULLEY_TOL`` of the swivel axis: e is undefined,
@@ -54,8 +54,9 @@ the reference ``f`` stands in, and B is taken on the axis; in front of A, h > 0,
 length, u and du/dB are their limits, well defined; behind A, u depends on the swivel and
 du/dB's ``b`` term, unbounded there, is set to 0) and ``PULLEY_INSIDE`` (invalid; B inside
 or on the wheel's circle, no free segment: the values are finite and meaningless, du/dB is
-0).  A radius of 0 is a point anchor, exactly (``u = (A - B) / |A - B|``, never on-axis
-singular); :func:`check_pulleys`, the rule for user input, refuses it.
+0).  Attachment points must be finite (``ValueError`` otherwise).  A radius of 0 is a point
+anchor, exactly (``u = (A - B) / |A - B|``, never on-axis singular); :func:`check_pulleys`,
+the rule for user input, refuses it.
 
 :func:`pulley_geometry` is the definition (batched NumPy); :mod:`cdpr._pulley_kernels`
 computes the same at one pose, compiled.  This phase provides the geometry; the robot
@@ -75,8 +76,9 @@ from ._files import short_repr
 from ._pulley_kernels import PULLEY_INSIDE, PULLEY_OK, PULLEY_ON_AXIS, PULLEY_TOL
 from ._robot_validation import RobotValidationError
 
-__all__ = ["PULLEY_OK", "PULLEY_ON_AXIS", "PULLEY_INSIDE", "PULLEY_TOL", "Pulleys", "PulleyArrays",
-           "PulleyGeometry", "check_pulleys", "swivel_references", "pulley_geometry", "kernel_arrays"]
+__all__ = ["PULLEY_OK", "PULLEY_ON_AXIS", "PULLEY_INSIDE", "PULLEY_TOL", "STATUS_TEXT", "Pulleys", "PulleyArrays",
+           "PulleyGeometry", "check_pulleys", "swivel_references", "pulley_geometry", "pulley_lengths_and_units",
+           "kernel_arrays"]
 
 #: what each status code means (docs, messages)
 STATUS_TEXT = {
@@ -279,6 +281,9 @@ def _points(points: Any, k: int, d: int) -> NDArray[np.float64]:
         B = B[None]
     if B.ndim != 3 or B.shape[1:] != (k, d):
         raise ValueError(f"points: expected a ({k}, {d}) or (N, {k}, {d}) array (m); got shape {B.shape}")
+    if not np.all(np.isfinite(B)):
+        bad = tuple(int(i) for i in np.argwhere(~np.isfinite(B))[0])
+        raise ValueError(f"points: expected finite numbers (m); points{list(bad)} is {float(B[bad])}")
     return B
 
 
@@ -399,8 +404,8 @@ def pulley_geometry(anchors: ArrayLike, axes: ArrayLike, radii: ArrayLike, point
     frame, d = 2 or 3; ``radii`` (k,) m, >= 0 (0: a point anchor); ``points`` the
     attachment points B, (N, k, d) or (k, d) (one pose, N = 1), m, base frame;
     ``length_offsets`` None or (k,) m.  Returns a :class:`PulleyGeometry` (always batched).
-    Bad pulley values are ``ValueError``\\ s naming the field; singular and invalid poses are
-    flagged in ``status``, never NaN.
+    Bad pulley values are ``ValueError``\\ s naming the field, and so are points that are not
+    finite; singular and invalid poses are flagged in ``status``, never NaN.
     """
     A, p = _inputs(anchors, axes, radii, length_offsets)
     d = A.shape[1]
@@ -420,7 +425,7 @@ def pulley_geometry(anchors: ArrayLike, axes: ArrayLike, radii: ArrayLike, point
     kn = np.where(inside, 0.0, 1.0 / np.where(inside, 1.0, core.free))
     den = np.where(cb >= 0.0, core.free * (1.0 + cb) + r * sb, core.rho)
     num = np.where(cb >= 0.0, 1.0 + cb, sb)
-    use_b = ((status == PULLEY_OK) | ((status == PULLEY_ON_AXIS) & (core.h > 0.0))) & (den > 0.0)
+    use_b = ((status == PULLEY_OK) | ((status == PULLEY_ON_AXIS) & (core.h > 0.0))) & (den != 0.0)
     kb = np.where(use_b, num / np.where(use_b, den, 1.0), 0.0)
     N = B.shape[0]
     dudB = np.empty((N, A.shape[0], d, d))
