@@ -489,11 +489,14 @@ def test_kernel_matches_the_definition(d):
     B[5, 3] = anchors[3]                          # on the anchor
     B[6, 0] = anchors[0]                          # a point anchor on its attachment
     B[7, 0] = anchors[0] + 0.5 * axes[0]          # a point anchor on its axis: regular
+    side = swivel_references(axes)[4]
+    B[8, 4] = anchors[4] + radii[4] * (-0.8 * axes[4] + 0.02 * side)  # wrapped beyond 270 degrees
     g = pulley_geometry(anchors, axes, radii, B, offsets)
     kern = kernel_geometry(anchors, axes, radii, B, offsets)
     np.testing.assert_array_equal(kern["status"], g.status)
     assert {PULLEY_OK, PULLEY_ON_AXIS, PULLEY_INSIDE} <= set(g.status.ravel().tolist())
     assert g.status[7, 0] == PULLEY_OK
+    assert g.status[8, 4] == PULLEY_OK and g.wrap_angles[8, 4] > 1.5 * np.pi
     for name in FIELDS:
         ours = getattr(g, name)
         theirs = kern[name][..., :d] if ours.ndim == 3 else kern[name]
