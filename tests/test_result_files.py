@@ -194,13 +194,17 @@ def test_item7_non_finite_numbers_are_refused_where_the_format_promises_finite(t
     if column == "lam_min" and value == "nan":  # a step without stiffness: NaN is part of the format
         assert np.isnan(SimulationResult.load(tmp_path, "run").lam_min[2])
         return
+    if column == "t1" and value == "nan":  # a command the controller did not send (a plant's safe command)
+        assert np.isnan(SimulationResult.load(tmp_path, "run").commanded[2, 0])
+        return
     with pytest.raises(ValueError, match=f"run.csv: data row 3, column '{column}'"):
         SimulationResult.load(tmp_path, "run")
 
 
 def test_item7_property_no_loaded_result_holds_a_forbidden_number(tmp_path):
     """Random cells set to random non-finite or odd values: what loads holds only finite
-    numbers (NaN only in lam_min, lam_max), time strictly increasing, slack 0/1, integer status."""
+    numbers (NaN only in lam_min, lam_max and the commanded tensions), time strictly increasing,
+    slack 0/1, integer status."""
     rng = np.random.default_rng(19)
     base = small_result(k=8)
     cols = result_module._column_names("1R2T", 4)
@@ -218,8 +222,9 @@ def test_item7_property_no_loaded_result_holds_a_forbidden_number(tmp_path):
             assert "run.csv" in str(exc)
             continue
         loaded += 1
-        for f in ("time", "pose", "reference", "error", "twist", "commanded", "actual"):
+        for f in ("time", "pose", "reference", "error", "twist", "actual"):
             assert np.all(np.isfinite(getattr(r, f))), f
+        assert not np.any(np.isinf(r.commanded))  # NaN: a command this controller did not send
         assert not np.any(np.isinf(r.lam_min)) and not np.any(np.isinf(r.lam_max))
         assert np.all(np.diff(r.time) > 0)
     assert 0 < loaded < 60

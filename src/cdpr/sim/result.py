@@ -12,9 +12,10 @@ device: refused without opening it for reading, so nothing blocks), metadata ove
 :data:`MAX_METADATA_BYTES` or nested deeper than :data:`MAX_JSON_DEPTH`, a CSV over
 :data:`MAX_RESULT_BYTES` or claiming more than :data:`MAX_RESULT_ROWS` rows, and any number
 the format does not allow: every column must be finite (``lam_min`` and ``lam_max`` may be
-NaN, for a step without stiffness), ``t`` strictly increasing, ``slack`` 0 or 1, ``status``
-an integer.  The CSV is read twice in blocks (checksum, then parse), so memory is the
-result's arrays plus one block.
+NaN, for a step without stiffness, and the commanded tensions ``t1`` .. ``tn``, for a step
+whose applied command the controller did not send: a plant's safe command), ``t`` strictly
+increasing, ``slack`` 0 or 1, ``status`` an integer.  The CSV is read twice in blocks
+(checksum, then parse), so memory is the result's arrays plus one block.
 """
 
 from __future__ import annotations
@@ -281,14 +282,16 @@ def _check_rows(where: str, cols: list[str], data: NDArray[np.float64]) -> None:
     number the format does not allow (see the module docstring)."""
     if data.shape[0] > MAX_RESULT_ROWS:
         raise ValueError(f"{where}: {data.shape[0]} rows, over the limit of {MAX_RESULT_ROWS:,}")
-    may_be_nan = {"lam_min", "lam_max"}
+    # NaN: a step without stiffness (lam_*), a step whose applied command this controller did not
+    # send (commanded t1..tn: the plant's own safe command, in a two-process run's log)
+    may_be_nan = {"lam_min", "lam_max"} | {c for c in cols if re.fullmatch(r"t\d+", c)}
     for j, c in enumerate(cols):
         v = data[:, j]
         ok = np.isfinite(v) | (np.isnan(v) if c in may_be_nan else False)
         if not np.all(ok):
             i = int(np.argmin(ok))
             allowed = "finite numbers or NaN" if c in may_be_nan else "finite numbers"
-            raise ValueError(f"{where}: data row {i + 1}, column '{c}': {v[i]!r}; the column holds {allowed}")
+            raise ValueError(f"{where}: data row {i + 1}, column '{c}': {float(v[i])!r}; the column holds {allowed}")
         if c.startswith("slack") and not np.all((v == 0) | (v == 1)):
             i = int(np.argmax((v != 0) & (v != 1)))
             raise ValueError(f"{where}: data row {i + 1}, column '{c}': {v[i]!r}; slack columns hold 0 or 1")
