@@ -39,11 +39,13 @@ from collections.abc import Iterator, Mapping
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import yaml
+from numpy.typing import NDArray
 
 __all__ = [
     "MAX_FILE_BYTES", "MAX_YAML_NODES", "MAX_YAML_DEPTH", "MAX_NAME_LENGTH", "FileLoadError",
-    "short_repr", "check_regular_file", "read_bytes_limited", "load_yaml_text", "load_yaml_file",
+    "short_repr", "vector_field", "check_regular_file", "read_bytes_limited", "load_yaml_text", "load_yaml_file",
     "check_output_name", "file_mode",
     "atomic_write_bytes", "atomic_write_text", "atomic_write_files", "atomic_path",
     "FieldError", "number_field", "numbers_field", "text_field",
@@ -342,6 +344,23 @@ def numbers_field(field: str, value: Any, size: int | None = None, **rule: Any) 
     if not isinstance(value, list) or (size is not None and len(value) != size):
         raise FieldError(field, what, value)
     return [number_field(f"{field}[{i}]", v, **rule) for i, v in enumerate(value)]
+
+
+def vector_field(field: str, value: Any, size: int, what: str = "", unit: str = "") -> NDArray[np.float64]:
+    """``value`` as a (size,) float array of finite numbers: a list read from a file is checked
+    entry by entry (:func:`numbers_field`: ``true`` is not 1), an array given in Python by its
+    dtype and shape; else :class:`FieldError` naming ``field`` (``what``: the quantity, e.g.
+    ``" (a wrench in the robot's coordinates)"``; ``unit``: for the entries' messages)."""
+    if isinstance(value, list):
+        return np.array(numbers_field(field, value, size, unit=unit))
+    try:
+        a = np.asarray(value)
+        ok = a.dtype.kind in "iuf" and a.shape == (size,)
+    except (TypeError, ValueError):
+        ok = False
+    if not ok or not np.all(np.isfinite(a)):
+        raise FieldError(field, f"{size} finite numbers{what}", value)
+    return np.array(a, dtype=float)
 
 
 def text_field(field: str, value: Any, what: str = "a string") -> str:

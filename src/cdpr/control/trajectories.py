@@ -24,7 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .._files import FieldError, number_field, numbers_field, short_repr
+from .._files import FieldError, number_field, numbers_field, short_repr, vector_field
 from ..robot import MOTION_PATTERNS, MotionPattern, so3_left_jacobian
 
 __all__ = [
@@ -76,16 +76,7 @@ def _check_ramp(ramp: float) -> float:
 
 
 def _vec(name: str, x: ArrayLike, size: int) -> NDArray[np.float64]:
-    if isinstance(x, list):  # from a file: each entry a number, not a boolean (numbers_field says which)
-        return np.array(numbers_field(name, x, size))
-    try:
-        a = np.asarray(x)
-        ok = a.dtype.kind in "iuf" and a.shape == (size,)
-    except (TypeError, ValueError):
-        ok = False
-    if not ok or not np.all(np.isfinite(a)):
-        raise FieldError(name, f"{size} finite numbers", x)
-    return np.array(a, dtype=float)
+    return vector_field(name, x, size)
 
 
 class Trajectory(ABC):

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .._files import FieldError, number_field, numbers_field
+from .._files import FieldError, number_field, vector_field
 
 __all__ = ["Disturbance", "NoDisturbance", "SinusoidDisturbance", "ConstantDisturbance", "disturbance_from_dict"]
 
@@ -73,16 +73,7 @@ class ConstantDisturbance(Disturbance):
 
 
 def _vec(where: str, x: ArrayLike, m: int) -> NDArray[np.float64]:
-    if isinstance(x, list):  # from a file: each entry a number, not a boolean (numbers_field says which)
-        return np.array(numbers_field(where, x, m, unit=" (N or N m)"))
-    try:
-        a = np.asarray(x)
-        ok = a.dtype.kind in "iuf" and a.shape == (m,)
-    except (TypeError, ValueError):
-        ok = False
-    if not ok or not np.all(np.isfinite(a)):
-        raise FieldError(where, f"{m} finite numbers (a wrench in the robot's coordinates)", x)
-    return np.array(a, dtype=float)
+    return vector_field(where, x, m, " (a wrench in the robot's coordinates)", unit=" (N or N m)")
 
 
 _ALLOWED = {"sinusoid": {"type", "amplitude", "frequency", "start", "end", "phase"},
