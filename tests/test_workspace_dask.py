@@ -90,6 +90,7 @@ def test_cli_scheduler(client, tmp_path):
 
     out = tmp_path / "ws"
     r = CliRunner().invoke(main, ["workspace", "paper_planar", "--condition", "stiffness-feasible:50", "--step", "0.05",
+                                  "--lower", "0,0", "--upper", "1,1",
                                   "--scheduler", client.scheduler.address, "--chunk-size", "100", "--out", str(out),
                                   "--quiet"])
     assert r.exit_code == 0, r.output

@@ -224,6 +224,7 @@ def test_cli_workspace_writes_result_summary_and_figure(tmp_path):
     out = tmp_path / "ws"
     r = CliRunner().invoke(main, ["workspace", "paper_planar", "--condition", "wrench-closure", "--condition",
                                   "stiffness-feasible:50", "--metric", "lbsc-cost", "--step", "0.05",
+                                  "--lower", "0", "--upper", "1",  # one number: every axis
                                   "--orientation", "0", "--out", str(out), "--quiet"])
     assert r.exit_code == 0, r.output
     summary = json.loads((out / "summary.json").read_text())
@@ -239,8 +240,8 @@ def test_cli_workspace_writes_result_summary_and_figure(tmp_path):
     (["--condition", "stiffness-feasible:nan"], "stiffness-feasible:nan"),
     (["--condition", "closure"], "unknown condition"),
     (["--metric", "margin"], "unknown metric"),
-    (["--step", "0"], "Grid.step"),
-    (["--lower", "0.8,0.8", "--upper", "0.2,0.2"], "Grid.lower"),
+    (["--step", "0"], "--step '0': expected positive steps"),
+    (["--lower", "0.8,0.8", "--upper", "0.2,0.2"], "--lower '0.8,0.8' exceeds --upper '0.2,0.2' along x"),
     (["--lower", "a,b"], "--lower"),
     (["--orientation", "0,1"], "--orientation"),
 ])

@@ -158,7 +158,8 @@ def _cli(tmp_path, cond, name="o"):
     out = tmp_path / name
     r = CliRunner().invoke(main, ["workspace", "paper_planar", "--condition", cond, "--metric", "capacity-margin"
                                   if cond.startswith("wrench-feasible") else "max-min-eigenvalue",
-                                  "--step", "0.1", "--orientation", "0", "--out", str(out), "--quiet"])
+                                  "--step", "0.1", "--lower", "0,0", "--upper", "1,1", "--orientation", "0",
+                                  "--out", str(out), "--quiet"])
     assert r.exit_code == 0, r.output
     return ws.load(out / "workspace.npz"), json.loads((out / "summary.json").read_text())
 
@@ -194,13 +195,14 @@ def test_cli_wrench_sets_and_weights_match_the_library(tmp_path, paper, cond, ma
     ("wrench-feasible:wrench=", "expected KEY=VALUE"),
     ("wrench-feasible:wrench=1,x,3", "expected comma-separated numbers"),
     ("wrench-feasible:wrench=1,inf,3", "expected finite numbers"),
-    ("wrench-feasible:wrench=1,2", "wrench-feasible.wrenches"),
+    ("wrench-feasible:wrench=1,2", "condition 'wrench-feasible:wrench=1,2': wrench: expected 3 numbers per wrench"),
     ("wrench-feasible:wrench=1,2,3:wrench=1,2", "different sizes"),
     ("wrench-feasible:box=-1,-1,-1", "split by '/'"),
     ("wrench-feasible:box=1,1,1/0,0,0", "lower <= upper"),
     ("wrench-feasible:box=0,0/1,1,1", "lower <= upper"),
     ("wrench-feasible:gravity=maybe", "expected yes or no"),
-    ("wrench-feasible:weights=1,1", "wrench-feasible.weights"),
+    ("wrench-feasible:weights=1,1",
+     "condition 'wrench-feasible:weights=1,1': weights: expected 3 numbers; got [1.0, 1.0]"),
     ("wrench-feasible:weights=1,0,1", "positive"),
     ("wrench-feasible:weights=1,1,1:weights=1,1,1", "given twice"),
     ("stiffness-feasible:weights=1,1,1", "give the bound first"),

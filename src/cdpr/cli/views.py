@@ -144,13 +144,18 @@ def animate_cmd(result: str, out: str, robot: str | None, fps: int, speed: float
                    "E.g. wrench-feasible:box=-5,-5,-0.2/5,5,0.2 or stiffness-feasible:50:weights=1,1,10")
 @click.option("--metric", "metrics", multiple=True,
               help="condition-number | capacity-margin | max-min-eigenvalue | lbsc-cost (repeat)")
-@click.option("--lower", default=None, help="box lower corner, comma-separated m (default: the anchors' box)")
-@click.option("--upper", default=None, help="box upper corner, comma-separated m (default: the anchors' box)")
+@click.option("--lower", default=None,
+              help="box lower corner X,Y[,Z] m, or one number for every axis (default: the robot's "
+                   "workspace_box, else the home-reach box; the output says which)")
+@click.option("--upper", default=None,
+              help="box upper corner X,Y[,Z] m, or one number for every axis (default: as --lower)")
 @click.option("--step", default=None, help="grid step, m (one number or one per axis)")
 @click.option("--orientation", multiple=True,
               help="phi (1R2T) or rx,ry,rz (3R3T), rad; repeat for a total-orientation workspace")
 @click.option("--scheduler", default=None, help="Dask scheduler address (tcp://host:port): run on that cluster")
-@click.option("--zarr", "zarr_store", is_flag=True, help="write masks and metrics chunk by chunk to workspace.zarr")
+@click.option("--zarr", "zarr_store", is_flag=True,
+              help="write masks and metrics chunk by chunk to workspace.zarr (one of an earlier run is "
+                   "replaced when the new one is complete, and the output says so)")
 @click.option("--chunk-size", type=int, default=65_536, show_default=True, help="poses per chunk")
 @click.option("--out", type=click.Path(file_okay=False), required=True,
               help="folder for workspace.npz (or .zarr), summary.json and workspace.png")
@@ -160,11 +165,14 @@ def workspace_cmd(robot: str, conditions: tuple[str, ...], metrics: tuple[str, .
                   upper: str | None, step: str | None, orientation: tuple[str, ...], scheduler: str | None,
                   zarr_store: bool, chunk_size: int, out: str, quiet: bool) -> None:
     """Workspace of ROBOT (a robot file or a model name) on a grid: masks, metrics, summary, figure."""
-    from ..workspace.command import run_workspace
+    from ..workspace.command import prepare_workspace
 
     if chunk_size < 1:
         raise CliError(f"--chunk-size {chunk_size}: expected a positive number of poses")
     r = resolve_robot(robot)
+    # every option is checked before the cluster, the progress bar or any file
+    run = prepare_workspace(r, out, conditions=conditions, metrics=metrics, lower=lower, upper=upper, step=step,
+                            orientation=orientation, zarr_store=zarr_store, chunk_size=chunk_size)
     client = None
     if scheduler is not None:
         try:
@@ -175,6 +183,7 @@ def workspace_cmd(robot: str, conditions: tuple[str, ...], metrics: tuple[str, .
             client = Client(scheduler, timeout=30)
         except (OSError, TimeoutError) as exc:
             raise CliError(f"--scheduler {scheduler}: cannot connect ({exc})") from None
+    click.echo("\n".join(f"{r.name}: {line}" if k == 0 else f"  {line}" for k, line in enumerate(run.notes())))
     bar = None
     if not quiet:
         from tqdm import tqdm
@@ -188,9 +197,7 @@ def workspace_cmd(robot: str, conditions: tuple[str, ...], metrics: tuple[str, .
             bar.refresh()
 
     try:
-        summary = run_workspace(r, out, conditions=conditions, metrics=metrics, lower=lower, upper=upper, step=step,
-                                orientation=orientation, client=client, zarr_store=zarr_store, chunk_size=chunk_size,
-                                progress=progress)
+        summary = run.run(client=client, progress=progress)
     finally:
         if bar is not None:
             bar.close()

@@ -30,7 +30,7 @@ from .conditions import (
     wrench_box,
 )
 from .evaluate import DEFAULT_CHUNK, evaluate
-from .grid import Grid, box_of
+from .grid import DefaultBox, Grid, box_of, default_box
 from .paper import paper_figure
 from .result import WorkspaceResult, load
 from .trajectory import TrajectoryCheck, verify_trajectory
@@ -38,5 +38,6 @@ from .trajectory import TrajectoryCheck, verify_trajectory
 __all__ = [
     "CONDITION_NAMES", "METRIC_NAMES", "Condition", "InterferenceFree", "StiffnessFeasible", "WrenchClosure",
     "WrenchFeasible", "parse_condition", "wrench_box", "DEFAULT_CHUNK", "evaluate", "Grid", "box_of",
+    "default_box", "DefaultBox",
     "WorkspaceResult", "load", "TrajectoryCheck", "verify_trajectory", "paper_figure",
 ]

@@ -28,7 +28,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .._files import short_repr
-from .grid import number_array
+from .grid import number_array, shown
 
 __all__ = [
     "CONDITION_NAMES", "METRIC_NAMES", "Condition", "WrenchClosure", "WrenchFeasible", "InterferenceFree",
@@ -46,9 +46,9 @@ def _float_vector(name: str, value: Any, size: int | None = None) -> NDArray[np.
     a = number_array(name, value)
     if a.ndim != 1 or (size is not None and a.shape[0] != size):
         want = f"{size} numbers" if size is not None else "a list of numbers"
-        raise ValueError(f"{name}: expected {want}; got {short_repr(value)}")
+        raise ValueError(f"{name}: expected {want}; got {shown(value)}")
     if not np.all(np.isfinite(a)):
-        raise ValueError(f"{name}: expected finite numbers; got {short_repr(value)}")
+        raise ValueError(f"{name}: expected finite numbers; got {shown(value)}")
     return a
 
 
@@ -57,7 +57,7 @@ def _weights(name: str, value: Any, m: int) -> NDArray[np.float64]:
         return np.ones(m)
     w = _float_vector(f"{name}.weights", value, m)
     if np.any(w <= 0):
-        raise ValueError(f"{name}.weights: expected {m} positive numbers; got {short_repr(value)}")
+        raise ValueError(f"{name}.weights: expected {m} positive numbers; got {shown(value)}")
     return w
 
 
@@ -102,10 +102,10 @@ class WrenchFeasible(Condition):
         if W.ndim == 1:
             W = W[None, :]
         if W.ndim != 2 or W.shape[1] != m or W.shape[0] < 1:
-            raise ValueError(f"wrench-feasible.wrenches: expected a (k, {m}) array (one wrench per row); "
-                             f"got shape {W.shape}")
+            raise ValueError(f"wrench-feasible.wrenches: expected {m} numbers per wrench (a (k, {m}) array, one "
+                             f"wrench per row); got {shown(W)} (shape {list(W.shape)})")
         if not np.all(np.isfinite(W)):
-            raise ValueError("wrench-feasible.wrenches: expected finite numbers")
+            raise ValueError(f"wrench-feasible.wrenches: expected finite numbers; got {shown(W)}")
         return W
 
     def check(self, robot: Any) -> None:
@@ -127,7 +127,7 @@ class InterferenceFree(Condition):
         d = self.min_distance
         if isinstance(d, (bool, np.bool_)) or not isinstance(d, (int, float, np.floating, np.integer)) \
                 or not np.isfinite(d) or d < 0:
-            raise ValueError(f"interference-free.min_distance: expected a finite distance >= 0 m; got {short_repr(d)}")
+            raise ValueError(f"interference-free.min_distance: expected a finite distance >= 0 m; got {shown(d)}")
         if robot.motion.is_point:
             raise ValueError(f"interference-free does not apply to motion pattern {robot.motion.name}: "
                              "every cable ends at the same point of a point-mass platform")
@@ -154,13 +154,13 @@ class StiffnessFeasible(Condition):
             raise ValueError("stiffness-feasible.sigma_min: a stiffness bound is needed (N/m), e.g. "
                              "StiffnessFeasible(sigma_min=50.0) or 'stiffness-feasible:50'")
         if isinstance(s, (bool, np.bool_)):
-            raise ValueError(f"stiffness-feasible.sigma_min: expected a number; got {short_repr(s)}")
+            raise ValueError(f"stiffness-feasible.sigma_min: expected a number; got {shown(s)}")
         try:
             v = float(s)
         except (TypeError, ValueError):
-            raise ValueError(f"stiffness-feasible.sigma_min: expected a number; got {short_repr(s)}") from None
+            raise ValueError(f"stiffness-feasible.sigma_min: expected a number; got {shown(s)}") from None
         if not np.isfinite(v) or v < 0:
-            raise ValueError(f"stiffness-feasible.sigma_min: expected a finite bound >= 0; got {short_repr(s)}")
+            raise ValueError(f"stiffness-feasible.sigma_min: expected a finite bound >= 0; got {shown(s)}")
         return v
 
     def offset(self, m: int) -> NDArray[np.float64]:
@@ -181,7 +181,7 @@ def wrench_box(lower: Sequence[float] | NDArray[np.float64],
     lo = _float_vector("wrench_box.lower", lower)
     hi = _float_vector("wrench_box.upper", upper, lo.shape[0])
     if np.any(lo > hi):
-        raise ValueError(f"wrench_box: lower {short_repr(lower)} exceeds upper {short_repr(upper)}")
+        raise ValueError(f"wrench_box: lower {shown(lower)} exceeds upper {shown(upper)}")
     return np.array(list(itertools.product(*zip(lo, hi))), dtype=np.float64)
 
 
@@ -297,7 +297,7 @@ def as_condition(c: Any) -> Condition:
         return c
     if isinstance(c, str):
         return parse_condition(c)
-    raise ValueError(f"condition: expected a Condition or a name; got {short_repr(c)}")
+    raise ValueError(f"condition: expected a Condition or a name; got {shown(c)}")
 
 
 def check_metrics(metrics: Any) -> tuple[str, ...]:

@@ -18,6 +18,7 @@ import shutil
 import threading
 import time
 from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable
 
@@ -33,7 +34,8 @@ from .conditions import Spec, make_spec
 from .grid import MAX_IN_MEMORY_BYTES, Grid, as_pose_array
 from .result import WorkspaceResult, _meta, open_store
 
-__all__ = ["evaluate", "evaluate_poses", "DEFAULT_CHUNK", "MAX_IN_MEMORY_BYTES", "positions_per_chunk"]
+__all__ = ["evaluate", "plan_evaluation", "run_evaluation", "EvaluationPlan", "evaluate_poses", "DEFAULT_CHUNK",
+           "MAX_IN_MEMORY_BYTES", "positions_per_chunk"]
 
 #: poses per chunk: a chunk of a total-orientation grid holds chunk // orientations positions
 #: (at least one), so its arrays are bounded by poses, not by positions
@@ -281,10 +283,56 @@ def _check_memory(total: int, spec: Spec) -> None:
     per = len(spec.conditions) + 8 * len(spec.metrics)
     need = total * per
     if need > MAX_IN_MEMORY_BYTES:
-        raise ValueError(f"grid: {total} positions x {per} bytes of masks and metrics = {need / 2**30:.3g} GiB "
+        raise ValueError(f"grid: {total} positions x {per} byte{'' if per == 1 else 's'} of masks and metrics "
+                         f"= {need / 2**30:.3g} GiB "
                          f"in memory, more than MAX_IN_MEMORY_BYTES = {MAX_IN_MEMORY_BYTES / 2**30:g} GiB; "
                          "write a Zarr store chunk by chunk (out='x.zarr', on the command line --zarr) "
                          "or take a coarser step")
+
+
+@dataclass(frozen=True, eq=False)
+class EvaluationPlan:
+    """An evaluation checked and ready to run (:func:`plan_evaluation`): the robot, the
+    resolved :class:`~cdpr.workspace.conditions.Spec`, the grid (or the poses (N, m)),
+    the number of positions, the positions per chunk and the Zarr store to write (or None)."""
+
+    robot: Any
+    spec: Spec
+    grid: Grid | None
+    poses: NDArray[np.float64] | None
+    total: int
+    chunk: int
+    out: Path | None
+
+
+def plan_evaluation(robot: Any, poses_or_grid: Any, conditions: Any = None, metrics: Any = None, *,
+                    out: str | os.PathLike | None = None, chunk_size: int = DEFAULT_CHUNK) -> EvaluationPlan:
+    """Every check :func:`evaluate` makes before it runs (the same arguments): the
+    conditions and metrics against the robot, the grid against its motion pattern, the
+    memory an in-memory result needs, the store's path.  ``ValueError`` for the first that
+    fails; nothing runs and nothing is written."""
+    spec = make_spec(robot, conditions, metrics)
+    chunk = _check_chunk(chunk_size)
+    grid: Grid | None = None
+    X = None
+    if isinstance(poses_or_grid, Grid):
+        poses_or_grid.check_motion(robot.motion)
+        grid = poses_or_grid
+        total = len(poses_or_grid)
+    else:
+        X = as_pose_array(robot, poses_or_grid)
+        total = X.shape[0]
+    chunk = positions_per_chunk(robot, grid, chunk)
+    if out is None:
+        _check_memory(total, spec)
+    if out is not None and not str(out).endswith(".zarr"):
+        raise ValueError(f"out: expected a path ending in .zarr; got {short_repr(str(out))}")
+    if out is not None and grid is None:
+        raise ValueError("out: a Zarr store is written for a Grid (plain poses: evaluate, then save to .npz)")
+    if out is not None:
+        _check_store_target(Path(out))
+    return EvaluationPlan(robot=robot, spec=spec, grid=grid, poses=X, total=total, chunk=chunk,
+                          out=None if out is None else Path(out))
 
 
 def evaluate(robot: Any, poses_or_grid: Any, conditions: Any = None, metrics: Any = None, *,
@@ -298,39 +346,32 @@ def evaluate(robot: Any, poses_or_grid: Any, conditions: Any = None, metrics: An
     ``client`` a ``dask.distributed.Client``: the grid's chunks are made and evaluated on
     its workers.  ``out`` a path ending in ``.zarr``: the masks and metrics are written
     there chunk by chunk (never held whole in memory) and the result reads them from it;
-    the store appears only when complete (an interrupted run leaves none).
+    the store appears only when complete (an interrupted run leaves none; a store already
+    there is replaced then, and stays whole until then).
     ``chunk_size`` poses per chunk (a total-orientation grid: ``chunk_size // orientations``
     positions, at least one); without ``out`` the masks and metrics must fit
     :data:`MAX_IN_MEMORY_BYTES` (else ``ValueError`` naming it, before anything runs);
     ``progress(done, total)`` is called after each chunk (positions); ``timeout`` s bounds
     a cluster run (``TimeoutError`` past it).  Returns a :class:`WorkspaceResult`:
-    ``masks[name]`` (N,) bool, ``metrics[name]`` (N,) float.
+    ``masks[name]`` (N,) bool, ``metrics[name]`` (N,) float.  Every check is made first
+    (:func:`plan_evaluation`); :func:`run_evaluation` runs a plan.
     """
-    spec = make_spec(robot, conditions, metrics)
-    chunk = _check_chunk(chunk_size)
-    grid: Grid | None = None
-    if isinstance(poses_or_grid, Grid):
-        poses_or_grid.check_motion(robot.motion)
-        grid = poses_or_grid
-        X = None
-        total = len(poses_or_grid)
-    else:
-        X = as_pose_array(robot, poses_or_grid)
-        total = X.shape[0]
-    chunk = positions_per_chunk(robot, grid, chunk)
-    if out is None:
-        _check_memory(total, spec)
-    if out is not None and not str(out).endswith(".zarr"):
-        raise ValueError(f"out: expected a path ending in .zarr; got {short_repr(str(out))}")
-    if out is not None and grid is None:
-        raise ValueError("out: a Zarr store is written for a Grid (plain poses: evaluate, then save to .npz)")
+    plan = plan_evaluation(robot, poses_or_grid, conditions, metrics, out=out, chunk_size=chunk_size)
+    return run_evaluation(plan, client=client, progress=progress, timeout=timeout)
+
+
+def run_evaluation(plan: EvaluationPlan, *, client: Any = None, progress: Callable[[int, int], None] | None = None,
+                   timeout: float | None = None) -> WorkspaceResult:
+    """Run a checked :class:`EvaluationPlan` (the arguments as in :func:`evaluate`)."""
+    robot, spec, grid, X, total, chunk, out = plan.robot, plan.spec, plan.grid, plan.poses, plan.total, \
+        plan.chunk, plan.out
     starts = list(range(0, total, chunk)) or [0]
     meta = _meta(robot, grid, spec, total)
     t_start = time.perf_counter()
     tmp: Path | None = None
     try:
         if out is not None:
-            tmp = _create_store(Path(out), meta, spec, total, chunk)
+            tmp = _create_store(out, meta, spec, total, chunk)
         store = None if tmp is None else str(tmp)
         if client is None:
             masks_parts, metric_parts, times = _run_local(robot, grid, X, starts, chunk, total, spec, store, progress)
@@ -338,15 +379,15 @@ def evaluate(robot: Any, poses_or_grid: Any, conditions: Any = None, metrics: An
             masks_parts, metric_parts, times = _run_cluster(client, robot, grid, X, starts, chunk, total, spec, store,
                                                             progress, timeout)
         wall = time.perf_counter() - t_start
-        if tmp is not None:
+        if tmp is not None and out is not None:
             import zarr
 
             g = zarr.open_group(str(tmp), mode="r+")
             g.attrs["times"] = times
             g.attrs["wall_time"] = wall
-            _publish(tmp, Path(out))  # type: ignore[arg-type]
+            _publish(tmp, out)
             tmp = None
-            return open_store(Path(out))  # type: ignore[arg-type]
+            return open_store(out)
     except BaseException:
         if tmp is not None:
             shutil.rmtree(tmp, ignore_errors=True)
@@ -418,11 +459,16 @@ def _run_cluster(client: Any, robot: Any, grid: Grid | None, X: Any, starts: lis
     return [parts[s][0] for s in order], [parts[s][1] for s in order], times
 
 
+def _check_store_target(path: Path) -> None:
+    """A store may be written at ``path``: nothing is there, or a Zarr store (replaced)."""
+    if path.exists() and not (path / "zarr.json").exists():
+        raise ValueError(f"out: {path} exists and is not a Zarr store; refusing to replace it")
+
+
 def _create_store(path: Path, meta: dict, spec: Spec, total: int, chunk: int) -> Path:
     import zarr
 
-    if path.exists() and not (path / "zarr.json").exists():
-        raise ValueError(f"out: {path} exists and is not a Zarr store; refusing to replace it")
+    _check_store_target(path)
     tmp = path.with_name(f".{path.name}.partial-{secrets.token_hex(4)}")
     g = zarr.open_group(str(tmp), mode="w")
     g.attrs["cdpr_workspace"] = meta
@@ -436,11 +482,17 @@ def _create_store(path: Path, meta: dict, spec: Spec, total: int, chunk: int) ->
 
 
 def _publish(tmp: Path, path: Path) -> None:
-    """Move the finished store into place (an older store there is replaced)."""
+    """Move the finished store into place (an older store there is replaced: moved aside,
+    and put back where the new one cannot be moved in, so ``path`` is never half written)."""
     old = None
     if path.exists():
         old = path.with_name(f".{path.name}.old-{secrets.token_hex(4)}")
         os.replace(path, old)
-    os.replace(tmp, path)
+    try:
+        os.replace(tmp, path)
+    except BaseException:
+        if old is not None:
+            os.replace(old, path)
+        raise
     if old is not None:
         shutil.rmtree(old, ignore_errors=True)

@@ -2,8 +2,11 @@
 
 Planar robots: one panel per condition (where it holds) and per metric (heat map), with
 the anchors, the frame (the anchors' bounding box) and, where asked, a trajectory drawn on
-it.  Spatial robots: per name, slices at chosen heights (default: the lowest, middle and
-highest grid levels) and, for conditions, a 3D view of the positions where they hold.
+it.  A heat map's colour scale spans the 1st to 99th percentile of its finite values (the
+condition number: its smallest value to the 95th percentile); the colour bar's label says so
+and its arrows show that values beyond were clipped to the end colours.  Spatial robots:
+per name, slices at chosen heights (default: the lowest, middle and highest grid levels)
+and, for conditions, a 3D view of the positions where they hold.
 
 A grid is drawn from a subsample (every k-th point per axis, at most :data:`MAX_PIXELS` per
 axis of a map, :data:`MAX_3D_PER_AXIS` per axis of a 3D view): only the values drawn are
@@ -124,6 +127,16 @@ def _draw_trajectory(ax: Any, trajectory: Any, dims: tuple[int, int] = (0, 1)) -
     ax.plot(T[:, dims[0]], T[:, dims[1]], color="crimson", lw=2.2, label="trajectory")
 
 
+def _colour_range(name: str, finite: np.ndarray) -> tuple[float, float, str]:
+    """The colour scale (vmin, vmax) of a heat map of the finite values ``finite`` and how it
+    is chosen: the 1st to 99th percentile (a few extreme poses near a boundary do not wash
+    out the map), for ``condition-number`` (unbounded near singular poses) the smallest
+    value to the 95th percentile.  Values beyond are drawn in the end colours."""
+    if name == "condition-number":
+        return float(finite.min()), float(np.percentile(finite, 95)), "min\u201395th percentile"
+    return float(np.percentile(finite, 1)), float(np.percentile(finite, 99)), "1st\u201399th percentile"
+
+
 def _panel(fig: Any, ax: Any, res: ResultLike, name: str, img: np.ndarray, extent: list[float],
            what: str) -> None:
     from matplotlib.colors import ListedColormap
@@ -148,13 +161,14 @@ def _panel(fig: Any, ax: Any, res: ResultLike, name: str, img: np.ndarray, exten
             ax.set_title(f"{name} {what}\n(grey: not defined)", fontsize=9)
             _say(ax, _nothing(res, name))
             return
-        vmin, vmax = np.percentile(fin, 1), np.percentile(fin, 99)
-        if name == "condition-number":
-            vmin, vmax = fin.min(), np.percentile(fin, 95)
+        vmin, vmax, scale = _colour_range(name, fin)
         im = ax.imshow(data, origin="lower", extent=extent, cmap=cmap, vmin=vmin, vmax=vmax,
                        interpolation="nearest", aspect="equal")
-        cb = fig.colorbar(im, ax=ax, shrink=0.85)
-        cb.set_label(_UNITS.get(name, ""), fontsize=8)
+        low, high = bool(fin.min() < vmin), bool(fin.max() > vmax)  # clipped values: arrows on the bar
+        cb = fig.colorbar(im, ax=ax, shrink=0.85,
+                          extend="both" if low and high else "min" if low else "max" if high else "neither")
+        unit = _UNITS.get(name, "")
+        cb.set_label(f"{unit}\n(colour scale: {scale})" if unit else f"colour scale: {scale}", fontsize=8)
         ax.set_title(f"{name} {what}\n(grey: not defined)", fontsize=9)
 
 

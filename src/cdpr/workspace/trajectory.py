@@ -14,9 +14,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from .._files import short_repr
 from .evaluate import evaluate
-from .grid import as_pose_array
+from .grid import as_pose_array, shown
 
 __all__ = ["TrajectoryCheck", "verify_trajectory"]
 
@@ -72,9 +71,9 @@ def _times(value: Any) -> NDArray[np.float64]:
     try:
         t = np.array(value, dtype=np.float64).reshape(-1)
     except (TypeError, ValueError):
-        raise ValueError(f"times: expected numbers (s); got {short_repr(value)}") from None
+        raise ValueError(f"times: expected numbers (s); got {shown(value)}") from None
     if t.size == 0 or not np.all(np.isfinite(t)) or np.any(np.diff(t) < 0):
-        raise ValueError(f"times: expected finite, non-decreasing times (s); got {short_repr(value)}")
+        raise ValueError(f"times: expected finite, non-decreasing times (s); got {shown(value)}")
     return t
 
 
