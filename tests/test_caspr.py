@@ -421,16 +421,17 @@ def loc_re(path, tag):
     (dict(joint="WOBBLY"), "joint", r"joint type 'WOBBLY' is not supported; supported joint types"),
     (dict(extra_joint=' actuated="true"'), "joint", r"an actuated joint is not supported"),
     (dict(mass=None), "physical", r"missing <mass> \(required\)"),
-    (dict(mass="heavy"), "mass", r"'heavy' is not a number"),
-    (dict(mass="nan"), "mass", r"expected finite numbers"),
-    (dict(mass="-2"), "mass", r"a positive finite number \(kg\)"),
+    (dict(mass="heavy"), "mass", r"expected a number; got 'heavy'$"),
+    (dict(mass="nan"), "mass", r"expected finite numbers; got 'nan'$"),
+    (dict(mass="-2"), "mass", r"expected a positive finite number \(kg\); got -2.0 \(cdpr field 'mass'\)$"),
     (dict(q="0.5 0.5"), "joint", r"q_initial of a PLANAR_XY joint: expected 3 numbers; got 2"),
-    (dict(q="0.5 x 0"), "joint", r"q_initial.*'0.5 x 0' is not 3 numbers"),
-    (dict(qmin="2 2 2"), "joint", r"q_min > q_max in coordinate 1"),
+    (dict(q="0.5 x 0"), "joint", r"q_initial of a PLANAR_XY joint: expected 3 numbers; got '0.5 x 0'$"),
+    (dict(qmin="2 2 2"), "joint",
+     r"q_min and q_max, coordinate 1: expected q_min <= q_max; got q_min = 2 > q_max = 1$"),
     (dict(com="0 0"), "com_location", r"expected 3 numbers; got 2"),
     (dict(parent="0 0 0 0"), "location", r"expected 3 numbers; got 4"),
-    (dict(inertia=(0.1, 0.2, 0.0, 0, 0, 0)), "inertia", r"positive finite number \(kg m\^2\)"),
-    (dict(ref="elsewhere"), "inertia", r"ref='elsewhere': supported: 'com'.*or 'joint'"),
+    (dict(inertia=(0.1, 0.2, 0.0, 0, 0, 0)), "inertia", r"expected .*positive finite number \(kg m\^2\).*; got "),
+    (dict(ref="elsewhere"), "inertia", r"attribute ref: expected 'com'.*or 'joint'.*; got 'elsewhere'$"),
 ])
 def test_bodies_refusals(tmp_path, kwargs, tag, match):
     b, c = write(tmp_path, bodies_xml(**kwargs))
@@ -452,19 +453,21 @@ def three_plus(one):
     (cable("r", "0 1 0", "0 0 0", extra_att="<attachment><link>1</link><location>0 0 0</location></attachment>"),
      "cable_ideal", r"3 attachments: a cable with other than two attachments"),
     (cable("s", "0 1 0", "0 0 0", link1="0"), "attachment", r"both attachments on link 0"),
-    (cable("s", "0 1 0", "0 0 0", link1="2"), "link", r"link 2: expected 0 \(the base\) or 1 \(the platform\)"),
+    (cable("s", "0 1 0", "0 0 0", link1="2"), "link", r"expected 0 \(the base\) or 1 \(the platform\); got 2$"),
     (cable("l", "0 1", "0 0 0"), "location", r"expected 3 numbers; got 2"),
     (cable("l", "0 1 0 0", "0 0 0"), "location", r"expected 3 numbers; got 4"),
-    (cable("n", "0 1 0", "0 0 0", fmax="lots"), "force_max", r"'lots' is not a number"),
-    (cable("n", "0 1 0", "0 0 0", fmax=""), "force_max", r"missing value"),
-    (cable("m", "0 1 0", "0 0 0", fmin="-3"), "cable_ideal", r"minimum tension >= 0"),
-    (cable("m", "0 1 0", "0 0 0", fmin="300"), "cable_ideal", r"\[min, max\] with min <= max"),
+    (cable("n", "0 1 0", "0 0 0", fmax="lots"), "force_max", r"expected a number; got 'lots'$"),
+    (cable("n", "0 1 0", "0 0 0", fmax=""), "force_max", r"missing value: expected a number; got an empty value$"),
+    (cable("m", "0 1 0", "0 0 0", fmin="-3"), "cable_ideal", r"expected .*minimum tension >= 0.*; got "),
+    (cable("m", "0 1 0", "0 0 0", fmin="300"), "cable_ideal",
+     r"expected \[min, max\] with min <= max; got \[300.0, 100.0\]"),
     (cable("k", "0 1 0", "0 0 0", kind="cable_linear_spring"), "properties", r"missing <K> \(required\)"),
     (cable("k", "0 1 0", "0 0 0", kind="cable_linear_spring", extra_props="<K>-4</K>"), "K",
-     r"expected a positive stiffness"),
+     r"expected a positive stiffness \(N/m\); got -4$"),
     (cable("o", "0 1 0.2", "0 0 0"), "cable_ideal", r"leaves the PLANAR_XY plane.*0.2 m along base z"),
     (cable("d", "0 0 0", "-0.05 -0.05 0"), "cable_ideal", r"different from cables\[0\]"),
-    (cable("x", "0 1 0", "0 0 0", ref="nowhere"), "cable_ideal", r"attachment_reference='nowhere'"),
+    (cable("x", "0 1 0", "0 0 0", ref="nowhere"), "cable_ideal",
+     r"attribute attachment_reference: expected 'joint' or 'com'; got 'nowhere'$"),
 ])
 def test_cables_refusals(tmp_path, one, tag, match):
     b, c = write(tmp_path, None, cables_xml({"a": three_plus(one)}))
@@ -626,8 +629,8 @@ def test_cli_import_then_info(tmp_path):
     robot = cdpr.load_robot(out)
     np.testing.assert_array_equal(robot.cable_stiffness, 2500.0)
     assert any("m_cables.xml" in ref for ref in robot.references) and robot.notes["stiffness"]
-    info = run("info", out)
-    assert info.exit_code == 0 and "motion:       1R2T" in info.output
+    info = run("info", out)  # this small square is not balanced at its home pose (no gravity): exit 1
+    assert info.exit_code == 1 and "motion:       1R2T" in info.output and "equilibrium:  NOT balanced" in info.output
     r = run("import-caspr", b, c, "--out", tmp_path / "default.yaml")
     assert r.exit_code == 0 and "a default was chosen" in r.output
 
@@ -919,17 +922,18 @@ def test_parse_limits_are_exact(tmp_path):
 
 
 @pytest.mark.parametrize("change,tag,match", [
-    ("anchor", "location", r"coordinate 2 = 1e\+300 m of cables/cable_set\[@id='a'\]/cable_ideal\[@name='cable 4'\]/"
-                           r"attachments/attachment/location is out of range: cdpr takes coordinates of at most "
-                           r"1e\+06 m in absolute value \(MAX_COORDINATE\)"),
-    ("platform", "location", r"coordinate 3 = -2e\+06 m of .*cable_ideal\[@name='cable 4'\]/attachments/attachment/"
-                             r"location is out of range"),
-    ("parent", "location", r"coordinate 1 = 1e\+300 m of bodies_system/links/link_rigid\[@name='Link 1'\]/parent/"
-                           r"location is out of range"),
-    ("com", "com_location", r"coordinate 2 = 5e\+10 m of .*physical/com_location is out of range"),
-    ("q_max", "joint", r"attribute q_max of a PLANAR_XY joint: coordinate 2 = 1e\+300 m is out of range: cdpr takes "
-                       r"positions of at most 1e\+06 m"),
-    ("q_initial", "joint", r"attribute q_initial of a PLANAR_XY joint: coordinate 1 = -1e\+07 m is out of range"),
+    ("anchor", "location", r"coordinate 2 of cables/cable_set\[@id='a'\]/cable_ideal\[@name='cable 4'\]/"
+                           r"attachments/attachment/location: expected at most 1e\+06 m in absolute value "
+                           r"\(MAX_COORDINATE\); got 1e\+300 m \(out of range\)$"),
+    ("platform", "location", r"coordinate 3 of .*cable_ideal\[@name='cable 4'\]/attachments/attachment/"
+                             r"location: expected .*; got -2e\+06 m \(out of range\)$"),
+    ("parent", "location", r"coordinate 1 of bodies_system/links/link_rigid\[@name='Link 1'\]/parent/"
+                           r"location: expected .*; got 1e\+300 m \(out of range\)$"),
+    ("com", "com_location", r"coordinate 2 of .*physical/com_location: expected .*; got 5e\+10 m \(out of range\)$"),
+    ("q_max", "joint", r"attribute q_max of a PLANAR_XY joint: coordinate 2: expected a position of at most 1e\+06 m "
+                       r"in absolute value .*; got 1e\+300 m \(out of range\)$"),
+    ("q_initial", "joint", r"attribute q_initial of a PLANAR_XY joint: coordinate 1: expected .*; got -1e\+07 m "
+                           r"\(out of range\)$"),
     ("many", "location", r"expected 3 numbers; got more than 3"),
 ])
 def test_locations_out_of_range_are_named(tmp_path, change, tag, match):
@@ -982,3 +986,35 @@ def test_other_arguments_of_load_caspr_and_caspr_pose(tmp_path):
         caspr_pose("T_XYZ", [0.0, 0.0, 0.0], {"x": 1})
     with pytest.raises(ValueError, match=r"joint type \['T_XYZ'\]: supported"):
         caspr_pose(["T_XYZ"], [0.0, 0.0, 0.0])
+
+
+@pytest.mark.parametrize("bodies_kw,one,tag,expected,got", [
+    (dict(mass="-1.0"), None, "mass", r"a positive finite number \(kg\)", r"-1.0"),
+    ({}, cable("m", "0 1 0", "0 0 0", fmin="0.01", fmax="-5.0"), "cable_ideal",
+     r"\[min, max\] with min <= max", r"\[0.01, -5.0\]"),
+])
+def test_value_messages_say_expected_and_got(tmp_path, bodies_kw, one, tag, expected, got):
+    """The tester's reproducers: '<mass>, line 9: a positive finite number (kg); got -1.0' and
+    '[min, max] with min <= max; got [0.01, -5.0]' lacked 'expected' (the robot-value builder)."""
+    b, c = write(tmp_path, bodies_xml(**bodies_kw), None if one is None else cables_xml({"a": three_plus(one)}))
+    with pytest.raises(ValueError) as info:
+        load_caspr(b, c)
+    path = c if one is not None else b
+    assert str(info.value).startswith(f"{path}: <{tag}")
+    assert re.search(loc_re(path, tag) + f"expected {expected}; got {got} \\(cdpr field '[^']+'\\)$",
+                     str(info.value)), str(info.value)
+    assert re.search(rf"line \d+: expected {expected}; got {got}", str(info.value))
+
+
+def test_cli_import_needs_the_folder_of_its_output(tmp_path):
+    """``import-caspr --out /nonexistent/dir/x.yaml`` made the folders quietly; now a one-line
+    refusal before the import, nothing created (export-mjcf does the same)."""
+    b, c = write(tmp_path)
+    out = tmp_path / "no" / "dir" / "x.yaml"
+    r = run("import-caspr", b, c, "--out", out)
+    lines = [ln for ln in r.output.splitlines() if ln.strip()]
+    assert r.exit_code == 2 and len(lines) == 1, r.output
+    assert lines[0].startswith(f"cdpr: error: --out '{out}': the folder '{out.parent}' does not exist")
+    assert not (tmp_path / "no").exists()
+    ok = run("import-caspr", b, c, "--stiffness", "2500", "--out", tmp_path / "x.yaml")
+    assert ok.exit_code == 0 and cdpr.load_robot(tmp_path / "x.yaml").n_cables == 4

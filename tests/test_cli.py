@@ -278,3 +278,51 @@ def test_item10_simulate_says_which_plant_ran(tmp_path):
     assert r.stdout.splitlines()[0] == "c: completed (mujoco plant, force winches, step 0.0001 s)"
     meta = json.loads((tmp_path / "o" / "c.json").read_text())["metadata"]
     assert meta["plant"] == "mujoco" and meta["plant_step"] == 1e-4
+
+
+# --- usage errors read like every other error; file outputs need their folder ------------------
+@pytest.mark.parametrize("args,message,command", [
+    # click raised this one with no context: the line read 'cdpr: error: cdpr: Option ...'
+    (["info", "paper_planar", "--lbsc"], "Option '--lbsc' requires an argument", "cdpr info"),
+    (["info", "paper_planar", "--method", "foo"], "Invalid value for '--method': 'foo' is not one of", "cdpr info"),
+    (["info"], "Missing argument 'ROBOT'", "cdpr info"),
+    (["export-mjcf", "paper_planar", "--step", "abc"], "Invalid value for '--step'", "cdpr export-mjcf"),
+    (["import-caspr", "b.xml", "c.xml", "--stiffness"], "Option '--stiffness' requires an argument",
+     "cdpr import-caspr"),
+    (["simulate", "tracking", "--bogus"], "No such option '--bogus'", "cdpr simulate"),
+    (["nosuchcommand"], "No such command 'nosuchcommand'", "cdpr"),
+    (["--bogus"], "No such option '--bogus'", "cdpr"),  # the group's own option: was click's 3-line usage text
+])
+def test_usage_errors_have_one_prefix_and_name_the_command(args, message, command):
+    r = run_split(*args)
+    assert_one_line_error(r, message)
+    err = r.stderr.strip()
+    # one prefix, 'cdpr: error: ', then click's words, then where to look; never 'python -m cdpr'
+    assert err.startswith(f"cdpr: error: {message}") and err.endswith(f"(see '{command} --help')"), err
+    assert err.count("cdpr: error:") == 1 and "python -m" not in err
+
+
+def test_usage_error_in_a_real_process_names_cdpr_not_python():
+    proc = subprocess.run([sys.executable, "-m", "cdpr", "info", "paper_planar", "--lbsc"], capture_output=True,
+                          text=True, timeout=120)
+    assert proc.returncode == 2 and proc.stdout == ""
+    assert proc.stderr == "cdpr: error: Option '--lbsc' requires an argument (see 'cdpr info --help')\n"
+
+
+def test_plain_cdpr_still_shows_the_help():
+    r = run_split()
+    assert r.exit_code in (0, 2) and "Commands:" in r.output and "error" not in r.output
+
+
+@pytest.mark.parametrize("where", ["missing", "file"])
+def test_export_mjcf_needs_the_folder_of_its_output(tmp_path, where):
+    """``--out /nonexistent/dir/x.xml`` made the folders; a file output refuses a missing folder."""
+    parent = tmp_path / "no" / "such" if where == "missing" else tmp_path / "a-file"
+    if where == "file":
+        parent.write_text("")
+    out = parent / "x.xml"
+    r = run_split("export-mjcf", "planar_point", "--out", str(out))
+    assert_one_line_error(r, "--out", str(out), "does not exist" if where == "missing" else "is not a folder")
+    assert not (tmp_path / "no").exists() and not out.exists()
+    ok = run_split("export-mjcf", "planar_point", "--out", str(tmp_path / "x.xml"))
+    assert ok.exit_code == 0 and (tmp_path / "x.xml").is_file()

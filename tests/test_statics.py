@@ -276,7 +276,7 @@ def test_cli_info_prints_the_equilibrium_of_a_suspended_robot():
 
 def test_cli_info_infeasible_pose_and_bad_bound():
     r = run_cli("info", "spatial_point", "--pose", "0.5,0.5,0.99")
-    assert r.exit_code == 0 and "equilibrium:  NOT held" in r.output and "wrench-feasible: no" in r.output
+    assert r.exit_code == 1 and "equilibrium:  NOT held" in r.output and "wrench-feasible: no" in r.output
     bad = run_cli("info", "spatial_point", "--lbsc", "inf")
     assert bad.exit_code == 2 and "--lbsc inf" in bad.output and "Traceback" not in bad.output
 
@@ -297,3 +297,181 @@ def test_singular_pose_and_unreachable_bound_are_reported():
     rep = static_equilibrium(robot, sigma_min=1e7)
     assert rep.least_cost.success and not rep.success and rep.status == cdpr.Status.INFEASIBLE
     assert "LBSC cannot meet" in rep.message and rep.lbsc.eigenvalues[0] < 1e7
+
+
+
+# --- the fresh-eyes tester's items: exit status, failure wording, tie-break, Status in words -----
+CUBE = """\
+name: symmetric-cube
+motion: 3T
+gravity: [0.0, 0.0, {g}]
+platform: {{mass: 2.0}}
+tension_limits: [{tmin}, {tmax}]
+cables:
+  - {{anchor: [0.0, 0.0, 2.0], stiffness: 10000.0}}
+  - {{anchor: [2.0, 0.0, 2.0], stiffness: 10000.0}}
+  - {{anchor: [2.0, 2.0, 2.0], stiffness: 10000.0}}
+  - {{anchor: [0.0, 2.0, 2.0], stiffness: 10000.0}}
+"""
+
+
+def cube_robot(tmp_path, g=-9.81, tmin=1.0, tmax=100.0, name="cube.yaml"):
+    """The tester's point mass (2 kg) hung in a 2 m cube from its four top corners, limits [1, 100] N."""
+    path = tmp_path / name
+    path.write_text(CUBE.format(g=g, tmin=tmin, tmax=tmax))
+    return path, cdpr.load_robot(path)
+
+
+def run_split_cli(*args):
+    return CliRunner().invoke(main, [str(a) for a in args], catch_exceptions=False)
+
+
+def test_cli_info_exit_status_says_whether_the_pose_is_held(tmp_path):
+    """`cdpr info` exited 0 on a pose it does not hold: 1 now, after the whole report."""
+    path, robot = cube_robot(tmp_path)
+    held = run_split_cli("info", path, "--pose", "1,1,1")
+    assert held.exit_code == 0 and "equilibrium:  held" in held.stdout and held.stderr == ""
+    for args, first in ([("--pose", "1.0,0.9,1.99"), "equilibrium:  NOT held"],        # out of reach
+                        [("--pose", "1,1,1", "--lbsc", "1e9"), "equilibrium:  held"]):   # LBSC's bound not met
+        r = run_split_cli("info", path, *args)
+        assert r.exit_code == 1, r.output
+        assert r.stderr == "" and "Traceback" not in r.output
+        out = r.stdout.splitlines()
+        # the whole report: robot header first, the tension and stiffness lines last
+        assert out[0].startswith("robot:        symmetric-cube") and any(ln.startswith(first) for ln in out)
+        assert out[-1].lstrip().startswith(("least-cost (lp) stiffness", "LBSC (lambda_min >= 1e+09) stiffness"))
+    assert "LBSC cannot meet lambda_min >= 1e+09" in run_split_cli("info", path, "--pose", "1,1,1", "--lbsc",
+                                                                   "1e9").stdout
+    assert run_split_cli("info", path, "--pose", "1,1").exit_code == 2  # bad input stays 2
+
+
+def test_cli_info_exit_status_in_a_real_process(tmp_path):
+    import subprocess
+    import sys
+
+    path, _ = cube_robot(tmp_path)
+    proc = subprocess.run([sys.executable, "-m", "cdpr", "info", str(path), "--pose", "1.0,0.9,1.99"],
+                          capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 1 and proc.stderr == "" and "equilibrium:  NOT held" in proc.stdout
+
+
+def test_no_gravity_failure_says_the_cables_cannot_balance_each_other(tmp_path):
+    """Without gravity the load is zero: the report said 'the cables cannot hold the load'; the
+    cause is that tensions >= t_min > 0 of a suspended layout cannot sum to zero (not
+    wrench-closure). The net wrench named is the least |A^T t| over the limits (a generic
+    bounded least-squares solver)."""
+    from scipy.optimize import lsq_linear
+
+    _, robot = cube_robot(tmp_path, g=0.0)
+    x = np.array([1.0, 1.0, 1.0])
+    rep = static_equilibrium(robot, x)
+    assert not rep.success and rep.zero_load and not rep.closure.closure and not rep.feasible
+    least = lsq_linear(cdpr.structure_matrix(robot, x), np.zeros(3), bounds=(robot.tension_min, robot.tension_max))
+    net = float(np.linalg.norm(cdpr.structure_matrix(robot, x) @ least.x))
+    assert net == pytest.approx(4.0 / np.sqrt(3.0), rel=1e-6)  # four 1 N pulls at 1/sqrt(3) upwards each
+    assert rep.message == (f"the cables cannot balance each other at this pose: with every tension at or above its "
+                           f"minimum they pull the platform with a net wrench of at least {net:.3g} N "
+                           f"(not wrench-closure); no load to hold")
+    text = str(rep)
+    assert text.startswith("equilibrium:  NOT balanced -- the cables cannot balance") and "cannot hold" not in text
+    # pinv's best effort is not the closest: no number then, the same cause
+    other = static_equilibrium(robot, x, method="pinv")
+    assert other.message.startswith("the cables cannot balance each other") and "at least" not in other.message
+    assert "(not wrench-closure); no load to hold" in other.message
+    # with gravity, the same layout at a pose out of reach cannot hold its load
+    _, hung = cube_robot(tmp_path, name="hung.yaml")
+    far = static_equilibrium(hung, [1.0, 0.9, 1.99])
+    assert far.message.startswith("the cables cannot hold the load at this pose: infeasible")
+    # an external wrench without gravity is a load too
+    pushed = static_equilibrium(robot, x, external_wrench=[0.0, 0.0, 500.0])
+    assert pushed.message.startswith("the cables cannot hold the load at this pose")
+    assert "(no gravity: minus the external wrench)" in str(pushed)
+
+
+def test_wrench_closure_pose_with_too_narrow_limits_is_said_so(tmp_path):
+    """A planar point mass without gravity off the centre of its square: wrench-closure, but
+    limits [10, 10.5] N are too narrow for tensions that balance (a cause apart from closure)."""
+    path = tmp_path / "square.yaml"
+    path.write_text("name: square\nmotion: 2T\ngravity: [0.0, 0.0]\nplatform: {mass: 1.0}\n"
+                    "tension_limits: [10.0, 10.5]\ncables:\n"
+                    + "".join(f"  - {{anchor: [{a}, {b}], stiffness: 1000.0}}\n"
+                              for a, b in ((0.0, 0.0), (1.0, 0.0), (1.0, 1.0), (0.0, 1.0))))
+    robot = cdpr.load_robot(path)
+    rep = static_equilibrium(robot, [0.3, 0.6])
+    assert rep.closure.closure and not rep.success and not rep.feasible
+    assert "cannot balance each other" in rep.message and "tension limits are too narrow" in rep.message
+    assert "not wrench-closure" not in rep.message
+    # a method that misses tensions the limits allow is named as the cause
+    wide = static_equilibrium(cdpr.models.load("paper_planar"), method="pinv")
+    assert wide.feasible and not wide.success
+    assert wide.message.startswith("the pinv tensions break the tension limits, although tensions within them")
+
+
+def least_norm_optimum(robot, x, w):
+    """The least-norm tensions of the least-cost optimal set, by generic solvers: linprog's
+    optimum, then SLSQP minimising |t|^2 with the cost held at it; (optimal cost, tensions)."""
+    from scipy.optimize import minimize
+
+    AT = cdpr.structure_matrix(robot, x)  # (m, n): A^T t = w
+    bounds = list(zip(robot.tension_min, robot.tension_max))
+    lp = linprog(np.ones(robot.n_cables), A_eq=AT, b_eq=w, bounds=bounds, method="highs")
+    assert lp.status == 0
+    # the cost held by an inequality: where it is flat it is a combination of A^T's rows (an
+    # equality would make the constraints dependent)
+    cons = [{"type": "eq", "fun": lambda t: AT @ t - w},
+            {"type": "ineq", "fun": lambda t: lp.fun * (1 + 1e-12) - np.sum(t)}]
+    res = minimize(lambda t: t @ t, lp.x, jac=lambda t: 2 * t, bounds=bounds, constraints=cons, method="SLSQP",
+                   options={"ftol": 1e-14, "maxiter": 500})
+    assert res.success
+    return lp.fun, res.x
+
+
+def test_symmetric_pose_least_cost_is_the_least_norm_optimum_and_says_so(tmp_path):
+    """The tester's check: at the centre of the symmetric cube every tension set of the null
+    space's interval costs the same; lp returns the least-norm one, four equal tensions
+    m g L / (4 h) = 8.4957 N, and the report says which tie-break applied."""
+    _, robot = cube_robot(tmp_path)
+    rep = static_equilibrium(robot, [1.0, 1.0, 1.0])
+    expected = 2.0 * 9.81 * np.sqrt(3.0) / 4.0
+    assert expected == pytest.approx(8.4957, abs=5e-5)
+    np.testing.assert_allclose(rep.tensions, expected, rtol=1e-12)
+    cost, least = least_norm_optimum(robot, np.array([1.0, 1.0, 1.0]), rep.wrench)
+    np.testing.assert_allclose(rep.tensions, least, atol=1e-6)
+    assert rep.least_cost.tie_break.startswith("optimum not unique")
+    assert "least-norm tensions of the optimal set" in rep.message and "[8.4957 8.4957 8.4957 8.4957] N" in str(rep)
+    # seeded poses on the symmetry plane x = 1: still a tie, still the least-norm optimum;
+    # off every symmetry plane: unique, no tie-break named
+    rng = np.random.default_rng(7)
+    for _ in range(4):
+        x = np.array([1.0, rng.uniform(0.6, 1.4), rng.uniform(0.6, 1.4)])
+        rep = static_equilibrium(robot, x)
+        cost, least = least_norm_optimum(robot, x, rep.wrench)
+        assert float(np.sum(rep.tensions)) == pytest.approx(cost, rel=1e-9)
+        np.testing.assert_allclose(rep.tensions, least, atol=1e-5)
+        assert rep.least_cost.tie_break
+        off = np.array([rng.uniform(0.6, 0.9), rng.uniform(1.1, 1.4), rng.uniform(0.6, 1.4)])
+        rep_off = static_equilibrium(robot, off)
+        assert rep_off.success and rep_off.least_cost.tie_break == "" and "not unique" not in str(rep_off)
+        assert float(np.sum(rep_off.tensions)) == pytest.approx(least_norm_optimum(robot, off, rep_off.wrench)[0],
+                                                                rel=1e-9)
+    # LBSC with an inactive bound: the same tie, the same tensions; methods with one answer name none
+    with_bound = static_equilibrium(robot, [1.0, 1.0, 1.0], sigma_min=100.0)
+    assert with_bound.success and with_bound.lbsc.tie_break and "least-norm" in with_bound.message
+    assert static_equilibrium(robot, [1.0, 1.0, 1.0], method="qp").least_cost.tie_break == ""
+
+
+def test_status_prints_in_words_and_stores_as_a_code():
+    """`print(rep.status)` printed 0 / 1: str() is the name in lower case now; the integer code
+    is unchanged (int(), a numeric format, JSON, numpy arrays), so result files keep codes."""
+    import json
+
+    from cdpr import Status
+
+    assert [str(s) for s in Status] == ["optimal", "infeasible", "singular", "unbounded", "solver_error"]
+    assert f"{Status.INFEASIBLE}" == "infeasible" and f"{Status.INFEASIBLE:d}" == "1" and "%d" % Status.SINGULAR == "2"
+    assert repr(Status.OPTIMAL) == "<Status.OPTIMAL: 0>"
+    assert json.dumps({"status": Status.INFEASIBLE}) == '{"status": 1}'
+    assert np.array([Status.OPTIMAL, Status.SINGULAR]).tolist() == [0, 2]
+    assert float(Status.UNBOUNDED) == 3.0 and Status(1) is Status.INFEASIBLE
+    rep = static_equilibrium(cdpr.models.load("spatial_point"), [0.5, 0.5, 0.99])
+    assert str(rep.status) == "infeasible"

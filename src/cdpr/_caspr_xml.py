@@ -220,6 +220,13 @@ class _Reader:
     def fail(self, node: _Node, problem: str) -> CasprError:
         return CasprError(f"{self.where(node)}: {problem}")
 
+    def bad_value(self, node: _Node, what: str, expected: str, got: str, why: str = "") -> CasprError:
+        """A value the importer refuses, as every value message of the project reads:
+        ``FILE: <element>, line L: WHAT: expected X; got Y`` (then ``why``, where given).
+        ``what`` names the value inside the element (an attribute; empty for its text)."""
+        pre = f"{what}: " if what else ""
+        return self.fail(node, f"{pre}expected {expected}; got {got}{why}")
+
     def children(self, node: _Node, tag: str) -> list[_Node]:
         return [c for c in node.children if c.tag == tag]
 
@@ -244,29 +251,29 @@ class _Reader:
                 finite: bool = True, bound: float | None = None) -> NDArray[np.float64]:
         """``text`` as ``size`` numbers (finite unless ``finite`` is False; NaN never), each finite one
         at most ``bound`` in absolute value where ``bound`` is given."""
-        pre = f"{what}: " if what else ""
+        pre = f"{what}: " if what else ""  # for the coordinate named inside the value
         expected = "a number" if size == 1 else f"{size or 'some'} numbers"
         if text is None or not text.strip():
-            raise self.fail(node, f"{pre}missing value (expected {expected})")
+            raise self.bad_value(node, f"{what + ': ' if what else ''}missing value", expected, "an empty value")
         parts = text.split() if size is None else text.split(maxsplit=size)  # never more than size + 1 parts
         if size is not None and len(parts) > size:
             got = str(len(text.split())) if len(text) <= 4096 else f"more than {size}"
-            raise self.fail(node, f"{pre}expected {expected}; got {got} ({short_repr(text.strip())})")
+            raise self.bad_value(node, what, expected, f"{got} ({short_repr(text.strip())})")
         try:
             values = np.array([float(p) for p in parts])
         except ValueError:
-            raise self.fail(node, f"{pre}{short_repr(text.strip())} is not {expected}") from None
+            raise self.bad_value(node, what, expected, short_repr(text.strip())) from None
         if np.any(np.isnan(values)) or (finite and not np.all(np.isfinite(values))):
-            raise self.fail(node, f"{pre}expected finite numbers; got {short_repr(text.strip())}")
+            raise self.bad_value(node, what, "finite numbers", short_repr(text.strip()))
         if size is not None and values.size != size:
-            raise self.fail(node, f"{pre}expected {expected}; got {values.size} ({short_repr(text.strip())})")
+            raise self.bad_value(node, what, expected, f"{values.size} ({short_repr(text.strip())})")
         if bound is not None:
             out = np.flatnonzero(np.isfinite(values) & (np.abs(values) > bound))
             if out.size:
                 i = int(out[0])
-                raise self.fail(node, f"{pre}coordinate {i + 1} = {values[i]:g} m of {node.path()} is out of range: "
-                                      f"cdpr takes coordinates of at most {bound:g} m in absolute value "
-                                      "(MAX_COORDINATE)")
+                raise self.bad_value(node, f"{pre}coordinate {i + 1} of {node.path()}",
+                                     f"at most {bound:g} m in absolute value (MAX_COORDINATE)",
+                                     f"{values[i]:g} m (out of range)")
         return values
 
     def number(self, node: _Node) -> float:

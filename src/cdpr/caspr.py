@@ -201,7 +201,7 @@ def _read_bodies(path: Path) -> _Body:
     link = rigid[0]
     num = link.attrib.get("num")
     if num is not None and num.strip() != "1":
-        raise rd.fail(link, f"link num={short_repr(num)}: expected 1 (the only link)")
+        raise rd.bad_value(link, "attribute num", "1 (the only link)", short_repr(num))
 
     jn = rd.one(link, "joint")
     jtype = jn.attrib.get("type")
@@ -223,12 +223,14 @@ def _read_bodies(path: Path) -> _Body:
         big = np.flatnonzero(np.isfinite(q[:npos]) & (np.abs(q[:npos]) > MAX_COORDINATE))
         if big.size:
             i = int(big[0])
-            raise rd.fail(jn, f"attribute {key} of a {jtype} joint: coordinate {i + 1} = {q[i]:g} m is out of range: "
-                              f"cdpr takes positions of at most {MAX_COORDINATE:g} m in absolute value "
-                              "(MAX_COORDINATE; an infinite q_min / q_max is no bound)")
+            raise rd.bad_value(jn, f"attribute {key} of a {jtype} joint: coordinate {i + 1}",
+                               f"a position of at most {MAX_COORDINATE:g} m in absolute value (MAX_COORDINATE; "
+                               "an infinite q_min / q_max is no bound)", f"{q[i]:g} m (out of range)")
     bad = np.flatnonzero(qs["q_min"] > qs["q_max"])
     if bad.size:
-        raise rd.fail(jn, f"q_min > q_max in coordinate {int(bad[0]) + 1}")
+        i = int(bad[0])
+        raise rd.bad_value(jn, f"attributes q_min and q_max, coordinate {i + 1}", "q_min <= q_max",
+                           f"q_min = {qs['q_min'][i]:g} > q_max = {qs['q_max'][i]:g}")
 
     phys = rd.one(link, "physical")
     mass_node = rd.one(phys, "mass")
@@ -238,8 +240,8 @@ def _read_bodies(path: Path) -> _Body:
     inode = rd.one(phys, "inertia")
     ref = inode.attrib.get("ref", "").strip()
     if ref not in ("com", "joint"):
-        raise rd.fail(inode, f"attribute ref={short_repr(ref)}: supported: 'com' (about the centre of mass) "
-                             "or 'joint' (about the joint frame's origin)")
+        raise rd.bad_value(inode, "attribute ref", "'com' (about the centre of mass) or 'joint' (about the joint "
+                           "frame's origin)", short_repr(ref))
     v = {t: rd.child_number(inode, t) for t in _INERTIA_TAGS}
     inertia = np.array([[v["Ixx"], v["Ixy"], v["Ixz"]], [v["Ixy"], v["Iyy"], v["Iyz"]], [v["Ixz"], v["Iyz"], v["Izz"]]])
     if ref == "joint":  # parallel axis theorem, as CASPR's BodyModelRigid does
@@ -249,7 +251,8 @@ def _read_bodies(path: Path) -> _Body:
     pnum_node = rd.one(parent, "num")
     pnum = rd.number(pnum_node)
     if pnum != 0:
-        raise rd.fail(pnum_node, f"parent link {pnum:g}: expected 0 (the base); chains of links are not supported")
+        raise rd.bad_value(pnum_node, "parent link", "0 (the base)", f"{pnum:g}",
+                           "; chains of links are not supported")
     ploc = rd.child_vector(parent, "location")
     return _Body(jtype, joint, jn, qs["q_initial"], qs["q_min"], qs["q_max"], mass, mass_node, com, com_node, inertia,
                  inode, ref, ploc, link.attrib.get("name", "").strip(), ignored)
@@ -331,13 +334,13 @@ def _read_cables(path: Path, body: _Body, cable_set: str | None) -> tuple[str, l
                              "and the results name cables")
         ref = c.attrib.get("attachment_reference", "").strip()
         if ref not in ("joint", "com"):
-            raise rd.fail(c, f"attachment_reference={short_repr(ref)}: supported: 'joint' or 'com'")
+            raise rd.bad_value(c, "attribute attachment_reference", "'joint' or 'com'", short_repr(ref))
         props = rd.one(c, "properties")
         fmin = rd.child_number(props, "force_min")
         fmax = rd.child_number(props, "force_max")
         K = rd.child_number(props, "K") if c.tag == "cable_linear_spring" else None
         if K is not None and not K > 0:
-            raise rd.fail(rd.one(props, "K"), f"<K> = {K:g} N: expected a positive stiffness")
+            raise rd.bad_value(rd.one(props, "K"), "", "a positive stiffness (N/m)", f"{K:g}")
         atts = rd.children(rd.one(c, "attachments"), "attachment")
         if len(atts) != 2:
             raise rd.fail(c, f"{len(atts)} attachments: a cable with other than two attachments (a routed cable) "
@@ -347,7 +350,7 @@ def _read_cables(path: Path, body: _Body, cable_set: str | None) -> tuple[str, l
             ln = rd.one(a, "link")
             link = rd.number(ln)
             if link not in (0.0, 1.0):
-                raise rd.fail(ln, f"link {link:g}: expected 0 (the base) or 1 (the platform)")
+                raise rd.bad_value(ln, "", "0 (the base) or 1 (the platform)", f"{link:g}")
             if link in ends:
                 raise rd.fail(a, f"both attachments on link {link:g}: expected one on the base (link 0) and one "
                                  "on the platform (link 1)")
@@ -673,7 +676,7 @@ def _element_error(exc: RobotValidationError, body: _Body, cables: list[_Cable],
     """A robot-value error as a :class:`CasprError` naming the XML element it came from."""
     head, *index = exc.path
     tail = "" if exc.got is None else f"; got {exc.got}"
-    what = f"{exc.expected}{tail} (cdpr field '{field_label(exc.path)}')"
+    what = f"expected {exc.expected}{tail} (cdpr field '{field_label(exc.path)}')"
     brd = _Reader(bpath, body.joint_node)
     if head == "name":  # the name comes from the argument (a name from the file's stem is never empty)
         return CasprError(f"argument name: expected {exc.expected}{tail}")

@@ -47,13 +47,18 @@ class HoldingTensions:
     ``label`` says which (e.g. ``"least-cost (lp)"``); ``result`` the
     :class:`~cdpr.TensionResult`; ``stiffness`` the :class:`~cdpr.StiffnessResult` at
     ``result.tensions`` (None where the result has no tensions); ``residual`` the wrench
-    residual ``|A^T t - w|`` (N, N m; None without tensions).
+    residual ``|A^T t - w|`` (N, N m; None without tensions); ``tie_break`` how the tensions
+    were chosen among equally cheap ones where the optimum is not unique (at a symmetric
+    pose the cost ``sum t`` is flat along the null space: the least-norm tensions of the
+    optimal set, docs/conventions.md "Continuous tensions"), empty where the optimum is
+    unique or the method has a single answer.
     """
 
     label: str
     result: TensionResult
     stiffness: StiffnessResult | None
     residual: float | None
+    tie_break: str = ""
 
     @property
     def success(self) -> bool:
@@ -95,10 +100,15 @@ class EquilibriumReport:
       the limits has ``A^T t = w``), decided independently of the tension method;
     * ``capacity_margin`` (N, N m; positive inside, None where it is not computed, with the
       reason in ``capacity_margin_note``);
-    * ``closure`` the :class:`~cdpr.kinematics.WrenchClosureResult` at the pose.
+    * ``closure`` the :class:`~cdpr.kinematics.WrenchClosureResult` at the pose;
+    * ``external_wrench`` (m,) the wrench applied to the platform (zeros without one).
 
     ``success`` is True when the least-cost tensions hold the load and, with a bound, LBSC
-    meets it; ``status`` and ``message`` say what failed first otherwise.  ``tensions``,
+    meets it; ``status`` and ``message`` say what failed first otherwise, by its cause: a load
+    out of the cables' reach, cables that cannot balance each other where there is no load to
+    hold (not wrench-closure: tensions at or above their minima pull the platform one way), a
+    singular pose, a method that misses tensions the limits allow (``feasible`` True), or
+    LBSC's bound out of reach.  ``tensions``,
     ``stiffness_matrix`` and ``eigenvalues`` are those of the least-cost tensions.
     ``str(report)`` (= :meth:`summary`) is what ``cdpr info`` prints.
     """
@@ -116,6 +126,13 @@ class EquilibriumReport:
     capacity_margin: float | None
     capacity_margin_note: str
     closure: WrenchClosureResult
+    external_wrench: NDArray[np.float64] | None = None
+
+    @property
+    def zero_load(self) -> bool:
+        """True when the cables must produce no wrench (no gravity, no external wrench):
+        they only have to balance each other."""
+        return not np.any(self.wrench != 0.0)
 
     @property
     def success(self) -> bool:
@@ -130,13 +147,38 @@ class EquilibriumReport:
     @property
     def message(self) -> str:
         if not self.least_cost.success:
-            return f"the cables cannot hold the load at this pose: {self.least_cost.message}"
-        held = "holds the load" if self.gravity else "balances (no gravity: zero load)"
+            return self._failure()
+        held = ("the cables balance each other (no load: zero wrench)" if self.zero_load
+                else "the pose holds the load")
         if self.lbsc is None:
-            return f"the pose {held} ({self.least_cost.label})"
+            return f"{held} ({self.least_cost.label}){_tie(self.least_cost)}"
         if self.lbsc.success:
-            return f"the pose {held}, and LBSC meets lambda_min >= {self.sigma_min:g}"
-        return f"the pose {held}, but LBSC cannot meet lambda_min >= {self.sigma_min:g}: {self.lbsc.message}"
+            return f"{held}, and LBSC meets lambda_min >= {self.sigma_min:g}{_tie(self.lbsc)}"
+        return f"{held}, but LBSC cannot meet lambda_min >= {self.sigma_min:g}: {self.lbsc.message}"
+
+    def _failure(self) -> str:
+        """Why the least-cost tensions do not hold the load: the cause, then the method's words."""
+        h = self.least_cost
+        unit = "N" if self.motion in ("2T", "3T") else "N, N m"
+        if h.status == Status.SINGULAR:
+            return ("the cables cannot act in every direction at this pose (the structure matrix is "
+                    f"rank-deficient): {h.message}")
+        if h.status not in (Status.INFEASIBLE, Status.OPTIMAL):
+            return f"the tension method ({self.method}) gave no answer: {h.message}"
+        if self.feasible:
+            could = "balance each other" if self.zero_load else "hold the load"
+            return (f"the {self.method} tensions break the tension limits, although tensions within them {could} "
+                    f"here (wrench-feasible; method lp finds them): {h.message}")
+        if self.zero_load:
+            # lp's best effort is the tensions within the limits closest to the wrench: its residual
+            # is the least net wrench the cables can pull with (another method's is not)
+            pull = (f" with a net wrench of at least {h.residual:.3g} {unit}"
+                    if self.method == "lp" and h.residual is not None else "")
+            why = ("not wrench-closure" if not self.closure.closure
+                   else "their tension limits are too narrow for the wrench-closure pose")
+            return (f"the cables cannot balance each other at this pose: with every tension at or above its "
+                    f"minimum they pull the platform{pull} ({why}); no load to hold")
+        return f"the cables cannot hold the load at this pose: {h.message}"
 
     @property
     def tensions(self) -> NDArray[np.float64] | None:
@@ -158,9 +200,14 @@ class EquilibriumReport:
         point = self.motion in ("2T", "3T")
         k_unit = "N/m" if point else "N/m, N m/rad"
         w_unit = "N" if point else "N, N m"
-        load = "gravity load" if self.gravity else "no gravity: zero wrench"
+        external = self.external_wrench is not None and bool(np.any(self.external_wrench != 0.0))
+        if self.gravity:
+            load = "gravity load less the external wrench" if external else "gravity load"
+        else:
+            load = "no gravity: minus the external wrench" if external else "no gravity: zero wrench"
+        held = "balanced" if self.zero_load else "held"
         lines = [
-            f"equilibrium:  {'held' if self.least_cost.success else 'NOT held'} -- {self.message}",
+            f"equilibrium:  {held if self.least_cost.success else 'NOT ' + held} -- {self.message}",
             f"  wrench the cables must produce ({load}): {_vec(self.wrench)} {w_unit}",
             f"  wrench-feasible: {'yes' if self.feasible else 'no'}; capacity margin: "
             + (f"{self.capacity_margin:.4g} {w_unit} ({'inside' if self.capacity_margin >= 0 else 'outside'} "
@@ -182,16 +229,49 @@ class EquilibriumReport:
         return self.summary()
 
 
+def _tie(h: HoldingTensions) -> str:
+    return f"; {h.tie_break}" if h.tie_break else ""
+
+
 def _vec(a: ArrayLike | None) -> str:
     return "-" if a is None else np.array2string(np.asarray(a, dtype=float), precision=4)
 
 
-def _hold(robot: CableRobot, pose: Pose | NDArray, w: NDArray, label: str, result: TensionResult) -> HoldingTensions:
+def _hold(robot: CableRobot, pose: NDArray[np.float64], w: NDArray[np.float64], label: str,
+          result: TensionResult, tie_breaks: bool) -> HoldingTensions:
+    """The tensions of ``result`` with their stiffness, residual and (for the least-cost
+    methods, ``tie_breaks``) how a tie between equal optima was broken."""
     t = result.tensions
     if t is None:
         return HoldingTensions(label, result, None, None)
     residual = float(np.linalg.norm(structure_matrix(robot, pose) @ t - w))
-    return HoldingTensions(label, result, stiffness(robot, pose, t), residual)
+    tie = _tie_break(robot, pose, w, result) if tie_breaks and result.success else ""
+    return HoldingTensions(label, result, stiffness(robot, pose, t), residual, tie)
+
+
+def _tie_break(robot: CableRobot, x: NDArray[np.float64], w: NDArray[np.float64], result: TensionResult) -> str:
+    """How the least-cost tensions (``min sum t``) were chosen where the optimum is not unique.
+
+    At degree of redundancy 1 the optimum is not unique when the cost is flat along the null
+    space (the test of the methods' own tie-break, ``pick_alpha``) and the tension interval is
+    more than a point: then every tension set of the interval costs the same and the methods
+    return the least-norm one (docs/conventions.md, "Continuous tensions").  At higher degrees
+    the method's message says so where it found a second optimum."""
+    if "optimum not unique" in result.message or "optimum closest to the least-norm" in result.message:
+        return "optimum not unique: the least-norm tensions of the optimal set"
+    if robot.redundancy != 1:
+        return ""
+    from .tensions._problem import build_problem
+    from .tensions._problem_kernels import cost_slope, pick_alpha
+
+    problem = build_problem(robot, x, w)
+    if problem.singular or problem.r != 1:
+        return ""
+    lo, hi = problem.alpha_bounds_1d()
+    slope, norm = cost_slope(problem.null_space, np.ones(robot.n_cables))
+    flat = pick_alpha(lo, hi, slope, norm, lo)[0] != pick_alpha(lo, hi, slope, norm, hi)[0]
+    return "optimum not unique (sum t flat along the null space): the least-norm tensions of the optimal set" \
+        if flat else ""
 
 
 def _feasibility(robot: CableRobot, x: NDArray[np.float64],
@@ -274,14 +354,15 @@ def static_equilibrium(
                          "its anchor)")
     w = np.asarray(gravity_term(robot, x), dtype=np.float64) - external + 0.0  # + 0.0: no -0 printed
     least = _hold(robot, x, w, f"least-cost ({method})" if method == "lp" else method,
-                  distribute_tensions(robot, x, w, method=method))
+                  distribute_tensions(robot, x, w, method=method), tie_breaks=method == "lp")
     held_lbsc = None
     if sigma_min is not None:
-        held_lbsc = _hold(robot, x, w, f"LBSC (lambda_min >= {sigma_min:g})", lbsc(robot, x, w, sigma_min))
+        held_lbsc = _hold(robot, x, w, f"LBSC (lambda_min >= {sigma_min:g})", lbsc(robot, x, w, sigma_min),
+                          tie_breaks=True)
     feasible, margin, note = _feasibility(robot, x, external)
     return EquilibriumReport(
         robot_name=robot.name, motion=robot.motion.name, pose=x, wrench=w,
         gravity=bool(np.any(np.asarray(robot.gravity) != 0.0)), method=method, least_cost=least, lbsc=held_lbsc,
         sigma_min=sigma_min, feasible=feasible, capacity_margin=margin, capacity_margin_note=note,
-        closure=wrench_closure(robot, x),
+        closure=wrench_closure(robot, x), external_wrench=external,
     )

@@ -7,6 +7,7 @@ no traceback reaches the user.
 from __future__ import annotations
 
 import functools
+from pathlib import Path
 from typing import Any, Callable
 
 import click
@@ -39,6 +40,20 @@ def friendly(fn: Callable) -> Callable:
     return wrapper
 
 
+def output_file(out: str | Path, option: str = "--out") -> Path:
+    """The path of an output FILE given with ``option``, refused (CliError) unless its folder
+    exists: a file output does not create folders, so a mistyped folder is an error, not a new
+    tree (an output DIRECTORY, as ``simulate --out``, is created with its parents)."""
+    path = Path(out)
+    folder = path.parent
+    if not folder.exists():
+        raise CliError(f"{option} {str(path)!r}: the folder {str(folder)!r} does not exist "
+                       "(create it first: a file output creates no folders)")
+    if not folder.is_dir():
+        raise CliError(f"{option} {str(path)!r}: {str(folder)!r} is not a folder")
+    return path
+
+
 def resolve_robot(spec: str):
     """A robot from a file path or the name of a shipped model (:func:`cdpr.models.resolve`)."""
     from .. import models
@@ -46,16 +61,56 @@ def resolve_robot(spec: str):
     return models.resolve(spec)
 
 
+def _usage_line(exc: click.UsageError, ctx: click.Context | None) -> str:
+    """A usage error of click (a bad choice, a value that is not a number, a missing argument,
+    an option without its value, an unknown command or option) as the text of one
+    ``cdpr: error: ...`` line: click's own words, then the command whose help says more, named
+    ``cdpr ...`` however the program was started (not ``python -m cdpr``)."""
+    names: list[str] = []
+    c = exc.ctx if exc.ctx is not None else ctx
+    while c is not None and c.parent is not None:
+        names.append(c.info_name or "")
+        c = c.parent
+    command = " ".join(["cdpr", *reversed(names)])
+    message = " ".join(exc.format_message().split())
+    return f"{message.removesuffix('.')} (see '{command} --help')"
+
+
+class _OneLineCommand(click.Command):
+    """A command whose parse errors know the command: click raises some of them (an option
+    without its value) with no context, which would name no command in the message."""
+
+    def parse_args(self, ctx: click.Context, args: list[str]) -> list[str]:
+        try:
+            return super().parse_args(ctx, args)
+        except click.UsageError as exc:
+            if exc.ctx is None:
+                exc.ctx = ctx
+            raise
+
+
 class _OneLineGroup(click.Group):
-    """The group, with a subcommand's usage errors (a bad choice, a value that is not a
-    number, an unknown command) reported as one line like every other error."""
+    """The group, with every usage error, its own (an unknown option) and a subcommand's (a
+    bad choice, a value that is not a number, an option without its value, an unknown
+    command), reported as one ``cdpr: error: ...`` line like every other error."""
+
+    command_class = _OneLineCommand
+
+    def parse_args(self, ctx: click.Context, args: list[str]) -> list[str]:
+        try:
+            return super().parse_args(ctx, args)
+        except click.exceptions.NoArgsIsHelpError:
+            raise  # plain ``cdpr``: the help
+        except click.UsageError as exc:
+            raise CliError(_usage_line(exc, ctx)) from None
 
     def invoke(self, ctx: click.Context) -> Any:
         try:
             return super().invoke(ctx)
+        except click.exceptions.NoArgsIsHelpError:
+            raise
         except click.UsageError as exc:
-            where = exc.ctx.command_path if exc.ctx is not None else "cdpr"
-            raise CliError(f"{where}: {exc.format_message()}") from None
+            raise CliError(_usage_line(exc, ctx)) from None
 
 
 @click.group(cls=_OneLineGroup, context_settings={"help_option_names": ["-h", "--help"]})

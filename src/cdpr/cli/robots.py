@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import sys
 from pathlib import Path
 
 import click
@@ -9,7 +10,7 @@ import numpy as np
 
 from .._files import short_repr
 from ..statics import EQUILIBRIUM_METHODS
-from ._base import CliError, _parse_pose, friendly, main, resolve_robot
+from ._base import CliError, _parse_pose, friendly, main, output_file, resolve_robot
 
 
 @main.command("models")
@@ -36,7 +37,10 @@ def models_cmd() -> None:
 @friendly
 def info_cmd(robot: str, pose: str | None, sigma_min: float | None, method: str, tension: float | None) -> None:
     """Describe ROBOT (a robot file or a model name): motion, redundancy, closure, and the static
-    equilibrium at the pose (tensions holding gravity, their stiffness, capacity margin)."""
+    equilibrium at the pose (tensions holding gravity, their stiffness, capacity margin).
+
+    Exit status 0 when the cables hold the load at the pose (and meet the --lbsc bound), 1
+    when they do not (the whole report is printed first), 2 for bad input."""
     from ..statics import static_equilibrium
     from ..stiffness import stiffness
 
@@ -75,6 +79,8 @@ def info_cmd(robot: str, pose: str | None, sigma_min: float | None, method: str,
                      f"eigenvalues of sym(K) {np.array2string(uniform.eigenvalues, precision=4)} "
                      f"({'N/m' if r.motion.is_point else 'N/m, N m/rad'})")
     click.echo("\n".join(lines))
+    if not eq.success:  # not held, or the LBSC bound not met: a script sees it without reading the text
+        sys.exit(1)
 
 
 @main.command("export-mjcf")
@@ -82,7 +88,8 @@ def info_cmd(robot: str, pose: str | None, sigma_min: float | None, method: str,
 @click.option("--mode", "winch_mode", type=click.Choice(["force", "length"]), default="force", show_default=True,
               help="actuators: tension motors (force) or rest-length position servos (length)")
 @click.option("--step", type=float, default=1e-4, show_default=True, help="MuJoCo time step, s")
-@click.option("--out", type=click.Path(dir_okay=False), default=None, help="output file (default ROBOT name .xml)")
+@click.option("--out", type=click.Path(dir_okay=False), default=None,
+              help="output file, in an existing folder (default ROBOT name .xml)")
 @friendly
 def export_mjcf_cmd(robot: str, winch_mode: str, step: float, out: str | None) -> None:
     """Write the MuJoCo model (MJCF) of ROBOT, ready for MuJoCo's viewer."""
@@ -93,10 +100,10 @@ def export_mjcf_cmd(robot: str, winch_mode: str, step: float, out: str | None) -
 
     if not step > 0:
         raise CliError(f"--step must be positive; got {step}")
+    path = output_file(out) if out else Path(f"{Path(robot).stem}.xml")  # its folder must exist
     r = resolve_robot(robot)
     xml = robot_to_mjcf(r, winch_mode, step)
     mujoco.MjModel.from_xml_string(xml)  # refuse to write a model MuJoCo would not load
-    path = Path(out) if out else Path(f"{Path(robot).stem}.xml")
     atomic_write_text(path, xml)
     click.echo(f"wrote {path} ({r.n_cables} tendons, {winch_mode} actuators); "
                f"view with: python -m mujoco.viewer --mjcf={path}")
@@ -109,7 +116,8 @@ def export_mjcf_cmd(robot: str, winch_mode: str, step: float, out: str | None) -
 @click.option("--stiffness", type=float, default=None,
               help="stiffness of the ideal cables, N/m (default: chosen, with its reason in the notes)")
 @click.option("--name", default=None, help="the robot's name (default: from the bodies file's name)")
-@click.option("--out", type=click.Path(dir_okay=False), default=None, help="robot file to write (YAML)")
+@click.option("--out", type=click.Path(dir_okay=False), default=None,
+              help="robot file to write (YAML), in an existing folder")
 @click.option("--list-sets", is_flag=True, help="list the cable sets of CABLES and stop")
 @friendly
 def import_caspr_cmd(bodies: str, cables: str, cable_set: str | None, stiffness: float | None, name: str | None,
@@ -127,8 +135,9 @@ def import_caspr_cmd(bodies: str, cables: str, cable_set: str | None, stiffness:
         raise CliError("--out ROBOT.yaml is required (or --list-sets to list the cable sets)")
     if stiffness is not None and not (np.isfinite(stiffness) and stiffness > 0):
         raise CliError(f"--stiffness {stiffness:g}: expected a positive finite stiffness, N/m")
+    out_path = output_file(out)  # its folder must exist: checked before the import
     robot = load_caspr(bodies, cables, cable_set=cable_set, stiffness=stiffness, name=name)
-    path = save_robot(robot, out)
+    path = save_robot(robot, out_path)
     click.echo(f"wrote {path}: {robot.name}, {robot.motion.name}, {robot.n_cables} cables "
                f"({robot.notes['source']})")
     if stiffness is None and "stiffness" in robot.notes:

@@ -31,6 +31,16 @@ class Status(IntEnum):
     UNBOUNDED = _model.UNBOUNDED
     SOLVER_ERROR = _model.SOLVER_ERROR
 
+    def __str__(self) -> str:
+        """The status in words, lower case (``optimal``, ``infeasible``, ..., ``solver_error``):
+        ``print(result.status)`` says what happened; ``int(status)`` is the code that result
+        files store."""
+        return self.name.lower()
+
+    def __format__(self, spec: str) -> str:
+        """``f"{status}"`` reads as :meth:`__str__`; a numeric spec (``f"{status:d}"``) gives the code."""
+        return str(self) if spec == "" else format(int(self), spec)
+
     @classmethod
     def from_code(cls, code: int) -> "Status":
         """The status of a kernel's outcome code (the one place codes become statuses):
