@@ -475,3 +475,28 @@ def test_status_prints_in_words_and_stores_as_a_code():
     assert float(Status.UNBOUNDED) == 3.0 and Status(1) is Status.INFEASIBLE
     rep = static_equilibrium(cdpr.models.load("spatial_point"), [0.5, 0.5, 0.99])
     assert str(rep.status) == "infeasible"
+
+
+def test_tie_break_named_after_highs_only_where_the_optimum_is_not_unique():
+    """HiGHS's message always reads 'the optimum closest to the least-norm tensions': the report
+    measures the optimal set instead, and agrees with the exact vertex enumeration (which says
+    whether it found a second optimum) on the same robot with unbounded upper limits."""
+    import dataclasses
+
+    robot = cdpr.models.load("spatial_point")
+    unbounded = dataclasses.replace(robot, tension_max=np.full(robot.n_cables, np.inf))
+    rng = np.random.default_rng(11)
+    off = []  # seeded poses at least 5 cm off the four vertical symmetry planes of the cube
+    while len(off) < 3:
+        x = rng.uniform(0.3, 0.7, 3)
+        if min(abs(x[0] - 0.5), abs(x[1] - 0.5), abs(x[0] - x[1]), abs(x[0] + x[1] - 1.0)) > 0.05:
+            off.append(x)
+    poses = [np.array([0.5, 0.5, 0.5]), np.array([0.5, 0.5, 0.3]), np.array([0.5, 0.4, 0.5])] + off
+    seen = set()
+    for x in poses:
+        exact = static_equilibrium(robot, x)
+        highs = static_equilibrium(unbounded, x)
+        assert "vertex enumeration" in exact.least_cost.message and "HiGHS" in highs.least_cost.message
+        assert bool(exact.least_cost.tie_break) == bool(highs.least_cost.tie_break), x
+        seen.add(bool(highs.least_cost.tie_break))
+    assert seen == {True, False}  # both kinds of pose among them

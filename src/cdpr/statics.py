@@ -256,9 +256,14 @@ def _tie_break(robot: CableRobot, x: NDArray[np.float64], w: NDArray[np.float64]
     space (the test of the methods' own tie-break, ``pick_alpha``) and the tension interval is
     more than a point: then every tension set of the interval costs the same and the methods
     return the least-norm one (docs/conventions.md, "Continuous tensions").  At higher degrees
-    the method's message says so where it found a second optimum."""
-    if "optimum not unique" in result.message or "optimum closest to the least-norm" in result.message:
-        return "optimum not unique: the least-norm tensions of the optimal set"
+    the method's message says so where its vertex enumeration found a second optimum; after
+    HiGHS (which always takes the optimum closest to the least-norm tensions, and says nothing
+    of others) the optimal set is measured: :func:`_optimal_set_is_a_point`."""
+    note = "optimum not unique: the least-norm tensions of the optimal set"
+    if "optimum not unique" in result.message:
+        return note
+    if "HiGHS" in result.message and result.tensions is not None:
+        return "" if _optimal_set_is_a_point(robot, x, w, result.tensions) else note
     if robot.redundancy != 1:
         return ""
     from .tensions._problem import build_problem
@@ -272,6 +277,35 @@ def _tie_break(robot: CableRobot, x: NDArray[np.float64], w: NDArray[np.float64]
     flat = pick_alpha(lo, hi, slope, norm, lo)[0] != pick_alpha(lo, hi, slope, norm, hi)[0]
     return "optimum not unique (sum t flat along the null space): the least-norm tensions of the optimal set" \
         if flat else ""
+
+
+def _optimal_set_is_a_point(robot: CableRobot, x: NDArray[np.float64], w: NDArray[np.float64],
+                            t: NDArray[np.float64]) -> bool:
+    """Whether the least-cost optimal set ``{t' : A^T t' = w, limits, sum t' <= sum t}`` is one
+    point: the range of every tension over it (2 n linear programs, HiGHS; the cost held to
+    1e-9 of it, as the methods' second stage does) is at most 1e-3 of the largest tension.
+    A face of optima spans far more; a pose a little off a symmetry plane, where the cost is
+    nearly flat, opens only a sliver (about 1e-9 of the cost over the cost's slope) that counts
+    as one point."""
+    from scipy.optimize import linprog
+
+    AT = structure_matrix(robot, x)
+    n = robot.n_cables
+    bounds = list(zip(robot.tension_min, [None if not np.isfinite(v) else v for v in robot.tension_max]))
+    cap = float(np.sum(t)) * (1.0 + 1e-9)
+    scale = 1e-3 * max(1.0, float(np.max(np.abs(t))))
+    for i in range(n):
+        ends = []
+        for sign in (1.0, -1.0):
+            c = np.zeros(n)
+            c[i] = sign
+            res = linprog(c, A_ub=np.ones((1, n)), b_ub=[cap], A_eq=AT, b_eq=w, bounds=bounds, method="highs")
+            if res.status != 0:
+                return True  # not measured: name no tie
+            ends.append(float(res.x[i]))
+        if ends[1] - ends[0] > scale:
+            return False
+    return True
 
 
 def _feasibility(robot: CableRobot, x: NDArray[np.float64],
