@@ -456,7 +456,9 @@ def test_symmetric_pose_least_cost_is_the_least_norm_optimum_and_says_so(tmp_pat
                                                                 rel=1e-9)
     # LBSC with an inactive bound: the same tie, the same tensions; methods with one answer name none
     with_bound = static_equilibrium(robot, [1.0, 1.0, 1.0], sigma_min=100.0)
-    assert with_bound.success and with_bound.lbsc.tie_break and "least-norm" in with_bound.message
+    assert with_bound.success and with_bound.lbsc.tie_break
+    lbsc_line = next(ln for ln in str(with_bound).splitlines() if ln.lstrip().startswith("LBSC (lambda_min >= 100) t"))
+    assert "optimum not unique" in lbsc_line and "least-norm tensions of the optimal set" in lbsc_line
     assert static_equilibrium(robot, [1.0, 1.0, 1.0], method="qp").least_cost.tie_break == ""
 
 

@@ -153,7 +153,7 @@ class EquilibriumReport:
         if self.lbsc is None:
             return f"{held} ({self.least_cost.label}){_tie(self.least_cost)}"
         if self.lbsc.success:
-            return f"{held}, and LBSC meets lambda_min >= {self.sigma_min:g}{_tie(self.lbsc)}"
+            return f"{held}, and LBSC meets lambda_min >= {self.sigma_min:g}"  # ties: on the tension lines
         return f"{held}, but LBSC cannot meet lambda_min >= {self.sigma_min:g}: {self.lbsc.message}"
 
     def _failure(self) -> str:
@@ -221,7 +221,7 @@ class EquilibriumReport:
                 continue
             ok = "" if h.success else f" [{h.status.name}: the best effort, see above]"
             lines.append(f"  {h.label} tensions: {_vec(h.tensions)} N (sum {float(np.sum(h.tensions)):.4g} N, "
-                         f"residual {h.residual:.2g}){ok}")
+                         f"residual {h.residual:.2g}{_tie(h)}){ok}")
             lines.append(f"  {h.label} stiffness: eigenvalues of sym(K) {_vec(h.eigenvalues)} ({k_unit})")
         return "\n".join(lines)
 
