@@ -22,22 +22,6 @@ import cdpr
 
 SRC = Path(cdpr.__file__).resolve().parent.parent
 
-#: circles that remain in files other helpers own, each named with the reason; the lead removes
-#: an entry once the branch that breaks it is merged (a new circle, or a larger one, fails)
-ALLOWED = {
-    # tensions/_batch.py imports Method from the package for a type hint (tensions/ is another
-    # helper's)
-    frozenset({"cdpr.tensions", "cdpr.tensions._batch"}),
-    # SimulationResult.plot / .animate (sim/result.py) import plotting and animation, which name
-    # SimulationResult in their type hints (the workspace pair's pattern); and at run time
-    # SimulationResult.animate -> animation -> viewer.sources.robot_for_result -> sim.result,
-    # viewer.sources -> cases -> sim -> sim.runner -> sim.result.  The edges that close it are in
-    # sim/result.py, animation.py and viewer/, other helpers' files (item 1, a result that carries
-    # its robot, changes these very lines); plotting no longer reaches the reproduction.
-    frozenset({"cdpr.animation", "cdpr.cases", "cdpr.plotting", "cdpr.sim", "cdpr.sim.result", "cdpr.sim.runner",
-               "cdpr.viewer.sources"}),
-}
-
 
 def module_names(root: Path, package: str) -> dict[str, tuple[Path, bool]]:
     """Module name -> (file, is a package's ``__init__``) for every ``.py`` under root/package."""
@@ -164,12 +148,11 @@ def describe(graph: dict[str, dict[str, tuple[int, bool]]], comp: frozenset[str]
     return f"{sorted(comp)}: " + "; ".join(steps)
 
 
-def test_no_import_circle_outside_the_allowed_ones():
+def test_no_import_circle():
     graph = import_graph(SRC, "cdpr")
     assert "cdpr.plotting" in graph and "cdpr.sim.result" in graph  # the walk saw the package
-    found = set(circles(graph))
-    new = [c for c in found if c not in ALLOWED]
-    assert not new, "import circles:\n" + "\n".join(describe(graph, c) for c in new)
+    found = circles(graph)
+    assert not found, "import circles:\n" + "\n".join(describe(graph, c) for c in found)
 
 
 def reachable(graph: dict[str, dict[str, tuple[int, bool]]], start: str) -> set[str]:
@@ -189,6 +172,21 @@ def test_plotting_does_not_depend_on_the_reproduction_nor_robot_on_kinematics():
     assert not {m for m in reachable(graph, "cdpr.plotting") if m.startswith("cdpr.reproduce")}
     assert "cdpr.kinematics" not in reachable(graph, "cdpr.robot")
     assert "cdpr.plotting" not in reachable(graph, "cdpr._metrics")
+
+
+def test_drawing_a_run_reaches_nothing_that_leads_back_to_the_result_nor_the_batch_path_the_registry():
+    """The last two circles, asserted by name: ``SimulationResult.plot`` / ``.animate`` call
+    plotting and animation, which reach neither ``sim`` nor ``cases`` nor the viewer's sources
+    (they read a run through ``_run_log.RunLog``); ``tensions._batch`` takes the ``Method`` of
+    ``tensions._method``, not of the package."""
+    graph = import_graph(SRC, "cdpr")
+    assert {"cdpr.plotting", "cdpr.animation"} <= set(graph["cdpr.sim.result"])  # the methods stay
+    for drawing in ("cdpr.plotting", "cdpr.animation"):
+        above = {m for m in reachable(graph, drawing)
+                 if m == "cdpr.sim" or m.startswith(("cdpr.sim.", "cdpr.cases", "cdpr.viewer.sources"))}
+        assert not above, (drawing, above)
+    assert "cdpr.tensions._method" in graph["cdpr.tensions._batch"]
+    assert "cdpr.tensions" not in reachable(graph, "cdpr.tensions._batch")
 
 
 def write(root: Path, rel: str, text: str) -> None:

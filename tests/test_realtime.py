@@ -30,7 +30,9 @@ from cdpr.cli import main
 from cdpr.control import FeedbackLinearizationController
 from cdpr.realtime import FaultyLink
 from cdpr.realtime import protocol as P
+from cdpr.robot_file import robot_to_dict
 from cdpr.sim import SimulationResult, make_plant, simulate
+from cdpr.viewer.sources import resolve_view_source, robot_for_result
 
 CASE = "disturbance_lbsc"
 STARTUP = 240.0  # s: a cold numba cache compiles the kernels first (cached afterwards)
@@ -263,6 +265,17 @@ def test_killed_plant_stops_the_controller_with_its_log(tmp_path):
     assert len(res.time) >= 10 and np.all(np.isfinite(res.pose))
     timing = (tmp_path / "ctl" / f"{CASE}_timing.csv").read_text().splitlines()
     assert len(timing) >= 10
+    # the log carries the robot it ran on (issue 18: a result carries its robot), so that
+    # `cdpr view DIR` and `cdpr animate DIR` find it with no case name to look it up by
+    assert (tmp_path / "ctl" / f"{CASE}.robot.yaml").is_file() and res.robot is not None
+    assert robot_to_dict(res.robot) == robot_to_dict(load_case(CASE).robot)
+    res.metadata["case"] = "not-shipped"
+    assert robot_for_result(res, None) is res.robot
+    assert resolve_view_source(str(tmp_path / "ctl")).robot.name == res.robot.name
+    out = CliRunner().invoke(main, ["animate", str(tmp_path / "ctl"), "--out", str(tmp_path / "a.gif"), "--fps", "5",
+                                    "--size", "160x120"])
+    assert out.exit_code == 0, out.output
+    assert (tmp_path / "a.gif").is_file()
 
 
 def test_refused_session_is_one_line_exit_2(tmp_path):

@@ -431,4 +431,4 @@ def test_item7_a_fifo_robot_yaml_beside_an_older_result_or_named_is_refused(tmp_
     for target in (tmp_path, tmp_path / "robot.yaml"):  # beside the result; a robot file named on its own
         proc = subprocess.run([sys.executable, "-c", script, str(target)], capture_output=True, text=True,
                               timeout=120)  # a FIFO opened for reading would block here for ever
-        assert "robot.yaml: not a regular file" in proc.stdout, proc.stdout + proc.stderr
+        assert "robot.yaml: is a FIFO (named pipe), not a robot file" in proc.stdout, proc.stdout + proc.stderr

@@ -124,6 +124,41 @@ def test_a_fifo_put_in_place_after_the_check_is_refused_not_waited_on(tmp_path, 
     assert isinstance(err, _files.FileLoadError) and str(err) == f"{fifo}: is a FIFO (named pipe), not a robot file"
 
 
+def test_load_robot_refuses_a_fifo_in_a_process_that_cannot_hang(tmp_path, fifo):
+    """``cdpr.load_robot`` (through ``load_yaml_file``) and a result's robot lookup beside it
+    (``robot_for_result``, which reads the folder's ``robot.yaml`` with ``load_robot``) refuse a
+    FIFO without opening it for reading: in a child process, killed after 60 s if it blocked."""
+    from cdpr.sim.result import SimulationResult
+
+    k, names = 3, ["c1", "c2", "c3", "c4"]
+    res = SimulationResult("3T", names, np.arange(k) * 0.01, *(np.zeros((k, 3)) for _ in range(4)),
+                           *(np.ones((k, 4)) for _ in range(2)), np.zeros((k, 4), dtype=bool), np.ones(k),
+                           np.ones(k), np.zeros(k, dtype=np.int64))
+    res.save(tmp_path, "run")  # no robot of its own, no shipped case: the folder's robot.yaml is looked at
+    script = ("import sys\nfrom pathlib import Path\nimport cdpr\n"
+              "from cdpr.sim.result import SimulationResult\nfrom cdpr.viewer.sources import robot_for_result\n"
+              "for call in (lambda: cdpr.load_robot(sys.argv[1]),\n"
+              "             lambda: robot_for_result(SimulationResult.load(sys.argv[2]), Path(sys.argv[2]))):\n"
+              "    try:\n        call()\n    except ValueError as exc:\n        print(type(exc).__name__, exc)\n")
+    env = {**os.environ, "PYTHONPATH": str(Path(cdpr.__file__).parents[1])}
+    proc = subprocess.run([sys.executable, "-c", script, str(fifo), str(tmp_path)], capture_output=True, text=True,
+                          timeout=60, env=env)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.splitlines() == [f"RobotFileError {fifo}: is a FIFO (named pipe), not a robot file"] * 2
+
+
+def test_a_result_opened_for_streaming_is_checked_on_its_descriptor_too(tmp_path, fifo, monkeypatch):
+    """``open_regular_file`` (a result's rows are streamed through it) opens without blocking
+    and checks the descriptor: a FIFO that passes a stale check is refused, not waited on."""
+    monkeypatch.setattr(_files, "check_regular_file", lambda path, what="file": Path(path))
+    err = _within(10.0, _files.open_regular_file, fifo, "result file")
+    assert isinstance(err, _files.FileLoadError) and str(err) == f"{fifo}: is a FIFO (named pipe), not a result file"
+    good = tmp_path / "rows.csv"
+    good.write_bytes(b"t\n0.0\n")
+    with _files.open_regular_file(good, "result file") as fh:
+        assert fh.read() == b"t\n0.0\n"
+
+
 def test_the_command_line_refuses_a_fifo_in_one_line(tmp_path, fifo):
     for args in (("info", str(fifo)), ("simulate", str(fifo), "--out", str(tmp_path / "out"))):
         proc = _cli(*args)

@@ -37,13 +37,13 @@ import threading
 import unicodedata
 from collections.abc import Iterator, Mapping
 from pathlib import Path
-from typing import Any
+from typing import Any, BinaryIO
 
 import yaml
 
 __all__ = [
     "MAX_FILE_BYTES", "MAX_YAML_NODES", "MAX_YAML_DEPTH", "MAX_NAME_LENGTH", "FileLoadError",
-    "short_repr", "check_regular_file", "read_bytes_limited", "load_yaml_text", "load_yaml_file",
+    "short_repr", "check_regular_file", "open_regular_file", "read_bytes_limited", "load_yaml_text", "load_yaml_file",
     "check_output_name", "file_mode",
     "atomic_write_bytes", "atomic_write_text", "atomic_write_files", "atomic_path",
     "FieldError", "number_field", "numbers_field", "text_field",
@@ -139,34 +139,56 @@ def check_regular_file(path: str | os.PathLike, what: str = "file") -> Path:
     return p
 
 
-def read_bytes_limited(path: str | os.PathLike, what: str = "file", limit: int = MAX_FILE_BYTES) -> bytes:
-    """The bytes of ``path``, refusing (:class:`FileLoadError`) a file over ``limit`` bytes.
+def open_regular_file(path: str | os.PathLike, what: str = "file") -> BinaryIO:
+    """``path`` opened for reading in binary, if it is a regular file; else
+    :class:`FileLoadError` naming it (:func:`check_regular_file`'s messages).
 
-    Never reads more than ``limit + 1`` bytes, whatever the file claims to be; a missing
-    file, a directory, a FIFO or device (:func:`check_regular_file`) or an unreadable file
-    is refused with a message naming ``path``.  The file is opened without blocking and
-    checked again on its descriptor, so a FIFO put in its place after the check is refused
-    too, not waited on.
+    Checked before it is opened, then opened without blocking (``O_NONBLOCK``) and checked
+    again on its descriptor, so a FIFO put in its place after the check is refused, never
+    waited on; the descriptor is made blocking again for the reads.  For a reader that
+    streams a large file in blocks (a result's rows); :func:`read_bytes_limited` reads a
+    small one whole.
     """
     p = check_regular_file(path, what)
     flags = os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_CLOEXEC", 0) | getattr(os, "O_BINARY", 0)
     try:
         fd = os.open(p, flags)
-        with open(fd, "rb") as fh:
-            st = os.fstat(fh.fileno())
-            kind = _not_regular(st.st_mode)
-            if kind is not None:
-                raise FileLoadError(f"{p}: is {kind}, not a {what}")
-            if st.st_size > limit:
-                raise FileLoadError(f"{p}: the {what} is {_megabytes(st.st_size)}, "
-                                    f"over the limit of {_megabytes(limit)}")
-            data = fh.read(limit + 1)
     except FileNotFoundError:
         raise FileLoadError(f"{p}: no such {what}") from None
     except IsADirectoryError:
         raise FileLoadError(f"{p}: is a directory, not a {what}") from None
     except OSError as exc:
         raise FileLoadError(f"{p}: cannot read the {what} ({_clip(exc.strerror or str(exc))})") from None
+    try:
+        kind = _not_regular(os.fstat(fd).st_mode)
+        if kind is not None:
+            raise FileLoadError(f"{p}: is {kind}, not a {what}")
+        if hasattr(os, "set_blocking"):
+            os.set_blocking(fd, True)
+        return os.fdopen(fd, "rb")
+    except BaseException:
+        os.close(fd)
+        raise
+
+
+def read_bytes_limited(path: str | os.PathLike, what: str = "file", limit: int = MAX_FILE_BYTES) -> bytes:
+    """The bytes of ``path``, refusing (:class:`FileLoadError`) a file over ``limit`` bytes.
+
+    Never reads more than ``limit + 1`` bytes, whatever the file claims to be; a missing
+    file, a directory, a FIFO or device (:func:`check_regular_file`) or an unreadable file
+    is refused with a message naming ``path``.  The file is opened without blocking and
+    checked again on its descriptor (:func:`open_regular_file`), so a FIFO put in its place
+    after the check is refused too, not waited on.
+    """
+    with open_regular_file(path, what) as fh:
+        p = Path(path)
+        try:
+            size = os.fstat(fh.fileno()).st_size
+            if size > limit:
+                raise FileLoadError(f"{p}: the {what} is {_megabytes(size)}, over the limit of {_megabytes(limit)}")
+            data = fh.read(limit + 1)
+        except OSError as exc:
+            raise FileLoadError(f"{p}: cannot read the {what} ({_clip(exc.strerror or str(exc))})") from None
     if len(data) > limit:
         raise FileLoadError(f"{p}: the {what} is over the limit of {_megabytes(limit)}")
     return data

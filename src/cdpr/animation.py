@@ -10,6 +10,10 @@ The figure is drawn once and each frame draws only what moves over a copy of it.
 
 One frame per ``1 / fps`` s of the run times ``speed`` (the run's step nearest each
 frame's time): ``frames = floor(duration * fps / speed) + 1``.
+
+A run is read through :class:`cdpr._run_log.RunLog` and drawn with the robot given or the
+one it carries (:func:`cdpr._run_log.robot_of`): this module imports nothing of ``sim`` (nor
+of ``cases``), so that ``SimulationResult.animate`` calls it with no import circle.
 """
 
 from __future__ import annotations
@@ -29,8 +33,8 @@ import numpy as np  # noqa: E402
 from numpy.typing import NDArray  # noqa: E402
 
 if TYPE_CHECKING:
+    from ._run_log import RunLog
     from .robot import CableRobot
-    from .sim.result import SimulationResult
 
 __all__ = ["AnimationInfo", "MAX_FRAMES", "animate_result", "frame_times"]
 
@@ -50,7 +54,7 @@ class AnimationInfo:
     fps: int
 
 
-def frame_times(result: "SimulationResult", fps: int, speed: float) -> tuple[NDArray[np.float64], NDArray[np.intp]]:
+def frame_times(result: "RunLog", fps: int, speed: float) -> tuple[NDArray[np.float64], NDArray[np.intp]]:
     """Times (s of the run) of the frames and the result's step shown in each."""
     t = np.asarray(result.time, dtype=float)
     if len(t) == 0:
@@ -126,14 +130,16 @@ def _writer(path: Path, fps: int) -> Any:
     raise ValueError(f"{path}: expected a .mp4 or .gif file name")
 
 
-def animate_result(result: "SimulationResult", path: str | Path, robot: "CableRobot | None" = None, *,
+def animate_result(result: "RunLog", path: str | Path, robot: "CableRobot | None" = None, *,
                    fps: int = 25, speed: float = 1.0, width: int = 800, height: int = 600,
                    tensions: str = "actual", title: str | None = None) -> AnimationInfo:
     """Write an animation of ``result`` to ``path`` (``.mp4`` or ``.gif``).
 
-    ``robot``: the robot it ran on (default: found from the result's case, see
-    :func:`cdpr.viewer.sources.robot_for_result`).  ``tensions``: ``"actual"`` (the
-    plant's, slack flags from the run) or ``"commanded"``.  ``width`` and ``height`` in
+    ``robot``: the robot it ran on (default: the one the result carries; for an older result
+    saved without one, :func:`cdpr.viewer.sources.robot_for_result` finds it from its shipped
+    case or its folder's ``robot.yaml``; :class:`~cdpr._run_log.NoRobotError` when there is
+    none).  ``tensions``: ``"actual"`` (the plant's, slack flags from the run) or
+    ``"commanded"``.  ``width`` and ``height`` in
     pixels (even numbers for ``.mp4``).  ``ValueError`` for a bad argument, before
     anything is written; the file is written whole or not at all.
     """
@@ -142,8 +148,8 @@ def animate_result(result: "SimulationResult", path: str | Path, robot: "CableRo
     from matplotlib.colors import Normalize
 
     from ._files import atomic_path
+    from ._run_log import robot_of
     from .viewer.scene import COLORMAP, cable_segments, frame_edges, platform_box, pose_transform
-    from .viewer.sources import robot_for_result
 
     path = Path(path)
     if isinstance(fps, bool) or not isinstance(fps, (int, np.integer)) or not 1 <= fps <= 120:
@@ -158,7 +164,7 @@ def animate_result(result: "SimulationResult", path: str | Path, robot: "CableRo
     if path.suffix.lower() == ".mp4" and (width % 2 or height % 2):
         raise ValueError(f"size {width}x{height}: an .mp4 needs even numbers of pixels")
     writer = _writer(path, fps)
-    robot = robot_for_result(result, None, robot)
+    robot = robot_of(result, robot)
     times, idx = frame_times(result, fps, speed)
 
     planar = robot.motion.dim == 2

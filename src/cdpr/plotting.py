@@ -5,6 +5,9 @@ error the reproduction compares, in mm) and the orientation error (rad) on separ
 commanded and actual (plant) cable tensions side by side, and the eigenvalue extremes of
 ``sym(K)`` with the LBSC bound.  The disturbance window is shaded on every time axis.
 :func:`plot_sweep` draws the LBSC bound sweep with the paper's two peak errors marked.
+A run is read through :class:`cdpr._run_log.RunLog` (a :class:`cdpr.sim.SimulationResult`
+is one): this module imports nothing of ``sim``, so that ``SimulationResult.plot`` calls it
+with no import circle.
 """
 
 from __future__ import annotations
@@ -21,7 +24,7 @@ if TYPE_CHECKING:
     from matplotlib.axes import Axes
     from matplotlib.figure import Figure
 
-    from .sim.result import SimulationResult
+    from ._run_log import RunLog
 
 __all__ = ["plot_result", "plot_sweep", "save_png"]
 
@@ -46,7 +49,7 @@ def _shade_disturbance(ax: "Axes", window: tuple[float, float] | None, label: bo
         ax.axvspan(window[0], window[1], label="disturbance" if label else "_nolegend_", **_DISTURBANCE_STYLE)
 
 
-def _mark_events(ax: "Axes", res: "SimulationResult", label: bool) -> None:
+def _mark_events(ax: "Axes", res: "RunLog", label: bool) -> None:
     """Cable events of the run (metadata ``events``): a line at each, dotted where the controller is told."""
     names = res.cable_names
     for e in (res.metadata or {}).get("events", []):
@@ -59,7 +62,7 @@ def _mark_events(ax: "Axes", res: "SimulationResult", label: bool) -> None:
                        label="controller told" if label else "_nolegend_")
 
 
-def _clipped_disturbance(res: "SimulationResult", window: Sequence[float | None] | None) -> tuple[float, float] | None:
+def _clipped_disturbance(res: "RunLog", window: Sequence[float | None] | None) -> tuple[float, float] | None:
     """The part of the disturbance window (s) the run covers, or None (no disturbance, or not reached)."""
     if window is None or len(res.time) == 0:
         return None
@@ -82,7 +85,7 @@ def _eigen_unit(motion: str) -> str:
 
 
 def plot_result(
-    res: "SimulationResult",
+    res: "RunLog",
     title: str | None = None,
     stiffness: bool = True,
     *,

@@ -156,7 +156,7 @@ def control_cmd(case: str, url: str, rate: float | None, duration: float | None,
         lines.append(f"  {who}: received {cnt['received']}, lost {cnt['lost']}, duplicated {cnt['duplicated']}, "
                      f"out of order {cnt['out_of_order']}, late {cnt['late']}, malformed {cnt['malformed']}, "
                      f"refused {cnt['refused']}, foreign {cnt['foreign']}")
-    lines.append(f"  wrote {paths[0]}, .json and {paths[2].name}")
+    lines.append(f"  wrote {paths[0]}, .json, .robot.yaml and {paths[2].name}")
     click.echo("\n".join(lines))
     if not res.completed:
         sys.exit(1)

@@ -432,4 +432,5 @@ class ControllerClient:
         return SimulationResult(
             motion=robot.motion.name, cable_names=list(robot.cable_names), time=time, pose=pose, reference=reference,
             error=error, twist=twist, commanded=commanded, actual=actual, slack=actual <= 0.0, lam_min=lam_min,
-            lam_max=lam_max, status=status, messages=messages, completed=completed, message=message, metadata=meta)
+            lam_max=lam_max, status=status, messages=messages, completed=completed, message=message, metadata=meta,
+            robot=robot)  # the controller's robot: saved beside the log, so it is viewed and animated anywhere

@@ -96,7 +96,8 @@ def _with_period(case: Case, period: float) -> Case:
 
 
 def write_run(run: RealtimeRun, out: str | Path, name: str) -> list[Path]:
-    """``<name>.csv`` and ``<name>.json`` (the result) and ``<name>_timing.csv`` in ``out``."""
+    """``<name>.csv``, ``<name>.json`` and ``<name>.robot.yaml`` (the result, with the robot it
+    ran on: ``cdpr view`` and ``cdpr animate`` find it there) and ``<name>_timing.csv`` in ``out``."""
     check_output_name(name)
     folder = Path(out)
     folder.mkdir(parents=True, exist_ok=True)

@@ -26,15 +26,21 @@ import json
 import math
 import os
 import re
-import stat
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, BinaryIO
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
 
-from .._files import MAX_FILE_BYTES, atomic_write_files, check_output_name, short_repr
+from .._files import (
+    MAX_FILE_BYTES,
+    atomic_write_files,
+    check_output_name,
+    open_regular_file,
+    read_bytes_limited,
+    short_repr,
+)
 from .events import EVENT_KINDS
 
 if TYPE_CHECKING:
@@ -248,9 +254,10 @@ class SimulationResult:
     def animate(self, path: str | Path, robot: Any = None, **options: Any) -> Any:
         """Write an ``.mp4`` or ``.gif`` animation of the run (:func:`cdpr.animation.animate_result`).
 
-        ``robot``: the robot it ran on (default: :attr:`robot`, else the shipped case named
-        in the metadata); ``options``: ``fps``, ``speed``, ``width``, ``height``,
-        ``tensions``, ``title``.  Returns the :class:`~cdpr.animation.AnimationInfo`.
+        ``robot``: the robot it ran on (default: :attr:`robot`; for a result saved without one,
+        :func:`cdpr.viewer.sources.robot_for_result` finds it from its shipped case or folder;
+        :class:`~cdpr._run_log.NoRobotError` when there is none); ``options``: ``fps``,
+        ``speed``, ``width``, ``height``, ``tensions``, ``title``.  Returns the :class:`~cdpr.animation.AnimationInfo`.
         """
         from ..animation import animate_result
 
@@ -312,47 +319,6 @@ def _json_default(value: Any) -> Any:
 
 
 # --- reading files ------------------------------------------------------------------------
-def _open_regular(path: Path, what: str) -> BinaryIO:
-    """``path`` opened for reading in binary if it is a regular file; ``ValueError`` naming it otherwise.
-
-    Opened without blocking (``O_NONBLOCK``) and checked on the open descriptor, so a FIFO
-    or a device is refused and never waited on."""
-    flags = os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_CLOEXEC", 0) | getattr(os, "O_BINARY", 0)
-    try:
-        fd = os.open(path, flags)
-    except FileNotFoundError:
-        raise ValueError(f"{path}: no such {what}") from None
-    except IsADirectoryError:
-        raise ValueError(f"{path}: is a directory, not a {what}") from None
-    except OSError as exc:
-        raise ValueError(f"{path}: cannot read the {what} ({exc.strerror or exc})") from None
-    try:
-        mode = os.fstat(fd).st_mode
-        if not stat.S_ISREG(mode):
-            kind = ("a directory" if stat.S_ISDIR(mode) else "a FIFO" if stat.S_ISFIFO(mode)
-                    else "a socket" if stat.S_ISSOCK(mode) else "a device" if stat.S_ISCHR(mode) or stat.S_ISBLK(mode)
-                    else "not a regular file")
-            raise ValueError(f"{path}: is {kind}, not a {what} (a regular file)")
-        if hasattr(os, "set_blocking"):
-            os.set_blocking(fd, True)
-        return os.fdopen(fd, "rb")
-    except BaseException:
-        os.close(fd)
-        raise
-
-
-def _read_limited(path: Path, what: str, limit: int) -> bytes:
-    """The bytes of the regular file ``path``, refusing one over ``limit`` bytes (``ValueError``)."""
-    with _open_regular(path, what) as fh:
-        size = os.fstat(fh.fileno()).st_size
-        if size > limit:
-            raise ValueError(f"{path}: the {what} is {_megabytes(size)}, over the limit of {_megabytes(limit)}")
-        data = fh.read(limit + 1)
-    if len(data) > limit:
-        raise ValueError(f"{path}: the {what} is over the limit of {_megabytes(limit)}")
-    return data
-
-
 def _json_depth_over(value: Any, limit: int) -> bool:
     """True when ``value`` (parsed JSON) nests arrays and objects deeper than ``limit`` (no recursion)."""
     stack = [(value, 1)]
@@ -386,7 +352,7 @@ def _parse_json(path: Path, data: bytes, what: str) -> Any:
 
 def _read_meta(path: Path) -> dict[str, Any]:
     """The JSON metadata of a result, every field checked; ``ValueError`` naming ``path`` and the field."""
-    meta = _parse_json(path, _read_limited(path, "result metadata file", MAX_METADATA_BYTES), "result metadata")
+    meta = _parse_json(path, read_bytes_limited(path, "result metadata file", MAX_METADATA_BYTES), "result metadata")
 
     def bad(field: str, expected: str) -> ValueError:
         got = short_repr(meta.get(field)) if isinstance(meta, dict) and field in meta else "nothing"
@@ -452,7 +418,7 @@ def _read_rows(path: Path, meta_name: str, expected: list[str], manifest: dict[s
 
     Read in blocks twice: the SHA-256 first, then the rows into an array of the manifest's
     row count (checked against the file's size before it is allocated)."""
-    with _open_regular(path, f"result file (the rows of {meta_name})") as fh:
+    with open_regular_file(path, f"result file (the rows of {meta_name})") as fh:
         size = os.fstat(fh.fileno()).st_size
         if size > MAX_RESULT_BYTES:
             raise ValueError(f"{path}: the result file is {_megabytes(size)}, over the limit of "
@@ -542,7 +508,7 @@ def _read_robot(folder: Path, json_path: Path, meta: dict[str, Any]) -> "CableRo
     from ..robot_file import RobotFileError, robot_from_dict
 
     path = folder / meta["robot"]["file"]
-    data = _read_limited(path, f"robot file (the robot of {json_path.name})", MAX_FILE_BYTES)
+    data = read_bytes_limited(path, f"robot file (the robot of {json_path.name})", MAX_FILE_BYTES)
     if hashlib.sha256(data).hexdigest() != meta["robot"]["sha256"]:
         raise ValueError(f"{path}: does not match its result {json_path.name} (SHA-256 differs): the file was "
                          "changed or a save was interrupted")
@@ -573,7 +539,7 @@ def find_results(folder: str | Path) -> list[str]:
     marker = re.compile(rb'"format"\s*:\s*' + json.dumps(_FORMAT).encode())
     for p in sorted(folder.glob("*.json")):
         try:
-            with _open_regular(p, "file") as fh:
+            with open_regular_file(p, "file") as fh:
                 head = fh.read(_HEAD_BYTES)
         except ValueError:
             continue

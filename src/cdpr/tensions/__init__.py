@@ -32,8 +32,7 @@ general path (tested).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-from typing import Any, Callable, Mapping
+from typing import Any, Callable
 
 from numpy.typing import ArrayLike
 
@@ -58,6 +57,7 @@ from ._linear import (
     solve_lp_direct,
     solve_stiffness_equality,
 )
+from ._method import CompiledStep, DirectRoute, Method
 from ._problem import TensionProblem, build_problem, check_pose_coords, check_wrench_fast
 from ._quadratic import solve_qp
 from ._result import Status, TensionResult
@@ -68,51 +68,6 @@ __all__ = [
     "TensionProblem", "TensionResult",
     "distribute_tensions", "lbsc", "null_space_basis", "psd_interval", "register_method",
 ]
-
-
-@dataclass(frozen=True)
-class DirectRoute:
-    """A compiled one-call route of a method.
-
-    ``serves(robot, options)`` says whether it decides a request (array-form pose, these
-    options); ``solve(robot, x, w, **options)`` takes the checked pose (m,) and wrench (m,)
-    and returns the result, or None to hand the request to the general path.
-    ``batch(robot, X, W, T, lam, res, codes, **options)`` runs it over poses X (N, m) in
-    one compiled loop, writing tensions, eigenvalues, residuals and a code per pose
-    (``OPTIMAL`` where certified, with ``message``; the other poses take the one-pose path).
-    """
-
-    serves: Callable[[CableRobot, Mapping[str, Any]], bool]
-    solve: Callable[..., TensionResult | None]
-    batch: Callable[..., None] | None = None
-    message: str = ""
-
-
-@dataclass(frozen=True)
-class CompiledStep:
-    """The tension step of the controller's compiled step (degree of redundancy 1).
-
-    ``code`` a ``TENSION_STEP_*`` kernel code; ``options`` those it honours.
-    """
-
-    code: int
-    options: frozenset[str]
-
-    def serves(self, robot: CableRobot, options: Mapping[str, Any]) -> bool:
-        """True for degree of redundancy 1 and options it honours (the robot's limits)."""
-        return robot.redundancy == 1 and set(options) <= self.options
-
-
-@dataclass(frozen=True)
-class Method:
-    """A registered tension method: its solver, the options it accepts, its compiled routes."""
-
-    name: str
-    solve: Callable[..., TensionResult]
-    options: tuple[str, ...]
-    summary: str
-    direct: DirectRoute | None = None
-    compiled_step: CompiledStep | None = None
 
 
 METHODS: dict[str, Method] = {}

@@ -10,7 +10,7 @@ the one-pose path, which gives each its honest status and message.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -18,10 +18,8 @@ from numpy.typing import ArrayLike, NDArray
 from .. import _model
 from .._model import kernel_array
 from ..robot import CableRobot, Pose
+from ._method import Method
 from ._result import Status
-
-if TYPE_CHECKING:
-    from . import Method
 
 __all__ = ["TensionBatchResult", "is_batch", "distribute_batch"]
 
@@ -101,7 +99,7 @@ def _batch_wrenches(robot: CableRobot, wrench: ArrayLike, count: int) -> NDArray
     return kernel_array(W)
 
 
-def distribute_batch(robot: CableRobot, pose: Any, wrench: ArrayLike, spec: "Method", direct: bool,
+def distribute_batch(robot: CableRobot, pose: Any, wrench: ArrayLike, spec: Method, direct: bool,
                      options: dict[str, Any], one_pose: Any) -> TensionBatchResult:
     """Tensions for a batch of poses by method ``spec`` (see the module); ``one_pose(pose, w)``
     is the one-pose path (``distribute_tensions`` with the same method and options)."""

@@ -16,7 +16,9 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from .._run_log import NoRobotError, check_robot_fits, robot_of
 from ..robot import CableRobot
+from ..robot_file import load_robot
 from ..sim.result import SimulationResult, find_results
 
 __all__ = ["NoRobotError", "ViewSource", "find_results", "load_result_path", "resolve_view_source",
@@ -40,11 +42,6 @@ class ViewSource:
     workspace: Any = None
 
 
-class NoRobotError(ValueError):
-    """A result whose robot cannot be found (it carries none, names no shipped case, and its
-    folder holds no ``robot.yaml``): the caller must give it."""
-
-
 def load_result_path(path: str | Path) -> tuple[SimulationResult, Path]:
     """A result from a folder holding exactly one (or a ``<name>.json`` file); returns it and its folder."""
     p = Path(path)
@@ -61,43 +58,21 @@ def load_result_path(path: str | Path) -> tuple[SimulationResult, Path]:
 def robot_for_result(result: SimulationResult, folder: Path | None = None,
                      robot: CableRobot | None = None) -> CableRobot:
     """The robot of a result: ``robot`` if given, else the one the result carries
-    (:attr:`SimulationResult.robot`, read back from its ``<name>.robot.yaml``), else the robot
-    of the shipped case named in its metadata, else ``robot.yaml`` in ``folder`` (results
-    saved before results carried their robot); it must fit the result's motion and cables.
-    :class:`NoRobotError` when none is found."""
+    (:attr:`SimulationResult.robot`, read back from its ``<name>.robot.yaml``; these two by
+    :func:`cdpr._run_log.robot_of`), else the robot of the shipped case named in its metadata,
+    else ``robot.yaml`` in ``folder`` (results saved before results carried their robot); it
+    must fit the result's motion and cables.  :class:`NoRobotError` when none is found."""
     from ..cases import list_cases, load_case
 
-    found, where = robot, "given"
-    if found is None and result.robot is not None:
-        found, where = result.robot, "the result carries"
-    if found is None:
-        case = (result.metadata or {}).get("case")
-        if isinstance(case, str) and case in list_cases():
-            found, where = load_case(case).robot, f"of case {case!r}"
-    if found is None and folder is not None and (folder / "robot.yaml").exists():
-        found, where = _load_robot_file(folder / "robot.yaml"), f"of {folder / 'robot.yaml'}"
-    if found is None:
-        raise NoRobotError("the result carries no robot (saved without one), names no shipped case, and its folder "
-                           "has no robot.yaml: give the robot it ran on")
-    if found.motion.name != result.motion or found.n_cables != len(result.cable_names):
-        raise ValueError(f"the robot {where} ({found.motion.name}, {found.n_cables} cables) does not fit the "
-                         f"result ({result.motion}, {len(result.cable_names)} cables)")
-    return found
-
-
-def _load_robot_file(path: Path) -> CableRobot:
-    """A robot file, refused (``ValueError``) without opening it when it is not a regular file."""
-    import stat
-
-    from ..robot_file import load_robot
-
-    try:
-        mode = path.stat().st_mode
-    except OSError as exc:
-        raise ValueError(f"{path}: cannot read the robot file ({exc.strerror or exc})") from None
-    if not stat.S_ISREG(mode):
-        raise ValueError(f"{path}: not a regular file, not a robot file")
-    return load_robot(path)
+    if robot is not None or result.robot is not None:
+        return robot_of(result, robot)
+    case = (result.metadata or {}).get("case")
+    if isinstance(case, str) and case in list_cases():
+        return check_robot_fits(load_case(case).robot, result, f"of case {case!r}")
+    if folder is not None and (folder / "robot.yaml").exists():
+        return check_robot_fits(load_robot(folder / "robot.yaml"), result, f"of {folder / 'robot.yaml'}")
+    raise NoRobotError("the result carries no robot (saved without one), names no shipped case, and its folder "
+                       "has no robot.yaml: give the robot it ran on")
 
 
 def _is_case_file(p: Path) -> bool:
@@ -121,7 +96,6 @@ def resolve_view_source(spec: str, *, robot: CableRobot | str | None = None) -> 
     """
     from .. import models
     from ..cases import list_cases, load_case
-    from ..robot_file import load_robot
 
     p = Path(spec)
     if p.suffix in (".npz", ".zarr"):
@@ -144,7 +118,7 @@ def resolve_view_source(spec: str, *, robot: CableRobot | str | None = None) -> 
     if p.suffix in (".yaml", ".yml") or p.exists():
         if p.exists() and p.is_file() and _is_case_file(p):
             return _case_source(load_case(p))
-        r = _load_robot_file(p) if p.exists() else load_robot(p)
+        r = load_robot(p)
         return ViewSource(r, r.home(), "lp", 0.0, title=r.name)
     if spec in models.list_models():
         r = models.load(spec)
