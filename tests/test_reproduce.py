@@ -161,8 +161,10 @@ def test_item19_closing_lines_follow_the_numbers(short_run):
     bad = json.loads(json.dumps(metrics))
     bad["cases"]["disturbance_lbsc"]["min_stiffness_eig"] = 12.5
     bad["cases"]["disturbance_lbsc"]["bound_violations"] = 7
+    steps = bad["cases"]["disturbance_lbsc"]["steps"]
+    bad["cases"]["disturbance_lbsc"]["bound_held_steps"] = steps - 7
     text = "\n".join(summary_lines(bad))
-    assert "NOT held" in text and "12.5" in text
+    assert f"disturbance_lbsc NOT held on 7 of {steps} steps" in text and "12.5" in text
 
 
 def test_item19_report_sentences_change_with_the_numbers(short_run):
@@ -184,11 +186,63 @@ def test_item19_report_sentences_change_with_the_numbers(short_run):
         bad[mode]["disturbance_lbsc"]["max_error_m"] = 3e-3
     bad["cases"]["disturbance_lbsc"]["min_stiffness_eig"] = 20.0
     bad["cases"]["disturbance_lbsc"]["bound_violations"] = 300
+    steps = bad["cases"]["disturbance_lbsc"]["steps"]
+    bad["cases"]["disturbance_lbsc"]["bound_held_steps"] = steps - 300
     text = report_text(bad, cases, bounds)
     assert "agrees closely" not in text
     assert "LBSC raises the peak error" in text
-    assert "falls below the bound of 50" in text and "stays at or above 50" not in text
+    assert f"disturbance_lbsc NOT held on 300 of {steps} steps" in text and "stays at or above 50" not in text
     assert "peak position error, 0.5-1.7 s (m)" in text
+
+
+def _failing_run(failed: slice, slack_steps: slice) -> cdpr.sim.SimulationResult:
+    """100 steps of 10 ms with an LBSC bound of 50 held (lam_min 60) where solved; the steps of
+    ``failed`` fail (no stiffness: NaN), cable 1 breaks at 0.5 s, cable 2 is slack on ``slack_steps``."""
+    k, n = 100, 4
+    actual = np.full((k, n), 10.0)
+    actual[50:, 1] = 0.0
+    actual[slack_steps, 2] = 0.0
+    lam = np.full(k, 60.0)
+    lam[failed] = np.nan
+    status = np.zeros(k, dtype=np.int64)
+    status[failed] = 1
+    z = np.zeros((k, 2))
+    return cdpr.sim.SimulationResult(
+        "2T", ["c1", "c2", "c3", "c4"], np.arange(k) * 0.01, z, z, z, z, np.full((k, n), 10.0), actual,
+        actual <= 0.0, lam, lam, status, completed=True,
+        metadata={"sigma_min": 50.0, "control_period": 0.01,
+                  "events": [{"time": 0.5, "cable": 1, "kind": "cable_break"}]})
+
+
+def test_issue18_item7_report_says_what_was_measured_of_the_bound_and_a_broken_cable_is_not_slack():
+    """A run with 20 failed steps: the report (and ``cdpr simulate``, through the same
+    function) says the bound held on the 80 steps that succeeded, not "at every step"; the
+    broken cable is not counted as slack, nor as the plant's smallest tension."""
+    from pathlib import Path
+
+    from cdpr.cli.runs import summary_lines as simulate_lines
+    from cdpr.reproduce import case_metrics
+    from cdpr.reproduce.report import _actual_cell, _eig_cell, _events_sentence
+
+    res = _failing_run(slice(10, 30), slice(5, 10))
+    m = case_metrics(res, (0.0, 1.0))
+    assert (m["steps"], m["solved_steps"], m["bound_held_steps"], m["solver_failures"]) == (100, 80, 80, 20)
+    verdict = "held on 80 of 80 steps that succeeded; 20 of 100 failed"
+    assert _eig_cell(m) == f"60 (bound 50: {verdict})"
+    m["events"] = res.metadata["events"]
+    assert f"smallest eigenvalue 60 (LBSC bound 50: {verdict})." in _events_sentence("cable_break", m)
+    assert "every step" not in _eig_cell(m) + _events_sentence("cable_break", m)
+    text = "\n".join(simulate_lines("run", res, m, [], Path("out")))
+    assert f"(LBSC bound 50: {verdict}), solver failures 20 of 100 steps" in text
+    # slack: the 5 steps of cable 2 among the 99 under a command, not the 50 after cable 1 broke
+    assert m["slack_fraction"] == pytest.approx(5 / 99) and m["slack_fraction_run"] == pytest.approx(5 / 99)
+    assert "at least one cable slack in 5% of the window's steps" in text
+    whole = case_metrics(_failing_run(slice(0, 0), slice(0, 0)), (0.0, 1.0))
+    assert whole["slack_fraction"] == 0.0 and whole["min_actual_tension_n"] == 10.0  # the broken cable's 0 N is not it
+    assert _actual_cell(whole, True) == "yes (min 10 N)"
+    assert _eig_cell(whole) == "60 (bound 50: held on all 100 steps)"
+    none = case_metrics(_failing_run(slice(0, 100), slice(0, 0)), (0.0, 1.0))
+    assert _eig_cell(none).endswith("(bound 50: not measured: none of the 100 steps succeeded)")
 
 
 # --- issue 9, item 13: the reproduction's run length -----------------------------------------------------------------

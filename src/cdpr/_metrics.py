@@ -1,7 +1,9 @@
 """Measures of one run shared by the figures and the reproduction (below both).
 
 ``plotting`` draws a run's peak error over the window the reproduction reports, and both
-write fractions the same way; the two pieces live here so that neither imports the other
+write fractions the same way; ``cdpr simulate`` and the reproduction's report give the same
+verdict on an LBSC bound (:func:`bound_verdict`); these pieces live here so that none imports
+another
 (``docs/architecture.md``: imports point down).  Imports nothing of ``cdpr``.
 """
 
@@ -12,7 +14,7 @@ from typing import Any, Mapping, Protocol, Sequence
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["RunRecord", "control_period", "measured_window", "percent"]
+__all__ = ["RunRecord", "bound_counts", "bound_verdict", "control_period", "measured_window", "percent"]
 
 
 class RunRecord(Protocol):
@@ -62,3 +64,27 @@ def percent(x: float) -> str:
     if x < 0.01:
         return f"{x * 100:.1f}%"
     return f"{x * 100:.0f}%"
+
+
+def bound_counts(lam_min: NDArray[np.float64], status: NDArray[np.int64], bound: float) -> tuple[int, int, int]:
+    """``(steps, solved, held)`` of a run with an LBSC bound (N/m): its steps, those whose
+    tensions were solved (``status == 0``) and those of them whose smallest eigenvalue of
+    ``sym(K)`` (``lam_min`` (k,), at the commanded tensions) is at or above ``bound`` (to a
+    relative 1e-6; a NaN eigenvalue does not hold it)."""
+    held = np.asarray(lam_min, dtype=float) >= bound - 1e-6 * max(1.0, abs(bound))
+    solved = np.asarray(status) == 0
+    return int(solved.size), int(solved.sum()), int((held & solved).sum())
+
+
+def bound_verdict(steps: int, solved: int, held: int) -> str:
+    """What was measured of an LBSC bound (:func:`bound_counts`'s numbers): held on the steps
+    whose tensions were solved, n of N, and how many failed; never "held" for a step that
+    failed.  E.g. ``"held on all 2000 steps"``, ``"held on 20 of 1000 steps that succeeded;
+    980 of 1000 failed"``, ``"not measured: none of the 5 steps succeeded"``."""
+    if solved == 0:
+        return f"not measured: none of the {steps} steps succeeded"
+    if solved == steps:
+        return f"held on all {steps} steps" if held == steps else f"NOT held on {steps - held} of {steps} steps"
+    if held == solved:
+        return f"held on {held} of {solved} steps that succeeded; {steps - solved} of {steps} failed"
+    return f"NOT held on {solved - held} of {solved} steps that succeeded; {steps - solved} of {steps} failed"

@@ -83,8 +83,7 @@ def summary_lines(name: str, res, m: dict, warnings: list[str], out: Path) -> li
     """What ``cdpr simulate`` prints about a run: its outcome and the plant that ran, warnings,
     the error, the tensions (a broken cable named as broken, not counted as slack), the
     stiffness against the LBSC bound on the steps whose tensions were solved."""
-    import numpy as np
-
+    from .._metrics import bound_counts, bound_verdict
     from ..reproduce import percent, window_label
     from ..sim.events import CableEvent, describe_event
 
@@ -96,15 +95,7 @@ def summary_lines(name: str, res, m: dict, warnings: list[str], out: Path) -> li
     lines += [f"  warning: {w}" for w in warnings]
     lines.append(f"  peak position error {m['max_error_m']:.4g} m over {window_label(m)}, "
                  f"final {m['final_error_m']:.3g} m")
-    broken = res.broken
     k = len(res.time)
-    # the window's steps under a command (as the metrics count the plant's tensions)
-    under = res.window(*m["window_s"])
-    if k > 1:
-        under[0] = False
-    if not under.any():
-        under = res.window(*m["window_s"])
-    slack = np.any(res.slack & ~broken, axis=1)[under]
     breaks = [CableEvent(**e) for e in meta.get("events") or []  # those the run reached
               if e.get("kind") == "cable_break" and k and e["time"] <= res.time[-1] + 1e-12]
     gone = ""
@@ -112,24 +103,12 @@ def summary_lines(name: str, res, m: dict, warnings: list[str], out: Path) -> li
         gone = (f" (not counting the broken: {'; '.join(describe_event(e, res.cable_names) for e in breaks)})")
     lines.append(f"  commanded tensions {m['min_commanded_tension_n']:.4g} to {m['max_commanded_tension_n']:.4g} N; "
                  f"actual (plant) tensions {m['min_actual_tension_run_n']:.4g} to {m['max_actual_tension_n']:.4g} N, "
-                 f"at least one cable slack in {percent(float(slack.mean()) if slack.size else 0.0)} of the "
-                 f"window's steps{gone}")
+                 f"at least one cable slack in {percent(m['slack_fraction'])} of the window's steps{gone}")
     eig = f"  smallest stiffness eigenvalue {m['min_stiffness_eig']:.4g}"
     failures = int(res.solver_failures)
     if m["bound"] is not None:
         bound = float(m["bound"])
-        held = res.lam_min >= bound - 1e-6 * max(1.0, abs(bound))
-        solved = res.status == 0
-        n_solved, n_held = int(solved.sum()), int((held & solved).sum())
-        if n_solved == 0:
-            verdict = f"not measured: none of the {k} steps succeeded"
-        elif n_solved == k:
-            verdict = (f"held on all {k} steps" if n_held == k else f"NOT held on {k - n_held} of {k} steps")
-        elif n_held == n_solved:
-            verdict = f"held on {n_held} of {n_solved} steps that succeeded; {k - n_solved} of {k} failed"
-        else:
-            verdict = (f"NOT held on {n_solved - n_held} of {n_solved} steps that succeeded; "
-                       f"{k - n_solved} of {k} failed")
+        verdict = bound_verdict(*bound_counts(res.lam_min, res.status, bound))
         eig += f" (LBSC bound {bound:g}: {verdict})"
     lines.append(f"{eig}, solver failures {failures} of {k} steps")
     lines.append(f"  wrote {out / (name + '.csv')}, .json, .robot.yaml and .png")

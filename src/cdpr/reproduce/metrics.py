@@ -6,7 +6,7 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from .._metrics import control_period, measured_window
+from .._metrics import bound_counts, control_period, measured_window
 from ..cases import Case
 from ..sim import SimulationResult
 
@@ -37,13 +37,18 @@ def case_metrics(res: SimulationResult, window: Sequence[float]) -> dict[str, An
     see :func:`measured_window`), times in s, tensions in N, eigenvalues of the unweighted
     ``sym(K)`` (N/m, N m/rad).  Tensions: ``*_commanded_*`` are the controller's over the run;
     the plant's are counted over the steps under a command only (all but the first, which
-    logs the plant before any command): ``min_actual_tension_n`` over the window's and
-    ``min_actual_tension_run_n`` over the run's.  ``slack_fraction``: the fraction of the
-    window's steps in which at least one cable is slack (actual tension <= 0);
+    logs the plant before any command), of the cables not broken: ``min_actual_tension_n``
+    over the window's and ``min_actual_tension_run_n`` over the run's.  ``slack_fraction``: the fraction of the
+    window's steps in which at least one cable is slack (actual tension <= 0; a broken cable,
+    :attr:`~cdpr.sim.SimulationResult.broken`, is not counted as slack);
     ``slack_fraction_run`` the same over the run, ``last_slack_s`` the time of the last
-    such step (None if none).
+    such step (None if none).  ``solved_steps``: the steps whose tensions were solved
+    (status 0; ``solver_failures`` the others).
     ``bound``: the LBSC bound of the run (None without one), ``bound_violations`` the steps
-    whose smallest eigenvalue is below it.  ``overshoot_m``: how far the position error
+    whose smallest eigenvalue is below it (``min_stiffness_eig`` and ``max_stiffness_eig``:
+    the extremes over the steps that have eigenvalues), ``bound_held_steps`` the solved steps whose
+    smallest eigenvalue is at or above it (None without a bound; the verdict is
+    :func:`cdpr._metrics.bound_verdict`).  ``overshoot_m``: how far the position error
     crosses zero against the initial offset before the disturbance starts (0 without an
     initial offset); ``settle_time_s``: when it last leaves 2% of the initial offset then.
     """
@@ -60,7 +65,9 @@ def case_metrics(res: SimulationResult, window: Sequence[float]) -> dict[str, An
         wu[0] = False
     if not np.any(wu):
         wu = w
-    slack_any = np.any(res.slack, axis=1)
+    broken = res.broken
+    slack_any = np.any(res.slack & ~broken, axis=1)  # a broken cable is broken, not slack
+    intact = np.where(broken, np.inf, res.actual)  # the plant's tensions of the cables not broken
     slack_run = slack_any[under]
     last_slack = float(res.time[under][np.flatnonzero(slack_run)[-1]]) if np.any(slack_run) else None
     dw = meta.get("disturbance_window")
@@ -80,9 +87,10 @@ def case_metrics(res: SimulationResult, window: Sequence[float]) -> dict[str, An
         out = np.flatnonzero(pe[pre] > 0.02 * n0)
         settle = float(res.time[pre][out[-1] + 1]) if len(out) and out[-1] + 1 < np.sum(pre) else None
     bound = meta.get("sigma_min")
-    violations = None
+    violations = held = None
     if bound is not None:
         violations = int(np.sum(res.lam_min < bound - 1e-6 * max(1.0, abs(bound))))
+        held = bound_counts(res.lam_min, res.status, float(bound))[2]
     return {
         "max_error_m": float(pe[w].max()),
         "max_error_t_s": float(res.time[w][np.argmax(pe[w])]),
@@ -94,17 +102,19 @@ def case_metrics(res: SimulationResult, window: Sequence[float]) -> dict[str, An
         "max_commanded_tension_n": float(res.commanded.max()),
         "mean_commanded_tension_n": float(res.commanded.mean()),
         "mean_commanded_tension_per_cable_n": [float(v) for v in res.commanded.mean(axis=0)],
-        "min_actual_tension_n": float(res.actual[wu].min()),
-        "min_actual_tension_run_n": float(res.actual[under].min()),
+        "min_actual_tension_n": float(intact[wu].min()),
+        "min_actual_tension_run_n": float(intact[under].min()),
         "max_actual_tension_n": float(res.actual.max()),
         "slack_fraction": float(slack_any[wu].mean()),
         "slack_fraction_run": float(slack_run.mean()),
         "last_slack_s": last_slack,
-        "min_stiffness_eig": float(res.lam_min.min()),
-        "max_stiffness_eig": float(res.lam_max.max()),
+        "min_stiffness_eig": _over_steps_with_stiffness(np.min, res.lam_min),
+        "max_stiffness_eig": _over_steps_with_stiffness(np.max, res.lam_max),
         "bound": None if bound is None else float(bound),
         "bound_violations": violations,
         "steps": int(k),
+        "solved_steps": int(np.sum(res.status == 0)),
+        "bound_held_steps": held,
         "solver_failures": int(res.solver_failures),
         "completed": bool(res.completed),
         "run_end_s": float(res.time[-1]),
@@ -115,6 +125,13 @@ def case_metrics(res: SimulationResult, window: Sequence[float]) -> dict[str, An
         "disturbance_window_s": dw,
         "disturbance_covered": covered,
     }
+
+
+def _over_steps_with_stiffness(extreme: Any, values: np.ndarray) -> float:
+    """``extreme`` of an eigenvalue column over the steps that have one (a failed step may
+    have none: NaN); NaN when no step has one."""
+    finite = values[np.isfinite(values)]
+    return float(extreme(finite)) if finite.size else float("nan")
 
 
 def rotation_share(case: Case, res: SimulationResult) -> float | None:

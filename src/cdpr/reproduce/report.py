@@ -7,7 +7,7 @@ from typing import Any, Callable
 
 import numpy as np
 
-from .._metrics import percent
+from .._metrics import bound_verdict, percent
 from ..cases import Case
 from .metrics import comparable, window_label
 
@@ -69,13 +69,20 @@ def _actual_cell(m: dict, in_window: bool) -> str:
     return f"no: at least one cable slack in {percent(f)} of the steps, the last at t = {m['last_slack_s']:.3g} s"
 
 
+def _bound_verdict(m: dict) -> str:
+    """What was measured of a run's LBSC bound (:func:`cdpr._metrics.bound_verdict`)."""
+    return bound_verdict(m["steps"], m["solved_steps"], m["bound_held_steps"])
+
+
+def _bound_held_everywhere(m: dict) -> bool:
+    return m["bound_held_steps"] == m["steps"]
+
+
 def _eig_cell(m: dict) -> str:
     b, v = m.get("bound"), m["min_stiffness_eig"]
     if b is None:
         return f"{v:.4g}"
-    if m["bound_violations"] == 0:
-        return f"{v:.4g} (bound {b:g} held at every step)"
-    return f"{v:.4g} (below {b:g} at {m['bound_violations']} of {m['steps']} steps)"
+    return f"{v:.4g} (bound {b:g}: {_bound_verdict(m)})"
 
 
 def _events_sentence(name: str, m: dict) -> str:
@@ -85,11 +92,10 @@ def _events_sentence(name: str, m: dict) -> str:
                    for e in m["events"])
     if not m["completed"]:
         return f"- **`{name}`**: {ev}. The run did not go on: {m['message']}."
-    held = ("the bound held at every step" if not m.get("bound_violations")
-            else f"below the bound at {m['bound_violations']} of {m['steps']} steps")
+    held = "" if m.get("bound") is None else f" (LBSC bound {m['bound']:g}: {_bound_verdict(m)})"
     return (f"- **`{name}`**: {ev}. The controller redistributed the wrench over the remaining cables: peak "
             f"position error {_mm(m['max_error_m'])} over {window_label(m)}, final {m['final_error_m']:.2g} m; "
-            f"smallest eigenvalue {m['min_stiffness_eig']:.4g} ({held}).")
+            f"smallest eigenvalue {m['min_stiffness_eig']:.4g}{held}.")
 
 
 def summary_lines(metrics: dict[str, Any]) -> list[str]:
@@ -110,12 +116,12 @@ def summary_lines(metrics: dict[str, Any]) -> list[str]:
             by_bound.setdefault(m["bound"], []).append(n)
     for b, names in by_bound.items():
         low = min(c[n]["min_stiffness_eig"] for n in names)
-        bad = [n for n in names if c[n]["bound_violations"]]
-        if not bad:
-            lines.append(f"  LBSC bound {b:g} held: smallest eigenvalue {low:.4g} over {' and '.join(names)}")
+        if all(_bound_held_everywhere(c[n]) for n in names):
+            lines.append(f"  LBSC bound {b:g} held: smallest eigenvalue {low:.4g} over "
+                         f"{' and '.join(names)}")
         else:
-            where = ", ".join(f"{n} below it at {c[n]['bound_violations']} steps" for n in bad)
-            lines.append(f"  LBSC bound {b:g} NOT held: smallest eigenvalue {low:.4g} ({where})")
+            where = "; ".join(f"{n} {_bound_verdict(c[n])}" for n in names)
+            lines.append(f"  LBSC bound {b:g}: {where}; smallest eigenvalue {low:.4g}")
     return lines
 
 
@@ -235,15 +241,13 @@ def report_text(metrics: dict, cases: dict[str, Case], bounds: list[float]) -> s
     if lbsc:
         b = c[lbsc[0]]["bound"]
         mins = " and ".join(f"{c[n]['min_stiffness_eig']:.4g} ({n})" for n in lbsc)
-        failed = [n for n in lbsc if c[n]["bound_violations"]]
-        if not failed:
+        if all(_bound_held_everywhere(c[n]) for n in lbsc):
             text = (f"- **Stiffness bound.** With LBSC the smallest eigenvalue of sym(K) stays at or above {b:g} "
                     f"at every step (minimum {mins})")
         else:
-            text = ("- **Stiffness bound.** With LBSC the smallest eigenvalue of sym(K) falls below the bound of "
-                    f"{b:g}: " + "; ".join(f"{n} at {c[n]['bound_violations']} of {c[n]['steps']} steps (minimum "
-                                          f"{c[n]['min_stiffness_eig']:.4g}, solver failures {c[n]['solver_failures']})"
-                                          for n in failed))
+            text = (f"- **Stiffness bound.** With LBSC, the bound of {b:g} on the smallest eigenvalue of sym(K): "
+                    + "; ".join(f"{n} {_bound_verdict(c[n])} (minimum {c[n]['min_stiffness_eig']:.4g}, solver "
+                                f"failures {c[n]['solver_failures']})" for n in lbsc))
         t = c["tracking"]["min_stiffness_eig"]
         text += f"; without LBSC it is {t:.3g}, {'below' if t < b else 'at or above'} the bound."
         share = c["disturbance_lbsc"].get("min_eig_rotation_share")
