@@ -250,13 +250,18 @@ def test_item7_bound_held_on_the_steps_that_succeeded(tmp_path):
     r = run_split("simulate", str(_hanging_case(tmp_path, weak)), "--out", str(tmp_path / "o"), "--quiet")
     assert r.exit_code == 1, r.output
     assert "LBSC bound 10: not measured: none of the 50 steps succeeded" in r.stdout
-    assert "solver failures 50 of 50 steps" in r.stdout and ": held" not in r.stdout
+    assert "controller failures (wrench not produced) on 50 of 50 steps" in r.stdout and ": held" not in r.stdout
+    assert "NOT COMPLETED: " in r.stdout.splitlines()[0]
     ok = run_split("simulate", str(_hanging_case(tmp_path)), "--out", str(tmp_path / "o"), "--quiet")
     assert ok.exit_code == 0, ok.output
-    assert "LBSC bound 10: held on all 50 steps" in ok.stdout and "solver failures 0 of 50 steps" in ok.stdout
+    assert "LBSC bound 10: held on all 50 steps" in ok.stdout
+    assert "controller failures (wrench not produced) on 0 of 50 steps" in ok.stdout
     high = run_split("simulate", str(_hanging_case(tmp_path, sigma=1e6)), "--out", str(tmp_path / "o"), "--quiet")
-    assert "LBSC bound 1e+06: NOT held on 50 of 50 steps" in high.stdout or \
-        "LBSC bound 1e+06: not measured" in high.stdout, high.stdout
+    # an unreachable bound: the tensions still produce the wrench (not a failure), and the bound was measured
+    # on every step (it read "not measured: none of the 50 steps succeeded" beside "completed")
+    assert high.exit_code == 0, high.output
+    assert "LBSC bound 1e+06: NOT held on 50 of 50 steps" in high.stdout, high.stdout
+    assert "controller failures (wrench not produced) on 0 of 50 steps" in high.stdout, high.stdout
 
 
 def test_item7_a_broken_cable_is_reported_broken_not_slack(tmp_path):

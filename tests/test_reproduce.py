@@ -233,7 +233,7 @@ def test_issue18_item7_report_says_what_was_measured_of_the_bound_and_a_broken_c
     assert f"smallest eigenvalue 60 (LBSC bound 50: {verdict})." in _events_sentence("cable_break", m)
     assert "every step" not in _eig_cell(m) + _events_sentence("cable_break", m)
     text = "\n".join(simulate_lines("run", res, m, [], Path("out")))
-    assert f"(LBSC bound 50: {verdict}), solver failures 20 of 100 steps" in text
+    assert f"(LBSC bound 50: {verdict}); controller failures (wrench not produced) on 20 of 100 steps" in text
     # slack: the 5 steps of cable 2 among the 99 under a command, not the 50 after cable 1 broke
     assert m["slack_fraction"] == pytest.approx(5 / 99) and m["slack_fraction_run"] == pytest.approx(5 / 99)
     assert "at least one cable slack in 5% of the window's steps" in text

@@ -326,8 +326,8 @@ def test_item7_a_fifo_never_blocks_view_or_animate(tmp_path, which):
         assert proc.returncode == 0, proc.stderr
         return
     assert proc.returncode == 2 and "Traceback" not in proc.stderr, proc.stdout + proc.stderr
-    if which == "run.json":  # in a folder, a FIFO is no result; named, it is refused as a FIFO
-        assert "no simulation result in this directory" in proc.stderr
+    if which == "run.json":  # in a folder or named, a FIFO where a result's metadata would be is named as a FIFO
+        assert "run.json: is a FIFO (named pipe), not a result metadata file" in proc.stderr
         with pytest.raises(ValueError, match="run.json: is a FIFO"):
             resolve_view_source(str(tmp_path / "run.json"))
         return
@@ -437,3 +437,33 @@ def test_item7_a_fifo_robot_yaml_beside_an_older_result_or_named_is_refused(tmp_
         proc = subprocess.run([sys.executable, "-c", script, str(target)], capture_output=True, text=True,
                               timeout=120)  # a FIFO opened for reading would block here for ever
         assert "robot.yaml: is a FIFO (named pipe), not a robot file" in proc.stdout, proc.stdout + proc.stderr
+
+
+def test_time_message_shows_plain_numbers(tmp_path):
+    """It read "np.float64(0.0) after np.float64(0.048)"."""
+    small_result().save(tmp_path, "run")
+    set_cell(tmp_path, "run", 4, "t", "0.001")
+    with pytest.raises(ValueError) as exc:
+        SimulationResult.load(tmp_path, "run")
+    assert "np.float64" not in str(exc.value) and "0.001 after" in str(exc.value)
+
+
+@pytest.mark.skipif(not hasattr(os, "mkfifo"), reason="no FIFOs here")
+def test_a_fifo_in_place_of_the_metadata_is_named_not_called_no_result(tmp_path):
+    """A folder whose run.json is a FIFO said "no simulation result in this directory"."""
+    small_result().save(tmp_path, "run")
+    (tmp_path / "run.json").unlink()
+    os.mkfifo(tmp_path / "run.json")
+    with pytest.raises(ValueError, match=r"run\.json: is a FIFO \(named pipe\), not a result metadata file"):
+        SimulationResult.load(tmp_path)
+
+
+def test_commanded_minimum_leaves_out_a_broken_cable():
+    """cable_break printed "commanded tensions 0 to 85.16 N": the 0 was the broken cable's."""
+    from cdpr.reproduce import case_metrics
+
+    res = small_result(k=8)
+    res.commanded[:, :] = 12.0
+    res.commanded[4:, 1] = 0.0
+    res.metadata["events"] = [{"time": float(res.time[4]), "cable": 1, "kind": "cable_break"}]
+    assert case_metrics(res, (0.0, float(res.time[-1])))["min_commanded_tension_n"] == 12.0

@@ -66,13 +66,14 @@ def percent(x: float) -> str:
     return f"{x * 100:.0f}%"
 
 
-def bound_counts(lam_min: NDArray[np.float64], status: NDArray[np.int64], bound: float) -> tuple[int, int, int]:
+def bound_counts(lam_min: NDArray[np.float64], failed: NDArray[np.bool_], bound: float) -> tuple[int, int, int]:
     """``(steps, solved, held)`` of a run with an LBSC bound (N/m): its steps, those whose
-    tensions were solved (``status == 0``) and those of them whose smallest eigenvalue of
-    ``sym(K)`` (``lam_min`` (k,), at the commanded tensions) is at or above ``bound`` (to a
-    relative 1e-6; a NaN eigenvalue does not hold it)."""
+    tensions were solved (``failed`` (k,) False: they produce the wrench asked for, the
+    result's ``wrench_missed``; an unmet bound alone is not a failure) and those of them
+    whose smallest eigenvalue of ``sym(K)`` (``lam_min`` (k,), at the commanded tensions) is
+    at or above ``bound`` (to a relative 1e-6; a NaN eigenvalue does not hold it)."""
     held = np.asarray(lam_min, dtype=float) >= bound - 1e-6 * max(1.0, abs(bound))
-    solved = np.asarray(status) == 0
+    solved = ~np.asarray(failed, dtype=bool)
     return int(solved.size), int(solved.sum()), int((held & solved).sum())
 
 

@@ -91,7 +91,7 @@ def summary_lines(name: str, res, m: dict, warnings: list[str], out: Path) -> li
     step = meta.get("plant_step")
     plant = f"{meta.get('plant', '?')} plant, {meta.get('winch_mode', '?')} winches" + (
         f", step {step:g} s" if isinstance(step, (int, float)) else "")
-    lines = [f"{name}: {'completed' if res.completed else 'STOPPED: ' + res.message} ({plant})"]
+    lines = [f"{name}: {'completed' if res.completed else 'NOT COMPLETED: ' + res.message} ({plant})"]
     lines += [f"  warning: {w}" for w in warnings]
     lines.append(f"  peak position error {m['max_error_m']:.4g} m over {window_label(m)}, "
                  f"final {m['final_error_m']:.3g} m")
@@ -105,12 +105,12 @@ def summary_lines(name: str, res, m: dict, warnings: list[str], out: Path) -> li
                  f"actual (plant) tensions {m['min_actual_tension_run_n']:.4g} to {m['max_actual_tension_n']:.4g} N, "
                  f"at least one cable slack in {percent(m['slack_fraction'])} of the window's steps{gone}")
     eig = f"  smallest stiffness eigenvalue {m['min_stiffness_eig']:.4g}"
-    failures = int(res.solver_failures)
+    missed = res.wrench_missed
     if m["bound"] is not None:
         bound = float(m["bound"])
-        verdict = bound_verdict(*bound_counts(res.lam_min, res.status, bound))
+        verdict = bound_verdict(*bound_counts(res.lam_min, missed, bound))
         eig += f" (LBSC bound {bound:g}: {verdict})"
-    lines.append(f"{eig}, solver failures {failures} of {k} steps")
+    lines.append(f"{eig}; controller failures (wrench not produced) on {int(missed.sum())} of {k} steps")
     lines.append(f"  wrote {out / (name + '.csv')}, .json, .robot.yaml and .png")
     return lines
 

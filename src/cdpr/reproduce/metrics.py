@@ -30,6 +30,14 @@ def comparable(m: dict[str, Any]) -> bool:
     return bool(m["window_is_case_window"] and m["disturbance_covered"])
 
 
+def _min_intact(commanded: np.ndarray, broken: np.ndarray) -> float:
+    """The smallest commanded tension (N) of the cables not broken (a broken cable's command is
+    0 or its last value: not a tension the controller chose); NaN where there is none."""
+    vals = commanded[~broken]
+    vals = vals[np.isfinite(vals)]
+    return float(vals.min()) if vals.size else float("nan")
+
+
 def case_metrics(res: SimulationResult, window: Sequence[float]) -> dict[str, Any]:
     """The reported quantities of one run.
 
@@ -43,7 +51,9 @@ def case_metrics(res: SimulationResult, window: Sequence[float]) -> dict[str, An
     :attr:`~cdpr.sim.SimulationResult.broken`, is not counted as slack);
     ``slack_fraction_run`` the same over the run, ``last_slack_s`` the time of the last
     such step (None if none).  ``solved_steps``: the steps whose tensions were solved
-    (status 0; ``solver_failures`` the others).
+    (they produce the wrench asked for, :attr:`~cdpr.sim.SimulationResult.wrench_missed`;
+    an unmet LBSC bound alone is not a failure); ``solver_failures`` the steps whose status
+    is not OPTIMAL (an unmet bound included).
     ``bound``: the LBSC bound of the run (None without one), ``bound_violations`` the steps
     whose smallest eigenvalue is below it (``min_stiffness_eig`` and ``max_stiffness_eig``:
     the extremes over the steps that have eigenvalues), ``bound_held_steps`` the solved steps whose
@@ -90,7 +100,7 @@ def case_metrics(res: SimulationResult, window: Sequence[float]) -> dict[str, An
     violations = held = None
     if bound is not None:
         violations = int(np.sum(res.lam_min < bound - 1e-6 * max(1.0, abs(bound))))
-        held = bound_counts(res.lam_min, res.status, float(bound))[2]
+        held = bound_counts(res.lam_min, res.wrench_missed, float(bound))[2]
     return {
         "max_error_m": float(pe[w].max()),
         "max_error_t_s": float(res.time[w][np.argmax(pe[w])]),
@@ -98,7 +108,7 @@ def case_metrics(res: SimulationResult, window: Sequence[float]) -> dict[str, An
         "final_error_m": float(pe[-1]),
         "overshoot_m": overshoot,
         "settle_time_s": settle,
-        "min_commanded_tension_n": float(res.commanded.min()),
+        "min_commanded_tension_n": _min_intact(res.commanded, res.broken),
         "max_commanded_tension_n": float(res.commanded.max()),
         "mean_commanded_tension_n": float(res.commanded.mean()),
         "mean_commanded_tension_per_cable_n": [float(v) for v in res.commanded.mean(axis=0)],
@@ -113,7 +123,7 @@ def case_metrics(res: SimulationResult, window: Sequence[float]) -> dict[str, An
         "bound": None if bound is None else float(bound),
         "bound_violations": violations,
         "steps": int(k),
-        "solved_steps": int(np.sum(res.status == 0)),
+        "solved_steps": int(np.sum(~res.wrench_missed)),
         "bound_held_steps": held,
         "solver_failures": int(res.solver_failures),
         "completed": bool(res.completed),

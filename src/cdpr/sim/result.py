@@ -38,6 +38,7 @@ from .._files import (
     MAX_FILE_BYTES,
     atomic_write_files,
     check_output_name,
+    check_regular_file,
     open_regular_file,
     read_bytes_limited,
     short_repr,
@@ -118,7 +119,26 @@ class SimulationResult:
 
     @property
     def solver_failures(self) -> int:
+        """The steps whose tension solution was not OPTIMAL (an unmet LBSC bound included)."""
         return int(np.sum(self.status != 0))
+
+    @property
+    def wrench_missed(self) -> NDArray[np.bool_]:
+        """(k,) bool: the controller failed at the step (its commanded tensions do not produce
+        the wrench it asked for; an unmet LBSC bound alone is not that), from the metadata's
+        ``wrench_missed_steps`` (inclusive ranges of steps, written by :func:`cdpr.sim.simulate`);
+        a result without them (an older file, a two-process log) counts every step whose
+        status is not OPTIMAL."""
+        k = len(self.time)
+        ranges = (self.metadata or {}).get("wrench_missed_steps")
+        if not isinstance(ranges, list):
+            return np.asarray(self.status) != 0
+        out = np.zeros(k, dtype=bool)
+        for r in ranges:
+            if (isinstance(r, list) and len(r) == 2 and all(isinstance(v, int) and not isinstance(v, bool) for v in r)
+                    and 0 <= r[0] <= r[1]):
+                out[r[0]: r[1] + 1] = True
+        return out
 
     @property
     def broken(self) -> NDArray[np.bool_]:
@@ -301,14 +321,15 @@ def _check_rows(where: str, cols: list[str], data: NDArray[np.float64]) -> None:
             raise ValueError(f"{where}: data row {i + 1}, column '{c}': {float(v[i])!r}; the column holds {allowed}")
         if c.startswith("slack") and not np.all((v == 0) | (v == 1)):
             i = int(np.argmax((v != 0) & (v != 1)))
-            raise ValueError(f"{where}: data row {i + 1}, column '{c}': {v[i]!r}; slack columns hold 0 or 1")
+            raise ValueError(f"{where}: data row {i + 1}, column '{c}': {float(v[i])!r}; slack columns hold 0 or 1")
         if c == "status" and not np.all((v == np.round(v)) & (np.abs(v) < 2**31)):
             i = int(np.argmax((v != np.round(v)) | (np.abs(v) >= 2**31)))
-            raise ValueError(f"{where}: data row {i + 1}, column 'status': {v[i]!r}; the status column holds integers")
+            raise ValueError(f"{where}: data row {i + 1}, column 'status': {float(v[i])!r}; the status column holds "
+                             "integers")
     t = data[:, 0]
     if len(t) > 1 and not np.all(np.diff(t) > 0):
         i = int(np.argmin(np.diff(t) > 0))
-        raise ValueError(f"{where}: data row {i + 2}, column 't': {t[i + 1]!r} after {t[i]!r}; "
+        raise ValueError(f"{where}: data row {i + 2}, column 't': {float(t[i + 1])!r} after {float(t[i])!r}; "
                          "the time must increase strictly")
 
 
@@ -557,6 +578,9 @@ def _only_result(folder: Path) -> str:
         raise ValueError(f"{folder}: no such result directory")
     names = find_results(folder)
     if not names:
+        odd = [p.name for p in sorted(folder.glob("*.json")) if p.exists() and not p.is_file()]
+        if odd:  # a FIFO or a directory where a result's metadata would be: say so, not "no result"
+            check_regular_file(folder / odd[0], "result metadata file")
         raise ValueError(f"{folder}: no simulation result in this directory (no <name>.json written by "
                          "SimulationResult.save)")
     if len(names) > 1:

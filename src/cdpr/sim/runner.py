@@ -217,8 +217,22 @@ def simulate(
         parts.append(_simulate_python(controller, plant, k0, steps, control_period, noise, delay_steps, rng,
                                       progress, meta, list(zip(at_step, told, events))))
     res = parts[0] if len(parts) == 1 else _joined(parts)
+    res.metadata["wrench_missed_steps"] = step_ranges(controller.log.wrench_missed, len(res.time))
     return judge_run(replace(res, robot=robot), *judge, events=events, control_period=control_period,
                      failure_window=failure_window)
+
+
+def step_ranges(steps: Sequence[int], count: int) -> list[list[int]]:
+    """The sorted step indices ``steps`` below ``count`` as inclusive ranges ``[[first, last], ...]``
+    (what a result's metadata keep of the steps where the controller failed: a few ranges, not
+    one number per step)."""
+    out: list[list[int]] = []
+    for s in sorted(set(int(s) for s in steps if 0 <= s < count)):
+        if out and s == out[-1][1] + 1:
+            out[-1][1] = s
+        else:
+            out.append([s, s])
+    return out
 
 
 def plant_name(plant: Plant) -> str:
