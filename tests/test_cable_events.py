@@ -159,3 +159,15 @@ def test_item18_simulate_command_runs_the_case(tmp_path):
                            "--quiet", "--duration", "1.2"], capture_output=True, text=True, timeout=300)
     assert proc.returncode == 0, proc.stderr
     assert (tmp_path / "cable_break.png").exists()
+
+
+def test_an_unknown_cable_name_is_refused_with_the_names(tmp_path, case):
+    """It said "a cable index from 0 to 7 or a cable name; got 'nope'" without the names."""
+    from importlib import resources
+
+    data = yaml.safe_load((resources.files("cdpr.cases") / "cable_break.yaml").read_text())
+    data["events"] = [{"time": 1.0, "cable": "nope", "kind": "cable_break"}]
+    (tmp_path / "bad.yaml").write_text(yaml.safe_dump(data))
+    with pytest.raises(CaseFileError) as exc:
+        load_case(tmp_path / "bad.yaml")
+    assert "'nope'" in str(exc.value) and case.robot.cable_names[0] in str(exc.value)

@@ -396,3 +396,22 @@ def test_a_file_read_again_is_parsed_once_and_each_caller_owns_its_copy(tmp_path
     f.write_text("a: [1, 2\n")
     with pytest.raises(_files.FileLoadError, match="not valid YAML"):
         _files.load_yaml_file(f)
+
+
+def test_a_key_given_twice_is_refused_with_its_line(tmp_path):
+    """A duplicate ``name:`` was taken silently (the last one won)."""
+    p = tmp_path / "r.yaml"
+    d = cdpr.robot_to_dict(cdpr.models.load("paper_planar"))
+    text = json.dumps(d, indent=1)[:-2] + ',\n "name": "again"\n}\n'  # JSON is YAML
+    p.write_text(text)
+    with pytest.raises(RobotFileError, match=r"r\.yaml: not valid YAML \(the key 'name' is given twice at line \d+"):
+        cdpr.load_robot(p)
+    # a merge key still overrides, as YAML defines
+    assert _files.load_yaml_text("x: &A {p: 1}\ny: {<<: *A, p: 2}\n") == {"x": {"p": 1}, "y": {"p": 2}}
+
+
+def test_invalid_yaml_says_where(tmp_path):
+    f = tmp_path / "f.yaml"
+    f.write_text("a: 1\nb: [1, 2\n")
+    with pytest.raises(_files.FileLoadError, match=r"f\.yaml: not valid YAML \(.* at line 3, column 1\)"):
+        _files.load_yaml_file(f)

@@ -223,6 +223,26 @@ class _BoundedLoader(yaml.SafeLoader):
         finally:
             self._depth -= 1
 
+    def construct_mapping(self, node: Any, deep: bool = False) -> Any:
+        """A mapping, refusing a key given twice (the safe loader keeps the last silently; a
+        robot or case file would then mean what its writer did not see).  Merge keys
+        (``<<``) still override as YAML defines."""
+        if isinstance(node, yaml.MappingNode):
+            seen: set[Any] = set()
+            for key_node, _ in node.value:
+                if key_node.tag == "tag:yaml.org,2002:merge":
+                    continue
+                key = self.construct_object(key_node, deep=True)
+                try:
+                    new = key not in seen
+                except TypeError:  # an unhashable key: the safe loader says so itself
+                    continue
+                if not new:
+                    raise yaml.constructor.ConstructorError(
+                        None, None, f"the key {short_repr(key)} is given twice", key_node.start_mark)
+                seen.add(key)
+        return super().construct_mapping(node, deep=deep)
+
 
 def _expanded_size(root: yaml.Node, limit: int) -> int:
     """Nodes of the document with every alias expanded; stops as soon as ``limit`` is passed.
@@ -283,6 +303,11 @@ def load_yaml_text(text: str, source: str = "<text>", *, max_nodes: int = MAX_YA
         return loader.construct_document(node)
     except _LimitExceeded as exc:
         raise FileLoadError(f"{source}: YAML document refused: {exc}") from None
+    except yaml.MarkedYAMLError as exc:  # the parser's problem and where it is (line and column from 1)
+        mark = exc.problem_mark or exc.context_mark
+        what = exc.problem or exc.context or type(exc).__name__
+        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark is not None else ""
+        raise FileLoadError(f"{source}: not valid YAML ({_clip(str(what))}{where})") from None
     except yaml.YAMLError as exc:
         first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
         raise FileLoadError(f"{source}: not valid YAML ({_clip(first)})") from None

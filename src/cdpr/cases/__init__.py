@@ -340,7 +340,8 @@ def _events_from_list(fail, raw, robot: CableRobot, duration: float) -> list[Cab
         if isinstance(c, str) and c in names:
             c = names.index(c)
         if isinstance(c, bool) or not isinstance(c, int) or not 0 <= c < robot.n_cables:
-            raise fail(f"{where}.cable", f"a cable index from 0 to {robot.n_cables - 1} or a cable name", c)
+            named = f" ({short_repr(', '.join(map(str, names)), 160)})" if names else ""
+            raise fail(f"{where}.cable", f"a cable index from 0 to {robot.n_cables - 1} or a cable name{named}", c)
         if e["kind"] not in EVENT_KINDS:
             raise fail(f"{where}.kind", " or ".join(EVENT_KINDS), e["kind"])
         d = e.get("detected_after", 0.0)
