@@ -150,6 +150,8 @@ def test_two_processes_match_the_in_process_run(tmp_path, plant_kind):
         finally:
             ctl.kill()
             plant.kill()
+        # the summary says what was measured of the bound, as `cdpr simulate` does
+        assert "LBSC bound 50 (at the commanded tensions): held on" in ctl.text, ctl.text
         res = SimulationResult.load(out / "ctl", CASE)
         rec = json.loads((out / "plant" / "plant.json").read_text())
         gap = abs(peak(res, *c.metrics_window) - peak(ref, *c.metrics_window))

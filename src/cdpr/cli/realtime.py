@@ -137,6 +137,8 @@ def control_cmd(case: str, url: str, rate: float | None, duration: float | None,
             "metrics_window": list(c.metrics_window)}
     if "sigma_min" in c.tension_options:
         meta["sigma_min"] = float(c.tension_options["sigma_min"])
+    if c.max_tension_step is not None:
+        meta["max_tension_step"] = float(c.max_tension_step)
     client = ControllerClient(case_controller(c), address, config, metadata=meta,
                               say=lambda line: click.echo(f"cdpr control: {line}", err=True))
     run = client.run()
@@ -151,6 +153,16 @@ def control_cmd(case: str, url: str, rate: float | None, duration: float | None,
     else:
         lines.append(f"  {len(res.time)} states logged (none in the metrics window {c.metrics_window[0]:g}-"
                      f"{c.metrics_window[1]:g} s)")
+    if "sigma_min" in c.tension_options and len(res.time):
+        from .._metrics import bound_counts, bound_verdict
+
+        bound = float(c.tension_options["sigma_min"])
+        lines.append(f"  LBSC bound {bound:g} (at the commanded tensions): "
+                     f"{bound_verdict(*bound_counts(res.lam_min, res.wrench_missed, bound))}")
+    sent = res.commanded[np.all(np.isfinite(res.commanded), axis=1)]
+    if c.max_tension_step is not None and len(sent) > 1:
+        lines.append(f"  tension step bound {c.max_tension_step:g} N per control period: largest commanded step "
+                     f"{float(np.abs(np.diff(sent, axis=0)).max()):.4g} N")
     lines += ["  " + ln for ln in summary_lines(run.timing.summary())]
     for who, cnt in (("states (controller)", run.counters), ("commands (plant)", run.plant_counters)):
         lines.append(f"  {who}: received {cnt['received']}, lost {cnt['lost']}, duplicated {cnt['duplicated']}, "
