@@ -173,7 +173,8 @@ def test_result_save_load_and_plot(tmp_path):
     back = SimulationResult.load(tmp_path, "case")
     np.testing.assert_array_equal(back.pose, res.pose)
     np.testing.assert_array_equal(back.commanded, res.commanded)
-    assert back.metadata == {"sigma_min": 50.0, "plant": "own", "plant_step": 1e-4, "winch_mode": "length"}
+    assert back.metadata == {"sigma_min": 50.0, "plant": "own", "plant_step": 1e-4, "winch_mode": "length",
+                             "wrench_missed_steps": []}
     assert back.robot is not None and cdpr.robot_to_dict(back.robot) == cdpr.robot_to_dict(robot)
     header = (tmp_path / "case.csv").read_text().splitlines()[0].split(",")
     assert header[:7] == ["t", "x", "y", "phi", "x_ref", "y_ref", "phi_ref"]
