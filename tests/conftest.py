@@ -6,9 +6,30 @@ import numpy as np
 import pytest
 
 import cdpr
-from cdpr.robot import MOTION_PATTERNS, CableRobot
+from cdpr.robot import MOTION_PATTERNS, CableRobot, perturb_pose
 
 MOTIONS = ["2T", "1R2T", "3T", "3R3T"]
+
+
+def elastic_wrench(robot: CableRobot, pose, rest_lengths: np.ndarray) -> np.ndarray:
+    """Cable wrench A^T t with t = k (l - l0), zero when slack: the definition."""
+    L = robot.cable_lengths(pose)
+    t = robot.cable_stiffness * np.maximum(L - rest_lengths, 0.0)
+    return robot.structure_matrix(pose) @ t
+
+
+def fd_stiffness(robot: CableRobot, x: np.ndarray, t: np.ndarray, h: float = 1e-6) -> np.ndarray:
+    """-dw/dX (m, m) by central differences of the elastic wrench at the fixed rest lengths that
+    give tensions t at x: the definition every stiffness is checked against."""
+    l0 = robot.cable_lengths(x) - t / robot.cable_stiffness
+    m = robot.dof
+    fd = np.empty((m, m))
+    for j in range(m):
+        e = np.zeros(m)
+        e[j] = h
+        fd[:, j] = -(elastic_wrench(robot, perturb_pose(robot.motion, x, e), l0)
+                     - elastic_wrench(robot, perturb_pose(robot.motion, x, -e), l0)) / (2 * h)
+    return fd
 
 
 def random_robot(rng: np.random.Generator, motion: str, n: int | None = None, *,

@@ -22,10 +22,9 @@ from scipy.spatial.transform import Rotation
 
 import cdpr
 from cdpr.cli import main
-from cdpr.robot import perturb_pose
 from cdpr.statics import static_equilibrium
 from cdpr.workspace import conditions
-from conftest import random_robot
+from conftest import fd_stiffness, random_robot
 
 MOTIONS = ["2T", "1R2T", "3T", "3R3T"]
 
@@ -87,25 +86,6 @@ def least_cost_linprog(robot, x, w):
     sol = linprog(np.ones(n), A_eq=robot.structure_matrix(x), b_eq=w,
                   bounds=list(zip(robot.tension_min, robot.tension_max)), method="highs")
     return sol.status, (sol.fun if sol.status == 0 else None)
-
-
-def elastic_wrench(robot, pose, rest_lengths):
-    """Cable wrench A^T t with t = k (l - l0), zero when slack: the definition."""
-    L = robot.cable_lengths(pose)
-    return robot.structure_matrix(pose) @ (robot.cable_stiffness * np.maximum(L - rest_lengths, 0.0))
-
-
-def fd_stiffness(robot, x, t, h=1e-6):
-    """-dw/dX by central differences of the elastic wrench, rest lengths giving tensions t at x."""
-    l0 = robot.cable_lengths(x) - t / robot.cable_stiffness
-    m = robot.dof
-    fd = np.empty((m, m))
-    for j in range(m):
-        e = np.zeros(m)
-        e[j] = h
-        fd[:, j] = -(elastic_wrench(robot, perturb_pose(robot.motion, x, e), l0)
-                     - elastic_wrench(robot, perturb_pose(robot.motion, x, -e), l0)) / (2 * h)
-    return fd
 
 
 def hull_margin(robot, x, w):

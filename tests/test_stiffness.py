@@ -6,32 +6,16 @@ import numpy as np
 import pytest
 
 import cdpr
-from cdpr.robot import perturb_pose
-from conftest import robot_cases
+from conftest import fd_stiffness, robot_cases
 
 CASES = robot_cases(seed=2, count=120)
-
-
-def elastic_wrench(robot, pose, rest_lengths):
-    """Cable wrench A^T t with t = k (l - l0), zero when slack: the definition."""
-    L = robot.cable_lengths(pose)
-    t = robot.cable_stiffness * np.maximum(L - rest_lengths, 0.0)
-    return robot.structure_matrix(pose) @ t
 
 
 @pytest.mark.parametrize("robot,x", CASES, ids=[f"{r.motion.name}-{i}" for i, (r, _) in enumerate(CASES)])
 def test_stiffness_matches_minus_dw_dX(robot, x):
     rng = np.random.default_rng(5)
     t = rng.uniform(5.0, 200.0, robot.n_cables)
-    l0 = robot.cable_lengths(x) - t / robot.cable_stiffness
-    h = 1e-6
-    m = robot.dof
-    fd = np.empty((m, m))
-    for j in range(m):
-        e = np.zeros(m)
-        e[j] = h
-        fd[:, j] = -(elastic_wrench(robot, perturb_pose(robot.motion, x, e), l0)
-                     - elastic_wrench(robot, perturb_pose(robot.motion, x, -e), l0)) / (2 * h)
+    fd = fd_stiffness(robot, x, t)
     S = cdpr.stiffness(robot, x, t)
     scale = np.abs(fd).max()
     np.testing.assert_allclose(S.K, fd, atol=1e-6 * scale)
