@@ -45,7 +45,7 @@ from numpy.typing import NDArray
 
 __all__ = [
     "MAX_FILE_BYTES", "MAX_YAML_NODES", "MAX_YAML_DEPTH", "MAX_NAME_LENGTH", "FileLoadError",
-    "short_repr", "vector_field", "check_regular_file", "open_regular_file", "read_bytes_limited",
+    "short_repr", "vector_field", "json_depth_over", "check_regular_file", "open_regular_file", "read_bytes_limited",
     "load_yaml_text", "load_yaml_file",
     "check_output_name", "file_mode",
     "atomic_write_bytes", "atomic_write_text", "atomic_write_files", "atomic_path",
@@ -409,6 +409,19 @@ def vector_field(field: str, value: Any, size: int, what: str = "", unit: str = 
     if not ok or not np.all(np.isfinite(a)):
         raise FieldError(field, f"{size} finite numbers{what}", value)
     return np.array(a, dtype=float)
+
+
+def json_depth_over(value: Any, limit: int) -> bool:
+    """True when ``value`` (parsed JSON) nests arrays and objects deeper than ``limit`` (no
+    recursion: a hostile document cannot exhaust the stack)."""
+    stack = [(value, 1)]
+    while stack:
+        v, d = stack.pop()
+        if isinstance(v, (dict, list)):
+            if d > limit:
+                return True
+            stack.extend((c, d + 1) for c in (v.values() if isinstance(v, dict) else v))
+    return False
 
 
 def text_field(field: str, value: Any, what: str = "a string") -> str:

@@ -75,10 +75,6 @@ def _check_ramp(ramp: float) -> float:
     return float(ramp)
 
 
-def _vec(name: str, x: ArrayLike, size: int) -> NDArray[np.float64]:
-    return vector_field(name, x, size)
-
-
 class Trajectory(ABC):
     """A reference: ``evaluate(t) -> (pose (m,), twist (m,), acceleration (m,))``."""
 
@@ -277,15 +273,16 @@ def trajectory_from_dict(motion: MotionPattern | str, spec: dict, where: str = "
     f = f"{where}."
     ramp = number_field(f + "ramp_in", spec["ramp_in"], minimum=0.0, unit=" (s)") if "ramp_in" in spec else 0.0
     if kind == "line":
-        return LinearTrajectory(mp, _vec(f + "start", spec["start"], m), _vec(f + "velocity", spec["velocity"], m),
-                                ramp)
+        return LinearTrajectory(mp, vector_field(f + "start", spec["start"], m),
+                                vector_field(f + "velocity", spec["velocity"], m), ramp)
     if kind == "quintic":
-        return QuinticTrajectory(mp, _vec(f + "start", spec["start"], m), _vec(f + "end", spec["end"], m),
+        return QuinticTrajectory(mp, vector_field(f + "start", spec["start"], m),
+                                 vector_field(f + "end", spec["end"], m),
                                  number_field(f + "duration", spec["duration"], positive=True, unit=" (s)"))
     if kind == "circle":
         axes = _axes(f + "axes", spec["axes"], mp.dim) if "axes" in spec else (0, 1)
         phase = number_field(f + "phase", spec["phase"], unit=" (rad)") if "phase" in spec else 0.0
-        return CircleTrajectory(mp, _vec(f + "center", spec["center"], m),
+        return CircleTrajectory(mp, vector_field(f + "center", spec["center"], m),
                                 number_field(f + "radius", spec["radius"], minimum=0.0, unit=" (m)"),
                                 number_field(f + "period", spec["period"], positive=True, unit=" (s)"),
                                 axes, phase, ramp)

@@ -30,14 +30,6 @@ def comparable(m: dict[str, Any]) -> bool:
     return bool(m["window_is_case_window"] and m["disturbance_covered"])
 
 
-def _min_intact(commanded: np.ndarray, broken: np.ndarray) -> float:
-    """The smallest commanded tension (N) of the cables not broken (a broken cable's command is
-    0 or its last value: not a tension the controller chose); NaN where there is none."""
-    vals = commanded[~broken]
-    vals = vals[np.isfinite(vals)]
-    return float(vals.min()) if vals.size else float("nan")
-
-
 def case_metrics(res: SimulationResult, window: Sequence[float]) -> dict[str, Any]:
     """The reported quantities of one run.
 
@@ -108,7 +100,7 @@ def case_metrics(res: SimulationResult, window: Sequence[float]) -> dict[str, An
         "final_error_m": float(pe[-1]),
         "overshoot_m": overshoot,
         "settle_time_s": settle,
-        "min_commanded_tension_n": _min_intact(res.commanded, res.broken),
+        "min_commanded_tension_n": _finite_extreme(np.min, res.commanded[~res.broken]),  # not a broken cable's
         "max_commanded_tension_n": float(res.commanded.max()),
         "mean_commanded_tension_n": float(res.commanded.mean()),
         "mean_commanded_tension_per_cable_n": [float(v) for v in res.commanded.mean(axis=0)],
@@ -118,8 +110,8 @@ def case_metrics(res: SimulationResult, window: Sequence[float]) -> dict[str, An
         "slack_fraction": float(slack_any[wu].mean()),
         "slack_fraction_run": float(slack_run.mean()),
         "last_slack_s": last_slack,
-        "min_stiffness_eig": _over_steps_with_stiffness(np.min, res.lam_min),
-        "max_stiffness_eig": _over_steps_with_stiffness(np.max, res.lam_max),
+        "min_stiffness_eig": _finite_extreme(np.min, res.lam_min),
+        "max_stiffness_eig": _finite_extreme(np.max, res.lam_max),
         "bound": None if bound is None else float(bound),
         "bound_violations": violations,
         "steps": int(k),
@@ -137,9 +129,10 @@ def case_metrics(res: SimulationResult, window: Sequence[float]) -> dict[str, An
     }
 
 
-def _over_steps_with_stiffness(extreme: Any, values: np.ndarray) -> float:
-    """``extreme`` of an eigenvalue column over the steps that have one (a failed step may
-    have none: NaN); NaN when no step has one."""
+def _finite_extreme(extreme: Any, values: np.ndarray) -> float:
+    """``extreme`` of the finite entries of ``values`` (an eigenvalue column: a failed step may
+    have none, NaN; commanded tensions: NaN where a two-process log's step had no command of
+    this controller); NaN when there is none."""
     finite = values[np.isfinite(values)]
     return float(extreme(finite)) if finite.size else float("nan")
 

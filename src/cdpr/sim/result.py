@@ -39,6 +39,7 @@ from .._files import (
     atomic_write_files,
     check_output_name,
     check_regular_file,
+    json_depth_over,
     open_regular_file,
     read_bytes_limited,
     short_repr,
@@ -343,18 +344,6 @@ def _json_default(value: Any) -> Any:
 
 
 # --- reading files ------------------------------------------------------------------------
-def _json_depth_over(value: Any, limit: int) -> bool:
-    """True when ``value`` (parsed JSON) nests arrays and objects deeper than ``limit`` (no recursion)."""
-    stack = [(value, 1)]
-    while stack:
-        v, d = stack.pop()
-        if isinstance(v, (dict, list)):
-            if d > limit:
-                return True
-            stack.extend((c, d + 1) for c in (v.values() if isinstance(v, dict) else v))
-    return False
-
-
 def _parse_json(path: Path, data: bytes, what: str) -> Any:
     """JSON of at most :data:`MAX_JSON_DEPTH` levels; ``ValueError`` naming ``path`` otherwise."""
     try:
@@ -369,7 +358,7 @@ def _parse_json(path: Path, data: bytes, what: str) -> Any:
         raise ValueError(f"{path}: JSON nested deeper than {MAX_JSON_DEPTH} levels") from None
     except ValueError as exc:  # e.g. an integer over Python's digit limit
         raise ValueError(f"{path}: not valid JSON ({short_repr(str(exc), 120)})") from None
-    if _json_depth_over(value, MAX_JSON_DEPTH):
+    if json_depth_over(value, MAX_JSON_DEPTH):
         raise ValueError(f"{path}: JSON nested deeper than {MAX_JSON_DEPTH} levels")
     return value
 

@@ -19,7 +19,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from ._backends import closest_within_limits
+from ._backends import clarabel_solve, closest_within_limits
 from ._problem import TensionProblem
 from ._result import Status
 
@@ -40,7 +40,6 @@ def closest_optimum(problem: TensionProblem, c: NDArray[np.float64], alpha_opt: 
     """
     import clarabel
 
-    from ._backends import clarabel_solve
 
     Nn, tp = problem.null_space, problem.particular
     q = Nn.T @ c

@@ -170,7 +170,7 @@ def _ones(size: int) -> np.ndarray:
 
 def solve_lbsc_batch(robot, X, W, T, lam, res, codes, sigma_min=None, weights=None, cost=None) -> None:
     """:func:`solve_lbsc_direct` over poses X (N, m) and wrenches W (N, m), into the arrays given."""
-    c = np.ones(robot.n_cables) if cost is None else kernel_array(cost)
+    c = _ones(robot.n_cables) if cost is None else kernel_array(cost)
     lbsc_1d_batch(robot_model(robot), X, W, _valid_weights(weights, robot.dof), float(sigma_min), c, T, lam, res,
                   codes)
 

@@ -32,7 +32,7 @@ from typing import Any, Iterator
 import numpy as np
 from numpy.typing import NDArray
 
-from .._files import MAX_FILE_BYTES, atomic_path, check_regular_file, short_repr
+from .._files import MAX_FILE_BYTES, atomic_path, check_regular_file, json_depth_over, short_repr
 from .conditions import CONDITION_NAMES, METRIC_NAMES
 from .grid import MAX_IN_MEMORY_BYTES, Grid
 
@@ -161,13 +161,14 @@ class WorkspaceResult:
         wrench closure and feasibility, the method (exact, or the solver fallback)."""
         out: dict[str, Any] = {}
         for n in self.masks:
-            row: dict[str, Any] = {"poses": len(self), "count": self.count(n), "fraction": self.fraction(n),
+            c = self.count(n)  # one pass over a stored mask's chunks, not one per quantity
+            row: dict[str, Any] = {"poses": len(self), "count": c, "fraction": c / len(self) if len(self) else 0.0,
                                    "time_s": self.times.get(n)}
             par = self.parameters.get(n)
             if isinstance(par, dict) and isinstance(par.get("method"), str):
                 row["method"] = par["method"]
             if self.grid is not None:
-                row["volume"] = self.volume(n)
+                row["volume"] = c * self.grid.cell
                 row["volume_unit"] = "m^2" if self.grid.dim == 2 or 1 in self.grid.shape else "m^3"
             out[n] = row
         for n, v in self.metrics.items():
@@ -299,9 +300,10 @@ def _json_depth(text: str) -> int:
 
 
 def _parse_meta(source: str, text: str) -> Any:
-    if _json_depth(text) > MAX_JSON_DEPTH:
+    depth = _json_depth(text)
+    if depth > MAX_JSON_DEPTH:
         raise _fail(source, "meta", f"a JSON text nested at most {MAX_JSON_DEPTH} deep (MAX_JSON_DEPTH)",
-                    f"deeper ({_json_depth(text)} levels)")
+                    f"deeper ({depth} levels)")
     try:
         return json.loads(text)
     except (ValueError, RecursionError) as exc:
@@ -504,18 +506,6 @@ def _check_store_array(src: str, root: Path, g: Any, fld: str, n: int, kind: str
     return StoredArray(a, src, fld)
 
 
-def _nesting(value: Any) -> int:
-    """The deepest nesting of lists and dicts in a parsed JSON value (iterative)."""
-    deepest, stack = 0, [(value, 1)]
-    while stack:
-        v, d = stack.pop()
-        if isinstance(v, (list, dict)):
-            deepest = max(deepest, d)
-            if d <= MAX_JSON_DEPTH:
-                stack.extend((x, d + 1) for x in (v.values() if isinstance(v, dict) else v))
-    return deepest
-
-
 def open_store(path: Path) -> WorkspaceResult:
     """A result backed by a Zarr store (masks and metrics stay on disk, read by chunks),
     checked against its grid; every chunk must be there."""
@@ -542,7 +532,7 @@ def open_store(path: Path) -> WorkspaceResult:
         raise _fail(src, "cdpr_workspace", "the workspace attributes (missing)")
     meta["times"] = times_raw
     meta["wall_time"] = wall_raw
-    if _nesting(meta) > MAX_JSON_DEPTH:
+    if json_depth_over(meta, MAX_JSON_DEPTH):
         raise _fail(src, "cdpr_workspace", f"attributes nested at most {MAX_JSON_DEPTH} deep (MAX_JSON_DEPTH)",
                     "deeper")
     robot, grid, n, conds, mets, params, times, wall = _check_meta(meta, src)
