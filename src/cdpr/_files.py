@@ -96,7 +96,7 @@ def _clip(text: str, limit: int = 160) -> str:
 
 
 # --- reading ----------------------------------------------------------------------------
-def _megabytes(n: int) -> str:
+def megabytes(n: int) -> str:
     return f"{n / (1024 * 1024):g} MB"
 
 
@@ -188,12 +188,12 @@ def read_bytes_limited(path: str | os.PathLike, what: str = "file", limit: int =
         try:
             size = os.fstat(fh.fileno()).st_size
             if size > limit:
-                raise FileLoadError(f"{p}: the {what} is {_megabytes(size)}, over the limit of {_megabytes(limit)}")
+                raise FileLoadError(f"{p}: the {what} is {megabytes(size)}, over the limit of {megabytes(limit)}")
             data = fh.read(limit + 1)
         except OSError as exc:
             raise FileLoadError(f"{p}: cannot read the {what} ({_clip(exc.strerror or str(exc))})") from None
     if len(data) > limit:
-        raise FileLoadError(f"{p}: the {what} is over the limit of {_megabytes(limit)}")
+        raise FileLoadError(f"{p}: the {what} is over the limit of {megabytes(limit)}")
     return data
 
 

@@ -40,6 +40,7 @@ from .._files import (
     check_output_name,
     check_regular_file,
     json_depth_over,
+    megabytes,
     open_regular_file,
     read_bytes_limited,
     short_repr,
@@ -212,14 +213,14 @@ class SimulationResult:
 
             if len(json_text) > MAX_METADATA_BYTES:
                 raise ValueError(f"{json_path}: the metadata would be over the limit of "
-                                 f"{_megabytes(MAX_METADATA_BYTES)}; not written")
+                                 f"{megabytes(MAX_METADATA_BYTES)}; not written")
             robot_path = folder / f"{name}{ROBOT_SUFFIX}"
             save_robot(self.robot, robot_path)
             meta["robot"] = {"file": robot_path.name, "sha256": hashlib.sha256(robot_path.read_bytes()).hexdigest()}
             json_text = json.dumps(meta, indent=2, default=_json_default)
         if len(json_text) > MAX_METADATA_BYTES:
             raise ValueError(f"{json_path}: the metadata would be over the limit of "
-                             f"{_megabytes(MAX_METADATA_BYTES)}; not written")
+                             f"{megabytes(MAX_METADATA_BYTES)}; not written")
         atomic_write_files({csv_path: csv_bytes, json_path: json_text})
         return csv_path, json_path
 
@@ -290,10 +291,6 @@ _FORMAT = "cdpr simulation result"
 _VERSION = 1
 #: the robot file of result ``<name>`` is ``<name>`` + this
 ROBOT_SUFFIX = ".robot.yaml"
-
-
-def _megabytes(n: int) -> str:
-    return f"{n / (1024 * 1024):g} MB"
 
 
 def _column_names(motion: str, n: int) -> list[str]:
@@ -434,15 +431,15 @@ def _read_rows(path: Path, meta_name: str, expected: list[str], manifest: dict[s
     with open_regular_file(path, f"result file (the rows of {meta_name})") as fh:
         size = os.fstat(fh.fileno()).st_size
         if size > MAX_RESULT_BYTES:
-            raise ValueError(f"{path}: the result file is {_megabytes(size)}, over the limit of "
-                             f"{_megabytes(MAX_RESULT_BYTES)}")
+            raise ValueError(f"{path}: the result file is {megabytes(size)}, over the limit of "
+                             f"{megabytes(MAX_RESULT_BYTES)}")
         digest = hashlib.sha256()
         read = 0
         for block in iter(lambda: fh.read(_BLOCK_BYTES), b""):
             digest.update(block)
             read += len(block)
             if read > MAX_RESULT_BYTES:
-                raise ValueError(f"{path}: the result file is over the limit of {_megabytes(MAX_RESULT_BYTES)}")
+                raise ValueError(f"{path}: the result file is over the limit of {megabytes(MAX_RESULT_BYTES)}")
         if digest.hexdigest() != manifest["sha256"]:
             raise ValueError(f"{path}: does not match its metadata {meta_name} (SHA-256 differs): "
                              "the file was truncated or changed, or a save was interrupted")

@@ -270,9 +270,10 @@ def _plot_spatial(res: ResultLike, names: list[str], trajectory: Any, heights: A
     PG = np.stack(np.meshgrid(xs[sub[0]], ys[sub[1]], zs[sub[2]], indexing="ij"), axis=-1).reshape(-1, 3)
     thinned = any(len(i) < n for i, n in zip(sub, grid.shape))
     for r, name in enumerate(names):
+        slices = _sample(res, name, [ix, iy, np.array(levels)])  # every level in one pass over the chunks
         for c, lv in enumerate(levels):
             ax = fig.add_subplot(len(names), ncols, r * ncols + c + 1)
-            img = _sample(res, name, [ix, iy, np.array([lv])])[:, :, 0].T
+            img = slices[:, :, c].T
             _panel(fig, ax, res, name, img, extent, f"at z = {zs[lv]:.3g} m{every}")
             _draw_frame(ax, robot)
             _draw_trajectory(ax, trajectory)
