@@ -47,12 +47,11 @@ def load_result_path(path: str | Path) -> tuple[SimulationResult, Path]:
     p = Path(path)
     if p.suffix == ".json" and not p.is_dir():
         return SimulationResult.load(p.parent, p.stem), p.parent
-    if not p.is_dir():
-        raise ValueError(f"{p}: no such result directory")
-    names = find_results(p)
+    names = find_results(p) if p.is_dir() else []
     if len(names) > 1:
         raise ValueError(f"{p}: holds {len(names)} results ({', '.join(names)}); name one: {p / names[0]}.json")
-    return SimulationResult.load(p), p
+    # the folder scanned once: its one result by name; none (or no folder) is said by load itself
+    return SimulationResult.load(p, names[0] if names else None), p
 
 
 def robot_for_result(result: SimulationResult, folder: Path | None = None,
