@@ -206,21 +206,20 @@ class SimulationResult:
                     "rows": int(data.shape[0]), "columns": cols}}
         if len(steps) > MAX_SAVED_MESSAGES:
             meta["messages_omitted"] = len(steps) - MAX_SAVED_MESSAGES
-        json_text = json.dumps(meta, indent=2, default=_json_default)  # a TypeError before anything is written
         csv_path, json_path = folder / f"{name}.csv", folder / f"{name}.json"
+        robot_path = folder / f"{name}{ROBOT_SUFFIX}"
         if self.robot is not None:
-            from ..robot_file import save_robot
+            from ..robot_file import dump_robot, save_robot
 
-            if len(json_text) > MAX_METADATA_BYTES:
-                raise ValueError(f"{json_path}: the metadata would be over the limit of "
-                                 f"{megabytes(MAX_METADATA_BYTES)}; not written")
-            robot_path = folder / f"{name}{ROBOT_SUFFIX}"
-            save_robot(self.robot, robot_path)
-            meta["robot"] = {"file": robot_path.name, "sha256": hashlib.sha256(robot_path.read_bytes()).hexdigest()}
-            json_text = json.dumps(meta, indent=2, default=_json_default)
+            # the checksum of the text save_robot writes (UTF-8), known before anything is written
+            robot_sha = hashlib.sha256(dump_robot(self.robot).encode("utf-8")).hexdigest()
+            meta["robot"] = {"file": robot_path.name, "sha256": robot_sha}
+        json_text = json.dumps(meta, indent=2, default=_json_default)  # a TypeError before anything is written
         if len(json_text) > MAX_METADATA_BYTES:
             raise ValueError(f"{json_path}: the metadata would be over the limit of "
                              f"{megabytes(MAX_METADATA_BYTES)}; not written")
+        if self.robot is not None:
+            save_robot(self.robot, robot_path)
         atomic_write_files({csv_path: csv_bytes, json_path: json_text})
         return csv_path, json_path
 
