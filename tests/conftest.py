@@ -59,6 +59,21 @@ def random_robot(rng: np.random.Generator, motion: str, n: int | None = None, *,
     )
 
 
+def with_pulleys(rng: np.random.Generator, robot: CableRobot, *, point_anchors: int = 1) -> CableRobot:
+    """``robot`` with a swivelling exit pulley on every cable but ``point_anchors`` of them:
+    radii 1-10 cm, random unit axes (in the plane for planar robots) and random length offsets
+    (docs/pulleys.md); the anchors are 1.5 m or more from the origin, so poses near it keep
+    every attachment point outside the wheels and off the axes."""
+    import dataclasses
+
+    n, d = robot.n_cables, robot.motion.dim
+    radii = rng.uniform(0.01, 0.1, n)
+    radii[rng.permutation(n)[:point_anchors]] = 0.0
+    axes = rng.normal(size=(n, d))
+    return dataclasses.replace(robot, name=robot.name + "-pulleys", pulley_radii=radii, pulley_axes=axes,
+                               length_offsets=rng.uniform(0.0, 0.5, n))
+
+
 def random_pose(rng: np.random.Generator, robot: CableRobot) -> np.ndarray:
     """A random array-form pose near the origin (rotations up to about 0.5 rad)."""
     mp = robot.motion
@@ -71,12 +86,15 @@ def random_pose(rng: np.random.Generator, robot: CableRobot) -> np.ndarray:
     return x
 
 
-def robot_cases(seed: int, count: int):
-    """``count`` (robot, pose) pairs over every motion pattern, seeded."""
+def robot_cases(seed: int, count: int, *, pulleys: bool = False):
+    """``count`` (robot, pose) pairs over every motion pattern, seeded; ``pulleys``: every
+    robot with pulleys (:func:`with_pulleys`)."""
     rng = np.random.default_rng(seed)
     out = []
     for k in range(count):
         r = random_robot(rng, MOTIONS[k % 4])
+        if pulleys:
+            r = with_pulleys(rng, r)
         out.append((r, random_pose(rng, r)))
     return out
 

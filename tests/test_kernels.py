@@ -28,8 +28,8 @@ from cdpr.sim import _plant_kernels as pk
 from cdpr.tensions import _problem_kernels as tk
 from conftest import MOTIONS, random_pose, random_robot, robot_cases
 
-CASES = robot_cases(seed=21, count=24)
-IDS = [f"{r.motion}-{k}" for k, (r, _) in enumerate(CASES)]
+CASES = robot_cases(seed=21, count=24) + robot_cases(seed=22, count=12, pulleys=True)
+IDS = [f"{r.motion}-{'pulleys-' if r.has_pulleys else ''}{k}" for k, (r, _) in enumerate(CASES)]
 
 
 def lifted(v):
@@ -194,7 +194,7 @@ def test_mechanics_kernels_match_the_batched_definitions(robot, x):
     np.testing.assert_allclose(kk.cable_lengths_at(model, x), robot.cable_lengths(x), atol=1e-13)
     AT = kk.structure(model, r, u)
     np.testing.assert_allclose(AT, robot.structure_matrix(x), atol=1e-13)
-    D = sk.derivative_blocks(model, r, u, L)
+    D = sk.derivative_blocks(model, p, r, u, L)
     np.testing.assert_allclose(np.moveaxis(D, 0, -1), cdpr.structure_matrix_derivative(robot, x), atol=1e-12)
     np.testing.assert_allclose(sk.derivative_blocks_at(model, p, R), D, atol=0)
     t = np.linspace(1.0, 30.0, robot.n_cables)

@@ -166,6 +166,7 @@ def test_radius_to_zero_is_the_point_anchor(motion):
     class Cables:  # what _geometry reads of a robot
         def __init__(self, anchors, d):
             self.anchors, self.attachments, self.motion = anchors, np.zeros_like(anchors), MOTION_PATTERNS[motion]
+            self.has_pulleys, self.length_offsets = False, np.zeros(len(anchors))
 
     rng = np.random.default_rng(230)
     d = MOTION_PATTERNS[motion].dim

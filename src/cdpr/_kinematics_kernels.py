@@ -11,7 +11,8 @@ import numpy as np
 from numba import njit
 
 from ._linalg import add_scaled, mat3
-from ._model import MOTION_1R2T, MOTION_2T, MOTION_3R3T
+from ._model import MOTION_1R2T, MOTION_2T, MOTION_3R3T, PULLEY_OK
+from ._pulley_kernels import pulley_cable_point
 
 
 @njit(cache=True)
@@ -97,18 +98,32 @@ def rotation_log(R):
 @njit(cache=True)
 def cable_geometry_into(model, p, R, r, u, L):
     """Cable geometry at the frame (p (3,), R (3, 3)) written into r (n, 3) = R b_i, u (n, 3)
-    unit vectors toward the anchors and L (n,) lengths, m.  A zero-length cable gets a NaN
-    unit vector (callers test L)."""
+    unit vectors along the free segments (toward the anchors or the pulleys' exit points) and
+    L (n,) lengths, m, the length offsets included.  A cable with no geometry (zero free
+    length; an attachment point inside a pulley's wheel or on its swivel axis) gets L = 0
+    and a NaN unit vector (callers test L).  Pulleys: :func:`cdpr._pulley_kernels.pulley_cable_point`."""
     anchors, attachments = model.anchors, model.attachments
+    radii, offsets = model.pulley_radii, model.length_offsets
     for i in range(anchors.shape[0]):
         for k in range(3):
             r[i, k] = R[k, 0] * attachments[i, 0] + R[k, 1] * attachments[i, 1] + R[k, 2] * attachments[i, 2]
+        if radii[i] > 0.0:
+            _, _, _, _, _, _, _, _, _, li, u0, u1, u2, code = pulley_cable_point(
+                i, anchors, model.pulley_axes, model.pulley_references, radii, offsets, p[0] + r[i, 0],
+                p[1] + r[i, 1], p[2] + r[i, 2])
+            if code == PULLEY_OK:
+                L[i] = li
+                u[i, 0], u[i, 1], u[i, 2] = u0, u1, u2
+            else:
+                L[i] = 0.0
+                u[i, 0], u[i, 1], u[i, 2] = np.nan, np.nan, np.nan
+            continue
         c0 = anchors[i, 0] - p[0] - r[i, 0]
         c1 = anchors[i, 1] - p[1] - r[i, 1]
         c2 = anchors[i, 2] - p[2] - r[i, 2]
         li = np.sqrt(c0 * c0 + c1 * c1 + c2 * c2)
-        L[i] = li
         inv = 1.0 / li if li > 0.0 else np.nan
+        L[i] = li + offsets[i] if li > 0.0 else 0.0
         u[i, 0], u[i, 1], u[i, 2] = c0 * inv, c1 * inv, c2 * inv
 
 

@@ -25,6 +25,7 @@ __all__ = [
     "OPTIMAL", "INFEASIBLE", "SINGULAR", "UNBOUNDED", "SOLVER_ERROR", "BOUND_UNREACHABLE", "HAND_OVER",
     "WINCH_FORCE", "WINCH_LENGTH", "WINCH_CODES", "TENSION_STEP_LP", "TENSION_STEP_LBSC",
     "PLANT_OK", "PLANT_NAN", "PLANT_ESCAPED", "RANK_TOL",
+    "PULLEY_OK", "PULLEY_ON_AXIS", "PULLEY_INSIDE", "PULLEY_TOL",
     "RobotModel", "robot_model", "kernel_array",
 ]
 
@@ -66,6 +67,13 @@ PLANT_OK = 0       #: integrated
 PLANT_NAN = 1      #: the state became NaN or infinite
 PLANT_ESCAPED = 2  #: a cable is longer than physically possible (the platform has escaped)
 
+# --- pulley geometry (``cdpr.pulleys``, docs/pulleys.md) ---------------------------------
+PULLEY_OK = 0       #: B outside the wheel's circle and off the swivel axis
+PULLEY_ON_AXIS = 1  #: singular: B on the swivel axis (the swivel angle is undefined)
+PULLEY_INSIDE = 2   #: invalid: B inside or on the wheel's circle (no free segment); r = 0: B on A
+#: m: B within this distance of the swivel axis is on it; a free segment this short is none
+PULLEY_TOL = 1e-12
+
 #: relative singular-value threshold below which the structure matrix counts as rank-deficient
 RANK_TOL = 1e-9
 
@@ -79,8 +87,12 @@ class RobotModel(NamedTuple):
     spatial ``(f, m)`` 6-vector; ``anchors`` (n, 3) m base frame; ``attachments`` (n, 3) m
     platform frame; ``stiffness`` (n,) N/m; ``mass`` kg; ``com`` (3,) m platform frame;
     ``inertia`` (3, 3) kg m^2 about the COM (planar: ``diag(1, 1, Izz)``, point: zeros);
-    ``gravity`` (3,) m/s^2; ``tension_min``, ``tension_max`` (n,) N.  All float arrays are
-    C-contiguous, float64 and writeable (one compiled specialisation).
+    ``gravity`` (3,) m/s^2; ``tension_min``, ``tension_max`` (n,) N; the pulleys
+    (docs/pulleys.md): ``pulley_radii`` (n,) m (0: a point anchor), ``pulley_axes`` and
+    ``pulley_references`` (n, 3) unit vectors (zero rows for point anchors),
+    ``length_offsets`` (n,) m (winch to anchor, added to every length); ``has_pulleys``
+    whether any radius is positive.  All float arrays are C-contiguous, float64 and
+    writeable (one compiled specialisation).
     """
 
     motion: int
@@ -94,6 +106,11 @@ class RobotModel(NamedTuple):
     gravity: np.ndarray
     tension_min: np.ndarray
     tension_max: np.ndarray
+    pulley_radii: np.ndarray
+    pulley_axes: np.ndarray
+    pulley_references: np.ndarray
+    length_offsets: np.ndarray
+    has_pulleys: bool
 
 
 def kernel_array(x: Any, ndim: int | None = None) -> np.ndarray:
@@ -133,6 +150,11 @@ def _build(robot: Any) -> RobotModel:
         gravity=_lift(robot.gravity),
         tension_min=kernel_array(robot.tension_min),
         tension_max=kernel_array(robot.tension_max),
+        pulley_radii=kernel_array(robot.pulley_radii),
+        pulley_axes=_lift(robot.pulley_axes),
+        pulley_references=_lift(robot.pulley_references),
+        length_offsets=kernel_array(robot.length_offsets),
+        has_pulleys=bool(np.any(robot.pulley_radii > 0.0)),
     )
 
 
@@ -140,7 +162,8 @@ def _content_key(robot: Any) -> tuple:
     return (str(robot.motion), robot.anchors.tobytes(), robot.attachments.tobytes(),
             robot.cable_stiffness.tobytes(), float(robot.mass), robot.center_of_mass.tobytes(),
             np.asarray(robot.inertia).tobytes(), robot.gravity.tobytes(), robot.tension_min.tobytes(),
-            robot.tension_max.tobytes())
+            robot.tension_max.tobytes(), robot.pulley_radii.tobytes(), robot.pulley_axes.tobytes(),
+            robot.length_offsets.tobytes())
 
 
 def robot_model(robot: Any) -> RobotModel:

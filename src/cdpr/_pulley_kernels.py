@@ -7,8 +7,8 @@ same floating-point operations in the same order, and ``tests/test_pulleys.py`` 
 two.  Loops and scalars only (no array expressions, slices or ``np.linalg``: see
 docs/architecture.md, "Compile time").
 
-The status codes and the tolerance live here, at the bottom, so that the kernels and
-:mod:`cdpr.pulleys` share one definition.
+The status codes and the tolerance live in :mod:`cdpr._model` (re-exported here), so that
+the kernels, :mod:`cdpr.pulleys` and the robot's validation share one definition.
 """
 
 from __future__ import annotations
@@ -16,14 +16,10 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-__all__ = ["PULLEY_OK", "PULLEY_ON_AXIS", "PULLEY_INSIDE", "PULLEY_TOL", "pulley_cable", "pulley_lengths_into",
-           "pulley_cable_into", "pulley_geometry_into"]
+from ._model import PULLEY_INSIDE, PULLEY_OK, PULLEY_ON_AXIS, PULLEY_TOL
 
-PULLEY_OK = 0       #: B outside the wheel's circle and off the swivel axis
-PULLEY_ON_AXIS = 1  #: singular: B on the swivel axis (the swivel angle is undefined)
-PULLEY_INSIDE = 2   #: invalid: B inside or on the wheel's circle (no free segment); r = 0: B on A
-#: m: B within this distance of the swivel axis is on it; a free segment this short is none
-PULLEY_TOL = 1e-12
+__all__ = ["PULLEY_OK", "PULLEY_ON_AXIS", "PULLEY_INSIDE", "PULLEY_TOL", "pulley_cable", "pulley_cable_point",
+           "pulley_unit_derivative", "pulley_lengths_into", "pulley_cable_into", "pulley_geometry_into"]
 
 
 @njit(cache=True)
@@ -37,10 +33,18 @@ def pulley_cable(i, anchors, axes, references, radii, offsets, points):
     angle beta (rad), the cable length (m), the unit vector u toward the pulley and the
     ``PULLEY_*`` code.
     """
+    return pulley_cable_point(i, anchors, axes, references, radii, offsets, points[i, 0], points[i, 1],
+                              points[i, 2])
+
+
+@njit(cache=True)
+def pulley_cable_point(i, anchors, axes, references, radii, offsets, B0, B1, B2):
+    """:func:`pulley_cable` with the attachment point B of cable i given as its three
+    coordinates (m, base frame): the form the robot's kernels call (they hold B as scalars)."""
     a0, a1, a2 = axes[i, 0], axes[i, 1], axes[i, 2]
-    q0 = points[i, 0] - anchors[i, 0]
-    q1 = points[i, 1] - anchors[i, 1]
-    q2 = points[i, 2] - anchors[i, 2]
+    q0 = B0 - anchors[i, 0]
+    q1 = B1 - anchors[i, 1]
+    q2 = B2 - anchors[i, 2]
     r = radii[i]
     h = q0 * a0 + q1 * a1 + q2 * a2
     w0, w1, w2 = q0 - h * a0, q1 - h * a1, q2 - h * a2
@@ -116,7 +120,6 @@ def pulley_cable_into(i, anchors, axes, references, radii, offsets, points, swiv
     a0, a1, a2 = axes[i, 0], axes[i, 1], axes[i, 2]
     r = radii[i]
     n0, n1, n2 = sb * a0 - cb * e0, sb * a1 - cb * e1, sb * a2 - cb * e2
-    b0, b1, b2 = a1 * e2 - a2 * e1, a2 * e0 - a0 * e2, a0 * e1 - a1 * e0
     lift = r * (1.0 - cb)
     swivel[i, 0], swivel[i, 1], swivel[i, 2] = e0, e1, e2
     centers[i, 0], centers[i, 1], centers[i, 2] = anchors[i, 0] + r * e0, anchors[i, 1] + r * e1, anchors[i, 2] + r * e2
@@ -125,28 +128,8 @@ def pulley_cable_into(i, anchors, axes, references, radii, offsets, points, swiv
     exit_points[i, 2] = anchors[i, 2] + r * sb * a2 + lift * e2
     normals[i, 0], normals[i, 1], normals[i, 2] = n0, n1, n2
     units[i, 0], units[i, 1], units[i, 2] = u0, u1, u2
-    if r == 0.0:  # a point anchor: du/dB = -(I - u u^T) / |A - B|
-        for j in range(3):
-            for k in range(3):
-                unit_derivatives[i, j, k] = units[i, j] * units[i, k] / free if code == PULLEY_OK else 0.0
-            if code == PULLEY_OK:
-                unit_derivatives[i, j, j] = unit_derivatives[i, j, j] - 1.0 / free
-    else:
-        # du/dB = -(n n^T / free + sin(beta) / rho  b b^T); sin(beta) / rho as
-        # (1 + cb) / (free (1 + cb) + r sb) where cos(beta) >= 0 (finite as B nears the axis in front)
-        kn = 0.0 if code == PULLEY_INSIDE else 1.0 / free
-        if cb >= 0.0:
-            num, den = 1.0 + cb, free * (1.0 + cb) + r * sb
-        else:
-            num, den = sb, rho
-        kb = 0.0
-        if (code == PULLEY_OK or (code == PULLEY_ON_AXIS and h > 0.0)) and den != 0.0:
-            kb = num / den
-        nv = (n0, n1, n2)
-        bv = (b0, b1, b2)
-        for j in range(3):
-            for k in range(3):
-                unit_derivatives[i, j, k] = -(kn * nv[j] * nv[k] + kb * bv[j] * bv[k])
+    pulley_unit_derivative(r, h, rho, e0, e1, e2, free, cb, sb, u0, u1, u2, code, a0, a1, a2,
+                           unit_derivatives[i])
     # swivel angle: e from the reference f about the axis (right hand): atan2((a x f).e, f.e)
     f0, f1, f2 = references[i, 0], references[i, 1], references[i, 2]
     g0, g1, g2 = a1 * f2 - a2 * f1, a2 * f0 - a0 * f2, a0 * f1 - a1 * f0
@@ -164,3 +147,39 @@ def pulley_geometry_into(anchors, axes, references, radii, offsets, points, swiv
     for i in range(anchors.shape[0]):
         pulley_cable_into(i, anchors, axes, references, radii, offsets, points, swivel, centers, exit_points,
                           units, normals, unit_derivatives, scalars, status)
+
+
+@njit(cache=True)
+def pulley_unit_derivative(r, h, rho, e0, e1, e2, free, cb, sb, u0, u1, u2, code, a0, a1, a2, out):
+    """du/dB (3, 3) of one cable, 1/m, written into ``out``, from the values of
+    :func:`pulley_cable_point` (its ``h, rho, e, free, cb, sb, u, code``), the radius ``r``
+    and the unit axis ``a``: ``-(n n^T / free + sin(beta) / rho  b b^T)`` (docs/pulleys.md);
+    a point anchor (r = 0) ``-(I - u u^T) / |A - B|``; 0 where the pose is invalid."""
+    if r == 0.0:
+        for j in range(3):
+            for k in range(3):
+                out[j, k] = 0.0
+        if code == PULLEY_OK:
+            uv = (u0, u1, u2)
+            for j in range(3):
+                for k in range(3):
+                    out[j, k] = uv[j] * uv[k] / free
+                out[j, j] = out[j, j] - 1.0 / free
+        return
+    # sin(beta) / rho as (1 + cb) / (free (1 + cb) + r sb) where cos(beta) >= 0 (finite as B nears
+    # the axis in front of A)
+    n0, n1, n2 = sb * a0 - cb * e0, sb * a1 - cb * e1, sb * a2 - cb * e2
+    b0, b1, b2 = a1 * e2 - a2 * e1, a2 * e0 - a0 * e2, a0 * e1 - a1 * e0
+    kn = 0.0 if code == PULLEY_INSIDE else 1.0 / free
+    if cb >= 0.0:
+        num, den = 1.0 + cb, free * (1.0 + cb) + r * sb
+    else:
+        num, den = sb, rho
+    kb = 0.0
+    if (code == PULLEY_OK or (code == PULLEY_ON_AXIS and h > 0.0)) and den != 0.0:
+        kb = num / den
+    nv = (n0, n1, n2)
+    bv = (b0, b1, b2)
+    for j in range(3):
+        for k in range(3):
+            out[j, k] = -(kn * nv[j] * nv[k] + kb * bv[j] * bv[k])

@@ -4,21 +4,23 @@
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from ._files import short_repr
+from ._model import PULLEY_TOL
 from .motion import MOTION_PATTERNS, MotionPattern
 from .motion import motion_of as _motion
 
-__all__ = ["RobotValidationError", "field_label", "home_reach", "validate_robot"]
+__all__ = ["RobotValidationError", "field_label", "home_reach", "validate_robot", "validate_pulleys"]
 
 #: the array fields of a robot (validated into read-only float arrays)
 _ARRAY_FIELDS = ("anchors", "attachments", "cable_stiffness", "tension_min", "tension_max", "inertia",
-                 "center_of_mass", "gravity", "home_pose", "workspace_box")
+                 "center_of_mass", "gravity", "home_pose", "workspace_box", "pulley_radii", "pulley_axes",
+                 "length_offsets")
 
 
 class RobotValidationError(ValueError):
@@ -129,6 +131,94 @@ def _inertia(mp: MotionPattern, value: Any) -> NDArray[np.float64]:
     return a
 
 
+def _field(cable: int, name: str) -> tuple:
+    """The path of a cable's pulley field for :class:`RobotValidationError` (its label is
+    the robot file's field name, e.g. ``cables[2].pulley.radius``)."""
+    return (f"cables[{cable}].{name}",)
+
+
+def _has_bool(value: Any, depth: int = 0) -> bool:
+    """True when a (nested) list holds a bool (``np.asarray`` would read it as 0 or 1)."""
+    if isinstance(value, (bool, np.bool_)):
+        return True
+    if isinstance(value, (list, tuple)) and depth < 3:
+        return any(_has_bool(v, depth + 1) for v in value)
+    return isinstance(value, np.ndarray) and value.dtype.kind == "b"
+
+
+def _numbers(name: str, value: Any, shape: tuple[int, ...], what: str) -> NDArray[np.float64]:
+    """``value`` as a float array of ``shape``; anything else is a ``ValueError`` naming ``name``."""
+    err = RobotValidationError((name,), what, short_repr(value))
+    if value is None or isinstance(value, (str, bytes)) or _has_bool(value):
+        raise err
+    try:
+        arr = np.asarray(value)
+    except (TypeError, ValueError):
+        raise err from None
+    if arr.dtype.kind not in "iuf":
+        raise err
+    if arr.shape != shape:
+        raise RobotValidationError((name,), what, f"shape {arr.shape}")
+    return np.array(arr, dtype=float)
+
+
+def validate_pulleys(radii: Any, axes: Any, dim: int, length_offsets: Any, cables: Sequence[int] | None,
+                     point_radius: bool, count: int | None = None,
+                     names: tuple[str, str, str] = ("radii", "axes", "length_offsets"),
+                     ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """The rules of :func:`cdpr.pulleys.check_pulleys` and of a robot's pulleys: ``(radii (k,),
+    unit axes (k, dim), length offsets (k,))``, new float arrays.
+
+    ``point_radius``: a radius of 0 is allowed (a point anchor; its axis is not used: it
+    comes back normalised where it is finite and nonzero, else as zeros); ``count``: the number of pulleys (default: the
+    number of radii); ``cables``: each pulley's cable index, for the field names
+    (``cables[i].pulley.radius``, ``cables[i].pulley.axis``, ``cables[i].length_offset``);
+    ``names``: the arguments' names, in the message of a wrong shape.
+    """
+    if dim not in (2, 3):
+        raise ValueError(f"dim must be 2 or 3; got {short_repr(dim)}")
+    if count is None:
+        shape: tuple[int, ...] = ()
+        try:
+            if radii is not None and not isinstance(radii, (str, bytes)):
+                shape = np.shape(radii)
+        except ValueError:  # ragged
+            pass
+        if len(shape) != 1:
+            raise RobotValidationError((names[0],), "one radius per pulley (a 1-D list of numbers, m)",
+                                       short_repr(radii))
+        count = shape[0]
+    k = count
+    index = list(range(k)) if cables is None else [int(i) for i in cables]
+    if len(index) != k:
+        raise ValueError(f"cables: expected {k} cable indices, one per pulley; got {len(index)}")
+    rad = _numbers(names[0], radii, (k,), f"{k} radii, one per pulley (m)")
+    ax = _numbers(names[1], axes, (k, dim), f"a ({k}, {dim}) array: one {dim}-vector swivel axis per pulley")
+    off = (np.zeros(k) if length_offsets is None else
+           _numbers(names[2], length_offsets, (k,), f"{k} length offsets, one per pulley (m)"))
+    least = "a finite number >= 0 (m; 0: a point anchor)" if point_radius else "a positive finite number (m)"
+    for p, i in enumerate(index):
+        ok_radius = np.isfinite(rad[p]) and (rad[p] >= 0 if point_radius else rad[p] > 0)
+        if not ok_radius:
+            raise RobotValidationError(_field(i, "pulley.radius"), least, short_repr(float(rad[p])))
+        if not (np.isfinite(off[p]) and off[p] >= 0):
+            raise RobotValidationError(_field(i, "length_offset"), "a finite number >= 0 (m)",
+                                       short_repr(float(off[p])))
+        if rad[p] == 0.0:  # a point anchor: the axis is not used (normalised where it can be)
+            norm = float(np.sqrt(np.sum(ax[p] * ax[p]))) if np.all(np.isfinite(ax[p])) else 0.0
+            ax[p] = ax[p] / norm if norm > PULLEY_TOL else 0.0
+            continue
+        if not np.all(np.isfinite(ax[p])):
+            raise RobotValidationError(_field(i, "pulley.axis"), f"{dim} finite numbers",
+                                       short_repr(ax[p].tolist()))
+        norm = float(np.sqrt(np.sum(ax[p] * ax[p])))
+        if not norm > PULLEY_TOL:
+            raise RobotValidationError(_field(i, "pulley.axis"), f"a nonzero {dim}-vector (norm > {PULLEY_TOL:g})",
+                                       short_repr(ax[p].tolist()))
+        ax[p] = ax[p] / norm
+    return rad, ax, off
+
+
 def validate_robot(values: Mapping[str, Any]) -> dict[str, Any]:
     """Check every field of a robot and return them normalised (arrays float, read-only).
 
@@ -155,7 +245,14 @@ def validate_robot(values: Mapping[str, Any]) -> dict[str, Any]:
     * the position of ``home_pose`` within ``workspace_box`` (when both are given) and within
       :func:`home_reach`: between the anchors (their bounding box grown by the largest
       attachment distance), unbounded only in the direction gravity pulls;
-    * cable names all different (a case event names a cable by its name).
+    * cable names all different (a case event names a cable by its name);
+    * ``pulley_radii`` None (no pulleys) or a number or n numbers, finite, >= 0 m (0: the
+      cable leaves from a point anchor); ``pulley_axes`` (n, d), finite and nonzero where
+      the radius is positive, normalised (zeros where it is 0); ``length_offsets`` None or a
+      number or n numbers, finite, >= 0 m (docs/pulleys.md; the fields are named as the
+      robot file names them, ``cables[i].pulley.radius`` ...); arrays of zeros for another
+      number of cables mean none (so ``dataclasses.replace(robot, anchors=...)`` works on a
+      robot without pulleys).
 
     Raises :class:`RobotValidationError` (a ``ValueError``) naming the first field that
     breaks a rule, what was expected and the value.
@@ -272,6 +369,18 @@ def validate_robot(values: Mapping[str, Any]) -> dict[str, Any]:
             raise RobotValidationError(("references", i), "a reference (a string)", short_repr(ref))
     out["references"] = list(refs)
     out["workspace_box"] = _workspace_box(values["workspace_box"], d)
+    radii, axes, offsets = (_none_when_zeros(values.get(key), n) for key in ("pulley_radii", "pulley_axes",
+                                                                            "length_offsets"))
+    if radii is not None and not isinstance(radii, (str, bytes)) and np.ndim(radii) == 0:
+        radii = [radii] * n
+    if radii is not None and axes is None:
+        raise RobotValidationError(("pulley_axes",), f"an ({n}, {d}) array: the swivel axis of each cable's pulley "
+                                   "(given pulley_radii)")
+    if offsets is not None and not isinstance(offsets, (str, bytes)) and np.ndim(offsets) == 0:
+        offsets = [offsets] * n
+    out["pulley_radii"], out["pulley_axes"], out["length_offsets"] = validate_pulleys(
+        np.zeros(n) if radii is None else radii, np.zeros((n, d)) if axes is None else axes, d, offsets, None,
+        point_radius=True, count=n, names=("pulley_radii", "pulley_axes", "length_offsets"))
     if out["home_pose"] is not None:
         _check_home_position(out["home_pose"][:d], out)
 
@@ -279,6 +388,15 @@ def validate_robot(values: Mapping[str, Any]) -> dict[str, Any]:
         if out[key] is not None:
             out[key] = _frozen(out[key])
     return out
+
+
+def _none_when_zeros(value: Any, n: int) -> Any:
+    """None for a value that says "none" for another number of cables than n: an array of
+    zeros (``dataclasses.replace(robot, anchors=fewer)`` on a robot without pulleys)."""
+    if isinstance(value, np.ndarray) and value.dtype.kind in "iuf" and value.ndim >= 1 and value.shape[0] != n \
+            and not np.any(value):
+        return None
+    return value
 
 
 def _workspace_box(value: Any, d: int) -> NDArray[np.float64] | None:

@@ -72,13 +72,12 @@ from typing import Any, NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ._files import short_repr
-from ._pulley_kernels import PULLEY_INSIDE, PULLEY_OK, PULLEY_ON_AXIS, PULLEY_TOL
-from ._robot_validation import RobotValidationError
+from ._model import PULLEY_INSIDE, PULLEY_OK, PULLEY_ON_AXIS, PULLEY_TOL
+from ._robot_validation import validate_pulleys
 
 __all__ = ["PULLEY_OK", "PULLEY_ON_AXIS", "PULLEY_INSIDE", "PULLEY_TOL", "STATUS_TEXT", "Pulleys", "PulleyArrays",
-           "PulleyGeometry", "check_pulleys", "swivel_references", "pulley_geometry", "pulley_lengths_and_units",
-           "kernel_arrays"]
+           "PulleyGeometry", "check_pulleys", "cable_paths", "robot_pulleys", "geometry_of", "swivel_references",
+           "pulley_geometry", "pulley_lengths_and_units", "kernel_arrays"]
 
 #: what each status code means (docs, messages)
 STATUS_TEXT = {
@@ -145,37 +144,6 @@ class PulleyGeometry:
         return self.status == PULLEY_OK
 
 
-def _field(cable: int, name: str) -> tuple:
-    """The path of a cable's pulley field for :class:`RobotValidationError` (its label is
-    the robot file's field name, e.g. ``cables[2].pulley.radius``)."""
-    return (f"cables[{cable}].{name}",)
-
-
-def _has_bool(value: Any, depth: int = 0) -> bool:
-    """True when a (nested) list holds a bool (``np.asarray`` would read it as 0 or 1)."""
-    if isinstance(value, (bool, np.bool_)):
-        return True
-    if isinstance(value, (list, tuple)) and depth < 3:
-        return any(_has_bool(v, depth + 1) for v in value)
-    return isinstance(value, np.ndarray) and value.dtype.kind == "b"
-
-
-def _numbers(name: str, value: Any, shape: tuple[int, ...], what: str) -> NDArray[np.float64]:
-    """``value`` as a float array of ``shape``; anything else is a ``ValueError`` naming ``name``."""
-    err = RobotValidationError((name,), what, short_repr(value))
-    if value is None or isinstance(value, (str, bytes)) or _has_bool(value):
-        raise err
-    try:
-        arr = np.asarray(value)
-    except (TypeError, ValueError):
-        raise err from None
-    if arr.dtype.kind not in "iuf":
-        raise err
-    if arr.shape != shape:
-        raise RobotValidationError((name,), what, f"shape {arr.shape}")
-    return np.array(arr, dtype=float)
-
-
 def swivel_references(axes: ArrayLike) -> NDArray[np.float64]:
     """The reference directions (k, d) where the swivel angle is 0, for unit axes (k, d).
 
@@ -193,50 +161,6 @@ def swivel_references(axes: ArrayLike) -> NDArray[np.float64]:
     return f / np.linalg.norm(f, axis=-1, keepdims=True)
 
 
-def _validated(radii: Any, axes: Any, dim: int, length_offsets: Any, cables: Sequence[int] | None,
-               point_radius: bool, count: int | None = None) -> Pulleys:
-    """The rules of :func:`check_pulleys`; ``point_radius``: a radius of 0 is allowed (a point
-    anchor); ``count``: the number of pulleys (default: the number of radii)."""
-    if dim not in (2, 3):
-        raise ValueError(f"dim must be 2 or 3; got {short_repr(dim)}")
-    if count is None:
-        shape: tuple[int, ...] = ()
-        try:
-            if radii is not None and not isinstance(radii, (str, bytes)):
-                shape = np.shape(radii)
-        except ValueError:  # ragged
-            pass
-        if len(shape) != 1:
-            raise RobotValidationError(("radii",), "one radius per pulley (a 1-D list of numbers, m)",
-                                       short_repr(radii))
-        count = shape[0]
-    k = count
-    index = list(range(k)) if cables is None else [int(i) for i in cables]
-    if len(index) != k:
-        raise ValueError(f"cables: expected {k} cable indices, one per pulley; got {len(index)}")
-    rad = _numbers("radii", radii, (k,), f"{k} radii, one per pulley (m)")
-    ax = _numbers("axes", axes, (k, dim), f"a ({k}, {dim}) array: one {dim}-vector swivel axis per pulley")
-    off = (np.zeros(k) if length_offsets is None else
-           _numbers("length_offsets", length_offsets, (k,), f"{k} length offsets, one per pulley (m)"))
-    least = "a finite number >= 0 (m; 0: a point anchor)" if point_radius else "a positive finite number (m)"
-    for p, i in enumerate(index):
-        ok_radius = np.isfinite(rad[p]) and (rad[p] >= 0 if point_radius else rad[p] > 0)
-        if not ok_radius:
-            raise RobotValidationError(_field(i, "pulley.radius"), least, short_repr(float(rad[p])))
-        if not np.all(np.isfinite(ax[p])):
-            raise RobotValidationError(_field(i, "pulley.axis"), f"{dim} finite numbers",
-                                       short_repr(ax[p].tolist()))
-        norm = float(np.sqrt(np.sum(ax[p] * ax[p])))
-        if not norm > PULLEY_TOL:
-            raise RobotValidationError(_field(i, "pulley.axis"), f"a nonzero {dim}-vector (norm > {PULLEY_TOL:g})",
-                                       short_repr(ax[p].tolist()))
-        ax[p] = ax[p] / norm
-        if not (np.isfinite(off[p]) and off[p] >= 0):
-            raise RobotValidationError(_field(i, "length_offset"), "a finite number >= 0 (m)",
-                                       short_repr(float(off[p])))
-    return Pulleys(rad, ax, off, swivel_references(ax))
-
-
 def check_pulleys(radii: Any, axes: Any, dim: int, *, length_offsets: Any = None,
                   cables: Sequence[int] | None = None) -> Pulleys:
     """Validate k pulleys and return them clean (float arrays, axes normalised).
@@ -249,7 +173,8 @@ def check_pulleys(radii: Any, axes: Any, dim: int, *, length_offsets: Any = None
     field as the robot file spells it: ``cables[i].pulley.radius``, ``cables[i].pulley.axis``,
     ``cables[i].length_offset``; a wrong shape names the argument.
     """
-    return _validated(radii, axes, dim, length_offsets, cables, point_radius=False)
+    rad, ax, off = validate_pulleys(radii, axes, dim, length_offsets, cables, point_radius=False)
+    return Pulleys(rad, ax, off, swivel_references(ax))
 
 
 def _lift(v: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -264,7 +189,9 @@ def _inputs(anchors: Any, axes: Any, radii: Any, length_offsets: Any) -> tuple[N
         raise ValueError(f"anchors: expected a (k, 2) or (k, 3) array (m); got shape {A.shape}")
     if not np.all(np.isfinite(A)):
         raise ValueError("anchors: expected finite numbers (m)")
-    return A, _validated(radii, axes, A.shape[1], length_offsets, None, point_radius=True, count=A.shape[0])
+    rad, ax, off = validate_pulleys(radii, axes, A.shape[1], length_offsets, None, point_radius=True,
+                                    count=A.shape[0])
+    return A, Pulleys(rad, ax, off, swivel_references(ax))
 
 
 def kernel_arrays(anchors: ArrayLike, axes: ArrayLike, radii: ArrayLike,
@@ -408,8 +335,28 @@ def pulley_geometry(anchors: ArrayLike, axes: ArrayLike, radii: ArrayLike, point
     finite; singular and invalid poses are flagged in ``status``, never NaN.
     """
     A, p = _inputs(anchors, axes, radii, length_offsets)
+    return geometry_of(A, p, _points(points, A.shape[0], A.shape[1]))
+
+
+def cable_paths(anchors: NDArray[np.float64], pulleys: Pulleys, points: NDArray[np.float64]
+                ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.int64]]:
+    """``(lengths (N, k) m, units (N, k, d), free lengths (N, k) m, status (N, k))`` of
+    validated pulleys (a robot's: no check here) at attachment points (N, k, d), m: what a
+    robot's lengths, Jacobian and structure matrix take (:mod:`cdpr._geometry`)."""
+    core = _core(anchors, pulleys, points)
+    lengths = pulleys.radii[:, None] * core.beta + core.free + pulleys.length_offsets[:, None]
+    return _poses_first(lengths), _vectors(core.units), _poses_first(core.free), _poses_first(core.status)
+
+
+def robot_pulleys(robot: Any) -> Pulleys:
+    """A robot's pulleys (its validated ``pulley_radii``, ``pulley_axes``, ``length_offsets``
+    and ``pulley_references``) as :class:`Pulleys`, unchecked (the robot checked them)."""
+    return Pulleys(robot.pulley_radii, robot.pulley_axes, robot.length_offsets, robot.pulley_references)
+
+
+def geometry_of(A: NDArray[np.float64], p: Pulleys, B: NDArray[np.float64]) -> PulleyGeometry:
+    """:func:`pulley_geometry` of validated pulleys and points (no check here)."""
     d = A.shape[1]
-    B = _points(points, A.shape[0], d)
     core = _core(A, p, B)
     e, cb, sb, status = core.e, core.cb, core.sb, core.status
     r = p.radii[:, None]

@@ -24,9 +24,11 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.spatial.transform import Rotation
 
 from ._geometry import geometry_arrays, lengths_arrays, structure_from_geometry
+from ._model import PULLEY_OK
 from ._robot_validation import RobotValidationError, field_label, home_reach, validate_robot
 from .motion import MOTION_PATTERNS, MotionPattern
 from .motion import motion_of as _motion
+from .pulleys import STATUS_TEXT, Pulleys, cable_paths, swivel_references
 
 __all__ = [
     "MotionPattern",
@@ -217,6 +219,12 @@ class CableRobot:
     * ``workspace_box`` None or (2, d) m, base frame: the lower and the upper corner of the
       box of positions the robot is meant to work in (e.g. a CASPR model's ``q_min`` /
       ``q_max``); the default grid of a workspace analysis.
+    * ``pulley_radii`` (n,) m: the radius of each cable's swivelling exit pulley, 0 for a
+      cable that leaves from its anchor point; ``pulley_axes`` (n, d): each pulley's unit
+      swivel axis, the direction the cable travels as it arrives at the anchor (zero rows
+      where there is no pulley); ``length_offsets`` (n,) m: cable between the winch and the
+      anchor, added to every length.  None gives no pulleys and no offsets
+      (docs/pulleys.md).
     * ``revision``: an integer, 0 after construction, increased by every change.
 
     Every value is checked when the robot is built (:func:`validate_robot`; a
@@ -243,6 +251,10 @@ class CableRobot:
     notes: dict[str, str] = field(default_factory=dict)
     references: list[str] = field(default_factory=list)
     workspace_box: NDArray[np.float64] | None = None
+    # None in the constructor means none; validated, always arrays (so typed as arrays)
+    pulley_radii: NDArray[np.float64] = None  # type: ignore[assignment]
+    pulley_axes: NDArray[np.float64] = None  # type: ignore[assignment]
+    length_offsets: NDArray[np.float64] = None  # type: ignore[assignment]
 
     def __post_init__(self) -> None:
         checked = self._checked(self.__dict__)
@@ -252,7 +264,9 @@ class CableRobot:
 
     def _checked(self, values: Mapping[str, Any]) -> dict[str, Any]:
         try:
-            return validate_robot({f: values.get(f) for f in _FIELDS})
+            checked = validate_robot({f: values.get(f) for f in _FIELDS})
+            _check_pulleys_at_home(checked)
+            return checked
         except RobotValidationError as exc:
             name = values.get("name")
             raise RobotValidationError(exc.path, exc.expected, exc.got,
@@ -297,6 +311,18 @@ class CableRobot:
         """Degree of redundancy ``n - m`` (0 means fully constrained, no redundancy)."""
         return self.n_cables - self.dof
 
+    @property
+    def has_pulleys(self) -> bool:
+        """Whether any cable leaves over a pulley (a positive ``pulley_radii`` entry)."""
+        return bool(np.any(self.pulley_radii > 0.0))
+
+    @property
+    def pulley_references(self) -> NDArray[np.float64]:
+        """(n, d) unit vectors perpendicular to the pulley axes, where the swivel angle is 0
+        (:func:`cdpr.pulleys.swivel_references`; zero rows where there is no pulley)."""
+        refs = swivel_references(np.where(self.pulley_radii[:, None] > 0.0, self.pulley_axes, 1.0))
+        return np.where(self.pulley_radii[:, None] > 0.0, refs, 0.0)
+
     # --- convenience -------------------------------------------------------------
     def home(self) -> NDArray[np.float64]:
         """Home pose as an array: the file's ``home_pose``, else the anchors' centroid."""
@@ -327,6 +353,30 @@ class CableRobot:
             f"CableRobot(name={self.name!r}, motion={self.motion.name!r}, n_cables={self.n_cables}, "
             f"dof={self.dof}, mass={self.mass})"
         )
+
+
+def _check_pulleys_at_home(values: Mapping[str, Any]) -> None:
+    """A pulley the attachment point reaches at the home pose (inside the wheel, or on the
+    swivel axis) is refused, naming the cable's ``pulley`` (docs/pulleys.md)."""
+    radii = values["pulley_radii"]
+    if not np.any(radii > 0.0):
+        return
+    mp = values["motion"]
+    home = values["home_pose"]
+    if home is None:
+        home = np.zeros(mp.dof)
+        home[: mp.dim] = values["anchors"].mean(axis=0)
+    p, R, _ = pose_arrays(mp, home)
+    B = p[:, None, :] + np.einsum("kij,nj->kni", R, values["attachments"])
+    axes = values["pulley_axes"]
+    refs = swivel_references(np.where(radii[:, None] > 0.0, axes, 1.0))
+    _, _, _, status = cable_paths(values["anchors"], Pulleys(radii, axes, values["length_offsets"], refs), B)
+    bad = np.flatnonzero(status[0] != PULLEY_OK)
+    if bad.size:
+        i = int(bad[0])
+        where = "the home_pose" if values["home_pose"] is not None else "the home pose (the anchors' centroid)"
+        raise RobotValidationError((f"cables[{i}].pulley",), "a pulley the attachment point does not reach: at "
+                                   f"{where} it is {STATUS_TEXT[int(status[0, i])].split(': ', 1)[1]}")
 
 
 _FIELDS: tuple[str, ...] = tuple(f.name for f in fields(CableRobot))

@@ -24,7 +24,17 @@ positions the robot is meant to work in, the default grid of a workspace analysi
       lower: [0.0, 0.0]
       upper: [1.0, 1.0]
 
-Optional cable keys: ``name``, ``tension_limits``.  Anything else is refused.
+Optional cable keys: ``name``, ``tension_limits``, ``pulley`` (a swivelling exit pulley,
+docs/pulleys.md) and ``length_offset`` (m >= 0, cable between the winch and the anchor,
+added to every length)::
+
+      - anchor: [0.0, 1.0]
+        attachment: [-0.05, 0.025]
+        stiffness: 1000.0
+        pulley: {radius: 0.03, axis: [0.0, 1.0]}  # m; the way the cable travels arriving at the anchor
+        length_offset: 0.5
+
+Anything else is refused.
 """
 
 from __future__ import annotations
@@ -46,7 +56,8 @@ __all__ = ["RobotFileError", "ROBOT_ONLY_KEYS", "shown_name", "load_robot", "rob
 _TOP_KEYS = {"name", "motion", "gravity", "platform", "tension_limits", "cables",
              "description", "notes", "references", "home_pose", "workspace_box"}
 _PLATFORM_KEYS = {"mass", "inertia", "center_of_mass"}
-_CABLE_KEYS = {"anchor", "attachment", "stiffness", "tension_limits", "name"}
+_CABLE_KEYS = {"anchor", "attachment", "stiffness", "tension_limits", "name", "pulley", "length_offset"}
+_PULLEY_KEYS = {"radius", "axis"}
 _BOX_KEYS = {"lower", "upper"}
 _NOTHING = object()
 #: keys that a case file has and a robot file never has: a case file given as a robot file
@@ -107,7 +118,8 @@ def _file_error(source: str, field: str, expected: str, got: str | None) -> Robo
 
 
 _CABLE_FIELDS = {"anchors": "anchor", "attachments": "attachment", "cable_stiffness": "stiffness",
-                 "cable_names": "name"}
+                 "cable_names": "name", "pulley_radii": "pulley.radius", "pulley_axes": "pulley.axis",
+                 "length_offsets": "length_offset"}
 _TOP_FIELDS = {"name": "name", "motion": "motion", "mass": "platform.mass", "inertia": "platform.inertia",
                "center_of_mass": "platform.center_of_mass", "gravity": "gravity", "home_pose": "home_pose",
                "description": "description", "notes": "notes", "references": "references", "cables": "cables"}
@@ -177,6 +189,7 @@ def robot_from_dict(data: Any, source: str = "") -> CableRobot:
     if not isinstance(cables, list) or not cables:
         raise ck.fail("cables", "a non-empty list of cables", cables)
     anchors, attachments, ks, tmin, tmax, names, uses_default = [], [], [], [], [], [], []
+    radii, axes, offsets = [], [], []
     for i, c in enumerate(cables):
         f = f"cables[{i}]"
         c = ck.mapping(f, c, _CABLE_KEYS, {"anchor", "stiffness"} | (set() if mp.is_point else {"attachment"}))
@@ -193,6 +206,18 @@ def robot_from_dict(data: Any, source: str = "") -> CableRobot:
         tmin.append(lo)
         tmax.append(hi)
         names.append(c["name"] if "name" in c else f"cable {i + 1}")
+        if "pulley" in c:
+            pl = ck.mapping(f"{f}.pulley", c["pulley"], _PULLEY_KEYS, _PULLEY_KEYS)
+            radius = ck.number(f"{f}.pulley.radius", pl["radius"])
+            if not radius > 0:  # 0 is a point anchor for CableRobot; a file says so by giving no pulley
+                raise ck.fail(f"{f}.pulley.radius", "a positive finite number (m; a cable without a pulley has "
+                              "no 'pulley' key)", radius)
+            radii.append(radius)
+            axes.append(ck.vector(f"{f}.pulley.axis", pl["axis"], d))
+        else:
+            radii.append(0.0)
+            axes.append([0.0] * d)
+        offsets.append(ck.number(f"{f}.length_offset", c["length_offset"]) if "length_offset" in c else 0.0)
 
     home = ck.vector("home_pose", data["home_pose"], mp.dof) if "home_pose" in data else None
     box = None
@@ -208,7 +233,8 @@ def robot_from_dict(data: Any, source: str = "") -> CableRobot:
             cable_stiffness=np.array(ks), tension_min=np.array(tmin), tension_max=np.array(tmax),
             mass=mass, inertia=inertia, center_of_mass=com, gravity=gravity, cable_names=names,
             home_pose=home, description=data.get("description"), notes=notes, references=data.get("references"),
-            workspace_box=box,
+            workspace_box=box, pulley_radii=np.array(radii), pulley_axes=np.array(axes),
+            length_offsets=np.array(offsets),
         )
         return CableRobot(**fields)
     except RobotValidationError as exc:
@@ -278,6 +304,10 @@ def robot_to_dict(robot: CableRobot) -> dict[str, Any]:
         c["stiffness"] = float(robot.cable_stiffness[i])
         if not same:
             c["tension_limits"] = [float(robot.tension_min[i]), float(robot.tension_max[i])]
+        if robot.pulley_radii[i] > 0:
+            c["pulley"] = {"radius": float(robot.pulley_radii[i]), "axis": _plain(robot.pulley_axes[i])}
+        if robot.length_offsets[i] != 0:
+            c["length_offset"] = float(robot.length_offsets[i])
         cables.append(c)
     out["cables"] = cables
     if robot.home_pose is not None:

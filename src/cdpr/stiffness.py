@@ -16,7 +16,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ._spatial import lift_vectors, select, skew
-from .kinematics import _geometry_arrays, structure_from_geometry
+from .kinematics import CableGeometry, _geometry_arrays, structure_from_geometry
+from .pulleys import geometry_of, robot_pulleys
 from .robot import CableRobot, Pose, pose_arrays
 
 __all__ = [
@@ -30,30 +31,46 @@ __all__ = [
 ]
 
 
+def _unit_derivatives(robot: CableRobot, p: NDArray, g: CableGeometry) -> NDArray[np.float64]:
+    """``du_i/dB_i`` (N, n, 3, 3), 1/m: how each free segment's unit vector turns as its
+    attachment point B moves.  A point anchor: ``-(I - u u^T) / l`` (l the free length); a
+    pulley: ``-(n n^T / |B - C| + sin(beta) / rho  b b^T)`` (docs/pulleys.md, "The
+    derivatives"; :func:`cdpr.pulleys.pulley_geometry` computes it)."""
+    u3 = lift_vectors(g.units)
+    if robot.has_pulleys:
+        B = p[:, None, :] + g.r
+        D = geometry_of(robot.anchors, robot_pulleys(robot), B).unit_derivatives
+        if D.shape[-1] == 3:
+            return D
+        out = np.zeros(D.shape[:-2] + (3, 3))
+        out[..., :2, :2] = D
+        return out
+    P = np.eye(3) - u3[..., :, None] * u3[..., None, :]
+    return -P / g.free_lengths[..., None, None]
+
+
 def _derivative_blocks(robot: CableRobot, p: NDArray, R: NDArray) -> tuple[NDArray, NDArray]:
     """``d a_i / dX`` for all cables: returns (AT (N, m, n), D (N, n, m, m)).
 
-    Derived in 3-D with ``c = a - p - R b``, ``u = c/l``, ``P = I - u u^T`` and
-    rotations ``R <- expm(skew(dtheta)) R`` (so ``dr = dtheta x r``):
-    ``du/dp = -P/l``, ``du/dtheta = P [r]x / l``,
-    ``d(r x u)/dp = -[r]x P / l``, ``d(r x u)/dtheta = [u]x [r]x + [r]x P [r]x / l``.
+    Derived in 3-D with the free segment's unit vector ``u`` (toward the anchor or the
+    pulley), ``D_B = du/dB`` (:func:`_unit_derivatives`; ``-(I - u u^T) / l`` for a point
+    anchor) and rotations ``R <- expm(skew(dtheta)) R`` (so ``dB = dp - [r]x dtheta``):
+    ``du/dp = D_B``, ``du/dtheta = -D_B [r]x``, ``d(r x u)/dp = [r]x D_B``,
+    ``d(r x u)/dtheta = [u]x [r]x - [r]x D_B [r]x``.
     """
     g = _geometry_arrays(robot, p, R)
     AT = structure_from_geometry(robot, g)
     r3 = lift_vectors(g.r)
     u3 = lift_vectors(g.units)
-    inv_l = 1.0 / g.lengths[..., None, None]
-    P = np.eye(3) - u3[..., :, None] * u3[..., None, :]
-    Pl = P * inv_l
+    DB = _unit_derivatives(robot, p, g)
     idx = select(robot)
     if robot.motion.is_point:
-        D6 = -Pl
-        D = D6[..., idx[:, None], idx[None, :]] if robot.motion.dim == 2 else D6
+        D = DB[..., idx[:, None], idx[None, :]] if robot.motion.dim == 2 else DB
         return AT, D
     Sr = skew(r3)
     Su = skew(u3)
-    top = np.concatenate([-Pl, Pl @ Sr], axis=-1)
-    bottom = np.concatenate([-Sr @ Pl, Su @ Sr + Sr @ Pl @ Sr], axis=-1)
+    top = np.concatenate([DB, -DB @ Sr], axis=-1)
+    bottom = np.concatenate([Sr @ DB, Su @ Sr - Sr @ DB @ Sr], axis=-1)
     D6 = np.concatenate([top, bottom], axis=-2)
     return AT, D6[..., idx[:, None], idx[None, :]]
 

@@ -134,7 +134,7 @@ def control_step_1d(model, params, x, v, xd, vd, ad, prevN, prevT):
         for i in range(n):
             N[i, 0] = -N[i, 0]
     slope, cost_norm = cost_slope(N, params.cost)
-    D = derivative_blocks(model, r, u, L)
+    D = derivative_blocks(model, p, r, u, L)
     tmin, tmax = model.tension_min, model.tension_max
     aref = 0.0  # the tie-break's reference: the previous tensions' alpha, else the least-norm tensions'
     if not np.isnan(prevT[0]):

@@ -27,6 +27,8 @@ def sub_robot(robot: CableRobot, keep: NDArray[np.intp], what: str) -> CableRobo
         robot, name=f"{robot.name} ({what})", anchors=robot.anchors[keep], attachments=robot.attachments[keep],
         cable_stiffness=robot.cable_stiffness[keep], tension_min=robot.tension_min[keep],
         tension_max=robot.tension_max[keep], cable_names=[names[i] for i in keep],
+        pulley_radii=robot.pulley_radii[keep], pulley_axes=robot.pulley_axes[keep],
+        length_offsets=robot.length_offsets[keep],
         home_pose=None)  # the cables left may not reach the full robot's home: the controller needs none
 
 

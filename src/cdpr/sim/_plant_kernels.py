@@ -17,7 +17,8 @@ from numba import njit
 from .._dynamics_kernels import closed_dynamics_into, dynamics_terms_into
 from .._kinematics_kernels import cable_geometry, quat_rotation_into, rotation_log
 from .._linalg import chol_solve, copy_segment, mat3vec
-from .._model import MOTION_1R2T, MOTION_2T, MOTION_3R3T, MOTION_3T, WINCH_FORCE
+from .._model import MOTION_1R2T, MOTION_2T, MOTION_3R3T, MOTION_3T, PULLEY_OK, WINCH_FORCE
+from .._pulley_kernels import pulley_cable_point
 
 
 class PlantWork(NamedTuple):
@@ -121,14 +122,19 @@ def advance_checked(model, mode, command, wext_stages, y0, h):
 
 
 @njit(cache=True)
-def cable_wrench_into(anchors, attachments, k, mode, command, p, R, w6):
+def cable_wrench_into(model, mode, command, p, R, w6):
     """The cables' wrench on the platform (6,) at the frame (p, R) under the held command,
     written into w6: ``sum_i t_i (u_i, r_i x u_i)`` with ``t_i`` as :func:`cable_tensions`.
 
     The geometry of :func:`cdpr._kinematics_kernels.cable_geometry_into` in one pass, kept
     to scalars: the integrator's inner loop calls this four times a step, and writing the
-    geometry into arrays first cost a fifth of a stage (measured).  Bound to the definition
-    through :func:`plant_rhs` in ``tests/test_kernels.py``."""
+    geometry into arrays first cost a fifth of a stage (measured).  A cable over a pulley
+    takes its length and direction from :func:`cdpr._pulley_kernels.pulley_cable_point`; an
+    attachment point inside a wheel or on a swivel axis makes the wrench NaN (the plant
+    reports a state that is not finite).  Bound to the definition through :func:`plant_rhs`
+    in ``tests/test_kernels.py``."""
+    anchors, attachments, k = model.anchors, model.attachments, model.stiffness
+    radii, offsets = model.pulley_radii, model.length_offsets
     for j in range(6):
         w6[j] = 0.0
     p0, p1, p2 = p[0], p[1], p[2]
@@ -137,16 +143,23 @@ def cable_wrench_into(anchors, attachments, k, mode, command, p, R, w6):
         r0 = R[0, 0] * b0 + R[0, 1] * b1 + R[0, 2] * b2
         r1 = R[1, 0] * b0 + R[1, 1] * b1 + R[1, 2] * b2
         r2 = R[2, 0] * b0 + R[2, 1] * b1 + R[2, 2] * b2
-        c0 = anchors[i, 0] - p0 - r0
-        c1 = anchors[i, 1] - p1 - r1
-        c2 = anchors[i, 2] - p2 - r2
-        li = np.sqrt(c0 * c0 + c1 * c1 + c2 * c2)
+        if radii[i] > 0.0:
+            _, _, _, _, _, _, _, _, _, li, u0, u1, u2, code = pulley_cable_point(
+                i, anchors, model.pulley_axes, model.pulley_references, radii, offsets, p0 + r0, p1 + r1, p2 + r2)
+            if code != PULLEY_OK:
+                u0 = np.nan
+        else:
+            c0 = anchors[i, 0] - p0 - r0
+            c1 = anchors[i, 1] - p1 - r1
+            c2 = anchors[i, 2] - p2 - r2
+            free = np.sqrt(c0 * c0 + c1 * c1 + c2 * c2)
+            u0, u1, u2 = c0 / free, c1 / free, c2 / free
+            li = free + offsets[i]
         if mode == WINCH_FORCE:
             ti = max(command[i], 0.0)
         else:
             ti = k[i] * max(li - command[i], 0.0)
-        f = ti / li
-        f0, f1, f2 = c0 * f, c1 * f, c2 * f
+        f0, f1, f2 = u0 * ti, u1 * ti, u2 * ti
         w6[0] += f0
         w6[1] += f1
         w6[2] += f2
@@ -171,7 +184,7 @@ def plant_rhs_into(model, mode, command, wext, y, dy, p, R, tw, w6, M, acc):
     idx = model.idx
     m = idx.shape[0]
     unpack_state(model.motion, y, p, R, tw)
-    cable_wrench_into(model.anchors, model.attachments, model.stiffness, mode, command, p, R, w6)
+    cable_wrench_into(model, mode, command, p, R, w6)
     if model.motion == MOTION_3R3T:
         dynamics_terms_into(model, R, tw, M, acc)
     else:

@@ -71,7 +71,7 @@ def stiffness_problem_at(model, x, offset, use_gravity):
     tp, N, s = factor_structure(AT, w)
     if is_singular(s):
         return False, AT, np.zeros((0, m, m)), tp, N
-    return True, AT, derivative_blocks(model, r_, u, L), tp, N
+    return True, AT, derivative_blocks(model, p, r_, u, L), tp, N
 
 
 @njit(cache=True)
