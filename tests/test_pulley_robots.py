@@ -228,3 +228,55 @@ def test_cli_names_the_field(tmp_path):
     res = CliRunner().invoke(main, ["info", str(path)])
     assert res.exit_code != 0 and "Traceback" not in res.output
     assert "field 'cables[1].pulley.axis'" in res.output and len(res.output.strip().splitlines()) == 1, res.output
+
+
+# --- the controller and the own plant -----------------------------------------------------
+
+def paper_robot_with_pulleys(radius: float = 0.025):
+    """The paper's robot with a pulley at every motor: each cable comes along the frame's
+    side post to its corner (down the posts at the bottom, up at the top) and wraps the wheel
+    toward the plate."""
+    robot = cdpr.models.load("paper_planar")
+    axes = np.array([[0.0, -1.0], [0.0, -1.0], [0.0, 1.0], [0.0, 1.0]])
+    return dataclasses.replace(robot, name="paper-planar-pulleys", pulley_radii=np.full(4, radius), pulley_axes=axes)
+
+
+@pytest.mark.parametrize("mode", ["force", "length"])
+def test_compiled_loop_equals_the_python_loop_with_pulleys(mode):
+    from cdpr.control import FeedbackLinearizationController, LinearTrajectory
+    from cdpr.sim import OwnPlant, SinusoidDisturbance, simulate
+
+    robot = paper_robot_with_pulleys()
+    traj = LinearTrajectory(robot.motion, np.array([0.55, 0.5, 0.0]), np.array([0.0, 0.1, 0.0]))
+    dist = SinusoidDisturbance(np.array([0.0, 20.0, 0.0]), 2.0, 0.2, 0.6)
+    runs = []
+    for compiled in (True, False):
+        ctl = FeedbackLinearizationController(robot, traj, kp=100, kd=20, tension_method="lbsc",
+                                              tension_options={"sigma_min": 50.0}, winch_mode=mode)
+        runs.append(simulate(ctl, OwnPlant(robot, mode, 1e-4, dist), 0.4, 1e-3, initial_pose=[0.5, 0.5, 0.0],
+                             compiled=compiled))
+    a, b = runs
+    assert a.completed and b.completed
+    np.testing.assert_array_equal(a.status, b.status)
+    for name in ["pose", "twist", "commanded", "actual", "error", "lam_min"]:
+        np.testing.assert_allclose(getattr(a, name), getattr(b, name), atol=1e-9, err_msg=name)
+
+
+def test_own_plant_holds_a_static_equilibrium_over_pulleys():
+    """Length-mode winches at the rest lengths of equilibrium tensions (the pulley model's):
+    the platform stays put; the point-anchor rest lengths at the same tensions do not hold it."""
+    from cdpr.messages import Command
+    from cdpr.sim import OwnPlant
+
+    robot = dataclasses.replace(paper_robot_with_pulleys(), gravity=[0.0, -9.81])
+    x = np.array([0.45, 0.55, 0.05])
+    res = cdpr.static_equilibrium(robot, x, method="lp")
+    assert res.success, res.message
+    t = res.tensions
+    for model, held in [(robot, True), (dataclasses.replace(robot, pulley_radii=np.zeros(4)), False)]:
+        rest = model.cable_lengths(x) - t / model.cable_stiffness
+        plant = OwnPlant(robot, "length", 1e-4)
+        plant.reset(x)
+        plant.advance(0.2, Command(t, rest, "length"))
+        moved = np.abs(plant.state().pose - x).max()
+        assert (moved < 1e-9) if held else (moved > 1e-3), (model.name, moved)

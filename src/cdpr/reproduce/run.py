@@ -126,7 +126,7 @@ def compile_ahead(group: str) -> None:
         from ..tensions._lbsc_kernels import lbsc_1d
 
         lbsc_1d.compile((MAT, TENSOR3, VEC, VEC, MAT, VEC, VEC, VEC, float64, float64, float64, float64))
-        derivative_blocks.compile((model, MAT, MAT, VEC))
+        derivative_blocks.compile((model, VEC, MAT, MAT, VEC))
 
 
 def default_jobs() -> int:

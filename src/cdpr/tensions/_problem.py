@@ -14,6 +14,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from .._geometry import geometry_arrays as _geometry_arrays
 from .._linalg import all_finite
 from .._model import BOUND_TOL, CERT_LIMITS, CERT_NOT_FINITE, CERT_RESIDUAL, kernel_array, robot_model
 from .._spatial import lift_rotations, lift_vectors
@@ -272,6 +273,8 @@ def build_problem(
     else:
         p3, R3, AT, tp, N, s, lmin = problem_at_coords(model, check_pose_coords(robot, pose), w)
     if not lmin > 1e-12:
+        if robot.has_pulleys:  # the geometry names the cable and what is wrong
+            _geometry_arrays(robot, *pose_arrays(robot, pose)[:2])
         raise ValueError("a cable has zero length at this pose (attachment on its anchor)")
     if tension_min is None and tension_max is None:
         lo, hi = model.tension_min, model.tension_max
