@@ -280,3 +280,13 @@ def test_own_plant_holds_a_static_equilibrium_over_pulleys():
         plant.advance(0.2, Command(t, rest, "length"))
         moved = np.abs(plant.state().pose - x).max()
         assert (moved < 1e-9) if held else (moved > 1e-3), (model.name, moved)
+
+
+def test_spatial_model_with_pulleys_and_a_home_pose():
+    """IPAnema 2 (a 3R3T robot whose home pose is stored read-only) takes pulleys: the home
+    pose is checked against them (SciPy's rotations refuse read-only arrays: copied)."""
+    base = cdpr.models.load("ipanema2")
+    robot = dataclasses.replace(base, pulley_radii=np.full(base.n_cables, 0.05),
+                                pulley_axes=np.tile([0.0, 0.0, 1.0], (base.n_cables, 1)))
+    assert robot.has_pulleys and robot.home_pose is not None and not robot.home_pose.flags.writeable
+    assert np.all(robot.cable_lengths(robot.home()) > base.cable_lengths(base.home()) - 0.1)

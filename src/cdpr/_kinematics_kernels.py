@@ -10,8 +10,18 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from ._linalg import add_scaled, mat3
-from ._model import MOTION_1R2T, MOTION_2T, MOTION_3R3T, PULLEY_OK
+from ._linalg import add_scaled, chol_solve, mat3
+from ._model import (
+    INFEASIBLE,
+    MOTION_1R2T,
+    MOTION_2T,
+    MOTION_3R3T,
+    MOTION_3T,
+    OPTIMAL,
+    PULLEY_OK,
+    SINGULAR,
+    SOLVER_ERROR,
+)
 from ._pulley_kernels import pulley_cable_point
 
 
@@ -167,3 +177,157 @@ def cable_lengths_at(model, x):
     """Cable lengths (n,) m at an array-form pose x (m,)."""
     p, R = frame(model, x)
     return cable_geometry(model, p, R)[2]
+
+
+@njit(cache=True)
+def _compose_rotation(motion, R, d0, d1, d2, out):
+    """out = expm(skew(dtheta)) R (3R3T, dtheta = (d0, d1, d2) in the base frame; 1R2T: the
+    rotation by d2 about z; the point patterns: R)."""
+    if motion == MOTION_3R3T:
+        t = np.zeros(6)
+        t[3], t[4], t[5] = d0, d1, d2
+        E = rotation_from_coords(MOTION_3R3T, t)
+    elif motion == MOTION_1R2T:
+        t = np.zeros(3)
+        t[2] = d2
+        E = rotation_from_coords(MOTION_1R2T, t)
+    else:
+        for i in range(3):
+            for j in range(3):
+                out[i, j] = R[i, j]
+        return
+    P = mat3(E, R)
+    for i in range(3):
+        for j in range(3):
+            out[i, j] = P[i, j]
+
+
+@njit(cache=True)
+def _length_residual(model, lengths, p, R, r, u, L, f):
+    """f = l(p, R) - lengths (n,) and its sum of squares; NaN when a cable has no geometry."""
+    cable_geometry_into(model, p, R, r, u, L)
+    s = 0.0
+    for i in range(L.shape[0]):
+        if not L[i] > 0.0:
+            return np.nan
+        f[i] = L[i] - lengths[i]
+        s += f[i] * f[i]
+    return s
+
+
+@njit(cache=True)
+def forward_kinematics_at(model, lengths, x0, tol, max_iter):
+    """The pose whose cable lengths are ``lengths`` (n,) m, from the guess x0 (m,) (array
+    form): Levenberg-Marquardt on the length residual with the analytic Jacobian
+    ``J = -(A^T)^T`` (pulleys included), moving in the local coordinates of docs/conventions.md
+    (``p + dp``, ``expm(skew(dtheta)) R``).
+
+    Returns ``(x (m,), status, iterations, residual (n,) m)``: status ``OPTIMAL`` when the
+    largest residual is at most ``tol`` (m); ``INFEASIBLE`` when the iteration stops (the
+    step below 1e-15 m / rad, or no step lowers the residual) above it: no pose has these
+    lengths (the least-squares pose is returned); ``SINGULAR`` when the guess has a cable
+    without geometry or the normal matrix is singular there; ``SOLVER_ERROR`` after
+    ``max_iter`` iterations.  The damping starts at 1e-3 of the normal matrix's mean
+    diagonal, is divided by 3 on a step that lowers the residual and multiplied by 4 on one
+    that does not.
+    """
+    motion = model.motion
+    idx = model.idx
+    m = idx.shape[0]
+    n = lengths.shape[0]
+    d = 2 if (motion == MOTION_2T or motion == MOTION_1R2T) else 3
+    p = position_from_coords(motion, x0)
+    R = rotation_from_coords(motion, x0)
+    r, u, L, f = np.empty((n, 3)), np.empty((n, 3)), np.empty(n), np.empty(n)
+    pt, Rt, ft = np.empty(3), np.empty((3, 3)), np.empty(n)
+    G, H, g, dx = np.empty((m, m)), np.empty((m, m)), np.empty(m), np.empty(m)
+    cost = _length_residual(model, lengths, p, R, r, u, L, f)
+    status = SOLVER_ERROR
+    it = 0
+    mu = -1.0
+    if not np.isfinite(cost):
+        status = SINGULAR
+    while status == SOLVER_ERROR and it < max_iter:
+        worst = 0.0
+        for i in range(n):
+            worst = max(worst, abs(f[i]))
+        if worst <= tol:
+            status = OPTIMAL
+            break
+        it += 1
+        AT = structure(model, r, u)  # J = -AT^T: J^T J = AT AT^T, J^T f = -AT f
+        trace = 0.0
+        for a in range(m):
+            g[a] = 0.0
+            for i in range(n):
+                g[a] += AT[a, i] * f[i]
+            for b in range(m):
+                s = 0.0
+                for i in range(n):
+                    s += AT[a, i] * AT[b, i]
+                G[a, b] = s
+            trace += G[a, a]
+        if not trace > 0.0:
+            status = SINGULAR
+            break
+        if mu < 0.0:
+            mu = 1e-3 * trace / m
+        improved = False
+        while not improved:
+            for a in range(m):
+                dx[a] = g[a]  # the step solves (J^T J + mu I) dx = -J^T f = AT f
+            for a in range(m):
+                for b in range(m):
+                    H[a, b] = G[a, b]
+                H[a, a] += mu
+            chol_solve(H, dx)
+            if not np.isfinite(dx[0]):
+                status = SINGULAR
+                break
+            step = 0.0
+            for a in range(m):
+                step = max(step, abs(dx[a]))
+            full = np.zeros(6)
+            for a in range(m):
+                full[idx[a]] = dx[a]
+            for k in range(3):
+                pt[k] = p[k] + (full[k] if k < d else 0.0)
+            _compose_rotation(motion, R, full[3], full[4], full[5], Rt)
+            trial = _length_residual(model, lengths, pt, Rt, r, u, L, ft)
+            if np.isfinite(trial) and trial < cost:
+                improved = True
+                cost = trial
+                for k in range(3):
+                    p[k] = pt[k]
+                    for j in range(3):
+                        R[k, j] = Rt[k, j]
+                for i in range(n):
+                    f[i] = ft[i]
+                mu = mu / 3.0
+                if step < 1e-15:  # converged: to the lengths, or to the least-squares pose
+                    status = INFEASIBLE
+            else:
+                mu = mu * 4.0
+            if not improved and (step < 1e-15 or mu > 1e30):
+                _length_residual(model, lengths, p, R, r, u, L, f)  # the accepted pose's geometry
+                status = INFEASIBLE
+                break
+    worst = 0.0
+    for i in range(n):
+        worst = max(worst, abs(f[i]))
+    if status != SINGULAR and worst <= tol:
+        status = OPTIMAL
+    x = np.empty(m)
+    if motion == MOTION_2T:
+        x[0], x[1] = p[0], p[1]
+    elif motion == MOTION_1R2T:
+        x[0], x[1], x[2] = p[0], p[1], np.arctan2(R[1, 0], R[0, 0])
+    elif motion == MOTION_3T:
+        x[0], x[1], x[2] = p[0], p[1], p[2]
+    else:
+        w = rotation_log(R)
+        x[0], x[1], x[2], x[3], x[4], x[5] = p[0], p[1], p[2], w[0], w[1], w[2]
+    res = np.empty(n)
+    for i in range(n):
+        res[i] = f[i] if status != SINGULAR else np.nan
+    return x, status, it, res

@@ -22,6 +22,8 @@ from ._geometry import cross3 as cross3
 from ._geometry import geometry_arrays as _geometry_arrays
 from ._geometry import lengths_arrays as _lengths_arrays
 from ._geometry import structure_from_geometry as structure_from_geometry
+from ._kinematics_kernels import forward_kinematics_at
+from ._model import INFEASIBLE, OPTIMAL, SINGULAR, SOLVER_ERROR, kernel_array, robot_model
 from .robot import CableRobot, Pose, perturb_pose, pose_arrays, pose_coordinates, so3_left_jacobian
 
 __all__ = [
@@ -84,12 +86,21 @@ def inverse_kinematics(robot: CableRobot, poses: Pose | ArrayLike) -> NDArray[np
     return _lengths_arrays(robot, p, R)
 
 
+#: ``ForwardKinematicsResult.status`` codes (the shared vocabulary of ``cdpr._model``)
+FK_STATUS_TEXT = {OPTIMAL: "converged", INFEASIBLE: "lengths not reproduced (no pose has them)",
+                  SINGULAR: "singular", SOLVER_ERROR: "not converged"}
+FK_METHODS = ("levenberg-marquardt", "least-squares")
+
+
 @dataclass(frozen=True)
 class ForwardKinematicsResult:
     """Result of :func:`forward_kinematics`.
 
-    ``pose`` (m,) array form; ``success``; ``residual`` (n,) m, lengths minus
-    measured; ``message``; ``nfev`` function evaluations.
+    ``pose`` (m,) array form; ``success``; ``status`` 0 converged to the lengths, 1 lengths
+    not reproduced (the least-squares pose), 2 singular (a cable without geometry at the
+    guess, or a singular Jacobian), 4 not converged (the codes of
+    :class:`cdpr.tensions.Status`); ``residual`` (n,) m, lengths minus measured;
+    ``message``; ``nfev`` function evaluations (iterations for ``levenberg-marquardt``).
     """
 
     pose: NDArray[np.float64]
@@ -97,6 +108,7 @@ class ForwardKinematicsResult:
     residual: NDArray[np.float64]
     message: str
     nfev: int
+    status: int = OPTIMAL
 
 
 def forward_kinematics(
@@ -106,19 +118,53 @@ def forward_kinematics(
     *,
     tol: float = 1e-9,
     max_nfev: int = 200,
+    method: str = "levenberg-marquardt",
 ) -> ForwardKinematicsResult:
-    """Pose from cable lengths by nonlinear least squares (``scipy.optimize.least_squares``).
+    """Pose from cable lengths (n,) m, from ``guess`` (default the home pose).
 
     The search moves in the local coordinates of docs/conventions.md (rotations
-    ``expm(skew(dtheta)) R``) with the analytic Jacobian.  ``success`` is True when
-    the solver converged and the largest length residual is below ``tol`` * 1e3 m
-    (i.e. consistent lengths were reproduced).  An inconsistent set of lengths gives
-    ``success=False`` and the least-squares pose.
+    ``expm(skew(dtheta)) R``) with the analytic Jacobian (pulleys included).  ``method``:
+    ``"levenberg-marquardt"`` (default) one compiled call
+    (:func:`cdpr._kinematics_kernels.forward_kinematics_at`, microseconds: the form a
+    controller calls every control period), ``"least-squares"``
+    ``scipy.optimize.least_squares`` (the baseline).  ``success`` is True when the largest
+    length residual is at most ``tol`` * 1e3 m (consistent lengths were reproduced); an
+    inconsistent set of lengths gives ``success=False``, status 1 and the least-squares
+    pose; ``max_nfev`` bounds the evaluations (iterations).  ``levenberg-marquardt`` iterates
+    until the largest residual is below ``tol`` / 1e3 or the step below 1e-15.
     """
+    if method not in FK_METHODS:
+        raise ValueError(f"method: expected one of {', '.join(FK_METHODS)}; got {method!r}")
     L = np.asarray(lengths, dtype=float)
     if L.shape != (robot.n_cables,) or not np.all(np.isfinite(L)):
         raise ValueError(f"lengths must be {robot.n_cables} finite numbers; got shape {L.shape}")
-    x0 = robot.home() if guess is None else pose_coordinates(robot.motion, *pose_arrays(robot, guess)[:2])[0]
+    if not (isinstance(tol, (int, float)) and np.isfinite(tol) and tol > 0):
+        raise ValueError(f"tol must be a positive finite number (m); got {tol!r}")
+    if isinstance(max_nfev, bool) or not isinstance(max_nfev, (int, np.integer)) or max_nfev < 1:
+        raise ValueError(f"max_nfev must be a positive integer; got {max_nfev!r}")
+    if guess is None:
+        x0 = robot.home()
+    elif isinstance(guess, Pose):
+        x0 = pose_coordinates(robot.motion, *pose_arrays(robot, guess)[:2])[0]
+    else:  # an array-form pose: checked here, not converted twice
+        x0 = np.asarray(guess, dtype=float)
+        if x0.shape != (robot.dof,) or not np.all(np.isfinite(x0)):
+            raise ValueError(f"guess: a {robot.motion.name} pose array must be {robot.dof} finite numbers; got "
+                             f"shape {x0.shape}" + ("" if x0.shape != (robot.dof,) else " with NaN or inf"))
+    if method == "levenberg-marquardt":
+        # iterate to tol / 1e3 (full precision: the step converges quadratically), judge at tol * 1e3
+        x, status, iterations, res = forward_kinematics_at(robot_model(robot), kernel_array(L), kernel_array(x0),
+                                                           1e-3 * tol, int(max_nfev))
+        reproduced = bool(np.max(np.abs(res)) <= 1e3 * tol)
+        status = OPTIMAL if reproduced else (INFEASIBLE if status == OPTIMAL else int(status))
+        msg = FK_STATUS_TEXT[status]
+        if status == INFEASIBLE:
+            msg += f" (max residual {np.max(np.abs(res)):.3g} m)"
+        elif status == SOLVER_ERROR:
+            msg += f" in {iterations} iterations (max residual {np.max(np.abs(res)):.3g} m)"
+        elif status == SINGULAR:
+            msg += ": a cable without geometry at the guess, or a singular Jacobian"
+        return ForwardKinematicsResult(x, status == OPTIMAL, res, msg, int(iterations), status)
     base = Pose(*[a[0] for a in pose_arrays(robot, x0)[:2]])
 
     def pose_of(dx: NDArray) -> Pose:
@@ -143,7 +189,7 @@ def forward_kinematics(
     msg = sol.message if ok else f"lengths not reproduced (max residual {np.max(np.abs(res)):.3g} m): {sol.message}"
     R_final = np.eye(robot.motion.dim) if final.rotation is None else final.rotation
     coords = pose_coordinates(robot.motion, final.position, R_final)[0]
-    return ForwardKinematicsResult(coords, ok, res, msg, int(sol.nfev))
+    return ForwardKinematicsResult(coords, ok, res, msg, int(sol.nfev), OPTIMAL if ok else INFEASIBLE)
 
 
 @dataclass(frozen=True)
