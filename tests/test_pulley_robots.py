@@ -290,3 +290,22 @@ def test_spatial_model_with_pulleys_and_a_home_pose():
                                 pulley_axes=np.tile([0.0, 0.0, 1.0], (base.n_cables, 1)))
     assert robot.has_pulleys and robot.home_pose is not None and not robot.home_pose.flags.writeable
     assert np.all(robot.cable_lengths(robot.home()) > base.cable_lengths(base.home()) - 0.1)
+
+
+@pytest.mark.parametrize("compiled", [True, False])
+def test_controller_rest_lengths_come_from_the_pulley_model(compiled):
+    """In length mode the controller commands l0 = l(X_d) - t / k with the pulley model's
+    lengths at the desired pose (its compiled step and its general path alike)."""
+    from cdpr.control import FeedbackLinearizationController, LinearTrajectory, MeasuredState
+
+    robot = paper_robot_with_pulleys(0.05)
+    xd = np.array([0.45, 0.55, 0.02])
+    traj = LinearTrajectory(robot.motion, xd, np.zeros(3))
+    method, opts = ("lbsc", {"sigma_min": 30.0}) if compiled else ("qp", {})  # qp: no compiled step
+    ctl = FeedbackLinearizationController(robot, traj, kp=100, kd=20, tension_method=method, tension_options=opts,
+                                          winch_mode="length")
+    cmd = ctl.step(0.0, MeasuredState(xd, np.zeros(3)))
+    np.testing.assert_allclose(cmd.rest_lengths, robot.cable_lengths(xd) - cmd.tensions / robot.cable_stiffness,
+                               rtol=0, atol=1e-12)
+    point = dataclasses.replace(robot, pulley_radii=np.zeros(4))
+    assert np.abs(cmd.rest_lengths - (point.cable_lengths(xd) - cmd.tensions / robot.cable_stiffness)).min() > 1e-3
