@@ -4,12 +4,17 @@
 step by step: in its plane (``2T``, ``1R2T``) or in 3-D (``3T``, ``3R3T``); the frame and
 anchors, the platform, the cables coloured by tension between the limits (slack cables
 grey and dashed), the reference path and the path travelled so far, with the time and
-the position error written in a corner.  ``.mp4`` is encoded by the ffmpeg binary that
+the position error written in a corner.  A cable over a swivelling pulley (docs/pulleys.md)
+is drawn from its anchor along the wheel to the exit point and on to the platform, the
+wheel (a thin dark circle, swivelled to the pose) and its swivel axis (behind the anchor)
+with it.  ``.mp4`` is encoded by the ffmpeg binary that
 the ``imageio-ffmpeg`` package ships (``pip install -e '.[viewer]'``); ``.gif`` by Pillow.
 The figure is drawn once and each frame draws only what moves over a copy of it.
 
 One frame per ``1 / fps`` s of the run times ``speed`` (the run's step nearest each
-frame's time): ``frames = floor(duration * fps / speed) + 1``.
+frame's time): ``frames = floor(duration * fps / speed) + 1``.  With the plant's (actual)
+tensions the first frame shows the run's second step: the plant's tensions logged at the
+first are those before any command (every cable slack), as the viewer also starts there.
 
 A run is read through :class:`cdpr._run_log.RunLog` and drawn with the robot given or the
 one it carries (:func:`cdpr._run_log.robot_of`): this module imports nothing of ``sim`` (nor
@@ -149,7 +154,7 @@ def animate_result(result: "RunLog", path: str | Path, robot: "CableRobot | None
 
     from ._files import atomic_path
     from ._run_log import robot_of
-    from .viewer.scene import COLORMAP, cable_segments, frame_edges, platform_box, pose_transform
+    from .viewer.scene import COLORMAP, cable_polylines, frame_edges, platform_box, pose_transform, pulley_drawing
 
     path = Path(path)
     if isinstance(fps, bool) or not isinstance(fps, (int, np.integer)) or not 1 <= fps <= 120:
@@ -166,6 +171,9 @@ def animate_result(result: "RunLog", path: str | Path, robot: "CableRobot | None
     writer = _writer(path, fps)
     robot = robot_of(result, robot)
     times, idx = frame_times(result, fps, speed)
+    if tensions == "actual" and len(result.time) > 1:
+        # the plant's tensions of the first step are those before any command (zero): show the second
+        idx = np.maximum(idx, 1)
 
     planar = robot.motion.dim == 2
     dpi = 100
@@ -191,18 +199,27 @@ def animate_result(result: "RunLog", path: str | Path, robot: "CableRobot | None
         bv, bf = box
         # the box's edges (pairs of corners differing in one coordinate), in the platform frame
         pairs = [(i, j) for i in range(8) for j in range(i + 1, 8) if np.sum(np.abs(bv[i] - bv[j]) > 1e-12) == 1]
-    lo = np.minimum(anchors.min(axis=0), act.min(axis=0))
-    hi = np.maximum(anchors.max(axis=0), act.max(axis=0))
+    reach = 2.0 * robot.pulley_radii[:, None]  # a wheel and its drawn axis lie within 2 r of the anchor
+    lo = np.minimum((anchors - reach).min(axis=0), act.min(axis=0))
+    hi = np.maximum((anchors + reach).max(axis=0), act.max(axis=0))
     pad = 0.06 * float(np.max(hi - lo) or 1.0)
 
+    pulleys = robot.pulley_radii > 0.0
+    home = pulley_drawing(robot, robot.home())
     if planar:
         for e in edges:
             ax.plot(e[:, 0], e[:, 1], color="0.35", lw=1.2)
-        ax.plot(anchors[:, 0], anchors[:, 1], "s", color="0.15", ms=6)
+        ax.plot(anchors[~pulleys, 0], anchors[~pulleys, 1], "s", color="0.15", ms=6)
+        ax.plot(anchors[pulleys, 0], anchors[pulleys, 1], "o", color="0.15", ms=2.5)
+        if home is not None:
+            for k, a in enumerate(home.axes):
+                ax.plot(a[:, 0], a[:, 1], color="0.35", lw=1.0, gid=f"axis {home.cables[k]}")
         (ref_line,) = ax.plot(ref[:, 0], ref[:, 1], "--", color="m", lw=1.2, label="reference")
         (trail,) = ax.plot([], [], "-", color="k", lw=1.0, label="actual")
-        cables = LineCollection([], lw=2.5)
+        cables = LineCollection([], lw=2.5, gid="cables")
         ax.add_collection(cables)
+        wheels = LineCollection([], lw=1.0, colors="0.2", gid="wheels")
+        ax.add_collection(wheels)
         (plat,) = ax.plot([], [], "-", color="#4a6a9a", lw=2.0)
         (dot,) = ax.plot([], [], "o", color="#4a6a9a", ms=5)
         (ref_dot,) = ax.plot([], [], "o", color="m", ms=4)
@@ -214,10 +231,16 @@ def animate_result(result: "RunLog", path: str | Path, robot: "CableRobot | None
     else:
         for e in edges:
             ax.plot(e[:, 0], e[:, 1], e[:, 2], color="0.35", lw=1.0)
-        ax.plot(anchors[:, 0], anchors[:, 1], anchors[:, 2], "s", color="0.15", ms=5)
+        ax.plot(anchors[~pulleys, 0], anchors[~pulleys, 1], anchors[~pulleys, 2], "s", color="0.15", ms=5)
+        ax.plot(anchors[pulleys, 0], anchors[pulleys, 1], anchors[pulleys, 2], "o", color="0.15", ms=2)
+        if home is not None:
+            for k, a in enumerate(home.axes):
+                ax.plot(a[:, 0], a[:, 1], a[:, 2], color="0.35", lw=1.0, gid=f"axis {home.cables[k]}")
         (ref_line,) = ax.plot(ref[:, 0], ref[:, 1], ref[:, 2], "--", color="m", lw=1.2, label="reference")
         (trail,) = ax.plot([], [], [], "-", color="k", lw=1.0, label="actual")
-        cable_lines = [ax.plot([], [], [], lw=2.5)[0] for _ in range(robot.n_cables)]
+        cable_lines = [ax.plot([], [], [], lw=2.5, gid=f"cable {i}")[0] for i in range(robot.n_cables)]
+        wheel_lines = [ax.plot([], [], [], lw=1.0, color="0.2", gid=f"wheel {i}")[0]
+                       for i in (home.cables if home is not None else [])]
         plat_lines = [ax.plot([], [], [], color="#4a6a9a", lw=1.5)[0] for _ in (pairs if box is not None else [])]
         (dot,) = ax.plot([], [], [], "o", color="#4a6a9a", ms=5)
         (ref_dot,) = ax.plot([], [], [], "o", color="m", ms=4)
@@ -253,7 +276,8 @@ def animate_result(result: "RunLog", path: str | Path, robot: "CableRobot | None
     def draw(frame: int) -> None:
         k = int(idx[frame])
         x = np.asarray(result.pose[k], dtype=float)
-        segs = cable_segments(robot, x)[:, :, :d]
+        drawn = pulley_drawing(robot, x)
+        lines = [c[:, :d] for c in cable_polylines(robot, x, drawn)]
         t = T[k]
         sl = slack_all[k]
         colors = [(_SLACK if sl[i] else cmap(norm(t[i]))[:3]) for i in range(robot.n_cables)]
@@ -265,9 +289,11 @@ def animate_result(result: "RunLog", path: str | Path, robot: "CableRobot | None
             R = Rotation.from_quat([wxyz[1], wxyz[2], wxyz[3], wxyz[0]]).as_matrix()
             world = pos + bv @ R.T
         if planar:
-            cables.set_segments(list(segs))
+            cables.set_segments(lines)
             cables.set_colors(colors)
             cables.set_linestyle(styles)
+            if drawn is not None:
+                wheels.set_segments([w[:, :2] for w in drawn.wheels])
             if box is not None:
                 ring = world[[0, 2, 6, 4, 0], :2]  # the box's bottom face, in the plane
                 plat.set_data(ring[:, 0], ring[:, 1])
@@ -276,12 +302,15 @@ def animate_result(result: "RunLog", path: str | Path, robot: "CableRobot | None
             trail.set_data(act[: k + 1, 0], act[: k + 1, 1])
         else:
             for i, line in enumerate(cable_lines):
-                line.set_data_3d(segs[i, :, 0], segs[i, :, 1], segs[i, :, 2])
+                line.set_data_3d(lines[i][:, 0], lines[i][:, 1], lines[i][:, 2])
                 line.set_color(colors[i])
                 line.set_linestyle(styles[i])
             if box is not None:
                 for (a, b), line in zip(pairs, plat_lines):
                     line.set_data_3d(world[[a, b], 0], world[[a, b], 1], world[[a, b], 2])
+            if drawn is not None:
+                for w, line in zip(drawn.wheels, wheel_lines):
+                    line.set_data_3d(w[:, 0], w[:, 1], w[:, 2])
             dot.set_data_3d([x[0]], [x[1]], [x[2]])
             ref_dot.set_data_3d([ref[k, 0]], [ref[k, 1]], [ref[k, 2]])
             trail.set_data_3d(act[: k + 1, 0], act[: k + 1, 1], act[: k + 1, 2])
@@ -289,7 +318,7 @@ def animate_result(result: "RunLog", path: str | Path, robot: "CableRobot | None
 
     # the moving artists are drawn over a copy of the rest, drawn once (blitting)
     moving: list[Any] = [trail, dot, ref_dot, text]
-    moving += [cables, plat] if planar else [*cable_lines, *plat_lines]
+    moving += [cables, wheels, plat] if planar else [*cable_lines, *wheel_lines, *plat_lines]
     for artist in moving:
         artist.set_animated(True)
     canvas: Any = fig.canvas  # Agg's (matplotlib.use above): it can copy and restore regions

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import sys
 from pathlib import Path
+from typing import Any
 
 import click
 import numpy as np
@@ -37,7 +38,9 @@ def models_cmd() -> None:
 @friendly
 def info_cmd(robot: str, pose: str | None, sigma_min: float | None, method: str, tension: float | None) -> None:
     """Describe ROBOT (a robot file or a model name): motion, redundancy, closure, and the static
-    equilibrium at the pose (tensions holding gravity, their stiffness, capacity margin).
+    equilibrium at the pose (tensions holding gravity, their stiffness, capacity margin); for a
+    robot with pulleys, each pulley's radius and axis and its swivel angle, wrap angle and exit
+    point at the pose.
 
     Exit status 0 when the cables hold the load at the pose (and meet the --lbsc bound), 1
     when they do not (the whole report is printed first), 2 for bad input."""
@@ -55,6 +58,7 @@ def info_cmd(robot: str, pose: str | None, sigma_min: float | None, method: str,
         lengths = r.cable_lengths(x)
         eq = static_equilibrium(r, x, sigma_min=sigma_min, method=method)
         uniform = None if tension is None else stiffness(r, x, np.full(r.n_cables, tension))
+        pulleys = _pulley_lines(r, x)
     except ValueError as exc:
         if pose is None:
             raise
@@ -71,6 +75,7 @@ def info_cmd(robot: str, pose: str | None, sigma_min: float | None, method: str,
         f"mass:         {r.mass:g} kg",
         f"pose:         {np.array2string(x, precision=4)}",
         f"lengths:      {np.array2string(lengths, precision=4)} m",
+        *pulleys,
         f"closure:      {closure}",
         eq.summary(),
     ]
@@ -81,6 +86,31 @@ def info_cmd(robot: str, pose: str | None, sigma_min: float | None, method: str,
     click.echo("\n".join(lines))
     if not eq.success:  # not held, or the LBSC bound not met: a script sees it without reading the text
         sys.exit(1)
+
+
+def _pulley_lines(r: Any, x: Any) -> list[str]:
+    """The ``pulleys:`` lines of ``cdpr info`` (none for a robot without pulleys): each pulley's
+    radius (m), unit swivel axis, length offset where not 0, and at the pose ``x`` its swivel
+    angle and wrap angle (degrees) and exit point (m, base frame), docs/pulleys.md."""
+    if not r.has_pulleys:
+        return []
+    from ..pulleys import geometry_of, robot_pulleys
+    from ..robot import pose_arrays
+
+    p, R, _ = pose_arrays(r, x)
+    B = p[0][None, :] + r.attachments @ R[0].T
+    g = geometry_of(r.anchors, robot_pulleys(r), B[None])
+    idx = np.flatnonzero(r.pulley_radii > 0.0)
+    lines = [f"pulleys:      {len(idx)} of {r.n_cables} cables over a swivelling pulley (swivel and wrap angles, "
+             "exit points at the pose):"]
+    for i in idx:
+        name = r.cable_names[i] if i < len(r.cable_names) and r.cable_names[i] else f"cable {i + 1}"
+        offset = f", length offset {r.length_offsets[i]:g} m" if r.length_offsets[i] else ""
+        lines.append(f"  {name}: radius {r.pulley_radii[i]:g} m, axis {np.array2string(r.pulley_axes[i], precision=4)}"
+                     f"{offset}; swivel {np.degrees(g.swivel_angles[0, i]):.2f} deg, "
+                     f"wrap {np.degrees(g.wrap_angles[0, i]):.2f} deg, "
+                     f"exit point {np.array2string(g.exit_points[0, i], precision=4)} m")
+    return lines
 
 
 @main.command("export-mjcf")

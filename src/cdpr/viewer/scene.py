@@ -3,13 +3,20 @@
 Everything here is in the base frame, lifted to 3-D (planar robots lie in the plane
 ``z = 0``), so one drawing serves every motion pattern:
 
-* :func:`cable_segments`: each cable from its platform attachment to its anchor;
+* :func:`cable_segments`: each cable's free segment, from its platform attachment to its
+  anchor, or to the exit point of its pulley; :func:`pulley_drawing`: the pulleys' wheels,
+  the cable wrapped on them (from the anchor to the exit point) and their swivel axes
+  (docs/pulleys.md); :func:`wrap_segments` the wrapped parts as segments;
 * :func:`tension_colors`: a colour per cable on a colour map between the tension limits,
   slack cables grey; :func:`dash_segments` splits slack cables into dashes;
 * :func:`stiffness_ellipsoid`: the ellipsoid of ``sym(K)`` at the platform with its
   smallest axis and the LBSC bound (see the function for what is drawn for each pattern);
 * :func:`frame_edges`, :func:`platform_box`, :func:`pose_transform`, :func:`path_points`;
 * :func:`robot_scene`: all of it for one pose and one set of tensions.
+
+A cable over a pulley is drawn as the issue's model has it: from the anchor A along the
+wheel by the wrap angle to the exit point C, then straight to the attachment point B; a
+cable without a pulley straight from its anchor to B.
 
 The server (:mod:`cdpr.viewer.server`) only sends these arrays to the browser.
 """
@@ -25,6 +32,7 @@ from scipy.spatial.transform import Rotation
 from .._spatial import lift_rotations, lift_vectors
 from ..dynamics import gravity_term
 from ..kinematics import cable_geometry
+from ..pulleys import geometry_of, robot_pulleys
 from ..robot import CableRobot, Pose, pose_arrays
 from ..stiffness import stiffness
 
@@ -33,7 +41,8 @@ __all__ = [
     "displayed_colors", "ellipsoid_mesh", "ellipsoid_scale", "frame_edges", "frame_size", "is_slack",
     "linear_to_srgb", "path_points", "path_segments", "platform_box", "pose_transform", "robot_scene",
     "srgb_to_linear", "static_wrench", "stiffness_ellipsoid", "tension_colors", "vertex_colors", "workspace_points",
-    "HOLDS_COLOR", "FAILS_COLOR",
+    "HOLDS_COLOR", "FAILS_COLOR", "PulleyDrawing", "pulley_drawing", "wrap_segments", "cable_polylines",
+    "WHEEL_POINTS", "ARC_POINTS_PER_TURN", "AXIS_RADII", "wheel_segments",
 ]
 
 #: matplotlib colour map of the tensions, from the lower limit (dark blue) to the upper (dark red)
@@ -107,13 +116,146 @@ def colorbar_stops(colormap: str = COLORMAP, n: int = 11, displayed: bool = Fals
     return out
 
 
-def cable_segments(robot: CableRobot, pose: Pose | ArrayLike) -> NDArray[np.float64]:
-    """Cable segments (n, 2, 3): from the platform point ``p + R b_i`` to the anchor ``a_i``."""
+#: points of a drawn wheel's circle (closed: the first point repeated at the end)
+WHEEL_POINTS = 49
+#: points of a drawn wrap arc per full turn (an arc has at least 2: its ends A and C)
+ARC_POINTS_PER_TURN = 72
+#: length of a drawn swivel axis, behind the anchor, in wheel radii
+AXIS_RADII = 2.0
+
+
+@dataclass(frozen=True)
+class PulleyDrawing:
+    """The pulleys at one pose, lifted to 3-D (planar robots in ``z = 0``), for the k cables
+    that leave over one (docs/pulleys.md; all from :func:`cdpr.pulleys.geometry_of`).
+
+    ``cables`` (k,): the robot's index of each; ``radii`` (k,) m; ``anchors`` A,
+    ``centers`` M ``= A + r e``, ``exit_points`` C (k, 3) m; ``wheels`` (k, W, 3), m: each
+    wheel's circle (radius r about M, in the plane of the swivel axis and the swivel
+    direction e), closed (W = :data:`WHEEL_POINTS`, the first point repeated last), starting
+    at A; ``arcs``: k arrays (P_i, 3), m, the cable wrapped on the wheel from A (first) to
+    C (last), ``A + r sin(s) a + r (1 - cos s) e`` for s from 0 to the wrap angle (P_i
+    from :data:`ARC_POINTS_PER_TURN`, at least 2); ``axes`` (k, 2, 3), m: the swivel axis
+    from :data:`AXIS_RADII` radii behind A (where the cable comes from its winch) to A;
+    ``wrap_angles`` beta (k,) rad; ``swivel_angles`` (k,) rad; ``status`` (k,) the
+    ``PULLEY_*`` code (a drawing of a singular or invalid pose is finite, and meaningless
+    where the status is not ``PULLEY_OK``).
+    """
+
+    cables: NDArray[np.intp]
+    radii: NDArray[np.float64]
+    anchors: NDArray[np.float64]
+    centers: NDArray[np.float64]
+    exit_points: NDArray[np.float64]
+    wheels: NDArray[np.float64]
+    arcs: tuple[NDArray[np.float64], ...]
+    axes: NDArray[np.float64]
+    wrap_angles: NDArray[np.float64]
+    swivel_angles: NDArray[np.float64]
+    status: NDArray[np.int64]
+
+
+def _attachment_points(robot: CableRobot, pose: Pose | ArrayLike) -> NDArray[np.float64]:
+    """The attachment points ``B_i = p + R b_i`` (n, d), m, base frame."""
+    p, R, _ = pose_arrays(robot, pose)
+    return np.asarray(p[0][None, :] + robot.attachments @ R[0].T, dtype=np.float64)
+
+
+def pulley_drawing(robot: CableRobot, pose: Pose | ArrayLike) -> PulleyDrawing | None:
+    """The robot's pulleys at ``pose`` (:class:`PulleyDrawing`); None without pulleys.
+
+    Never raises for a pose where a pulley has no geometry (the attachment point inside its
+    wheel, or on its swivel axis): the drawing is finite there and ``status`` says so.
+    """
+    if not robot.has_pulleys:
+        return None
+    idx = np.flatnonzero(robot.pulley_radii > 0.0)
+    B = _attachment_points(robot, pose)
+    g = geometry_of(robot.anchors, robot_pulleys(robot), B[None])
+    r = robot.pulley_radii[idx]
+    A = lift_vectors(robot.anchors[idx])
+    a = lift_vectors(robot.pulley_axes[idx])
+    e = lift_vectors(g.swivel[0, idx])
+    beta = g.wrap_angles[0, idx]
+
+    def on_wheel(k: int, s: NDArray[np.float64]) -> NDArray[np.float64]:
+        return A[k] + r[k] * (np.sin(s)[:, None] * a[k] + (1.0 - np.cos(s))[:, None] * e[k])
+
+    turn = np.linspace(0.0, 2.0 * np.pi, WHEEL_POINTS)[None, :, None]
+    wheels = A[:, None] + r[:, None, None] * (np.sin(turn) * a[:, None] + (1.0 - np.cos(turn)) * e[:, None])
+    wheels[:, -1] = wheels[:, 0]  # closed exactly
+    arcs = []
+    for k in range(len(idx)):
+        count = max(2, int(np.ceil(ARC_POINTS_PER_TURN * beta[k] / (2.0 * np.pi))) + 1)
+        arc = on_wheel(k, np.linspace(0.0, beta[k], count))
+        arc[0] = A[k]
+        arc[-1] = lift_vectors(g.exit_points[0, idx[k]])  # the model's exit point, exactly
+        arcs.append(arc)
+    axes = np.stack([A - AXIS_RADII * r[:, None] * a, A], axis=1)
+    return PulleyDrawing(cables=idx, radii=r.copy(), anchors=A, centers=lift_vectors(g.centers[0, idx]),
+                         exit_points=lift_vectors(g.exit_points[0, idx]), wheels=wheels, arcs=tuple(arcs),
+                         axes=axes, wrap_angles=beta.copy(), swivel_angles=g.swivel_angles[0, idx].copy(),
+                         status=g.status[0, idx].copy())
+
+
+def cable_segments(robot: CableRobot, pose: Pose | ArrayLike,
+                   pulleys: PulleyDrawing | None = None) -> NDArray[np.float64]:
+    """The cables' free segments (n, 2, 3): from the platform point ``B_i = p + R b_i`` to the
+    anchor ``a_i``, or, for a cable over a pulley, to the pulley's exit point ``C_i``.
+
+    ``pulleys``: the :func:`pulley_drawing` at ``pose`` when the caller has it (else
+    computed).  ``ValueError`` where a cable has no geometry (zero length, an attachment
+    point inside a wheel or on a swivel axis), as :func:`cdpr.kinematics.cable_geometry`.
+    """
     p, R, _ = pose_arrays(robot, pose)
     g = cable_geometry(robot, Pose(p[0], R[0]))
     start = lift_vectors(p[0][None, :] + g.r[0])
-    end = lift_vectors(robot.anchors)
+    end = lift_vectors(robot.anchors).copy()
+    if robot.has_pulleys:
+        drawn = pulley_drawing(robot, Pose(p[0], R[0])) if pulleys is None else pulleys
+        assert drawn is not None
+        end[drawn.cables] = drawn.exit_points
     return np.stack([start, end], axis=1)
+
+
+def cable_polylines(robot: CableRobot, pose: Pose | ArrayLike,
+                    pulleys: PulleyDrawing | None = None) -> list[NDArray[np.float64]]:
+    """Each cable as one polyline (P_i, 3), m, from its attachment point B to its anchor A:
+    ``[B, A]``, or over a pulley ``[B, C, ..., A]`` (the free segment, then the wrap arc
+    from the exit point back to the anchor).  ``pulleys`` and errors as
+    :func:`cable_segments`."""
+    if robot.has_pulleys and pulleys is None:
+        pulleys = pulley_drawing(robot, pose)
+    segs = cable_segments(robot, pose, pulleys)
+    lines = [s.copy() for s in segs]
+    if pulleys is not None:
+        for k, i in enumerate(pulleys.cables):
+            lines[int(i)] = np.concatenate([segs[i, :1], pulleys.arcs[k][::-1]])
+    return lines
+
+
+def wrap_segments(pulleys: PulleyDrawing | None, colors: ArrayLike | None = None
+                  ) -> tuple[NDArray[np.float64], NDArray[np.uint8]]:
+    """The wrapped parts of the cables as segments (s, 2, 3), m, and their colours (s, 2, 3):
+    ``colors`` (n, 3) uint8 are the robot's cables' (each arc gets its cable's; default
+    black).  No pulleys: empty arrays."""
+    if pulleys is None or not len(pulleys.cables):
+        return np.zeros((0, 2, 3)), np.zeros((0, 2, 3), dtype=np.uint8)
+    segs, cols = [], []
+    for k, i in enumerate(pulleys.cables):
+        arc = pulleys.arcs[k]
+        segs.append(np.stack([arc[:-1], arc[1:]], axis=1))
+        c = np.zeros(3, dtype=np.uint8) if colors is None else np.asarray(colors, dtype=np.uint8)[int(i)]
+        cols.append(np.tile(c, (len(arc) - 1, 2, 1)))
+    return np.concatenate(segs), np.concatenate(cols).astype(np.uint8)
+
+
+def wheel_segments(pulleys: PulleyDrawing | None) -> NDArray[np.float64]:
+    """The wheels' circles as segments (k (W - 1), 2, 3), m (empty without pulleys)."""
+    if pulleys is None or not len(pulleys.cables):
+        return np.zeros((0, 2, 3))
+    w = pulleys.wheels
+    return np.stack([w[:, :-1], w[:, 1:]], axis=2).reshape(-1, 2, 3)
 
 
 def dash_segments(segments: ArrayLike, colors: ArrayLike, dashed: ArrayLike, dash: float
@@ -390,8 +532,9 @@ def workspace_points(robot: CableRobot, positions: ArrayLike, values: ArrayLike,
 
 @dataclass(frozen=True)
 class RobotScene:
-    """Everything drawn for one pose: cables (n, 2, 3) and their colours (n, 3), which are
-    slack (n,), the platform's position (3,) and quaternion (4,), and the ellipsoid."""
+    """Everything drawn for one pose: the cables' free segments (n, 2, 3) and their colours
+    (n, 3), which are slack (n,), the platform's position (3,) and quaternion (4,), the
+    ellipsoid, and the pulleys (their wheels and the cables wrapped on them; None without)."""
 
     cables: NDArray[np.float64]
     colors: NDArray[np.uint8]
@@ -399,6 +542,7 @@ class RobotScene:
     position: NDArray[np.float64]
     wxyz: NDArray[np.float64]
     ellipsoid: Ellipsoid | None
+    pulleys: PulleyDrawing | None = None
 
 
 def robot_scene(robot: CableRobot, pose: Pose | ArrayLike, tensions: ArrayLike | None, *, scale: float,
@@ -411,12 +555,13 @@ def robot_scene(robot: CableRobot, pose: Pose | ArrayLike, tensions: ArrayLike |
     tension methods count it) unless the plant said which cables were slack (``slack``
     given), whose stiffness it then leaves out.
     """
-    segs = cable_segments(robot, pose)
+    pulleys = pulley_drawing(robot, pose)
+    segs = cable_segments(robot, pose, pulleys)
     position, wxyz = pose_transform(robot, pose)
     if tensions is None:
         sl = np.ones(robot.n_cables, dtype=bool)
-        return RobotScene(segs, tension_colors(robot, None), sl, position, wxyz, None)
+        return RobotScene(segs, tension_colors(robot, None), sl, position, wxyz, None, pulleys)
     t = np.asarray(tensions, dtype=float)
     sl = is_slack(robot, t) if slack is None else np.asarray(slack, dtype=bool)
     ell = stiffness_ellipsoid(robot, pose, t, scale, sigma_min, slack=None if slack is None else sl)
-    return RobotScene(segs, tension_colors(robot, t, sl), sl, position, wxyz, ell)
+    return RobotScene(segs, tension_colors(robot, t, sl), sl, position, wxyz, ell, pulleys)

@@ -1,7 +1,8 @@
 """The viewer's server: a viser scene and its controls in the browser.
 
 :class:`Viewer` draws a :class:`~cdpr.viewer.sources.ViewSource`: the frame, anchors,
-platform, cables coloured by tension (slack ones grey and dashed), the stiffness
+platform, cables coloured by tension (slack ones grey and dashed), the pulleys' wheels
+swivelled to the pose with the cable wrapped on them (docs/pulleys.md), the stiffness
 ellipsoid of ``sym(K)`` with its smallest axis and the LBSC bound (a sphere drawn as
 three great circles), and beside the scene a colour bar and a table of the tensions.
 
@@ -37,7 +38,7 @@ from ..tensions import METHODS, distribute_tensions
 from . import scene as sc
 from .sources import ViewSource
 
-__all__ = ["METHOD_CHOICES", "Viewer", "check_port_free", "slider_box"]
+__all__ = ["METHOD_CHOICES", "Viewer", "bound_slider_max", "check_port_free", "slider_box"]
 
 #: the tension methods the viewer offers (those that need no option beyond the LBSC bound)
 METHOD_CHOICES = tuple(m for m in ("lp", "lbsc", "qp", "closed-form", "improved-closed-form", "pinv") if m in METHODS)
@@ -51,6 +52,7 @@ _MET_COLOR = (0, 170, 60)
 _UNMET_COLOR = (220, 30, 30)
 _NO_BOUND_COLOR = (230, 140, 0)
 _ELLIPSOID_COLOR = (110, 190, 120)
+_WHEEL_COLOR = (60, 60, 60)
 
 
 def check_port_free(host: str, port: int) -> None:
@@ -91,6 +93,42 @@ def slider_box(robot: CableRobot) -> tuple[NDArray[np.float64], NDArray[np.float
     lo[flat] -= 0.5 * size * ~up[flat]
     hi[flat] += 0.5 * size * ~down[flat]
     return lo, hi
+
+
+def _nice_ceiling(x: float) -> float:
+    """The smallest of 1, 2, 5 times a power of ten that is >= ``x`` (> 0)."""
+    k = np.floor(np.log10(x))
+    for f in (1.0, 2.0, 5.0, 10.0):
+        if f * 10.0 ** k >= x * (1 - 1e-12):
+            return float(f * 10.0 ** k)
+    return float(10.0 ** (k + 1))  # pragma: no cover (10 * 10^k >= x always)
+
+
+#: the LBSC slider's range where no reachable bound is known (the static wrench out of reach,
+#: or a cable without an upper tension limit): N/m, or 4 sigma_min if more
+FALLBACK_BOUND_MAX = 200.0
+
+
+def bound_slider_max(robot: CableRobot, pose: ArrayLike, sigma_min: float = 0.0) -> float:
+    """The top of the LBSC bound slider (N/m): twice the largest bound LBSC can meet at
+    ``pose`` (the largest ``lambda_min(sym K)`` over the tensions within the limits that hold
+    the static wrench, :func:`cdpr.lbsc`'s answer to a bound out of reach), and at least twice
+    ``sigma_min`` (the case's bound), rounded up to 1, 2 or 5 times a power of ten: the lower
+    part of the slider is met, the upper part shows the bound missed.  Where no finite
+    positive maximum exists (the static wrench out of reach at ``pose``) or a cable has no
+    upper tension limit, ``max(FALLBACK_BOUND_MAX, 4 sigma_min)``."""
+    sigma = max(float(sigma_min), 0.0)
+    x = np.asarray(pose, dtype=float)
+    if not np.all(np.isfinite(robot.tension_max)):  # no upper limit: no largest bound to scale by
+        return max(FALLBACK_BOUND_MAX, 4.0 * sigma)
+    try:
+        res = distribute_tensions(robot, x, sc.static_wrench(robot, x), method="lbsc", sigma_min=1e15)
+        lam = res.min_eigenvalue
+    except ValueError:
+        lam = None
+    if lam is None or not np.isfinite(lam) or lam <= 0:
+        return max(FALLBACK_BOUND_MAX, 4.0 * sigma)
+    return _nice_ceiling(2.0 * max(float(lam), sigma))
 
 
 def _rotation_wxyz(axes: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -185,8 +223,20 @@ class Viewer:
         s.initial_camera.up = (0.0, 0.0, 1.0)
         s.scene.add_line_segments("/frame", sc.frame_edges(r), _FRAME_COLOR, thickness=0.004 * D)
         for i, a in enumerate(sc.lift_vectors(r.anchors)):
-            s.scene.add_icosphere(f"/anchors/{i}", radius=0.012 * D, color=_ANCHOR_COLOR, position=tuple(a),
+            # a pulley's anchor (where the cable meets its wheel) as a small ball that hides no wheel
+            size = 0.012 * D if r.pulley_radii[i] == 0 else min(0.012 * D, 0.3 * float(r.pulley_radii[i]))
+            s.scene.add_icosphere(f"/anchors/{i}", radius=size, color=_ANCHOR_COLOR, position=tuple(a),
                                   subdivisions=2)
+        self._wheels: Any = None
+        self._wrapped: Any = None
+        if r.has_pulleys:
+            drawn = sc.pulley_drawing(r, r.home())
+            assert drawn is not None
+            s.scene.add_line_segments("/pulleys/axes", drawn.axes, _FRAME_COLOR, thickness=0.003 * D)
+            self._wheels = s.scene.add_line_segments("/pulleys/wheels", sc.wheel_segments(drawn), _WHEEL_COLOR,
+                                                     thickness=0.004 * D)
+            self._wrapped = s.scene.add_line_segments("/cables/wrapped", np.zeros((1, 2, 3)), sc.SLACK_COLOR,
+                                                      thickness=0.012 * D)
         box = sc.platform_box(r)
         self._platform: Any
         if box is None:
@@ -254,7 +304,7 @@ class Viewer:
             method = self.source.method if self.source.method in METHOD_CHOICES else "lp"
             self.method = g.add_dropdown("method", METHOD_CHOICES, initial_value=method)
             self.method.on_update(self._redraw)
-            top = max(200.0, 4.0 * float(self.source.sigma_min))
+            top = bound_slider_max(r, x0, float(self.source.sigma_min))
             self.bound = g.add_slider("LBSC bound sigma_min", min=0.0, max=top, step=top / 400.0,
                                       initial_value=float(np.clip(self.source.sigma_min, 0.0, top)))
             self.bound.on_update(self._redraw)
@@ -415,6 +465,11 @@ class Viewer:
         segs, cols = sc.dash_segments(state.cables, state.colors, state.slack, self._cable_dash)
         self._cables.points = segs.astype(np.float32)
         self._cables.colors = sc.vertex_colors(cols)
+        if state.pulleys is not None and self._wheels is not None:
+            self._wheels.points = sc.wheel_segments(state.pulleys).astype(np.float32)
+            arcs, arc_cols = sc.wrap_segments(state.pulleys, state.colors)
+            self._wrapped.points = arcs.astype(np.float32)
+            self._wrapped.colors = sc.vertex_colors(arc_cols)
         self._platform.position = tuple(state.position)
         self._platform.wxyz = tuple(state.wxyz)
         ell = state.ellipsoid
