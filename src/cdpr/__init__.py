@@ -19,6 +19,7 @@ from .kinematics import (
     unit_vectors,
     wrench_closure,
 )
+from .planning import PlannedTrajectory, SplinePath, TrajectoryPath, time_optimal
 from .robot import MOTION_PATTERNS, CableRobot, MotionPattern, Pose
 from .robot_file import RobotFileError, dump_robot, load_robot, robot_from_dict, robot_to_dict, save_robot
 from .statics import EquilibriumReport, static_equilibrium
@@ -38,6 +39,7 @@ __version__ = "0.1.0"
 __all__ = [
     "METHODS", "NullSpaceTracker", "Status", "TensionBatchResult", "TensionResult", "distribute_tensions", "lbsc",
     "CasprError", "list_cable_sets", "load_caspr", "EquilibriumReport", "static_equilibrium",
+    "PlannedTrajectory", "SplinePath", "TrajectoryPath", "time_optimal",
     "AffineStiffness", "CableRobot", "MOTION_PATTERNS", "MotionPattern", "Pose", "RobotFileError",
     "StiffnessResult", "affine_stiffness", "cable_lengths", "cable_vectors", "coriolis",
     "dump_robot", "forward_dynamics", "forward_kinematics", "gravity_term", "inverse_dynamics",

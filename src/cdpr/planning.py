@@ -286,6 +286,23 @@ class _Programs:
             return status, z
         return self._conic(i, objective, A_all, r_lo, r_hi, col_lo, col_hi)
 
+    def held_at_rest(self, k: int) -> bool:
+        """Whether tensions within the (narrowed) limits, and the bound, hold the platform at
+        rest at grid point k (``A^T t = c``: the start and the end of a rest-to-rest motion)."""
+        st, n = self.st, self.n
+        if self.sigma is None:
+            status, _, _, _ = highs_lp(np.zeros(n), st.AT[k], st.c[k], st.c[k], self.lo, self.hi)
+            return status == Status.OPTIMAL
+        # as a stage program with u = x = 0 whose other end is the same grid point
+        i = k if k + 1 < len(self.grid) else k - 1
+        nz = 2 + 2 * n
+        eq = np.zeros((st.AT.shape[1], nz))
+        eq[:, 2 + (0 if i == k else n):2 + (n if i == k else 2 * n)] = -st.AT[k]
+        col_lo = np.concatenate([[0.0, 0.0], self.lo, self.lo])
+        col_hi = np.concatenate([[0.0, 0.0], self.hi, self.hi])
+        status, _ = self._conic(i, np.zeros(nz), eq, -st.c[k], -st.c[k], col_lo, col_hi)
+        return status == Status.OPTIMAL
+
     def _conic(self, i, objective, A_all, r_lo, r_hi, col_lo, col_hi):
         import clarabel
 
@@ -401,6 +418,10 @@ def time_optimal(
                                  np.full(N + 1, np.nan), K, active, tensions, False, Status.INFEASIBLE, msg, sigma,
                                  (float(grid[i]), pose))
 
+    for k, where in ((0, "start"), (N, "end")):
+        if not progs.held_at_rest(k):
+            return failure(k, f"the cables cannot hold the platform at rest at the {where} (tensions within the "
+                           "limits" + (", the stiffness bound" if sigma is not None else "") + ")")
     # backward pass: the controllable sets
     for i in range(N - 1, -1, -1):
         reach = (K[i + 1, 0], K[i + 1, 1])
@@ -447,22 +468,26 @@ def time_optimal(
 
 
 def _active(z: NDArray, i: int, progs: _Programs, K: NDArray) -> str:
-    """What limits the largest acceleration at grid point i (the forward pass's solution z)."""
+    """What limits the largest acceleration at grid point i (the forward pass's solution z):
+    the first that binds of a velocity limit (now or at the next grid point), an
+    acceleration limit, the stiffness bound, a tension limit, the controllable set ahead."""
     st, n = progs.st, progs.n
-    tol = 1e-6 * max(1.0, float(np.abs(progs.hi[np.isfinite(progs.hi)]).max(initial=1.0)))
+    x, u = z[1], z[0]
+    d = progs.grid[i + 1] - progs.grid[i]
+    x_next = x + 2 * d * u
+    if (np.isfinite(st.x_vel[i]) and x >= st.x_vel[i] * (1 - 1e-7)) or \
+            (np.isfinite(st.x_vel[i + 1]) and x_next >= st.x_vel[i + 1] * (1 - 1e-7)):
+        return "velocity"
+    if progs.amax is not None and np.any(np.abs(st.P[i] * u + st.Q[i] * x) >= progs.amax * (1 - 1e-7)):
+        return "acceleration"
     t = z[2:2 + n]
-    if np.any(t <= progs.lo + tol) or np.any(t >= progs.hi - tol):
-        return "tension"
     if progs.sigma is not None and st.E is not None and st.T is not None:
         S = st.E[i] + np.einsum("i,iab->ab", t, st.T[i])
         if np.linalg.eigvalsh(S)[0] <= progs.sigma + 1e-6 * max(1.0, abs(progs.sigma)):
             return "stiffness"
-    x = z[1]
-    if np.isfinite(st.x_vel[i]) and x >= st.x_vel[i] * (1 - 1e-9):
-        return "velocity"
-    if progs.amax is not None and np.any(np.abs(st.P[i] * z[0] + st.Q[i] * x) >= progs.amax * (1 - 1e-9)):
-        return "acceleration"
-    d = progs.grid[i + 1] - progs.grid[i]
-    if x + 2 * d * z[0] >= K[i + 1, 1] * (1 - 1e-9):
+    tol = 1e-6 * max(1.0, float(np.abs(progs.hi[np.isfinite(progs.hi)]).max(initial=1.0)))
+    if np.any(t <= progs.lo + tol) or np.any(t >= progs.hi - tol):
+        return "tension"
+    if x_next >= K[i + 1, 1] * (1 - 1e-9):
         return "ahead"
     return "none"
