@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import dataclasses
 import functools
+import json
+import re
 
 import numpy as np
 import pytest
@@ -250,3 +252,86 @@ def test_bad_arguments(kwargs, match):
 def test_bad_waypoints(waypoints, match):
     with pytest.raises(ValueError, match=match):
         time_optimal(cdpr.models.load("paper_planar"), np.array(waypoints))
+
+
+@pytest.mark.parametrize("plant", ["own", "mujoco"])
+def test_the_planned_motion_runs_in_the_co_simulation_without_slack(plant):
+    """The paper's line, planned time-optimally within narrowed limits (5-80 N of 1-100 N: the
+    rest is the feedback's headroom) and 10 m/s^2 (the fastest plan, 62 ms for the 0.1 m at up
+    to 80 m/s^2, excites the elastic cables' resonance near 10 Hz: a 1 kHz controller tracks it
+    to 5 cm and a cable goes slack), followed by the LBSC controller with length winches on
+    both plants: the run completes, no cable goes slack, the error stays small."""
+    from cdpr.control import FeedbackLinearizationController
+    from cdpr.sim import make_plant, simulate
+
+    robot = cdpr.models.load("paper_planar")
+    plan = time_optimal(robot, np.array([[0.55, 0.5, 0.0], [0.55, 0.6, 0.0]]), tension_limits=(5.0, 80.0),
+                        acceleration_limits=[10.0, 10.0, 10.0], gridpoints=101)
+    assert plan.success, plan.message
+    ctl = FeedbackLinearizationController(robot, plan, kp=400, kd=40, tension_method="lbsc",
+                                          tension_options={"sigma_min": 50.0}, winch_mode="length")
+    res = simulate(ctl, make_plant(plant, robot, "length", 1e-4), plan.duration + 0.05, 1e-3,
+                   initial_pose=plan.evaluate(0.0)[0])
+    assert res.completed, res.message
+    assert np.all(res.actual[1:] > 0.0), "a cable went slack"  # (step 0 is logged before any command)
+    assert np.abs(res.error[:, :2]).max() < 1e-2
+    assert np.all(res.commanded <= 100.0 + 1e-9) and np.all(res.commanded >= 1.0 - 1e-9)
+
+
+# --- the command line ---------------------------------------------------------------------
+
+def run_cli(*args):
+    from click.testing import CliRunner
+
+    from cdpr.cli import main
+
+    return CliRunner().invoke(main, list(args))
+
+
+def test_cli_plans_and_writes_the_trajectory(tmp_path):
+    out = tmp_path / "plan"
+    res = run_cli("plan", "paper_planar", "--waypoint", "0.55,0.5,0", "--waypoint", "0.55,0.6,0", "--gridpoints", "51",
+                  "--out", str(out))
+    assert res.exit_code == 0, res.output
+    summary = json.loads((out / "plan.json").read_text())
+    assert summary["success"] and summary["duration"] > 0
+    rows = np.loadtxt(out / "plan.csv", delimiter=",", skiprows=1)
+    assert rows.shape[1] == 1 + 3 * 3 and rows[-1, 0] == pytest.approx(summary["duration"], rel=1e-9)
+    np.testing.assert_allclose(rows[-1, 1:4], [0.55, 0.6, 0.0], atol=1e-12)
+    np.testing.assert_allclose(np.diff(rows[:-1, 0]), 1e-3, atol=1e-12)
+    assert (out / "plan.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_cli_failure_says_where_and_exits_1(tmp_path):
+    path = tmp_path / "w.yaml"
+    path.write_text("poses:\n  - [0.55, 0.5, 0.0]\n  - [0.55, 0.6, 0.0]\n")
+    res = run_cli("plan", "paper_planar", "--waypoints", str(path), "--sigma-min", "1000", "--gridpoints", "21",
+                  "--out", str(tmp_path / "o"))
+    assert res.exit_code == 1 and "no admissible motion" in res.output and "s = 0" in res.output
+    assert not json.loads((tmp_path / "o" / "plan.json").read_text())["success"]
+    assert not (tmp_path / "o" / "plan.csv").exists()
+
+
+@pytest.mark.parametrize("text,match", [
+    ("poses: [[0.5, 0.5, 0.0]]\n", "field 'poses': expected a list of at least two poses"),
+    ("poses:\n  - [0.5, 0.5, 0.0]\n  - [0.5, true, 0.0]\n", r"field 'poses\[1\]': expected 3 finite numbers"),
+    ("path: []\n", "expected a mapping with one key, 'poses'"),
+    ("poses:\n  - [0.5, 0.5]\n  - [0.5, 0.6]\n", r"field 'poses\[0\]'"),
+])
+def test_cli_bad_waypoints_file(tmp_path, text, match):
+    path = tmp_path / "w.yaml"
+    path.write_text(text)
+    res = run_cli("plan", "paper_planar", "--waypoints", str(path), "--out", str(tmp_path / "o"))
+    assert res.exit_code == 2 and len(res.output.strip().splitlines()) == 1, res.output
+    assert re.search(match, res.output) and "Traceback" not in res.output
+
+
+@pytest.mark.parametrize("args,match", [
+    (["--waypoint", "0.5,0.5"], "expected 3 finite numbers"),
+    (["--waypoint", "a,b,c"], "expected 3 numbers"),
+    ([], "give the path as --waypoint"),
+    (["--waypoint", "0.5,0.5,0"], "at least two poses"),
+])
+def test_cli_bad_waypoints(tmp_path, args, match):
+    res = run_cli("plan", "paper_planar", *args, "--out", str(tmp_path / "o"))
+    assert res.exit_code == 2 and match in res.output and len(res.output.strip().splitlines()) == 1, res.output

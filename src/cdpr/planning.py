@@ -189,6 +189,67 @@ class PlannedTrajectory(Trajectory):
         q, dq, ddq = self.path.derivatives(np.array([s]))
         return q[0], dq[0] * sd, dq[0] * sdd + ddq[0] * sd * sd
 
+    def samples(self, period: float = 1e-3) -> tuple[NDArray, NDArray, NDArray, NDArray]:
+        """``(times (K,), poses (K, m), twists (K, m), accelerations (K, m))`` every ``period``
+        s from 0 to the end (the last sample at the end)."""
+        if not (isinstance(period, (int, float)) and np.isfinite(period) and period > 0):
+            raise ValueError(f"period: expected a positive number of seconds; got {period!r}")
+        T = self.duration
+        if not self.success:
+            raise ValueError(f"no planned motion to sample: {self.message}")
+        times = np.arange(0.0, T, period)
+        times = np.append(times, T) if times.size == 0 or times[-1] < T - 1e-12 else times
+        rows = [self.evaluate(float(t)) for t in times]
+        return times, np.array([r[0] for r in rows]), np.array([r[1] for r in rows]), np.array([r[2] for r in rows])
+
+    def csv_text(self, period: float = 1e-3) -> str:
+        """The motion as CSV text: ``t`` (s), then the pose, twist and acceleration columns
+        (``q0..``, ``v0..``, ``a0..``; the array form of docs/conventions.md), one row per
+        ``period`` s: the reference a controller reads."""
+        times, q, v, a = self.samples(period)
+        m = q.shape[1]
+        head = ["t"] + [f"q{j}" for j in range(m)] + [f"v{j}" for j in range(m)] + [f"a{j}" for j in range(m)]
+        lines = [",".join(head)]
+        for k in range(len(times)):
+            lines.append(",".join(f"{x:.12g}" for x in (times[k], *q[k], *v[k], *a[k])))
+        return "\n".join(lines) + "\n"
+
+    def plot(self, robot: CableRobot | None = None):
+        """The profile figure: the path speed against the limit curve (the controllable set's
+        upper bound, the fastest speed from which the path can still end at rest) over s, with
+        what limits it, and the plan's tensions at the grid points over time (with the
+        robot's limits when ``robot`` is given).  Returns the matplotlib figure."""
+        if not self.success:
+            raise ValueError(f"no planned motion to plot: {self.message}")
+        import matplotlib.pyplot as plt
+
+        fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(7.5, 6.5), constrained_layout=True)
+        ax1.plot(self.grid, np.sqrt(self.controllable[:, 1]), color="0.6", lw=2.5,
+                 label="limit: fastest speed that can still stop at the end")
+        ax1.plot(self.grid, np.sqrt(self.speed2), color="C0", lw=1.5, label="planned path speed")
+        for name, color in (("tension", "C3"), ("stiffness", "C2"), ("velocity", "C1"), ("acceleration", "C4")):
+            hit = np.array([a == name for a in self.active])
+            if hit.any():
+                ax1.plot(self.grid[hit], np.sqrt(self.speed2[hit]), "o", ms=3, color=color,
+                         label=f"limited by {name}")
+        ax1.set_xlabel("path parameter s")
+        ax1.set_ylabel("path speed ds/dt (1/s)")
+        bound = "" if self.sigma_min is None else f", stiffness bound {self.sigma_min:g}"
+        ax1.set_title(f"time-optimal motion: {self.duration:.4g} s{bound}")
+        ax1.legend(fontsize=8, loc="upper right")
+        ax1.set_ylim(bottom=0.0)
+        for i in range(self.tensions.shape[1]):
+            ax2.plot(self.times, self.tensions[:, i], lw=1.2, label=f"cable {i + 1}")
+        if robot is not None:
+            for limit in (robot.tension_min, robot.tension_max):
+                for v in np.unique(limit[np.isfinite(limit)]):
+                    ax2.axhline(v, color="k", ls="--", lw=0.8)
+        ax2.set_xlabel("time (s)")
+        ax2.set_ylabel("tension (N)")
+        ax2.set_title("tensions the plan found at the grid points (limits dashed)")
+        ax2.legend(fontsize=8, ncol=4)
+        return fig
+
 
 @dataclass
 class _Stage:
@@ -304,10 +365,22 @@ class _Programs:
         return status == Status.OPTIMAL
 
     def _conic(self, i, objective, A_all, r_lo, r_hi, col_lo, col_hi):
+        """The stage program with the stiffness LMIs (Clarabel).  Tensions enter scaled to
+        order 1 (by their largest finite limit) and every row is scaled to order 1: the same
+        program, better conditioned (the interior-point method stalls otherwise on IPAnema 2's
+        kilonewtons against path speeds of order 1)."""
         import clarabel
 
         st, n, m = self.st, self.n, self.m
         nz = A_all.shape[1]
+        ts = max(1.0, float(np.abs(np.concatenate([self.hi[np.isfinite(self.hi)], self.lo])).max()))
+        cs = np.ones(nz)
+        cs[2:] = ts  # z = cs * y: y's tension entries are t / ts
+        A_all = A_all * cs[None, :]
+        col_lo, col_hi = col_lo / cs, col_hi / cs
+        row = np.maximum(np.abs(A_all).max(axis=1), 1e-300)
+        A_all, r_lo, r_hi = A_all / row[:, None], r_lo / row, r_hi / row
+        objective = objective * cs
         eye = np.eye(nz)
         blocks, rhs = [], []
         is_eq = r_lo == r_hi
@@ -324,14 +397,18 @@ class _Programs:
         n_ineq = sum(len(b) for b in ineq_b)
         cones = [clarabel.ZeroConeT(n_eq), clarabel.NonnegativeConeT(n_ineq)]
         for k, off in ((i, 2), (i + 1, 2 + n)):  # sym K(t) - sigma I >= 0 at both ends
+            scale = 1.0 / max(1.0, float(np.abs(st.E[k]).max()))  # the same cone, rows of order 1
             A = np.zeros((m * (m + 1) // 2, nz))
-            A[:, off:off + n] = -np.array([svec(T) for T in st.T[k]]).T
+            A[:, off:off + n] = -scale * ts * np.array([svec(T) for T in st.T[k]]).T
             blocks.append(A)
-            rhs.append(svec(st.E[k] - self.sigma * np.eye(m)))
+            rhs.append(scale * svec(st.E[k] - self.sigma * np.eye(m)))
             cones.append(clarabel.PSDTriangleConeT(m))
-        status, z, _, _ = clarabel_solve(np.zeros((nz, nz)), objective, np.vstack(blocks), np.concatenate(rhs),
-                                         cones, tol=1e-10)
-        return status, z
+        A, b = np.vstack(blocks), np.concatenate(rhs)
+        for tol in (1e-10, 1e-8, 1e-6):  # a tighter tolerance can stall on a degenerate stage: loosen it
+            status, z, _, _ = clarabel_solve(np.zeros((nz, nz)), objective, A, b, cones, tol=tol)
+            if status != Status.SOLVER_ERROR:
+                break
+        return status, (None if z is None else z * cs)
 
 
 def _default_margin(lo: NDArray, hi: NDArray) -> NDArray[np.float64]:
@@ -430,7 +507,7 @@ def time_optimal(
             return failure(i, "the cables cannot produce the wrench the path needs there, even at rest"
                            if s_lo == Status.INFEASIBLE else f"the program failed ({s_lo.name.lower()})")
         s_hi, z_hi = progs.solve(i, -obj_x, None, reach)
-        if s_hi != Status.OPTIMAL:
+        if s_hi != Status.OPTIMAL or z_lo is None or z_hi is None:
             return failure(i, f"the program failed ({s_hi.name.lower()})")
         K[i] = (max(z_lo[1], 0.0), max(z_hi[1], 0.0))
     if K[0, 0] > 1e-9 * max(1.0, K[0, 1]):
@@ -444,8 +521,9 @@ def time_optimal(
         if status != Status.OPTIMAL:
             # rounding can leave x_i a hair outside the set the backward pass found
             status, z = progs.solve(i, obj_u, xi * (1 - 1e-9), (K[i + 1, 0], K[i + 1, 1]))
-            if status != Status.OPTIMAL:
+            if status != Status.OPTIMAL or z is None:
                 return failure(i, f"the forward pass found no admissible acceleration ({status.name.lower()})")
+        assert z is not None
         d = grid[i + 1] - grid[i]
         u[i] = z[0]
         x[i] = xi
