@@ -335,3 +335,34 @@ def test_cli_bad_waypoints_file(tmp_path, text, match):
 def test_cli_bad_waypoints(tmp_path, args, match):
     res = run_cli("plan", "paper_planar", *args, "--out", str(tmp_path / "o"))
     assert res.exit_code == 2 and match in res.output and len(res.output.strip().splitlines()) == 1, res.output
+
+
+# --- a case file's planned reference --------------------------------------------------------
+
+def test_planned_reference_from_a_case_mapping():
+    from cdpr.planning import planned_from_dict
+
+    robot = cdpr.models.load("paper_planar")
+    spec = {"type": "time_optimal", "waypoints": [[0.55, 0.5, 0.0], [0.55, 0.6, 0.0]], "tension_limits": [5, 80],
+            "acceleration_limits": [10, 10, 10], "gridpoints": 41, "sigma_min": 30}
+    plan = planned_from_dict(robot, spec)
+    assert plan.success and plan.sigma_min == 30.0 and plan.duration == pytest.approx(0.2, rel=2e-2)
+
+
+@pytest.mark.parametrize("change,match", [
+    ({"waypoints": [[0.55, 0.5, 0.0]]}, r"field 'trajectory.waypoints': expected a list of at least two poses"),
+    ({"waypoints": [[0.55, 0.5, 0.0], [0.55, True, 0.0]]}, r"field 'trajectory.waypoints\[1\]\[1\]'"),
+    ({"speed": 1}, r"field 'trajectory.speed': expected no such key"),
+    ({"gridpoints": 2.5}, r"field 'trajectory.gridpoints': expected an integer >= 3"),
+    ({"tension_limits": [80, 5]}, r"field 'trajectory.tension_limits'"),
+    ({"velocity_limits": [1, 0, 1]}, r"field 'trajectory.velocity_limits\[1\]': expected a positive number"),
+    ({"sigma_min": 1e4}, r"field 'trajectory': expected a path with an admissible motion \(no admissible "
+                         r"motion: .*cannot hold"),
+])
+def test_bad_planned_reference(change, match):
+    from cdpr.planning import planned_from_dict
+
+    spec = {"type": "time_optimal", "waypoints": [[0.55, 0.5, 0.0], [0.55, 0.6, 0.0]], "gridpoints": 21}
+    spec.update(change)
+    with pytest.raises(ValueError, match=match):
+        planned_from_dict(cdpr.models.load("paper_planar"), spec)

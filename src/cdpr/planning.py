@@ -569,3 +569,58 @@ def _active(z: NDArray, i: int, progs: _Programs, K: NDArray) -> str:
     if x_next >= K[i + 1, 1] * (1 - 1e-9):
         return "ahead"
     return "none"
+
+
+#: the keys of a case file's ``trajectory: {type: time_optimal, ...}``
+PLANNED_KEYS = {"type", "waypoints", "sigma_min", "tension_limits", "velocity_limits", "acceleration_limits",
+                "gridpoints", "tension_margin"}
+
+
+def planned_from_dict(robot: CableRobot, spec: Any, where: str = "trajectory") -> PlannedTrajectory:
+    """A case file's planned reference, ``{type: time_optimal, waypoints: [[...], ...],
+    sigma_min: S, tension_limits: [LO, HI], velocity_limits: [...], acceleration_limits:
+    [...], gridpoints: N, tension_margin: M}`` (all but ``waypoints`` optional; arguments of
+    :func:`time_optimal`), planned for ``robot``.  Every field is checked
+    (:class:`~cdpr._files.FieldError` naming it); a path with no admissible motion is refused
+    with the planner's message (``where`` names the field)."""
+    from ._files import FieldError, number_field, numbers_field
+
+    if not isinstance(spec, dict) or spec.get("type") != "time_optimal":
+        raise FieldError(where, "a mapping with type: time_optimal", spec)
+    extra = sorted(str(k) for k in set(spec) - PLANNED_KEYS)
+    if extra:
+        raise FieldError(f"{where}.{extra[0]}", f"no such key for a time_optimal trajectory (allowed: "
+                         f"{', '.join(sorted(PLANNED_KEYS - {'type'}))})")
+    if "waypoints" not in spec:
+        raise FieldError(f"{where}.waypoints", "a value (required for a time_optimal trajectory)")
+    m = robot.dof
+    poses = spec["waypoints"]
+    if not isinstance(poses, list) or len(poses) < 2:
+        raise FieldError(f"{where}.waypoints", f"a list of at least two poses ({m} numbers each)", poses)
+    W = np.array([numbers_field(f"{where}.waypoints[{k}]", p, m) for k, p in enumerate(poses)])
+    kw: dict[str, Any] = {}
+    if "sigma_min" in spec:
+        kw["sigma_min"] = number_field(f"{where}.sigma_min", spec["sigma_min"], unit=" (N/m)")
+    if "tension_limits" in spec:
+        lo, hi = numbers_field(f"{where}.tension_limits", spec["tension_limits"], 2, minimum=0.0, infinite=True)
+        if not (np.isfinite(lo) and lo <= hi):
+            raise FieldError(f"{where}.tension_limits", "[min, max] N with a finite min <= max", spec["tension_limits"])
+        kw["tension_limits"] = (lo, hi)
+    for key in ("velocity_limits", "acceleration_limits"):
+        if key in spec:
+            kw[key] = numbers_field(f"{where}.{key}", spec[key], m, positive=True, infinite=True)
+    if "gridpoints" in spec:
+        g = spec["gridpoints"]
+        if isinstance(g, bool) or not isinstance(g, int) or g < 3:
+            raise FieldError(f"{where}.gridpoints", "an integer >= 3", g)
+        kw["gridpoints"] = g
+    if "tension_margin" in spec:
+        kw["tension_margin"] = number_field(f"{where}.tension_margin", spec["tension_margin"], minimum=0.0,
+                                            unit=" (N)")
+    try:
+        plan = time_optimal(robot, SplinePath(robot.motion, W), **kw)
+    except ValueError as exc:
+        raise FieldError(where, f"a time_optimal trajectory that can be planned ({exc})") from None
+    if not plan.success:
+        raise FieldError(where, f"a path with an admissible motion ({plan.message})")
+    return plan
