@@ -6,7 +6,7 @@ by subject in :mod:`.robots`, :mod:`.runs`, :mod:`.views`, :mod:`.planning` and 
 them registers them on the group).
 """
 
-from . import planning, realtime, robots, runs, views  # noqa: F401  (registers the commands)
+from . import planning, realtime, robots, runs, sweep, views  # noqa: F401  (registers the commands)
 from ._base import CliError, friendly, main, resolve_robot
 
 __all__ = ["main", "CliError", "friendly", "resolve_robot"]
