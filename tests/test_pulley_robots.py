@@ -166,7 +166,7 @@ def test_robot_file_axis_is_normalised():
     ({"radius": float("nan"), "axis": [0, 1]}, "cables[1].pulley.radius", "positive finite"),
     ({"radius": True, "axis": [0, 1]}, "cables[1].pulley.radius", "a number"),
     ({"radius": 0.02, "axis": [0, 0]}, "cables[1].pulley.axis", "nonzero"),
-    ({"radius": 0.02, "axis": [0, float("inf")]}, "cables[1].pulley.axis", "finite"),
+    ({"radius": 0.02, "axis": [0, float("inf")]}, "cables[1].pulley.axis[1]", "finite"),
     ({"radius": 0.02, "axis": [0, 1, 0]}, "cables[1].pulley.axis", "2 numbers"),
     ({"radius": 0.02}, "cables[1].pulley.axis", "required"),
     ({"radius": 0.02, "axis": [0, 1], "width": 1}, "cables[1].pulley.width", "no such key"),

@@ -208,9 +208,9 @@ def validate_pulleys(radii: Any, axes: Any, dim: int, length_offsets: Any, cable
             norm = float(np.sqrt(np.sum(ax[p] * ax[p]))) if np.all(np.isfinite(ax[p])) else 0.0
             ax[p] = ax[p] / norm if norm > PULLEY_TOL else 0.0
             continue
-        if not np.all(np.isfinite(ax[p])):
-            raise RobotValidationError(_field(i, "pulley.axis"), f"{dim} finite numbers",
-                                       short_repr(ax[p].tolist()))
+        if not np.all(np.isfinite(ax[p])):  # named by its component, as the other vectors' are
+            j = int(np.argmin(np.isfinite(ax[p])))
+            raise RobotValidationError(_field(i, f"pulley.axis[{j}]"), "a finite number", short_repr(float(ax[p][j])))
         norm = float(np.sqrt(np.sum(ax[p] * ax[p])))
         if not norm > PULLEY_TOL:
             raise RobotValidationError(_field(i, "pulley.axis"), f"a nonzero {dim}-vector (norm > {PULLEY_TOL:g})",

@@ -154,7 +154,8 @@ def pose_arrays(
     if mp.name == "1R2T":
         R = planar_rotation(x2[:, 2])
     elif mp.name == "3R3T":
-        R = Rotation.from_rotvec(x2[:, 3:6]).as_matrix().reshape(-1, 3, 3)
+        # a copy: SciPy's from_rotvec refuses a read-only array (a robot's checked home_pose is one)
+        R = Rotation.from_rotvec(np.array(x2[:, 3:6])).as_matrix().reshape(-1, 3, 3)
     else:
         R = np.broadcast_to(np.eye(d), (x2.shape[0], d, d))
     return p, R, batched
