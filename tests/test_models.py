@@ -53,3 +53,92 @@ def test_public_names_of_design_notes(paper_robot):
     for res in (cdpr.distribute_tensions(paper_robot, [0.55, 0.6, 0.0], np.zeros(3), method="lp"),
                 cdpr.lbsc(paper_robot, [0.55, 0.6, 0.0], np.zeros(3), 10.0)):
         assert res.tensions.shape == (4,) and res.success and res.status == 0 and res.message
+
+
+# --- the pulley variants (issue 20) ------------------------------------------------------------------------------
+PULLEY_VARIANTS = {"paper_planar_pulleys": "paper_planar", "ipanema2_pulleys": "ipanema2"}
+HOMED = {"paper_planar_homed": ("paper_planar", "paper_planar_pulleys"), "ipanema2_homed": ("ipanema2",
+                                                                                           "ipanema2_pulleys")}
+
+
+def test_pulley_variants_and_homed_models_are_listed():
+    names = cdpr.models.list_models()
+    for n in list(PULLEY_VARIANTS) + list(HOMED):
+        assert n in names
+
+
+@pytest.mark.parametrize("name,base", list(PULLEY_VARIANTS.items()))
+def test_pulley_variant_is_its_robot_with_pulleys(name, base):
+    r, b = cdpr.models.load(name), cdpr.models.load(base)
+    assert r.has_pulleys and not b.has_pulleys
+    for f in ("anchors", "attachments", "cable_stiffness", "tension_min", "tension_max", "inertia", "center_of_mass",
+              "gravity", "home_pose"):
+        np.testing.assert_array_equal(getattr(r, f), getattr(b, f), err_msg=f)
+    assert (r.mass, r.motion.name, list(r.cable_names)) == (b.mass, b.motion.name, list(b.cable_names))
+    np.testing.assert_array_equal(r.pulley_radii, 0.025)
+    np.testing.assert_array_equal(r.length_offsets, 0.0)
+    # the notes say where the radius and the axes come from
+    assert {"pulley_radius", "pulley_axis"} <= set(r.notes)
+    # the pulleys make every cable longer at home, by more than a point-anchor length could err
+    assert np.all(r.cable_lengths(r.home()) > b.cable_lengths(b.home()) + 1e-3)
+
+
+def test_paper_pulleys_wrap_and_stay_valid_along_the_paper_trajectory():
+    r = cdpr.models.load("paper_planar_pulleys")
+    np.testing.assert_array_equal(r.pulley_axes, [[0, 1], [0, 1], [0, -1], [0, -1]])
+    assert "Chosen" in r.notes["pulley_radius"] and "2DIPAnema2.wcrfx" in r.notes["pulley_radius"]
+    from cdpr.pulleys import PULLEY_OK, geometry_of, robot_pulleys
+    from cdpr.robot import pose_arrays
+
+    poses = np.array([[0.55, 0.5 + 0.1 * t, 0.0] for t in np.linspace(0.0, 2.5, 26)] + [[0.5, 0.5, 0.0]])
+    p, R, _ = pose_arrays(r, poses)
+    B = p[:, None, :] + np.einsum("kij,nj->kni", R, r.attachments)
+    g = geometry_of(r.anchors, robot_pulleys(r), B)
+    assert np.all(g.status == PULLEY_OK)
+    home = np.degrees(g.wrap_angles[-1])
+    np.testing.assert_allclose(home, home[0])
+    assert 35 < home[0] < 45  # "about 40 degrees at the home pose" (notes.pulley_axis)
+    for x in poses:
+        assert cdpr.wrench_closure(r, x).closure
+
+
+def test_ipanema2_pulleys_wrap_as_its_notes_say():
+    r = cdpr.models.load("ipanema2_pulleys")
+    np.testing.assert_array_equal(r.pulley_axes, np.tile([0.0, 0.0, 1.0], (8, 1)))
+    assert "WireX" in r.notes["pulley_radius"] and "IPAnema2.wcrfx" in r.notes["pulley_radius"]
+    assert any("WireX" in ref for ref in r.references)
+    from cdpr.pulleys import PULLEY_OK, geometry_of, robot_pulleys
+    from cdpr.robot import pose_arrays
+
+    p, R, _ = pose_arrays(r, r.home())
+    B = p[:, None, :] + np.einsum("kij,nj->kni", R, r.attachments)
+    g = geometry_of(r.anchors, robot_pulleys(r), B)
+    assert np.all(g.status == PULLEY_OK)
+    wrap = np.degrees(g.wrap_angles[0])
+    assert np.all(np.abs(wrap[:4] - 110) < 8) and np.all(np.abs(wrap[4:] - 60) < 8), wrap  # "about 110 / 60"
+    assert cdpr.wrench_closure(r, r.home()).closure
+
+
+@pytest.mark.parametrize("name", list(HOMED))
+def test_homed_models_match_the_pulley_robot_at_home(name):
+    """A homed point-anchor model's length offsets are the pulley robot's lengths at home minus
+    the point-anchor lengths there (to the micrometre they are written with)."""
+    point, pulleys = (cdpr.models.load(n) for n in HOMED[name])
+    homed = cdpr.models.load(name)
+    assert not homed.has_pulleys
+    np.testing.assert_array_equal(homed.anchors, point.anchors)
+    expected = pulleys.cable_lengths(pulleys.home()) - point.cable_lengths(point.home())
+    np.testing.assert_allclose(homed.length_offsets, expected, rtol=0, atol=0.5e-6)
+    np.testing.assert_allclose(homed.cable_lengths(homed.home()), pulleys.cable_lengths(pulleys.home()), atol=0.5e-6)
+    assert "length_offset" in homed.notes
+
+
+@pytest.mark.parametrize("name", list(PULLEY_VARIANTS) + list(HOMED))
+def test_cdpr_info_works_on_the_new_models(name):
+    from click.testing import CliRunner
+
+    from cdpr.cli import main
+
+    r = CliRunner().invoke(main, ["info", name])
+    assert r.exit_code == 0, r.output
+    assert f"robot:        {cdpr.models.load(name).name}" in r.output and "closure:      yes" in r.output
