@@ -1018,3 +1018,164 @@ def test_cli_import_needs_the_folder_of_its_output(tmp_path):
     assert not (tmp_path / "no").exists()
     ok = run("import-caspr", b, c, "--stiffness", "2500", "--out", tmp_path / "x.yaml")
     assert ok.exit_code == 0 and cdpr.load_robot(tmp_path / "x.yaml").n_cables == 4
+
+
+# --- pulleys: CASPR's <base_rotating_pulley> ------------------------------------------------------------------
+def caspr_pulley_length(fixed, entry, b, radius):
+    """CASPR's BaseRotatingPulleyAttachment.ComputePulleyLeavingLocation, transcribed: the
+    cable length (the wrap ``R acos(n1 . n2)`` plus the free segment) from the pulley entry
+    point ``fixed`` with entry vector ``entry`` to the platform point ``b`` (3,)."""
+    v_fb = b - fixed
+    n_plane = np.cross(entry, v_fb)
+    n_unit = n_plane / np.linalg.norm(n_plane)
+    v_fc = np.cross(n_plane, entry)
+    centre = fixed + radius * v_fc / np.linalg.norm(v_fc)
+    rho = radius / np.linalg.norm(b - centre)
+    leave = centre + rho ** 2 * (b - centre) - rho * np.sqrt(1 - rho ** 2) * np.cross(n_unit, b - centre)
+    n1 = (fixed - centre) / np.linalg.norm(fixed - centre)
+    n2 = (leave - centre) / np.linalg.norm(leave - centre)
+    return radius * np.arccos(np.clip(n1 @ n2, -1.0, 1.0)) + np.linalg.norm(b - leave)
+
+
+def pulley_attachment(fixed, radius="0.025", entry="0 0 1", extra=""):
+    return (f"<base_rotating_pulley><fixed_location>{fixed}</fixed_location><pulley_radius>{radius}</pulley_radius>"
+            f"<cable_entry_vector>{entry}</cable_entry_vector>{extra}</base_rotating_pulley>")
+
+
+def with_pulleys(cables_text, radius="0.025", entry="0 0 1"):
+    """A CASPR cables file with every cable's base <attachment> replaced by a <base_rotating_pulley>."""
+    return re.sub(r"<attachment>\s*<link>0</link>\s*<location>([^<]*)</location>\s*</attachment>",
+                  lambda m: pulley_attachment(m.group(1), radius, entry), cables_text)
+
+
+IPANEMA2 = CASPR_DIR / "SCDM" / "spatial_manipulators" / "IPAnema_2"
+
+
+def test_ipanema2_with_caspr_pulleys_is_the_zoos_pulley_model(tmp_path):
+    b = IPANEMA2 / "IPAnema_2_bodies.xml"
+    c = tmp_path / "IPAnema_2_cables.xml"
+    c.write_text(with_pulleys((IPANEMA2 / "IPAnema_2_cables.xml").read_text(), entry="0 0 2"))
+    robot = load_caspr(b, c, stiffness=20000.0)
+    zoo = cdpr.models.load("ipanema2_pulleys")
+    np.testing.assert_array_equal(robot.pulley_radii, 0.025)
+    np.testing.assert_array_equal(robot.pulley_axes, np.tile([0.0, 0.0, 1.0], (8, 1)))  # normalised
+    np.testing.assert_array_equal(robot.anchors, zoo.anchors)
+    rng = np.random.default_rng(20)
+    poses = zoo.home() + np.concatenate([rng.uniform(-0.5, 0.5, (20, 3)), rng.uniform(-0.2, 0.2, (20, 3))], axis=1)
+    np.testing.assert_allclose(robot.cable_lengths(poses), zoo.cable_lengths(poses), rtol=0, atol=1e-12)
+    assert "base_rotating_pulley" in robot.notes["pulleys"] and "8 of the 8 cables" in robot.notes["pulleys"]
+    back = cdpr.load_robot(cdpr.save_robot(robot, tmp_path / "r.yaml"))
+    np.testing.assert_array_equal(back.pulley_radii, robot.pulley_radii)
+
+
+@pytest.mark.parametrize("joint", ["SPATIAL_EULER_XYZ", "PLANAR_XZ", "T_XYZ"])
+def test_pulley_lengths_against_caspr_formula(tmp_path, joint):
+    """Lengths of an imported model with pulleys against CASPR's own pulley formula, in 3-D from
+    the XML's numbers, at random poses (wraps below 180 degrees, where CASPR's acos holds); a
+    planar model's pulleys in its plane, a point mass's anchors shifted by the platform point."""
+    rng = np.random.default_rng(len(joint))
+    nq = JOINT_Q[joint]
+    axes = AXES[joint]
+    normal = NORMAL.get(joint)
+    n = nq + 2
+    text = lambda v: " ".join(repr(float(x)) for x in v)
+    rows, points, raw = [], [], []
+    for i in range(n):
+        fixed = rng.uniform(-2, 2, 3)
+        b = rng.uniform(-0.2, 0.2, 3) if joint != "T_XYZ" else rng.uniform(-0.05, 0.05, 3)
+        toward = -fixed / np.linalg.norm(fixed)  # toward the platform near the origin, turned by up to ~30 deg:
+        entry = toward + 0.5 * rng.uniform(-1, 1, 3) / np.sqrt(3)  # wraps well below 180 deg, where CASPR's acos holds
+        radius = rng.uniform(0.01, 0.1)
+        if normal is not None:
+            b[normal] = 0.0
+            fixed[normal] = 0.0
+            entry[normal] = 0.0
+        raw.append((fixed, entry / np.linalg.norm(entry), b, radius))
+        att = cable(f"c{i}", text(fixed), text(b), ref="joint")
+        points.append(att)
+        rows.append(re.sub(r"<attachment><link>0</link><location>[^<]*</location></attachment>",
+                           pulley_attachment(text(fixed), repr(radius), text(entry)), att))
+    lo, hi = -0.3 * np.ones(nq), 0.3 * np.ones(nq)
+    s = lambda v: " ".join(repr(float(x)) for x in v)
+    bx = bodies_xml(joint, q=s(np.zeros(nq)), qmin=s(lo), qmax=s(hi))
+    bfile, cfile = write(tmp_path, bx, cables_xml({"a": "".join(points)}))
+    ref = Ref(bfile, cfile, "a")  # CASPR's frames, read from the point-anchor file
+    cfile.write_text(cables_xml({"a": "".join(rows)}))
+    robot = load_caspr(bfile, cfile, stiffness=1000.0)
+    assert robot.has_pulleys and robot.pulley_axes.shape == (n, len(axes))
+    checked = 0
+    for _ in range(30):
+        q = rng.uniform(lo, hi)
+        R, p = ref.R(q), ref.p(q)
+        B = [p + R @ b for _, _, b, _ in raw]
+        wraps_ok = all(np.dot(e, Bi - f) > -0.2 * np.linalg.norm(Bi - f) for (f, e, _, _), Bi in zip(raw, B))
+        if not wraps_ok:  # keep to wraps well below CASPR's acos limit of 180 degrees
+            continue
+        expected = [caspr_pulley_length(f, e, Bi, r) for (f, e, _, r), Bi in zip(raw, B)]
+        np.testing.assert_allclose(robot.cable_lengths(caspr_pose(joint, q)), expected, rtol=0, atol=1e-10)
+        checked += 1
+    assert checked >= 20, checked
+
+
+@pytest.mark.parametrize("attachment,tag,match", [
+    (pulley_attachment("0 1 0", radius="0"), "pulley_radius",
+     r"expected a positive finite radius \(m\); got 0 \(cdpr field 'cables\[3\]\.pulley\.radius'\)$"),
+    (pulley_attachment("0 1 0", radius="-0.1"), "pulley_radius", r"expected a positive finite radius"),
+    (pulley_attachment("0 1 0", radius="nan"), "pulley_radius", r"expected finite numbers; got 'nan'$"),
+    (pulley_attachment("0 1 0", entry="0 0 0"), "cable_entry_vector",
+     r"expected a nonzero direction .*; got \[0.0, 0.0, 0.0\] \(cdpr field 'cables\[3\]\.pulley\.axis'\)$"),
+    (pulley_attachment("0 1 0", entry="1 0"), "cable_entry_vector", r"expected 3 numbers; got 2"),
+    (pulley_attachment("0 1 0", entry="0 1 0.5"), "cable_entry_vector", r"leaves the PLANAR_XY plane"),
+    (pulley_attachment("0 1 0", extra="<width>3</width>"), "width", r"not an element of a <base_rotating_pulley>"),
+    (pulley_attachment("0 1 0", extra="<link>1</link>"), "link", r"expected 0 \(a base_rotating_pulley is on"),
+    (pulley_attachment("0 1 0", radius="0.5", entry="1 0 0"), "base_rotating_pulley",
+     r"a pulley the attachment point does not reach.*\(cdpr field 'cables\[3\]\.pulley'\)$"),
+    ("<base_rotating_pulley><pulley_radius>0.1</pulley_radius><cable_entry_vector>1 0 0</cable_entry_vector>"
+     "</base_rotating_pulley>", "base_rotating_pulley", r"missing <fixed_location> \(required\)"),
+    ("<screw_base_rotating_pulley/>", "screw_base_rotating_pulley", r"a screw-drive rotating pulley .* not supported"),
+    ("<bracket/>", "bracket", r"not an attachment; supported: <attachment> and \(first\) <base_rotating_pulley>"),
+])
+def test_pulley_refusals_name_the_element(tmp_path, attachment, tag, match):
+    base = "<attachment><link>0</link><location>0 1 0</location></attachment>"
+    one = cable("cable 4", "0 1 0", "0 0 0").replace(base, attachment)
+    b, c = write(tmp_path, None, cables_xml({"a": three_plus(one)}))
+    with pytest.raises(CasprError, match=loc_re(c, tag) + match):
+        load_caspr(b, c)
+
+
+def test_pulley_must_be_the_first_attachment(tmp_path):
+    base = "<attachment><link>0</link><location>0 1 0</location></attachment>"
+    one = cable("cable 4", "0 1 0", "0 0 0").replace(base, "").replace(
+        "</attachments>", pulley_attachment("0 1 0", entry="1 0 0") + "</attachments>")
+    b, c = write(tmp_path, None, cables_xml({"a": three_plus(one)}))
+    with pytest.raises(CasprError, match=loc_re(c, "base_rotating_pulley") + "must be the cable's first attachment"):
+        load_caspr(b, c)
+    both = cable("cable 4", "0 1 0", "0 0 0").replace("<attachments>", "<attachments>"
+                                                       + pulley_attachment("0 1 0", entry="1 0 0"))
+    b, c = write(tmp_path, None, cables_xml({"a": three_plus(both)}))
+    with pytest.raises(CasprError, match=r"3 attachments: a cable with other than two attachments"):
+        load_caspr(b, c)
+
+
+def test_planar_pulley_in_the_plane_imports(tmp_path):
+    base = "<attachment><link>0</link><location>0 1 0</location></attachment>"
+    one = cable("cable 4", "0 1 0", "-0.05 0.05 0").replace(base, pulley_attachment("0 1 0", "0.02", "0 -3 0"))
+    sq = "".join(cable(f"cable {i + 1}", a, p) for i, (a, p) in enumerate(SQUARE[:3])) + one
+    b, c = write(tmp_path, None, cables_xml({"a": sq}))
+    r = load_caspr(b, c, stiffness=1000.0)
+    np.testing.assert_array_equal(r.pulley_radii, [0, 0, 0, 0.02])
+    np.testing.assert_array_equal(r.pulley_axes[3], [0.0, -1.0])
+    assert "1 of the 4 cables (cable 4)" in r.notes["pulleys"]
+    x = r.home()
+    c, s_ = np.cos(x[2]), np.sin(x[2])
+    B = x[:2] + np.array([[c, -s_], [s_, c]]) @ r.attachments[3]
+    expected = caspr_pulley_length(np.array([0.0, 1.0, 0.0]), np.array([0.0, -1.0, 0.0]), np.append(B, 0.0), 0.02)
+    assert r.cable_lengths(x)[3] == pytest.approx(expected, abs=1e-12)
+
+
+def test_shipped_caspr_models_have_no_pulleys():
+    """What docs/caspr.md says: none of the CASPR models the zoo converts uses a pulley."""
+    for f in CASPR_DIR.glob("**/*_cables.xml"):
+        assert "rotating_pulley" not in f.read_text(), f
+    for name in ZOO:
+        assert not cdpr.models.load(name).has_pulleys

@@ -31,6 +31,12 @@ length and Jacobian of a cable from the origin to the anchor ``a - b``: the impo
 that anchor and says so in the robot's notes.  A planar model must keep every cable in its
 plane (anchor and platform point at the same out-of-plane coordinate), else it is refused.
 
+Pulleys: a cable whose base attachment is CASPR's ``<base_rotating_pulley>`` (a swivelling
+exit pulley: ``fixed_location``, ``pulley_radius``, ``cable_entry_vector``) gets cdpr's pulley
+(``pulley_radii``, ``pulley_axes``: the entry vector normalised; docs/pulleys.md), the same
+model as CASPR's ``BaseRotatingPulleyAttachment``; a screw-drive pulley
+(``<screw_base_rotating_pulley>``) is refused.
+
 Refused, by name, never half-imported: several links, revolute, universal and spherical
 joints (and every other joint type), actuated joints, cables of other kinds than
 ``cable_ideal`` and ``cable_linear_spring`` (variable-stiffness and passive-spring cables,
@@ -269,6 +275,42 @@ class _Cable:
     force_min: float
     force_max: float
     K: float | None                 # CASPR's K (N) of a linear-spring cable
+    pulley_radius: float = 0.0      # m, of a <base_rotating_pulley>; 0: a point anchor
+    pulley_axis: NDArray[np.float64] | None = None  # (3,) unit, base frame: CASPR's cable_entry_vector
+    pulley_node: _Node | None = None
+
+
+#: the elements of CASPR's <base_rotating_pulley> (its BaseRotatingPulleyAttachment.LoadXmlObj)
+_PULLEY_TAGS = ("fixed_location", "pulley_radius", "cable_entry_vector")
+
+
+def _read_pulley(rd: _Reader, node: _Node, index: int) -> tuple[NDArray[np.float64], float, NDArray[np.float64]]:
+    """A ``<base_rotating_pulley>``: (anchor (3,) m, radius m, unit axis (3,)), CASPR's
+    ``fixed_location`` (where the cable enters the pulley, on its swivel axis),
+    ``pulley_radius`` and ``cable_entry_vector`` (the way the cable travels as it enters:
+    cdpr's ``pulley.axis``, docs/pulleys.md; normalised).  An optional ``<link>`` must be 0;
+    any other element is refused by name; ``index``: the cable's, for the cdpr field named."""
+    for c in node.children:
+        if c.tag not in _PULLEY_TAGS + ("link",):
+            raise rd.fail(c, f"not an element of a <base_rotating_pulley> (it has {', '.join(_PULLEY_TAGS)})")
+    links = rd.children(node, "link")
+    if links:
+        link = rd.number(rd.one(node, "link"))
+        if link != 0.0:
+            raise rd.bad_value(links[0], "", "0 (a base_rotating_pulley is on the base)", f"{link:g}")
+    anchor = rd.child_vector(node, "fixed_location")
+    rnode = rd.one(node, "pulley_radius")
+    radius = rd.number(rnode)
+    if not (math.isfinite(radius) and radius > 0):
+        raise rd.bad_value(rnode, "", "a positive finite radius (m)", f"{radius:g}",
+                           f" (cdpr field 'cables[{index}].pulley.radius')")
+    vnode = rd.one(node, "cable_entry_vector")
+    v = rd.vector(vnode, 3, bound=None)
+    norm = float(np.linalg.norm(v))
+    if not norm > 1e-12:
+        raise rd.bad_value(vnode, "", "a nonzero direction (the way the cable travels as it enters the pulley)",
+                           short_repr(v.tolist()), f" (cdpr field 'cables[{index}].pulley.axis')")
+    return anchor, radius, v / norm
 
 
 def _cable_sets(rd: _Reader) -> tuple[list[_Node], str | None]:
@@ -341,22 +383,44 @@ def _read_cables(path: Path, body: _Body, cable_set: str | None) -> tuple[str, l
         K = rd.child_number(props, "K") if c.tag == "cable_linear_spring" else None
         if K is not None and not K > 0:
             raise rd.bad_value(rd.one(props, "K"), "", "a positive stiffness (N/m)", f"{K:g}")
-        atts = rd.children(rd.one(c, "attachments"), "attachment")
-        if len(atts) != 2:
-            raise rd.fail(c, f"{len(atts)} attachments: a cable with other than two attachments (a routed cable) "
-                             "is not supported; expected one on the base (link 0) and one on the platform (link 1)")
+        att_node = rd.one(c, "attachments")
+        for k, a in enumerate(att_node.children):
+            if a.tag == "screw_base_rotating_pulley":
+                raise rd.fail(a, "a screw-drive rotating pulley (its entry point moves along the winch's drum) is "
+                                 "not supported; supported: <base_rotating_pulley> (a swivelling exit pulley) and "
+                                 "<attachment>")
+            if a.tag == "base_rotating_pulley" and k != 0:
+                raise rd.fail(a, "a <base_rotating_pulley> must be the cable's first attachment (on the base), as "
+                                 "in CASPR")
+            if a.tag not in ("attachment", "base_rotating_pulley"):
+                raise rd.fail(a, "not an attachment; supported: <attachment> and (first) <base_rotating_pulley>")
+        pulleys = rd.children(att_node, "base_rotating_pulley")
+        atts = rd.children(att_node, "attachment")
+        if len(atts) + len(pulleys) != 2:
+            raise rd.fail(c, f"{len(atts) + len(pulleys)} attachments: a cable with other than two attachments (a "
+                             "routed cable) is not supported; expected one on the base (link 0, or a "
+                             "<base_rotating_pulley>) and one on the platform (link 1)")
         ends = {}
+        pulley = None
+        if pulleys:
+            anchor0, radius, axis = _read_pulley(rd, pulleys[0], len(cables))
+            ends[0.0] = anchor0
+            pulley = (radius, axis, pulleys[0])
         for a in atts:
             ln = rd.one(a, "link")
             link = rd.number(ln)
             if link not in (0.0, 1.0):
                 raise rd.bad_value(ln, "", "0 (the base) or 1 (the platform)", f"{link:g}")
             if link in ends:
-                raise rd.fail(a, f"both attachments on link {link:g}: expected one on the base (link 0) and one "
-                                 "on the platform (link 1)")
+                also = "its <base_rotating_pulley> is on the base and " if pulley is not None and link == 0.0 else ""
+                raise rd.fail(a, f"both attachments on link {link:g}: {also}expected one on the base (link 0) and "
+                                 "one on the platform (link 1)")
             ends[link] = rd.child_vector(a, "location")
         b = ends[1.0] + (body.com if ref == "com" else 0.0)
-        cables.append(_Cable(name, c.tag, c, ends[0.0], b, fmin, fmax, K))
+        if pulley is None:
+            cables.append(_Cable(name, c.tag, c, ends[0.0], b, fmin, fmax, K))
+        else:
+            cables.append(_Cable(name, c.tag, c, ends[0.0], b, fmin, fmax, K, pulley[0], pulley[1], pulley[2]))
         named[name] = cables[-1]
     if not cables:
         raise rd.fail(cset, "a cable set with no cables")
@@ -529,8 +593,19 @@ def load_caspr(bodies_xml: str | os.PathLike, cables_xml: str | os.PathLike, cab
                 raise crd.fail(c.node, f"the cable leaves the {body.joint_type} plane: its base anchor and its "
                                        f"platform point differ by {off:.6g} m along base {_AXIS[j.normal]}; "
                                        "a planar robot needs every cable in its plane")
+    for c in cables:  # a planar robot's pulley swivels about an axis in its plane (docs/pulleys.md)
+        if c.pulley_axis is not None and j.normal is not None and abs(c.pulley_axis[j.normal]) > 1e-9:
+            assert c.pulley_node is not None
+            raise crd.fail(crd.one(c.pulley_node, "cable_entry_vector"),
+                           f"the pulley's cable_entry_vector leaves the {body.joint_type} plane (its base "
+                           f"{_AXIS[j.normal]} component is {c.pulley_axis[j.normal]:.6g} of its length): a planar "
+                           "robot's pulley axis lies in its plane, so that the wheel turns in the plane of motion")
     anchors = np.array([c.anchor[axes] for c in cables])
     platform = np.array([c.platform[axes] for c in cables])
+    has_pulleys = any(c.pulley_axis is not None for c in cables)
+    radii = np.array([c.pulley_radius for c in cables])
+    pulley_axes = np.array([c.pulley_axis[axes] / np.linalg.norm(c.pulley_axis[axes]) if c.pulley_axis is not None
+                            else np.zeros(len(axes)) for c in cables])
     plane = ", ".join(f"robot {r} = base {_AXIS[a]}" for r, a in zip("xyz", axes))
     if mp.is_point:
         anchors = anchors - platform
@@ -539,7 +614,9 @@ def load_caspr(bodies_xml: str | os.PathLike, cables_xml: str | os.PathLike, cab
             notes["anchors"] = ("A point-mass platform does not turn, so a cable from platform point b to anchor a "
                                 "has the length and Jacobian of one from the origin to a - b: each anchor here is "
                                 "CASPR's anchor minus the cable's platform point (attachment location, plus "
-                                "com_location for attachment_reference com).")
+                                "com_location for attachment_reference com)"
+                                + (", a pulley's anchor too (its geometry depends on the attachment's place relative "
+                                   "to the anchor only)." if has_pulleys else "."))
     else:
         attachments = platform
     if j.motion != "3R3T":
@@ -647,6 +724,15 @@ def load_caspr(bodies_xml: str | os.PathLike, cables_xml: str | os.PathLike, cab
     notes["source"] = f"CASPR model {stem}, cable set '{set_id}'"
     notes["caspr_model"] = (f"Imported from {bpath.name} and {cpath.name}: a {body.joint_type} joint, {n} cables of "
                             f"kind {', '.join(sorted({c.kind for c in cables}))}.")
+    if has_pulleys:
+        with_pulley = [c.name for c in cables if c.pulley_axis is not None]
+        notes["pulleys"] = (
+            f"CASPR's <base_rotating_pulley> of {len(with_pulley)} of the {n} cables ({', '.join(with_pulley)}): "
+            "fixed_location is the anchor (where the cable enters the pulley, on its swivel axis), pulley_radius the "
+            "wheel's radius, cable_entry_vector (normalised) the swivel axis, the way the cable travels as it "
+            "enters: cdpr's pulley model (docs/pulleys.md) is CASPR's BaseRotatingPulleyAttachment, whose cable "
+            "length adds the wrap R acos(...) to the free segment; CASPR's acos takes the wrap to at most 180 "
+            "degrees, cdpr's to 360 (an attachment behind the anchor, close to the axis).")
     if body.ignored:
         notes["ignored"] = ("Elements of the bodies file that describe no part of the robot, not imported: "
                             + ", ".join(f"<{t}>" for t in body.ignored) + ".")
@@ -665,6 +751,8 @@ def load_caspr(bodies_xml: str | os.PathLike, cables_xml: str | os.PathLike, cab
                                                   f"(cable set '{set_id}')"],
         workspace_box=box,
     )
+    if has_pulleys:
+        values.update(pulley_radii=radii, pulley_axes=pulley_axes)
     try:
         return CableRobot(**values)
     except RobotValidationError as exc:
@@ -691,4 +779,8 @@ def _element_error(exc: RobotValidationError, body: _Body, cables: list[_Cable],
     if index and head in ("anchors", "attachments", "cable_stiffness", "tension_min", "tension_max",
                           "tension_limits", "cables", "cable_names"):
         return crd.fail(cables[int(index[0])].node, what)
+    pulley = re.fullmatch(r"cables\[(\d+)\]\.(pulley.*|length_offset)", str(head))
+    if pulley is not None:  # a pulley the robot's rules refuse (e.g. one the attachment reaches at home)
+        c = cables[int(pulley.group(1))]
+        return crd.fail(c.pulley_node if c.pulley_node is not None else c.node, what)
     return CasprError(f"{bpath}: {what}")
