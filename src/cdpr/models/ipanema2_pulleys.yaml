@@ -36,8 +36,8 @@ notes:
     software of IPAnema's authors (A. Pott), has two models of IPAnema 2 whose 'radius' on every
     <base> (WireLib, RobotData.cpp: the pulley radius r_pulley; its default 0.1 m) is 0.25 m in
     config/robots/IPAnema2.wcrfx (8 cables, 3R3T, a frame close to this one) and 0.025 m in
-    config/robots/2DIPAnema2.wcrfx (4 cables in a plane, the same robot). The two differ by a
-    factor of ten, so one of them is a slip; we take 0.025 m: a 50 mm wheel is 20 times the
+    config/robots/2DIPAnema2.wcrfx (4 cables in a plane, the same robot). The two are a factor
+    of ten apart (one may be a slip of the decimal point); we take 0.025 m: a 50 mm wheel is 20 times the
     diameter of the 2.5 mm Dyneema cable the stiffness note assumes (WireLib's IPAnema winch is
     'designed for 2.5 mm and 6 mm Dyneema cable'), while a 0.25 m radius would be a 0.5 m wheel.
     The value is therefore a choice informed by WireX, not a published one.
