@@ -148,3 +148,30 @@ def test_shipped_cases_round_trip_and_disturbance_window():
     assert load_case("tracking").disturbance_window is None
     text = yaml.safe_dump(case_dict())
     assert np.isfinite(case_from_dict(yaml.safe_load(text), "x").duration)
+
+
+# --- issue 20: the pulley studies' cases -----------------------------------------------------------------------
+PULLEY_STUDY_CASES = {
+    "pulleys_tracking": ("tracking_lbsc", "paper_planar_pulleys", ["paper_planar", "paper_planar_homed",
+                                                                   "paper_planar_pulleys"]),
+    "pulleys_spatial": ("spatial_lbsc", "ipanema2_pulleys", ["ipanema2", "ipanema2_homed", "ipanema2_pulleys"]),
+}
+
+
+@pytest.mark.parametrize("stem", list(PULLEY_STUDY_CASES))
+def test_pulley_cases_differ_only_in_the_controllers_model(stem):
+    base, plant_robot, models = PULLEY_STUDY_CASES[stem]
+    datas = []
+    for variant, model in zip(("point", "homed", "pulleys"), models):
+        c = load_case(f"{stem}_{variant}")
+        assert c.robot_spec == model and c.plant_robot_spec == plant_robot and c.plant == "own"
+        assert c.plant_robot.has_pulleys and c.robot.has_pulleys == (variant == "pulleys")
+        data = yaml.safe_load(case_path(f"{stem}_{variant}").read_text())
+        datas.append({k: v for k, v in data.items() if k not in ("name", "title", "robot", "notes")})
+    assert datas[0] == datas[1] == datas[2]
+    # and the motion, gains, bound and plant of the case they are built on
+    ref = yaml.safe_load(case_path(base).read_text())
+    for key in ("trajectory", "initial_pose", "duration", "control_period", "metrics_window", "controller"):
+        assert datas[0][key] == ref[key], key
+    assert {k: v for k, v in datas[0]["plant"].items() if k != "robot"} == ref["plant"]
+    assert datas[0]["disturbance"] is None

@@ -450,3 +450,102 @@ def test_item11_circle_titles_say_how_much_of_the_circle_runs():
         turns = c.duration / c.trajectory.period
         words = "half a circle" if turns == 0.5 else "a full circle" if turns == 1 else None
         assert words is not None and words in c.title, (c.name, turns, c.title)
+
+
+# --- issue 20: what an unmodelled pulley costs ----------------------------------------------------------------------
+
+def test_pulley_studies_are_written_and_measured_from_their_files(outdir):
+    """pulleys.png and the six runs' files; the metrics recomputed from the CSV and the robot
+    files: the tension error from the logged tensions, the bound in the plant from cdpr.stiffness
+    of the plant's robot at each step (a slack cable's stiffness 0), step by step."""
+    from cdpr.reproduce import PULLEY_CASES
+    from cdpr.sim import SimulationResult
+
+    assert (outdir / "pulleys.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    metrics = json.loads((outdir / "metrics.json").read_text())["pulleys"]
+    assert list(metrics) == PULLEY_CASES
+    for name in PULLEY_CASES:
+        res = SimulationResult.load(outdir, name)
+        m = metrics[name]
+        distinct = not name.endswith("_pulleys")  # the pulley model is the plant's robot itself
+        assert (outdir / f"{name}.plant-robot.yaml").exists() == distinct
+        real = res.plant_robot if distinct else res.robot
+        assert real.has_pulleys and m["plant_robot"] == real.name and m["controller_model"] == res.robot.name
+        w = res.window(0.5, 1.7)
+        w[0] = False
+        s = np.flatnonzero(w)
+        err = np.abs(res.actual[s] - res.commanded[s - 1])
+        assert m["max_tension_error_n"] == pytest.approx(err.max(), rel=1e-12)
+        assert m["rms_tension_error_n"] == pytest.approx(np.sqrt(np.mean(err ** 2)), rel=1e-12)
+        lam = []
+        for i in s[::7]:
+            taut = res.actual[i] > 0
+            S = cdpr.stiffness(real, res.pose[i], res.actual[i], cable_stiffness=real.cable_stiffness * taut)
+            lam.append(np.linalg.eigvalsh(0.5 * (S.K + S.K.T))[0])
+        assert m["plant_min_eig"] <= min(lam) + 1e-9 and m["plant_min_eig"] >= min(lam) - 0.05 * abs(min(lam))
+        assert m["max_error_m"] == pytest.approx(res.position_error[res.window(0.5, 1.7)].max(), rel=1e-12)
+
+
+def test_pulley_studies_what_modelling_the_pulleys_buys(outdir):
+    """The measured effect, as the report states it: with the pulley model the peak error and the
+    tension error are smaller than ignoring the pulleys, on both robots; on IPAnema 2 the unmodelled
+    pulleys drive the plant's tensions past the limits the commands keep to."""
+    m = json.loads((outdir / "metrics.json").read_text())["pulleys"]
+    for stem in ("pulleys_tracking", "pulleys_spatial"):
+        point, homed, pulleys = (m[f"{stem}_{v}"] for v in ("point", "homed", "pulleys"))
+        assert pulleys["max_error_m"] < 0.5 * point["max_error_m"], stem
+        assert pulleys["rms_tension_error_n"] < point["rms_tension_error_n"], stem
+        assert pulleys["max_error_m"] < homed["max_error_m"], stem
+        assert all(x["completed"] and x["solver_failures"] < 50 for x in (point, homed, pulleys))
+    sp = m["pulleys_spatial_point"]
+    assert sp["max_actual_tension_window_n"] > sp["tension_max_n"] >= m["pulleys_spatial_pulleys"][
+        "max_actual_tension_window_n"]
+    text = (outdir / "report.md").read_text()
+    assert "## Beyond the paper: what an unmodelled pulley costs" in text and "`pulleys.png`" in text
+    for name, x in m.items():
+        assert f"| `{name}` |" in text
+        assert f"{x['max_tension_error_n']:.3g}, {x['rms_tension_error_n']:.3g}" in text
+    assert f"over the {sp['tension_max_n']:g} N the controller keeps its commands within" in text
+
+
+def test_pulley_section_follows_its_numbers():
+    from cdpr.reproduce.pulleys import PULLEY_STUDIES, pulley_section
+
+    def fake(variant, err, tens, lam):
+        return {"variant": variant, "controller_model": variant, "plant_robot": "real", "max_error_m": err,
+                "final_error_m": err, "max_tension_error_n": tens, "rms_tension_error_n": tens / 2,
+                "max_actual_tension_window_n": 50.0, "tension_max_n": 100.0, "min_stiffness_eig": 50.0,
+                "plant_min_eig": lam, "plant_bound_shortfall": max(0.0, (50.0 - lam) / 50.0), "bound": 50.0,
+                "steps": 10, "solved_steps": 10, "bound_held_steps": 10, "window_s": [0.5, 1.7],
+                "case_window_s": [0.5, 1.7], "window_is_case_window": True, "window_whole_run": False}
+    names = PULLEY_STUDIES["paper"][1]
+    lines: list[str] = []
+    pulley_section(lines.append, {names[0]: fake("point", 2e-3, 4.0, 51.0), names[1]: fake("homed", 1e-3, 2.0, 49.0),
+                                  names[2]: fake("pulleys", 0.5e-3, 1.0, 50.0)})
+    text = "\n".join(lines)
+    assert "it is 2 mm (4 times that)" in text and "homing recovers 67% of what the pulley model gains" in text
+    assert "it falls below the bound (a') by up to 2.00%" in text and "49 (a')" in text
+    lines = []
+    pulley_section(lines.append, {names[0]: fake("point", 1e-3, 4.0, 51.0), names[1]: fake("homed", 1.2e-3, 2.0, 50.0),
+                                  names[2]: fake("pulleys", 0.5e-3, 1.0, 50.0)})
+    text = "\n".join(lines)
+    assert "homing does not lower the peak error here" in text and "stays at or above the bound in all three" in text
+
+
+def test_cli_reproduces_the_pulley_studies_alone(tmp_path):
+    from click.testing import CliRunner
+
+    from cdpr.cli import main
+
+    out = tmp_path / "p"
+    r = CliRunner().invoke(main, ["reproduce", "pulleys", "--duration", "0.2", "--out", str(out), "--quiet",
+                                  "--jobs", "1"], catch_exceptions=False)
+    assert r.exit_code == 0, r.output
+    names = {p.name for p in out.iterdir()}
+    assert {"pulleys.png", "pulleys.md", "pulleys.json", "pulleys_spatial_point.csv"} <= names
+    assert "metrics.json" not in names and "fig6.png" not in names  # only the pulley studies ran
+    m = json.loads((out / "pulleys.json").read_text())
+    assert f"pulleys_tracking_point     peak error {m['pulleys_tracking_point']['max_error_m']:.3g} m" in r.output
+    assert "## Beyond the paper: what an unmodelled pulley costs" in (out / "pulleys.md").read_text()
+    bad = CliRunner().invoke(main, ["reproduce", "pulley", "--out", str(tmp_path / "q")])
+    assert bad.exit_code == 2 and "the ones there are: paper, pulleys" in bad.output

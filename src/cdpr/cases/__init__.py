@@ -38,7 +38,7 @@ _KEYS = {"name", "title", "figure", "robot", "trajectory", "initial_pose", "dura
          "plant", "controller", "disturbance", "notes", "paper", "metrics_window", "events"}
 _EVENT_KEYS = {"time", "cable", "kind", "detected_after"}
 _EVENT_REQUIRED = {"time", "cable", "kind"}
-_PLANT_KEYS = {"type", "step", "winch_mode"}
+_PLANT_KEYS = {"type", "step", "winch_mode", "robot"}
 _CTRL_KEYS = {"kp", "kd", "tension_method", "tension_options", "compensate", "max_tension_step"}
 
 
@@ -110,6 +110,16 @@ class Case:
     events: list[CableEvent] = field(default_factory=list)
     #: the tension-step bound, N per control period (controller.max_tension_step; None: none)
     max_tension_step: float | None = None
+    #: the plant's own robot (``plant.robot``: the real robot, e.g. with pulleys, while ``robot``
+    #: is the controller's model); None: the plant runs ``robot``
+    plant_robot: CableRobot | None = None
+    #: ``plant.robot`` as the file gives it (a robot file or a shipped model's name); None without one
+    plant_robot_spec: str | None = None
+
+    @property
+    def real_robot(self) -> CableRobot:
+        """The robot the plant runs: :attr:`plant_robot`, else :attr:`robot`."""
+        return self.robot if self.plant_robot is None else self.plant_robot
 
     @property
     def disturbance_window(self) -> tuple[float, float] | None:
@@ -155,13 +165,13 @@ def case_path(name_or_path: str | Path) -> Path:
     raise CaseFileError(f"{name}: no such case file or shipped case (shipped: {', '.join(list_cases())})")
 
 
-def _resolve_robot(spec: Any, base: Path, source: str) -> CableRobot:
-    """The case's ``robot`` field: a robot file (relative to the case file's folder) or a
-    shipped model (:func:`cdpr.models.resolve`); :class:`CaseFileError` naming the field and
-    the path it looked for, whole."""
+def _resolve_robot(spec: Any, base: Path, source: str, field: str = "robot") -> CableRobot:
+    """The case's ``robot`` field (or ``plant.robot``, ``field``): a robot file (relative to the
+    case file's folder) or a shipped model (:func:`cdpr.models.resolve`); :class:`CaseFileError`
+    naming the field and the path it looked for, whole."""
     from .. import models
 
-    label = f"{source}: field 'robot'"
+    label = f"{source}: field '{field}'"
     if not isinstance(spec, str) or not spec or len(spec) > 4096:
         raise CaseFileError(f"{label}: expected a robot file or a shipped model's name (a non-empty string of at "
                             f"most 4096 characters); got {short_repr(spec)}")
@@ -234,6 +244,7 @@ def case_from_dict(data: Any, source: str = "", base: Path | None = None) -> Cas
         return value
 
     plant = section("plant", _PLANT_KEYS)
+    plant_robot = _plant_robot(fail, plant, robot, base, source)
     kind = plant.get("type", "own")
     if kind not in ("own", "mujoco"):
         raise fail("plant.type", "own or mujoco", kind)
@@ -313,7 +324,31 @@ def case_from_dict(data: Any, source: str = "", base: Path | None = None) -> Cas
         metrics_window=(float(win[0]), float(win[1])), notes=notes,
         paper=dict(paper), source=source, events=events,
         max_tension_step=None if step_bound is None else float(step_bound),
+        plant_robot=plant_robot, plant_robot_spec=None if plant_robot is None else str(plant["robot"]),
     )
+
+
+def _plant_robot(fail, plant: dict, robot: CableRobot, base: Path, source: str) -> CableRobot | None:
+    """``plant.robot``: the plant's own robot (a robot file relative to the case file's folder
+    or a shipped model), or None when the key is not given; it must have the motion pattern,
+    the number of cables and the cable names of the case's ``robot`` (the controller's model),
+    else :class:`CaseFileError` naming ``plant.robot``."""
+    if "robot" not in plant:
+        return None
+    spec = plant["robot"]
+    real = _resolve_robot(spec, base, source, "plant.robot")
+    same = f"the controller's robot {robot.name!r} (the case's 'robot')"
+    if real.motion.name != robot.motion.name:
+        raise fail("plant.robot", f"a robot of the motion pattern of {same}, {robot.motion.name}; the robot "
+                   f"{real.name!r} is {real.motion.name}", spec)
+    if real.n_cables != robot.n_cables:
+        raise fail("plant.robot", f"a robot with the {robot.n_cables} cables of {same}; the robot {real.name!r} "
+                   f"has {real.n_cables}", spec)
+    if list(real.cable_names) != list(robot.cable_names):
+        i = next(i for i, (a, b) in enumerate(zip(real.cable_names, robot.cable_names)) if a != b)
+        raise fail("plant.robot", f"a robot with the cable names of {same}; its cable {i} is called "
+                   f"{real.cable_names[i]!r} there and {robot.cable_names[i]!r} in the case's robot", spec)
+    return real
 
 
 def _events_from_list(fail, raw, robot: CableRobot, duration: float) -> list[CableEvent]:
@@ -382,6 +417,11 @@ def run_case(case: Case, *, plant: str | None = None, winch_mode: str | None = N
              progress: Callable[[int, int], None] | None = None) -> SimulationResult:
     """Run a case; ``plant``, ``winch_mode``, ``duration`` (s), ``tension_options`` override the file.
 
+    The controller runs on the case's ``robot``, the plant on its ``plant.robot`` when the
+    case gives one (:attr:`Case.real_robot`; the result's
+    :attr:`~cdpr.sim.SimulationResult.plant_robot`, its metadata's ``plant_robot`` the field
+    as written).
+
     A ``duration`` that :func:`check_duration` refuses (not finite, not positive, shorter
     than one control period, or over the step limits) raises ``ValueError`` before anything runs.
     The result's metadata carry the case's ``metrics_window`` and ``disturbance_window`` (s).
@@ -395,10 +435,12 @@ def run_case(case: Case, *, plant: str | None = None, winch_mode: str | None = N
                                           tension_method=case.tension_method, tension_options=opts,
                                           winch_mode=mode, compensate=case.compensate,
                                           max_tension_step=case.max_tension_step)
-    pl = make_plant(plant or case.plant, case.robot, mode, case.plant_step, case.disturbance)
+    pl = make_plant(plant or case.plant, case.real_robot, mode, case.plant_step, case.disturbance)
     meta = {"case": case.name, "title": case.title, "plant": plant or case.plant, "winch_mode": mode,
             "tension_method": case.tension_method, "control_period": case.control_period,
             "plant_step": case.plant_step, "metrics_window": list(case.metrics_window)}
+    if case.plant_robot_spec is not None:
+        meta["plant_robot"] = case.plant_robot_spec
     if case.disturbance_window is not None:  # an open end (inf) is stored as None: JSON has no inf
         start, end = case.disturbance_window
         meta["disturbance_window"] = [start, end if math.isfinite(end) else None]

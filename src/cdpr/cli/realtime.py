@@ -139,8 +139,11 @@ def control_cmd(case: str, url: str, rate: float | None, duration: float | None,
         meta["sigma_min"] = float(c.tension_options["sigma_min"])
     if c.max_tension_step is not None:
         meta["max_tension_step"] = float(c.max_tension_step)
+    if c.plant_robot_spec is not None:
+        meta["plant_robot"] = c.plant_robot_spec
     client = ControllerClient(case_controller(c), address, config, metadata=meta,
-                              say=lambda line: click.echo(f"cdpr control: {line}", err=True))
+                              say=lambda line: click.echo(f"cdpr control: {line}", err=True),
+                              plant_robot=c.plant_robot)
     run = client.run()
     paths = write_run(run, out, c.name)
     res = run.result

@@ -83,7 +83,9 @@ def summary_lines(name: str, res, m: dict, warnings: list[str], out: Path) -> li
     """What ``cdpr simulate`` prints about a run: its outcome and the plant that ran, warnings,
     the error, the tensions (a broken cable named as broken, not counted as slack), the
     stiffness against the LBSC bound on the steps whose tensions were solved."""
-    from .._metrics import bound_counts, bound_verdict
+    import numpy as np
+
+    from .._metrics import bound_counts, bound_verdict, measured_window
     from ..reproduce import percent, window_label
     from ..sim.events import CableEvent, describe_event
 
@@ -92,6 +94,10 @@ def summary_lines(name: str, res, m: dict, warnings: list[str], out: Path) -> li
     plant = f"{meta.get('plant', '?')} plant, {meta.get('winch_mode', '?')} winches" + (
         f", step {step:g} s" if isinstance(step, (int, float)) else "")
     lines = [f"{name}: {'completed' if res.completed else 'NOT COMPLETED: ' + res.message} ({plant})"]
+    own = getattr(res, "plant_robot", None)
+    if own is not None and res.robot is not None:
+        lines.append(f"  the plant runs the robot {own.name!r} (plant.robot); the controller models "
+                     f"{res.robot.name!r} (robot)")
     lines += [f"  warning: {w}" for w in warnings]
     lines.append(f"  peak position error {m['max_error_m']:.4g} m over {window_label(m)}, "
                  f"final {m['final_error_m']:.3g} m")
@@ -111,7 +117,16 @@ def summary_lines(name: str, res, m: dict, warnings: list[str], out: Path) -> li
         verdict = bound_verdict(*bound_counts(res.lam_min, missed, bound))
         eig += f" (LBSC bound {bound:g}: {verdict})"
     lines.append(f"{eig}; controller failures (wrench not produced) on {int(missed.sum())} of {k} steps")
-    lines.append(f"  wrote {out / (name + '.csv')}, .json, .robot.yaml and .png")
+    if own is not None and k > 1:
+        from ..reproduce import plant_eigenvalues
+
+        w, _, _, _ = measured_window(res, meta.get("metrics_window", (0.0, float(res.time[-1]))))
+        w[0] = False  # the first step logs the plant before any command
+        lam = plant_eigenvalues(res, own)[w if np.any(w) else slice(1, None)]
+        lines.append(f"  in the plant (its robot at its pose and tensions, over {window_label(m)}): smallest "
+                     f"stiffness eigenvalue {float(lam.min()):.4g}")
+    files = ".json, .robot.yaml, .plant-robot.yaml and .png" if own is not None else ".json, .robot.yaml and .png"
+    lines.append(f"  wrote {out / (name + '.csv')}, {files}")
     return lines
 
 
@@ -128,13 +143,25 @@ def summary_lines(name: str, res, m: dict, warnings: list[str], out: Path) -> li
 @friendly
 def reproduce_cmd(what: str, out: str, plant: str | None, duration: float | None, quiet: bool,
                   jobs: int | None) -> None:
-    """Reproduce a study: WHAT is 'paper' (the paper's Section V, Figs. 6-9, and more)."""
-    from ..reproduce import check_reproduction, default_jobs, reproduce_paper, summary_lines
+    """Reproduce a study: WHAT is 'paper' (the paper's Section V, Figs. 6-9, and more) or
+    'pulleys' (only its part on what an unmodelled pulley costs: pulleys.png, pulleys.md)."""
+    from ..reproduce import PULLEY_CASES, check_reproduction, default_jobs, reproduce_paper, summary_lines
 
-    if what != "paper":
-        raise CliError(f"unknown study {what!r}; the one there is: paper")
+    if what not in ("paper", "pulleys"):
+        raise CliError(f"unknown study {what!r}; the ones there are: paper, pulleys")
     if jobs is not None and jobs < 1:
         raise CliError(f"--jobs {jobs}: expected a whole number of worker processes >= 1")
+    if what == "pulleys":
+        from ..reproduce import reproduce_pulleys
+
+        check_reproduction(duration, what="--duration", names=PULLEY_CASES)
+        pm = reproduce_pulleys(out, plant=plant, duration=duration, progress=not quiet,
+                               jobs=default_jobs() if jobs is None else jobs)
+        click.echo(f"wrote {out}/: pulleys.png, pulleys.md, pulleys.json, CSV files")
+        for n, m in pm.items():
+            click.echo(f"  {n:26s} peak error {m['max_error_m']:.3g} m, tension error up to "
+                       f"{m['max_tension_error_n']:.3g} N, smallest eigenvalue in the plant {m['plant_min_eig']:.4g}")
+        return
     check_reproduction(duration, what="--duration")  # before anything runs or is written
     if not quiet:
         click.echo("cdpr: the first run on a machine also compiles the numerical kernels (up to a minute); "
@@ -142,5 +169,5 @@ def reproduce_cmd(what: str, out: str, plant: str | None, duration: float | None
     metrics = reproduce_paper(out, plant=plant, duration=duration, progress=not quiet,
                               jobs=default_jobs() if jobs is None else jobs)
     click.echo(f"wrote {out}/: fig6.png ... fig9.png, fig9.gif, sweep.png, workspace.png, spatial_lbsc.png, "
-               "point_mass_lbsc.png, cable_break.png, metrics.json, report.md, CSV files")
+               "point_mass_lbsc.png, cable_break.png, pulleys.png, metrics.json, report.md, CSV files")
     click.echo("\n".join(summary_lines(metrics)))

@@ -55,6 +55,7 @@ import numpy as np
 from ..control.controller import FeedbackLinearizationController, pose_error
 from ..messages import MeasuredState
 from ..sim.result import SimulationResult
+from ..sim.runner import distinct_plant_robot
 from .link import Counters, SequenceTracker, is_loopback, jump_window
 from .protocol import (
     Bye,
@@ -139,12 +140,20 @@ class _Sent:
 
 
 class ControllerClient:
-    """Runs ``controller`` against the plant server at ``address`` (IPv4, port)."""
+    """Runs ``controller`` against the plant server at ``address`` (IPv4, port).
+
+    ``plant_robot``: the robot the plant server runs when it is not the controller's (a
+    case's ``plant.robot``); the log records it as
+    :attr:`~cdpr.sim.SimulationResult.plant_robot` (``ValueError`` when it does not have the
+    controller's motion pattern and cables; the same robot is recorded as none)."""
 
     def __init__(self, controller: FeedbackLinearizationController, address: tuple[str, int],
                  config: ControllerConfig, *, metadata: dict[str, Any] | None = None,
-                 say: Callable[[str], None] | None = None) -> None:
+                 say: Callable[[str], None] | None = None, plant_robot: Any = None) -> None:
         self.ctl = controller
+        #: the plant server's robot when it is not the controller's (a case's ``plant.robot``),
+        #: recorded in the log as :attr:`SimulationResult.plant_robot`; None: the controller's
+        self.plant_robot = None if plant_robot is None else distinct_plant_robot(controller.robot, plant_robot)
         self.address = address
         self.config = config
         self.metadata = dict(metadata or {})
@@ -433,4 +442,5 @@ class ControllerClient:
             motion=robot.motion.name, cable_names=list(robot.cable_names), time=time, pose=pose, reference=reference,
             error=error, twist=twist, commanded=commanded, actual=actual, slack=actual <= 0.0, lam_min=lam_min,
             lam_max=lam_max, status=status, messages=messages, completed=completed, message=message, metadata=meta,
-            robot=robot)  # the controller's robot: saved beside the log, so it is viewed and animated anywhere
+            robot=robot,  # the controller's robot: saved beside the log, so it is viewed and animated anywhere
+            plant_robot=self.plant_robot)

@@ -44,9 +44,10 @@ def _is_case_file(path: Path) -> bool:
 
 def plant_spec(spec: str, *, plant: str | None = None, step: float | None = None,
                winch_mode: str | None = None) -> PlantSpec:
-    """A case (file or shipped name: its robot, start pose, plant, step, winch mode and
-    disturbance) or a robot (file or model name: home pose, own plant, 0.1 ms, force
-    winches, no disturbance); ``plant``, ``step`` (s) and ``winch_mode`` override."""
+    """A case (file or shipped name: its robot -- its ``plant.robot`` when it gives the plant a
+    robot of its own --, start pose, plant, step, winch mode and disturbance) or a robot (file
+    or model name: home pose, own plant, 0.1 ms, force winches, no disturbance); ``plant``,
+    ``step`` (s) and ``winch_mode`` override."""
     from .. import models
     from ..cases import list_cases
     from ..robot_file import load_robot
@@ -57,7 +58,7 @@ def plant_spec(spec: str, *, plant: str | None = None, step: float | None = None
         raise ValueError(f"--step {step:g} s: expected a positive plant step")
     if is_case:
         c = load_case(spec)
-        return PlantSpec(c.name, c.robot, np.array(c.initial_pose, dtype=float), plant or c.plant,
+        return PlantSpec(c.name, c.real_robot, np.array(c.initial_pose, dtype=float), plant or c.plant,
                          step or c.plant_step, winch_mode or c.winch_mode, c.disturbance)
     if not (p.exists() or spec in models.list_models()):
         raise ValueError(f"{spec}: no such case, robot file or model "

@@ -10,6 +10,7 @@ import numpy as np
 from .._metrics import bound_verdict, percent
 from ..cases import Case
 from .metrics import comparable, window_label
+from .pulleys import pulley_section
 
 __all__ = ["summary_lines", "report_text", "percent"]
 
@@ -122,6 +123,13 @@ def summary_lines(metrics: dict[str, Any]) -> list[str]:
         else:
             where = "; ".join(f"{n} {_bound_verdict(c[n])}" for n in names)
             lines.append(f"  LBSC bound {b:g}: {where}; smallest eigenvalue {low:.4g}")
+    pulleys = metrics.get("pulleys") or {}
+    for stem, label in (("pulleys_tracking", "paper robot"), ("pulleys_spatial", "IPAnema 2")):
+        point, model = pulleys.get(f"{stem}_point"), pulleys.get(f"{stem}_pulleys")
+        if point and model:
+            lines.append(f"  pulleys ({label}): peak error {model['max_error_m']:.3g} m with the pulley model, "
+                         f"{point['max_error_m']:.3g} m ignoring them; tension error up to "
+                         f"{model['max_tension_error_n']:.3g} N and {point['max_tension_error_n']:.3g} N")
     return lines
 
 
@@ -142,7 +150,7 @@ def report_text(metrics: dict, cases: dict[str, Case], bounds: list[float]) -> s
       "(winches hold rest lengths, the cables' elasticity acts). Every run is also repeated with ideal "
       "force sources (`force` mode, the paper's eq. 3 assumption). Figures: `fig6.png` ... `fig9.png` "
       "(`fig9.gif`: the LBSC disturbance run animated), "
-      "`sweep.png`, `workspace.png`, `spatial_lbsc.png`, `point_mass_lbsc.png`, `cable_break.png`; "
+      "`sweep.png`, `workspace.png`, `spatial_lbsc.png`, `point_mass_lbsc.png`, `cable_break.png`, `pulleys.png`; "
       "data: `<case>.csv`, `metrics.json`. "
       f"Runs: {length_note}.\n")
     if not full:
@@ -309,6 +317,8 @@ def report_text(metrics: dict, cases: dict[str, Case], bounds: list[float]) -> s
       "controller uses the signs eq. (5) needs. Eq. (25) as printed minimises `sigma_min - sigma_d`; the "
       "implemented LBSC meets the bound at least tension cost.\n")
     _sweep_section(a, metrics["sweep"], bounds, c["disturbance_lbsc"])
+    if metrics.get("pulleys"):
+        pulley_section(a, metrics["pulleys"])
     ws = metrics.get("workspace")
     if ws:
         a("## Where the bound can be held: the stiffness-feasible workspace\n")

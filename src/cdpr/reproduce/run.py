@@ -1,7 +1,7 @@
 """Running the reproduction: its runs as jobs, in this process or in worker processes.
 
 Each run of the reproduction (a case in its winch mode, again with the other winch mode,
-the extra cases, the LBSC-bound sweep) is a :class:`Job`.  ``jobs=1`` runs them one after
+the extra cases, the pulley studies, the LBSC-bound sweep) is a :class:`Job`.  ``jobs=1`` runs them one after
 the other here; ``jobs=N`` runs them in N worker processes (forked from a fork server
 that has imported what the runs need, :func:`_worker_context`), which share the numba
 cache on disk.  The first run on a machine spends most of its time compiling, so
@@ -10,7 +10,7 @@ jobs* (:func:`compile_ahead`: the own plant's step with the kernels both loops'
 controllers share, and LBSC at r = 1, for the one signature the runs use), then the
 first job of each *kernel family* (runs that compile the same kernels: the compiled
 closed loop at redundancy 1, the Python loop with the barrier LBSC above it, a run with
-cable events, the workspace figure) once the jobs it builds on are done
+cable events, a run whose plant has a robot of its own, the workspace figure) once the jobs it builds on are done
 (:data:`FAMILY_AFTER`), so that no worker compiles what another is compiling; the other
 jobs of a family start once its first has finished and load its kernels from the cache.
 Every run is deterministic: the results are the same whichever way they ran.
@@ -32,10 +32,11 @@ from .._progress import StepProgress, step_counter
 from ..cases import Case, load_case, run_case, run_length
 from ..robot_file import save_robot
 from .metrics import case_metrics, comparable, rotation_share
+from .pulleys import PULLEY_CASES, plot_pulleys, pulley_metrics, pulley_section
 from .report import report_text
 
-__all__ = ["PAPER_CASES", "EXTRA_CASES", "DEFAULT_SWEEP", "Job", "JobSchedule", "check_reproduction", "reproduce_paper",
-           "reproduction_jobs", "run_jobs", "default_jobs", "paper_trajectory"]
+__all__ = ["PAPER_CASES", "EXTRA_CASES", "PULLEY_CASES", "DEFAULT_SWEEP", "Job", "JobSchedule", "check_reproduction",
+           "reproduce_paper", "reproduce_pulleys", "reproduction_jobs", "run_jobs", "default_jobs", "paper_trajectory"]
 
 PAPER_CASES = ["tracking", "tracking_lbsc", "disturbance", "disturbance_lbsc"]
 EXTRA_CASES = ["spatial_lbsc", "point_mass_lbsc", "cable_break"]
@@ -78,15 +79,20 @@ FAMILY_AFTER = {
     "python loop": ("compile plant and structure",),
     "workspace": ("compile plant and structure", "compile lbsc r=1"),
     "cable events": ("compiled loop", "python loop"),
+    "plant robot": ("compile plant and structure", "compile lbsc r=1"),
 }
 
 
 def kernel_family(case: Case) -> str:
     """Which set of compiled kernels a case's run uses (see the module docstring).  A run
     with cable events is a family of its own (it goes from one loop to the other, with the
-    one-call tension routes), started after the first runs of both loops."""
+    one-call tension routes), started after the first runs of both loops; so is a run whose
+    plant has a robot of its own (``plant.robot``: the step-by-step loop, with the compiled
+    controller step at redundancy 1), started after both compile jobs."""
     if case.events:
         return "cable events"
+    if case.plant_robot is not None:
+        return "plant robot"
     return "compiled loop" if case.robot.redundancy == 1 else "python loop"
 
 
@@ -126,7 +132,7 @@ def compile_ahead(group: str) -> None:
         from ..tensions._lbsc_kernels import lbsc_1d
 
         lbsc_1d.compile((MAT, TENSOR3, VEC, VEC, MAT, VEC, VEC, VEC, float64, float64, float64, float64))
-        derivative_blocks.compile((model, MAT, MAT, VEC))
+        derivative_blocks.compile((model, VEC, MAT, MAT, VEC))  # (model, p, r, u, L)
 
 
 def default_jobs() -> int:
@@ -135,13 +141,14 @@ def default_jobs() -> int:
 
 
 def check_reproduction(duration: float | None = None, sweep_bounds: Sequence[float] | None = None,
-                       what: str = "duration") -> dict[str, Case]:
-    """Load the reproduction's cases and check ``duration`` (s) against each; returns them by name.
+                       what: str = "duration", names: Sequence[str] | None = None) -> dict[str, Case]:
+    """Load the reproduction's cases (``names``, default all: the paper's, the extra ones and
+    the pulley studies') and check ``duration`` (s) against each; returns them by name.
 
     ``ValueError`` (naming the value, the limit and the case) for a duration a case refuses
     (see :func:`cdpr.cases.check_duration`) or a sweep bound that is not a finite number.
     """
-    cases = {n: load_case(n) for n in PAPER_CASES + EXTRA_CASES}
+    cases = {n: load_case(n) for n in (PAPER_CASES + EXTRA_CASES + PULLEY_CASES if names is None else names)}
     for n, c in cases.items():
         try:
             run_length(c, duration, what)
@@ -156,14 +163,15 @@ def check_reproduction(duration: float | None = None, sweep_bounds: Sequence[flo
 def reproduction_jobs(cases: dict[str, Case], bounds: Sequence[float], plant: str | None,
                       duration: float | None, out: str | Path | None = None) -> list[Job]:
     """The reproduction's runs: each paper case in its winch mode and in the other, the extra
-    cases, and the sweep of the LBSC bound (``bounds``, N/m) in both winch modes, after the
-    compile jobs; with ``out`` (a folder) the paper cases and the extra cases draw their
-    figures there (``fig6.png`` ..., ``fig9.gif``, ``spatial_lbsc.png`` ...) and the job
-    that makes ``workspace.png`` comes last (a family of its own: a worker that would
-    otherwise wait compiles its kernels meanwhile)."""
+    cases, the pulley studies' cases and the sweep of the LBSC bound (``bounds``, N/m) in both
+    winch modes, after the compile jobs; with ``out`` (a folder) the paper cases and the extra
+    cases draw their figures there (``fig6.png`` ..., ``fig9.gif``, ``spatial_lbsc.png`` ...)
+    and the job that makes ``workspace.png`` comes last (a family of its own: a worker that
+    would otherwise wait compiles its kernels meanwhile).  Only the cases in ``cases`` run
+    (:func:`reproduce_pulleys` gives the pulley studies' alone, and no sweep)."""
     folder = None if out is None else Path(out)
     jobs = []
-    if any(kernel_family(cases[n]) in ("compiled loop", "cable events") for n in PAPER_CASES + EXTRA_CASES):
+    if any(kernel_family(c) in ("compiled loop", "cable events", "plant robot") for c in cases.values()):
         groups = [g for g in COMPILE_GROUPS if g != "plant and structure" or plant in (None, "own")]
         jobs += [Job(f"compile {g}", "", 0.0, 0, f"compile {g}", compile=g) for g in groups]
 
@@ -172,7 +180,7 @@ def reproduction_jobs(cases: dict[str, Case], bounds: Sequence[float], plant: st
         dur, steps = run_length(c, duration)
         jobs.append(Job(key, name, dur, steps, kernel_family(c), plant=plant, **kw))
 
-    for n in PAPER_CASES:
+    for n in [n for n in PAPER_CASES if n in cases]:
         c = cases[n]
         drawn = {} if folder is None else {"figure": str(folder / f"{c.figure}.png")}
         if folder is not None and c.figure == "fig9":  # the disturbance case with LBSC, animated
@@ -180,12 +188,14 @@ def reproduction_jobs(cases: dict[str, Case], bounds: Sequence[float], plant: st
         add(n, n, **drawn)
         other = "force" if c.winch_mode == "length" else "length"
         add(f"{n} ({other})", n, winch_mode=other)
-    for n in EXTRA_CASES:
+    for n in [n for n in EXTRA_CASES if n in cases]:
         add(n, n, **({} if folder is None else {"figure": str(folder / f"{n}.png")}))
-    for mode in ("length", "force"):
+    for n in [n for n in PULLEY_CASES if n in cases]:
+        add(n, n)  # drawn together once all are in (pulleys.png)
+    for mode in ("length", "force") if "disturbance_lbsc" in cases else ():
         for b in bounds:
             add(f"sweep {mode} {b:g}", "disturbance_lbsc", winch_mode=mode, tension_options={"sigma_min": float(b)})
-    if folder is not None:
+    if folder is not None and PAPER_CASES[0] in cases:
         jobs.append(Job("workspace", "", 0.0, 0, "workspace", figure=str(folder / "workspace.png")))
     return jobs
 
@@ -388,7 +398,9 @@ def reproduce_paper(
     ``duration`` (s) shortens every run (default: each case file's); it is checked for
     every case before anything runs or is written.  ``sweep_bounds``: the LBSC bounds of
     the sweep (default :data:`DEFAULT_SWEEP`).  ``jobs``: worker processes (1: all runs in
-    this process); the outputs are the same either way.
+    this process); the outputs are the same either way.  The pulley studies
+    (:mod:`.pulleys`) write ``pulleys.png``, ``<case>.csv`` (+ ``.json``, ``.robot.yaml``,
+    ``.plant-robot.yaml``) for their cases and ``metrics["pulleys"]``.
     """
     if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1:
         raise ValueError(f"jobs {jobs!r}: expected a whole number of worker processes >= 1")
@@ -400,8 +412,9 @@ def reproduce_paper(
     bar = StepProgress(sum(j.steps for j in job_list), progress, desc="cdpr reproduce")
 
     try:
-        metrics: dict[str, Any] = {"cases": {}, "extra_cases": {}}
+        metrics: dict[str, Any] = {"cases": {}, "extra_cases": {}, "pulleys": {}}
         sweep_runs: dict[str, dict[str, Any]] = {}
+        pulley_runs: dict[str, tuple[Any, Case]] = {}
 
         def draw_sweep() -> None:  # once the sweep's runs and the paper's Fig. 9 case are in
             from ..plotting import plot_sweep, save_png
@@ -441,6 +454,10 @@ def reproduce_paper(
                 res.save(out, job.key)
                 metrics["extra_cases"][job.key] = case_metrics(res, c.metrics_window) | {
                     "title": c.title, "events": res.metadata.get("events", []), "message": res.message}
+            elif job.key in PULLEY_CASES:
+                res.save(out, job.key)
+                metrics["pulleys"][job.key] = pulley_metrics(res, c)
+                pulley_runs[job.key] = (res, c)
             elif job.key.startswith("sweep "):
                 sweep_runs[job.key] = case_metrics(res, c.metrics_window)
             else:  # a paper case with the other winch mode
@@ -453,6 +470,8 @@ def reproduce_paper(
         # the mappings in the order of the job list, whatever order the runs finished in
         metrics["cases"] = {n: metrics["cases"][n] for n in PAPER_CASES}
         metrics["extra_cases"] = {n: metrics["extra_cases"][n] for n in EXTRA_CASES}
+        metrics["pulleys"] = {n: metrics["pulleys"][n] for n in PULLEY_CASES}
+        _draw_pulleys(pulley_runs, out)
         for mode in ("force_mode", "length_mode"):
             if mode in metrics:
                 metrics[mode] = {n: metrics[mode][n] for n in PAPER_CASES}
@@ -462,6 +481,56 @@ def reproduce_paper(
         save_robot(cases["tracking"].robot, out / "robot.yaml")
         atomic_write_text(out / "metrics.json", json.dumps(metrics, indent=2))
         atomic_write_text(out / "report.md", report_text(metrics, cases, bounds))
+    finally:
+        bar.close()
+    return metrics
+
+
+def _draw_pulleys(runs: dict[str, tuple[Any, Case]], out: Path) -> None:
+    """``pulleys.png`` from the pulley studies' runs (:func:`.pulleys.plot_pulleys`)."""
+    from ..plotting import save_png
+
+    save_png(plot_pulleys(runs, title="What an unmodelled pulley costs: the same plant (a robot with exit pulleys), "
+                                      "three controller models"), out / "pulleys.png")
+
+
+def reproduce_pulleys(
+    out: str | Path,
+    *,
+    plant: str | None = None,
+    duration: float | None = None,
+    progress: bool = True,
+    jobs: int = 1,
+) -> dict[str, Any]:
+    """Run the pulley studies alone (:mod:`.pulleys`: the part of :func:`reproduce_paper`
+    beyond the paper on pulleys) and write into ``out``: ``pulleys.png``, ``<case>.csv``
+    (+ ``.json``, ``.robot.yaml``, ``.plant-robot.yaml``), ``pulleys.json`` (the metrics,
+    case name -> :func:`.pulleys.pulley_metrics`) and ``pulleys.md`` (the report's section).
+    ``plant``, ``duration`` (s), ``progress`` and ``jobs`` as for :func:`reproduce_paper`;
+    returns the metrics."""
+    if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1:
+        raise ValueError(f"jobs {jobs!r}: expected a whole number of worker processes >= 1")
+    cases = check_reproduction(duration, names=PULLEY_CASES)
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    job_list = reproduction_jobs(cases, [], plant, duration, out)
+    bar = StepProgress(sum(j.steps for j in job_list), progress, desc="cdpr reproduce pulleys")
+    metrics: dict[str, Any] = {}
+    runs: dict[str, tuple[Any, Case]] = {}
+    try:
+        for job, res in run_jobs(job_list, jobs, bar):
+            if job.compile:
+                continue
+            c = cases[job.case]
+            res.save(out, job.key)
+            metrics[job.key] = pulley_metrics(res, c)
+            runs[job.key] = (res, c)
+        metrics = {n: metrics[n] for n in PULLEY_CASES}
+        _draw_pulleys(runs, out)
+        atomic_write_text(out / "pulleys.json", json.dumps(metrics, indent=2))
+        lines: list[str] = []
+        pulley_section(lines.append, metrics)
+        atomic_write_text(out / "pulleys.md", "\n".join(lines) + "\n")
     finally:
         bar.close()
     return metrics

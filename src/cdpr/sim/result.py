@@ -2,9 +2,10 @@
 
 Saved as ``<name>.csv`` (one row per control step), ``<name>.json`` (metadata with a
 manifest of the CSV: SHA-256, rows, columns) and, when the result knows its robot,
-``<name>.robot.yaml`` (the robot file, its SHA-256 in the manifest too).  The robot file is
-written first, then the CSV and the JSON are written in full to temporary files and renamed
-into place together; :meth:`SimulationResult.load` checks the set whole.
+``<name>.robot.yaml`` (the robot file, its SHA-256 in the manifest too) and, when the plant
+ran a robot of its own (a case's ``plant.robot``), ``<name>.plant-robot.yaml`` (likewise).
+The robot files are written first, then the CSV and the JSON are written in full to temporary
+files and renamed into place together; :meth:`SimulationResult.load` checks the set whole.
 
 What :meth:`SimulationResult.load` refuses, with a ``ValueError`` naming the file and the
 fault, before anything large is allocated: a file that is not a regular file (a FIFO, a
@@ -85,9 +86,14 @@ class SimulationResult:
     commanded tensions (NaN for a step without stiffness); ``status`` (k,) tension-solver
     status per step (0 = optimal); ``messages`` {step: solver message} for failed steps;
     ``completed``: False when the plant diverged, with ``message`` saying why (the log is
-    kept up to that point).  ``robot``: the :class:`~cdpr.CableRobot` it ran on (None when
-    not known, e.g. a result saved without one); :func:`~cdpr.sim.simulate` sets it,
-    :meth:`save` writes it beside the log and :meth:`load` reads it back.
+    kept up to that point).  ``robot``: the :class:`~cdpr.CableRobot` it ran on, the
+    controller's model (None when not known, e.g. a result saved without one);
+    ``plant_robot``: the plant's robot when it is another (the real robot of a case's
+    ``plant.robot``, e.g. with pulleys the controller does not model: ``pose`` and ``actual``
+    come from it, ``commanded``, ``lam_min`` and ``lam_max`` from ``robot``), None when the
+    plant ran ``robot`` itself.  :func:`~cdpr.sim.simulate` sets both, :meth:`save` writes them
+    beside the log (``<name>.robot.yaml``, ``<name>.plant-robot.yaml``) and :meth:`load`
+    reads them back.
     """
 
     motion: str
@@ -108,6 +114,7 @@ class SimulationResult:
     message: str = "completed"
     metadata: dict[str, Any] = field(default_factory=dict)
     robot: "CableRobot | None" = field(default=None, repr=False, compare=False)
+    plant_robot: "CableRobot | None" = field(default=None, repr=False, compare=False)
 
     @property
     def coordinate_names(self) -> list[str]:
@@ -168,17 +175,19 @@ class SimulationResult:
         return cols, data
 
     def save(self, folder: str | Path, name: Any = _DEFAULT_NAME) -> tuple[Path, Path]:
-        """Write ``<name>.csv``, ``<name>.json`` and (with a robot) ``<name>.robot.yaml`` into ``folder``.
+        """Write ``<name>.csv``, ``<name>.json`` and (with a robot) ``<name>.robot.yaml`` into ``folder``
+        (and ``<name>.plant-robot.yaml`` with a :attr:`plant_robot`).
 
         ``name`` (left out: the metadata's ``case``, else ``"result"``) must be a plain file
         name (``ValueError`` otherwise: no ``..``, no path separators).  Returns the paths of
         the CSV and the JSON.  Refused before anything is written: a log that :meth:`load`
         would refuse (``ValueError``: non-finite numbers, time not increasing, over the
         limits), metadata JSON cannot encode (``TypeError``) or over
-        :data:`MAX_METADATA_BYTES`, a robot its file cannot describe.  The robot file is
+        :data:`MAX_METADATA_BYTES`, a robot its file cannot describe, a plant robot that does
+        not fit the log (another motion pattern or other cable names).  The robot files are
         written first (:func:`cdpr.save_robot`); then the CSV and the JSON are written to
         temporary files in ``folder`` and renamed into place, CSV first.  The JSON carries
-        a manifest of the CSV and the robot file (SHA-256, row count, columns) that
+        a manifest of the CSV and the robot files (SHA-256, row count, columns) that
         :meth:`load` checks, so a save interrupted between the renames leaves a set that
         :meth:`load` refuses, never new rows read with old metadata.  At most
         :data:`MAX_SAVED_MESSAGES` failure messages are kept (the first; the metadata's
@@ -207,19 +216,28 @@ class SimulationResult:
         if len(steps) > MAX_SAVED_MESSAGES:
             meta["messages_omitted"] = len(steps) - MAX_SAVED_MESSAGES
         csv_path, json_path = folder / f"{name}.csv", folder / f"{name}.json"
-        robot_path = folder / f"{name}{ROBOT_SUFFIX}"
-        if self.robot is not None:
-            from ..robot_file import dump_robot, save_robot
+        from ..robot_file import dump_robot, save_robot
 
+        robots = {}  # manifest key -> (robot, path), written before the CSV and the JSON
+        for key, suffix, robot in (("robot", ROBOT_SUFFIX, self.robot),
+                                   ("plant_robot", PLANT_ROBOT_SUFFIX, self.plant_robot)):
+            if robot is None:
+                continue
+            if key == "plant_robot" and (robot.motion.name != self.motion
+                                         or list(robot.cable_names) != list(self.cable_names)):
+                raise ValueError(f"result {name!r}: the plant robot ({robot.motion.name}, cables "
+                                 f"{short_repr(list(robot.cable_names))}) does not fit the log ({self.motion}, "
+                                 f"cables {short_repr(list(self.cable_names))}); not written")
+            path = folder / f"{name}{suffix}"
             # the checksum of the text save_robot writes (UTF-8), known before anything is written
-            robot_sha = hashlib.sha256(dump_robot(self.robot).encode("utf-8")).hexdigest()
-            meta["robot"] = {"file": robot_path.name, "sha256": robot_sha}
+            meta[key] = {"file": path.name, "sha256": hashlib.sha256(dump_robot(robot).encode("utf-8")).hexdigest()}
+            robots[key] = (robot, path)
         json_text = json.dumps(meta, indent=2, default=_json_default)  # a TypeError before anything is written
         if len(json_text) > MAX_METADATA_BYTES:
             raise ValueError(f"{json_path}: the metadata would be over the limit of "
                              f"{megabytes(MAX_METADATA_BYTES)}; not written")
-        if self.robot is not None:
-            save_robot(self.robot, robot_path)
+        for robot, path in robots.values():
+            save_robot(robot, path)
         atomic_write_files({csv_path: csv_bytes, json_path: json_text})
         return csv_path, json_path
 
@@ -234,7 +252,8 @@ class SimulationResult:
         from the manifest (truncated, changed, or an interrupted save), missing or unexpected
         columns, rows with the wrong number of cells, cells that are not numbers or numbers
         the format does not allow; a robot file that differs from its manifest, does not load
-        or does not fit the log.  The robot of a result saved with one is in :attr:`robot`.
+        or does not fit the log (the plant robot's likewise).  The robot of a result saved with
+        one is in :attr:`robot`, its plant's own robot (if any) in :attr:`plant_robot`.
         """
         folder = Path(folder)
         if name is None:
@@ -252,9 +271,8 @@ class SimulationResult:
         def pick(keys: list[str]) -> NDArray[np.float64]:
             return data[:, [col[k] for k in keys]]
 
-        robot = None
-        if "robot" in meta:
-            robot = _read_robot(folder, json_path, meta)
+        robot = _read_robot(folder, json_path, meta, "robot") if "robot" in meta else None
+        plant_robot = _read_robot(folder, json_path, meta, "plant_robot") if "plant_robot" in meta else None
         return cls(
             motion=meta["motion"], cable_names=meta["cable_names"], time=data[:, col["t"]],
             pose=pick(names), reference=pick([f"{c}_ref" for c in names]), error=pick([f"e_{c}" for c in names]),
@@ -264,7 +282,7 @@ class SimulationResult:
             lam_min=data[:, col["lam_min"]], lam_max=data[:, col["lam_max"]],
             status=data[:, col["status"]].astype(np.int64),
             messages={int(k): v for k, v in meta["messages"].items()}, completed=meta["completed"],
-            message=meta["message"], metadata=meta["metadata"], robot=robot,
+            message=meta["message"], metadata=meta["metadata"], robot=robot, plant_robot=plant_robot,
         )
 
     def plot(self, title: str | None = None, stiffness: bool = True):
@@ -290,6 +308,8 @@ _FORMAT = "cdpr simulation result"
 _VERSION = 1
 #: the robot file of result ``<name>`` is ``<name>`` + this
 ROBOT_SUFFIX = ".robot.yaml"
+#: the plant's own robot file of result ``<name>`` (:attr:`SimulationResult.plant_robot`) is ``<name>`` + this
+PLANT_ROBOT_SUFFIX = ".plant-robot.yaml"
 
 
 def _column_names(motion: str, n: int) -> list[str]:
@@ -399,11 +419,12 @@ def _read_meta(path: Path) -> dict[str, Any]:
         raise bad("csv", "a manifest with 'sha256' (text), 'rows' (an integer >= 0) and 'columns' (a list of names)")
     if man["rows"] > MAX_RESULT_ROWS:
         raise bad("csv", f"at most {MAX_RESULT_ROWS:,} rows")
-    if "robot" in meta:
-        rb = meta["robot"]
-        if (not isinstance(rb, dict) or not isinstance(rb.get("sha256"), str) or not isinstance(rb.get("file"), str)
-                or rb["file"] != path.stem + ROBOT_SUFFIX):
-            raise bad("robot", f"a manifest with 'file' ({path.stem + ROBOT_SUFFIX!r}) and 'sha256' (text)")
+    for key, suffix in (("robot", ROBOT_SUFFIX), ("plant_robot", PLANT_ROBOT_SUFFIX)):
+        if key in meta:
+            rb = meta[key]
+            if (not isinstance(rb, dict) or not isinstance(rb.get("sha256"), str)
+                    or not isinstance(rb.get("file"), str) or rb["file"] != path.stem + suffix):
+                raise bad(key, f"a manifest with 'file' ({path.stem + suffix!r}) and 'sha256' (text)")
     return meta
 
 
@@ -511,14 +532,16 @@ def _parse_block(path: Path, lines: list[bytes], header: list[str], first: int) 
     return out
 
 
-def _read_robot(folder: Path, json_path: Path, meta: dict[str, Any]) -> "CableRobot":
-    """The robot file named by the manifest: its SHA-256 checked, then loaded; it must fit the log."""
+def _read_robot(folder: Path, json_path: Path, meta: dict[str, Any], key: str = "robot") -> "CableRobot":
+    """The robot file named by the manifest's ``key`` (``robot``, or ``plant_robot``: the
+    plant's own): its SHA-256 checked, then loaded; it must fit the log."""
     from .._files import FileLoadError, load_yaml_text
     from ..robot_file import RobotFileError, robot_from_dict
 
-    path = folder / meta["robot"]["file"]
-    data = read_bytes_limited(path, f"robot file (the robot of {json_path.name})", MAX_FILE_BYTES)
-    if hashlib.sha256(data).hexdigest() != meta["robot"]["sha256"]:
+    path = folder / meta[key]["file"]
+    what = "the robot" if key == "robot" else "the plant's robot"
+    data = read_bytes_limited(path, f"robot file ({what} of {json_path.name})", MAX_FILE_BYTES)
+    if hashlib.sha256(data).hexdigest() != meta[key]["sha256"]:
         raise ValueError(f"{path}: does not match its result {json_path.name} (SHA-256 differs): the file was "
                          "changed or a save was interrupted")
     try:

@@ -17,12 +17,13 @@ import numpy as np
 from .._model import OPTIMAL, PLANT_ESCAPED, PLANT_NAN, robot_model
 from ..control.controller import FeedbackLinearizationController, pose_errors
 from ..messages import MeasuredState
+from ..robot import CableRobot
 from ._loop_kernels import LoopLog, closed_loop_1d
 from .events import CableEvent, check_events, describe_event, detection_steps, event_steps
 from .plant import OwnPlant, Plant, PlantDiverged
 from .result import SimulationResult
 
-__all__ = ["simulate"]
+__all__ = ["simulate", "distinct_plant_robot"]
 
 
 #: the per-step arrays of a SimulationResult
@@ -156,12 +157,17 @@ def simulate(
     (its position outside the anchors' bounding box grown by the box's size on every side, or
     a speed above ``max_speed`` m/s or ``max_angular_speed`` rad/s: the log is cut at that step).
 
-    The result carries the robot (:attr:`SimulationResult.robot`, the plant's) and says in its
-    metadata which plant ran: ``plant`` (``own``, ``mujoco``, else the plant's class name),
+    The result carries the robot (:attr:`SimulationResult.robot`: the controller's) and, when
+    the plant runs a robot of its own (``plant.robot`` is another robot: the real robot, e.g.
+    with pulleys the controller's model lacks), that one as :attr:`SimulationResult.plant_robot`;
+    the two must have the same motion pattern and cable names (``ValueError``).  Its metadata
+    say which plant ran: ``plant`` (``own``, ``mujoco``, else the plant's class name),
     ``plant_step`` (s) and ``winch_mode``.
 
-    With the own plant, no noise or delay, and a controller whose tension step has a
-    compiled form (``lp`` or ``lbsc`` at degree of redundancy 1), the loop runs compiled
+    With the own plant of the controller's robot, no noise or delay, and a controller whose
+    tension step has a compiled form (``lp`` or ``lbsc`` at degree of redundancy 1), the loop
+    runs compiled (one robot model serves both in it; a plant robot of its own runs the
+    step-by-step loop)
     (``compiled=False`` forces the step-by-step Python loop; both give the same log).
     A step the compiled tension solver cannot finish (infeasible, singular) is done by the
     general path, with its message and safe command.
@@ -183,6 +189,7 @@ def simulate(
         raise ValueError(f"the controller commands {controller.winch_mode!r} winches but the plant's are "
                          f"{plant.winch_mode!r}: use the same winch mode for both")
     robot = plant.robot
+    own_robot = distinct_plant_robot(controller.robot, robot)
     m = robot.dof
     steps = int(round(duration / control_period))
     events = check_events(events, robot.n_cables)
@@ -205,8 +212,8 @@ def simulate(
     judge = (robot.anchors, controller.log.wrench_missed, max_failure_fraction, max_speed, max_angular_speed)
     first = min(at_step[0], steps) if events else steps
     parts = []
-    if compiled and controller.compiled and isinstance(plant, OwnPlant) and not np.any(noise) and delay_steps == 0 \
-            and first > 0:
+    if compiled and controller.compiled and isinstance(plant, OwnPlant) and own_robot is None \
+            and not np.any(noise) and delay_steps == 0 and first > 0:
         # the compiled loop up to the first cable event; the Python loop does the rest
         parts.append(_simulate_compiled(controller, plant, first, control_period, progress, meta, steps))
         k0 = first
@@ -218,8 +225,24 @@ def simulate(
                                       progress, meta, list(zip(at_step, told, events))))
     res = parts[0] if len(parts) == 1 else _joined(parts)
     res.metadata["wrench_missed_steps"] = step_ranges(controller.log.wrench_missed, len(res.time))
-    return judge_run(replace(res, robot=robot), *judge, events=events, control_period=control_period,
-                     failure_window=failure_window)
+    return judge_run(replace(res, robot=controller.robot, plant_robot=own_robot), *judge, events=events,
+                     control_period=control_period, failure_window=failure_window)
+
+
+def distinct_plant_robot(model: CableRobot, real: CableRobot) -> CableRobot | None:
+    """The plant's robot ``real`` when it is not the controller's ``model`` (another robot
+    file: :func:`cdpr.robot_file.dump_robot` differs), None when it is; ``ValueError`` when
+    the two do not have the same motion pattern, number of cables and cable names."""
+    if real is model:
+        return None
+    if (real.motion.name, real.n_cables, list(real.cable_names)) != (model.motion.name, model.n_cables,
+                                                                     list(model.cable_names)):
+        raise ValueError(f"the plant's robot {real.name!r} ({real.motion.name}, cables {list(real.cable_names)}) "
+                         f"does not fit the controller's {model.name!r} ({model.motion.name}, cables "
+                         f"{list(model.cable_names)}): the same motion pattern and cables are needed")
+    from ..robot_file import dump_robot
+
+    return None if dump_robot(real) == dump_robot(model) else real
 
 
 def step_ranges(steps: Sequence[int], count: int) -> list[list[int]]:
