@@ -179,8 +179,8 @@ def _progress_bar(total: int, enabled: bool):
 
 
 def run(case: Any, samples: int, seed: int, *, perturb: Mapping[str, float] | None = None, client: Any = None,
-        jobs: int = 1, duration: float | None = None, progress: bool | Callable[[int, int], None] = False
-        ) -> SweepResult:
+        jobs: int = 1, duration: float | None = None, progress: bool | Callable[[int, int], None] = False,
+        timeout: float | None = None) -> SweepResult:
     """Run ``case`` (a :class:`cdpr.cases.Case` or a case's name or file) ``samples`` times,
     run k on the plant perturbed by ``perturb`` (default the case's ``plant.perturb``) drawn
     from ``sample_rng(seed, k)``.
@@ -188,6 +188,8 @@ def run(case: Any, samples: int, seed: int, *, perturb: Mapping[str, float] | No
     ``client``: a ``dask.distributed.Client`` to run on (one task per run); else ``jobs``
     worker processes on this machine (1: in this process).  ``duration`` (s) overrides the
     case's.  ``progress``: True for a progress bar, or a callable ``(done, total)``.
+    ``timeout`` (s): on a Dask cluster, the most the sweep waits for its runs (the pending
+    ones are cancelled and ``TimeoutError`` raised).
     """
     from .cases import load_case
 
@@ -220,8 +222,12 @@ def run(case: Any, samples: int, seed: int, *, perturb: Mapping[str, float] | No
             futures = client.map(run_sample, [case] * samples, [spec] * samples, [seed] * samples,
                                  list(range(samples)), [duration] * samples, pure=False)
             index = {f.key: k for k, f in enumerate(futures)}
-            for count, fut in enumerate(as_completed(futures), 1):
-                done(index[fut.key], fut.result(), count)
+            try:
+                for count, fut in enumerate(as_completed(futures, timeout=timeout), 1):
+                    done(index[fut.key], fut.result(), count)
+            except TimeoutError:
+                client.cancel(futures)
+                raise TimeoutError(f"the sweep's {samples} runs did not finish on the cluster in {timeout} s") from None
             where = str(getattr(client.scheduler, "address", "dask"))
         elif jobs > 1:
             from concurrent.futures import ProcessPoolExecutor

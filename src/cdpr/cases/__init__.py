@@ -19,6 +19,8 @@ import numpy as np
 
 from .._files import FieldError, FileLoadError, check_output_name, check_regular_file, number_field, short_repr
 from ..control import FeedbackLinearizationController, Trajectory, trajectory_from_dict
+from ..perturbation import check_perturbation
+from ..planning import planned_from_dict
 from ..robot import CableRobot
 from ..robot_file import shown_name
 from ..sim import Disturbance, SimulationResult, disturbance_from_dict, make_plant, simulate
@@ -38,7 +40,7 @@ _KEYS = {"name", "title", "figure", "robot", "trajectory", "initial_pose", "dura
          "plant", "controller", "disturbance", "notes", "paper", "metrics_window", "events"}
 _EVENT_KEYS = {"time", "cable", "kind", "detected_after"}
 _EVENT_REQUIRED = {"time", "cable", "kind"}
-_PLANT_KEYS = {"type", "step", "winch_mode", "robot"}
+_PLANT_KEYS = {"type", "step", "winch_mode", "robot", "perturb"}
 _CTRL_KEYS = {"kp", "kd", "tension_method", "tension_options", "compensate", "max_tension_step"}
 
 
@@ -115,6 +117,9 @@ class Case:
     plant_robot: CableRobot | None = None
     #: ``plant.robot`` as the file gives it (a robot file or a shipped model's name); None without one
     plant_robot_spec: str | None = None
+    #: ``plant.perturb``: how ``cdpr sweep`` perturbs the plant's robot (docs/sweep.md; a single run
+    #: ignores it); None without one
+    plant_perturb: dict[str, float] | None = None
 
     @property
     def real_robot(self) -> CableRobot:
@@ -221,7 +226,12 @@ def case_from_dict(data: Any, source: str = "", base: Path | None = None) -> Cas
     robot = _resolve_robot(data["robot"], base, source)
     m = robot.dof
     try:
-        traj = trajectory_from_dict(robot.motion, data["trajectory"])
+        spec = data["trajectory"]
+        traj: Trajectory
+        if isinstance(spec, dict) and spec.get("type") == "time_optimal":  # planned for the robot
+            traj = planned_from_dict(robot, spec)
+        else:
+            traj = trajectory_from_dict(robot.motion, spec)
     except ValueError as exc:
         raise CaseFileError(f"{source}: {exc}") from None
     x0 = data.get("initial_pose")
@@ -245,6 +255,10 @@ def case_from_dict(data: Any, source: str = "", base: Path | None = None) -> Cas
 
     plant = section("plant", _PLANT_KEYS)
     plant_robot = _plant_robot(fail, plant, robot, base, source)
+    try:
+        perturb = check_perturbation(plant["perturb"]) if "perturb" in plant else None
+    except ValueError as exc:
+        raise CaseFileError(f"{source}: {exc}") from None
     kind = plant.get("type", "own")
     if kind not in ("own", "mujoco"):
         raise fail("plant.type", "own or mujoco", kind)
@@ -325,6 +339,7 @@ def case_from_dict(data: Any, source: str = "", base: Path | None = None) -> Cas
         paper=dict(paper), source=source, events=events,
         max_tension_step=None if step_bound is None else float(step_bound),
         plant_robot=plant_robot, plant_robot_spec=None if plant_robot is None else str(plant["robot"]),
+        plant_perturb=perturb,
     )
 
 
