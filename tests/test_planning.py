@@ -63,6 +63,11 @@ def test_the_planned_motion_is_feasible_between_grid_points_too(which):
     np.testing.assert_allclose(plan.evaluate(0.0)[1], 0.0, atol=1e-12)  # rest to rest
     np.testing.assert_allclose(plan.evaluate(plan.duration)[1], 0.0, atol=1e-9)
     np.testing.assert_allclose(plan.evaluate(plan.duration)[0], plan.path.poses([1.0])[0], atol=1e-12)
+    for t in (-0.1, plan.duration + 1e-9, plan.duration + 1.0):  # at rest before and after
+        q, v, a = plan.evaluate(t)
+        np.testing.assert_allclose(q, plan.path.poses([0.0 if t < 0 else 1.0])[0], atol=1e-12)
+        np.testing.assert_array_equal(v, 0.0)
+        np.testing.assert_array_equal(a, 0.0)
 
 
 def test_the_stiffness_bound_holds_along_the_motion():
@@ -257,24 +262,24 @@ def test_bad_waypoints(waypoints, match):
 @pytest.mark.parametrize("plant", ["own", "mujoco"])
 def test_the_planned_motion_runs_in_the_co_simulation_without_slack(plant):
     """The paper's line, planned time-optimally within narrowed limits (5-80 N of 1-100 N: the
-    rest is the feedback's headroom) and 10 m/s^2 (the fastest plan, 62 ms for the 0.1 m at up
-    to 80 m/s^2, excites the elastic cables' resonance near 10 Hz: a 1 kHz controller tracks it
-    to 5 cm and a cable goes slack), followed by the LBSC controller with length winches on
-    both plants: the run completes, no cable goes slack, the error stays small."""
+    rest is the feedback's headroom), followed by the LBSC controller (tensions of at least 5 N)
+    with length winches on both plants: the run completes, no cable goes slack, the error stays
+    small, before, during and after the motion (the reference at rest after its end)."""
     from cdpr.control import FeedbackLinearizationController
     from cdpr.sim import make_plant, simulate
 
     robot = cdpr.models.load("paper_planar")
     plan = time_optimal(robot, np.array([[0.55, 0.5, 0.0], [0.55, 0.6, 0.0]]), tension_limits=(5.0, 80.0),
-                        acceleration_limits=[10.0, 10.0, 10.0], gridpoints=101)
+                        gridpoints=101)
     assert plan.success, plan.message
     ctl = FeedbackLinearizationController(robot, plan, kp=400, kd=40, tension_method="lbsc",
-                                          tension_options={"sigma_min": 50.0}, winch_mode="length")
-    res = simulate(ctl, make_plant(plant, robot, "length", 1e-4), plan.duration + 0.05, 1e-3,
+                                          tension_options={"sigma_min": 50.0, "tension_min": 5.0},
+                                          winch_mode="length")
+    res = simulate(ctl, make_plant(plant, robot, "length", 1e-4), plan.duration + 0.2, 1e-3,
                    initial_pose=plan.evaluate(0.0)[0])
     assert res.completed, res.message
     assert np.all(res.actual[1:] > 0.0), "a cable went slack"  # (step 0 is logged before any command)
-    assert np.abs(res.error[:, :2]).max() < 1e-2
+    assert np.abs(res.error[:, :2]).max() < 3e-3 and np.abs(res.error[-1, :2]).max() < 1e-4
     assert np.all(res.commanded <= 100.0 + 1e-9) and np.all(res.commanded >= 1.0 - 1e-9)
 
 

@@ -173,10 +173,15 @@ class PlannedTrajectory(Trajectory):
         return float(self.times[-1]) if self.success else float("nan")
 
     def parameter(self, t: float) -> tuple[float, float, float]:
-        """``(s, sdot, sddot)`` at time ``t`` (s; clamped to the motion's start and end)."""
+        """``(s, sdot, sddot)`` at time ``t`` (s): before the start at rest at s = 0, after the
+        end at rest at s = 1."""
         if not self.success:
             raise ValueError(f"no planned motion to follow: {self.message}")
-        t = min(max(float(t), 0.0), float(self.times[-1]))
+        t = float(t)
+        if t < 0.0:
+            return 0.0, 0.0, 0.0
+        if t > float(self.times[-1]):
+            return 1.0, 0.0, 0.0
         i = int(np.clip(np.searchsorted(self.times, t, side="right") - 1, 0, len(self.accel) - 1))
         tau = t - float(self.times[i])
         v0 = float(np.sqrt(max(self.speed2[i], 0.0)))
@@ -558,14 +563,16 @@ def _active(z: NDArray, i: int, progs: _Programs, K: NDArray) -> str:
         return "velocity"
     if progs.amax is not None and np.any(np.abs(st.P[i] * u + st.Q[i] * x) >= progs.amax * (1 - 1e-7)):
         return "acceleration"
-    t = z[2:2 + n]
+    ends = ((i, z[2:2 + n]), (i + 1, z[2 + n:]))  # the stage's constraints hold at both ends
     if progs.sigma is not None and st.E is not None and st.T is not None:
-        S = st.E[i] + np.einsum("i,iab->ab", t, st.T[i])
-        if np.linalg.eigvalsh(S)[0] <= progs.sigma + 1e-6 * max(1.0, abs(progs.sigma)):
-            return "stiffness"
+        for k, t in ends:
+            S = st.E[k] + np.einsum("i,iab->ab", t, st.T[k])
+            if np.linalg.eigvalsh(S)[0] <= progs.sigma + 1e-6 * max(1.0, abs(progs.sigma)):
+                return "stiffness"
     tol = 1e-6 * max(1.0, float(np.abs(progs.hi[np.isfinite(progs.hi)]).max(initial=1.0)))
-    if np.any(t <= progs.lo + tol) or np.any(t >= progs.hi - tol):
-        return "tension"
+    for _, t in ends:
+        if np.any(t <= progs.lo + tol) or np.any(t >= progs.hi - tol):
+            return "tension"
     if x_next >= K[i + 1, 1] * (1 - 1e-9):
         return "ahead"
     return "none"
