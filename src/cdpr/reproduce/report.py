@@ -10,6 +10,7 @@ import numpy as np
 from .._metrics import bound_verdict, percent
 from ..cases import Case
 from .metrics import comparable, window_label
+from .planning import planning_section
 from .pulleys import pulley_section
 
 __all__ = ["summary_lines", "report_text", "percent"]
@@ -319,6 +320,8 @@ def report_text(metrics: dict, cases: dict[str, Case], bounds: list[float]) -> s
     _sweep_section(a, metrics["sweep"], bounds, c["disturbance_lbsc"])
     if metrics.get("pulleys"):
         pulley_section(a, metrics["pulleys"])
+    if metrics.get("planning"):
+        planning_section(a, metrics["planning"])
     ws = metrics.get("workspace")
     if ws:
         a("## Where the bound can be held: the stiffness-feasible workspace\n")

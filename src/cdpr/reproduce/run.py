@@ -32,6 +32,7 @@ from .._progress import StepProgress, step_counter
 from ..cases import Case, load_case, run_case, run_length
 from ..robot_file import save_robot
 from .metrics import case_metrics, comparable, rotation_share
+from .planning import PLANNED_CASES, planning_metrics, plot_planning
 from .pulleys import PULLEY_CASES, plot_pulleys, pulley_metrics, pulley_section
 from .report import report_text
 
@@ -148,7 +149,8 @@ def check_reproduction(duration: float | None = None, sweep_bounds: Sequence[flo
     ``ValueError`` (naming the value, the limit and the case) for a duration a case refuses
     (see :func:`cdpr.cases.check_duration`) or a sweep bound that is not a finite number.
     """
-    cases = {n: load_case(n) for n in (PAPER_CASES + EXTRA_CASES + PULLEY_CASES if names is None else names)}
+    cases = {n: load_case(n) for n in (PAPER_CASES + EXTRA_CASES + PULLEY_CASES + PLANNED_CASES if names is None
+                                       else names)}
     for n, c in cases.items():
         try:
             run_length(c, duration, what)
@@ -192,6 +194,8 @@ def reproduction_jobs(cases: dict[str, Case], bounds: Sequence[float], plant: st
         add(n, n, **({} if folder is None else {"figure": str(folder / f"{n}.png")}))
     for n in [n for n in PULLEY_CASES if n in cases]:
         add(n, n)  # drawn together once all are in (pulleys.png)
+    for n in [n for n in PLANNED_CASES if n in cases]:
+        add(n, n)  # drawn together once all are in (planning.png)
     for mode in ("length", "force") if "disturbance_lbsc" in cases else ():
         for b in bounds:
             add(f"sweep {mode} {b:g}", "disturbance_lbsc", winch_mode=mode, tension_options={"sigma_min": float(b)})
@@ -412,9 +416,10 @@ def reproduce_paper(
     bar = StepProgress(sum(j.steps for j in job_list), progress, desc="cdpr reproduce")
 
     try:
-        metrics: dict[str, Any] = {"cases": {}, "extra_cases": {}, "pulleys": {}}
+        metrics: dict[str, Any] = {"cases": {}, "extra_cases": {}, "pulleys": {}, "planning": {}}
         sweep_runs: dict[str, dict[str, Any]] = {}
         pulley_runs: dict[str, tuple[Any, Case]] = {}
+        planned_runs: dict[str, tuple[Any, Case]] = {}
 
         def draw_sweep() -> None:  # once the sweep's runs and the paper's Fig. 9 case are in
             from ..plotting import plot_sweep, save_png
@@ -458,6 +463,10 @@ def reproduce_paper(
                 res.save(out, job.key)
                 metrics["pulleys"][job.key] = pulley_metrics(res, c)
                 pulley_runs[job.key] = (res, c)
+            elif job.key in PLANNED_CASES:
+                res.save(out, job.key)
+                metrics["planning"][job.key] = planning_metrics(res, c)
+                planned_runs[job.key] = (res, c)
             elif job.key.startswith("sweep "):
                 sweep_runs[job.key] = case_metrics(res, c.metrics_window)
             else:  # a paper case with the other winch mode
@@ -472,6 +481,11 @@ def reproduce_paper(
         metrics["extra_cases"] = {n: metrics["extra_cases"][n] for n in EXTRA_CASES}
         metrics["pulleys"] = {n: metrics["pulleys"][n] for n in PULLEY_CASES}
         _draw_pulleys(pulley_runs, out)
+        metrics["planning"] = {n: metrics["planning"][n] for n in PLANNED_CASES}
+        from ..plotting import save_png
+
+        save_png(plot_planning(planned_runs, title="Time-optimal motion along a path, with and without a stiffness "
+                                                   "bound, followed with LBSC"), out / "planning.png")
         for mode in ("force_mode", "length_mode"):
             if mode in metrics:
                 metrics[mode] = {n: metrics[mode][n] for n in PAPER_CASES}
