@@ -1,32 +1,31 @@
-"""Benchmark of the pulley geometry: lengths + Jacobian with pulleys against point anchors.
+"""Benchmark of the pulley model against point anchors: kinematics and the co-simulation.
 
-Run: ``python benchmarks/pulleys.py`` (``--quick`` for a short run).
+Run: ``python benchmarks/pulleys.py`` (``--quick`` for a short run; ``--part kinematics`` or
+``--part cosim`` for one part).  Each row times the robot with a swivelling exit pulley at
+every anchor and the same robot without pulleys in the same run, taken in turn (best of
+several), and prints the ratio against issue 20's goals:
 
-For the paper's 1R2T robot (4 cables) and IPAnema 2 (3R3T, 8 cables), at the same batch of
-poses, it times the cable lengths and the structure matrix ``A^T = -J^T`` (the Jacobian) of
-the point-anchor model and of the same robot with a swivelling exit pulley at every anchor
-(the structure matrix keeps its form, with u the free segment's direction), and prints the
-ratio (issue 20's goal: at most 2x per pose):
+* **kinematics**, the goal: ``robot.cable_lengths(X)`` + ``robot.jacobian(X)`` on an
+  (N, m) batch of poses (the NumPy path, :mod:`cdpr._geometry` over
+  :func:`cdpr.pulleys.cable_paths`) costs at most 2x the point-anchor model per pose.  For
+  information, the compiled route (one pose at a time in a compiled loop, the robot
+  model's ``cable_geometry_into`` + ``structure``, pulleys part of the one model).
+* **co-simulation**, the goal: ``cdpr.cases.run_case`` of a case through the compiled loop
+  (controller and own plant in one compiled call) runs at least half as fast with pulleys:
+  the paper's disturbance case with LBSC (``disturbance_lbsc``), and IPAnema 2's
+  (``spatial_lbsc``) for information; the case's robot replaced by the pulley robot
+  (controller and plant both), its peak tracking error printed beside the plain one.
 
-* numpy, batched: ``pose_arrays`` + ``_geometry.geometry_arrays`` + ``structure_from_geometry``
-  against ``pose_arrays`` + the attachment points + :func:`cdpr.pulleys.pulley_lengths_and_units`
-  + ``structure_from_geometry``;
-* compiled, one pose at a time in a compiled loop: ``frame`` + ``cable_geometry_into`` +
-  ``structure`` against ``frame`` + the attachment points + ``pulley_lengths_into`` + ``structure``;
-* compiled+ (for information): the pulleys with ``pulley_geometry_into``, the whole pulley
-  geometry (du/dB, exit points, the swivel angle: what the stiffness will need).
-
-Until the robot carries its pulleys (issue 20's next phase) the pulley routes are put
-together here from the pieces the next phase will use.
-
-The pulleys (chosen for the benchmark; every pose regular): planar, radius 1 cm, the axis
-along the frame's circle around the workspace centre; spatial, radius 5 cm, a vertical axis
-(the cable arrives travelling toward the workspace's mid-height).
+The pulleys (chosen for the benchmark; every pose it times is regular): planar, radius
+1 cm, the axis along the frame's circle around the home pose (the wheel in the plane);
+spatial, radius 5 cm, a vertical axis (the cable arrives travelling toward the home
+pose's height).  The pulley robots are built here from the zoo's models (no robot file).
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import time
 
 import numpy as np
@@ -34,10 +33,8 @@ from numba import njit
 
 import cdpr
 from cdpr import _kinematics_kernels as kk
-from cdpr import _pulley_kernels as pk
-from cdpr._geometry import CableGeometry, geometry_arrays, structure_from_geometry
 from cdpr._model import robot_model
-from cdpr.pulleys import kernel_arrays, pulley_lengths_and_units
+from cdpr.cases import load_case, run_case
 from cdpr.robot import pose_arrays
 
 
@@ -54,6 +51,7 @@ def paired_best_times(base, ours, repeat: int) -> tuple[float, float]:
 
 
 def poses(robot: cdpr.CableRobot, count: int, rng: np.random.Generator) -> np.ndarray:
+    """``count`` array-form poses within 5 cm and 0.05 rad of the home pose."""
     X = np.tile(robot.home(), (count, 1))
     d = robot.motion.dim
     X[:, :d] += rng.uniform(-0.05, 0.05, (count, d))
@@ -75,9 +73,16 @@ def pulleys_for(robot: cdpr.CableRobot) -> tuple[np.ndarray, np.ndarray]:
     return axes, np.full(len(A), 0.05)
 
 
+def with_benchmark_pulleys(robot: cdpr.CableRobot) -> cdpr.CableRobot:
+    """``robot`` with the benchmark's pulleys on every cable."""
+    axes, radii = pulleys_for(robot)
+    return dataclasses.replace(robot, name=robot.name + "-pulleys", pulley_radii=radii, pulley_axes=axes)
+
+
 @njit
-def point_loop(model, X, units, lengths):
-    """Point anchors, pose by pose: lengths (N, n), unit vectors (N, n, 3), structure matrix."""
+def compiled_loop(model, X, units, lengths):
+    """Pose by pose: the cable geometry (lengths (N, n), unit vectors (N, n, 3)) and the
+    structure matrix, over the robot model (pulleys where it has them)."""
     r = np.empty((model.anchors.shape[0], 3))
     trace = 0.0
     for k in range(X.shape[0]):
@@ -87,100 +92,88 @@ def point_loop(model, X, units, lengths):
     return trace
 
 
-@njit
-def attachment_points_into(model, x, r, B):
-    """r (n, 3) = R b_i and B (n, 3) = p + R b_i at the array-form pose x."""
-    p, R = kk.frame(model, x)
-    b = model.attachments
-    for i in range(b.shape[0]):
-        for j in range(3):
-            r[i, j] = R[j, 0] * b[i, 0] + R[j, 1] * b[i, 1] + R[j, 2] * b[i, 2]
-            B[i, j] = p[j] + r[i, j]
+def verdict(ok: bool) -> str:
+    return "met" if ok else "NOT met"
 
 
-@njit
-def pulley_loop(model, anchors, axes, references, radii, offsets, X, units, lengths, status):
-    """Pulleys, pose by pose: the attachment points, lengths, unit vectors, structure matrix."""
-    r, B = np.empty((anchors.shape[0], 3)), np.empty((anchors.shape[0], 3))
-    trace = 0.0
-    for k in range(X.shape[0]):
-        attachment_points_into(model, X[k], r, B)
-        pk.pulley_lengths_into(anchors, axes, references, radii, offsets, B, units[k], lengths[k], status[k])
-        trace += kk.structure(model, r, units[k])[0, 0]
-    return trace
+def kinematics(count: int, repeat: int) -> bool:
+    """The kinematics rows; True when the goal (numpy ratio <= 2) is met on every robot."""
+    rng = np.random.default_rng(0)
+    print(f"lengths + Jacobian per pose, {count} poses per batch (ratio = pulley time / point-anchor time)")
+    print(f"{'robot':14s} {'route':9s} {'point anchors':>16s} {'pulleys':>16s} {'ratio':>7s} goal <= 2")
+    met = True
+    for name in ["paper_planar", "ipanema2"]:
+        robot = cdpr.models.load(name)
+        pulley = with_benchmark_pulleys(robot)
+        X = poses(robot, count, rng)
+
+        def numpy_route(r: cdpr.CableRobot):
+            return lambda: (r.cable_lengths(X), r.jacobian(X))
+
+        L = pulley.cable_lengths(X)  # every pose regular (a ValueError otherwise)
+        n = robot.n_cables
+        Xc = np.ascontiguousarray(X)
+        models = robot_model(robot), robot_model(pulley)
+        bufs = [(np.empty((count, n, 3)), np.empty((count, n))) for _ in models]
+        for mdl, (u, lengths) in zip(models, bufs):
+            compiled_loop(mdl, Xc, u, lengths)  # compile, and check against the NumPy path
+        np.testing.assert_allclose(bufs[1][1], L, rtol=1e-12)
+        np.testing.assert_allclose(bufs[0][1], robot.cable_lengths(X), rtol=1e-12)
+        extra = float(np.max(L - bufs[0][1]))
+        routes = {"numpy": (numpy_route(robot), numpy_route(pulley)),
+                  "compiled": (lambda: compiled_loop(models[0], Xc, *bufs[0]),
+                               lambda: compiled_loop(models[1], Xc, *bufs[1]))}
+        for route, (base, ours) in routes.items():
+            t_base, t_ours = (t / count for t in paired_best_times(base, ours, repeat))
+            ratio = t_ours / t_base
+            goal = verdict(ratio <= 2) if route == "numpy" else "(information)"
+            met &= ratio <= 2 or route != "numpy"
+            print(f"{name:14s} {route:9s} {1 / t_base:12.3g}/s {1 / t_ours:12.3g}/s {ratio:7.2f} {goal}")
+        print(f"{'':14s} (the pulleys lengthen the cables by up to {extra * 1e3:.1f} mm at these poses)")
+    return met
 
 
-@njit
-def pulley_full_loop(model, anchors, axes, references, radii, offsets, X, units, lengths, status):
-    """Pulleys, pose by pose, with the whole geometry (du/dB, exit points, swivel angles)."""
-    n = anchors.shape[0]
-    r, B = np.empty((n, 3)), np.empty((n, 3))
-    swivel, centers, exits, normals = np.empty((n, 3)), np.empty((n, 3)), np.empty((n, 3)), np.empty((n, 3))
-    dudB = np.empty((n, 3, 3))
-    scalars = np.empty((n, 4))
-    trace = 0.0
-    for k in range(X.shape[0]):
-        attachment_points_into(model, X[k], r, B)
-        pk.pulley_geometry_into(anchors, axes, references, radii, offsets, B, swivel, centers, exits, units[k],
-                                normals, dudB, scalars, status[k])
-        for i in range(n):
-            lengths[k, i] = scalars[i, 2]
-        trace += kk.structure(model, r, units[k])[0, 0]
-    return trace
+def cosim(repeat: int) -> bool:
+    """The co-simulation rows; True when the goal (at least half as fast) is met on the paper's case."""
+    print("co-simulation through the compiled loop, cdpr.cases.run_case (speed ratio = point-anchor time / "
+          "pulley time)")
+    print(f"{'case':18s} {'point anchors':>14s} {'pulleys':>10s} {'speed':>7s} goal >= 0.5   "
+          "peak error (point, pulleys)")
+    met = True
+    for name in ["disturbance_lbsc", "spatial_lbsc"]:
+        case = load_case(name)
+        pulley_case = dataclasses.replace(case, robot=with_benchmark_pulleys(case.robot))
+        results = [run_case(c) for c in (case, pulley_case)]  # compile, warm up
+        t_base, t_ours = paired_best_times(lambda: run_case(case), lambda: run_case(pulley_case), repeat)
+        speed = t_base / t_ours
+        goal = verdict(speed >= 0.5) if name == "disturbance_lbsc" else "(information)"
+        if name == "disturbance_lbsc":
+            met &= speed >= 0.5
+        peaks = []
+        for res in results:
+            w = res.window(*case.metrics_window)
+            peaks.append(float(res.position_error[w].max()) * 1e3)
+        print(f"{name:18s} {t_base:12.3f} s {t_ours:8.3f} s {speed:7.2f} {goal:13s} "
+              f"{peaks[0]:.4f} mm, {peaks[1]:.4f} mm ({case.duration:g} s simulated)")
+    return met
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--quick", action="store_true", help="10^4 poses instead of 10^5")
+    ap.add_argument("--quick", action="store_true", help="10^4 poses instead of 10^5, fewer repeats")
+    ap.add_argument("--part", choices=["kinematics", "cosim", "all"], default="all", help="which part to run")
     args = ap.parse_args()
-    count = 10_000 if args.quick else 100_000
-    rng = np.random.default_rng(0)
-    print(f"{'robot':14s} {'route':10s} {'point anchors':>16s} {'pulleys':>16s} {'ratio':>7s} goal <= 2")
-    for name in ["paper_planar", "ipanema2"]:
-        robot = cdpr.models.load(name)
-        X = poses(robot, count, rng)
-        axes, radii = pulleys_for(robot)
-        n = robot.n_cables
-
-        def numpy_point():
-            p, R, _ = pose_arrays(robot, X)
-            g = geometry_arrays(robot, p, R)
-            return g.lengths, structure_from_geometry(robot, g)
-
-        def numpy_pulley():
-            p, R, _ = pose_arrays(robot, X)
-            r = np.einsum("kij,nj->kni", R, robot.attachments)
-            L, U, status = pulley_lengths_and_units(robot.anchors, axes, radii, p[:, None, :] + r)
-            # structure_from_geometry reads r and the unit vectors only
-            return L, structure_from_geometry(robot, CableGeometry(r, U, L, U)), status
-
-        L, _, status = numpy_pulley()
-        assert np.all(status == 0), "the benchmark's poses are regular"
-        model = robot_model(robot)
-        P = kernel_arrays(robot.anchors, axes, radii)
-        Xc = np.ascontiguousarray(X)
-        u_pt, l_pt = np.empty((count, n, 3)), np.empty((count, n))
-        u_pl, l_pl, st = np.empty((count, n, 3)), np.empty((count, n)), np.empty((count, n), dtype=np.int64)
-        compiled_point = lambda: point_loop(model, Xc, u_pt, l_pt)
-        compiled_pulley = lambda: pulley_loop(model, P.anchors, P.axes, P.references, P.radii, P.offsets, Xc,
-                                              u_pl, l_pl, st)
-        compiled_full = lambda: pulley_full_loop(model, P.anchors, P.axes, P.references, P.radii, P.offsets, Xc,
-                                                 u_pl, l_pl, st)
-        compiled_point()
-        compiled_full()  # compile
-        np.testing.assert_allclose(l_pl, L, rtol=1e-12)  # the routes agree
-        compiled_pulley()
-        np.testing.assert_allclose(l_pl, L, rtol=1e-12)
-        extra = np.max(L - numpy_point()[0])
-        for route, (base, ours) in {"numpy": (numpy_point, numpy_pulley),
-                                    "compiled": (compiled_point, compiled_pulley),
-                                    "compiled+": (compiled_point, compiled_full)}.items():
-            t_base, t_ours = (t / count for t in paired_best_times(base, ours, 7))
-            ratio = t_ours / t_base
-            print(f"{name:14s} {route:10s} {1 / t_base:12.3g}/s {1 / t_ours:12.3g}/s {ratio:7.2f} "
-                  f"{'met' if ratio <= 2 else 'NOT met'}")
-        print(f"{'':14s} (the pulleys lengthen the cables by up to {extra * 1e3:.1f} mm at these poses)")
-    print("(lengths + structure matrix per pose; ratio = pulley time / point-anchor time, same run)")
+    count, repeat = (10_000, 3) if args.quick else (100_000, 7)
+    outcome = {}
+    if args.part in ("kinematics", "all"):
+        outcome["kinematics (<= 2x per pose)"] = kinematics(count, repeat)
+    if args.part in ("cosim", "all"):
+        if outcome:
+            print()
+        outcome["co-simulation (>= 0.5x speed)"] = cosim(3 if args.quick else 5)
+    print()
+    for goal, ok in outcome.items():
+        print(f"goal {goal}: {verdict(ok)}")
 
 
 if __name__ == "__main__":

@@ -21,7 +21,7 @@ from numpy.typing import NDArray
 
 from ._model import PULLEY_OK
 from .motion import MotionPattern
-from .pulleys import STATUS_TEXT, cable_paths, robot_pulleys
+from .pulleys import STATUS_TEXT, cable_paths, path_lengths, robot_pulleys
 
 __all__ = ["Cables", "cross2", "cross3", "CableGeometry", "geometry_arrays", "lengths_arrays",
            "structure_from_geometry"]
@@ -113,9 +113,12 @@ def lengths_arrays(robot: Cables, p: NDArray, R: NDArray) -> NDArray[np.float64]
     """Cable lengths (N, n), m, at the frames p (N, d), R (N, d, d) (over the pulleys, with
     the length offsets; ``ValueError`` where a pulley has no geometry, as
     :func:`geometry_arrays`)."""
-    if robot.has_pulleys:
-        return geometry_arrays(robot, p, R).lengths
     r = np.einsum("kij,nj->kni", R, robot.attachments)
+    if robot.has_pulleys:  # the lengths alone: no unit vectors
+        lengths, status = path_lengths(robot.anchors, robot_pulleys(robot), p[:, None, :] + r)
+        if np.any(status != PULLEY_OK):
+            _refuse(status)
+        return lengths
     c = robot.anchors[None, :, :] - p[:, None, :] - r
     lengths = np.sqrt(np.einsum("kni,kni->kn", c, c))
     offsets = robot.length_offsets

@@ -19,7 +19,8 @@ from numba import njit
 from ._model import PULLEY_INSIDE, PULLEY_OK, PULLEY_ON_AXIS, PULLEY_TOL
 
 __all__ = ["PULLEY_OK", "PULLEY_ON_AXIS", "PULLEY_INSIDE", "PULLEY_TOL", "pulley_cable", "pulley_cable_point",
-           "pulley_unit_derivative", "pulley_lengths_into", "pulley_cable_into", "pulley_geometry_into"]
+           "pulley_unit_derivative", "pulley_lengths_into", "pulley_cable_into", "pulley_geometry_into",
+           "pulley_exit_point"]
 
 
 @njit(cache=True)
@@ -183,3 +184,17 @@ def pulley_unit_derivative(r, h, rho, e0, e1, e2, free, cb, sb, u0, u1, u2, code
     for j in range(3):
         for k in range(3):
             out[j, k] = -(kn * nv[j] * nv[k] + kb * bv[j] * bv[k])
+
+
+@njit(cache=True)
+def pulley_exit_point(i, anchors, axes, radii, e0, e1, e2, cb, sb):
+    """The exit point C of cable i (three scalars, m, base frame), where the free segment
+    leaves the wheel toward the attachment point, from the swivel ``e`` and the cos and sin
+    of the wrap angle ``cb``, ``sb`` that :func:`pulley_cable_point` returns:
+    ``C = A + r sin(beta) a + r (1 - cos(beta)) e`` (the same operations as
+    :func:`pulley_cable_into`'s ``exit_points``); a point anchor (r = 0) gives A exactly."""
+    r = radii[i]
+    lift = r * (1.0 - cb)
+    return (anchors[i, 0] + r * sb * axes[i, 0] + lift * e0,
+            anchors[i, 1] + r * sb * axes[i, 1] + lift * e1,
+            anchors[i, 2] + r * sb * axes[i, 2] + lift * e2)

@@ -59,8 +59,13 @@ anchor, exactly (``u = (A - B) / |A - B|``, never on-axis singular); :func:`chec
 the rule for user input, refuses it.
 
 :func:`pulley_geometry` is the definition (batched NumPy); :mod:`cdpr._pulley_kernels`
-computes the same at one pose, compiled.  This phase provides the geometry; the robot
-file, kinematics, stiffness, tensions, plants and MuJoCo take it up in the next one.
+computes the same at one pose, compiled.  The robot takes it up: a robot file's
+``pulley: {radius, axis}`` and ``length_offset`` (``CableRobot.pulley_radii``,
+``pulley_axes``, ``length_offsets``), its lengths, Jacobian and structure matrix
+(:func:`cable_paths`, :func:`path_lengths` through :mod:`cdpr._geometry`) and stiffness
+(:func:`geometry_of`), and the compiled robot model's kinematics, stiffness and plant
+kernels, and through them the tension methods and LBSC, the controller, the own plant and
+the workspace analysis (docs/pulleys.md says what exists so far).
 """
 
 from __future__ import annotations
@@ -76,8 +81,8 @@ from ._model import PULLEY_INSIDE, PULLEY_OK, PULLEY_ON_AXIS, PULLEY_TOL
 from ._robot_validation import validate_pulleys
 
 __all__ = ["PULLEY_OK", "PULLEY_ON_AXIS", "PULLEY_INSIDE", "PULLEY_TOL", "STATUS_TEXT", "Pulleys", "PulleyArrays",
-           "PulleyGeometry", "check_pulleys", "cable_paths", "robot_pulleys", "geometry_of", "swivel_references",
-           "pulley_geometry", "pulley_lengths_and_units", "kernel_arrays"]
+           "PulleyGeometry", "check_pulleys", "cable_paths", "path_lengths", "robot_pulleys", "geometry_of",
+           "swivel_references", "pulley_geometry", "pulley_lengths_and_units", "kernel_arrays"]
 
 #: what each status code means (docs, messages)
 STATUS_TEXT = {
@@ -215,9 +220,11 @@ def _points(points: Any, k: int, d: int) -> NDArray[np.float64]:
 
 
 def _dot(x: list, y: list) -> Any:
+    """``x . y`` of two vectors given as lists of their components (arrays or constants),
+    summed left to right as the kernels sum them."""
     out = x[0] * y[0]
     for j in range(1, len(x)):
-        out = out + x[j] * y[j]
+        out += x[j] * y[j]
     return out
 
 
@@ -238,9 +245,12 @@ class _Core(NamedTuple):
     units: list
 
 
-def _core(A: NDArray[np.float64], p: Pulleys, B: NDArray[np.float64]) -> _Core:
+def _core(A: NDArray[np.float64], p: Pulleys, B: NDArray[np.float64], units: bool = True) -> _Core:
     """The definition, d = 2 or 3, B (N, k, d): the same operations in the same order as
-    :func:`cdpr._pulley_kernels.pulley_cable_into` (which has z = 0 for planar robots)."""
+    :func:`cdpr._pulley_kernels.pulley_cable_into` (which has z = 0 for planar robots);
+    ``units=False`` leaves the unit vectors out (an empty list: what the lengths alone need)."""
+    # in-place updates where a value is not needed again (each gives the same numbers as the
+    # plain expression: the operations and their order are the kernels')
     d = A.shape[1]
     r = p.radii[:, None]
     a = [p.axes[:, j, None] for j in range(d)]
@@ -249,14 +259,17 @@ def _core(A: NDArray[np.float64], p: Pulleys, B: NDArray[np.float64]) -> _Core:
     h = _dot(q, a)
     w = [q[j] - h * a[j] for j in range(d)]
     c = _dot(w, a)  # projected again: e perpendicular to the axis to rounding
-    w = [w[j] - c * a[j] for j in range(d)]
-    h = h + c
+    for j in range(d):
+        w[j] -= c * a[j]
+    h += c
     rho = np.sqrt(_dot(w, w))
     status = np.zeros(h.shape, dtype=np.int64)
     far = rho > PULLEY_TOL
     if np.all(far):
         inv = 1.0 / rho
-        e = [w[j] * inv for j in range(d)]
+        for j in range(d):
+            w[j] *= inv
+        e = w
     else:
         inv = 1.0 / np.where(far, rho, 1.0)
         e = [np.where(far, w[j] * inv, f[j]) for j in range(d)]
@@ -264,10 +277,15 @@ def _core(A: NDArray[np.float64], p: Pulleys, B: NDArray[np.float64]) -> _Core:
         rho = np.where(on_axis, 0.0, rho)
         status[on_axis] = PULLEY_ON_AXIS
     vr = rho - r
-    free2 = h * h + rho * (rho - 2.0 * r)
-    dist2 = h * h + vr * vr  # |B - M|^2
+    hh = h * h
+    free2 = rho - 2.0 * r
+    free2 *= rho
+    free2 += hh  # h^2 + rho (rho - 2 r)
+    dist2 = vr * vr
+    dist2 += hh  # |B - M|^2 = h^2 + (rho - r)^2
     inside = free2 <= PULLEY_TOL * PULLEY_TOL
-    if not np.any(inside):
+    any_inside = bool(np.any(inside))
+    if not any_inside:
         free = np.sqrt(free2)
         scale = dist2
     else:
@@ -277,24 +295,34 @@ def _core(A: NDArray[np.float64], p: Pulleys, B: NDArray[np.float64]) -> _Core:
         status[inside] = PULLEY_INSIDE
     # t = cos(beta) a + sin(beta) e = (free (B - M) + r (B - M) turned by +90 deg) / |B - M|^2
     inv_scale = 1.0 / scale
-    cb = (free * h - r * vr) * inv_scale
-    sb = (free * vr + r * h) * inv_scale
-    if np.any(inside):
+    cb = free * h
+    cb -= r * vr
+    cb *= inv_scale
+    sb = free * vr
+    sb += r * h
+    sb *= inv_scale
+    if any_inside:
         cb = np.where(dist2 > 0.0, cb, 1.0)  # B on the centre: any tangent; the axis's
     beta = np.arctan2(sb, cb)
     negative = beta < 0.0
     if np.any(negative):  # beyond 270 degrees (h < 0), or rounding in front of A
         beta[negative] = np.where(h[negative] < 0.0, beta[negative] + 2.0 * np.pi, 0.0)
-    units = [-(cb * a[j] + sb * e[j]) for j in range(d)]
+    u = []
+    if units:
+        for j in range(d):
+            uj = cb * a[j]
+            uj += sb * e[j]
+            u.append(np.negative(uj, out=uj))
     point = p.radii == 0.0
     if np.any(point):  # point anchors: u = (A - B) / |A - B|
         dist = np.sqrt(_dot(q, q))
         good = point[:, None] & (dist > PULLEY_TOL)
-        ds = np.where(good, dist, 1.0)
-        units = [np.where(good, -q[j] / ds, units[j]) for j in range(d)]
+        if units:
+            ds = np.where(good, dist, 1.0)
+            u = [np.where(good, -q[j] / ds, u[j]) for j in range(d)]
         free = np.where(point[:, None], dist, free)
         status = np.where(point[:, None], np.where(good, PULLEY_OK, PULLEY_INSIDE), status)
-    return _Core(q, h, rho, e, free, cb, sb, beta, status, units)
+    return _Core(q, h, rho, e, free, cb, sb, beta, status, u)
 
 
 def _poses_first(x: NDArray) -> NDArray:
@@ -338,14 +366,54 @@ def pulley_geometry(anchors: ArrayLike, axes: ArrayLike, radii: ArrayLike, point
     return geometry_of(A, p, _points(points, A.shape[0], A.shape[1]))
 
 
+#: cable entries (poses x cables) per slice of a batch in :func:`cable_paths` and
+#: :func:`path_lengths`: their few dozen array operations then work on arrays that stay in
+#: the processor's cache (about twice as fast as whole-batch arrays of 10^5 poses)
+CHUNK_ENTRIES = 16_384
+
+
+def _paths_into(anchors: NDArray[np.float64], pulleys: Pulleys, points: NDArray[np.float64],
+                lengths: NDArray[np.float64], status: NDArray[np.int64], units: NDArray[np.float64] | None,
+                free: NDArray[np.float64] | None) -> None:
+    """:func:`_core` over slices of the poses of ``points`` (N, k, d), written pose-major
+    into ``lengths``, ``status`` (N, k) and, when given, ``units`` (N, k, d) and ``free``
+    (N, k).  Each pose is computed alone, so the numbers do not depend on the slicing."""
+    N, k, d = points.shape
+    step = max(1, CHUNK_ENTRIES // max(k, 1))
+    r, off = pulleys.radii[:, None], pulleys.length_offsets[:, None]
+    for s in range(0, N, step):
+        e = min(N, s + step)
+        core = _core(anchors, pulleys, points[s:e], units=units is not None)
+        lengths[s:e] = (r * core.beta + core.free + off).T
+        status[s:e] = core.status.T
+        if free is not None:
+            free[s:e] = core.free.T
+        if units is not None:
+            for j in range(d):
+                units[s:e, :, j] = core.units[j].T
+
+
 def cable_paths(anchors: NDArray[np.float64], pulleys: Pulleys, points: NDArray[np.float64]
                 ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.int64]]:
     """``(lengths (N, k) m, units (N, k, d), free lengths (N, k) m, status (N, k))`` of
     validated pulleys (a robot's: no check here) at attachment points (N, k, d), m: what a
-    robot's lengths, Jacobian and structure matrix take (:mod:`cdpr._geometry`)."""
-    core = _core(anchors, pulleys, points)
-    lengths = pulleys.radii[:, None] * core.beta + core.free + pulleys.length_offsets[:, None]
-    return _poses_first(lengths), _vectors(core.units), _poses_first(core.free), _poses_first(core.status)
+    robot's lengths, Jacobian and structure matrix take (:mod:`cdpr._geometry`); computed
+    over slices of :data:`CHUNK_ENTRIES` entries."""
+    N, k, d = points.shape
+    lengths, free, status = np.empty((N, k)), np.empty((N, k)), np.empty((N, k), dtype=np.int64)
+    units = np.empty((N, k, d))
+    _paths_into(anchors, pulleys, points, lengths, status, units, free)
+    return lengths, units, free, status
+
+
+def path_lengths(anchors: NDArray[np.float64], pulleys: Pulleys, points: NDArray[np.float64]
+                 ) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
+    """``(lengths (N, k) m, status (N, k))``: :func:`cable_paths`' lengths without the unit
+    vectors (what a robot's ``cable_lengths`` takes)."""
+    N, k, _ = points.shape
+    lengths, status = np.empty((N, k)), np.empty((N, k), dtype=np.int64)
+    _paths_into(anchors, pulleys, points, lengths, status, None, None)
+    return lengths, status
 
 
 def robot_pulleys(robot: Any) -> Pulleys:

@@ -154,7 +154,7 @@ def pose_arrays(
     if mp.name == "1R2T":
         R = planar_rotation(x2[:, 2])
     elif mp.name == "3R3T":
-        R = Rotation.from_rotvec(x2[:, 3:6]).as_matrix().reshape(-1, 3, 3)
+        R = Rotation.from_rotvec(np.array(x2[:, 3:6])).as_matrix().reshape(-1, 3, 3)  # a copy: scipy refuses read-only
     else:
         R = np.broadcast_to(np.eye(d), (x2.shape[0], d, d))
     return p, R, batched

@@ -13,7 +13,9 @@ Conditions: :class:`WrenchClosure`, :class:`WrenchFeasible`, :class:`Interferenc
 ``capacity-margin``, ``max-min-eigenvalue``, ``lbsc-cost``.  :func:`evaluate` runs them on a
 :class:`Grid` or on poses, in process (both cores) or on a Dask cluster (``client=``), and
 can write a Zarr store chunk by chunk (``out="grid.zarr"``); :func:`verify_trajectory`
-checks the samples of a trajectory.  Kernels compile on first use.
+checks the samples of a trajectory.  Robots with pulleys (docs/pulleys.md) are evaluated
+with them; :func:`cable_status` says where a cable has no free segment (such a pose is
+outside every workspace).  Kernels compile on first use.
 """
 
 from __future__ import annotations
@@ -29,7 +31,7 @@ from .conditions import (
     parse_condition,
     wrench_box,
 )
-from .evaluate import DEFAULT_CHUNK, evaluate
+from .evaluate import DEFAULT_CHUNK, NO_GEOMETRY, cable_status, evaluate
 from .grid import DefaultBox, Grid, box_of, default_box
 from .paper import paper_figure
 from .result import WorkspaceResult, load
@@ -37,7 +39,8 @@ from .trajectory import TrajectoryCheck, verify_trajectory
 
 __all__ = [
     "CONDITION_NAMES", "METRIC_NAMES", "Condition", "InterferenceFree", "StiffnessFeasible", "WrenchClosure",
-    "WrenchFeasible", "parse_condition", "wrench_box", "DEFAULT_CHUNK", "evaluate", "Grid", "box_of",
+    "WrenchFeasible", "parse_condition", "wrench_box", "DEFAULT_CHUNK", "evaluate", "cable_status", "NO_GEOMETRY",
+    "Grid", "box_of",
     "default_box", "DefaultBox",
     "WorkspaceResult", "load", "TrajectoryCheck", "verify_trajectory", "paper_figure",
 ]

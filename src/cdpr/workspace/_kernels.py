@@ -18,6 +18,12 @@ what is new here is the geometry of the available wrench set:
   extreme ray, which is orthogonal to m - 1 independent columns and has every column on
   one side; conversely such a normal forbids closure.  Exact, no LP, no SVD.
 
+Pulleys (docs/pulleys.md) are part of the robot model: the cable geometry, structure
+matrix and stiffness blocks are the free segments' (from the attachment point to the
+anchor, or over a swivelling pulley to its exit point), and so are the segments of the
+interference test (:func:`free_segments_into`).  A pose where a cable has no free segment
+(the cable geometry's length 0) is outside every condition.
+
 The batched kernels release the GIL (``nogil``): :mod:`.evaluate` runs slices of a chunk
 on one thread per core (plain ``njit`` compiles in about a third less time than numba's
 ``parallel`` and can be called from several threads at once).  Kernels compile on first
@@ -31,7 +37,8 @@ from numba import njit
 
 from .._kinematics_kernels import cable_geometry, frame, structure
 from .._linalg import solve_small_inplace, vec_min
-from .._model import INFEASIBLE, OPTIMAL
+from .._model import INFEASIBLE, OPTIMAL, PULLEY_INSIDE, PULLEY_OK
+from .._pulley_kernels import pulley_cable_point, pulley_exit_point
 
 #: relative size below which a set of m - 1 columns counts as linearly dependent
 DEPENDENT_TOL = 1e-10
@@ -345,24 +352,89 @@ def segment_distance(P1, Q1, P2, Q2):
 
 
 @njit(cache=True)
-def min_cable_distance_at(model, x, exempt):
-    """Smallest distance (m) between two cable segments (p + R b_i to a_i) at pose x,
-    over the pairs not marked in ``exempt`` (n, n) (pairs sharing an anchor or an
-    attachment point); +inf when every pair is exempt."""
+def free_segments_into(model, x, B, C):
+    """The free cable segments at pose x (m,): the attachment points ``B`` (n, 3) and the
+    points ``C`` (n, 3) where the segments end toward the base (the anchor, or over a pulley
+    its exit point, :func:`cdpr._pulley_kernels.pulley_exit_point`), m, written in place.
+    Returns False when a pulley's cable has no free segment (its attachment point inside
+    the wheel or on the swivel axis: a status other than ``PULLEY_OK``)."""
     p, R = frame(model, x)
+    anchors, radii = model.anchors, model.pulley_radii
+    ok = True
+    for i in range(anchors.shape[0]):
+        for a in range(3):  # p + (R b_i), as cable_geometry_into forms it (the same status)
+            B[i, a] = p[a] + (R[a, 0] * model.attachments[i, 0] + R[a, 1] * model.attachments[i, 1]
+                              + R[a, 2] * model.attachments[i, 2])
+        if radii[i] > 0.0:
+            _, _, e0, e1, e2, _, cb, sb, _, _, _, _, _, code = pulley_cable_point(
+                i, anchors, model.pulley_axes, model.pulley_references, radii, model.length_offsets,
+                B[i, 0], B[i, 1], B[i, 2])
+            if code != PULLEY_OK:
+                ok = False
+            C[i, 0], C[i, 1], C[i, 2] = pulley_exit_point(i, anchors, model.pulley_axes, radii, e0, e1, e2, cb, sb)
+        else:
+            for a in range(3):
+                C[i, a] = anchors[i, a]
+    return ok
+
+
+@njit(cache=True)
+def min_cable_distance_at(model, x, exempt):
+    """Smallest distance (m) between two free cable segments (p + R b_i to the anchor a_i,
+    or over a pulley to its exit point C_i) at pose x, over the pairs not marked in
+    ``exempt`` (n, n) (pairs sharing an anchor or an attachment point); +inf when every
+    pair is exempt, -inf when a cable has no free segment (:func:`free_segments_into`)."""
     n = model.anchors.shape[0]
     B = np.empty((n, 3))
+    best = np.inf
+    if model.has_pulleys:
+        C = np.empty((n, 3))
+        if not free_segments_into(model, x, B, C):
+            return -np.inf
+        for i in range(n):
+            for j in range(i + 1, n):
+                if not exempt[i, j]:
+                    best = min(best, segment_distance(B[i], C[i], B[j], C[j]))
+        return best
+    # point anchors: the segments end at the anchors (free_segments_into's C), read in place
+    p, R = frame(model, x)
     for i in range(n):
         for a in range(3):
-            B[i, a] = p[a] + R[a, 0] * model.attachments[i, 0] + R[a, 1] * model.attachments[i, 1] \
-                + R[a, 2] * model.attachments[i, 2]
-    best = np.inf
+            B[i, a] = p[a] + (R[a, 0] * model.attachments[i, 0] + R[a, 1] * model.attachments[i, 1]
+                              + R[a, 2] * model.attachments[i, 2])
     for i in range(n):
         for j in range(i + 1, n):
-            if exempt[i, j]:
-                continue
-            best = min(best, segment_distance(B[i], model.anchors[i], B[j], model.anchors[j]))
+            if not exempt[i, j]:
+                best = min(best, segment_distance(B[i], model.anchors[i], B[j], model.anchors[j]))
     return best
+
+
+@njit(cache=True)
+def cable_status_at(model, x, out):
+    """The status of every cable's geometry at pose x (m,) into out (n,): a pulley's code
+    from :func:`cdpr._pulley_kernels.pulley_cable_point` (``PULLEY_OK``, ``PULLEY_ON_AXIS``,
+    ``PULLEY_INSIDE``); a point anchor ``PULLEY_INSIDE`` where the attachment point is on
+    the anchor (zero length, as :func:`cdpr._kinematics_kernels.cable_geometry_into` has
+    it), else ``PULLEY_OK``.  Returns True when every cable is ``PULLEY_OK``."""
+    p, R = frame(model, x)
+    anchors, radii = model.anchors, model.pulley_radii
+    ok = True
+    for i in range(anchors.shape[0]):
+        b0, b1, b2 = model.attachments[i, 0], model.attachments[i, 1], model.attachments[i, 2]
+        r0 = R[0, 0] * b0 + R[0, 1] * b1 + R[0, 2] * b2  # as cable_geometry_into forms them
+        r1 = R[1, 0] * b0 + R[1, 1] * b1 + R[1, 2] * b2
+        r2 = R[2, 0] * b0 + R[2, 1] * b1 + R[2, 2] * b2
+        B0, B1, B2 = p[0] + r0, p[1] + r1, p[2] + r2
+        if radii[i] > 0.0:
+            code = pulley_cable_point(i, anchors, model.pulley_axes, model.pulley_references, radii,
+                                      model.length_offsets, B0, B1, B2)[13]
+        else:
+            c0, c1, c2 = anchors[i, 0] - p[0] - r0, anchors[i, 1] - p[1] - r1, anchors[i, 2] - p[2] - r2
+            code = PULLEY_OK if np.sqrt(c0 * c0 + c1 * c1 + c2 * c2) > 0.0 else PULLEY_INSIDE
+        out[i] = code
+        if code != PULLEY_OK:
+            ok = False
+    return ok
 
 
 # --- batched kernels (nogil: the caller runs slices of a chunk on several threads) --------
@@ -437,6 +509,14 @@ def condition_batch(model, X, out):
 
 @njit(nogil=True, cache=True)
 def distance_batch(model, X, exempt, out):
-    """Smallest cable-cable distance (m) at each pose X (N, m) into out (N,)."""
+    """Smallest distance (m) between free cable segments at each pose X (N, m) into out
+    (N,) (:func:`min_cable_distance_at`; -inf where a cable has none)."""
     for q in range(X.shape[0]):
         out[q] = min_cable_distance_at(model, X[q], exempt)
+
+
+@njit(nogil=True, cache=True)
+def cable_status_batch(model, X, out):
+    """:func:`cable_status_at` at each pose X (N, m) into out (N, n) int64."""
+    for q in range(X.shape[0]):
+        cable_status_at(model, X[q], out[q])

@@ -8,13 +8,20 @@ files and the command line use:
 * :class:`WrenchFeasible` ``wrench-feasible``: every wrench of a required set (given by its
   vertices, offsets from the gravity load unless ``gravity=False``) is ``A^T t`` for some t
   within the tension limits.
-* :class:`InterferenceFree` ``interference-free``: no two cable segments come closer than
-  ``min_distance`` (pairs sharing an anchor or an attachment point are exempt).
+* :class:`InterferenceFree` ``interference-free``: no two free cable segments (attachment
+  point to anchor, or over a pulley to its exit point) come closer than ``min_distance``
+  (pairs sharing an anchor or an attachment point are exempt).
 * :class:`StiffnessFeasible` ``stiffness-feasible``: some t within the limits meets the
   required wrench with ``lambda_min(W sym(K(t)) W) >= sigma_min``.
 
 Metrics (one float per pose): ``condition-number``, ``capacity-margin``,
 ``max-min-eigenvalue``, ``lbsc-cost``.
+
+Every condition and metric takes the robot's pulleys (docs/pulleys.md) through the
+compiled robot model: the structure matrix and the stiffness of the free segments, the
+exit points for interference.  A pose where a cable has no free segment (an attachment
+point inside a pulley's wheel or on its swivel axis) is outside every workspace
+(``evaluate.cable_status``, ``evaluate.NO_GEOMETRY``).
 """
 
 from __future__ import annotations
@@ -115,8 +122,9 @@ class WrenchFeasible(Condition):
 
 @dataclass(frozen=True)
 class InterferenceFree(Condition):
-    """``interference-free``: every two cable segments (``p + R b_i`` to ``a_i``) stay more
-    than ``min_distance`` m apart (default 0: they do not touch).  A pair sharing an
+    """``interference-free``: every two free cable segments (``p + R b_i`` to the anchor
+    ``a_i``, or over a swivelling pulley to its exit point ``C_i``, docs/pulleys.md) stay
+    more than ``min_distance`` m apart (default 0: they do not touch).  A pair sharing an
     anchor or an attachment point meets there by construction and is exempt.  Does not
     apply to point-mass robots (2T, 3T), whose cables all end at the same point."""
 

@@ -26,7 +26,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .._files import short_repr
-from .._model import HAND_OVER, robot_model
+from .._model import HAND_OVER, PULLEY_OK, robot_model
 from . import _kernels as K
 from . import _stiffness_kernels as KS
 from ._lp import closure_lp_batch, feasible_lp_batch
@@ -35,7 +35,7 @@ from .grid import MAX_IN_MEMORY_BYTES, Grid, as_pose_array
 from .result import WorkspaceResult, _meta, open_store
 
 __all__ = ["evaluate", "plan_evaluation", "run_evaluation", "EvaluationPlan", "evaluate_poses", "DEFAULT_CHUNK",
-           "MAX_IN_MEMORY_BYTES", "positions_per_chunk"]
+           "MAX_IN_MEMORY_BYTES", "positions_per_chunk", "cable_status", "NO_GEOMETRY"]
 
 #: poses per chunk: a chunk of a total-orientation grid holds chunk // orientations positions
 #: (at least one), so its arrays are bounded by poses, not by positions
@@ -228,7 +228,49 @@ def evaluate_poses(robot: Any, X: NDArray[np.float64], spec: Spec) -> tuple[dict
         if "max-min-eigenvalue" in spec.metrics:
             metrics["max-min-eigenvalue"] = lam
             times["max-min-eigenvalue"] = dt
+    _no_geometry(model, X, metrics)
     return masks, metrics, times
+
+
+#: a metric's value at a pose where a cable has no free segment (:func:`cable_status`):
+#: the value of an empty set of tensions (no robot there), never NaN
+NO_GEOMETRY = {"condition-number": np.inf, "capacity-margin": -np.inf, "max-min-eigenvalue": -np.inf,
+               "lbsc-cost": np.inf}
+
+
+def _no_geometry(model: Any, X: NDArray[np.float64], metrics: dict) -> None:
+    """Poses where a cable has no free segment (a pulley's attachment point inside its wheel
+    or on its swivel axis; an attachment point on its anchor) are outside every workspace:
+    the kernels give every condition False there (the cable geometry has length 0) and the
+    metrics a value that is not finite; those poses' metrics are set to :data:`NO_GEOMETRY`
+    (the status is computed only where a metric is not finite)."""
+    if not metrics:
+        return
+    candidates = np.zeros(X.shape[0], dtype=bool)
+    for v in metrics.values():
+        candidates |= ~np.isfinite(v)
+    idx = np.flatnonzero(candidates)
+    if not idx.size:
+        return
+    status = np.empty((idx.size, model.anchors.shape[0]), dtype=np.int64)
+    _run(K.cable_status_batch, model, np.ascontiguousarray(X[idx]), (), (status,))
+    bad = idx[np.any(status != PULLEY_OK, axis=1)]
+    for name, v in metrics.items():
+        v[bad] = NO_GEOMETRY[name]
+
+
+def cable_status(robot: Any, poses: Any) -> NDArray[np.int64]:
+    """The status (N, n) of every cable's geometry at array-form poses (N, m) (or one pose
+    (m,): N = 1), by the workspace's kernels: ``PULLEY_OK`` (0) where the cable has a free
+    segment; for a pulley ``PULLEY_ON_AXIS`` (1, the attachment point on the swivel axis)
+    or ``PULLEY_INSIDE`` (2, inside or on the wheel), for a point anchor ``PULLEY_INSIDE``
+    where the attachment point is on the anchor (docs/pulleys.md; ``cdpr.pulleys.STATUS_TEXT``
+    says what each means).  A pose with a code other than 0 is outside every workspace
+    (:func:`evaluate`: every condition False, the metrics :data:`NO_GEOMETRY`)."""
+    X = np.ascontiguousarray(as_pose_array(robot, poses), dtype=np.float64)
+    status = np.empty((X.shape[0], robot.n_cables), dtype=np.int64)
+    _run(K.cable_status_batch, robot_model(robot), X, (), (status,))
+    return status
 
 
 def _evaluate_chunk(robot: Any, source: Any, start: int, stop: int, spec: Spec) -> tuple[dict, dict, dict]:

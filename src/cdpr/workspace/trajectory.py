@@ -3,7 +3,11 @@
 ``verify_trajectory(robot, trajectory, conditions, times=...)`` evaluates the conditions
 (and optional metrics) at the trajectory's samples with the same kernels as
 :func:`~cdpr.workspace.evaluate` and says, per sample, which conditions hold and, per
-condition, the first time it fails (what CASPR users check before running a robot).
+condition, the first time it fails (what CASPR users check before running a robot).  A
+robot with pulleys is checked with them (the structure matrix, stiffness and free segments
+over the pulleys, docs/pulleys.md); a sample where a cable has no free segment (an
+attachment point inside a pulley's wheel or on its swivel axis) fails every condition, and
+the report says so and where.
 """
 
 from __future__ import annotations
@@ -14,7 +18,9 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from .evaluate import evaluate
+from .._model import PULLEY_OK
+from ..pulleys import STATUS_TEXT
+from .evaluate import cable_status, evaluate
 from .grid import as_pose_array, shown
 
 __all__ = ["TrajectoryCheck", "verify_trajectory"]
@@ -26,13 +32,16 @@ class TrajectoryCheck:
 
     ``times`` (T,) s; ``poses`` (T, m) array form; ``masks[name]`` (T,) bool; ``metrics[name]``
     (T,) float; ``holds`` (T,) bool, every condition at once; ``first_failure[name]`` the
-    first time (s) the condition fails, or None.
+    first time (s) the condition fails, or None; ``cable_status`` (T, n) the status of each
+    cable's geometry (:func:`~cdpr.workspace.evaluate.cable_status`: 0 where the cable has
+    a free segment; None when not computed).
     """
 
     times: NDArray[np.float64]
     poses: NDArray[np.float64]
     masks: dict[str, NDArray[np.bool_]]
     metrics: dict[str, NDArray[np.float64]]
+    cable_status: NDArray[np.int64] | None = None
 
     @property
     def holds(self) -> NDArray[np.bool_]:
@@ -55,8 +64,18 @@ class TrajectoryCheck:
         return out
 
     def report(self) -> list[str]:
-        """One line per condition: held throughout, or where it first fails and how often."""
+        """One line per condition: held throughout, or where it first fails and how often;
+        first, where a cable has no free segment, a line saying at how many samples, the
+        first time and why."""
         lines = []
+        if self.cable_status is not None:
+            bad = np.flatnonzero(np.any(self.cable_status != PULLEY_OK, axis=1))
+            if bad.size:
+                k = int(bad[0])
+                i = int(np.flatnonzero(self.cable_status[k] != PULLEY_OK)[0])
+                lines.append(f"cable geometry: missing at {bad.size} of {self.times.size} samples (outside every "
+                             f"workspace), first at t = {self.times[k]:.6g} s, cable {i}: "
+                             f"{STATUS_TEXT[int(self.cable_status[k, i])]}")
         for n, v in self.masks.items():
             bad = np.flatnonzero(~v)
             if not bad.size:
@@ -101,4 +120,5 @@ def verify_trajectory(robot: Any, trajectory: Any, conditions: Any, *, times: An
             raise ValueError(f"times: expected {X.shape[0]} times, one per pose; got {t.shape[0]}")
     res = evaluate(robot, X, conditions, metrics)
     return TrajectoryCheck(times=t, poses=X, masks={n: np.asarray(v) for n, v in res.masks.items()},
-                           metrics={n: np.asarray(v) for n, v in res.metrics.items()})
+                           metrics={n: np.asarray(v) for n, v in res.metrics.items()},
+                           cable_status=cable_status(robot, X))
