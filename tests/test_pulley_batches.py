@@ -63,3 +63,20 @@ def test_robot_batches_equal_single_poses():
     for k in rng.choice(len(X), 12, replace=False):
         np.testing.assert_array_equal(L[k], robot.cable_lengths(X[k]))
         np.testing.assert_array_equal(J[k], robot.jacobian(X[k]))
+
+
+def test_a_zoo_robot_takes_pulleys_and_read_only_poses():
+    """IPAnema 2 (3R3T, a read-only home pose) with pulleys built from the zoo's model, as
+    benchmarks/pulleys.py builds it: the home-pose check and read-only pose arrays work."""
+    import dataclasses
+
+    import cdpr
+
+    robot = cdpr.models.load("ipanema2")
+    home = robot.home_pose
+    assert not home.flags.writeable
+    axes = np.zeros((8, 3))
+    axes[:, 2] = -np.sign(np.asarray(robot.anchors)[:, 2] - home[2])
+    pr = dataclasses.replace(robot, pulley_radii=np.full(8, 0.05), pulley_axes=axes)
+    np.testing.assert_array_equal(robot.cable_lengths(home), robot.cable_lengths(home.copy()))
+    assert np.all(pr.cable_lengths(home) > robot.cable_lengths(home))
