@@ -1,7 +1,8 @@
 """Benchmark of the pulley model against point anchors: kinematics and the co-simulation.
 
 Run: ``python benchmarks/pulleys.py`` (``--quick`` for a short run; ``--part kinematics`` or
-``--part cosim`` for one part).  Each row times the robot with a swivelling exit pulley at
+``--part cosim`` for one part; ``--clock cpu`` times with the process's CPU time, steadier
+than the wall clock on a shared, loaded machine).  Each row times the robot with a swivelling exit pulley at
 every anchor and the same robot without pulleys in the same run, taken in turn (best of
 several), and prints the ratio against issue 20's goals:
 
@@ -44,10 +45,13 @@ def paired_best_times(base, ours, repeat: int) -> tuple[float, float]:
     best = [np.inf, np.inf]
     for _ in range(repeat):
         for j, fn in enumerate((base, ours)):
-            t0 = time.perf_counter()
+            t0 = CLOCK()
             fn()
-            best[j] = min(best[j], time.perf_counter() - t0)
+            best[j] = min(best[j], CLOCK() - t0)
     return best[0], best[1]
+
+
+CLOCK = time.perf_counter  # --clock cpu: time.process_time
 
 
 def poses(robot: cdpr.CableRobot, count: int, rng: np.random.Generator) -> np.ndarray:
@@ -162,7 +166,12 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="10^4 poses instead of 10^5, fewer repeats")
     ap.add_argument("--part", choices=["kinematics", "cosim", "all"], default="all", help="which part to run")
+    ap.add_argument("--clock", choices=["wall", "cpu"], default="wall",
+                    help="wall clock (default) or the process's CPU time (steadier on a shared, loaded machine)")
     args = ap.parse_args()
+    global CLOCK
+    CLOCK = time.process_time if args.clock == "cpu" else time.perf_counter
+    print(f"({args.clock} clock)")
     count, repeat = (10_000, 3) if args.quick else (100_000, 7)
     outcome = {}
     if args.part in ("kinematics", "all"):
