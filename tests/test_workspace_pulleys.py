@@ -178,13 +178,10 @@ def test_stiffness_matches_cvxpy_with_the_pulley_stiffness(motion, n):
             assert res.metrics["lbsc-cost"][k] == pytest.approx(cost, rel=1e-5), f"pose {x}"
 
 
-@pytest.mark.xfail(strict=True, reason="the compiled LBSC interior-point method (tensions/_barrier_kernels.py) "
-                   "stops 0.57 N (2.6e-4) above the least cost on this redundancy-3 instance (t_2 at 1.00009 N "
-                   "against the bound 1 N), a solver matter, not the pulleys': K matches cdpr.stiffness to 6e-14")
 def test_barrier_least_cost_on_a_redundancy_3_pulley_instance():
-    """The one instance among the seeded cases where LBSC's interior-point method is
-    measurably above the least cost cvxpy + Clarabel finds (a known solver limitation,
-    reported; strict: this fails once the method reaches the optimum here)."""
+    """An instance where LBSC's interior-point method once stopped 0.57 N above the least
+    cost cvxpy + Clarabel finds: its first centring needed more than the 50 Newton steps it
+    had, and a gap bound was claimed off the central path (now: centred before claimed)."""
     _, robot = pulley_robot("3T", 6, seed=3)
     x = mixed_poses(np.random.default_rng(406), robot, 6)[2]
     g = gravity_term(robot, x)

@@ -104,6 +104,10 @@ def _barrier(F0, Fj, G, h, z):
     return True, val, g, H
 
 
+#: Newton steps allowed to centre for one t (a first centring far from the path may take ~100)
+CENTRING_STEPS = 200
+
+
 @njit(cache=True)
 def barrier_lmi(c, F0, Fj, G, h, z0, gap_tol, stop_above, gap0):
     """Minimise ``c^T z`` s.t. ``G z <= h`` and ``F0 + sum z_j Fj >= 0`` by a log-barrier
@@ -111,10 +115,12 @@ def barrier_lmi(c, F0, Fj, G, h, z0, gap_tol, stop_above, gap0):
 
     Stops when the duality gap bound ``nu / t`` is below ``gap_tol`` (nu = rows + m), or as
     soon as the last coordinate ``z[-1] > stop_above`` (``np.inf``: never) after a Newton step.
-    ``gap0`` estimates the initial suboptimality (it sets the first t = nu / gap0).  When
-    rounding stalls the line search before ``gap_tol``, a gap below 10 ``gap_tol`` is
-    accepted.  Returns (status, z, Newton steps): ``OPTIMAL`` converged (or stopped),
-    ``INFEASIBLE`` the start is not strictly feasible, ``SOLVER_ERROR`` no convergence.
+    ``gap0`` estimates the initial suboptimality (it sets the first t = nu / gap0).  The gap
+    bound is claimed only at a centred point (Newton decrement^2 / 2 <= 1e-8, or <= 1e-6 where
+    rounding stops the line search); a line search that stalls farther from the central path
+    is ``SOLVER_ERROR`` (the caller hands over to the conic solver).  Returns (status, z,
+    Newton steps): ``OPTIMAL`` converged (or stopped), ``INFEASIBLE`` the start is not
+    strictly feasible, ``SOLVER_ERROR`` no convergence.
     """
     d = z0.shape[0]
     z = z0.copy()
@@ -126,7 +132,8 @@ def barrier_lmi(c, F0, Fj, G, h, z0, gap_tol, stop_above, gap0):
     steps = 0
     for outer in range(60):
         stalled = False
-        for it in range(50):
+        centred = False  # the gap bound nu / t holds only on the central path
+        for it in range(CENTRING_STEPS):
             ok, val, g, H = _barrier(F0, Fj, G, h, z)
             grad = np.empty(d)
             rhs = np.empty(d)
@@ -142,6 +149,7 @@ def barrier_lmi(c, F0, Fj, G, h, z0, gap_tol, stop_above, gap0):
             for j in range(d):
                 dec -= grad[j] * dz[j]
             if dec * 0.5 <= 1e-8:
+                centred = True
                 break
             cdz = c @ dz
             a = 1.0
@@ -158,16 +166,17 @@ def barrier_lmi(c, F0, Fj, G, h, z0, gap_tol, stop_above, gap0):
                 # no decrease measurable in floating point: centred as well as it can be if
                 # the decrement is already small, a real stall otherwise
                 stalled = dec * 0.5 > 1e-6
+                centred = not stalled
                 break
             z = zn
             if z[d - 1] > stop_above:
                 return OPTIMAL, z, steps
         if z[d - 1] > stop_above:
             return OPTIMAL, z, steps
-        if nu / t < gap_tol:
-            return OPTIMAL, z, steps
         if stalled:
-            return (OPTIMAL if nu / t < 10.0 * gap_tol else SOLVER_ERROR), z, steps
+            return SOLVER_ERROR, z, steps
+        if centred and nu / t < gap_tol:
+            return OPTIMAL, z, steps
         # predictor: follow the central path's tangent dz/dt = -H^-1 c toward the next t
         t_new = 20.0 * t
         ok, val, g, H = _barrier(F0, Fj, G, h, z)
