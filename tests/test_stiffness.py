@@ -6,7 +6,9 @@ import numpy as np
 import pytest
 
 import cdpr
-from conftest import fd_stiffness, robot_cases
+from cdpr.robot import perturb_pose
+from cdpr.stiffness import taut_stiffness_minimum
+from conftest import elastic_wrench, fd_stiffness, random_pose, random_robot, robot_cases, with_pulleys
 
 CASES = robot_cases(seed=2, count=120)
 
@@ -80,3 +82,30 @@ def test_bad_tensions_refused(paper_robot):
         cdpr.stiffness(paper_robot, [0.5, 0.5, 0], [1, 2, 3])
     with pytest.raises(ValueError, match="NaN"):
         cdpr.stiffness(paper_robot, [0.5, 0.5, 0], [1, 2, 3, np.inf])
+
+
+@pytest.mark.parametrize("pulleys", [False, True])
+@pytest.mark.parametrize("motion", ["2T", "1R2T", "3T", "3R3T"])
+def test_taut_stiffness_minimum_is_the_smallest_eigenvalue_of_minus_dw_dX(motion, pulleys):
+    """With some cables slack (zero tension, rest length 1 mm beyond the cable), the smallest
+    eigenvalue of sym(-dw/dX) by finite differences of the pull-only elastic wrench."""
+    rng = np.random.default_rng(17)
+    robot = random_robot(rng, motion, robot_n := {"2T": 4, "1R2T": 5, "3T": 6, "3R3T": 8}[motion])
+    if pulleys:
+        robot = with_pulleys(rng, robot)
+    X = np.array([random_pose(rng, robot) for _ in range(3)])
+    T = rng.uniform(5.0, 200.0, (3, robot_n))
+    T[:, :2] = 0.0  # two slack cables
+    got = taut_stiffness_minimum(robot, X, T)
+    for k, x in enumerate(X):
+        l0 = robot.cable_lengths(x) - T[k] / robot.cable_stiffness
+        l0[:2] += 1e-3
+        m, h = robot.dof, 1e-6
+        fd = np.empty((m, m))
+        for j in range(m):
+            e = np.zeros(m)
+            e[j] = h
+            fd[:, j] = -(elastic_wrench(robot, perturb_pose(robot.motion, x, e), l0)
+                         - elastic_wrench(robot, perturb_pose(robot.motion, x, -e), l0)) / (2 * h)
+        want = np.linalg.eigvalsh(0.5 * (fd + fd.T))[0]
+        assert got[k] == pytest.approx(want, abs=1e-5 * np.abs(fd).max())

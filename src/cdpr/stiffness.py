@@ -27,6 +27,7 @@ __all__ = [
     "AffineStiffness",
     "affine_stiffness",
     "symmetric_eigenvalues",
+    "taut_stiffness_minimum",
     "rotation_weights",
 ]
 
@@ -90,6 +91,24 @@ def symmetric_eigenvalues(K: ArrayLike, weights: ArrayLike | None = None) -> NDA
         w: NDArray[np.float64] = np.asarray(weights, dtype=np.float64)
         Km = w[:, None] * Km * w[None, :]
     return np.asarray(np.linalg.eigvalsh(0.5 * (Km + np.swapaxes(Km, -1, -2))), dtype=np.float64)
+
+
+def taut_stiffness_minimum(robot: CableRobot, poses: ArrayLike, tensions: ArrayLike) -> NDArray[np.float64]:
+    """The smallest eigenvalue of sym(K) (k,) N/m | N m/rad at each of ``poses`` (k, m) under
+    ``tensions`` (k, n) N, a cable without tension (``<= 0``: slack or broken) adding no
+    elastic stiffness: ``K = A^T diag(k_i [t_i > 0]) A + K_t(t)`` (docs/conventions.md, the
+    stiffness; K_t the tension term of :func:`stiffness`).  The LBSC bound as a plant's
+    tensions actually achieve it, where the controller's ``lam_min`` is its model at the
+    commanded tensions."""
+    X = np.asarray(poses, dtype=np.float64).reshape(-1, robot.dof)
+    T = np.asarray(tensions, dtype=np.float64).reshape(len(X), robot.n_cables)
+    if len(X) == 0:
+        return np.zeros(0)
+    taut = (T > 0.0).astype(np.float64)
+    AT = robot.structure_matrix(X).reshape(len(X), robot.dof, robot.n_cables)
+    elastic = np.einsum("kri,ki,ksi->krs", AT, taut * robot.cable_stiffness, AT)
+    Kt = stiffness(robot, X, T, cable_stiffness=np.zeros(robot.n_cables)).tension
+    return symmetric_eigenvalues(elastic + Kt)[:, 0]
 
 
 def rotation_weights(robot: CableRobot, length: float) -> NDArray[np.float64]:

@@ -43,7 +43,7 @@ def run_sample(case: Any, perturb: Mapping[str, float], seed: int, sample: int,
     with ``completed`` False and the reason in ``message``)."""
     from .cases import run_case
     from .reproduce.metrics import case_metrics
-    from .stiffness import stiffness
+    from .stiffness import taut_stiffness_minimum
 
     row: dict[str, Any] = {"sample": int(sample)}
     try:
@@ -63,13 +63,7 @@ def run_sample(case: Any, perturb: Mapping[str, float], seed: int, sample: int,
     idx = np.flatnonzero(window & ~np.any(res.broken, axis=1))
     if idx.size:  # LBSC's bound as the plant has it: the real robot's stiffness at its own tensions
         try:
-            slack = np.any(res.slack[idx], axis=1)
-            taut = idx[~slack]
-            values = [stiffness(real, res.pose[taut], res.actual[taut]).eigenvalues[:, 0]] if taut.size else []
-            for k in idx[slack]:  # a slack cable adds no elastic stiffness either
-                values.append(np.atleast_1d(stiffness(real, res.pose[k], res.actual[k], cable_stiffness=np.where(
-                    res.slack[k], 0.0, real.cable_stiffness)).eigenvalues[0]))
-            lam = float(np.concatenate(values).min())
+            lam = float(taut_stiffness_minimum(real, res.pose[idx], res.actual[idx]).min())
         except ValueError:
             lam = math.nan
     row.update({

@@ -57,19 +57,12 @@ def plant_eigenvalues(res: SimulationResult, robot: Any = None) -> NDArray[np.fl
     :attr:`~cdpr.sim.SimulationResult.robot`) at the plant's poses ``res.pose``: the LBSC bound
     as it is actually achieved, where ``res.lam_min`` is the controller's view of it (its model
     at the commanded tensions).  ``ValueError`` for a result without a robot."""
-    from ..stiffness import stiffness, symmetric_eigenvalues
+    from ..stiffness import taut_stiffness_minimum
 
     robot = robot if robot is not None else (res.plant_robot if res.plant_robot is not None else res.robot)
     if robot is None:
         raise ValueError("the result carries no robot: give the plant's robot")
-    if len(res.time) == 0:
-        return np.zeros(0)
-    tensions = np.asarray(res.actual, dtype=float)
-    taut = (tensions > 0.0).astype(float)
-    AT = robot.structure_matrix(res.pose)  # (k, m, n)
-    elastic = np.einsum("kri,ki,ksi->krs", AT, taut * robot.cable_stiffness, AT)
-    Kt = stiffness(robot, res.pose, tensions, cable_stiffness=np.zeros(robot.n_cables)).tension
-    return symmetric_eigenvalues(elastic + Kt)[:, 0]
+    return taut_stiffness_minimum(robot, res.pose, res.actual)
 
 
 def tension_errors(res: SimulationResult) -> NDArray[np.float64]:
