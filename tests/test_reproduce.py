@@ -549,3 +549,55 @@ def test_cli_reproduces_the_pulley_studies_alone(tmp_path):
     assert "## Beyond the paper: what an unmodelled pulley costs" in (out / "pulleys.md").read_text()
     bad = CliRunner().invoke(main, ["reproduce", "pulley", "--out", str(tmp_path / "q")])
     assert bad.exit_code == 2 and "the ones there are: paper, pulleys" in bad.output
+
+
+# --- issue 22: time-optimal motion ------------------------------------------------------------------------------------
+
+def test_planning_study_is_written_and_measured_from_its_files(outdir):
+    """planning.png and the planned runs' files; the planned duration is the case's planner's,
+    the peak error recomputed from the result files, the bound of 70 N/m slows the paper's line."""
+    from cdpr.cases import load_case
+    from cdpr.reproduce.planning import PLANNED_CASES
+    from cdpr.sim import SimulationResult
+
+    assert (outdir / "planning.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    metrics = json.loads((outdir / "metrics.json").read_text())["planning"]
+    assert list(metrics) == PLANNED_CASES
+    for name in PLANNED_CASES:
+        m, case = metrics[name], load_case(name)
+        assert m["planned_duration_s"] == pytest.approx(case.trajectory.duration, rel=1e-12)
+        res = SimulationResult.load(outdir, name)
+        w = res.window(*m["window_s"])
+        assert m["max_error_m"] == pytest.approx(res.position_error[w].max(), rel=1e-12)
+    assert metrics["planned_tracking_70"]["planned_duration_s"] > 1.2 * metrics["planned_tracking_none"][
+        "planned_duration_s"]
+    text = (outdir / "report.md").read_text()
+    assert "## Beyond the paper: time-optimal motion" in text and "`planning.png`" in text
+
+
+# --- issue 21: a plant that differs from the model ------------------------------------------------------------------
+
+def test_error_study_rows_are_the_sweeps_and_the_pairs_are_plant_by_plant(outdir):
+    """errors.png and the sweep tables; a row recomputed by cdpr.sweep.run_sample (the same
+    seed and sample give the same plant and numbers); the paired medians from the tables."""
+    from cdpr.cases import load_case
+    from cdpr.reproduce.errors import ERROR_CASES, ERROR_SAMPLES, ERROR_SEED, ERROR_STUDIES
+    from cdpr.sweep import run_sample
+
+    assert (outdir / "errors.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    metrics = json.loads((outdir / "metrics.json").read_text())["errors"]
+    tables = {}
+    for name in ERROR_CASES:
+        with open(outdir / f"{name}.sweep.csv", newline="") as fh:
+            rows = list(csv.DictReader(fh))
+        assert [int(r["sample"]) for r in rows] == list(range(ERROR_SAMPLES))
+        assert metrics["cases"][name]["summary"]["runs"] == ERROR_SAMPLES
+        tables[name] = rows
+    case = load_case(ERROR_CASES[1])
+    again = run_sample(case, case.plant_perturb, ERROR_SEED, 3, 1.7)
+    assert float(tables[ERROR_CASES[1]][3]["max_error_m"]) == pytest.approx(again["max_error_m"], rel=1e-12)
+    for label, (base, lbsc) in ERROR_STUDIES.items():
+        d = [float(b["error_change_m"]) - float(a["error_change_m"]) for a, b in zip(tables[base], tables[lbsc])]
+        assert metrics["studies"][label]["error_change_m"]["median"] == pytest.approx(float(np.median(d)), rel=1e-9)
+    text = (outdir / "report.md").read_text()
+    assert "## Beyond the paper: LBSC on plants that are not the controller's model" in text

@@ -22,25 +22,41 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
 
 from .perturbation import check_perturbation, perturb_robot, sample_rng
 
-__all__ = ["SweepResult", "run", "run_sample", "METRICS", "QUANTILES", "MAX_SAMPLES"]
+__all__ = ["SweepResult", "run", "run_sample", "sweep_result", "error_change", "METRICS", "QUANTILES", "MAX_SAMPLES"]
 
 #: the per-run quantities of the table (units in the names)
-METRICS = ("max_error_m", "rms_error_m", "slack_fraction", "min_actual_tension_n", "min_stiffness_eig",
-           "plant_min_stiffness_eig", "solver_failures", "completed")
+METRICS = ("max_error_m", "rms_error_m", "error_change_m", "slack_fraction", "min_actual_tension_n",
+           "min_stiffness_eig", "plant_min_stiffness_eig", "solver_failures", "completed")
 #: the summary's quantiles
 QUANTILES = (0.05, 0.5, 0.95)
 #: most runs one sweep may ask for
 MAX_SAMPLES = 100_000
 
 
+def error_change(res: Any, window: NDArray[np.bool_]) -> float:
+    """The largest change of the position error over ``window`` (k,) from its value at the
+    window's first step, m: ``max_t |e(t) - e(t_0)|`` over the position coordinates.  A plant
+    that differs from the model leaves an offset the feedback does not remove; this is what
+    comes on top of it within the window (a disturbance's response, and the offset's slow
+    change along the path), where the peak error mixes both."""
+    idx = np.flatnonzero(window)
+    if idx.size == 0:
+        return math.nan
+    d = 2 if res.motion in ("2T", "1R2T") else 3
+    e = res.error[idx, :d]
+    return float(np.linalg.norm(e - e[0], axis=1).max())
+
+
 def run_sample(case: Any, perturb: Mapping[str, float], seed: int, sample: int,
-               duration: float | None = None) -> dict[str, Any]:
+               duration: float | None = None, progress: Callable[[int, int], None] | None = None) -> dict[str, Any]:
     """Run ``sample`` of a sweep: the case on its perturbed plant; returns its table row
     (``sample``, :data:`METRICS`; a plant robot that breaks a rule of the robot gives a row
-    with ``completed`` False and the reason in ``message``)."""
+    with ``completed`` False and the reason in ``message``).  ``progress`` as for
+    :func:`cdpr.cases.run_case`."""
     from .cases import run_case
     from .reproduce.metrics import case_metrics
     from .stiffness import taut_stiffness_minimum
@@ -53,7 +69,8 @@ def run_sample(case: Any, perturb: Mapping[str, float], seed: int, sample: int,
         row.update({"completed": False, "message": f"perturbed robot refused: {exc}"})
         return row
     spec = f"{case.plant_robot_spec or case.robot_spec} (perturbed: seed {seed}, sample {sample})"
-    res = run_case(dataclasses.replace(case, plant_robot=real, plant_robot_spec=spec), duration=duration)
+    res = run_case(dataclasses.replace(case, plant_robot=real, plant_robot_spec=spec), duration=duration,
+                   progress=progress)
     m = case_metrics(res, case.metrics_window)
     window = (res.time >= m["window_s"][0] - 1e-12) & (res.time <= m["window_s"][1] + 1e-12)
     if len(res.time) > 1:
@@ -68,7 +85,8 @@ def run_sample(case: Any, perturb: Mapping[str, float], seed: int, sample: int,
             lam = math.nan
     row.update({
         "max_error_m": m["max_error_m"], "rms_error_m": float(np.sqrt(np.mean(pe[window] ** 2))) if window.any()
-        else math.nan, "slack_fraction": m["slack_fraction"], "min_actual_tension_n": m["min_actual_tension_n"],
+        else math.nan, "error_change_m": error_change(res, window),
+        "slack_fraction": m["slack_fraction"], "min_actual_tension_n": m["min_actual_tension_n"],
         "min_stiffness_eig": m["min_stiffness_eig"], "plant_min_stiffness_eig": lam,
         "solver_failures": m["solver_failures"], "completed": m["completed"], "message": res.message,
     })
@@ -238,6 +256,11 @@ def run(case: Any, samples: int, seed: int, *, perturb: Mapping[str, float] | No
             where = "in process"
     finally:
         bar.close()
+    return sweep_result(case, spec, int(seed), [r for r in rows if r is not None], where)
+
+
+def sweep_result(case: Any, perturb: Mapping[str, float], seed: int, rows: list[dict[str, Any]],
+                 where: str) -> SweepResult:
+    """The :class:`SweepResult` of ``case``'s rows (from :func:`run_sample`, in sample order)."""
     bound = case.tension_options.get("sigma_min") if case.tension_method == "lbsc" else None
-    return SweepResult(case.name, spec, int(seed), [r for r in rows if r is not None], where,
-                       None if bound is None else float(bound))
+    return SweepResult(case.name, dict(perturb), int(seed), rows, where, None if bound is None else float(bound))

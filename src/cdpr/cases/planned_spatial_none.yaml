@@ -23,6 +23,9 @@ notes:
     case loads, without a stiffness bound.
   waypoints: "Chosen: from the home pose up and sideways with a 0.1 rad turn about z, and back down at 0.8 m."
   tension_limits: "The plan keeps the tensions within 20-140 N of the robot's 0-200 N: headroom for the feedback and for LBSC, whose bound asks for more tension than the least-cost distribution."
-  gains: "Kp = 400 1/s^2, Kd = 40 1/s: critically damped at 20 rad/s for the ideal force model."
+  gains: >
+    Kp = 400 1/s^2, Kd = 40 1/s: critically damped at 20 rad/s for the ideal force model. With
+    length winches the cables' elasticity adds stiffness the controller does not model, so a
+    transient would overshoot; the run starts on the reference, at rest, with none to decay.
   lbsc: "The bound 4500 N/m of spatial_lbsc, with tensions of at least 40 N: with 20 kN/m cables, 10 N is half a millimetre of stretch, less than the tracking error of so fast a motion."
   duration: "1.5 s: the planned motion (about 1 s) and the rest after it."

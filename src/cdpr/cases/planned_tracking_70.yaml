@@ -21,6 +21,8 @@ notes:
     headroom (a plan at the limits leaves the controller none to correct an error with).
   gains: >
     Kp = 400 1/s^2, Kd = 40 1/s (critically damped at 20 rad/s for the ideal force model):
-    the motion lasts tens of milliseconds.
+    the motion lasts tens of milliseconds. With length winches the cables' elasticity adds
+    stiffness the controller does not model, so a transient would overshoot; the run starts
+    on the reference, at rest, with none to decay.
   winch_mode: "'length', as the paper's cases: the cables' elasticity acts (and can resonate)."
   duration: "0.3 s: the planned motion (under 0.12 s) and the rest after it."

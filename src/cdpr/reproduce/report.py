@@ -9,6 +9,7 @@ import numpy as np
 
 from .._metrics import bound_verdict, percent
 from ..cases import Case
+from .errors import errors_section
 from .metrics import comparable, window_label
 from .planning import planning_section
 from .pulleys import pulley_section
@@ -335,6 +336,8 @@ def report_text(metrics: dict, cases: dict[str, Case], bounds: list[float]) -> s
         pulley_section(a, metrics["pulleys"])
     if metrics.get("planning"):
         planning_section(a, metrics["planning"])
+    if metrics.get("errors"):
+        errors_section(a, metrics["errors"])
     ws = metrics.get("workspace")
     if ws:
         a("## Where the bound can be held: the stiffness-feasible workspace\n")

@@ -23,14 +23,15 @@ import math
 import os
 import threading
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any, Iterator, Sequence
 
-from .._files import atomic_write_text
+from .._files import atomic_write_files, atomic_write_text
 from .._progress import StepProgress, step_counter
 from ..cases import Case, load_case, run_case, run_length
 from ..robot_file import save_robot
+from .errors import ERROR_CASES, ERROR_SAMPLES, ERROR_SEED, error_metrics, plot_errors
 from .metrics import case_metrics, comparable, rotation_share
 from .planning import PLANNED_CASES, planning_metrics, plot_planning
 from .pulleys import PULLEY_CASES, plot_pulleys, pulley_metrics, pulley_section
@@ -68,6 +69,7 @@ class Job:
     figure: str = ""
     animation: str = ""
     compile: str = ""
+    sample: int | None = None
 
 
 #: the groups of :func:`compile_ahead` (a compile job's family is ``"compile <group>"``)
@@ -149,8 +151,8 @@ def check_reproduction(duration: float | None = None, sweep_bounds: Sequence[flo
     ``ValueError`` (naming the value, the limit and the case) for a duration a case refuses
     (see :func:`cdpr.cases.check_duration`) or a sweep bound that is not a finite number.
     """
-    cases = {n: load_case(n) for n in (PAPER_CASES + EXTRA_CASES + PULLEY_CASES + PLANNED_CASES if names is None
-                                       else names)}
+    cases = {n: load_case(n) for n in (PAPER_CASES + EXTRA_CASES + PULLEY_CASES + PLANNED_CASES + ERROR_CASES
+                                       if names is None else names)}
     for n, c in cases.items():
         try:
             run_length(c, duration, what)
@@ -196,6 +198,9 @@ def reproduction_jobs(cases: dict[str, Case], bounds: Sequence[float], plant: st
         add(n, n)  # drawn together once all are in (pulleys.png)
     for n in [n for n in PLANNED_CASES if n in cases]:
         add(n, n)  # drawn together once all are in (planning.png)
+    for n in [n for n in ERROR_CASES if n in cases]:
+        for k in range(ERROR_SAMPLES):  # one perturbed plant each (errors.png once all are in)
+            add(f"{n} sample {k}", n, sample=k)
     for mode in ("length", "force") if "disturbance_lbsc" in cases else ():
         for b in bounds:
             add(f"sweep {mode} {b:g}", "disturbance_lbsc", winch_mode=mode, tension_options={"sigma_min": float(b)})
@@ -230,6 +235,12 @@ def _run(job: Job, progress: Any = None) -> Any:
         return paper_figure(job.figure, x=traj["x"], y_start=traj["y_start"], speed=traj["speed"],
                             duration=traj["duration"])
     case = load_case(job.case)
+    if job.sample is not None:  # a run on a perturbed plant: its sweep row (cdpr.sweep)
+        from ..sweep import run_sample
+
+        if job.plant is not None:
+            case = replace(case, plant=job.plant)
+        return run_sample(case, case.plant_perturb or {}, ERROR_SEED, job.sample, job.duration, progress)
     res = run_case(case, plant=job.plant, winch_mode=job.winch_mode, duration=job.duration,
                    tension_options=job.tension_options or None, progress=progress)
     if job.figure:
@@ -420,6 +431,7 @@ def reproduce_paper(
         sweep_runs: dict[str, dict[str, Any]] = {}
         pulley_runs: dict[str, tuple[Any, Case]] = {}
         planned_runs: dict[str, tuple[Any, Case]] = {}
+        error_rows: dict[str, dict[int, dict[str, Any]]] = {n: {} for n in ERROR_CASES if n in cases}
 
         def draw_sweep() -> None:  # once the sweep's runs and the paper's Fig. 9 case are in
             from ..plotting import plot_sweep, save_png
@@ -463,6 +475,8 @@ def reproduce_paper(
                 res.save(out, job.key)
                 metrics["pulleys"][job.key] = pulley_metrics(res, c)
                 pulley_runs[job.key] = (res, c)
+            elif job.sample is not None:
+                error_rows[job.case][job.sample] = res
             elif job.key in PLANNED_CASES:
                 res.save(out, job.key)
                 metrics["planning"][job.key] = planning_metrics(res, c)
@@ -486,6 +500,7 @@ def reproduce_paper(
 
         save_png(plot_planning(planned_runs, title="Time-optimal motion along a path, with and without a stiffness "
                                                    "bound, followed with LBSC"), out / "planning.png")
+        _error_study(error_rows, cases, metrics, out)
         for mode in ("force_mode", "length_mode"):
             if mode in metrics:
                 metrics[mode] = {n: metrics[mode][n] for n in PAPER_CASES}
@@ -498,6 +513,23 @@ def reproduce_paper(
     finally:
         bar.close()
     return metrics
+
+
+def _error_study(rows: dict[str, dict[int, dict[str, Any]]], cases: dict[str, Case], metrics: dict[str, Any],
+                 out: Path) -> None:
+    """The model-error study (:mod:`.errors`) from its runs' rows: ``metrics["errors"]``,
+    ``<case>.sweep.csv`` per case and ``errors.png``."""
+    from ..plotting import save_png
+    from ..sweep import sweep_result
+
+    sweeps = {n: sweep_result(cases[n], cases[n].plant_perturb or {}, ERROR_SEED,
+                              [r[k] for k in sorted(r)], "reproduction") for n, r in rows.items()}
+    if not sweeps:
+        return
+    metrics["errors"] = error_metrics(sweeps)
+    atomic_write_files({out / f"{n}.sweep.csv": s.csv_text() for n, s in sweeps.items()})
+    save_png(plot_errors(sweeps, title="The paper's disturbance case on perturbed plants, without and with LBSC"),
+             out / "errors.png")
 
 
 def _draw_pulleys(runs: dict[str, tuple[Any, Case]], out: Path) -> None:
