@@ -57,7 +57,7 @@ def _case_data(name: str) -> dict:
 #: (field, mutant) pairs that are valid by the documented format (docs/cases.md): an optional
 #: field given as null, a free text, a flag
 def _case_mutant_is_valid(label: str, mutant: str, data: dict) -> bool:
-    optional = {"initial_pose", "figure", "disturbance", "events", "notes", "paper"}
+    optional = {"initial_pose", "figure", "disturbance", "events", "notes", "paper", "sensing"}
     if data["controller"].get("tension_method") != "lbsc":  # LBSC needs its bound, sigma_min
         optional.add("controller.tension_options")
     if mutant == "none" and label in optional:

@@ -23,6 +23,7 @@ from ..perturbation import check_perturbation
 from ..planning import planned_from_dict
 from ..robot import CableRobot
 from ..robot_file import shown_name
+from ..sensing import EncoderSensing, sensing_from_dict
 from ..sim import Disturbance, SimulationResult, disturbance_from_dict, make_plant, simulate
 from ..sim.events import EVENT_KINDS, CableEvent, check_events
 from ..tensions import METHODS
@@ -37,7 +38,7 @@ MAX_CONTROL_STEPS = 1_000_000
 MAX_PLANT_STEPS = 10_000_000
 
 _KEYS = {"name", "title", "figure", "robot", "trajectory", "initial_pose", "duration", "control_period",
-         "plant", "controller", "disturbance", "notes", "paper", "metrics_window", "events"}
+         "plant", "controller", "disturbance", "notes", "paper", "metrics_window", "events", "sensing"}
 _EVENT_KEYS = {"time", "cable", "kind", "detected_after"}
 _EVENT_REQUIRED = {"time", "cable", "kind"}
 _PLANT_KEYS = {"type", "step", "winch_mode", "robot", "perturb"}
@@ -120,6 +121,8 @@ class Case:
     #: ``plant.perturb``: how ``cdpr sweep`` perturbs the plant's robot (docs/sweep.md; a single run
     #: ignores it); None without one
     plant_perturb: dict[str, float] | None = None
+    #: ``sensing``: what the controller knows (docs/sensing.md); None: the true pose (``sensing: pose``)
+    sensing: EncoderSensing | None = None
 
     @property
     def real_robot(self) -> CableRobot:
@@ -328,6 +331,7 @@ def case_from_dict(data: Any, source: str = "", base: Path | None = None) -> Cas
     notes = _notes(fail, data.get("notes"))
     paper = _paper(fail, data.get("paper"))
     events = _events_from_list(fail, data.get("events"), robot, duration)
+    sensing = _sensing(data.get("sensing"), robot, plant_robot, period, source)
     return Case(
         name=data["name"], title=str(data.get("title", data["name"])), robot=robot,
         robot_spec=str(data["robot"]), trajectory=traj, trajectory_spec=dict(data["trajectory"]),
@@ -339,8 +343,29 @@ def case_from_dict(data: Any, source: str = "", base: Path | None = None) -> Cas
         paper=dict(paper), source=source, events=events,
         max_tension_step=None if step_bound is None else float(step_bound),
         plant_robot=plant_robot, plant_robot_spec=None if plant_robot is None else str(plant["robot"]),
-        plant_perturb=perturb,
+        plant_perturb=perturb, sensing=sensing,
     )
+
+
+def _sensing(spec: Any, robot: CableRobot, plant_robot: CableRobot | None, period: float,
+             source: str) -> EncoderSensing | None:
+    """``sensing``: :func:`cdpr.sensing.sensing_from_dict`, and a calibration pose where every
+    cable of the controller's robot and of the plant's has its geometry; :class:`CaseFileError`
+    naming the field."""
+    try:
+        sensing = sensing_from_dict(spec, robot.dof, period)
+    except ValueError as exc:
+        raise CaseFileError(f"{source}: {exc}") from None
+    if sensing is not None:
+        from ..control.estimation import calibration_lengths
+
+        for what, r in (("controller's robot", robot), ("plant's robot", plant_robot)):
+            if r is not None:
+                try:
+                    calibration_lengths(r, sensing, what)
+                except ValueError as exc:
+                    raise CaseFileError(f"{source}: field 'sensing.calibration_pose': {exc}") from None
+    return sensing
 
 
 def _plant_robot(fail, plant: dict, robot: CableRobot, base: Path, source: str) -> CableRobot | None:
@@ -464,4 +489,5 @@ def run_case(case: Case, *, plant: str | None = None, winch_mode: str | None = N
     if case.max_tension_step is not None:
         meta["max_tension_step"] = case.max_tension_step
     return simulate(ctl, pl, dur, case.control_period, initial_pose=case.initial_pose,
-                    progress=progress, metadata=meta, events=[e for e in case.events if e.time < dur])
+                    progress=progress, metadata=meta, events=[e for e in case.events if e.time < dur],
+                    sensing=case.sensing, seed=case.sensing.seed if case.sensing is not None else 0)

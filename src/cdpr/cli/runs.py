@@ -57,6 +57,12 @@ def simulate_cmd(case: str, out: str, plant: str | None, winch_mode: str | None,
         worst = float(np.abs(np.diff(res.commanded, axis=0)).max())
         lines.insert(-1, f"  tension step bound {c.max_tension_step:g} N per control period: largest commanded "
                          f"step {worst:.4g} N")
+    if res.estimated:
+        e = res.metadata["estimation"]
+        lines.insert(-1, f"  encoder sensing: largest estimate error {1e3 * e['max_position_error']:.4g} mm"
+                         + (f", {1e3 * e['max_rotation_error']:.4g} mrad" if res.motion in ("1R2T", "3R3T") else "")
+                         + f"; forward kinematics failed on {e['fk_failures']} of {e['steps']} steps, "
+                           f"{e['fk_iterations_per_step']:.3g} iterations per step")
     click.echo("\n".join(lines))
     if not res.completed:
         sys.exit(1)

@@ -73,7 +73,12 @@ def make_served_plant(spec: PlantSpec) -> Plant:
 
 
 def case_controller(case: Case, winch_mode: str | None = None) -> FeedbackLinearizationController:
-    """The case's controller (gains, tension method and options, compensation)."""
+    """The case's controller (gains, tension method and options, compensation).  A case with
+    encoder sensing is refused (``ValueError``): the state datagram carries the true pose, not
+    encoder counts (docs/sensing.md)."""
+    if case.sensing is not None:
+        raise ValueError(f"{case.name}: field 'sensing': encoder sensing runs in process only (cdpr simulate); the "
+                         "two-process protocol carries the true pose, not encoder counts (docs/sensing.md)")
     return FeedbackLinearizationController(case.robot, case.trajectory, case.kp, case.kd,
                                            tension_method=case.tension_method, tension_options=case.tension_options,
                                            winch_mode=winch_mode or case.winch_mode, compensate=case.compensate,

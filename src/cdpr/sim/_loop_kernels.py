@@ -16,8 +16,10 @@ from numba import typeof, types
 from .._address import MAT, TENSOR3, VEC, AddressCalls
 from .._linalg import copy_segment
 from .._model import OPTIMAL, PLANT_ESCAPED, PLANT_NAN, PLANT_OK, WINCH_FORCE
+from ..control._estimation_kernels import estimate_step, move_pose
 from ..control._step_kernels import control_step_1d
 from ._plant_kernels import advance_checked, state_coords, state_tensions
+from ._sensor_kernels import encoder_counts_at
 
 
 class LoopLog(NamedTuple):
@@ -30,6 +32,15 @@ class LoopLog(NamedTuple):
     actual: np.ndarray
     lam_min: np.ndarray
     lam_max: np.ndarray
+
+
+class EstimateLog(NamedTuple):
+    """Per-step estimator log filled in place: ``poses``, ``twists`` (steps, m) the estimate
+    the controller stepped from; ``codes`` (steps,) int64 the estimator's code (0: taken)."""
+
+    poses: np.ndarray
+    twists: np.ndarray
+    codes: np.ndarray
 
 
 def _closed_loop_1d(step, advance, model, params, mode, h, max_len, y0, k0, k1, refs, wext, log, prevN, cmd0):
@@ -93,3 +104,72 @@ def _advance_types(model, *_rest):
 #: :func:`_closed_loop_1d` with the controller step and the plant's step passed by address:
 #: ``closed_loop_1d(model, params, mode, h, max_len, y0, k0, k1, refs, wext, log, prevN, cmd0)``
 closed_loop_1d = AddressCalls(_closed_loop_1d, (control_step_1d, _step_types), (advance_checked, _advance_types))
+
+
+def _closed_loop_encoders_1d(step, advance, estimate, model, params, eparams, estate, home, resolution, mode, h,
+                             max_len, y0, k0, k1, refs, wext, log, elog, lnoise, pnoise, every, prevN, cmd0):
+    """:func:`_closed_loop_1d` under encoder sensing (docs/sensing.md): at each step the
+    plant's encoders are read (:func:`~._sensor_kernels.encoder_counts_at`, ``home`` (n,) m
+    the plant's lengths at the calibration pose, ``resolution`` m per count, ``lnoise``
+    (k1 - k0, n) m the length errors of the steps), a pose measurement arrives when one was
+    taken ``eparams.latency`` steps before (taken every ``every`` steps from step 0, ``every``
+    0: none; the true pose is the log's, its error ``pnoise`` (k1 - k0, m) indexed by the
+    arrival step), the estimator (``estimate`` =
+    :func:`~cdpr.control._estimation_kernels.estimate_step`, by address, on ``estate``) gives
+    the pose and twist the controller steps from, logged in ``elog``.  A step handed to the
+    general path (step code not ``OPTIMAL``) returns after its estimate: ``elog`` holds it.
+    The model serves plant and controller (the compiled loop runs one robot)."""
+    y = y0.copy()
+    N = prevN.copy()
+    cmd = cmd0.copy()
+    n = model.anchors.shape[0]
+    m = model.idx.shape[0]
+    none = np.full(n, np.nan)
+    z = np.zeros(m)
+    L = eparams.latency
+    for s in range(k0, k1):
+        x, v = state_coords(model.motion, y)
+        copy_segment(log.poses[s], 0, x)
+        copy_segment(log.twists[s], 0, v)
+        copy_segment(log.actual[s], 0, state_tensions(model, mode, y, cmd))
+        counts = encoder_counts_at(model, x, home, resolution, lnoise[s - k0])
+        j = s - L
+        has = every > 0 and j >= 0 and j % every == 0
+        if has:
+            z = move_pose(model.motion, log.poses[j], pnoise[s - k0])
+        ecode, _ = estimate(model, eparams, estate, counts, has, z)
+        copy_segment(elog.poses[s], 0, estate.pose)
+        copy_segment(elog.twists[s], 0, estate.twist)
+        elog.codes[s] = ecode
+        prevT = log.commanded[s - 1] if s > 0 else none
+        code, t, Nn, lo, hi, Ld = step(model, params, estate.pose, estate.twist, refs[s, 0], refs[s, 1], refs[s, 2],
+                                       N, prevT)
+        if code != OPTIMAL:
+            return s, y, N, cmd, code, PLANT_OK
+        N = Nn
+        copy_segment(log.commanded[s], 0, t)
+        log.lam_min[s] = lo
+        log.lam_max[s] = hi
+        if mode == WINCH_FORCE:
+            cmd = t.copy()
+        else:
+            for i in range(n):
+                cmd[i] = Ld[i] - t[i] / model.stiffness[i]
+        y, finite, _, longest = advance(model, mode, cmd, wext[s - k0], y, h)
+        if not finite:
+            return s + 1, y, N, cmd, OPTIMAL, PLANT_NAN
+        if longest > max_len:
+            return s + 1, y, N, cmd, OPTIMAL, PLANT_ESCAPED
+    return k1, y, N, cmd, OPTIMAL, PLANT_OK
+
+
+def _estimate_types(model, params, eparams, estate, *_rest):
+    """The argument types of the estimator step inside the loop."""
+    return typeof(model), typeof(eparams), typeof(estate), types.int64[::1], types.boolean, VEC
+
+
+#: :func:`_closed_loop_encoders_1d` with the controller step, the plant's step and the estimator
+#: passed by address: ``closed_loop_encoders_1d(model, params, eparams, estate, home, resolution, mode, h,
+#: max_len, y0, k0, k1, refs, wext, log, elog, lnoise, pnoise, every, prevN, cmd0)``
+closed_loop_encoders_1d = AddressCalls(_closed_loop_encoders_1d, (control_step_1d, _step_types),
+                                       (advance_checked, _advance_types), (estimate_step, _estimate_types))

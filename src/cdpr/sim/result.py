@@ -115,10 +115,38 @@ class SimulationResult:
     metadata: dict[str, Any] = field(default_factory=dict)
     robot: "CableRobot | None" = field(default=None, repr=False, compare=False)
     plant_robot: "CableRobot | None" = field(default=None, repr=False, compare=False)
+    #: under encoder sensing (docs/sensing.md): the pose and twist (k, m) the controller estimated
+    #: and stepped from (``pose`` and ``twist`` are the truth), and the estimator's code per step
+    #: (k,) (0: the forward kinematics' pose was taken, else its status: the pose was propagated);
+    #: None under pose sensing
+    estimated_pose: NDArray[np.float64] | None = None
+    estimated_twist: NDArray[np.float64] | None = None
+    estimation_status: NDArray[np.int64] | None = None
 
     @property
     def coordinate_names(self) -> list[str]:
         return _COORDS[self.motion]
+
+    @property
+    def estimated(self) -> bool:
+        """Whether the controller estimated its state (encoder sensing: :attr:`estimated_pose`)."""
+        return self.estimated_pose is not None
+
+    @property
+    def estimation_error(self) -> NDArray[np.float64]:
+        """The estimate's error ``estimated_pose - pose`` (k, m): m, and rad as the rotation vector
+        of ``R_est R^T`` (3R3T); ``ValueError`` for a run without an estimate."""
+        if self.estimated_pose is None:
+            raise ValueError("this run has no estimate: the controller was handed the true pose (sensing: pose)")
+        from ..control.controller import pose_errors
+
+        return pose_errors(self.motion, self.estimated_pose, self.pose)
+
+    @property
+    def estimation_position_error(self) -> NDArray[np.float64]:
+        """Euclidean position error (k,) m of the estimate (:attr:`estimation_error`)."""
+        d = 2 if self.motion in ("2T", "1R2T") else 3
+        return np.linalg.norm(self.estimation_error[:, :d], axis=1)
 
     @property
     def position_error(self) -> NDArray[np.float64]:
@@ -168,10 +196,18 @@ class SimulationResult:
 
     # --- files -----------------------------------------------------------------
     def _columns(self) -> tuple[list[str], NDArray]:
-        cols = _column_names(self.motion, len(self.cable_names))
-        data = np.column_stack([self.time, self.pose, self.reference, self.commanded, self.error, self.twist,
-                                self.actual, self.slack.astype(float), self.lam_min, self.lam_max,
-                                self.status.astype(float)])
+        cols = _column_names(self.motion, len(self.cable_names), self.estimated)
+        parts = [self.time, self.pose, self.reference, self.commanded, self.error, self.twist, self.actual,
+                 self.slack.astype(float), self.lam_min, self.lam_max, self.status.astype(float)]
+        if self.estimated:
+            k, m = len(self.time), len(_COORDS[self.motion])
+            est = [self.estimated_pose, self.estimated_twist, self.estimation_status]
+            if (est[1] is None or est[2] is None or np.shape(est[0]) != (k, m) or np.shape(est[1]) != (k, m)
+                    or np.shape(est[2]) != (k,)):
+                raise ValueError(f"the estimate's arrays must be (k, m), (k, m) and (k,) with k = {k}, m = {m}; got "
+                                 f"shapes {[np.shape(a) for a in est]}")
+            parts += [est[0], est[1], np.asarray(est[2], dtype=float)]
+        data = np.column_stack(parts)
         return cols, data
 
     def save(self, folder: str | Path, name: Any = _DEFAULT_NAME) -> tuple[Path, Path]:
@@ -209,7 +245,7 @@ class SimulationResult:
         kept = {str(k): self.messages[k] for k in steps[:MAX_SAVED_MESSAGES]}
         meta: dict[str, Any] = {
             "format": _FORMAT, "version": _VERSION, "motion": self.motion, "cable_names": list(self.cable_names),
-            "completed": bool(self.completed), "message": self.message, "messages": kept,
+            "completed": bool(self.completed), "message": self.message, "messages": kept, "estimated": self.estimated,
             "metadata": self.metadata,
             "csv": {"file": f"{name}.csv", "sha256": hashlib.sha256(csv_bytes).hexdigest(),
                     "rows": int(data.shape[0]), "columns": cols}}
@@ -262,7 +298,7 @@ class SimulationResult:
         json_path, csv_path = folder / f"{name}.json", folder / f"{name}.csv"
         meta = _read_meta(json_path)
         manifest = meta["csv"]
-        expected = _column_names(meta["motion"], len(meta["cable_names"]))
+        expected = _column_names(meta["motion"], len(meta["cable_names"]), meta["estimated"])
         data = _read_rows(csv_path, json_path.name, expected, manifest)
         col = {h: i for i, h in enumerate(expected)}
         names = _COORDS[meta["motion"]]
@@ -283,6 +319,9 @@ class SimulationResult:
             status=data[:, col["status"]].astype(np.int64),
             messages={int(k): v for k, v in meta["messages"].items()}, completed=meta["completed"],
             message=meta["message"], metadata=meta["metadata"], robot=robot, plant_robot=plant_robot,
+            estimated_pose=pick([f"{c}_est" for c in names]) if meta["estimated"] else None,
+            estimated_twist=pick([f"v_{c}_est" for c in names]) if meta["estimated"] else None,
+            estimation_status=data[:, col["fk_status"]].astype(np.int64) if meta["estimated"] else None,
         )
 
     def plot(self, title: str | None = None, stiffness: bool = True):
@@ -312,13 +351,17 @@ ROBOT_SUFFIX = ".robot.yaml"
 PLANT_ROBOT_SUFFIX = ".plant-robot.yaml"
 
 
-def _column_names(motion: str, n: int) -> list[str]:
-    """The CSV columns of a result of ``motion`` with ``n`` cables, in order."""
+def _column_names(motion: str, n: int, estimated: bool = False) -> list[str]:
+    """The CSV columns of a result of ``motion`` with ``n`` cables, in order (``estimated``: with
+    the estimate's columns ``<c>_est``, ``v_<c>_est`` and ``fk_status`` at the end)."""
     names = _COORDS[motion]
-    return (["t"] + names + [f"{c}_ref" for c in names] + [f"t{i + 1}" for i in range(n)]
+    cols = (["t"] + names + [f"{c}_ref" for c in names] + [f"t{i + 1}" for i in range(n)]
             + [f"e_{c}" for c in names] + [f"v_{c}" for c in names]
             + [f"t{i + 1}_actual" for i in range(n)] + [f"slack{i + 1}" for i in range(n)]
             + ["lam_min", "lam_max", "status"])
+    if estimated:
+        cols += [f"{c}_est" for c in names] + [f"v_{c}_est" for c in names] + ["fk_status"]
+    return cols
 
 
 def _check_rows(where: str, cols: list[str], data: NDArray[np.float64]) -> None:
@@ -339,9 +382,9 @@ def _check_rows(where: str, cols: list[str], data: NDArray[np.float64]) -> None:
         if c.startswith("slack") and not np.all((v == 0) | (v == 1)):
             i = int(np.argmax((v != 0) & (v != 1)))
             raise ValueError(f"{where}: data row {i + 1}, column '{c}': {float(v[i])!r}; slack columns hold 0 or 1")
-        if c == "status" and not np.all((v == np.round(v)) & (np.abs(v) < 2**31)):
+        if c in ("status", "fk_status") and not np.all((v == np.round(v)) & (np.abs(v) < 2**31)):
             i = int(np.argmax((v != np.round(v)) | (np.abs(v) >= 2**31)))
-            raise ValueError(f"{where}: data row {i + 1}, column 'status': {float(v[i])!r}; the status column holds "
+            raise ValueError(f"{where}: data row {i + 1}, column '{c}': {float(v[i])!r}; the {c} column holds "
                              "integers")
     t = data[:, 0]
     if len(t) > 1 and not np.all(np.diff(t) > 0):
@@ -411,6 +454,9 @@ def _read_meta(path: Path) -> dict[str, Any]:
         raise bad("messages_omitted", "a count >= 0")
     if not isinstance(meta.get("metadata"), dict):
         raise bad("metadata", "a mapping")
+    meta.setdefault("estimated", False)  # written since encoder sensing; a file before it has no estimate
+    if not isinstance(meta["estimated"], bool):
+        raise bad("estimated", "true or false (whether the log holds the controller's estimate)")
     _check_events(path, meta["metadata"].get("events"), len(names))
     man = meta["csv"]
     if (not isinstance(man, dict) or not isinstance(man.get("sha256"), str)

@@ -10,18 +10,21 @@ from __future__ import annotations
 
 from collections import deque
 from dataclasses import replace
-from typing import Any, Callable, Sequence
+from typing import Any, Callable, NamedTuple, Sequence
 
 import numpy as np
 
 from .._model import OPTIMAL, PLANT_ESCAPED, PLANT_NAN, robot_model
 from ..control.controller import FeedbackLinearizationController, pose_errors
+from ..control.estimation import EncoderEstimator
 from ..messages import MeasuredState
 from ..robot import CableRobot
-from ._loop_kernels import LoopLog, closed_loop_1d
+from ..sensing import EncoderSensing
+from ._loop_kernels import EstimateLog, LoopLog, closed_loop_1d, closed_loop_encoders_1d
 from .events import CableEvent, check_events, describe_event, detection_steps, event_steps
 from .plant import OwnPlant, Plant, PlantDiverged
 from .result import SimulationResult
+from .sensors import EncoderSensor
 
 __all__ = ["simulate", "distinct_plant_robot"]
 
@@ -29,6 +32,8 @@ __all__ = ["simulate", "distinct_plant_robot"]
 #: the per-step arrays of a SimulationResult
 _LOG_FIELDS = ("time", "pose", "reference", "error", "twist", "commanded", "actual", "slack", "lam_min", "lam_max",
                "status")
+#: the per-step arrays of a SimulationResult under encoder sensing (None under pose sensing)
+_ESTIMATE_FIELDS = ("estimated_pose", "estimated_twist", "estimation_status")
 #: control steps the compiled loop runs per call (bounds the memory of its disturbance samples)
 CHUNK_STEPS = 20000
 #: the fewest control steps of a compiled call while progress is shown (a call from Python
@@ -100,7 +105,7 @@ def judge_run(res: SimulationResult, anchors: np.ndarray, missed: list[int],
         why = (f"its position {np.array2string(pos[i], precision=3)} m is far outside the anchors' box"
                if outside[i] else f"its speed is {lin[i]:.3g} m/s" if not lin[i] <= max_speed
                else f"it turns at {ang[i]:.3g} rad/s")
-        cut: dict[str, Any] = {f: getattr(res, f)[: i + 1] for f in _LOG_FIELDS}
+        cut: dict[str, Any] = {f: getattr(res, f)[: i + 1] for f in _log_fields(res)}
         return replace(res, **cut, messages={s: v for s, v in res.messages.items() if s <= i}, completed=False,
                        message=f"the platform left the workspace at t = {res.time[i]:.6g} s: {why} "
                                f"(limits {max_speed:g} m/s, {max_angular_speed:g} rad/s){after}")
@@ -142,6 +147,7 @@ def simulate(
     max_angular_speed: float = MAX_ANGULAR_SPEED,
     events: Sequence[CableEvent] = (),
     failure_window: float = FAILURE_WINDOW,
+    sensing: EncoderSensing | None = None,
 ) -> SimulationResult:
     """Run the closed loop for ``duration`` s; returns a :class:`SimulationResult`.
 
@@ -178,6 +184,19 @@ def simulate(
     runs up to the first event and the step-by-step loop from there; the events are in the
     result's metadata.  An event at or after the run's end cannot happen: it is not applied,
     and the metadata's ``warnings`` (a list of lines) say so.
+
+    ``sensing``: None (the controller is handed the plant's true state, with ``noise_std`` and
+    ``delay_steps``), or :class:`~cdpr.sensing.EncoderSensing` (docs/sensing.md): the plant's
+    encoders (:class:`~cdpr.sim.sensors.EncoderSensor` on the plant's robot, noise seeded by
+    ``seed``) go to an :class:`~cdpr.control.estimation.EncoderEstimator` on the controller's
+    robot, whose pose and twist (delayed by ``delay_steps``; ``noise_std`` must be 0: the
+    sensing has its own noise) the controller steps from.  The compiled loop runs it (when it
+    would run without it), else the step-by-step loop.  The result holds the estimate beside
+    the truth (:attr:`~cdpr.sim.SimulationResult.estimated_pose`, ``estimated_twist``,
+    ``estimation_status``); a step whose forward kinematics failed (the estimate was
+    propagated) counts as a failed step of the controller in the run's judgement, and the
+    metadata's ``estimation`` say how many there were (``fk_failures``, ``fk_failed_steps``),
+    with the iterations and the estimate's largest error.
     """
     if not control_period > 0 or not duration > 0:
         raise ValueError(f"duration and control_period must be positive; got {duration}, {control_period}")
@@ -185,6 +204,9 @@ def simulate(
         raise ValueError(f"delay_steps must be >= 0; got {delay_steps}")
     if not (np.isfinite(failure_window) and failure_window > 0):
         raise ValueError(f"failure_window must be a positive number of s; got {failure_window}")
+    if sensing is not None and np.any(np.asarray(noise_std) != 0):
+        raise ValueError("noise_std must be 0 under encoder sensing: the sensing has its own noise (length_noise, "
+                         "pose_measurement.noise)")
     if controller.winch_mode != plant.winch_mode:
         raise ValueError(f"the controller commands {controller.winch_mode!r} winches but the plant's are "
                          f"{plant.winch_mode!r}: use the same winch mode for both")
@@ -209,24 +231,73 @@ def simulate(
         meta["events"] = [e.as_dict() for e in events]
     rng = np.random.default_rng(seed)
     noise = np.broadcast_to(np.asarray(noise_std, dtype=float), (2 * m,))
-    judge = (robot.anchors, controller.log.wrench_missed, max_failure_fraction, max_speed, max_angular_speed)
+    sense: _Sensing | None = None
+    if sensing is not None:
+        sense = _Sensing(EncoderSensor(robot, sensing, control_period, seed),
+                         EncoderEstimator(controller.robot, sensing, control_period))
+        meta["sensing"] = sensing.as_dict()
     first = min(at_step[0], steps) if events else steps
     parts = []
     if compiled and controller.compiled and isinstance(plant, OwnPlant) and own_robot is None \
             and not np.any(noise) and delay_steps == 0 and first > 0:
         # the compiled loop up to the first cable event; the Python loop does the rest
-        parts.append(_simulate_compiled(controller, plant, first, control_period, progress, meta, steps))
+        parts.append(_simulate_compiled(controller, plant, first, control_period, progress, meta, steps, sense))
         k0 = first
     else:
         k0 = 0
     if k0 < steps and (not parts or parts[-1].completed):
         told = detection_steps(events, control_period)
+        if sense is not None and parts:  # the true poses the pose measurements still to arrive were taken of
+            for j in range(max(0, k0 - sense.sensor.latency_steps - 1), k0):
+                sense.sensor.record(j, parts[-1].pose[j])
         parts.append(_simulate_python(controller, plant, k0, steps, control_period, noise, delay_steps, rng,
-                                      progress, meta, list(zip(at_step, told, events))))
+                                      progress, meta, list(zip(at_step, told, events)), sense))
     res = parts[0] if len(parts) == 1 else _joined(parts)
-    res.metadata["wrench_missed_steps"] = step_ranges(controller.log.wrench_missed, len(res.time))
+    count = len(res.time)
+    res.metadata["wrench_missed_steps"] = step_ranges(controller.log.wrench_missed, count)
+    missed = list(controller.log.wrench_missed)
+    if sense is not None:
+        res = _with_estimation_record(res, sense.estimator, control_period)
+        missed = sorted(set(missed) | set(int(s) for s in np.flatnonzero(res.estimation_status != OPTIMAL)))
+    judge = (robot.anchors, missed, max_failure_fraction, max_speed, max_angular_speed)
     return judge_run(replace(res, robot=controller.robot, plant_robot=own_robot), *judge, events=events,
                      control_period=control_period, failure_window=failure_window)
+
+
+class _Sensing(NamedTuple):
+    """Encoder sensing in a run: the plant's sensor and the controller's estimator."""
+
+    sensor: EncoderSensor
+    estimator: EncoderEstimator
+
+
+#: the estimator's codes as the messages of the steps where it failed say them
+_FK_FAILURE_TEXT = {1: "lengths no pose has (a residual above sensing.max_residual)",
+                    2: "a singular Jacobian or a cable without geometry", 4: "no convergence within max_iterations"}
+
+
+def _with_estimation_record(res: SimulationResult, estimator: EncoderEstimator, period: float) -> SimulationResult:
+    """``res`` with the estimator's record: the metadata's ``estimation`` (steps, FK failures and
+    their step ranges, iterations per step, the estimate's largest errors) and a message at each
+    step whose forward kinematics failed (where the step has none of its own)."""
+    codes = np.asarray(res.estimation_status)
+    count = len(codes)
+    failed = np.flatnonzero(codes != OPTIMAL)
+    messages = dict(res.messages)
+    for s in failed.tolist():
+        why = _FK_FAILURE_TEXT.get(int(codes[s]), f"status {int(codes[s])}")
+        messages.setdefault(s, f"forward kinematics from the encoder counts failed ({why}): the controller "
+                               f"stepped from its last estimate moved on by the estimated twist")
+    err = res.estimation_error if count else np.zeros((0, 1))
+    d = 2 if res.motion in ("2T", "1R2T") else 3
+    meta = dict(res.metadata)
+    meta["estimation"] = {
+        "steps": count, "fk_failures": int(len(failed)), "fk_failed_steps": step_ranges(failed.tolist(), count),
+        "fk_iterations_per_step": float(estimator.iterations / max(1, estimator.state.counters[0])),
+        "max_position_error": float(np.max(np.linalg.norm(err[:, :d], axis=1))) if count else 0.0,
+        "max_rotation_error": (float(np.max(np.linalg.norm(err[:, d:], axis=1)))
+                               if count and err.shape[1] > d else 0.0)}
+    return replace(res, messages=messages, metadata=meta)
 
 
 def distinct_plant_robot(model: CableRobot, real: CableRobot) -> CableRobot | None:
@@ -276,22 +347,29 @@ def late_event_warning(late: Sequence[CableEvent], end: float, names: Sequence[s
 def _joined(parts: list[SimulationResult]) -> SimulationResult:
     """Two consecutive logs of one run as one (the second's outcome)."""
     a, b = parts
-    cols: dict[str, Any] = {f: np.concatenate([getattr(a, f), getattr(b, f)]) for f in _LOG_FIELDS}
+    cols: dict[str, Any] = {f: np.concatenate([getattr(a, f), getattr(b, f)]) for f in _log_fields(a)}
     return replace(b, **cols, messages={**a.messages, **b.messages})
 
 
+def _log_fields(res: SimulationResult) -> tuple[str, ...]:
+    """The per-step arrays of ``res``: :data:`_LOG_FIELDS`, and the estimate's with one."""
+    return _LOG_FIELDS + (_ESTIMATE_FIELDS if res.estimated_pose is not None else ())
+
+
 def _simulate_python(controller, plant: Plant, k0: int, steps: int, control_period: float, noise, delay_steps: int,
-                     rng, progress, metadata: dict, events: list) -> SimulationResult:
+                     rng, progress, metadata: dict, events: list, sense: _Sensing | None = None) -> SimulationResult:
     """Control steps k0 .. steps-1 of :func:`simulate`, one by one, applying the cable events
     (plant step, controller step, event): to the plant at the first, and the controller is
-    told at the second."""
+    told at the second.  ``sense``: encoder sensing (the sensor reads the plant, the estimator
+    gives what the controller sees)."""
     robot = plant.robot
     m, n = robot.dof, robot.n_cables
     buf: deque[MeasuredState] = deque()
-    names = ("time", "pose", "reference", "twist", "commanded", "actual", "slack")
+    names = ("time", "pose", "reference", "twist", "commanded", "actual", "slack", "est_pose", "est_twist")
     cols: dict[str, list] = {k: [] for k in names}
     completed, message = True, "completed"
     log0 = len(controller.log.status)
+    codes0 = len(sense.estimator.codes) if sense is not None else 0
     held: dict[int, float] = {}
     for k in range(k0, steps):
         for at, told, event in events:
@@ -303,7 +381,12 @@ def _simulate_python(controller, plant: Plant, k0: int, steps: int, control_peri
         t = k * control_period
         true = plant.state()
         meas = true
-        if np.any(noise):
+        if sense is not None:
+            sense.sensor.record(k, true.pose)
+            meas = sense.estimator.estimate(sense.sensor.counts(true.pose, k), sense.sensor.arriving(k))
+            cols["est_pose"].append(meas.pose)
+            cols["est_twist"].append(meas.twist)
+        elif np.any(noise):
             z = rng.normal(size=2 * m) * noise
             meas = MeasuredState(true.pose + z[:m], true.twist + z[m:])
         buf.append(meas)
@@ -331,6 +414,11 @@ def _simulate_python(controller, plant: Plant, k0: int, steps: int, control_peri
     count = len(cols["time"])
     log = controller.log
     sl = slice(log0, log0 + count)
+    est: dict[str, Any] = {}
+    if sense is not None:
+        est = dict(estimated_pose=np.array(cols["est_pose"]).reshape(count, m),
+                   estimated_twist=np.array(cols["est_twist"]).reshape(count, m),
+                   estimation_status=np.array(sense.estimator.codes[codes0:codes0 + count], dtype=np.int64))
     return SimulationResult(
         motion=robot.motion.name, cable_names=list(robot.cable_names),
         time=np.array(cols["time"]), pose=np.array(cols["pose"]).reshape(count, m),
@@ -342,14 +430,15 @@ def _simulate_python(controller, plant: Plant, k0: int, steps: int, control_peri
         lam_min=np.array(log.lam_min[sl]), lam_max=np.array(log.lam_max[sl]),
         status=np.array(log.status[sl], dtype=np.int64),
         messages={k: v for k, v in log.messages.items() if log0 <= k < log0 + count},
-        completed=completed, message=message, metadata=dict(metadata),
+        completed=completed, message=message, metadata=dict(metadata), **est,
     )
 
 
 def _simulate_compiled(controller, plant: OwnPlant, steps: int, period: float, progress, metadata,
-                       total: int) -> SimulationResult:
+                       total: int, sense: _Sensing | None = None) -> SimulationResult:
     """Control steps 0 .. steps-1 of :func:`simulate` in one compiled kernel (see its
-    docstring); ``total`` the run's steps (for ``progress``)."""
+    docstring); ``total`` the run's steps (for ``progress``); ``sense`` encoder sensing (the
+    kernel :data:`~._loop_kernels.closed_loop_encoders_1d`)."""
     robot = plant.robot
     m, n = robot.dof, robot.n_cables
     sub = int(round(period / plant.step))
@@ -369,6 +458,7 @@ def _simulate_compiled(controller, plant: OwnPlant, steps: int, period: float, p
     log = LoopLog(np.zeros((steps, m)), np.zeros((steps, m)), np.zeros((steps, n)), np.zeros((steps, n)),
                   np.zeros(steps), np.zeros(steps))
     status = np.zeros(steps, dtype=np.int64)
+    elog = EstimateLog(np.zeros((steps, m)), np.zeros((steps, m)), np.zeros(steps, dtype=np.int64))
     messages: dict[int, str] = {}
     params = controller.step_params()
     model = robot_model(robot)
@@ -381,9 +471,22 @@ def _simulate_compiled(controller, plant: OwnPlant, steps: int, period: float, p
     while k < steps:
         k1 = min(k + chunk, steps)
         prev = controller.tracker.last(first_basis)
-        knext, y, N, cmd, step_code, plant_code = closed_loop_1d(
-            model, params, plant.winch_code, h, plant.max_cable_length, plant.state_vector, k, k1, refs,
-            disturbance_samples(k, k1), log, prev, plant.held_command)
+        if sense is None:
+            knext, y, N, cmd, step_code, plant_code = closed_loop_1d(
+                model, params, plant.winch_code, h, plant.max_cable_length, plant.state_vector, k, k1, refs,
+                disturbance_samples(k, k1), log, prev, plant.held_command)
+        else:
+            sensor, est = sense.sensor, sense.estimator
+            lat = sensor.latency_steps
+            pnoise = np.zeros((k1 - k, m))  # by arrival step: the error of the measurement taken lat steps before
+            j0 = max(0, k - lat)
+            if sensor.measurement_every > 0 and j0 < k1 - lat:
+                pnoise[j0 + lat - k:] = sensor.pose_noise(j0, k1 - lat)
+            knext, y, N, cmd, step_code, plant_code = closed_loop_encoders_1d(
+                model, params, est.params, est.state, sensor.home_lengths, sensor.resolution, plant.winch_code, h,
+                plant.max_cable_length, plant.state_vector, k, k1, refs, disturbance_samples(k, k1), log, elog,
+                sensor.length_noise(k, k1), pnoise, sensor.measurement_every, prev, plant.held_command)
+            est.codes.extend(int(c) for c in elog.codes[k:knext + (1 if step_code != OPTIMAL else 0)])
         plant.state_vector, plant.held_command = y, cmd
         plant.time = knext * period
         controller.log.extend(status[k:knext], log.lam_min[k:knext], log.lam_max[k:knext])
@@ -405,7 +508,8 @@ def _simulate_compiled(controller, plant: OwnPlant, steps: int, period: float, p
             log.actual[s] = plant.cable_tensions()
             before = len(controller.log.status)
             controller.previous_tensions = log.commanded[s - 1].copy() if s else None  # the loop's last command
-            cmd_obj = controller.step(float(times[s]), st, compiled=False)
+            seen = st if sense is None else MeasuredState(elog.poses[s], elog.twists[s])  # estimated in the kernel
+            cmd_obj = controller.step(float(times[s]), seen, compiled=False)
             status[s] = controller.log.status[before]
             if before in controller.log.messages:
                 messages[s] = controller.log.messages[before]
@@ -423,9 +527,12 @@ def _simulate_compiled(controller, plant: OwnPlant, steps: int, period: float, p
     controller.previous_tensions = log.commanded[count - 1].copy() if count else None  # for the Python loop after
     sl = slice(0, count)
     err = pose_errors(robot.motion, refs[sl, 0], log.poses[sl])
+    est: dict[str, Any] = {}
+    if sense is not None:
+        est = dict(estimated_pose=elog.poses[sl], estimated_twist=elog.twists[sl], estimation_status=elog.codes[sl])
     return SimulationResult(
         motion=robot.motion.name, cable_names=list(robot.cable_names), time=times[sl], pose=log.poses[sl],
         reference=refs[sl, 0], error=err, twist=log.twists[sl], commanded=log.commanded[sl], actual=log.actual[sl],
         slack=log.actual[sl] <= 0.0, lam_min=log.lam_min[sl], lam_max=log.lam_max[sl], status=status[sl],
-        messages=messages, completed=completed, message=message, metadata=dict(metadata or {}),
+        messages=messages, completed=completed, message=message, metadata=dict(metadata or {}), **est,
     )
