@@ -199,14 +199,14 @@ class SimulationResult:
         cols = _column_names(self.motion, len(self.cable_names), self.estimated)
         parts = [self.time, self.pose, self.reference, self.commanded, self.error, self.twist, self.actual,
                  self.slack.astype(float), self.lam_min, self.lam_max, self.status.astype(float)]
-        if self.estimated:
+        if self.estimated_pose is not None:
             k, m = len(self.time), len(_COORDS[self.motion])
-            est = [self.estimated_pose, self.estimated_twist, self.estimation_status]
-            if (est[1] is None or est[2] is None or np.shape(est[0]) != (k, m) or np.shape(est[1]) != (k, m)
-                    or np.shape(est[2]) != (k,)):
+            pose, twist, codes = self.estimated_pose, self.estimated_twist, self.estimation_status
+            if (twist is None or codes is None or np.shape(pose) != (k, m) or np.shape(twist) != (k, m)
+                    or np.shape(codes) != (k,)):
                 raise ValueError(f"the estimate's arrays must be (k, m), (k, m) and (k,) with k = {k}, m = {m}; got "
-                                 f"shapes {[np.shape(a) for a in est]}")
-            parts += [est[0], est[1], np.asarray(est[2], dtype=float)]
+                                 f"shapes {[None if a is None else np.shape(a) for a in (pose, twist, codes)]}")
+            parts += [pose, twist, np.asarray(codes, dtype=float)]
         data = np.column_stack(parts)
         return cols, data
 

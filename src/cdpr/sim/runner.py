@@ -476,17 +476,18 @@ def _simulate_compiled(controller, plant: OwnPlant, steps: int, period: float, p
                 model, params, plant.winch_code, h, plant.max_cable_length, plant.state_vector, k, k1, refs,
                 disturbance_samples(k, k1), log, prev, plant.held_command)
         else:
-            sensor, est = sense.sensor, sense.estimator
+            sensor, estimator = sense.sensor, sense.estimator
             lat = sensor.latency_steps
             pnoise = np.zeros((k1 - k, m))  # by arrival step: the error of the measurement taken lat steps before
             j0 = max(0, k - lat)
             if sensor.measurement_every > 0 and j0 < k1 - lat:
                 pnoise[j0 + lat - k:] = sensor.pose_noise(j0, k1 - lat)
             knext, y, N, cmd, step_code, plant_code = closed_loop_encoders_1d(
-                model, params, est.params, est.state, sensor.home_lengths, sensor.resolution, plant.winch_code, h,
-                plant.max_cable_length, plant.state_vector, k, k1, refs, disturbance_samples(k, k1), log, elog,
-                sensor.length_noise(k, k1), pnoise, sensor.measurement_every, prev, plant.held_command)
-            est.codes.extend(int(c) for c in elog.codes[k:knext + (1 if step_code != OPTIMAL else 0)])
+                model, params, estimator.params, estimator.state, sensor.home_lengths, sensor.resolution,
+                plant.winch_code, h, plant.max_cable_length, plant.state_vector, k, k1, refs,
+                disturbance_samples(k, k1), log, elog, sensor.length_noise(k, k1), pnoise,
+                sensor.measurement_every, prev, plant.held_command)
+            estimator.codes.extend(int(c) for c in elog.codes[k:knext + (1 if step_code != OPTIMAL else 0)])
         plant.state_vector, plant.held_command = y, cmd
         plant.time = knext * period
         controller.log.extend(status[k:knext], log.lam_min[k:knext], log.lam_max[k:knext])
