@@ -4,6 +4,8 @@ Saved as ``<name>.csv`` (one row per control step), ``<name>.json`` (metadata wi
 manifest of the CSV: SHA-256, rows, columns) and, when the result knows its robot,
 ``<name>.robot.yaml`` (the robot file, its SHA-256 in the manifest too) and, when the plant
 ran a robot of its own (a case's ``plant.robot``), ``<name>.plant-robot.yaml`` (likewise).
+A run under encoder sensing (docs/sensing.md) has the estimate's columns after the others
+(``<c>_est``, ``v_<c>_est``, ``fk_status``) and ``"estimated": true`` in the JSON.
 The robot files are written first, then the CSV and the JSON are written in full to temporary
 files and renamed into place together; :meth:`SimulationResult.load` checks the set whole.
 
