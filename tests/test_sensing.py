@@ -424,3 +424,29 @@ def test_model_of_the_estimator_is_the_controllers_robot():
     fk = cdpr.forward_kinematics(model, lengths, guess=res.estimated_pose[-1])
     assert np.abs(pose_error("1R2T", res.estimated_pose[-1], fk.pose)).max() < 1e-5  # quantisation of 0.1 um
     assert np.abs(res.estimation_error[-1]).max() > 1e-4  # the model's error
+
+
+def test_move_pose_is_the_conventions_pose_change():
+    """``move_pose`` (the estimator's and the pose sensor's pose arithmetic) against
+    :func:`cdpr.robot.perturb_pose`, the definition of ``p + dp``, ``expm(skew(dtheta)) R``."""
+    from cdpr._model import MOTION_CODES
+    from cdpr.control._estimation_kernels import move_pose
+
+    rng = np.random.default_rng(13)
+    for k in range(16):
+        robot = random_robot(rng, MOTIONS[k % 4])
+        x, d = random_pose(rng, robot), rng.normal(scale=0.3, size=robot.dof)
+        g = perturb_pose(robot.motion, x, d)
+        got = move_pose(MOTION_CODES[robot.motion.name], kernel_array(x), kernel_array(d))
+        assert _pose_gap(robot, got, pose_coordinates(robot.motion, g.position, g.rotation)[0]) <= 1e-12
+
+
+def test_lbsc_reduces_the_disturbance_peak_under_encoder_sensing_as_under_the_pose():
+    """Measured (docs/sensing.md): disturbance_lbsc 2.414 mm with the pose, 2.403 mm with
+    encoders; without LBSC 4.112 and 4.114 mm."""
+    pose, enc = run_case(load_case("disturbance_lbsc")), run_case(load_case("disturbance_lbsc_encoders"))
+    w = pose.window(0.5, 1.7)
+    assert enc.completed and abs(enc.position_error[w].max() - pose.position_error[w].max()) < 0.05e-3
+    no_lbsc = run_case(dataclasses.replace(load_case("disturbance"), sensing=load_case("disturbance_lbsc_encoders")
+                                           .sensing))
+    assert no_lbsc.position_error[w].max() > 1.5 * enc.position_error[w].max()
