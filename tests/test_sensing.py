@@ -450,3 +450,13 @@ def test_lbsc_reduces_the_disturbance_peak_under_encoder_sensing_as_under_the_po
     no_lbsc = run_case(dataclasses.replace(load_case("disturbance"), sensing=load_case("disturbance_lbsc_encoders")
                                            .sensing))
     assert no_lbsc.position_error[w].max() > 1.5 * enc.position_error[w].max()
+
+
+def test_the_estimator_takes_whole_counts_only():
+    robot = cdpr.models.load("paper_planar")
+    est = EncoderEstimator(robot, EncoderSensing(1e-6), 1e-3)
+    for bad in (np.array([0.0, 1.5, 0.0, 0.0]), np.array([0.0, np.nan, 0.0, 0.0]), np.zeros(3, dtype=np.int64)):
+        with pytest.raises(ValueError, match="counts: expected"):
+            est.estimate(bad)
+    est.estimate(np.array([0.0, 2.0, -1.0, 0.0]))  # whole numbers as floats are counts
+    assert est.codes == [OPTIMAL]

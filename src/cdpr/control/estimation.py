@@ -97,9 +97,13 @@ class EncoderEstimator:
         """The estimate of one control period from the encoder ``counts`` (n,) (integers) and,
         when one arrives this period, a pose ``measurement`` (m,) array form (taken
         :attr:`latency_steps` periods ago)."""
-        c = np.ascontiguousarray(counts, dtype=np.int64)
-        if c.shape != (self.robot.n_cables,):
-            raise ValueError(f"counts: expected {self.robot.n_cables} encoder counts; got shape {c.shape}")
+        raw = np.asarray(counts)
+        if raw.shape != (self.robot.n_cables,):
+            raise ValueError(f"counts: expected {self.robot.n_cables} encoder counts; got shape {raw.shape}")
+        if raw.dtype.kind not in "iu" and not (raw.dtype.kind == "f" and np.all(np.isfinite(raw))
+                                               and np.all(raw == np.round(raw)) and np.all(np.abs(raw) < 2**62)):
+            raise ValueError(f"counts: expected whole numbers of encoder counts; got {raw!r}")
+        c = np.ascontiguousarray(raw, dtype=np.int64)
         z = np.zeros(self.robot.dof) if measurement is None else kernel_array(measurement)
         code, _ = estimate_step(self.model, self.params, self.state, c, measurement is not None, z)
         self.codes.append(int(code))
