@@ -38,7 +38,7 @@ from ..messages import MeasuredState, check_winch_mode
 from ..robot import CableRobot
 from ._plant_kernels import com_wrench, mujoco_state_fault
 from .disturbance import Disturbance, NoDisturbance
-from .mjcf import robot_to_mjcf
+from .mjcf import mjcf_pulleys, pulley_joint_state, robot_to_mjcf
 from .plant import Plant, PlantDiverged, _steps
 
 __all__ = ["MujocoPlant", "mujoco_messages"]
@@ -99,6 +99,12 @@ class MujocoPlant(Plant):
         self.max_cable_length = self._limit_length()
         self.time = 0.0
         self._spatial = robot.motion.name == "3R3T"
+        # the platform's coordinates come first in qpos (nq of them) and qvel (dof); then the pulleys' hinges
+        self._nq = 7 if self._spatial else robot.dof
+        self._pulleys = mjcf_pulleys(robot)
+        # cable length = tendon length + shift (the straight part before each pulley, the length offsets)
+        shift = robot.length_offsets - self._pulleys.upstream
+        self._length_shift = shift if np.any(shift != 0.0) else None
         # one call into MuJoCo per control period with a disturbance (planar and point robots)
         self._state_spec = int(mujoco.mjtState.mjSTATE_FULLPHYSICS)
         self._control_spec = int(mujoco.mjtState.mjSTATE_CTRL | mujoco.mjtState.mjSTATE_QFRC_APPLIED)
@@ -115,17 +121,22 @@ class MujocoPlant(Plant):
         m = self.robot.dof
         x = np.asarray(pose, dtype=float).reshape(m)
         v = np.zeros(m) if twist is None else np.asarray(twist, dtype=float).reshape(m)
+        # the swivels and guides where the pulley model has them, moving with it (a pose the pulleys cannot take
+        # is refused before anything changes)
+        hinges = pulley_joint_state(self.robot, x, v)
         d = self.data
         mujoco.mj_resetData(self.model, d)  # also the warning counters
         self._applied = False
+        nq = self._nq
         if self._spatial:
             R = Rotation.from_rotvec(x[3:])
             q = R.as_quat()
-            d.qpos[:] = np.concatenate([x[:3], [q[3], q[0], q[1], q[2]]])
-            d.qvel[:] = np.concatenate([v[:3], R.as_matrix().T @ v[3:]])
+            d.qpos[:nq] = np.concatenate([x[:3], [q[3], q[0], q[1], q[2]]])
+            d.qvel[:m] = np.concatenate([v[:3], R.as_matrix().T @ v[3:]])
         else:
-            d.qpos[:] = x
-            d.qvel[:] = v
+            d.qpos[:nq] = x
+            d.qvel[:m] = v
+        d.qpos[nq:], d.qvel[m:] = hinges
         if self.winch_mode == "length":
             d.ctrl[:] = 1e6
         mujoco.mj_forward(self.model, d)
@@ -148,7 +159,8 @@ class MujocoPlant(Plant):
             R = Rotation.from_quat([q[4], q[5], q[6], q[3]])
             return MeasuredState(np.concatenate([q[:3], R.as_rotvec()]),
                                  np.concatenate([d.qvel[:3], R.as_matrix() @ d.qvel[3:6]]))
-        return MeasuredState(d.qpos.copy(), d.qvel.copy())
+        m = self._nq
+        return MeasuredState(d.qpos[:m].copy(), d.qvel[:m].copy())
 
     #: control periods whose disturbance is evaluated in one call (see :meth:`_disturbance_over`)
     DISTURBANCE_BLOCK = 100
@@ -208,12 +220,12 @@ class MujocoPlant(Plant):
         if control.shape[1] != k:
             control = self._control = np.zeros((1, k, model.nu + model.nv))
         control[0, :, :model.nu] = cmd
-        control[0, :, model.nu:] = wext
+        control[0, :, model.nu:model.nu + wext.shape[1]] = wext  # the platform's; the pulleys' hinges get none
         self._applied = True
         if self._rollout is None:  # pragma: no cover - older MuJoCo
             d.ctrl[:] = cmd
             for s in range(k):
-                d.qfrc_applied[:] = wext[s]
+                d.qfrc_applied[:wext.shape[1]] = wext[s]
                 mujoco.mj_step(model, d)
             return
         mujoco.mj_getState(model, d, self._state0[0], self._state_spec)
@@ -231,7 +243,8 @@ class MujocoPlant(Plant):
                 text = next((m for m in reversed(_MESSAGES) if word in m), "")
                 raise PlantDiverged(f"MuJoCo warned {WARNING_NAMES[w]} ({int(counts[w])} times) before "
                                     f"t = {self.time:.6g} s{': ' + text if text else ''}")
-        finite, i, longest = mujoco_state_fault(d.qpos, d.qvel, d.ten_length)
+        lengths = d.ten_length if self._length_shift is None else d.ten_length + self._length_shift
+        finite, i, longest = mujoco_state_fault(d.qpos, d.qvel, lengths)
         if not finite:
             raise PlantDiverged(f"MuJoCo state became NaN or infinite before t = {self.time:.6g} s")
         if not longest <= self.max_cable_length:
