@@ -48,15 +48,30 @@ def geometry(robot, pose):
                            robot.length_offsets)
 
 
-def plant_poses(rng, robot, count):
-    """``count`` random poses the MuJoCo plant takes (planar: every B on its wheel's side at home)."""
+def plant_poses(rng, robot, count, tries=400):
+    """Up to ``count`` random poses the MuJoCo plant takes (planar: every B on its wheel's side at
+    home), from at most ``tries`` draws: a planar robot whose home pose has an attachment point
+    across a pulley's axis from the poses near the origin gets fewer (see :func:`plant_robot`)."""
     home_side = geometry(robot, robot.home()).swivel_angles[0]
     out = []
-    while len(out) < count:
+    for _ in range(tries):
+        if len(out) == count:
+            break
         x = random_pose(rng, robot)
         if robot.motion.dim == 3 or np.all(geometry(robot, x).swivel_angles[0] == home_side):
             out.append(x)
     return out
+
+
+def plant_robot(rng, motion, count):
+    """A seeded random pulley robot (:func:`pulley_robot`) and ``count`` poses its MuJoCo plant
+    takes: robots are drawn until one has them."""
+    for _ in range(50):
+        robot = pulley_robot(rng, motion)
+        poses = plant_poses(rng, robot, count)
+        if len(poses) == count:
+            return robot, poses
+    raise AssertionError(f"no seeded {motion} pulley robot with {count} poses its MuJoCo plant takes")
 
 
 def cable_lengths_in_mujoco(plant: MujocoPlant) -> np.ndarray:
@@ -78,11 +93,11 @@ def test_tendon_lengths_and_forces_are_the_pulley_models(motion):
     rng = np.random.default_rng(2001 + MOTIONS.index(motion))
     worst_length = worst_column = worst_hinge = 0.0
     for _ in range(4):
-        robot = pulley_robot(rng, motion)
+        robot, poses = plant_robot(rng, motion, 3)
         plant = MujocoPlant(robot, "force")
         m, nq = robot.dof, plant._nq
         assert plant.model.nq == nq + plant._pulleys.n_joints and plant.model.nv == m + plant._pulleys.n_joints
-        for x in plant_poses(rng, robot, 3):
+        for x in poses:
             plant.reset(x)
             np.testing.assert_allclose(plant.state().pose, x, rtol=0, atol=1e-14)
             worst_length = max(worst_length, np.abs(cable_lengths_in_mujoco(plant) - robot.cable_lengths(x)).max())
@@ -113,10 +128,10 @@ def test_swivel_and_guide_equilibria_are_length_minima_with_the_derived_stiffnes
     rng = np.random.default_rng(2011 if motion == "3T" else 2012)
     checked = 0
     for _ in range(3):
-        robot = pulley_robot(rng, motion)
+        robot, poses = plant_robot(rng, motion, 3)
         plant = MujocoPlant(robot, "force")
         lay = mjcf_pulleys(robot)
-        for x in plant_poses(rng, robot, 3):
+        for x in poses:
             geo = geometry(robot, x)
             B = attachment_points(robot, x)
             for j, i in enumerate(lay.cables):
@@ -206,13 +221,17 @@ def test_own_plant_and_mujoco_agree_with_pulleys(name, mode):
 def test_static_equilibrium_at_the_models_rest_lengths(motion):
     """The platform held by length-mode winches at the rest lengths the pulley model gives for
     equilibrium tensions (at least 20 N) stays at the pose for 0.3 s, and the swivels and
-    guides stay at the model's angles (measured: below 1e-9 m, 1e-9 rad)."""
+    guides stay at the model's angles (measured: below 1e-9 m; 1.3e-9 rad on the stiffest
+    3R3T swivel, where MuJoCo's equilibrium rounds a moment of a few 1e-9 N m per N)."""
     rng = np.random.default_rng(2041 + ["3T", "3R3T", "1R2T"].index(motion))
     for _ in range(20):
         robot = with_pulleys(rng, random_robot(rng, motion, cdpr.robot.MOTION_PATTERNS[motion].dof + 3))
         if motion == "3R3T":
             robot = dataclasses.replace(robot, inertia=np.diag([0.2, 0.25, 0.3]))
-        x = plant_poses(rng, robot, 1)[0]
+        poses = plant_poses(rng, robot, 1)
+        if not poses:
+            continue
+        x = poses[0]
         eq = cdpr.distribute_tensions(robot, x, cdpr.gravity_term(robot, x), tension_min=20.0)
         if eq.success:
             break
@@ -229,7 +248,7 @@ def test_static_equilibrium_at_the_models_rest_lengths(motion):
     np.testing.assert_allclose(s.twist, 0.0, rtol=0, atol=1e-8)
     np.testing.assert_allclose(plant.cable_tensions(), eq.tensions, rtol=1e-7)
     q, _ = pulley_joint_state(robot, x)
-    np.testing.assert_allclose(plant.data.qpos[plant._nq:], q, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(plant.data.qpos[plant._nq:], q, rtol=0, atol=1e-8)
 
 
 def test_a_pose_the_pulleys_cannot_take_is_refused_by_name():
@@ -253,6 +272,47 @@ def test_a_pose_the_pulleys_cannot_take_is_refused_by_name():
     across = A + 1.0 * a - home_side * 0.2 * side  # in front of the pulley, across its axis
     with pytest.raises(ValueError, match=f"cable {j}'s attachment point is on the other side"):
         MujocoPlant(planar, "force").reset(across)
+
+
+def test_leaving_the_poses_the_pulleys_represent_ends_the_run_by_name():
+    """A run that takes an attachment point where the MJCF's pulleys are not the model (across a
+    fixed planar wheel's axis; closer to a swivelling wheel's exit point than twice the cable
+    guide's distance) ends as :class:`PlantDiverged` naming the cable, as the own plant's does
+    where the pulley model has no answer; ``reset`` refuses the same poses (``ValueError``)."""
+    from cdpr.sim import PlantDiverged
+
+    rng = np.random.default_rng(2052)
+    planar, _ = plant_robot(rng, "2T", 1)
+    j = int(mjcf_pulleys(planar).cables[0])
+    A, a = planar.anchors[j], planar.pulley_axes[j]
+    side = np.array([-a[1], a[0]])
+    home_side = np.sign((attachment_points(planar, planar.home())[j] - A) @ side)
+    across = A + 1.0 * a - home_side * 0.2 * side - planar.attachments[j]  # B_j in front of the pulley, across
+    geo_home, geo = geometry(planar, planar.home()), geometry(planar, across)
+    k = mjcf_pulleys(planar).cables
+    flipped = [int(i) for i in k if geo.swivel_angles[0, i] != geo_home.swivel_angles[0, i] or geo.status[0, i]]
+    assert j in flipped
+    plant = MujocoPlant(planar, "force")
+    plant.data.qpos[:2] = across
+    mujoco.mj_forward(plant.model, plant.data)
+    with pytest.raises(PlantDiverged, match=f"cable {flipped[0]}'s attachment point is across its pulley's axis"):
+        plant.advance(1e-3, Command(np.zeros(planar.n_cables), None, "force"))
+    with pytest.raises(ValueError, match="on the other side of its pulley's axis"):
+        plant.reset(across)
+
+    robot, _ = plant_robot(rng, "3T", 1)
+    i = int(mjcf_pulleys(robot).cables[0])
+    r, e = robot.pulley_radii[i], geometry(robot, robot.home()).swivel[0, i]
+    M = robot.anchors[i] + r * e
+    near = M + 1.5 * r * robot.pulley_axes[i] - robot.attachments[i]  # |B - M| = 1.5 r: free length 1.12 r
+    assert geometry(robot, near).status[0, i] == 0  # a pose of the model
+    plant = MujocoPlant(robot, "force")
+    plant.data.qpos[:3] = near
+    mujoco.mj_forward(plant.model, plant.data)
+    with pytest.raises(PlantDiverged, match=f"cable {i}'s attachment point is .* closer than twice"):
+        plant.advance(1e-3, Command(np.zeros(robot.n_cables), None, "force"))
+    with pytest.raises(ValueError, match=f"cable {i}'s free length .* is not more than twice"):
+        plant.reset(near)
 
 
 @pytest.mark.parametrize("motion", MOTIONS)

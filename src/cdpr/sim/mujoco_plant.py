@@ -33,12 +33,14 @@ import mujoco
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from .._model import robot_model
+from .._model import PULLEY_TOL, robot_model
+from .._spatial import lift_vectors
 from ..messages import MeasuredState, check_winch_mode
-from ..robot import CableRobot
+from ..pulleys import geometry_of, robot_pulleys
+from ..robot import CableRobot, pose_arrays
 from ._plant_kernels import com_wrench, mujoco_state_fault
 from .disturbance import Disturbance, NoDisturbance
-from .mjcf import mjcf_pulleys, pulley_joint_state, robot_to_mjcf
+from .mjcf import GUIDE, mjcf_pulleys, pulley_joint_state, robot_to_mjcf
 from .plant import Plant, PlantDiverged, _steps
 
 __all__ = ["MujocoPlant", "mujoco_messages"]
@@ -105,6 +107,7 @@ class MujocoPlant(Plant):
         # cable length = tendon length + shift (the straight part before each pulley, the length offsets)
         shift = robot.length_offsets - self._pulleys.upstream
         self._length_shift = shift if np.any(shift != 0.0) else None
+        self._pulley_limits = self._pulley_region() if robot.has_pulleys else None
         # one call into MuJoCo per control period with a disturbance (planar and point robots)
         self._state_spec = int(mujoco.mjtState.mjSTATE_FULLPHYSICS)
         self._control_spec = int(mujoco.mjtState.mjSTATE_CTRL | mujoco.mjtState.mjSTATE_QFRC_APPLIED)
@@ -250,6 +253,57 @@ class MujocoPlant(Plant):
         if not longest <= self.max_cable_length:
             raise PlantDiverged(f"cable {i} is {longest:.3g} m long at t = {self.time:.6g} s, longer than "
                                 f"physically possible here ({self.max_cable_length:.3g} m): the platform has escaped")
+        if self._pulley_limits is not None:
+            self._check_pulleys()
+
+    def _pulley_region(self) -> tuple[np.ndarray, ...]:
+        """What :meth:`_check_pulleys` needs, per pulley cable: the attachment sites' ids, the
+        anchors A and axes a (k, 3), the radii r (k,), the side ``e`` of each fixed planar wheel
+        at home (k, 3; zeros for swivelling ones) and the shortest free length squared the
+        MJCF's pulleys represent (k,): 0 (planar, B outside the wheel) or ``(2 g)^2`` with g the
+        cable guide's distance from the exit point (spatial, as :func:`~.mjcf.pulley_joint_state`)."""
+        robot, k = self.robot, self._pulleys.cables
+        sites = np.array([self.model.site(f"attach{i}").id for i in k], dtype=np.int64)
+        A, a = lift_vectors(robot.anchors)[k], lift_vectors(robot.pulley_axes)[k]
+        r = robot.pulley_radii[k]
+        if self._pulleys.swivelling:
+            side = np.zeros_like(A)
+            shortest = (2.0 * np.sqrt(GUIDE ** 2 - 1.0) * r) ** 2
+        else:
+            p, R, _ = pose_arrays(robot, robot.home())
+            B = p[0] + robot.attachments @ R[0].T
+            side = lift_vectors(geometry_of(robot.anchors, robot_pulleys(robot), B[None]).swivel[0])[k]
+            shortest = np.zeros_like(r)
+        return sites, A, a, r, side, shortest
+
+    def _check_pulleys(self) -> None:
+        """Raise :class:`PlantDiverged` where an attachment point has left the poses the MJCF's
+        pulleys represent faithfully: on a swivel axis (the model's singular pose), inside a
+        wheel, closer to its exit point than twice the cable guide's distance (spatial), or
+        across a fixed planar wheel's axis from its side at home.  B is MuJoCo's site position,
+        computed at the start of the last MuJoCo step."""
+        sites, A, a, r, side, shortest = self._pulley_limits  # type: ignore[misc]
+        q = self.data.site_xpos[sites] - A
+        h = np.einsum("ij,ij->i", q, a)
+        off = q - h[:, None] * a
+        rho = np.einsum("ij,ij->i", off, side) if not self._pulleys.swivelling else np.sqrt(
+            np.einsum("ij,ij->i", off, off))
+        free2 = h * h + rho * (rho - 2.0 * r)
+        bad = (rho <= PULLEY_TOL) | (free2 <= shortest)
+        if not bad.any():
+            return
+        j = int(np.argmax(bad))
+        i = int(self._pulleys.cables[j])
+        if rho[j] <= PULLEY_TOL:
+            why = ("across its pulley's axis from its side at home, where the planar model's wheel is fixed"
+                   if not self._pulleys.swivelling else "on its pulley's swivel axis (singular)")
+        elif free2[j] <= 0.0:
+            why = "inside its pulley's wheel"
+        else:
+            why = (f"{np.sqrt(free2[j]):.3g} m from its exit point, closer than twice the distance of the "
+                   f"model's cable guide ({0.5 * np.sqrt(shortest[j]):.3g} m)")
+        raise PlantDiverged(f"MuJoCo pulleys: cable {i}'s attachment point is {why} at t = {self.time:.6g} s; "
+                            "the MuJoCo plant does not represent that pose (docs/pulleys.md, 'In the MuJoCo plant')")
 
     def cable_tensions(self):
         mujoco.mj_forward(self.model, self.data)
