@@ -21,7 +21,7 @@ from cdpr.control import Command, FeedbackLinearizationController, QuinticTrajec
 from cdpr.pulleys import pulley_geometry  # noqa: E402
 from cdpr.robot import perturb_pose, pose_arrays  # noqa: E402
 from cdpr.sim import SinusoidDisturbance, make_plant, robot_to_mjcf, simulate  # noqa: E402
-from cdpr.sim.mjcf import GUIDE, home_qpos, mjcf_pulleys, pulley_joint_state  # noqa: E402
+from cdpr.sim.mjcf import GUIDE, PLANAR_WRAP_MAX, home_qpos, mjcf_pulleys, pulley_joint_state  # noqa: E402
 from cdpr.sim.mujoco_plant import MujocoPlant  # noqa: E402
 
 from conftest import random_pose, random_robot, with_pulleys  # noqa: E402
@@ -49,16 +49,14 @@ def geometry(robot, pose):
 
 
 def plant_poses(rng, robot, count, tries=400):
-    """Up to ``count`` random poses the MuJoCo plant takes (planar: every B on its wheel's side at
-    home), from at most ``tries`` draws: a planar robot whose home pose has an attachment point
-    across a pulley's axis from the poses near the origin gets fewer (see :func:`plant_robot`)."""
-    home_side = geometry(robot, robot.home()).swivel_angles[0]
+    """Up to ``count`` random poses the MuJoCo plant takes (planar: no wrap beyond
+    ``PLANAR_WRAP_MAX``), from at most ``tries`` draws (see :func:`plant_robot`)."""
     out = []
     for _ in range(tries):
         if len(out) == count:
             break
         x = random_pose(rng, robot)
-        if robot.motion.dim == 3 or np.all(geometry(robot, x).swivel_angles[0] == home_side):
+        if robot.motion.dim == 3 or np.all(geometry(robot, x).wrap_angles[0] <= PLANAR_WRAP_MAX):
             out.append(x)
     return out
 
@@ -217,6 +215,27 @@ def test_own_plant_and_mujoco_agree_with_pulleys(name, mode):
             assert diff < 1e-9, diff
 
 
+@pytest.mark.parametrize("name", ["pulleys_spatial_pulleys", "pulleys_tracking_point"])
+def test_shipped_pulley_cases_agree_on_both_plants(name):
+    """The pulley study's cases (plant.robot with pulleys: IPAnema 2 controlled with the pulley
+    model, the paper's robot controlled with point anchors) run for 1 s on the own plant and on
+    MuJoCo: the peak position errors in the metrics window agree to 5 % and the poses to 5 % of
+    that peak, the tensions to 1 % of their peak.  Measured over the full 2 s: peaks 0.0012 %
+    apart (IPAnema 2) and equal (the paper's robot), poses 1.5e-7 m and 2e-15 m apart."""
+    from cdpr.cases import load_case, run_case
+
+    case = load_case(name)
+    start = case.metrics_window[0]
+    own, muj = (run_case(case, plant=kind, duration=1.0) for kind in ("own", "mujoco"))
+    assert own.completed and muj.completed, (own.message, muj.message)
+    window = own.window(start, 1.0)
+    peak_own, peak_muj = own.position_error[window].max(), muj.position_error[window].max()
+    assert peak_own > 1e-5
+    assert abs(peak_muj - peak_own) <= 0.05 * peak_own, (peak_own, peak_muj)
+    assert np.abs(own.pose - muj.pose).max() <= 0.05 * peak_own
+    assert np.abs(own.actual - muj.actual).max() <= 0.01 * np.abs(own.actual).max()
+
+
 @pytest.mark.parametrize("motion", ["3T", "3R3T", "1R2T"])
 def test_static_equilibrium_at_the_models_rest_lengths(motion):
     """The platform held by length-mode winches at the rest lengths the pulley model gives for
@@ -252,9 +271,8 @@ def test_static_equilibrium_at_the_models_rest_lengths(motion):
 
 
 def test_a_pose_the_pulleys_cannot_take_is_refused_by_name():
-    """Reset to a pose where an attachment point is on a swivel axis (spatial), or on the other
-    side of a fixed planar wheel's axis than at home: ``ValueError`` naming the cable, and the
-    plant is left as it was."""
+    """Reset to a pose where an attachment point is on a swivel axis (spatial, planar):
+    ``ValueError`` naming the cable, and the plant is left as it was."""
     rng = np.random.default_rng(2051)
     robot = pulley_robot(rng, "3T")
     i = int(mjcf_pulleys(robot).cables[0])
@@ -267,18 +285,19 @@ def test_a_pose_the_pulleys_cannot_take_is_refused_by_name():
     planar = pulley_robot(rng, "2T")
     j = int(mjcf_pulleys(planar).cables[0])
     A, a = planar.anchors[j], planar.pulley_axes[j]
-    side = np.array([-a[1], a[0]])
-    home_side = np.sign((planar.home()[:2] - A) @ side)
-    across = A + 1.0 * a - home_side * 0.2 * side  # in front of the pulley, across its axis
-    with pytest.raises(ValueError, match=f"cable {j}'s attachment point is on the other side"):
-        MujocoPlant(planar, "force").reset(across)
+    e = geometry(planar, planar.home()).swivel[0, j]
+    behind = A - 1.0 * a + 1e-13 * e - planar.attachments[j]  # B_j on the axis, behind the pulley
+    with pytest.raises(ValueError, match=f"cable {j}'s pulley: singular"):
+        MujocoPlant(planar, "force").reset(behind)
 
 
 def test_leaving_the_poses_the_pulleys_represent_ends_the_run_by_name():
-    """A run that takes an attachment point where the MJCF's pulleys are not the model (across a
-    fixed planar wheel's axis; closer to a swivelling wheel's exit point than twice the cable
-    guide's distance) ends as :class:`PlantDiverged` naming the cable, as the own plant's does
-    where the pulley model has no answer; ``reset`` refuses the same poses (``ValueError``)."""
+    """A planar attachment point that crosses its pulley's axis flips the wheel over to its side
+    (MuJoCo's lengths are the model's after the control period; a reset there places it so).
+    A run that takes an attachment point where the MJCF's pulleys are not the model (a planar
+    wrap beyond ``PLANAR_WRAP_MAX``; closer to a swivelling wheel's exit point than twice the
+    cable guide's distance) ends as :class:`PlantDiverged` naming the cable, as the own plant's
+    does where the pulley model has no answer; ``reset`` refuses the same poses (``ValueError``)."""
     from cdpr.sim import PlantDiverged
 
     rng = np.random.default_rng(2052)
@@ -295,10 +314,30 @@ def test_leaving_the_poses_the_pulleys_represent_ends_the_run_by_name():
     plant = MujocoPlant(planar, "force")
     plant.data.qpos[:2] = across
     mujoco.mj_forward(plant.model, plant.data)
-    with pytest.raises(PlantDiverged, match=f"cable {flipped[0]}'s attachment point is across its pulley's axis"):
+    assert abs(cable_lengths_in_mujoco(plant)[j] - planar.cable_lengths(across)[j]) > 1e-5  # on the wrong side
+    plant.advance(1e-3, Command(np.zeros(planar.n_cables), None, "force"))  # the wheels flip over
+    mujoco.mj_forward(plant.model, plant.data)
+    x = plant.state().pose
+    np.testing.assert_allclose(cable_lengths_in_mujoco(plant), planar.cable_lengths(x), rtol=0, atol=1e-9)
+    fresh = MujocoPlant(planar, "force")
+    fresh.reset(across)  # the wheels on B's sides from the start
+    np.testing.assert_allclose(cable_lengths_in_mujoco(fresh), planar.cable_lengths(across), rtol=0, atol=1e-9)
+    # B close behind the wheel: a wrap of 4.0 to 4.1 rad, beyond what the fixed wheel represents
+    r, e = planar.pulley_radii[j], geo_home.swivel[0, j]
+    for psi in np.linspace(-np.pi, 0.0, 2001):
+        behind = A + r * e + 1.3 * r * (np.cos(psi) * a + np.sin(psi) * e) - planar.attachments[j]
+        g = geometry(planar, behind)
+        if g.status[0, j] == 0 and PLANAR_WRAP_MAX < g.wrap_angles[0, j] < 4.09:
+            break
+    else:  # pragma: no cover - the sweep crosses the range
+        pytest.fail("no pose wraps the wheel by 4.0 to 4.09 rad")
+    plant.reset(planar.home())
+    plant.data.qpos[:2] = behind
+    mujoco.mj_forward(plant.model, plant.data)
+    with pytest.raises(PlantDiverged, match=f"cable {j} is wrapped 4.0.* rad around its wheel"):
         plant.advance(1e-3, Command(np.zeros(planar.n_cables), None, "force"))
-    with pytest.raises(ValueError, match="on the other side of its pulley's axis"):
-        plant.reset(across)
+    with pytest.raises(ValueError, match=f"cable {j}'s wrap angle 4.0.* rad is more than"):
+        plant.reset(behind)
 
     robot, _ = plant_robot(rng, "3T", 1)
     i = int(mjcf_pulleys(robot).cables[0])

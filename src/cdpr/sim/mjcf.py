@@ -21,7 +21,8 @@ at the reference direction ``robot.pulley_references``, so that its angle is the
 swivel angle) and carries a cable guide, a site on an arm that turns about the wheel's axle
 (a hinge through M along b, whose angle is the wrap angle at equilibrium) at ``R = GUIDE r``
 from M: the tendon goes from the wheel through the guide to the attachment.  Planar robots:
-the wheel is fixed in the plane on the side of B at the home pose.  The tendon's length is
+the wheel is fixed in the plane on B's side of the axis (at the home pose here; the plant moves
+it over when B crosses the axis, as the model's planar pulley flips).  The tendon's length is
 ``l - length_offset + s``; in ``length`` mode the actuator is ``<general>`` with the bias
 ``k_i (s - length_offset)`` so that ``ctrl`` is still the model's rest length.  So is a
 point anchor's with a nonzero ``length_offset`` (``s = 0``).
@@ -51,7 +52,7 @@ from ..robot import CableRobot, pose_arrays
 
 __all__ = ["robot_to_mjcf", "home_qpos", "BIG_FORCE", "MjcfPulleys", "mjcf_pulleys", "pulley_joint_state",
            "swivel_dynamics", "UPSTREAM", "GUIDE", "SIDE_SPATIAL", "SIDE_PLANAR", "SWIVEL_OMEGA",
-           "SWIVEL_MASS"]
+           "SWIVEL_MASS", "PLANAR_WRAP_MAX", "planar_wheel"]
 
 BIG_FORCE = 1e9
 
@@ -65,6 +66,10 @@ GUIDE = 1.25
 #: docs/pulleys.md)
 SIDE_SPATIAL = 1.9
 SIDE_PLANAR = 2.0
+#: the largest wrap angle a fixed planar wheel represents, rad: with the side site at
+#: :data:`SIDE_PLANAR` MuJoCo wraps the wrong way from 4.10 rad on (B close behind the wheel);
+#: the swivelling wheels with their guide were measured right up to 4.17 rad, the most sampled
+PLANAR_WRAP_MAX = 4.0
 #: the highest natural frequency of a swivel or a guide, rad/s, at the cable's tension cap
 #: (``tension_max``); at most ``SWIVEL_STEP / timestep``
 SWIVEL_OMEGA = 10000.0
@@ -131,7 +136,8 @@ def pulley_joint_state(robot: CableRobot, pose: ArrayLike, twist: ArrayLike | No
     A pose the MuJoCo model's pulleys cannot take is a ``ValueError`` naming the cable: one
     where a pulley is singular or invalid (docs/pulleys.md), where an attachment point is
     within twice the guide distance (``0.75 r``) of its exit point (spatial), or where it is
-    on the other side of its pulley's axis than at the home pose (planar: the wheel is fixed)."""
+    wrapped by more than :data:`PLANAR_WRAP_MAX` around a planar wheel (which the plant
+    keeps fixed on B's side of the axis, :func:`planar_wheel`)."""
     layout = mjcf_pulleys(robot)
     if not robot.has_pulleys:
         return np.zeros(0), np.zeros(0)
@@ -143,11 +149,11 @@ def pulley_joint_state(robot: CableRobot, pose: ArrayLike, twist: ArrayLike | No
         if status != PULLEY_OK:
             raise ValueError(f"MuJoCo pulleys: cable {i}'s pulley: {STATUS_TEXT[status]}")
     if not layout.swivelling:
-        side = _pulley_geometry(robot, robot.home())[0].swivel_angles[0]
-        flipped = [i for i in k if geo.swivel_angles[0, i] != side[i]]
-        if flipped:
-            raise ValueError(f"MuJoCo pulleys: cable {flipped[0]}'s attachment point is on the other side of its "
-                             "pulley's axis than at the home pose, where the planar model's wheel is fixed")
+        wrapped = [i for i in k if geo.wrap_angles[0, i] > PLANAR_WRAP_MAX]
+        if wrapped:
+            raise ValueError(f"MuJoCo pulleys: cable {wrapped[0]}'s wrap angle {geo.wrap_angles[0, wrapped[0]]:.4g} "
+                             f"rad is more than a fixed planar wheel represents ({PLANAR_WRAP_MAX} rad, "
+                             "docs/pulleys.md)")
         return np.zeros(0), np.zeros(0)
     guide = np.sqrt(GUIDE ** 2 - 1.0) * robot.pulley_radii
     for i in k:
@@ -169,6 +175,17 @@ def pulley_joint_state(robot: CableRobot, pose: ArrayLike, twist: ArrayLike | No
         qd[0::2] = np.einsum("ij,ij->i", b, Bdot[k]) / rho
         qd[1::2] = -np.einsum("ij,ij->i", n, Bdot[k]) / geo.free_lengths[0, k]
     return q, qd
+
+
+def planar_wheel(anchor: NDArray[np.float64], axis: NDArray[np.float64], side: NDArray[np.float64],
+                 radius: float) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """A fixed planar wheel on the side ``side`` (unit, 3-D, perpendicular to the axis, in the
+    plane) of its axis: (the wheel's centre ``M = A + r e`` (3,), its ``quat`` (w x y z, 4,)
+    for the frame ``(a, e, a x e)``, its side site's position (3,)), m, in the base frame."""
+    M = anchor + radius * side
+    qx, qy, qz, qw = Rotation.from_matrix(np.stack([axis, side, np.cross(axis, side)], axis=1)).as_quat()
+    site = M + 2.0 * radius * (np.sin(SIDE_PLANAR) * axis - np.cos(SIDE_PLANAR) * side)
+    return M, np.array([qw, qx, qy, qz]), site
 
 
 def _frame(x: NDArray[np.float64], y: NDArray[np.float64]) -> str:
@@ -248,13 +265,10 @@ def _pulley_parts(robot: CableRobot, timestep: float) -> tuple[list[str], list[s
             paths[i] = [f'<site site="upstream{i}"/>', f'<geom geom="wheel{i}" sidesite="side{i}"/>',
                         f'<site site="guide{i}"/>', f'<site site="attach{i}"/>']
         else:
-            side = SIDE_PLANAR
-            e = home_e[i]
-            M = A + r * e
+            M, quat, side_site = planar_wheel(A, a, home_e[i], r)
             bodies += [
-                f'    <geom name="wheel{i}" pos="{_f(M)}" quat="{_frame(a, e)}" {wheel}/>',
-                f'    <site name="side{i}" pos="{_f(M + 2 * r * (np.sin(side) * a - np.cos(side) * e))}" '
-                f'size="{0.05 * r:.6g}" rgba="0.5 0.5 0.5 0.3"/>',
+                f'    <geom name="wheel{i}" pos="{_f(M)}" quat="{_f(quat)}" {wheel}/>',
+                f'    <site name="side{i}" pos="{_f(side_site)}" size="{0.05 * r:.6g}" rgba="0.5 0.5 0.5 0.3"/>',
             ]
             paths[i] = [f'<site site="upstream{i}"/>', f'<geom geom="wheel{i}" sidesite="side{i}"/>',
                         f'<site site="attach{i}"/>']

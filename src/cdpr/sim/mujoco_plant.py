@@ -27,6 +27,7 @@ warning text goes to this module's handler (:func:`mujoco_messages`), never to t
 from __future__ import annotations
 
 import collections
+import math
 import threading
 
 import mujoco
@@ -40,7 +41,7 @@ from ..pulleys import geometry_of, robot_pulleys
 from ..robot import CableRobot, pose_arrays
 from ._plant_kernels import com_wrench, mujoco_state_fault
 from .disturbance import Disturbance, NoDisturbance
-from .mjcf import GUIDE, mjcf_pulleys, pulley_joint_state, robot_to_mjcf
+from .mjcf import GUIDE, PLANAR_WRAP_MAX, mjcf_pulleys, planar_wheel, pulley_joint_state, robot_to_mjcf
 from .plant import Plant, PlantDiverged, _steps
 
 __all__ = ["MujocoPlant", "mujoco_messages"]
@@ -127,6 +128,9 @@ class MujocoPlant(Plant):
         # the swivels and guides where the pulley model has them, moving with it (a pose the pulleys cannot take
         # is refused before anything changes)
         hinges = pulley_joint_state(self.robot, x, v)
+        if self._pulley_limits is not None and not self._pulleys.swivelling:
+            for j, e in enumerate(self._planar_sides(x)):
+                self._place_wheel(j, e)
         d = self.data
         mujoco.mj_resetData(self.model, d)  # also the warning counters
         self._applied = False
@@ -256,54 +260,101 @@ class MujocoPlant(Plant):
         if self._pulley_limits is not None:
             self._check_pulleys()
 
-    def _pulley_region(self) -> tuple[np.ndarray, ...]:
-        """What :meth:`_check_pulleys` needs, per pulley cable: the attachment sites' ids, the
-        anchors A and axes a (k, 3), the radii r (k,), the side ``e`` of each fixed planar wheel
-        at home (k, 3; zeros for swivelling ones) and the shortest free length squared the
-        MJCF's pulleys represent (k,): 0 (planar, B outside the wheel) or ``(2 g)^2`` with g the
-        cable guide's distance from the exit point (spatial, as :func:`~.mjcf.pulley_joint_state`)."""
-        robot, k = self.robot, self._pulleys.cables
-        sites = np.array([self.model.site(f"attach{i}").id for i in k], dtype=np.int64)
+    def _pulley_region(self) -> tuple[list, ...]:
+        """What :meth:`_check_pulleys` needs, per pulley cable, as Python lists (its loop over
+        scalars is several times faster than NumPy on a few cables): the attachment sites' ids;
+        the anchors A, the axes a and, for planar wheels, the side ``e`` each wheel is on now
+        (3-lists; :meth:`_place_wheel` changes it); the radii r; the shortest free length squared
+        the MJCF's pulleys represent: 0 (planar, B outside the wheel) or ``(2 g)^2`` with g the
+        cable guide's distance from the exit point (spatial, as :func:`~.mjcf.pulley_joint_state`);
+        the planar wheels' geom and side-site ids."""
+        robot, k, model = self.robot, self._pulleys.cables, self.model
+        sites = [int(model.site(f"attach{i}").id) for i in k]
         A, a = lift_vectors(robot.anchors)[k], lift_vectors(robot.pulley_axes)[k]
         r = robot.pulley_radii[k]
         if self._pulleys.swivelling:
             side = np.zeros_like(A)
             shortest = (2.0 * np.sqrt(GUIDE ** 2 - 1.0) * r) ** 2
+            wheels, side_sites = [], []
         else:
-            p, R, _ = pose_arrays(robot, robot.home())
-            B = p[0] + robot.attachments @ R[0].T
-            side = lift_vectors(geometry_of(robot.anchors, robot_pulleys(robot), B[None]).swivel[0])[k]
+            side = self._planar_sides(robot.home())
             shortest = np.zeros_like(r)
-        return sites, A, a, r, side, shortest
+            wheels = [int(model.geom(f"wheel{i}").id) for i in k]
+            side_sites = [int(model.site(f"side{i}").id) for i in k]
+        return sites, A.tolist(), a.tolist(), side.tolist(), r.tolist(), shortest.tolist(), wheels, side_sites
+
+    def _planar_sides(self, pose: np.ndarray) -> np.ndarray:
+        """The side ``e`` (k, 3) of each planar pulley's axis that B is on at ``pose``."""
+        robot = self.robot
+        p, R, _ = pose_arrays(robot, pose)
+        B = p[0] + robot.attachments @ R[0].T
+        return lift_vectors(geometry_of(robot.anchors, robot_pulleys(robot), B[None]).swivel[0])[self._pulleys.cables]
+
+    def _place_wheel(self, j: int, side) -> None:
+        """Put planar pulley j's wheel and side site on the side ``side`` (3,) of its axis
+        (model parameters MuJoCo reads at every step: :func:`~.mjcf.planar_wheel`)."""
+        limits = self._pulley_limits
+        assert limits is not None
+        _, anchors, axes, sides, radii, _, wheels, side_sites = limits
+        e = np.asarray(side, dtype=float)
+        M, quat, site = planar_wheel(np.asarray(anchors[j]), np.asarray(axes[j]), e, radii[j])
+        self.model.geom_pos[wheels[j]] = M
+        self.model.geom_quat[wheels[j]] = quat
+        self.model.site_pos[side_sites[j]] = site
+        sides[j] = e.tolist()
 
     def _check_pulleys(self) -> None:
         """Raise :class:`PlantDiverged` where an attachment point has left the poses the MJCF's
         pulleys represent faithfully: on a swivel axis (the model's singular pose), inside a
         wheel, closer to its exit point than twice the cable guide's distance (spatial), or
-        across a fixed planar wheel's axis from its side at home.  B is MuJoCo's site position,
-        computed at the start of the last MuJoCo step."""
-        sites, A, a, r, side, shortest = self._pulley_limits  # type: ignore[misc]
-        q = self.data.site_xpos[sites] - A
-        h = np.einsum("ij,ij->i", q, a)
-        off = q - h[:, None] * a
-        rho = np.einsum("ij,ij->i", off, side) if not self._pulleys.swivelling else np.sqrt(
-            np.einsum("ij,ij->i", off, off))
-        free2 = h * h + rho * (rho - 2.0 * r)
-        bad = (rho <= PULLEY_TOL) | (free2 <= shortest)
-        if not bad.any():
-            return
-        j = int(np.argmax(bad))
-        i = int(self._pulleys.cables[j])
-        if rho[j] <= PULLEY_TOL:
-            why = ("across its pulley's axis from its side at home, where the planar model's wheel is fixed"
-                   if not self._pulleys.swivelling else "on its pulley's swivel axis (singular)")
-        elif free2[j] <= 0.0:
-            why = "inside its pulley's wheel"
-        else:
-            why = (f"{np.sqrt(free2[j]):.3g} m from its exit point, closer than twice the distance of the "
-                   f"model's cable guide ({0.5 * np.sqrt(shortest[j]):.3g} m)")
-        raise PlantDiverged(f"MuJoCo pulleys: cable {i}'s attachment point is {why} at t = {self.time:.6g} s; "
-                            "the MuJoCo plant does not represent that pose (docs/pulleys.md, 'In the MuJoCo plant')")
+        wrapping a planar wheel by more than :data:`~.mjcf.PLANAR_WRAP_MAX`.  A planar wheel
+        whose B has crossed its axis is moved over to B's side first (:meth:`_place_wheel`),
+        as the model's planar pulley flips: MuJoCo's next step wraps it there.  B is MuJoCo's
+        site position, computed at the start of the last MuJoCo step, so the flip comes up to
+        one control period after the crossing (the tendon is straight from the upstream site
+        meanwhile where B crossed in front of the anchor: shorter than the model's by about
+        ``1.5 r theta^2 / 2``, theta B's angle from the axis seen from A).  Measured: 18 us a control
+        period for 8 pulleys on the loaded 2-core development machine (a NumPy version: 80 us)."""
+        sites, anchors, axes, sides, radii, shortest, _, _ = self._pulley_limits  # type: ignore[misc]
+        points = self.data.site_xpos[sites].tolist()
+        planar = not self._pulleys.swivelling
+        for j in range(len(sites)):
+            (bx, by, bz), (ax, ay, az), (ux, uy, uz) = points[j], anchors[j], axes[j]
+            qx, qy, qz = bx - ax, by - ay, bz - az
+            h = qx * ux + qy * uy + qz * uz
+            ox, oy, oz = qx - h * ux, qy - h * uy, qz - h * uz
+            if planar:  # signed: negative across the axis
+                ex, ey, ez = sides[j]
+                rho = ox * ex + oy * ey + oz * ez
+                if rho < -PULLEY_TOL:  # B crossed the axis: the wheel flips over to its side, as the model's
+                    self._place_wheel(j, [-ex, -ey, -ez])
+                    rho = -rho
+            else:
+                rho = math.sqrt(ox * ox + oy * oy + oz * oz)
+            r = radii[j]
+            free2 = h * h + rho * (rho - 2.0 * r)
+            if rho > PULLEY_TOL and free2 > shortest[j]:
+                if not planar or h >= 0.0:  # a wrap over pi has B behind the anchor
+                    continue
+                free = math.sqrt(free2)  # (cos, sin) of the wrap angle: the tangent t (docs/pulleys.md)
+                beta = math.atan2(free * (rho - r) + r * h, free * h - r * (rho - r)) % (2.0 * math.pi)
+                if beta <= PLANAR_WRAP_MAX:
+                    continue
+            i = int(self._pulleys.cables[j])
+            if rho > PULLEY_TOL and free2 > shortest[j]:
+                why = (f"wrapped {beta:.4g} rad around its wheel, more than a fixed planar wheel represents "
+                       f"({PLANAR_WRAP_MAX} rad)")
+                raise PlantDiverged(f"MuJoCo pulleys: cable {i} is {why} at t = {self.time:.6g} s; the MuJoCo plant "
+                                    "does not represent that pose (docs/pulleys.md, 'In the MuJoCo plant')")
+            if rho <= PULLEY_TOL:
+                why = "on its pulley's swivel axis (singular)"
+            elif free2 <= 0.0:
+                why = "inside its pulley's wheel"
+            else:
+                why = (f"{math.sqrt(free2):.3g} m from its exit point, closer than twice the distance of the "
+                       f"model's cable guide ({0.5 * math.sqrt(shortest[j]):.3g} m)")
+            raise PlantDiverged(f"MuJoCo pulleys: cable {i}'s attachment point is {why} at t = {self.time:.6g} s; "
+                                "the MuJoCo plant does not represent that pose (docs/pulleys.md, 'In the MuJoCo plant')")
 
     def cable_tensions(self):
         mujoco.mj_forward(self.model, self.data)
