@@ -23,7 +23,6 @@ from cdpr.robot import perturb_pose, pose_arrays  # noqa: E402
 from cdpr.sim import SinusoidDisturbance, make_plant, robot_to_mjcf, simulate  # noqa: E402
 from cdpr.sim.mjcf import GUIDE, PLANAR_WRAP_MAX, home_qpos, mjcf_pulleys, pulley_joint_state  # noqa: E402
 from cdpr.sim.mujoco_plant import MujocoPlant  # noqa: E402
-
 from conftest import random_pose, random_robot, with_pulleys  # noqa: E402
 
 
@@ -178,13 +177,13 @@ def test_hinge_rates_at_reset_follow_the_models_angles():
         np.testing.assert_allclose(plant.state().twist, v, rtol=0, atol=1e-14)
 
 
-def _closed_loop(robot, kind, mode, disturbance):
+def _closed_loop(robot, kind, mode, disturbance, step=1e-4):
     x0 = robot.home()
     end = x0.copy()
     end[: robot.motion.dim] += 0.05
     traj = QuinticTrajectory(robot.motion, x0, end, 0.3)
     ctl = FeedbackLinearizationController(robot, traj, kp=100, kd=20, tension_method="lp", winch_mode=mode)
-    res = simulate(ctl, make_plant(kind, robot, mode, 1e-4, disturbance), 0.4, 1e-3)
+    res = simulate(ctl, make_plant(kind, robot, mode, step, disturbance), 0.4, 1e-3)
     assert res.completed and res.solver_failures == 0, res.message
     return res
 
@@ -194,25 +193,25 @@ def _closed_loop(robot, kind, mode, disturbance):
 def test_own_plant_and_mujoco_agree_with_pulleys(name, mode):
     """A zoo robot with seeded random pulleys, the pulley model's controller tracking a 5 cm
     move for 0.4 s on both plants, without and with a disturbance: the peak position errors
-    agree to 5 % and the two runs' poses to 5 % of the peak error.  Measured (seeded): 0.01 %
-    to 2.2 % on the peaks; the difference is the swivels' and guides' small lag behind the
-    cable in MuJoCo (the own plant's pulleys follow the cable exactly).  The planar robot's
-    wheels are fixed, as the model's are where no attachment point crosses a swivel axis: the
-    plants agree to rounding there (1e-9 m), as they do without pulleys."""
+    agree to 5 % and the two runs' poses to 5 % of the peak error.  The differences are the
+    swivels' and guides' small lag behind the cable in MuJoCo (the own plant's pulleys follow
+    the cable exactly).  On the planar robot an attachment point crosses a pulley's axis behind
+    its anchor, where the model's pulley flips and the cable direction jumps: MuJoCo flips the
+    wheel at the crossing, in a step split there, and the own plant's RK4 steps across the jump
+    (1e-4 s: 6.7e-6 m from its own 1e-6 s run, where MuJoCo's is 4.8e-9 m), so the own plant
+    runs at 1e-5 s there (6.1e-7 m).  Measured: peaks 0.00007 % to 2.3 % apart."""
     rng = np.random.default_rng(2031)
     robot = with_pulleys(rng, cdpr.models.load(name))
     amp = np.zeros(robot.dof)
     amp[1] = 5.0
     for dist in (None, SinusoidDisturbance(amp, 2.0, 0.0, 10.0)):
-        own = _closed_loop(robot, "own", mode, dist)
+        own = _closed_loop(robot, "own", mode, dist, 1e-5 if robot.motion.dim == 2 else 1e-4)
         muj = _closed_loop(robot, "mujoco", mode, dist)
         peak_own, peak_muj = own.position_error.max(), muj.position_error.max()
         assert peak_own > 1e-5  # it really tracked something
         assert abs(peak_muj - peak_own) <= 0.05 * peak_own, (peak_own, peak_muj)
         diff = np.abs(own.pose - muj.pose).max()
         assert diff <= 0.05 * peak_own, (diff, peak_own)
-        if robot.motion.dim == 2 and dist is None:
-            assert diff < 1e-9, diff
 
 
 @pytest.mark.parametrize("name", ["pulleys_spatial_pulleys", "pulleys_tracking_point"])
@@ -234,6 +233,8 @@ def test_shipped_pulley_cases_agree_on_both_plants(name):
     assert abs(peak_muj - peak_own) <= 0.05 * peak_own, (peak_own, peak_muj)
     assert np.abs(own.pose - muj.pose).max() <= 0.05 * peak_own
     assert np.abs(own.actual - muj.actual).max() <= 0.01 * np.abs(own.actual).max()
+    if own.motion == "1R2T":  # fixed wheels that no attachment point crosses: exact, as without pulleys
+        assert np.abs(own.pose - muj.pose).max() < 1e-9
 
 
 @pytest.mark.parametrize("motion", ["3T", "3R3T", "1R2T"])

@@ -210,10 +210,13 @@ def swivel_dynamics(robot: CableRobot, timestep: float) -> tuple[NDArray[np.floa
     ``T g (1 + g / |B - S|)`` (g the guide distance, S the guide) and the swivel back to B
     with ``T rho_B rho_S / |B - S|`` (rho the distances from the swivel axis): at most
     ``2 T g`` and ``2 T (2 r + g)`` while B is more than ``2 r + g`` from the guide.  The
-    inertias put those highest stiffnesses, at the tension cap, at the frequency
-    ``omega = min(SWIVEL_OMEGA, 0.3 / timestep)``; the dampings make the motion critically
-    damped at a hundredth of the cap (``c = 2 I omega / 10``), so that the damping's rate
-    ``c / I = omega / 5`` is no stiffer for RK4 than the springs."""
+    inertias put those highest stiffnesses, at the tension cap T_c (:func:`_tension_cap`), at
+    the frequency ``omega = min(SWIVEL_OMEGA, SWIVEL_STEP / timestep)``: an RK4 step turns
+    their phase by at most ``SWIVEL_STEP`` = 1 rad there (stable to 2.8, so up to about 8 T_c).
+    The dampings ``c = 2 SWIVEL_ZETA omega I`` give the damping ratio ``SWIVEL_ZETA`` = 0.01 at
+    T_c (``0.01 sqrt(T_c / T)`` at T); the amplitude decays as ``exp(-c t / (2 I))`` =
+    ``exp(-100 t)`` at any tension.  The swivel's damping covers the guide's inertia too (the
+    guide turns with it).  Measured effect: docs/pulleys.md, "In the MuJoCo plant"."""
     k = robot.pulley_radii > 0.0
     r = robot.pulley_radii[k]
     g = np.sqrt(GUIDE ** 2 - 1.0) * r

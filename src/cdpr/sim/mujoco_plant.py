@@ -113,6 +113,7 @@ class MujocoPlant(Plant):
         self._state_spec = int(mujoco.mjtState.mjSTATE_FULLPHYSICS)
         self._control_spec = int(mujoco.mjtState.mjSTATE_CTRL | mujoco.mjtState.mjSTATE_QFRC_APPLIED)
         self._state0 = np.empty((1, mujoco.mj_stateSize(self.model, self._state_spec)))
+        self._flip_state = np.empty(self._state0.shape[1])  # before a step in which a planar wheel may flip
         self._control = np.zeros((1, 0, self.model.nu + self.model.nv))
         self._block: tuple | None = None  # the disturbance evaluated ahead (see _disturbance_over)
         self._rollout = None if _Rollout is None else _Rollout(nthread=0)  # runs on the calling thread
@@ -198,8 +199,22 @@ class MujocoPlant(Plant):
     def advance(self, duration, command):
         cmd = self._check_mode(command)
         k = _steps(duration, self.step)
-        d, model = self.data, self.model
         wext = self._disturbance_over(k)
+        if self._wheel_flip_ahead(k):  # step by step, a wheel flipped where its B crosses the axis
+            start = self.time
+            for s in range(k):
+                self._step_flipping_wheels(cmd, None if wext is None else wext[s:s + 1])
+                self.time = start + (s + 1) * self.step
+                self._check_pulleys()
+        else:
+            self._run_steps(cmd, wext, k)
+            self.time += k * self.step
+        self._check_after_steps()
+
+    def _run_steps(self, cmd: np.ndarray, wext: np.ndarray | None, k: int) -> None:
+        """k MuJoCo steps holding the command ``cmd`` (nu,), the disturbance ``wext`` (k, m) or
+        none (see the module)."""
+        d, model = self.data, self.model
         if wext is None:
             if self._applied:
                 d.qfrc_applied[:] = 0.0
@@ -216,8 +231,65 @@ class MujocoPlant(Plant):
             for s in range(k):
                 d.xfrc_applied[body] = com_wrench(rm.motion, rm.idx, rm.com, d.qpos, wext[s])
                 mujoco.mj_step(model, d)
-        self.time += k * self.step
-        self._check_after_steps()
+
+    def _planar_distances(self) -> list[float]:
+        """Each planar pulley's B distance from its axis on its wheel's side (m; negative
+        across), at MuJoCo's present site positions."""
+        sites, anchors, _, sides, _, _, _, _ = self._pulley_limits  # type: ignore[misc]
+        return [(bx - ax) * ex + (by - ay) * ey
+                for (bx, by, _), (ax, ay, _), (ex, ey, _) in zip(self.data.site_xpos[sites].tolist(), anchors, sides)]
+
+    def _step_flipping_wheels(self, cmd: np.ndarray, wext: np.ndarray | None) -> None:
+        """One MuJoCo step; where a planar pulley's B crosses its axis in it, the step again in
+        two parts, the wheel flipped over to B's side between them, at the crossing (its time
+        interpolated linearly in B's distance from the axis), as the model's pulley flips."""
+        model, d = self.model, self.data
+        mujoco.mj_kinematics(model, d)
+        before = self._planar_distances()
+        state = self._flip_state
+        mujoco.mj_getState(model, d, state, self._state_spec)
+        self._run_steps(cmd, wext, 1)
+        mujoco.mj_kinematics(model, d)
+        after = self._planar_distances()
+        crossing = [(b / (b - a), j) for j, (b, a) in enumerate(zip(before, after)) if b > 0.0 > a]
+        if not crossing:
+            return
+        fraction, j = min(crossing)
+        mujoco.mj_setState(model, d, state, self._state_spec)
+        sides = self._pulley_limits[3]  # type: ignore[index]
+        try:
+            model.opt.timestep = fraction * self.step
+            self._run_steps(cmd, wext, 1)
+            self._place_wheel(j, [-v for v in sides[j]])
+            model.opt.timestep = (1.0 - fraction) * self.step
+            self._run_steps(cmd, wext, 1)
+        finally:
+            model.opt.timestep = self.step
+        mujoco.mj_kinematics(model, d)
+
+    def _wheel_flip_ahead(self, k: int) -> bool:
+        """Whether an attachment point of a planar pulley, moving at its present velocity, reaches
+        its axis within twice the next k steps: :meth:`advance` then checks the pulleys after
+        every MuJoCo step rather than once, so that the wheel flips within a step of the crossing
+        (where B crosses behind the anchor the model's cable direction jumps there: a period's
+        lag was measured to move a tracking error's peak by 7 %)."""
+        limits = self._pulley_limits
+        if limits is None or self._pulleys.swivelling:
+            return False
+        sites, anchors, _, sides, _, _, _, _ = limits
+        d = self.data
+        q, v = d.qpos, d.qvel
+        px, py, vx, vy = float(q[0]), float(q[1]), float(v[0]), float(v[1])
+        w = float(v[2]) if self.robot.dof == 3 else 0.0
+        horizon = 2.0 * k * self.step
+        for j, (bx, by, _) in enumerate(d.site_xpos[sites].tolist()):
+            ex, ey, _ = sides[j]
+            ax, ay, _ = anchors[j]
+            rho = (bx - ax) * ex + (by - ay) * ey  # B's distance from the axis on the wheel's side (e is normal to it)
+            rate = (vx - w * (by - py)) * ex + (vy + w * (bx - px)) * ey
+            if rate < 0.0 and rho + rate * horizon <= 0.0:
+                return True
+        return False
 
     def _step_with_generalised_forces(self, cmd: np.ndarray, wext: np.ndarray, k: int) -> None:
         """k MuJoCo steps in one call: the commands ``cmd`` (nu,) held, the disturbance
@@ -353,8 +425,9 @@ class MujocoPlant(Plant):
             else:
                 why = (f"{math.sqrt(free2):.3g} m from its exit point, closer than twice the distance of the "
                        f"model's cable guide ({0.5 * math.sqrt(shortest[j]):.3g} m)")
-            raise PlantDiverged(f"MuJoCo pulleys: cable {i}'s attachment point is {why} at t = {self.time:.6g} s; "
-                                "the MuJoCo plant does not represent that pose (docs/pulleys.md, 'In the MuJoCo plant')")
+            raise PlantDiverged(f"MuJoCo pulleys: cable {i}'s attachment point is {why} at t = {self.time:.6g} "
+                                "s; the MuJoCo plant does not represent that pose (docs/pulleys.md, 'In the MuJoCo "
+                                "plant')")
 
     def cable_tensions(self):
         mujoco.mj_forward(self.model, self.data)
