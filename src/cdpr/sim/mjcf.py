@@ -20,7 +20,9 @@ robots: the wheel is on a body that swivels about the axis (a hinge through A al
 at the reference direction ``robot.pulley_references``, so that its angle is the model's
 swivel angle) and carries a cable guide, a site on an arm that turns about the wheel's axle
 (a hinge through M along b, whose angle is the wrap angle at equilibrium) at ``R = GUIDE r``
-from M: the tendon goes from the wheel through the guide to the attachment.  Planar robots:
+from M: the tendon goes from the wheel through the guide to the attachment (the guide is the
+wheel's groove: over MuJoCo's cylinder alone the cable slides along the axle, and the
+model's swivel angle is a length maximum, docs/pulleys.md).  Planar robots:
 the wheel is fixed in the plane on B's side of the axis (at the home pose here; the plant moves
 it over when B crosses the axis, as the model's planar pulley flips).  The tendon's length is
 ``l - length_offset + s``; in ``length`` mode the actuator is ``<general>`` with the bias

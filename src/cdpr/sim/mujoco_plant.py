@@ -15,6 +15,14 @@ only through its actuators (``ctrl``) and applied forces, read only through ``qp
   ``r_c = R c``, step by step (it depends on the rotation); the free joint's angular
   velocity is in the body frame and is converted.
 
+Pulleys (docs/pulleys.md, "In the MuJoCo plant"): ``qpos`` and ``qvel`` hold the platform's
+coordinates first and then each swivelling pulley's swivel and guide angles; :meth:`reset`
+puts those at the model's angles and rates (:func:`~.mjcf.pulley_joint_state`) and each
+planar wheel on its attachment point's side, and a run flips a planar wheel where its
+attachment point crosses the axis.  Poses the MJCF's pulleys do not represent are refused:
+``ValueError`` at :meth:`reset`, :class:`~cdpr.sim.plant.PlantDiverged` naming the cable in
+a run.
+
 Commands are checked before they are applied (:meth:`~cdpr.sim.plant.Plant.check_command`).
 MuJoCo's own warnings (its ``mjData.warning`` counters: a NaN or huge control, position,
 velocity or acceleration, which MuJoCo answers by resetting the simulation) are read after
