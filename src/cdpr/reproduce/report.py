@@ -10,6 +10,7 @@ import numpy as np
 from .._metrics import bound_verdict, percent
 from ..cases import Case
 from .metrics import comparable, window_label
+from .planning import planning_section
 from .pulleys import pulley_section
 
 __all__ = ["summary_lines", "report_text", "percent"]
@@ -130,7 +131,20 @@ def summary_lines(metrics: dict[str, Any]) -> list[str]:
             lines.append(f"  pulleys ({label}): peak error {model['max_error_m']:.3g} m with the pulley model, "
                          f"{point['max_error_m']:.3g} m ignoring them; tension error up to "
                          f"{model['max_tension_error_n']:.3g} N and {point['max_tension_error_n']:.3g} N")
+    planned = metrics.get("planning") or {}
+    for stem, label in (("planned_tracking", "paper's line"), ("planned_spatial", "IPAnema 2")):
+        runs = [m for n, m in planned.items() if n.startswith(stem)]
+        if runs:
+            durations = ", ".join(f"{m['planned_duration_s']:.3g} s ({_plan_bound(m['plan_sigma_min'])})"
+                                  for m in runs)
+            lines.append(f"  time-optimal ({label}): {durations}; peak error at most "
+                         f"{max(m['max_error_m'] for m in runs):.3g} m, slack in "
+                         f"{max(m['slack_fraction'] for m in runs):.0%} of the steps at most")
     return lines
+
+
+def _plan_bound(sigma: float | None) -> str:
+    return "no bound" if sigma is None else f"bound {sigma:g}"
 
 
 def report_text(metrics: dict, cases: dict[str, Case], bounds: list[float]) -> str:
@@ -319,6 +333,8 @@ def report_text(metrics: dict, cases: dict[str, Case], bounds: list[float]) -> s
     _sweep_section(a, metrics["sweep"], bounds, c["disturbance_lbsc"])
     if metrics.get("pulleys"):
         pulley_section(a, metrics["pulleys"])
+    if metrics.get("planning"):
+        planning_section(a, metrics["planning"])
     ws = metrics.get("workspace")
     if ws:
         a("## Where the bound can be held: the stiffness-feasible workspace\n")
