@@ -214,6 +214,26 @@ def test_own_plant_and_mujoco_agree_with_pulleys(name, mode):
         assert diff <= 0.05 * peak_own, (diff, peak_own)
 
 
+def test_planar_wheel_flips_where_its_attachment_point_crosses_the_axis():
+    """The paper's robot with the seeded random pulleys of the test above, whose cable 1 crosses
+    its pulley's axis behind the anchor (the model's pulley flips there and the cable direction
+    jumps): MuJoCo at 1e-4 s steps, the wheel flipped in a step split at the crossing, follows
+    the own plant converged (1e-6 s steps) to 1e-7 m (measured 4.8e-9 m; the own plant at
+    2e-6 s is 4.1e-8 m from it).  Flipping at the end of the control period instead was
+    measured 1.1e-4 m off."""
+    rng = np.random.default_rng(2031)
+    robot = with_pulleys(rng, cdpr.models.load("paper_planar"))
+    fine = _closed_loop(robot, "own", "force", None, 1e-6)
+    sides = np.array([geometry(robot, x).swivel_angles[0] for x in fine.pose[::10]])
+    k = mjcf_pulleys(robot).cables
+    assert np.any(sides[:, k] != sides[0, k])  # a pulley flips in the run
+    behind = [(geometry(robot, x).wrap_angles[0, k] > np.pi)[np.flatnonzero(sides[j, k] != sides[j + 1, k])]
+              for j, x in enumerate(fine.pose[::10][:-1]) if np.any(sides[j, k] != sides[j + 1, k])]
+    assert all(np.all(b) for b in behind)  # behind the anchor
+    muj = _closed_loop(robot, "mujoco", "force", None)
+    assert np.abs(muj.pose - fine.pose).max() < 1e-7
+
+
 @pytest.mark.parametrize("name", ["pulleys_spatial_pulleys", "pulleys_tracking_point"])
 def test_shipped_pulley_cases_agree_on_both_plants(name):
     """The pulley study's cases (plant.robot with pulleys: IPAnema 2 controlled with the pulley
