@@ -15,6 +15,14 @@ only through its actuators (``ctrl``) and applied forces, read only through ``qp
   ``r_c = R c``, step by step (it depends on the rotation); the free joint's angular
   velocity is in the body frame and is converted.
 
+Pulleys (docs/pulleys.md, "In the MuJoCo plant"): ``qpos`` and ``qvel`` hold the platform's
+coordinates first and then each swivelling pulley's swivel and guide angles; :meth:`reset`
+puts those at the model's angles and rates (:func:`~.mjcf.pulley_joint_state`) and each
+planar wheel on its attachment point's side, and a run flips a planar wheel where its
+attachment point crosses the axis.  Poses the MJCF's pulleys do not represent are refused:
+``ValueError`` at :meth:`reset`, :class:`~cdpr.sim.plant.PlantDiverged` naming the cable in
+a run.
+
 Commands are checked before they are applied (:meth:`~cdpr.sim.plant.Plant.check_command`).
 MuJoCo's own warnings (its ``mjData.warning`` counters: a NaN or huge control, position,
 velocity or acceleration, which MuJoCo answers by resetting the simulation) are read after
@@ -27,18 +35,21 @@ warning text goes to this module's handler (:func:`mujoco_messages`), never to t
 from __future__ import annotations
 
 import collections
+import math
 import threading
 
 import mujoco
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from .._model import robot_model
+from .._model import PULLEY_TOL, robot_model
+from .._spatial import lift_vectors
 from ..messages import MeasuredState, check_winch_mode
-from ..robot import CableRobot
+from ..pulleys import geometry_of, robot_pulleys
+from ..robot import CableRobot, pose_arrays
 from ._plant_kernels import com_wrench, mujoco_state_fault
 from .disturbance import Disturbance, NoDisturbance
-from .mjcf import robot_to_mjcf
+from .mjcf import GUIDE, PLANAR_WRAP_MAX, mjcf_pulleys, planar_wheel, pulley_joint_state, robot_to_mjcf
 from .plant import Plant, PlantDiverged, _steps
 
 __all__ = ["MujocoPlant", "mujoco_messages"]
@@ -99,10 +110,18 @@ class MujocoPlant(Plant):
         self.max_cable_length = self._limit_length()
         self.time = 0.0
         self._spatial = robot.motion.name == "3R3T"
+        # the platform's coordinates come first in qpos (nq of them) and qvel (dof); then the pulleys' hinges
+        self._nq = 7 if self._spatial else robot.dof
+        self._pulleys = mjcf_pulleys(robot)
+        # cable length = tendon length + shift (the straight part before each pulley, the length offsets)
+        shift = robot.length_offsets - self._pulleys.upstream
+        self._length_shift = shift if np.any(shift != 0.0) else None
+        self._pulley_limits = self._pulley_region() if robot.has_pulleys else None
         # one call into MuJoCo per control period with a disturbance (planar and point robots)
         self._state_spec = int(mujoco.mjtState.mjSTATE_FULLPHYSICS)
         self._control_spec = int(mujoco.mjtState.mjSTATE_CTRL | mujoco.mjtState.mjSTATE_QFRC_APPLIED)
         self._state0 = np.empty((1, mujoco.mj_stateSize(self.model, self._state_spec)))
+        self._flip_state = np.empty(self._state0.shape[1])  # before a step in which a planar wheel may flip
         self._control = np.zeros((1, 0, self.model.nu + self.model.nv))
         self._block: tuple | None = None  # the disturbance evaluated ahead (see _disturbance_over)
         self._rollout = None if _Rollout is None else _Rollout(nthread=0)  # runs on the calling thread
@@ -115,17 +134,25 @@ class MujocoPlant(Plant):
         m = self.robot.dof
         x = np.asarray(pose, dtype=float).reshape(m)
         v = np.zeros(m) if twist is None else np.asarray(twist, dtype=float).reshape(m)
+        # the swivels and guides where the pulley model has them, moving with it (a pose the pulleys cannot take
+        # is refused before anything changes)
+        hinges = pulley_joint_state(self.robot, x, v)
+        if self._pulley_limits is not None and not self._pulleys.swivelling:
+            for j, e in enumerate(self._planar_sides(x)):
+                self._place_wheel(j, e)
         d = self.data
         mujoco.mj_resetData(self.model, d)  # also the warning counters
         self._applied = False
+        nq = self._nq
         if self._spatial:
             R = Rotation.from_rotvec(x[3:])
             q = R.as_quat()
-            d.qpos[:] = np.concatenate([x[:3], [q[3], q[0], q[1], q[2]]])
-            d.qvel[:] = np.concatenate([v[:3], R.as_matrix().T @ v[3:]])
+            d.qpos[:nq] = np.concatenate([x[:3], [q[3], q[0], q[1], q[2]]])
+            d.qvel[:m] = np.concatenate([v[:3], R.as_matrix().T @ v[3:]])
         else:
-            d.qpos[:] = x
-            d.qvel[:] = v
+            d.qpos[:nq] = x
+            d.qvel[:m] = v
+        d.qpos[nq:], d.qvel[m:] = hinges
         if self.winch_mode == "length":
             d.ctrl[:] = 1e6
         mujoco.mj_forward(self.model, d)
@@ -148,7 +175,8 @@ class MujocoPlant(Plant):
             R = Rotation.from_quat([q[4], q[5], q[6], q[3]])
             return MeasuredState(np.concatenate([q[:3], R.as_rotvec()]),
                                  np.concatenate([d.qvel[:3], R.as_matrix() @ d.qvel[3:6]]))
-        return MeasuredState(d.qpos.copy(), d.qvel.copy())
+        m = self._nq
+        return MeasuredState(d.qpos[:m].copy(), d.qvel[:m].copy())
 
     #: control periods whose disturbance is evaluated in one call (see :meth:`_disturbance_over`)
     DISTURBANCE_BLOCK = 100
@@ -179,8 +207,22 @@ class MujocoPlant(Plant):
     def advance(self, duration, command):
         cmd = self._check_mode(command)
         k = _steps(duration, self.step)
-        d, model = self.data, self.model
         wext = self._disturbance_over(k)
+        if self._wheel_flip_ahead(k):  # step by step, a wheel flipped where its B crosses the axis
+            start = self.time
+            for s in range(k):
+                self._step_flipping_wheels(cmd, None if wext is None else wext[s:s + 1])
+                self.time = start + (s + 1) * self.step
+                self._check_pulleys()
+        else:
+            self._run_steps(cmd, wext, k)
+            self.time += k * self.step
+        self._check_after_steps()
+
+    def _run_steps(self, cmd: np.ndarray, wext: np.ndarray | None, k: int) -> None:
+        """k MuJoCo steps holding the command ``cmd`` (nu,), the disturbance ``wext`` (k, m) or
+        none (see the module)."""
+        d, model = self.data, self.model
         if wext is None:
             if self._applied:
                 d.qfrc_applied[:] = 0.0
@@ -197,8 +239,65 @@ class MujocoPlant(Plant):
             for s in range(k):
                 d.xfrc_applied[body] = com_wrench(rm.motion, rm.idx, rm.com, d.qpos, wext[s])
                 mujoco.mj_step(model, d)
-        self.time += k * self.step
-        self._check_after_steps()
+
+    def _planar_distances(self) -> list[float]:
+        """Each planar pulley's B distance from its axis on its wheel's side (m; negative
+        across), at MuJoCo's present site positions."""
+        sites, anchors, _, sides, _, _, _, _ = self._pulley_limits  # type: ignore[misc]
+        return [(bx - ax) * ex + (by - ay) * ey
+                for (bx, by, _), (ax, ay, _), (ex, ey, _) in zip(self.data.site_xpos[sites].tolist(), anchors, sides)]
+
+    def _step_flipping_wheels(self, cmd: np.ndarray, wext: np.ndarray | None) -> None:
+        """One MuJoCo step; where a planar pulley's B crosses its axis in it, the step again in
+        two parts, the wheel flipped over to B's side between them, at the crossing (its time
+        interpolated linearly in B's distance from the axis), as the model's pulley flips."""
+        model, d = self.model, self.data
+        mujoco.mj_kinematics(model, d)
+        before = self._planar_distances()
+        state = self._flip_state
+        mujoco.mj_getState(model, d, state, self._state_spec)
+        self._run_steps(cmd, wext, 1)
+        mujoco.mj_kinematics(model, d)
+        after = self._planar_distances()
+        crossing = [(b / (b - a), j) for j, (b, a) in enumerate(zip(before, after)) if b > 0.0 > a]
+        if not crossing:
+            return
+        fraction, j = min(crossing)
+        mujoco.mj_setState(model, d, state, self._state_spec)
+        sides = self._pulley_limits[3]  # type: ignore[index]
+        try:
+            model.opt.timestep = fraction * self.step
+            self._run_steps(cmd, wext, 1)
+            self._place_wheel(j, [-v for v in sides[j]])
+            model.opt.timestep = (1.0 - fraction) * self.step
+            self._run_steps(cmd, wext, 1)
+        finally:
+            model.opt.timestep = self.step
+        mujoco.mj_kinematics(model, d)
+
+    def _wheel_flip_ahead(self, k: int) -> bool:
+        """Whether an attachment point of a planar pulley, moving at its present velocity, reaches
+        its axis within twice the next k steps: :meth:`advance` then checks the pulleys after
+        every MuJoCo step rather than once, so that the wheel flips within a step of the crossing
+        (where B crosses behind the anchor the model's cable direction jumps there: a period's
+        lag was measured to move a tracking error's peak by 7 %)."""
+        limits = self._pulley_limits
+        if limits is None or self._pulleys.swivelling:
+            return False
+        sites, anchors, _, sides, _, _, _, _ = limits
+        d = self.data
+        q, v = d.qpos, d.qvel
+        px, py, vx, vy = float(q[0]), float(q[1]), float(v[0]), float(v[1])
+        w = float(v[2]) if self.robot.dof == 3 else 0.0
+        horizon = 2.0 * k * self.step
+        for j, (bx, by, _) in enumerate(d.site_xpos[sites].tolist()):
+            ex, ey, _ = sides[j]
+            ax, ay, _ = anchors[j]
+            rho = (bx - ax) * ex + (by - ay) * ey  # B's distance from the axis on the wheel's side (e is normal to it)
+            rate = (vx - w * (by - py)) * ex + (vy + w * (bx - px)) * ey
+            if rate < 0.0 and rho + rate * horizon <= 0.0:
+                return True
+        return False
 
     def _step_with_generalised_forces(self, cmd: np.ndarray, wext: np.ndarray, k: int) -> None:
         """k MuJoCo steps in one call: the commands ``cmd`` (nu,) held, the disturbance
@@ -208,12 +307,12 @@ class MujocoPlant(Plant):
         if control.shape[1] != k:
             control = self._control = np.zeros((1, k, model.nu + model.nv))
         control[0, :, :model.nu] = cmd
-        control[0, :, model.nu:] = wext
+        control[0, :, model.nu:model.nu + wext.shape[1]] = wext  # the platform's; the pulleys' hinges get none
         self._applied = True
         if self._rollout is None:  # pragma: no cover - older MuJoCo
             d.ctrl[:] = cmd
             for s in range(k):
-                d.qfrc_applied[:] = wext[s]
+                d.qfrc_applied[:wext.shape[1]] = wext[s]
                 mujoco.mj_step(model, d)
             return
         mujoco.mj_getState(model, d, self._state0[0], self._state_spec)
@@ -231,12 +330,112 @@ class MujocoPlant(Plant):
                 text = next((m for m in reversed(_MESSAGES) if word in m), "")
                 raise PlantDiverged(f"MuJoCo warned {WARNING_NAMES[w]} ({int(counts[w])} times) before "
                                     f"t = {self.time:.6g} s{': ' + text if text else ''}")
-        finite, i, longest = mujoco_state_fault(d.qpos, d.qvel, d.ten_length)
+        lengths = d.ten_length if self._length_shift is None else d.ten_length + self._length_shift
+        finite, i, longest = mujoco_state_fault(d.qpos, d.qvel, lengths)
         if not finite:
             raise PlantDiverged(f"MuJoCo state became NaN or infinite before t = {self.time:.6g} s")
         if not longest <= self.max_cable_length:
             raise PlantDiverged(f"cable {i} is {longest:.3g} m long at t = {self.time:.6g} s, longer than "
                                 f"physically possible here ({self.max_cable_length:.3g} m): the platform has escaped")
+        if self._pulley_limits is not None:
+            self._check_pulleys()
+
+    def _pulley_region(self) -> tuple[list, ...]:
+        """What :meth:`_check_pulleys` needs, per pulley cable, as Python lists (its loop over
+        scalars is several times faster than NumPy on a few cables): the attachment sites' ids;
+        the anchors A, the axes a and, for planar wheels, the side ``e`` each wheel is on now
+        (3-lists; :meth:`_place_wheel` changes it); the radii r; the shortest free length squared
+        the MJCF's pulleys represent: 0 (planar, B outside the wheel) or ``(2 g)^2`` with g the
+        cable guide's distance from the exit point (spatial, as :func:`~.mjcf.pulley_joint_state`);
+        the planar wheels' geom and side-site ids."""
+        robot, k, model = self.robot, self._pulleys.cables, self.model
+        sites = [int(model.site(f"attach{i}").id) for i in k]
+        A, a = lift_vectors(robot.anchors)[k], lift_vectors(robot.pulley_axes)[k]
+        r = robot.pulley_radii[k]
+        if self._pulleys.swivelling:
+            side = np.zeros_like(A)
+            shortest = (2.0 * np.sqrt(GUIDE ** 2 - 1.0) * r) ** 2
+            wheels, side_sites = [], []
+        else:
+            side = self._planar_sides(robot.home())
+            shortest = np.zeros_like(r)
+            wheels = [int(model.geom(f"wheel{i}").id) for i in k]
+            side_sites = [int(model.site(f"side{i}").id) for i in k]
+        return sites, A.tolist(), a.tolist(), side.tolist(), r.tolist(), shortest.tolist(), wheels, side_sites
+
+    def _planar_sides(self, pose: np.ndarray) -> np.ndarray:
+        """The side ``e`` (k, 3) of each planar pulley's axis that B is on at ``pose``."""
+        robot = self.robot
+        p, R, _ = pose_arrays(robot, pose)
+        B = p[0] + robot.attachments @ R[0].T
+        return lift_vectors(geometry_of(robot.anchors, robot_pulleys(robot), B[None]).swivel[0])[self._pulleys.cables]
+
+    def _place_wheel(self, j: int, side) -> None:
+        """Put planar pulley j's wheel and side site on the side ``side`` (3,) of its axis
+        (model parameters MuJoCo reads at every step: :func:`~.mjcf.planar_wheel`)."""
+        limits = self._pulley_limits
+        assert limits is not None
+        _, anchors, axes, sides, radii, _, wheels, side_sites = limits
+        e = np.asarray(side, dtype=float)
+        M, quat, site = planar_wheel(np.asarray(anchors[j]), np.asarray(axes[j]), e, radii[j])
+        self.model.geom_pos[wheels[j]] = M
+        self.model.geom_quat[wheels[j]] = quat
+        self.model.site_pos[side_sites[j]] = site
+        sides[j] = e.tolist()
+
+    def _check_pulleys(self) -> None:
+        """Raise :class:`PlantDiverged` where an attachment point has left the poses the MJCF's
+        pulleys represent faithfully: on a swivel axis (the model's singular pose), inside a
+        wheel, closer to its exit point than twice the cable guide's distance (spatial), or
+        wrapping a planar wheel by more than :data:`~.mjcf.PLANAR_WRAP_MAX`.  A planar wheel
+        whose B has crossed its axis is moved over to B's side first (:meth:`_place_wheel`),
+        as the model's planar pulley flips: MuJoCo's next step wraps it there.  B is MuJoCo's
+        site position, computed at the start of the last MuJoCo step, so the flip comes up to
+        one control period after the crossing (the tendon is straight from the upstream site
+        meanwhile where B crossed in front of the anchor: shorter than the model's by about
+        ``1.5 r theta^2 / 2``, theta B's angle from the axis seen from A).  Measured: 18 us a control
+        period for 8 pulleys on the loaded 2-core development machine (a NumPy version: 80 us)."""
+        sites, anchors, axes, sides, radii, shortest, _, _ = self._pulley_limits  # type: ignore[misc]
+        points = self.data.site_xpos[sites].tolist()
+        planar = not self._pulleys.swivelling
+        for j in range(len(sites)):
+            (bx, by, bz), (ax, ay, az), (ux, uy, uz) = points[j], anchors[j], axes[j]
+            qx, qy, qz = bx - ax, by - ay, bz - az
+            h = qx * ux + qy * uy + qz * uz
+            ox, oy, oz = qx - h * ux, qy - h * uy, qz - h * uz
+            if planar:  # signed: negative across the axis
+                ex, ey, ez = sides[j]
+                rho = ox * ex + oy * ey + oz * ez
+                if rho < -PULLEY_TOL:  # B crossed the axis: the wheel flips over to its side, as the model's
+                    self._place_wheel(j, [-ex, -ey, -ez])
+                    rho = -rho
+            else:
+                rho = math.sqrt(ox * ox + oy * oy + oz * oz)
+            r = radii[j]
+            free2 = h * h + rho * (rho - 2.0 * r)
+            if rho > PULLEY_TOL and free2 > shortest[j]:
+                if not planar or h >= 0.0:  # a wrap over pi has B behind the anchor
+                    continue
+                free = math.sqrt(free2)  # (cos, sin) of the wrap angle: the tangent t (docs/pulleys.md)
+                beta = math.atan2(free * (rho - r) + r * h, free * h - r * (rho - r)) % (2.0 * math.pi)
+                if beta <= PLANAR_WRAP_MAX:
+                    continue
+            i = int(self._pulleys.cables[j])
+            if rho > PULLEY_TOL and free2 > shortest[j]:
+                why = (f"wrapped {beta:.4g} rad around its wheel, more than a fixed planar wheel represents "
+                       f"({PLANAR_WRAP_MAX} rad)")
+                raise PlantDiverged(f"MuJoCo pulleys: cable {i} is {why} at t = {self.time:.6g} s; the MuJoCo plant "
+                                    "does not represent that pose (docs/pulleys.md, 'In the MuJoCo plant')")
+            if rho <= PULLEY_TOL:
+                why = "on its pulley's swivel axis (singular)"
+            elif free2 <= 0.0:
+                why = "inside its pulley's wheel"
+            else:
+                why = (f"{math.sqrt(free2):.3g} m from its exit point, closer than twice the distance of the "
+                       f"model's cable guide ({0.5 * math.sqrt(shortest[j]):.3g} m)")
+            raise PlantDiverged(f"MuJoCo pulleys: cable {i}'s attachment point is {why} at t = {self.time:.6g} "
+                                "s; the MuJoCo plant does not represent that pose (docs/pulleys.md, 'In the MuJoCo "
+                                "plant')")
 
     def cable_tensions(self):
         mujoco.mj_forward(self.model, self.data)
