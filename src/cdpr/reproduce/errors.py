@@ -2,7 +2,8 @@
 
 The paper's disturbance case without and with LBSC (``errors_disturbance`` and
 ``errors_disturbance_lbsc``: the cases ``disturbance`` and ``disturbance_lbsc`` with a
-``plant.perturb`` of plausible model errors, docs/sweep.md) is run on :data:`ERROR_SAMPLES`
+``plant.perturb`` of plausible model errors, docs/sweep.md), the controller knowing the
+plant's pose or only its encoders (``..._encoders``, docs/sensing.md), is run on :data:`ERROR_SAMPLES`
 perturbed plants each (:func:`cdpr.sweep.run_sample`, seed :data:`ERROR_SEED`).  Sample k
 of both cases draws the same plant (the draw depends only on the seed, k and the
 perturbation), so the two controllers are compared plant by plant: :func:`error_metrics`
@@ -25,6 +26,7 @@ __all__ = ["ERROR_STUDIES", "ERROR_CASES", "ERROR_SAMPLES", "ERROR_SEED", "error
 #: the studies: label -> (the case without LBSC, the case with it); both perturb alike
 ERROR_STUDIES: dict[str, tuple[str, str]] = {
     "pose sensing": ("errors_disturbance", "errors_disturbance_lbsc"),
+    "encoder sensing": ("errors_disturbance_encoders", "errors_disturbance_lbsc_encoders"),
 }
 ERROR_CASES = [n for pair in ERROR_STUDIES.values() for n in pair]
 #: perturbed plants per case
