@@ -342,6 +342,34 @@ def test_cli_bad_waypoints(tmp_path, args, match):
     assert res.exit_code == 2 and match in res.output and len(res.output.strip().splitlines()) == 1, res.output
 
 
+def test_cli_path_from_a_case_with_speed_limits(tmp_path):
+    """--path CASE: the case's line (0.2 m along y in tracking_lbsc), here limited by a speed
+    of 0.5 m/s: the motion takes longer than 0.2 / 0.5 s (it must start and stop) and its
+    speed never exceeds the limit."""
+    out = tmp_path / "plan"
+    res = run_cli("plan", "paper_planar", "--path", "tracking_lbsc", "--tension-limits", "5", "80",
+                  "--velocity-limits", "0.5,0.5,1", "--gridpoints", "101", "--out", str(out))
+    assert res.exit_code == 0, res.output
+    summary = json.loads((out / "plan.json").read_text())
+    assert summary["path_case"] == "tracking_lbsc" and summary["velocity_limits"] == [0.5, 0.5, 1.0]
+    assert summary["duration"] > 0.2 / 0.5 and summary["active"].get("velocity", 0) > 50
+    rows = np.loadtxt(out / "plan.csv", delimiter=",", skiprows=1)
+    np.testing.assert_allclose(rows[-1, 1:4], [0.55, 0.7, 0.0], atol=1e-9)
+    assert np.abs(rows[:, 4:7]).max(axis=0)[1] <= 0.5 * (1 + 1e-6)
+
+
+@pytest.mark.parametrize("args,match", [
+    (["--path", "spatial_lbsc"], "the case's trajectory is for a 3R3T robot"),
+    (["--path", "tracking_lbsc", "--velocity-limits", "1,2"], "--velocity-limits '1,2': expected 3 finite numbers"),
+    (["--path", "tracking_lbsc", "--wrench", "0,x,0"], "--wrench '0,x,0': expected 3 numbers"),
+    (["--path", "tracking_lbsc", "--waypoint", "0.5,0.5,0"], "one of them"),
+    (["--path", "no_such_case"], "no_such_case"),
+])
+def test_cli_bad_path_or_limits(tmp_path, args, match):
+    res = run_cli("plan", "paper_planar", *args, "--out", str(tmp_path / "o"))
+    assert res.exit_code == 2 and match in res.output and len(res.output.strip().splitlines()) == 1, res.output
+
+
 # --- a case file's planned reference --------------------------------------------------------
 
 def test_planned_reference_from_a_case_mapping():

@@ -19,13 +19,19 @@ sensing:
   type: encoders
   length_resolution: 6.1359e-06
   velocity_filter: {type: lowpass, cutoff: 50.0}
+  max_residual: 0.02
 disturbance: {type: sinusoid, amplitude: [0.0, 5.0, 0.0], frequency: 2.0, start: 0.5, end: 1.5}
 notes:
   sensing: >
     As disturbance_lbsc_encoders (a 20 mm drum, a 5:1 gear and a 4096-count encoder: 6.14 um of
     cable per count, zeroed at the home pose; docs/sensing.md). The encoders measure the
     perturbed plant's cables and the controller's forward kinematics reads them with its own
-    model: its model errors enter the pose it estimates, as on a real robot.
+    model: its model errors enter the pose it estimates, as on a real robot. max_residual
+    20 mm (the default 1 mm is for a model that is the plant): with anchors 5 mm off per
+    coordinate the lengths fit no pose of the model to within a millimetre, the least-squares
+    pose is still the best estimate there is, and 20 mm still refuses lengths no pose explains
+    (when the first runs used 1 mm, 3 to 4 of 16 plants lost their estimate near the end of
+    the path and the run ended as not completed).
   purpose: >
     Does LBSC's reduction of the peak error survive a plant that is not the controller's model
     (issue 21)? The paper's case disturbance (trajectory, start, gains, winches, plant step,

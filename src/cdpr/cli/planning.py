@@ -38,14 +38,27 @@ def read_waypoints(path: str, dof: int) -> np.ndarray:
     return out
 
 
-def _pose(text: str, dof: int) -> list[float]:
+def _pose(text: str, dof: int, option: str = "--waypoint") -> list[float]:
     try:
         values = [float(v) for v in text.split(",")]
     except ValueError:
-        raise CliError(f"--waypoint {text!r}: expected {dof} numbers separated by commas") from None
+        raise CliError(f"{option} {text!r}: expected {dof} numbers separated by commas") from None
     if len(values) != dof or not all(np.isfinite(values)):
-        raise CliError(f"--waypoint {text!r}: expected {dof} finite numbers separated by commas")
+        raise CliError(f"{option} {text!r}: expected {dof} finite numbers separated by commas")
     return values
+
+
+def _case_path(name: str, robot):
+    """The shape of a case's reference trajectory over its duration (a line, a circle, ...),
+    for ``robot`` (its motion pattern must be the case's)."""
+    from ..cases import load_case
+    from ..planning import TrajectoryPath
+
+    case = load_case(name)
+    if case.robot.motion.name != robot.motion.name:
+        raise CliError(f"--path {name!r}: the case's trajectory is for a {case.robot.motion.name} robot; "
+                       f"{robot.name!r} is {robot.motion.name}")
+    return TrajectoryPath(case.trajectory, float(case.duration))
 
 
 @main.command("plan")
@@ -54,33 +67,58 @@ def _pose(text: str, dof: int) -> list[float]:
               help="a pose on the path, its array form separated by commas (give two or more)")
 @click.option("--waypoints", "waypoints_file", type=click.Path(dir_okay=False),
               help="a YAML file with 'poses': the poses the path goes through")
+@click.option("--path", "path_case", default=None,
+              help="a case (file or shipped name) whose reference trajectory's shape is the path")
 @click.option("--sigma-min", type=float, default=None, help="stiffness bound along the motion (N/m, N m/rad)")
 @click.option("--tension-limits", type=(float, float), default=None,
               help="plan within these tensions (N) instead of the robot's (headroom for the feedback)")
+@click.option("--velocity-limits", default=None,
+              help="largest speed per coordinate, separated by commas (m/s, rad/s)")
+@click.option("--acceleration-limits", default=None,
+              help="largest acceleration per coordinate, separated by commas (m/s^2, rad/s^2)")
+@click.option("--wrench", default=None, help="a constant external wrench on the platform, separated by commas")
 @click.option("--gridpoints", type=int, default=201, show_default=True, help="grid points along the path")
 @click.option("--period", type=float, default=1e-3, show_default=True, help="the CSV's sample period, s")
 @click.option("--out", type=click.Path(file_okay=False), default="out/plan", show_default=True,
               help="output folder (plan.csv, plan.json, plan.png)")
 @friendly
-def plan_cmd(robot: str, waypoints: tuple[str, ...], waypoints_file: str | None, sigma_min: float | None,
-             tension_limits: tuple[float, float] | None, gridpoints: int, period: float, out: str) -> None:
+def plan_cmd(robot: str, waypoints: tuple[str, ...], waypoints_file: str | None, path_case: str | None,
+             sigma_min: float | None, tension_limits: tuple[float, float] | None, velocity_limits: str | None,
+             acceleration_limits: str | None, wrench: str | None, gridpoints: int, period: float, out: str) -> None:
     """Plan the fastest rest-to-rest motion of ROBOT (a robot file or a model name) along a
-    spline through the waypoints, within the tension limits (and a stiffness bound); write
+    spline through the waypoints (or the shape of a case's trajectory, --path), within the
+    tension limits (and a stiffness bound, speed and acceleration limits); write
     the trajectory (CSV), a summary (JSON) and the profile figure (PNG).  Exits 1 when no
     admissible motion exists, naming where."""
     from ..planning import time_optimal
 
     r = resolve_robot(robot)
-    if bool(waypoints) == bool(waypoints_file):
-        raise CliError("give the path as --waypoint (two or more) or as --waypoints FILE, one of the two")
-    W = read_waypoints(waypoints_file, r.dof) if waypoints_file else np.array([_pose(w, r.dof) for w in waypoints])
-    if len(W) < 2:
-        raise CliError("--waypoint: give at least two poses")
-    plan = time_optimal(r, W, sigma_min=sigma_min, tension_limits=tension_limits, gridpoints=gridpoints)
+    if sum(map(bool, (waypoints, waypoints_file, path_case))) != 1:
+        raise CliError("give the path as --waypoint (two or more), as --waypoints FILE or as --path CASE, one of them")
+    from ..planning import Path as PlanPath
+
+    path: PlanPath | np.ndarray
+    if path_case:
+        path = _case_path(path_case, r)
+        W = None
+    else:
+        W = read_waypoints(waypoints_file, r.dof) if waypoints_file else np.array(
+            [_pose(w, r.dof) for w in waypoints])
+        if len(W) < 2:
+            raise CliError("--waypoint: give at least two poses")
+        path = W
+    limits = {name: (None if text is None else np.array(_pose(text, r.dof, option)))
+              for name, option, text in (("velocity_limits", "--velocity-limits", velocity_limits),
+                                         ("acceleration_limits", "--acceleration-limits", acceleration_limits),
+                                         ("wrench", "--wrench", wrench))}
+    plan = time_optimal(r, path, sigma_min=sigma_min, tension_limits=tension_limits, gridpoints=gridpoints,
+                        **limits)
     folder = Path(out)
-    summary = {"robot": r.name, "success": plan.success, "message": plan.message, "waypoints": W.tolist(),
+    summary = {"robot": r.name, "success": plan.success, "message": plan.message,
+               "waypoints": None if W is None else W.tolist(), "path_case": path_case,
                "gridpoints": gridpoints, "sigma_min": sigma_min,
-               "tension_limits": list(tension_limits) if tension_limits else None}
+               "tension_limits": list(tension_limits) if tension_limits else None,
+               **{k: (None if v is None else v.tolist()) for k, v in limits.items()}}
     if not plan.success:
         assert plan.failed_at is not None
         summary["failed_at"] = {"s": plan.failed_at[0], "pose": plan.failed_at[1].tolist()}

@@ -141,7 +141,19 @@ def summary_lines(metrics: dict[str, Any]) -> list[str]:
             lines.append(f"  time-optimal ({label}): {durations}; peak error at most "
                          f"{max(m['max_error_m'] for m in runs):.3g} m, slack in "
                          f"{max(m['slack_fraction'] for m in runs):.0%} of the steps at most")
+    errors = metrics.get("errors") or {}
+    for label, st in (errors.get("studies") or {}).items():
+        ch = st["error_change_m"]
+        if ch["count"]:
+            base, lbsc = (errors["cases"][n]["summary"]["error_change_m"]["q50"] for n in st["cases"])
+            lines.append(f"  model errors ({label}, {st['paired_samples']} plants): the error changes within the "
+                         f"window by {_mm_text(base)} without LBSC, {_mm_text(lbsc)} with it (medians); LBSC's is "
+                         f"the smaller on {ch['lbsc_smaller']:.0%} of the plants")
     return lines
+
+
+def _mm_text(v: float | None) -> str:
+    return "-" if v is None else f"{v * 1e3:.3g} mm"
 
 
 def _plan_bound(sigma: float | None) -> str:
