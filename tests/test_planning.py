@@ -382,6 +382,26 @@ def test_planned_reference_from_a_case_mapping():
     assert plan.success and plan.sigma_min == 30.0 and plan.duration == pytest.approx(0.2, rel=2e-2)
 
 
+def test_a_case_plan_is_planned_once_per_robot_and_options():
+    """planned_from_dict keeps the plans it made: the same robot and options give the same
+    plan again; another cable stiffness, another option or another waypoint plan anew (and a
+    stiffer robot under a stiffness bound moves faster)."""
+    import dataclasses
+
+    from cdpr.planning import planned_from_dict
+
+    robot = cdpr.models.load("paper_planar")
+    spec = {"type": "time_optimal", "waypoints": [[0.55, 0.5, 0.0], [0.55, 0.6, 0.0]], "tension_limits": [5, 80],
+            "gridpoints": 31, "sigma_min": 60}
+    plan = planned_from_dict(robot, spec)
+    assert planned_from_dict(cdpr.models.load("paper_planar"), dict(spec)) is plan
+    stiffer = dataclasses.replace(robot, cable_stiffness=robot.cable_stiffness * 2.0)
+    other = planned_from_dict(stiffer, spec)
+    assert other is not plan and other.duration < plan.duration
+    assert planned_from_dict(robot, spec | {"gridpoints": 33}) is not plan
+    assert planned_from_dict(robot, spec | {"waypoints": [[0.55, 0.5, 0.0], [0.55, 0.61, 0.0]]}) is not plan
+
+
 @pytest.mark.parametrize("change,match", [
     ({"waypoints": [[0.55, 0.5, 0.0]]}, r"field 'trajectory.waypoints': expected a list of at least two poses"),
     ({"waypoints": [[0.55, 0.5, 0.0], [0.55, True, 0.0]]}, r"field 'trajectory.waypoints\[1\]\[1\]'"),

@@ -624,10 +624,42 @@ def planned_from_dict(robot: CableRobot, spec: Any, where: str = "trajectory") -
     if "tension_margin" in spec:
         kw["tension_margin"] = number_field(f"{where}.tension_margin", spec["tension_margin"], minimum=0.0,
                                             unit=" (N)")
-    try:
-        plan = time_optimal(robot, SplinePath(robot.motion, W), **kw)
-    except ValueError as exc:
-        raise FieldError(where, f"a time_optimal trajectory that can be planned ({exc})") from None
+    key = _plan_key(robot, W, kw)
+    plan = _PLANS.get(key)
+    if plan is None:
+        try:
+            plan = time_optimal(robot, SplinePath(robot.motion, W), **kw)
+        except ValueError as exc:
+            raise FieldError(where, f"a time_optimal trajectory that can be planned ({exc})") from None
+        if len(_PLANS) >= _PLANS_KEPT:
+            _PLANS.pop(next(iter(_PLANS)))
+        _PLANS[key] = plan
     if not plan.success:
         raise FieldError(where, f"a path with an admissible motion ({plan.message})")
     return plan
+
+
+#: the plans of case files already loaded in this process (a case loaded again, or in each
+#: worker of a sweep, is not planned again): (robot, waypoints, options) -> plan
+_PLANS: dict[str, PlannedTrajectory] = {}
+_PLANS_KEPT = 64
+
+
+def _plan_key(robot: CableRobot, waypoints: NDArray[np.float64], options: dict[str, Any]) -> str:
+    """What a plan depends on, exactly: the robot's file form (every field, pulleys included),
+    the waypoints and the options, as text (floats by their repr: equal only if bit-equal)."""
+    import json
+
+    from .robot_file import robot_to_dict
+
+    def plain(v: Any) -> Any:
+        if isinstance(v, np.ndarray):
+            return [plain(x) for x in v.tolist()]
+        if isinstance(v, (tuple, list)):
+            return [plain(x) for x in v]
+        if isinstance(v, (float, np.floating)):
+            return repr(float(v))
+        return v
+
+    parts = [robot_to_dict(robot), plain(waypoints), {k: plain(v) for k, v in sorted(options.items())}]
+    return json.dumps(parts, sort_keys=True, default=repr)
