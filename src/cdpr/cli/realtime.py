@@ -77,11 +77,11 @@ def serve_plant_cmd(spec: str, plant: str | None, port: int, host: str, step: fl
     config = PlantServerConfig(host=host, port=port, timeout=timeout, safe_tension=safe_tension,
                                safe_hold=safe_hold, wait=wait, spin=spin_us * 1e-6, realtime=realtime,
                                cpu=auto_cpu("plant") if cpu is None else cpu)
-    server = PlantServer(make_served_plant(ps), config, ps.initial_pose)
+    server = PlantServer(make_served_plant(ps), config, ps.initial_pose, sensing=ps.sensing)
     try:
         h, p = server.address
         click.echo(f"listening on udp://{h}:{p} ({ps.name}, {ps.plant} plant, {ps.winch_mode} winches, "
-                   f"step {ps.step:g} s)")
+                   f"step {ps.step:g} s, {'encoder counts' if ps.sensing else 'true pose'} in its states)")
         sys.stdout.flush()
         record = server.serve()
     finally:
@@ -143,11 +143,16 @@ def control_cmd(case: str, url: str, rate: float | None, duration: float | None,
         meta["plant_robot"] = c.plant_robot_spec
     client = ControllerClient(case_controller(c), address, config, metadata=meta,
                               say=lambda line: click.echo(f"cdpr control: {line}", err=True),
-                              plant_robot=c.plant_robot)
+                              plant_robot=c.plant_robot, sensing=c.sensing)
     run = client.run()
     paths = write_run(run, out, c.name)
     res = run.result
     lines = [f"{c.name}: {'completed' if res.completed else 'STOPPED: ' + res.message}"]
+    if c.sensing is not None:
+        e = res.metadata.get("estimation", {})
+        lines.append(f"  encoder sensing: the log's pose is the controller's estimate (the truth stays with the "
+                     f"plant); forward kinematics failed on {e.get('fk_failures', 0)} of {e.get('steps', 0)} "
+                     f"states, {e.get('fk_iterations_per_step', 0.0):.3g} iterations per state")
     w = res.window(*c.metrics_window)
     if np.any(w):
         lines.append(f"  peak position error {float(res.position_error[w].max()):.4g} m over "

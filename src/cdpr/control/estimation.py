@@ -20,7 +20,7 @@ from .._model import kernel_array, robot_model
 from ..messages import MeasuredState
 from ..robot import CableRobot
 from ..sensing import EncoderSensing
-from ._estimation_kernels import EstimatorParams, EstimatorState, estimate_step
+from ._estimation_kernels import EstimatorParams, EstimatorState, estimate_step, move_pose
 
 __all__ = ["EncoderEstimator", "FK_TOLERANCE", "calibration_lengths"]
 
@@ -93,10 +93,19 @@ class EncoderEstimator:
         """Levenberg-Marquardt iterations over all steps."""
         return int(self.state.counters[2])
 
-    def estimate(self, counts: ArrayLike, measurement: ArrayLike | None = None) -> MeasuredState:
+    def estimate(self, counts: ArrayLike, measurement: ArrayLike | None = None, periods: int = 1) -> MeasuredState:
         """The estimate of one control period from the encoder ``counts`` (n,) (integers) and,
         when one arrives this period, a pose ``measurement`` (m,) array form (taken
-        :attr:`latency_steps` periods ago)."""
+        :attr:`latency_steps` periods ago).
+
+        ``periods``: control periods since the previous estimate (1; more when the counts of
+        the periods between never came, as across processes when a datagram is lost): the
+        twist is then the difference over ``periods T`` (its low-pass weight for that time),
+        a failed step moves on by ``periods T``, and the periods between are kept as the last
+        pose moved on by the twist (for a later measurement's innovation)."""
+        p = int(periods)
+        if p < 1:
+            raise ValueError(f"periods must be a positive whole number; got {periods!r}")
         raw = np.asarray(counts)
         if raw.shape != (self.robot.n_cables,):
             raise ValueError(f"counts: expected {self.robot.n_cables} encoder counts; got shape {raw.shape}")
@@ -105,6 +114,14 @@ class EncoderEstimator:
             raise ValueError(f"counts: expected whole numbers of encoder counts; got {raw!r}")
         c = np.ascontiguousarray(raw, dtype=np.int64)
         z = np.zeros(self.robot.dof) if measurement is None else kernel_array(measurement)
-        code, _ = estimate_step(self.model, self.params, self.state, c, measurement is not None, z)
+        params = self.params
+        st = self.state
+        if p > 1 and st.counters[0] > 0:
+            H, T = st.history.shape[0], self.control_period
+            for i in range(1, p):  # the periods without counts: dead reckoning, for the history only
+                st.history[(st.counters[0] + i - 1) % H] = move_pose(self.model.motion, st.fk_pose, st.twist * (i * T))
+            st.counters[0] += p - 1
+            params = params._replace(period=p * T, alpha=self.sensing.velocity_filter.coefficient(p * T))
+        code, _ = estimate_step(self.model, params, st, c, measurement is not None, z)
         self.codes.append(int(code))
         return MeasuredState(self.state.pose.copy(), self.state.twist.copy())

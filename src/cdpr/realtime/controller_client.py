@@ -31,13 +31,28 @@ is counted ``late`` and still answered if it is the newest.  No state for
 ``timeout`` s stops the run with its log (``completed=False`` and a message), as does a
 plant that reports DIVERGED, SAFE or ENDED.  A malformed datagram is counted and dropped.
 
+Sensing.  With ``sensing`` (an :class:`~cdpr.sensing.EncoderSensing`) the client asks for
+encoder states (a version-3 HELLO) and steps the controller from the estimate of an
+:class:`~cdpr.control.estimation.EncoderEstimator` on its own robot: every state is
+estimated once, in step order, from its counts (a READY's and the running state of step 0
+are one estimate); a gap of lost states is bridged as periods without counts (the
+twist is the difference over them).  A pose measurement is fused at the step it arrives
+(``measurement_step + latency == step``, once); one whose state was lost is missed
+(counted).  The log's pose and twist are then the estimate — the controller does not know
+the truth across processes; the plant server keeps it in its record — and its metadata say
+so (``realtime.pose``) with the estimator's record (``estimation``).
+
 Trust nothing that arrives (``docs/protocol.md``).  A state with a non-finite number is
 malformed (:func:`~.protocol.decode`).  A state is refused (counted ``refused``, by reason
 in the log's metadata, and dropped, its flags too) when its sequence number jumps more than
 :func:`~.link.jump_window` ahead, when its step is one the plant cannot have reached
 (``step T > (1 + CLOCK_RATE_TOLERANCE) (t - c) + T``, ``t`` its arrival and ``c`` when the
 command for step 0 was first sent: the plant's clock starts when that command arrives), or
-when its time is not ``step T`` (to half a period).  A controller step that fails on a
+when its time is not ``step T`` (to half a period); under encoder sensing also when a count
+gives a cable length outside ``(0, L]`` (``counts``; ``L`` the longest cable physically
+possible, as the plant's ``max_cable_length``) or a new pose measurement cannot be one
+(``measurement``: taken after the state's step, or whose taking and arrival are not the
+sensing's latency apart, or a position outside the region a run may reach).  A controller step that fails on a
 state (a ``ValueError`` or arithmetic error) stops the run with its log (``completed=False``).
 """
 
@@ -53,14 +68,18 @@ from typing import Any, Callable
 import numpy as np
 
 from ..control.controller import FeedbackLinearizationController, pose_error
+from ..control.estimation import EncoderEstimator
 from ..messages import MeasuredState
+from ..sensing import EncoderSensing
 from ..sim.result import SimulationResult
-from ..sim.runner import distinct_plant_robot
+from ..sim.runner import distinct_plant_robot, step_ranges
 from .link import Counters, SequenceTracker, is_loopback, jump_window
 from .protocol import (
+    AnyState,
     Bye,
     ByeReason,
     CommandMessage,
+    EncoderState,
     Hello,
     LinkCounters,
     Refuse,
@@ -129,6 +148,32 @@ class RealtimeRun:
     scheduling: list[str] = field(default_factory=list)
 
 
+def longest_cable(robot: Any) -> float:
+    """The longest cable physically possible for ``robot``, m: ten times its frame's span plus
+    its platform's size (the plants' ``max_cable_length``); a longer one means the platform
+    has escaped."""
+    a = np.asarray(robot.anchors, dtype=float)
+    span = float(np.max(np.linalg.norm(a[:, None] - a[None], axis=-1))) if len(a) > 1 else 1.0
+    return 10.0 * (span + float(np.max(np.linalg.norm(robot.attachments, axis=1), initial=0.0)) + 1.0)
+
+
+def reachable_box(robot: Any) -> tuple[np.ndarray, np.ndarray]:
+    """The positions a platform can be at in a run: the anchors' bounding box grown by its size
+    on every side (where the runner judges that the platform left the workspace)."""
+    d = 2 if robot.motion.name in ("2T", "1R2T") else 3
+    a = np.asarray(robot.anchors, dtype=float)[:, :d]
+    lo, hi = a.min(axis=0), a.max(axis=0)
+    size = np.maximum(hi - lo, 1e-3)
+    return lo - size, hi + size
+
+
+@dataclass
+class _Estimate:
+    pose: np.ndarray
+    twist: np.ndarray
+    code: int
+
+
 @dataclass
 class _Sent:
     tensions: np.ndarray
@@ -145,12 +190,31 @@ class ControllerClient:
     ``plant_robot``: the robot the plant server runs when it is not the controller's (a
     case's ``plant.robot``); the log records it as
     :attr:`~cdpr.sim.SimulationResult.plant_robot` (``ValueError`` when it does not have the
-    controller's motion pattern and cables; the same robot is recorded as none)."""
+    controller's motion pattern and cables; the same robot is recorded as none).
+    ``sensing``: None (the states carry the true pose) or the encoder sensing of the case: the
+    states carry counts and the controller steps from its own estimate (see the module docstring)."""
 
     def __init__(self, controller: FeedbackLinearizationController, address: tuple[str, int],
                  config: ControllerConfig, *, metadata: dict[str, Any] | None = None,
-                 say: Callable[[str], None] | None = None, plant_robot: Any = None) -> None:
+                 say: Callable[[str], None] | None = None, plant_robot: Any = None,
+                 sensing: EncoderSensing | None = None) -> None:
+        if sensing is not None and not isinstance(sensing, EncoderSensing):
+            raise TypeError(f"sensing must be an EncoderSensing or None; got {type(sensing).__name__}")
         self.ctl = controller
+        self.sensing = sensing
+        self.sensing_name = "pose" if sensing is None else "encoders"
+        robot0 = controller.robot
+        if sensing is not None:
+            est = EncoderEstimator(robot0, sensing, config.control_period)
+            home = est.params.home_lengths
+            longest = longest_cable(robot0)
+            res = self._resolution = float(sensing.length_resolution)
+            self._home = home.tolist()
+            # the counts whose lengths are in (0, longest]: count > -home / res, count <= (longest - home) / res
+            self._count_lo = [math.floor(-h / res) + 1 for h in home.tolist()]
+            self._count_hi = [math.floor((longest - h) / res) for h in home.tolist()]
+            self._longest = longest
+            self._box = reachable_box(robot0)
         #: the plant server's robot when it is not the controller's (a case's ``plant.robot``),
         #: recorded in the log as :attr:`SimulationResult.plant_robot`; None: the controller's
         self.plant_robot = None if plant_robot is None else distinct_plant_robot(controller.robot, plant_robot)
@@ -171,6 +235,15 @@ class ControllerClient:
         self._reset_session()
 
     def _reset_session(self) -> None:
+        self.estimator = None if self.sensing is None else \
+            EncoderEstimator(self.ctl.robot, self.sensing, self.config.control_period)
+        self.estimates: dict[int, _Estimate] = {}
+        self.to_estimate: dict[int, EncoderState] = {}
+        self.estimated_step = -1
+        self.applied_measurement = -1     # the step the last fused pose measurement was taken at
+        self.measurements_fused = 0
+        self.measurements_missed = 0
+        self.periods_without_counts = 0
         self.seq_out = 0
         self.counters = Counters()
         self.state_seq = SequenceTracker(jump_window(self.config.timeout, self.config.control_period))
@@ -205,6 +278,10 @@ class ControllerClient:
         c = copy.deepcopy(self.ctl)
         x, v, _ = c.trajectory.evaluate(0.0)
         c.step(0.0, MeasuredState(x, np.zeros_like(v)))
+        if self.sensing is not None:
+            est = EncoderEstimator(c.robot, self.sensing, self.config.control_period)
+            est.estimate(np.zeros(self.n, dtype=np.int64), x if self.sensing.pose_measurement else None)
+            est.estimate(np.zeros(self.n, dtype=np.int64), None, periods=2)
         encode(CommandMessage(1, 0.0, 0, 0, 0.0, c.winch_mode, 0, np.zeros(self.n), np.zeros(self.n)))
 
     # --- datagrams -----------------------------------------------------------------------
@@ -220,7 +297,7 @@ class ControllerClient:
 
     def _on_datagram(self, data: bytes, addr: tuple, t: float) -> bool:
         c = self.counters
-        msg = c.decode_from(data, addr, self.address, self.m, self.n)
+        msg = c.decode_from(data, addr, self.address, self.m, self.n, self.sensing_name)
         if msg is None:
             return False
         if isinstance(msg, Refuse):
@@ -232,12 +309,20 @@ class ControllerClient:
         if isinstance(msg, Bye):
             self.plant_bye = True
             return True
-        if not isinstance(msg, State):
+        if not isinstance(msg, (State, EncoderState)):
             c.count_malformed("kind")
             return False
         if msg.has(StateFlag.READY) and not msg.has(StateFlag.RUNNING):
             if self.ready is not None:  # a repeated READY: already answered
                 return False
+            if isinstance(msg, EncoderState):
+                problem = self._sensing_problem(msg) if msg.step == 0 else \
+                    ("step", f"a READY state for step {msg.step}; expected step 0")
+                if problem is not None:
+                    if c.count_refused(problem[0]):
+                        self._say(f"refused a state: {problem[1]} (dropped; counted; said once per reason)")
+                    return False
+                self.to_estimate[0] = msg
             self.ready = (msg, t)
             return True
         verdict = self.state_seq.observe(msg.seq)
@@ -261,6 +346,8 @@ class ControllerClient:
             self.stop_flags = msg.status
         if msg.step not in self.rows:
             self.rows[msg.step] = msg
+        if isinstance(msg, EncoderState) and msg.step > self.estimated_step:
+            self.to_estimate.setdefault(msg.step, msg)
         if verdict == "out_of_order":
             return False
         if self.c0 is not None and t > self.c0 + (msg.step + self.config.late_limit) * self.config.control_period:
@@ -269,7 +356,7 @@ class ControllerClient:
             self.newest = (msg, t)
         return self.newest[0].step > self.answered or self.stop_flags != 0
 
-    def _state_problem(self, msg: State, t: float) -> tuple[str, str] | None:
+    def _state_problem(self, msg: AnyState, t: float) -> tuple[str, str] | None:
         """Why a running state ``msg`` (finite, in sequence) that arrived at ``t`` cannot be
         the plant's, as (reason, text); None if it can."""
         T = self.config.control_period
@@ -281,7 +368,64 @@ class ControllerClient:
                             f"after its clock could start (at most step {math.floor(reachable)})")
         if not abs(msg.time - msg.step * T) <= 0.5 * T:
             return "time", f"time {msg.time!r} s at step {msg.step}; expected {msg.step * T:.6g} s (step x period)"
+        if isinstance(msg, EncoderState):
+            return self._sensing_problem(msg)
         return None
+
+    def _sensing_problem(self, msg: EncoderState) -> tuple[str, str] | None:
+        """Why the counts or the pose measurement of ``msg`` cannot be the plant's (reason, text); None if
+        they can.  A measurement already fused (or older) is not looked at: it is not used again."""
+        for i, (v, lo, hi) in enumerate(zip(msg.counts.tolist(), self._count_lo, self._count_hi)):
+            if not lo <= v <= hi:
+                length = self._home[i] + v * self._resolution
+                return "counts", (f"count {v} of cable {i}: a cable length of {length:.6g} m, outside (0, "
+                                  f"{self._longest:.4g}] m, what a cable here can have")
+        if msg.measured and msg.measurement_step > self.applied_measurement:
+            assert self.estimator is not None
+            lat = self.estimator.latency_steps
+            if msg.measurement_step > msg.step or msg.step - msg.measurement_step < lat:
+                return "measurement", (f"a pose measurement taken at step {msg.measurement_step} in the state of "
+                                       f"step {msg.step}, with a latency of {lat} steps: it cannot have arrived")
+            lo, hi = self._box
+            p = msg.measurement[:len(lo)]
+            if not (np.all(p >= lo) and np.all(p <= hi)):
+                return "measurement", (f"a pose measurement at {p.tolist()} m, outside the region a platform of "
+                                       f"this robot can reach")
+        return None
+
+    def _estimate_through(self, step: int) -> None:
+        """Estimate every state not yet estimated up to ``step``, in step order (once each)."""
+        est = self.estimator
+        if est is None:
+            return
+        for s in sorted(k for k in self.to_estimate if k <= step):
+            msg = self.to_estimate.pop(s)
+            if s <= self.estimated_step:
+                continue
+            periods = s - self.estimated_step if self.estimated_step >= 0 else 1
+            self.periods_without_counts += periods - 1
+            z = None
+            if msg.measured and msg.measurement_step > self.applied_measurement:
+                if msg.measurement_step + est.latency_steps == s:
+                    z = msg.measurement
+                    self.applied_measurement = msg.measurement_step
+                    self.measurements_fused += 1
+                else:  # it arrived in a state that was lost: its period has passed
+                    self.applied_measurement = msg.measurement_step
+                    self.measurements_missed += 1
+            state = est.estimate(msg.counts, z, periods=periods)
+            self.estimates[s] = _Estimate(state.pose, state.twist, est.codes[-1])
+            self.estimated_step = s
+
+    def _measured(self, state: AnyState) -> MeasuredState:
+        """What the controller steps from at ``state``: its pose and twist, or the estimate."""
+        if isinstance(state, State):
+            return MeasuredState(state.pose, state.twist)
+        self._estimate_through(state.step)
+        e = self.estimates.get(state.step)
+        if e is None:
+            raise ValueError(f"the state of step {state.step} came after a later one had been estimated")
+        return MeasuredState(e.pose, e.twist)
 
     # --- the run -------------------------------------------------------------------------
     def run(self) -> RealtimeRun:
@@ -314,7 +458,8 @@ class ControllerClient:
     def _handshake(self, pump: DatagramPump) -> None:
         cfg = self.config
         give_up = clock() + cfg.connect_timeout
-        hello = encode(Hello(self._next_seq(), clock(), self.m, self.n, cfg.control_period, self.ctl.winch_mode))
+        hello = encode(Hello(self._next_seq(), clock(), self.m, self.n, cfg.control_period, self.ctl.winch_mode,
+                             self.sensing_name))
         where = f"udp://{self.address[0]}:{self.address[1]}"
         while self.ready is None:
             self._send(hello)
@@ -334,11 +479,11 @@ class ControllerClient:
                                        f"within {cfg.connect_timeout:g} s")
         self._say(f"running: session with the plant at {where}")
 
-    def _command(self, state: State, for_step: int, arrived: float, cycle: int) -> bytes:
+    def _command(self, state: AnyState, for_step: int, arrived: float, cycle: int) -> bytes:
         """Compute and encode the command for plant step ``for_step`` from ``state``."""
         ctl = self.ctl
         before = len(ctl.log.status)
-        cmd = ctl.step(for_step * self.config.control_period, MeasuredState(state.pose, state.twist))
+        cmd = ctl.step(for_step * self.config.control_period, self._measured(state))
         log = ctl.log
         seq = self._next_seq()
         self.sent[seq] = _Sent(cmd.tensions, log.lam_min[before], log.lam_max[before], log.status[before],
@@ -409,12 +554,20 @@ class ControllerClient:
     def _result(self, completed: bool, message: str, scheduling: list[str]) -> SimulationResult:
         robot = self.ctl.robot
         m, n = self.m, self.n
-        order = sorted(self.rows)
+        if self.estimator is not None:  # the states not answered (the last, say) are estimated too
+            self._estimate_through(max(self.to_estimate, default=-1))
+            order = sorted(s for s in self.rows if s in self.estimates)
+        else:
+            order = sorted(self.rows)
         k = len(order)
         states = [self.rows[s] for s in order]
         time = np.array([s.time for s in states], dtype=float)
-        pose = np.array([s.pose for s in states]).reshape(k, m)
-        twist = np.array([s.twist for s in states]).reshape(k, m)
+        if self.estimator is not None:
+            pose = np.array([self.estimates[s].pose for s in order]).reshape(k, m)
+            twist = np.array([self.estimates[s].twist for s in order]).reshape(k, m)
+        else:
+            pose = np.array([s.pose for s in states]).reshape(k, m)  # type: ignore[union-attr]
+            twist = np.array([s.twist for s in states]).reshape(k, m)  # type: ignore[union-attr]
         actual = np.array([s.tensions for s in states]).reshape(k, n)
         reference = np.array([self.ctl.trajectory.evaluate(float(t))[0] for t in time]).reshape(k, m)
         error = np.array([pose_error(robot.motion.name, reference[i], pose[i]) for i in range(k)]).reshape(k, m)
@@ -437,10 +590,37 @@ class ControllerClient:
             "spin_s": self.config.spin, "late_limit_periods": self.config.late_limit, "timeout_s": self.config.timeout,
             "scheduling": scheduling, "timing": summary, "controller_counters": self.counters.snapshot(
                 self.state_seq).as_dict(), "plant_counters": self.plant_counters.as_dict(),
-            "controller_reasons": self.counters.reasons(self.state_seq), "one_period_delay": True}
+            "controller_reasons": self.counters.reasons(self.state_seq), "one_period_delay": True,
+            "sensing": self.sensing_name,
+            "pose": "the plant's (true) pose" if self.estimator is None else (
+                "the controller's estimate from the encoder counts: the controller does not know the true pose "
+                "across processes (the plant server's record keeps it per tick: plant.json 'pose', 'twist')")}
+        if self.estimator is not None:
+            assert self.sensing is not None
+            meta["sensing"] = self.sensing.as_dict()
+            meta["estimation"] = self._estimation_record(order, messages)
         return SimulationResult(
             motion=robot.motion.name, cable_names=list(robot.cable_names), time=time, pose=pose, reference=reference,
             error=error, twist=twist, commanded=commanded, actual=actual, slack=actual <= 0.0, lam_min=lam_min,
             lam_max=lam_max, status=status, messages=messages, completed=completed, message=message, metadata=meta,
             robot=robot,  # the controller's robot: saved beside the log, so it is viewed and animated anywhere
             plant_robot=self.plant_robot)
+
+    def _estimation_record(self, order: list[int], messages: dict[int, str]) -> dict[str, Any]:
+        """The estimator's record for the log's rows ``order`` (plant steps), with a message at each
+        row whose forward kinematics failed (where the row has none of its own)."""
+        est = self.estimator
+        assert est is not None
+        codes = [self.estimates[s].code for s in order]
+        failed = [i for i, c in enumerate(codes) if c != 0]
+        for i in failed:
+            messages.setdefault(i, f"forward kinematics from the encoder counts failed (status {codes[i]}): the "
+                                   "controller stepped from its last estimate moved on by the estimated twist")
+        done = len(est.codes)
+        return {"steps": len(order), "estimated_states": done, "fk_failures": len(failed),
+                "fk_failed_steps": step_ranges(failed, len(order)),
+                "fk_iterations_per_step": float(est.iterations / max(1, done)),
+                "periods_without_counts": int(self.periods_without_counts),
+                "measurements_fused": int(self.measurements_fused),
+                "measurements_missed": int(self.measurements_missed),
+                "truth": "not known to the controller (two processes): no estimation error here"}

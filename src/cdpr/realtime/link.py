@@ -98,14 +98,16 @@ class Counters:
     malformed_reasons: dict[str, int] = field(default_factory=dict)
     refused_reasons: dict[str, int] = field(default_factory=dict)
 
-    def decode_from(self, data: bytes, addr: tuple, peer: tuple | None, m: int, n: int) -> Any:
+    def decode_from(self, data: bytes, addr: tuple, peer: tuple | None, m: int, n: int,
+                    sensing: str | None = None) -> Any:
         """The message in a datagram from ``addr``, or None after counting it: ``foreign``
-        when it is not from ``peer`` (None: any address), ``malformed`` when it does not decode."""
+        when it is not from ``peer`` (None: any address), ``malformed`` when it does not decode
+        (a STATE of another ``sensing`` than the session's included)."""
         if peer is not None and addr != peer:
             self.foreign += 1
             return None
         try:
-            return decode(data, m, n)
+            return decode(data, m, n, sensing)
         except ProtocolError as exc:
             self.count_malformed(exc.reason)
             return None

@@ -19,6 +19,16 @@ is the newest); duplicates and older sequence numbers are counted and dropped.  
 that starts more than one period late is counted as an ``overrun``; the clock is not
 re-based (the plant catches up, so its time stays the wall clock's).
 
+Sensing.  Served with ``sensing`` (an :class:`~cdpr.sensing.EncoderSensing`: the case's
+``sensing: {type: encoders, ...}``), the server accepts only a HELLO that asks for encoder
+sensing (and refuses one that asks for the pose, and the other way round: ``SENSING``) and
+sends :class:`~.protocol.EncoderState` datagrams: the counts of an
+:class:`~cdpr.sim.sensors.EncoderSensor` on the plant's robot (``plant.robot``: the case's
+``plant.robot`` where it has one) at each tick, the latest pose measurement that has arrived
+(taken every ``round(1 / (rate T))`` ticks, delivered ``round(latency / T)`` later, seeded by
+``sensing.seed``: the in-process runner's numbers) and the tensions; the true pose never
+leaves the plant, which keeps it per tick in its record (``pose``, ``twist``).
+
 Faults.  No command for ``timeout`` s: the plant applies its safe command (``hold``: the
 last command — rest lengths in ``length`` mode, tensions in ``force`` mode; or a named
 safe tension, in ``length`` mode as rest lengths ``l_i(X) - t / k_i`` at the pose where
@@ -42,6 +52,7 @@ one's replaces it, so the list never holds more than ``PENDING_STEPS + 1``.
 
 from __future__ import annotations
 
+import dataclasses
 import gc
 import math
 import socket
@@ -55,11 +66,15 @@ from numpy.typing import NDArray
 from .._kinematics_kernels import cable_lengths_at
 from .._model import robot_model
 from ..messages import Command
+from ..sensing import EncoderSensing
 from ..sim.plant import Plant, PlantDiverged
+from ..sim.sensors import EncoderSensor
 from .link import Counters, SequenceTracker, jump_window
 from .protocol import (
+    AnyState,
     Bye,
     CommandMessage,
+    EncoderState,
     Hello,
     Refuse,
     RefuseReason,
@@ -132,7 +147,9 @@ class PlantRecord:
     the command applied; 0 for a safe tension), ``flags``; ``safe``: when the safe command
     engaged (``last_command``, ``previous_tick``, ``engaged`` on the same clock, and the
     command), ``events``: lines said on stderr; ``counters``: the final link counters;
-    ``reasons``: the malformed and refused datagrams by reason.
+    ``reasons``: the malformed and refused datagrams by reason; ``sensing``: ``pose`` or
+    ``encoders``; under encoder sensing, per tick, the true ``pose`` and ``twist`` (m,) (the
+    controller only gets the counts, so the truth is kept here) and ``counts`` (n,) sent.
     """
 
     outcome: str = "no session"
@@ -152,6 +169,10 @@ class PlantRecord:
     refused: int = 0
     ignored_after_safe: int = 0
     reasons: dict = field(default_factory=dict)
+    sensing: str = "pose"
+    pose: list[list[float]] = field(default_factory=list)
+    twist: list[list[float]] = field(default_factory=list)
+    counts: list[list[int]] = field(default_factory=list)
 
     def as_dict(self) -> dict:
         """A JSON-ready dict (per-tick lists included)."""
@@ -176,13 +197,22 @@ class PlantServer:
     """Serves ``plant`` to one controller session; see the module docstring.
 
     ``initial_pose`` (m,) and ``initial_twist`` (m,) (default: rest) are where the plant is
-    placed when the session opens; ``say(line)`` reports events (default: stderr).
+    placed when the session opens; ``say(line)`` reports events (default: stderr);
+    ``sensing``: None (the states carry the true pose) or the encoder sensing whose counts
+    (of the plant's robot) they carry instead.
     """
 
     def __init__(self, plant: Plant, config: PlantServerConfig, initial_pose: NDArray[np.float64],
                  initial_twist: NDArray[np.float64] | None = None,
-                 say: Callable[[str], None] | None = None) -> None:
+                 say: Callable[[str], None] | None = None, sensing: EncoderSensing | None = None) -> None:
+        if sensing is not None and not isinstance(sensing, EncoderSensing):
+            raise TypeError(f"sensing must be an EncoderSensing or None; got {type(sensing).__name__}")
         self.plant = plant
+        self.sensing = sensing
+        self.sensing_name = "pose" if sensing is None else "encoders"
+        self.sensor: EncoderSensor | None = None
+        if sensing is not None:  # a bad calibration (a cable without geometry there) says so now
+            self.sensor = EncoderSensor(plant.robot, sensing, plant.step, sensing.seed)
         self.config = config
         self.initial_pose = np.asarray(initial_pose, dtype=float)
         self.initial_twist = None if initial_twist is None else np.asarray(initial_twist, dtype=float)
@@ -220,8 +250,10 @@ class PlantServer:
         p.advance(p.step, cmd)
         p.cable_tensions()
         st = p.state()
-        cable_lengths_at(self._model, st.pose)
-        encode(self._state_message(0, 0, StateFlag.RUNNING, st, np.zeros(self.n), np.zeros(self.n)))
+        self.period = p.step
+        encode(self._state_message(0, 0, StateFlag.RUNNING, st, np.zeros(self.n)))
+        if self.sensor is not None and self.sensor.measurement_every > 0:  # the measurement's kernel too
+            self.sensor.arriving(self.sensor.latency_steps)
         p.reset(self.initial_pose, self.initial_twist)
 
     def _initial_command(self) -> Command:
@@ -248,6 +280,7 @@ class PlantServer:
         self.bye = False
         self.safe = False
         self.ready_bytes = b""
+        self.measurement: tuple[int, NDArray[np.float64]] | None = None  # the latest arrived (taken at, pose)
 
     # --- datagrams ---------------------------------------------------------------------
     def _send(self, data: bytes, addr: tuple[str, int] | None = None) -> None:
@@ -275,6 +308,9 @@ class PlantServer:
         if msg.winch_mode != plant.winch_mode:
             self._refuse(addr, RefuseReason.WINCH_MODE, f"plant winches are {plant.winch_mode}, not {msg.winch_mode}")
             return False
+        if msg.sensing != self.sensing_name:
+            self._refuse(addr, RefuseReason.SENSING, f"plant sends {self.sensing_name} states, not {msg.sensing}")
+            return False
         period = msg.control_period
         longest = MAX_STEPS_PER_PERIOD * plant.step  # and shorter than the silence timeout
         if not (MIN_CONTROL_PERIOD <= period < self.config.timeout and period <= longest * (1 + 1e-9)):
@@ -294,9 +330,12 @@ class PlantServer:
             plant.step
         plant.reset(self.initial_pose, self.initial_twist)
         self.held = self._initial_command()
+        if self.sensing is not None:  # a fresh sensor for the session's period (its noise from step 0)
+            self.sensor = EncoderSensor(plant.robot, self.sensing, self.period, self.sensing.seed)
+            self.measurement = None
+        self.record.sensing = self.sensing_name
         st = plant.state()
-        ready = self._state_message(0, 0, StateFlag.READY, st, cable_lengths_at(self._model, st.pose),
-                                    plant.cable_tensions())
+        ready = self._state_message(0, 0, StateFlag.READY, st, plant.cable_tensions())
         self.ready_bytes = encode(ready)
         self._remember_sent(ready.seq, clock())
         self._send(self.ready_bytes)
@@ -381,10 +420,24 @@ class PlantServer:
         i = seq % _RING
         self.sent_seq[i], self.sent_at[i] = seq, t
 
-    def _state_message(self, step: int, applied: int, flags: int, st, lengths, tensions) -> State:
-        return State(self._next_seq(), clock(), step, int(flags), float(step * self.period) if self.started else 0.0,
-                     applied, self.echo_seq, self.echo_rtt, self.counters.snapshot(self.cmd_seq),
-                     st.pose, st.twist, lengths, tensions)
+    def _state_message(self, step: int, applied: int, flags: int, st, tensions) -> AnyState:
+        """The state of ``step`` (the plant's state ``st``, the actual ``tensions``): the true pose
+        and the cable lengths, or under encoder sensing the counts and the latest pose measurement."""
+        time = float(step * self.period) if self.started else 0.0
+        counters = self.counters.snapshot(self.cmd_seq)
+        if self.sensor is None:
+            return State(self._next_seq(), clock(), step, int(flags), time, applied, self.echo_seq, self.echo_rtt,
+                         counters, st.pose, st.twist, cable_lengths_at(self._model, st.pose), tensions)
+        sensor = self.sensor
+        sensor.record(step, st.pose)
+        counts = sensor.counts(st.pose, step)
+        arrived = sensor.arriving(step)
+        if arrived is not None:
+            self.measurement = (step - sensor.latency_steps, arrived)
+        meas = self.measurement
+        return EncoderState(self._next_seq(), clock(), step, int(flags), time, applied, self.echo_seq, self.echo_rtt,
+                            counters, meas is not None, 0 if meas is None else meas[0],
+                            np.full(self.m, math.nan) if meas is None else meas[1], counts, tensions)
 
     def _event(self, line: str) -> None:
         self.record.events.append(line)
@@ -457,10 +510,13 @@ class PlantServer:
             ending = self.bye or now >= safe_until
             flags = StateFlag.RUNNING | (StateFlag.SAFE if self.safe else 0) | (StateFlag.ENDED if ending else 0)
             st = plant.state()
-            out = self._state_message(k, self.held_seq, flags, st, cable_lengths_at(self._model, st.pose),
-                                      plant.cable_tensions())
+            out = self._state_message(k, self.held_seq, flags, st, plant.cable_tensions())
             self._remember_sent(out.seq, clock())
             self._send(encode(out))
+            if isinstance(out, EncoderState):  # the truth stays here: the controller gets the counts only
+                rec.pose.append(st.pose.tolist())
+                rec.twist.append(st.twist.tolist())
+                rec.counts.append(out.counts.tolist())
             rec.steps.append(k)
             rec.wall.append(now - t0)
             rec.lateness.append(now - scheduled)
@@ -478,8 +534,8 @@ class PlantServer:
             try:
                 plant.advance(T, self.held)
             except PlantDiverged as exc:  # the state of step k again (finite), now with DIVERGED and ENDED
-                last = self._state_message(k, self.held_seq, StateFlag.RUNNING | StateFlag.DIVERGED | StateFlag.ENDED,
-                                           st, out.lengths, out.tensions)
+                last = dataclasses.replace(out, seq=self._next_seq(), stamp=clock(),
+                                           status=int(StateFlag.RUNNING | StateFlag.DIVERGED | StateFlag.ENDED))
                 self._send(encode(last))
                 rec.outcome, rec.message = "diverged", str(exc)
                 self._event(f"the plant diverged: {exc}")

@@ -15,6 +15,14 @@ one per control period, and ``READY`` before the clock starts), ``COMMAND`` (con
 plant), ``BYE`` (either way: the session ends), ``REFUSE`` (plant -> controller: a
 ``HELLO`` that cannot be served, with the reason as text).
 
+Versions.  A datagram's version is the protocol revision that defined its layout: 2 for
+every layout of a session with ``pose`` sensing (the plant's true pose in :class:`State`,
+byte for byte what version 2 always was), 3 for the two layouts of ``encoders`` sensing: a
+HELLO that asks for it (:class:`Hello` with ``sensing="encoders"``) and the STATE that
+carries the encoder counts and the latest pose measurement instead of the true pose
+(:class:`EncoderState`).  COMMAND, BYE and REFUSE are the same in both (sent as version 2).
+:func:`decode` accepts both versions (:data:`VERSIONS`).
+
 :func:`decode` refuses anything that is not exactly such a record with a
 :class:`ProtocolError` whose ``reason`` is one of :data:`MALFORMED_REASONS` (a receiver
 counts it and drops it); it never raises anything else for any byte string.
@@ -36,18 +44,27 @@ from .._model import WINCH_CODES
 
 __all__ = [
     "MAGIC", "VERSION", "HEADER_SIZE", "MAX_DATAGRAM", "Kind", "StateFlag", "ByeReason", "RefuseReason",
-    "MALFORMED_REASONS", "ProtocolError", "LinkCounters", "Hello", "State", "CommandMessage", "Bye", "Refuse",
-    "Message", "encode", "decode", "header_dtype", "hello_dtype", "state_dtype", "command_dtype", "bye_dtype",
-    "refuse_dtype", "message_size", "COUNTER_MAX",
+    "MALFORMED_REASONS", "ProtocolError", "LinkCounters", "Hello", "State", "EncoderState", "CommandMessage", "Bye",
+    "Refuse", "Message", "AnyState", "encode", "decode", "header_dtype", "hello_dtype", "state_dtype",
+    "encoder_state_dtype", "command_dtype", "bye_dtype", "refuse_dtype", "message_size", "COUNTER_MAX",
+    "VERSIONS", "POSE_VERSION", "ENCODER_VERSION", "SENSING_CODES",
 ]
 
 MAGIC = b"CDPR"
-#: protocol version carried in every header; a datagram of another version is malformed
-#: (2: STATE carries the ``refused`` counter; every number must be finite)
-VERSION = 2
+#: the protocol's current version (3: encoder sensing, the HELLO's ``sensing`` word and the
+#: encoder STATE; 2: STATE carries the ``refused`` counter, every number must be finite)
+VERSION = 3
+#: the version of the layouts of a pose-sensing session (and of COMMAND, BYE, REFUSE always)
+POSE_VERSION = 2
+#: the version of the layouts that encoder sensing added: its HELLO and its STATE
+ENCODER_VERSION = 3
+#: the versions :func:`decode` accepts; a datagram of another version is malformed
+VERSIONS = (POSE_VERSION, ENCODER_VERSION)
+#: the HELLO's ``sensing`` word: what the STATE carries (a version-2 HELLO always means ``pose``)
+SENSING_CODES = {"pose": 0, "encoders": 1}
 HEADER_SIZE = 24
 #: the largest datagram any robot can need (m <= 6, n <= 255), s. ``message_size``
-MAX_DATAGRAM = 96 + 16 * 6 + 16 * 255
+MAX_DATAGRAM = 104 + 16 * 6 + 16 * 255
 #: text bytes in a REFUSE datagram (UTF-8, NUL padded)
 REFUSE_TEXT_BYTES = 64
 
@@ -89,10 +106,11 @@ class RefuseReason(IntEnum):
     WINCH_MODE = 3     #: the HELLO's winch mode is not the plant's
     PERIOD = 4         #: the control period is not a whole number of plant steps
     PERIOD_RANGE = 5   #: the control period is outside the plant's bounds (too short, too long)
+    SENSING = 6        #: the HELLO's sensing is not the plant's (pose against encoders)
 
 
 #: reasons :class:`ProtocolError` gives for a datagram a receiver must count and drop
-MALFORMED_REASONS = ("size", "magic", "version", "kind", "length", "dimensions", "value")
+MALFORMED_REASONS = ("size", "magic", "version", "kind", "length", "dimensions", "value", "sensing")
 
 
 class ProtocolError(ValueError):
@@ -117,8 +135,9 @@ def header_dtype() -> np.dtype:
 
 
 def hello_dtype() -> np.dtype:
-    """HELLO: header, control period (s), winch mode code, a reserved word; 40 bytes."""
-    return np.dtype(_HEADER_FIELDS + [("control_period", "<f8"), ("winch_mode", "<u4"), ("reserved", "<u4")])
+    """HELLO: header, control period (s), winch mode code, sensing code (version 3; in
+    version 2 a reserved word, 0: pose); 40 bytes."""
+    return np.dtype(_HEADER_FIELDS + [("control_period", "<f8"), ("winch_mode", "<u4"), ("sensing", "<u4")])
 
 
 @lru_cache(maxsize=64)
@@ -128,6 +147,19 @@ def state_dtype(m: int, n: int) -> np.dtype:
         ("step", "<u4"), ("status", "<u4"), ("time", "<f8"), ("applied_seq", "<u4"), ("echo_seq", "<u4"),
         ("echo_rtt", "<f8")] + [(c, "<u4") for c in _COUNTER_NAMES] + [("reserved", "<u4"),
         ("pose", "<f8", (m,)), ("twist", "<f8", (m,)), ("lengths", "<f8", (n,)), ("tensions", "<f8", (n,))])
+
+
+@lru_cache(maxsize=64)
+def encoder_state_dtype(m: int, n: int) -> np.dtype:
+    """STATE of an encoder-sensing session (version 3) for ``m`` coordinates and ``n`` cables:
+    the pose-sensing STATE's first 92 bytes, then whether a pose measurement is carried, the
+    control step it was taken at, the measurement (m,), the encoder counts (n,) int64 and the
+    tensions (n,): ``104 + 8 m + 16 n`` bytes."""
+    return np.dtype(_HEADER_FIELDS + [
+        ("step", "<u4"), ("status", "<u4"), ("time", "<f8"), ("applied_seq", "<u4"), ("echo_seq", "<u4"),
+        ("echo_rtt", "<f8")] + [(c, "<u4") for c in _COUNTER_NAMES] + [
+        ("measured", "<u4"), ("measurement_step", "<u4"), ("reserved", "<u4"),
+        ("measurement", "<f8", (m,)), ("counts", "<i8", (n,)), ("tensions", "<f8", (n,))])
 
 
 @lru_cache(maxsize=64)
@@ -148,11 +180,11 @@ def refuse_dtype() -> np.dtype:
     return np.dtype(_HEADER_FIELDS + [("reason", "<u4"), ("reserved", "<u4"), ("text", f"S{REFUSE_TEXT_BYTES}")])
 
 
-def _dtype(kind: int, m: int, n: int) -> np.dtype:
+def _dtype(kind: int, m: int, n: int, version: int = POSE_VERSION) -> np.dtype:
     if kind == Kind.HELLO:
         return hello_dtype()
     if kind == Kind.STATE:
-        return state_dtype(m, n)
+        return encoder_state_dtype(m, n) if version == ENCODER_VERSION else state_dtype(m, n)
     if kind == Kind.COMMAND:
         return command_dtype(n)
     if kind == Kind.BYE:
@@ -160,9 +192,16 @@ def _dtype(kind: int, m: int, n: int) -> np.dtype:
     return refuse_dtype()
 
 
-def message_size(kind: Kind | int, m: int = 0, n: int = 0) -> int:
-    """Bytes of a datagram of ``kind`` for ``m`` coordinates and ``n`` cables."""
-    return int(_dtype(int(kind), m, n).itemsize)
+def message_size(kind: Kind | int, m: int = 0, n: int = 0, sensing: str = "pose") -> int:
+    """Bytes of a datagram of ``kind`` for ``m`` coordinates and ``n`` cables in a session of
+    ``sensing`` (``pose`` | ``encoders``: only the STATE differs)."""
+    return int(_dtype(int(kind), m, n, _sensing_version(sensing)).itemsize)
+
+
+def _sensing_version(sensing: str) -> int:
+    if sensing not in SENSING_CODES:
+        raise ValueError(f"sensing must be one of {sorted(SENSING_CODES)}; got {sensing!r}")
+    return ENCODER_VERSION if sensing == "encoders" else POSE_VERSION
 
 
 @dataclass(frozen=True)
@@ -197,7 +236,9 @@ class LinkCounters:
 @dataclass(frozen=True)
 class Hello:
     """Controller -> plant: open a session for a robot of ``m`` coordinates and ``n`` cables,
-    at ``control_period`` s, with winches in ``winch_mode`` (``force`` | ``length``)."""
+    at ``control_period`` s, with winches in ``winch_mode`` (``force`` | ``length``), whose
+    states carry what ``sensing`` says (``pose``: the true pose, :class:`State`, version 2;
+    ``encoders``: the encoder counts, :class:`EncoderState`, version 3)."""
 
     seq: int
     stamp: float
@@ -205,6 +246,7 @@ class Hello:
     n: int
     control_period: float
     winch_mode: str
+    sensing: str = "pose"
 
 
 @dataclass(frozen=True)
@@ -231,6 +273,41 @@ class State:
     pose: NDArray[np.float64]
     twist: NDArray[np.float64]
     lengths: NDArray[np.float64]
+    tensions: NDArray[np.float64]
+
+    def has(self, flag: StateFlag) -> bool:
+        """Whether ``flag`` is set in ``status``."""
+        return bool(self.status & flag)
+
+
+@dataclass(frozen=True)
+class EncoderState:
+    """Plant -> controller in an encoder-sensing session (version 3): the state at plant step
+    ``step`` as a robot's drives report it, without the true pose.
+
+    ``seq`` .. ``counters`` as :class:`State`; ``measured``: whether a pose measurement is
+    carried: then ``measurement`` (m,) (array form, m and rad) is the latest one that has
+    arrived at or before this step and ``measurement_step`` the control step it was taken at
+    (its time is ``measurement_step T``); when not, both are unused (sent as 0 and NaN:
+    ``measurement`` is still (m,), it gives the datagram's ``m``).  ``counts`` (n,) int64:
+    the encoder count of every winch relative to its calibration
+    (:class:`~cdpr.sim.sensors.EncoderSensor`); ``tensions`` (n,) N: the actual cable
+    tensions at this state under the previous command (the drives' force measurement).
+    """
+
+    seq: int
+    stamp: float
+    step: int
+    status: int
+    time: float
+    applied_seq: int
+    echo_seq: int
+    echo_rtt: float
+    counters: LinkCounters
+    measured: bool
+    measurement_step: int
+    measurement: NDArray[np.float64]
+    counts: NDArray[np.int64]
     tensions: NDArray[np.float64]
 
     def has(self, flag: StateFlag) -> bool:
@@ -283,23 +360,26 @@ class Refuse:
     n: int = 0
 
 
-Message = Union[Hello, State, CommandMessage, Bye, Refuse]
+Message = Union[Hello, State, EncoderState, CommandMessage, Bye, Refuse]
+#: a STATE of either sensing
+AnyState = Union[State, EncoderState]
 
 
-_STRUCT_CODES = {"<u2": "H", "|u1": "B", "<u4": "I", "<f8": "d"}
+_STRUCT_CODES = {"<u2": "H", "|u1": "B", "<u4": "I", "<f8": "d", "<i8": "q"}
 
 
 @lru_cache(maxsize=256)
-def _layout(kind: int, m: int, n: int) -> tuple[struct.Struct, tuple[tuple[str, int], ...]]:
+def _layout(kind: int, m: int, n: int, version: int = POSE_VERSION) -> tuple[struct.Struct, tuple[tuple[str, int], ...]]:
     """The ``struct`` equivalent of a kind's dtype (the dtype is the definition) and its
-    fields as (name, k): k = 0 a scalar (or a byte string), k > 0 an array of k float64."""
-    dt = _dtype(kind, m, n)
+    fields as (name, k): k = 0 a scalar (or a byte string), k > 0 an array of k numbers
+    (float64; the counts int64)."""
+    dt = _dtype(kind, m, n, version)
     fmt, out = "<", []
     for name in dt.names or ():
         sub = dt.fields[name][0]  # type: ignore[index]
         if sub.subdtype is not None:
             count = int(sub.subdtype[1][0])
-            fmt += f"{count}d"
+            fmt += f"{count}{_STRUCT_CODES[sub.subdtype[0].str]}"
             out.append((name, count))
         elif sub.kind == "S":
             fmt += f"{sub.itemsize}s"
@@ -326,16 +406,27 @@ def _vector(value: ArrayLike, size: int, what: str) -> list[float]:
     return a.tolist()
 
 
-def _pack(kind: Kind, m: int, n: int, seq: int, stamp: float, fields_: dict) -> bytes:
+def _counts(value: ArrayLike, size: int) -> list[int]:
+    a = np.asarray(value)
+    if a.shape != (size,):
+        raise ValueError(f"counts must have shape ({size},); got {a.shape}")
+    if a.dtype.kind not in "iu" or (a.size and (int(a.max()) >= 2 ** 63 or int(a.min()) < -2 ** 63)):
+        raise ValueError(f"counts must be integers of 64 bits; got {a.dtype} {a!r}")
+    return [int(v) for v in a.tolist()]
+
+
+def _pack(kind: Kind, m: int, n: int, seq: int, stamp: float, fields_: dict, version: int = POSE_VERSION) -> bytes:
     if not (0 <= m < 256 and 0 <= n < 256):
         raise ValueError(f"m and n must be 0..255; got {m}, {n}")
-    layout, names = _layout(int(kind), m, n)
-    values = {"magic": MAGIC, "version": VERSION, "kind": int(kind), "m": m, "n": n, "flags": 0,
+    layout, names = _layout(int(kind), m, n, version)
+    values = {"magic": MAGIC, "version": version, "kind": int(kind), "m": m, "n": n, "flags": 0,
               "length": layout.size, "seq": _u32(seq, "seq"), "stamp": float(stamp), **fields_}
     flat: list = []
     for name, k in names:
         v = values.get(name, 0)
-        if k:
+        if name == "counts":
+            flat.extend(_counts(v, k))
+        elif k:
             flat.extend(_vector(v, k, name))
         else:
             flat.append(v)
@@ -353,6 +444,17 @@ def encode(msg: Message) -> bytes:
         for name in _COUNTER_NAMES:  # saturate, never wrap (nor fail) on a count beyond 32 bits
             f[name] = min(max(int(getattr(msg.counters, name)), 0), COUNTER_MAX)
         return _pack(Kind.STATE, m, n, msg.seq, msg.stamp, f)
+    if isinstance(msg, EncoderState):
+        m, n = len(msg.measurement), len(msg.counts)
+        f = {"step": _u32(msg.step, "step"), "status": _u32(msg.status, "status"), "time": float(msg.time),
+             "applied_seq": _u32(msg.applied_seq, "applied_seq"), "echo_seq": _u32(msg.echo_seq, "echo_seq"),
+             "echo_rtt": float(msg.echo_rtt), "measured": 1 if msg.measured else 0,
+             "measurement_step": _u32(msg.measurement_step, "measurement_step") if msg.measured else 0,
+             "measurement": msg.measurement if msg.measured else np.full(m, math.nan), "counts": msg.counts,
+             "tensions": msg.tensions}
+        for name in _COUNTER_NAMES:  # saturate, never wrap
+            f[name] = min(max(int(getattr(msg.counters, name)), 0), COUNTER_MAX)
+        return _pack(Kind.STATE, m, n, msg.seq, msg.stamp, f, ENCODER_VERSION)
     if isinstance(msg, CommandMessage):
         n = len(msg.tensions)
         return _pack(Kind.COMMAND, 0, n, msg.seq, msg.stamp, {
@@ -360,8 +462,10 @@ def encode(msg: Message) -> bytes:
             "hold": float(msg.hold), "winch_mode": WINCH_CODES[msg.winch_mode], "status": _u32(msg.status, "status"),
             "tensions": msg.tensions, "rest_lengths": msg.rest_lengths})
     if isinstance(msg, Hello):
+        version = _sensing_version(msg.sensing)
         return _pack(Kind.HELLO, msg.m, msg.n, msg.seq, msg.stamp, {
-            "control_period": float(msg.control_period), "winch_mode": WINCH_CODES[msg.winch_mode]})
+            "control_period": float(msg.control_period), "winch_mode": WINCH_CODES[msg.winch_mode],
+            "sensing": SENSING_CODES[msg.sensing]}, version)
     if isinstance(msg, Bye):
         return _pack(Kind.BYE, msg.m, msg.n, msg.seq, msg.stamp, {"reason": _u32(msg.reason, "reason")})
     if isinstance(msg, Refuse):
@@ -375,18 +479,22 @@ _HEADER = struct.Struct("<4sHBBBBHId")
 assert _HEADER.size == HEADER_SIZE == header_dtype().itemsize
 
 
-def decode(data: bytes | bytearray | memoryview, m: int | None = None, n: int | None = None) -> Message:
+def decode(data: bytes | bytearray | memoryview, m: int | None = None, n: int | None = None,
+           sensing: str | None = None) -> Message:
     """The message in one datagram; :class:`ProtocolError` for anything else.
 
     Every number a message carries must be finite (reason ``value`` otherwise): the stamp,
     a STATE's time, pose, twist, lengths and tensions (its ``echo_rtt`` may be NaN: none
-    measured), a COMMAND's hold and tensions, and its rest lengths in ``length`` mode (in
-    ``force`` mode they are not used and may be NaN); a HELLO's period must be positive.
-    Whether a value is in range for the session is the receiver's to check.
+    measured), an encoder STATE's time and tensions and its measurement when it carries one
+    (``measured`` must be 0 or 1), a COMMAND's hold and tensions, and its rest lengths in
+    ``length`` mode (in ``force`` mode they are not used and may be NaN); a HELLO's period
+    must be positive and (version 3) its sensing code known.  Whether a value is in range
+    for the session (an encoder count, say) is the receiver's to check.
 
     ``m``, ``n``: the session's dimensions; a STATE or COMMAND for other dimensions is
     refused (reason ``dimensions``).  HELLO, BYE and REFUSE carry the sender's and are not
-    checked here.
+    checked here.  ``sensing``: the session's (``pose`` | ``encoders``); a STATE of the other
+    layout is refused (reason ``sensing``); None: either is decoded.
     """
     buf = bytes(data)
     if len(buf) < HEADER_SIZE:
@@ -394,11 +502,12 @@ def decode(data: bytes | bytearray | memoryview, m: int | None = None, n: int | 
     magic, version, kind, hm, hn, _flags, length, _seq, _stamp = _HEADER.unpack_from(buf)
     if magic != MAGIC:
         raise ProtocolError("magic", f"magic {magic!r} is not {MAGIC!r}")
-    if version != VERSION:
-        raise ProtocolError("version", f"protocol version {version}; this side speaks {VERSION}")
+    if version not in VERSIONS:
+        raise ProtocolError("version", f"protocol version {version}; this side speaks "
+                            f"{' and '.join(map(str, VERSIONS))}")
     if kind not in Kind._value2member_map_:
         raise ProtocolError("kind", f"unknown message kind {kind}")
-    layout, names = _layout(kind, hm, hn)
+    layout, names = _layout(kind, hm, hn, version)
     if length != len(buf) or len(buf) != layout.size:
         raise ProtocolError("length", f"{Kind(kind).name} of {len(buf)} bytes (header says {length}); "
                             f"expected {layout.size} for m = {hm}, n = {hn}")
@@ -406,6 +515,9 @@ def decode(data: bytes | bytearray | memoryview, m: int | None = None, n: int | 
     bad_n = kind in (Kind.STATE, Kind.COMMAND) and n is not None and hn != n
     if bad_m or bad_n:
         raise ProtocolError("dimensions", f"{Kind(kind).name} for m = {hm}, n = {hn}; the session has m = {m}, n = {n}")
+    if kind == Kind.STATE and sensing is not None and version != _sensing_version(sensing):
+        carried = "encoder counts" if version == ENCODER_VERSION else "the true pose"
+        raise ProtocolError("sensing", f"STATE of version {version} ({carried}); the session's sensing is {sensing}")
     flat = layout.unpack(buf)
     r: dict = {}
     raw: dict = {}  # the float64 arrays as tuples of floats (checked much faster than as arrays)
@@ -413,13 +525,25 @@ def decode(data: bytes | bytearray | memoryview, m: int | None = None, n: int | 
     for name, k in names:
         if k:
             raw[name] = flat[i:i + k]
-            r[name] = np.array(raw[name], dtype=np.float64)
+            r[name] = np.array(raw[name], dtype=np.int64 if name == "counts" else np.float64)
             i += k
         else:
             r[name] = flat[i]
             i += 1
     seq, stamp = r["seq"], r["stamp"]
     _finite(kind, "stamp", (stamp,))
+    if kind == Kind.STATE and version == ENCODER_VERSION:
+        _finite(kind, "time", (r["time"],))
+        _finite(kind, "tensions", raw["tensions"])
+        if r["measured"] not in (0, 1):
+            raise ProtocolError("value", f"STATE with measured = {r['measured']}; expected 0 or 1")
+        if r["measured"]:  # (without a measurement its fields are not used: 0 and NaN by convention)
+            _finite(kind, "measurement", raw["measurement"])
+        if math.isinf(r["echo_rtt"]):
+            raise ProtocolError("value", f"STATE with echo_rtt {r['echo_rtt']!r} s; expected a number or NaN")
+        return EncoderState(seq, stamp, r["step"], r["status"], r["time"], r["applied_seq"], r["echo_seq"],
+                            r["echo_rtt"], LinkCounters(*(r[c] for c in _COUNTER_NAMES)), bool(r["measured"]),
+                            r["measurement_step"], r["measurement"], r["counts"], r["tensions"])
     if kind == Kind.STATE:
         _finite(kind, "time", (r["time"],))
         for name in ("pose", "twist", "lengths", "tensions"):
@@ -441,7 +565,12 @@ def decode(data: bytes | bytearray | memoryview, m: int | None = None, n: int | 
         period = r["control_period"]
         if not (math.isfinite(period) and period > 0):
             raise ProtocolError("value", f"HELLO with control period {period!r} s; expected a positive number")
-        return Hello(seq, stamp, hm, hn, period, _winch(r["winch_mode"]))
+        sensing_code = r["sensing"] if version == ENCODER_VERSION else 0  # (version 2: a reserved word)
+        names_ = [k for k, v in SENSING_CODES.items() if v == sensing_code]
+        if not names_:
+            raise ProtocolError("value", f"HELLO with sensing code {sensing_code} (known: "
+                                f"{', '.join(f'{v} {k}' for k, v in SENSING_CODES.items())})")
+        return Hello(seq, stamp, hm, hn, period, _winch(r["winch_mode"]), names_[0])
     if kind == Kind.BYE:
         return Bye(seq, stamp, r["reason"], hm, hn)
     text = r["text"].rstrip(b"\0").decode("utf-8", "replace")

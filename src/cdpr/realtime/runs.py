@@ -13,6 +13,7 @@ import numpy as np
 from .._files import FileLoadError, atomic_write_files, check_output_name, load_yaml_file
 from ..cases import Case, load_case, run_length
 from ..control import FeedbackLinearizationController
+from ..sensing import EncoderSensing
 from ..sim import Disturbance, make_plant
 from ..sim.plant import Plant
 from .controller_client import RealtimeRun
@@ -23,7 +24,8 @@ __all__ = ["PlantSpec", "plant_spec", "make_served_plant", "case_controller", "w
 @dataclass
 class PlantSpec:
     """What a plant server serves: a robot, its initial pose (m,), the plant kind, step (s),
-    winch mode and disturbance; ``name``: the case's or the robot's."""
+    winch mode and disturbance; ``name``: the case's or the robot's; ``sensing``: the case's
+    encoder sensing (the states carry its counts), None: the true pose."""
 
     name: str
     robot: object
@@ -32,6 +34,7 @@ class PlantSpec:
     step: float
     winch_mode: str
     disturbance: Disturbance | None
+    sensing: EncoderSensing | None = None
 
 
 def _is_case_file(path: Path) -> bool:
@@ -45,9 +48,9 @@ def _is_case_file(path: Path) -> bool:
 def plant_spec(spec: str, *, plant: str | None = None, step: float | None = None,
                winch_mode: str | None = None) -> PlantSpec:
     """A case (file or shipped name: its robot -- its ``plant.robot`` when it gives the plant a
-    robot of its own --, start pose, plant, step, winch mode and disturbance) or a robot (file
-    or model name: home pose, own plant, 0.1 ms, force winches, no disturbance); ``plant``,
-    ``step`` (s) and ``winch_mode`` override."""
+    robot of its own --, start pose, plant, step, winch mode, disturbance and sensing) or a
+    robot (file or model name: home pose, own plant, 0.1 ms, force winches, no disturbance,
+    the true pose); ``plant``, ``step`` (s) and ``winch_mode`` override."""
     from .. import models
     from ..cases import list_cases
     from ..robot_file import load_robot
@@ -59,7 +62,7 @@ def plant_spec(spec: str, *, plant: str | None = None, step: float | None = None
     if is_case:
         c = load_case(spec)
         return PlantSpec(c.name, c.real_robot, np.array(c.initial_pose, dtype=float), plant or c.plant,
-                         step or c.plant_step, winch_mode or c.winch_mode, c.disturbance)
+                         step or c.plant_step, winch_mode or c.winch_mode, c.disturbance, c.sensing)
     if not (p.exists() or spec in models.list_models()):
         raise ValueError(f"{spec}: no such case, robot file or model "
                          f"(cases: {', '.join(list_cases())}; models: {', '.join(models.list_models())})")
@@ -73,12 +76,9 @@ def make_served_plant(spec: PlantSpec) -> Plant:
 
 
 def case_controller(case: Case, winch_mode: str | None = None) -> FeedbackLinearizationController:
-    """The case's controller (gains, tension method and options, compensation).  A case with
-    encoder sensing is refused (``ValueError``): the state datagram carries the true pose, not
-    encoder counts (docs/sensing.md)."""
-    if case.sensing is not None:
-        raise ValueError(f"{case.name}: field 'sensing': encoder sensing runs in process only (cdpr simulate); the "
-                         "two-process protocol carries the true pose, not encoder counts (docs/sensing.md)")
+    """The case's controller (gains, tension method and options, compensation).  Under the
+    case's encoder sensing it steps from the estimate a :class:`~.controller_client.ControllerClient`
+    given ``sensing=case.sensing`` makes of the plant's counts (docs/protocol.md)."""
     return FeedbackLinearizationController(case.robot, case.trajectory, case.kp, case.kd,
                                            tension_method=case.tension_method, tension_options=case.tension_options,
                                            winch_mode=winch_mode or case.winch_mode, compensate=case.compensate,
