@@ -107,7 +107,7 @@ def _doc_tables() -> dict[str, list[tuple[str, str, str]]]:
     tables: dict[str, list[tuple[str, str, str]]] = {}
     current = None
     for line in DOC.read_text(encoding="utf-8").splitlines():
-        head = re.match(r"## (Header|HELLO|STATE|COMMAND|BYE|REFUSE)\b", line)
+        head = re.match(r"## (Header|HELLO|STATE|ENCODER STATE|COMMAND|BYE|REFUSE)\b", line)
         if head:
             current = head.group(1)
             tables[current] = []
@@ -134,6 +134,7 @@ def _value(expr: str, m: int, n: int) -> int:
 def test_documented_tables_are_the_dtypes(m, n):
     tables = _doc_tables()
     dtypes = {"Header": P.header_dtype(), "HELLO": P.hello_dtype(), "STATE": P.state_dtype(m, n),
+              "ENCODER STATE": P.encoder_state_dtype(m, n),
               "COMMAND": P.command_dtype(n), "BYE": P.bye_dtype(), "REFUSE": P.refuse_dtype()}
     for kind, dt in dtypes.items():
         rows = tables[kind]
