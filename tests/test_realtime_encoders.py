@@ -33,7 +33,7 @@ from cdpr.realtime.runs import case_controller, make_served_plant, plant_spec
 from cdpr.sensing import EncoderSensing, PoseMeasurement
 from cdpr.sim import SimulationResult, make_plant, simulate
 from test_realtime import STARTUP, Proc, disturbed, matched
-from test_realtime_protocol import F, NAN, h
+from test_realtime_protocol import NAN, F, h
 
 CASE = "disturbance_lbsc_encoders"
 NAN_F = math.nan

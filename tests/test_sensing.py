@@ -394,11 +394,13 @@ def test_length_resolution_from_a_winch():
             length_resolution_from_winch(*args)
 
 
-def test_two_process_control_refuses_encoder_sensing():
+def test_two_process_control_takes_encoder_sensing():
+    """Encoder sensing runs across processes too (tests/test_realtime_encoders.py): the case's
+    controller is built, its client estimates from the plant's counts."""
     from cdpr.realtime.runs import case_controller
 
-    with pytest.raises(ValueError, match="field 'sensing': encoder sensing runs in process only"):
-        case_controller(load_case("tracking_lbsc_encoders"))
+    c = load_case("tracking_lbsc_encoders")
+    assert case_controller(c).robot is c.robot and c.sensing is not None
 
 
 def test_cdpr_simulate_runs_an_encoder_case(tmp_path):

@@ -250,9 +250,9 @@ class ControllerClient:
         self.plant_counters = LinkCounters()
         self.timing = TimingRecord(self.config.control_period)
         self.sent: dict[int, _Sent] = {}
-        self.rows: dict[int, State] = {}
-        self.newest: tuple[State, float] | None = None
-        self.ready: tuple[State, float] | None = None
+        self.rows: dict[int, AnyState] = {}
+        self.newest: tuple[AnyState, float] | None = None
+        self.ready: tuple[AnyState, float] | None = None
         self.refused: Refuse | None = None
         self.plant_bye = False
         self.stop_flags = 0

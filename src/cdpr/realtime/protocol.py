@@ -369,7 +369,8 @@ _STRUCT_CODES = {"<u2": "H", "|u1": "B", "<u4": "I", "<f8": "d", "<i8": "q"}
 
 
 @lru_cache(maxsize=256)
-def _layout(kind: int, m: int, n: int, version: int = POSE_VERSION) -> tuple[struct.Struct, tuple[tuple[str, int], ...]]:
+def _layout(kind: int, m: int, n: int,
+            version: int = POSE_VERSION) -> tuple[struct.Struct, tuple[tuple[str, int], ...]]:
     """The ``struct`` equivalent of a kind's dtype (the dtype is the definition) and its
     fields as (name, k): k = 0 a scalar (or a byte string), k > 0 an array of k numbers
     (float64; the counts int64)."""
