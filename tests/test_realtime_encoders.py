@@ -522,3 +522,20 @@ def test_case_controller_takes_encoder_cases():
     assert ctl.robot is c.robot
     assert plant_spec(CASE).sensing == c.sensing
     assert plant_spec("disturbance_lbsc").sensing is None
+
+
+@pytest.mark.parametrize("served,controlled", [(CASE, "disturbance_lbsc"), ("disturbance_lbsc", CASE)])
+def test_cli_a_controller_of_the_other_sensing_is_refused_in_one_line(tmp_path, served, controlled):
+    """A plant serving encoder counts and a controller of the pose case (or the other way round):
+    the plant refuses the HELLO (sensing), ``cdpr control`` says so in one line, exit status 2."""
+    plant = Proc("serve-plant", served, "--port", "0", "--no-realtime", "--wait", "30", "--out", str(tmp_path / "p"))
+    port = int(plant.wait_for(r"listening on udp://127\.0\.0\.1:(\d+)").group(1))
+    try:
+        r = CliRunner().invoke(main, ["control", controlled, "--plant", f"udp://127.0.0.1:{port}", "--no-realtime",
+                                      "--connect-timeout", "30", "--out", str(tmp_path / "c")])
+    finally:
+        plant.kill()
+    errors = [ln for ln in r.output.splitlines() if ln.startswith("cdpr: error:")]
+    asks, serves = ("pose", "encoders") if served == CASE else ("encoders", "pose")
+    assert r.exit_code == 2 and len(errors) == 1 and "refused the session" in errors[0], r.output
+    assert f"sends {serves} states, not {asks}" in errors[0] and "Traceback" not in r.output
