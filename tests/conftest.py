@@ -21,7 +21,12 @@ def elastic_wrench(robot: CableRobot, pose, rest_lengths: np.ndarray) -> np.ndar
 def fd_stiffness(robot: CableRobot, x: np.ndarray, t: np.ndarray, h: float = 1e-6) -> np.ndarray:
     """-dw/dX (m, m) by central differences of the elastic wrench at the fixed rest lengths that
     give tensions t at x: the definition every stiffness is checked against."""
-    l0 = robot.cable_lengths(x) - t / robot.cable_stiffness
+    return fd_stiffness_at_rest(robot, x, robot.cable_lengths(x) - t / robot.cable_stiffness, h)
+
+
+def fd_stiffness_at_rest(robot: CableRobot, x: np.ndarray, l0: np.ndarray, h: float = 1e-6) -> np.ndarray:
+    """-dw/dX (m, m) by central differences of the pull-only elastic wrench at rest lengths
+    ``l0`` (n,) m (a cable whose rest length exceeds its length is slack)."""
     m = robot.dof
     fd = np.empty((m, m))
     for j in range(m):

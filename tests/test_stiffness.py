@@ -6,9 +6,8 @@ import numpy as np
 import pytest
 
 import cdpr
-from cdpr.robot import perturb_pose
 from cdpr.stiffness import taut_stiffness_minimum
-from conftest import elastic_wrench, fd_stiffness, random_pose, random_robot, robot_cases, with_pulleys
+from conftest import fd_stiffness, fd_stiffness_at_rest, random_pose, random_robot, robot_cases, with_pulleys
 
 CASES = robot_cases(seed=2, count=120)
 
@@ -100,12 +99,6 @@ def test_taut_stiffness_minimum_is_the_smallest_eigenvalue_of_minus_dw_dX(motion
     for k, x in enumerate(X):
         l0 = robot.cable_lengths(x) - T[k] / robot.cable_stiffness
         l0[:2] += 1e-3
-        m, h = robot.dof, 1e-6
-        fd = np.empty((m, m))
-        for j in range(m):
-            e = np.zeros(m)
-            e[j] = h
-            fd[:, j] = -(elastic_wrench(robot, perturb_pose(robot.motion, x, e), l0)
-                         - elastic_wrench(robot, perturb_pose(robot.motion, x, -e), l0)) / (2 * h)
+        fd = fd_stiffness_at_rest(robot, x, l0)
         want = np.linalg.eigvalsh(0.5 * (fd + fd.T))[0]
         assert got[k] == pytest.approx(want, abs=1e-5 * np.abs(fd).max())
