@@ -2,7 +2,10 @@
 
 Run: ``python benchmarks/cosim.py`` (``--plant mujoco`` for the MuJoCo rows only, ``--plant own``
 for the own plant's; ``--clock cpu`` times with the process's CPU time, steadier than the wall
-clock on a shared, loaded machine).
+clock on a shared, loaded machine).  ``--baseline SRC`` (a ``src`` folder of another checkout,
+e.g. ``git archive main src | tar -x -C /tmp/base``, then ``/tmp/base/src``) times that code
+against this one in the same run: both in fresh processes, taking turns ``--rounds`` times (the
+load of a shared machine falls on both alike), the best of each and their ratio printed.
 
 Times the paper's disturbance-rejection case with LBSC (2 s, 1 kHz control, 0.1 ms plant
 step, length winches) against real time, the baseline a hardware-in-the-loop set-up must
@@ -15,6 +18,10 @@ MuJoCo.
 from __future__ import annotations
 
 import argparse
+import json
+import os
+import subprocess
+import sys
 import time
 
 from cdpr.cases import load_case
@@ -59,10 +66,21 @@ def main() -> None:
     ap.add_argument("--plant", choices=["own", "mujoco", "all"], default="all", help="which rows to run")
     ap.add_argument("--clock", choices=["wall", "cpu"], default="wall",
                     help="wall clock (default) or the process's CPU time (steadier on a shared, loaded machine)")
+    ap.add_argument("--baseline", metavar="SRC", help="a src folder of other code to time against this one")
+    ap.add_argument("--rounds", type=int, default=3, help="turns each code takes with --baseline (default 3)")
+    ap.add_argument("--row", help=argparse.SUPPRESS)  # one row's best time as JSON (the --baseline runs)
     args = ap.parse_args()
     global CLOCK
     CLOCK = time.process_time if args.clock == "cpu" else time.perf_counter
+    if args.baseline:
+        compare(args)
+        return
     case = load_case("disturbance_lbsc")
+    if args.row:
+        kind, compiled, step = ROWS[args.row]
+        run(case, kind, compiled, False, step)  # warm up
+        print(json.dumps(min(run(case, kind, compiled, False, step)[0] for _ in range(3))))
+        return
     print(f"case {case.name}: {case.duration} s, control period {case.control_period * 1e3:g} ms, "
           f"plant step {case.plant_step * 1e3:g} ms, {case.winch_mode} winches, LBSC every step ({args.clock} clock)")
     reference = None
@@ -88,6 +106,33 @@ def main() -> None:
             line += (f"; per step: controller {tc.total / steps * 1e6:.0f} us, plant {tp.total / steps * 1e6:.0f} us, "
                      f"runner {(total - tc.total - tp.total) / steps * 1e6:.0f} us")
         print(line)
+
+
+#: the rows --baseline compares: label -> (plant, compiled loop, plant step or None for the case's)
+ROWS = {"own-compiled": ("own", True, None), "own-python": ("own", False, None),
+        "mujoco-0.1ms": ("mujoco", False, None), "mujoco-0.5ms": ("mujoco", False, 5e-4)}
+
+
+def compare(args) -> None:
+    """Time the rows of ``args.plant`` with the code in ``args.baseline`` and with this
+    checkout's, in fresh processes taking turns; print each code's best and the ratio."""
+    here = os.path.join(os.path.dirname(os.path.abspath(__file__)), os.pardir, "src")
+    duration = load_case("disturbance_lbsc").duration
+    print(f"baseline {args.baseline} against {os.path.normpath(here)} ({args.clock} clock, "
+          f"{args.rounds} rounds, each the best of 3 runs)")
+    for row, (kind, _, _) in ROWS.items():
+        if args.plant not in ("all", kind):
+            continue
+        best = {"baseline": float("inf"), "this": float("inf")}
+        for _ in range(args.rounds):
+            for who, src in (("baseline", args.baseline), ("this", here)):
+                env = dict(os.environ, PYTHONPATH=os.path.abspath(src))
+                out = subprocess.run([sys.executable, os.path.abspath(__file__), "--clock", args.clock, "--row", row],
+                                     env=env, check=True, capture_output=True, text=True).stdout
+                best[who] = min(best[who], json.loads(out.strip().splitlines()[-1]))
+        b, t = best["baseline"], best["this"]
+        print(f"{row:14s} baseline {b:.3f} s ({duration / b:5.1f}x real time), this {t:.3f} s "
+              f"({duration / t:5.1f}x real time): {b / t:.2f}x faster")
 
 
 if __name__ == "__main__":

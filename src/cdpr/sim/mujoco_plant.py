@@ -44,7 +44,7 @@ from scipy.spatial.transform import Rotation
 
 from .._model import PULLEY_TOL, robot_model
 from .._spatial import lift_vectors
-from ..messages import MeasuredState, check_winch_mode
+from ..messages import Command, MeasuredState, check_winch_mode
 from ..pulleys import geometry_of, robot_pulleys
 from ..robot import CableRobot, pose_arrays
 from ._plant_kernels import com_wrench, mujoco_state_fault
@@ -65,6 +65,9 @@ try:  # one call into MuJoCo per control period (mujoco.rollout's Rollout: MuJoC
     from mujoco.rollout import Rollout as _Rollout
 except ImportError:  # pragma: no cover - older MuJoCo: the same forces, one Python call per step
     _Rollout = None
+
+#: the smallest rest length a command may have (m; as Plant.check_command: positive)
+_TINY = float(np.finfo(float).tiny)
 
 _MESSAGES: collections.deque[str] = collections.deque(maxlen=100)
 _HANDLER_LOCK = threading.Lock()
@@ -126,6 +129,13 @@ class MujocoPlant(Plant):
         self._block: tuple | None = None  # the disturbance evaluated ahead (see _disturbance_over)
         self._rollout = None if _Rollout is None else _Rollout(nthread=0)  # runs on the calling thread
         self._applied = False  # qfrc_applied or xfrc_applied may be non-zero
+        # per control period (see advance): views of mjData's arrays (they stay valid: MuJoCo never moves them),
+        # the steps of the last period length, the next period of the disturbance block
+        d = self.data
+        self._qpos, self._qvel, self._ctrl, self._actuator_force = d.qpos, d.qvel, d.ctrl, d.actuator_force
+        self._ten_length, self._warning_number = d.ten_length, d.warning.number
+        self._period: tuple[float, int] = (math.nan, 0)
+        self._block_next = 0
         if winch_mode == "length":
             self.data.ctrl[:] = 1e6  # rest lengths far beyond reach: slack until commanded
         self.reset(robot.home())
@@ -176,7 +186,7 @@ class MujocoPlant(Plant):
             return MeasuredState(np.concatenate([q[:3], R.as_rotvec()]),
                                  np.concatenate([d.qvel[:3], R.as_matrix() @ d.qvel[3:6]]))
         m = self._nq
-        return MeasuredState(d.qpos[:m].copy(), d.qvel[:m].copy())
+        return MeasuredState(self._qpos[:m].copy(), self._qvel[:m].copy())
 
     #: control periods whose disturbance is evaluated in one call (see :meth:`_disturbance_over`)
     DISTURBANCE_BLOCK = 100
@@ -193,20 +203,28 @@ class MujocoPlant(Plant):
         block = self._block
         j = -1
         if block is not None and block[0] is self.disturbance and block[1] == k:  # where the clock is in it
-            j = int(np.searchsorted(block[2], self.time))
-            if j >= block[2].shape[0] or block[2][j] != self.time:
-                j = -1
+            starts = block[2]
+            j = self._block_next  # the period after the last one (as advance goes), else a search
+            if not (j < len(starts) and starts[j] == self.time):
+                j = int(np.searchsorted(starts, self.time))
+                if j >= len(starts) or starts[j] != self.time:
+                    j = -1
         if block is None or j < 0:
             starts = np.add.accumulate(np.r_[self.time, np.full(self.DISTURBANCE_BLOCK - 1, k * self.step)])
             times = (starts[:, None] + self.step * np.arange(k)[None, :]).reshape(-1)
             w = self.disturbance.at(times).reshape(self.DISTURBANCE_BLOCK, k, -1)
-            block = self._block = (self.disturbance, k, starts, w, w.any(axis=(1, 2)))
+            # starts and the periods' "any" as lists: indexed from Python every period
+            block = self._block = (self.disturbance, k, starts.tolist(), w, w.any(axis=(1, 2)).tolist())
             j = 0
+        self._block_next = j + 1
         return block[3][j] if block[4][j] else None
 
     def advance(self, duration, command):
-        cmd = self._check_mode(command)
-        k = _steps(duration, self.step)
+        cmd = self._command_values(command)
+        period = self._period
+        if duration != period[0]:
+            period = self._period = (duration, _steps(duration, self.step))
+        k = period[1]
         wext = self._disturbance_over(k)
         if self._wheel_flip_ahead(k):  # step by step, a wheel flipped where its B crosses the axis
             start = self.time
@@ -219,6 +237,26 @@ class MujocoPlant(Plant):
             self.time += k * self.step
         self._check_after_steps()
 
+    def _command_values(self, command: Command) -> np.ndarray:
+        """The values (n,) of ``command`` the plant applies, as :meth:`~cdpr.sim.plant.Plant._check_mode`
+        gives them (and refuses them): a length-mode command of float64 arrays of the right shape
+        whose values are all plainly valid (finite tensions; rest lengths finite, positive, at most
+        :attr:`max_cable_length`), with no failed cable, is taken as it is (its rest lengths) after
+        a check in Python on the (few) values; any other goes through the full check, which
+        refuses a bad one with its message.  A sum of finite values that overflows only sends a
+        valid command the long way (as does a non-finite rest length: ``min`` and ``max`` are only
+        asked once the sum is finite)."""
+        if command.mode == "length" and self.winch_mode == "length" and not self.failed_cables:
+            tens, rest = command.tensions, command.rest_lengths
+            n = self.robot.n_cables
+            if (type(tens) is np.ndarray and type(rest) is np.ndarray and tens.shape == (n,) and rest.shape == (n,)
+                    and tens.dtype == np.float64 and rest.dtype == np.float64 and rest.flags.c_contiguous):
+                values = rest.tolist()
+                total = sum(values) + sum(tens.tolist())  # NaN or inf where any value is not finite
+                if total - total == 0.0 and min(values) >= _TINY and max(values) <= self.max_cable_length:
+                    return rest
+        return self._check_mode(command)
+
     def _run_steps(self, cmd: np.ndarray, wext: np.ndarray | None, k: int) -> None:
         """k MuJoCo steps holding the command ``cmd`` (nu,), the disturbance ``wext`` (k, m) or
         none (see the module)."""
@@ -228,7 +266,7 @@ class MujocoPlant(Plant):
                 d.qfrc_applied[:] = 0.0
                 d.xfrc_applied[self._body] = 0.0
                 self._applied = False
-            d.ctrl[:] = cmd
+            self._ctrl[:] = cmd
             mujoco.mj_step(model, d, nstep=k)
         elif not self._spatial:
             self._step_with_generalised_forces(cmd, wext, k)
@@ -323,15 +361,14 @@ class MujocoPlant(Plant):
     def _check_after_steps(self) -> None:
         """Raise :class:`PlantDiverged` on a non-finite state, an escaped platform or a
         MuJoCo warning after which its state cannot be trusted (see the module)."""
-        d = self.data
-        counts = d.warning.number
+        counts = self._warning_number.tolist()
         for w, word in FATAL_WARNINGS.items():
             if counts[w]:
                 text = next((m for m in reversed(_MESSAGES) if word in m), "")
                 raise PlantDiverged(f"MuJoCo warned {WARNING_NAMES[w]} ({int(counts[w])} times) before "
                                     f"t = {self.time:.6g} s{': ' + text if text else ''}")
-        lengths = d.ten_length if self._length_shift is None else d.ten_length + self._length_shift
-        finite, i, longest = mujoco_state_fault(d.qpos, d.qvel, lengths)
+        lengths = self._ten_length if self._length_shift is None else self._ten_length + self._length_shift
+        finite, i, longest = mujoco_state_fault(self._qpos, self._qvel, lengths)
         if not finite:
             raise PlantDiverged(f"MuJoCo state became NaN or infinite before t = {self.time:.6g} s")
         if not longest <= self.max_cable_length:
@@ -439,5 +476,5 @@ class MujocoPlant(Plant):
 
     def cable_tensions(self):
         mujoco.mj_forward(self.model, self.data)
-        return np.maximum(-self.data.actuator_force.copy() if self.winch_mode == "length"
-                          else self.data.actuator_force.copy(), 0.0)
+        force = self._actuator_force
+        return np.maximum(np.negative(force) if self.winch_mode == "length" else force, 0.0)

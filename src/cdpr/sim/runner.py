@@ -365,8 +365,9 @@ def _simulate_python(controller, plant: Plant, k0: int, steps: int, control_peri
     robot = plant.robot
     m, n = robot.dof, robot.n_cables
     buf: deque[MeasuredState] = deque()
-    names = ("time", "pose", "reference", "twist", "commanded", "actual", "slack", "est_pose", "est_twist")
+    names = ("time", "pose", "reference", "twist", "commanded", "actual", "est_pose", "est_twist")
     cols: dict[str, list] = {k: [] for k in names}
+    noisy = bool(np.any(noise))  # asked once, not every period
     completed, message = True, "completed"
     log0 = len(controller.log.status)
     codes0 = len(sense.estimator.codes) if sense is not None else 0
@@ -386,13 +387,15 @@ def _simulate_python(controller, plant: Plant, k0: int, steps: int, control_peri
             meas = sense.estimator.estimate(sense.sensor.counts(true.pose, k), sense.sensor.arriving(k))
             cols["est_pose"].append(meas.pose)
             cols["est_twist"].append(meas.twist)
-        elif np.any(noise):
+        elif noisy:
             z = rng.normal(size=2 * m) * noise
             meas = MeasuredState(true.pose + z[:m], true.twist + z[m:])
-        buf.append(meas)
-        if len(buf) > delay_steps + 1:
-            buf.popleft()
-        seen = buf[0]
+        seen = meas
+        if delay_steps:
+            buf.append(meas)
+            if len(buf) > delay_steps + 1:
+                buf.popleft()
+            seen = buf[0]
         actual = plant.cable_tensions()
         cmd = controller.step(t, seen)
         xd = controller.last_reference
@@ -403,7 +406,6 @@ def _simulate_python(controller, plant: Plant, k0: int, steps: int, control_peri
         cols["twist"].append(true.twist)
         cols["commanded"].append(cmd.tensions)
         cols["actual"].append(actual)
-        cols["slack"].append(actual <= 0.0)
         try:
             plant.advance(control_period, cmd)
         except PlantDiverged as exc:
@@ -412,6 +414,7 @@ def _simulate_python(controller, plant: Plant, k0: int, steps: int, control_peri
         if progress is not None:
             progress(k + 1, steps)
     count = len(cols["time"])
+    actual_log = np.array(cols["actual"]).reshape(count, n)
     log = controller.log
     sl = slice(log0, log0 + count)
     est: dict[str, Any] = {}
@@ -426,7 +429,7 @@ def _simulate_python(controller, plant: Plant, k0: int, steps: int, control_peri
         error=pose_errors(robot.motion, np.array(cols["reference"]).reshape(count, m),
                           np.array(cols["pose"]).reshape(count, m)),
         twist=np.array(cols["twist"]).reshape(count, m), commanded=np.array(cols["commanded"]).reshape(count, n),
-        actual=np.array(cols["actual"]).reshape(count, n), slack=np.array(cols["slack"]).reshape(count, n),
+        actual=actual_log, slack=actual_log <= 0.0,
         lam_min=np.array(log.lam_min[sl]), lam_max=np.array(log.lam_max[sl]),
         status=np.array(log.status[sl], dtype=np.int64),
         messages={k: v for k, v in log.messages.items() if log0 <= k < log0 + count},
