@@ -69,6 +69,11 @@ except ImportError:  # pragma: no cover - older MuJoCo: the same forces, one Pyt
 #: the smallest rest length a command may have (m; as Plant.check_command: positive)
 _TINY = float(np.finfo(float).tiny)
 
+def _plain(values: object, n: int) -> bool:
+    """Whether ``values`` is a float64 array of shape (n,) (a command field the plant takes as it is)."""
+    return type(values) is np.ndarray and values.dtype == np.float64 and values.shape == (n,)
+
+
 _MESSAGES: collections.deque[str] = collections.deque(maxlen=100)
 _HANDLER_LOCK = threading.Lock()
 
@@ -134,7 +139,7 @@ class MujocoPlant(Plant):
         d = self.data
         self._qpos, self._qvel, self._ctrl, self._actuator_force = d.qpos, d.qvel, d.ctrl, d.actuator_force
         self._ten_length, self._warning_number = d.ten_length, d.warning.number
-        self._period: tuple[float, int] = (math.nan, 0)
+        self._period: tuple[float, float, int] = (math.nan, math.nan, 0)  # (duration s, step s, steps)
         self._block_next = 0
         if winch_mode == "length":
             self.data.ctrl[:] = 1e6  # rest lengths far beyond reach: slack until commanded
@@ -222,9 +227,9 @@ class MujocoPlant(Plant):
     def advance(self, duration, command):
         cmd = self._command_values(command)
         period = self._period
-        if duration != period[0]:
-            period = self._period = (duration, _steps(duration, self.step))
-        k = period[1]
+        if duration != period[0] or self.step != period[1]:
+            period = self._period = (duration, self.step, _steps(duration, self.step))
+        k = period[2]
         wext = self._disturbance_over(k)
         if self._wheel_flip_ahead(k):  # step by step, a wheel flipped where its B crosses the axis
             start = self.time
@@ -239,21 +244,26 @@ class MujocoPlant(Plant):
 
     def _command_values(self, command: Command) -> np.ndarray:
         """The values (n,) of ``command`` the plant applies, as :meth:`~cdpr.sim.plant.Plant._check_mode`
-        gives them (and refuses them): a length-mode command of float64 arrays of the right shape
-        whose values are all plainly valid (finite tensions; rest lengths finite, positive, at most
-        :attr:`max_cable_length`), with no failed cable, is taken as it is (its rest lengths) after
-        a check in Python on the (few) values; any other goes through the full check, which
-        refuses a bad one with its message.  A sum of finite values that overflows only sends a
-        valid command the long way (as does a non-finite rest length: ``min`` and ``max`` are only
-        asked once the sum is finite)."""
-        if command.mode == "length" and self.winch_mode == "length" and not self.failed_cables:
-            tens, rest = command.tensions, command.rest_lengths
-            n = self.robot.n_cables
-            if (type(tens) is np.ndarray and type(rest) is np.ndarray and tens.shape == (n,) and rest.shape == (n,)
-                    and tens.dtype == np.float64 and rest.dtype == np.float64 and rest.flags.c_contiguous):
-                values = rest.tolist()
-                total = sum(values) + sum(tens.tolist())  # NaN or inf where any value is not finite
-                if total - total == 0.0 and min(values) >= _TINY and max(values) <= self.max_cable_length:
+        gives them (and refuses them), in fewer steps for a command that is plainly valid: with no
+        failed cable, a command of the plant's mode whose tensions (and rest lengths) are float64
+        arrays (n,), each value strictly within its bounds (``force``: the cable's ``[t_min,
+        t_max]``; ``length``: finite tensions, rest lengths in ``[tiny, max_cable_length]``), compared
+        in Python (a NaN fails every comparison), is taken as it is.  Any other command, a tension
+        of 0 (a winch off) or within the check's tolerance of a limit included, takes the full
+        check, which refuses a bad one with its message."""
+        n = self.robot.n_cables
+        if not self.failed_cables and command.mode == self.winch_mode and _plain(command.tensions, n):
+            if self.winch_mode == "force":
+                model = robot_model(self.robot)
+                tens = command.tensions
+                if all(lo <= v <= hi for v, lo, hi in zip(tens.tolist(), model.tension_min.tolist(),
+                                                           model.tension_max.tolist())):
+                    return tens
+            else:
+                rest = command.rest_lengths
+                longest = self.max_cable_length
+                if (_plain(rest, n) and all(-math.inf < v < math.inf for v in command.tensions.tolist())
+                        and all(_TINY <= v <= longest for v in rest.tolist())):
                     return rest
         return self._check_mode(command)
 
