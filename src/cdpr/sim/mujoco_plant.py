@@ -30,6 +30,14 @@ every control period: one of those ends the run as :class:`~cdpr.sim.plant.Plant
 naming the warning; the others are counted in :attr:`MujocoPlant.warnings`.  MuJoCo's
 warning text goes to this module's handler (:func:`mujoco_messages`), never to the
 ``MUJOCO_LOG.TXT`` file MuJoCo writes in the working directory by default.
+
+The Python around MuJoCo's call each control period is kept short (issue 18 item 22): views
+of ``mjData``'s arrays made once, the steps of the period length remembered, the disturbance
+block's next period taken without a search when the clock is where it should be, and a plain
+command (float64 arrays, every value strictly within its bounds, no failed cable) checked by
+comparisons in Python; anything else takes the full check of
+:meth:`~cdpr.sim.plant.Plant.check_command`, which gives the same values or refuses the command
+with its message (tests/test_mujoco_period.py).  The results are those of the long way, bit for bit.
 """
 
 from __future__ import annotations
@@ -37,6 +45,7 @@ from __future__ import annotations
 import collections
 import math
 import threading
+from typing import TypeGuard
 
 import mujoco
 import numpy as np
@@ -69,7 +78,7 @@ except ImportError:  # pragma: no cover - older MuJoCo: the same forces, one Pyt
 #: the smallest rest length a command may have (m; as Plant.check_command: positive)
 _TINY = float(np.finfo(float).tiny)
 
-def _plain(values: object, n: int) -> bool:
+def _plain(values: object, n: int) -> TypeGuard[np.ndarray]:
     """Whether ``values`` is a float64 array of shape (n,) (a command field the plant takes as it is)."""
     return type(values) is np.ndarray and values.dtype == np.float64 and values.shape == (n,)
 
