@@ -30,6 +30,14 @@ every control period: one of those ends the run as :class:`~cdpr.sim.plant.Plant
 naming the warning; the others are counted in :attr:`MujocoPlant.warnings`.  MuJoCo's
 warning text goes to this module's handler (:func:`mujoco_messages`), never to the
 ``MUJOCO_LOG.TXT`` file MuJoCo writes in the working directory by default.
+
+The Python around MuJoCo's call each control period is kept short (issue 18 item 22): views
+of ``mjData``'s arrays made once, the steps of the period length remembered, the disturbance
+block's next period taken without a search when the clock is where it should be, and a plain
+command (float64 arrays, every value strictly within its bounds, no failed cable) checked by
+comparisons in Python; anything else takes the full check of
+:meth:`~cdpr.sim.plant.Plant.check_command`, which gives the same values or refuses the command
+with its message (tests/test_mujoco_period.py).  The results are those of the long way, bit for bit.
 """
 
 from __future__ import annotations
@@ -37,6 +45,7 @@ from __future__ import annotations
 import collections
 import math
 import threading
+from typing import TypeGuard
 
 import mujoco
 import numpy as np
@@ -44,7 +53,7 @@ from scipy.spatial.transform import Rotation
 
 from .._model import PULLEY_TOL, robot_model
 from .._spatial import lift_vectors
-from ..messages import MeasuredState, check_winch_mode
+from ..messages import Command, MeasuredState, check_winch_mode
 from ..pulleys import geometry_of, robot_pulleys
 from ..robot import CableRobot, pose_arrays
 from ._plant_kernels import com_wrench, mujoco_state_fault
@@ -65,6 +74,14 @@ try:  # one call into MuJoCo per control period (mujoco.rollout's Rollout: MuJoC
     from mujoco.rollout import Rollout as _Rollout
 except ImportError:  # pragma: no cover - older MuJoCo: the same forces, one Python call per step
     _Rollout = None
+
+#: the smallest rest length a command may have (m; as Plant.check_command: positive)
+_TINY = float(np.finfo(float).tiny)
+
+def _plain(values: object, n: int) -> TypeGuard[np.ndarray]:
+    """Whether ``values`` is a float64 array of shape (n,) (a command field the plant takes as it is)."""
+    return type(values) is np.ndarray and values.dtype == np.float64 and values.shape == (n,)
+
 
 _MESSAGES: collections.deque[str] = collections.deque(maxlen=100)
 _HANDLER_LOCK = threading.Lock()
@@ -126,6 +143,13 @@ class MujocoPlant(Plant):
         self._block: tuple | None = None  # the disturbance evaluated ahead (see _disturbance_over)
         self._rollout = None if _Rollout is None else _Rollout(nthread=0)  # runs on the calling thread
         self._applied = False  # qfrc_applied or xfrc_applied may be non-zero
+        # per control period (see advance): views of mjData's arrays (they stay valid: MuJoCo never moves them),
+        # the steps of the last period length, the next period of the disturbance block
+        d = self.data
+        self._qpos, self._qvel, self._ctrl, self._actuator_force = d.qpos, d.qvel, d.ctrl, d.actuator_force
+        self._ten_length, self._warning_number = d.ten_length, d.warning.number
+        self._period: tuple[float, float, int] = (math.nan, math.nan, 0)  # (duration s, step s, steps)
+        self._block_next = 0
         if winch_mode == "length":
             self.data.ctrl[:] = 1e6  # rest lengths far beyond reach: slack until commanded
         self.reset(robot.home())
@@ -176,7 +200,7 @@ class MujocoPlant(Plant):
             return MeasuredState(np.concatenate([q[:3], R.as_rotvec()]),
                                  np.concatenate([d.qvel[:3], R.as_matrix() @ d.qvel[3:6]]))
         m = self._nq
-        return MeasuredState(d.qpos[:m].copy(), d.qvel[:m].copy())
+        return MeasuredState(self._qpos[:m].copy(), self._qvel[:m].copy())
 
     #: control periods whose disturbance is evaluated in one call (see :meth:`_disturbance_over`)
     DISTURBANCE_BLOCK = 100
@@ -193,20 +217,28 @@ class MujocoPlant(Plant):
         block = self._block
         j = -1
         if block is not None and block[0] is self.disturbance and block[1] == k:  # where the clock is in it
-            j = int(np.searchsorted(block[2], self.time))
-            if j >= block[2].shape[0] or block[2][j] != self.time:
-                j = -1
+            starts = block[2]
+            j = self._block_next  # the period after the last one (as advance goes), else a search
+            if not (j < len(starts) and starts[j] == self.time):
+                j = int(np.searchsorted(starts, self.time))
+                if j >= len(starts) or starts[j] != self.time:
+                    j = -1
         if block is None or j < 0:
             starts = np.add.accumulate(np.r_[self.time, np.full(self.DISTURBANCE_BLOCK - 1, k * self.step)])
             times = (starts[:, None] + self.step * np.arange(k)[None, :]).reshape(-1)
             w = self.disturbance.at(times).reshape(self.DISTURBANCE_BLOCK, k, -1)
-            block = self._block = (self.disturbance, k, starts, w, w.any(axis=(1, 2)))
+            # starts and the periods' "any" as lists: indexed from Python every period
+            block = self._block = (self.disturbance, k, starts.tolist(), w, w.any(axis=(1, 2)).tolist())
             j = 0
+        self._block_next = j + 1
         return block[3][j] if block[4][j] else None
 
     def advance(self, duration, command):
-        cmd = self._check_mode(command)
-        k = _steps(duration, self.step)
+        cmd = self._command_values(command)
+        period = self._period
+        if duration != period[0] or self.step != period[1]:
+            period = self._period = (duration, self.step, _steps(duration, self.step))
+        k = period[2]
         wext = self._disturbance_over(k)
         if self._wheel_flip_ahead(k):  # step by step, a wheel flipped where its B crosses the axis
             start = self.time
@@ -219,6 +251,31 @@ class MujocoPlant(Plant):
             self.time += k * self.step
         self._check_after_steps()
 
+    def _command_values(self, command: Command) -> np.ndarray:
+        """The values (n,) of ``command`` the plant applies, as :meth:`~cdpr.sim.plant.Plant._check_mode`
+        gives them (and refuses them), in fewer steps for a command that is plainly valid: with no
+        failed cable, a command of the plant's mode whose tensions (and rest lengths) are float64
+        arrays (n,), each value strictly within its bounds (``force``: the cable's ``[t_min,
+        t_max]``; ``length``: finite tensions, rest lengths in ``[tiny, max_cable_length]``), compared
+        in Python (a NaN fails every comparison), is taken as it is.  Any other command, a tension
+        of 0 (a winch off) or within the check's tolerance of a limit included, takes the full
+        check, which refuses a bad one with its message."""
+        n = self.robot.n_cables
+        if not self.failed_cables and command.mode == self.winch_mode and _plain(command.tensions, n):
+            if self.winch_mode == "force":
+                model = robot_model(self.robot)
+                tens = command.tensions
+                if all(lo <= v <= hi for v, lo, hi in zip(tens.tolist(), model.tension_min.tolist(),
+                                                           model.tension_max.tolist())):
+                    return tens
+            else:
+                rest = command.rest_lengths
+                longest = self.max_cable_length
+                if (_plain(rest, n) and all(-math.inf < v < math.inf for v in command.tensions.tolist())
+                        and all(_TINY <= v <= longest for v in rest.tolist())):
+                    return rest
+        return self._check_mode(command)
+
     def _run_steps(self, cmd: np.ndarray, wext: np.ndarray | None, k: int) -> None:
         """k MuJoCo steps holding the command ``cmd`` (nu,), the disturbance ``wext`` (k, m) or
         none (see the module)."""
@@ -228,7 +285,7 @@ class MujocoPlant(Plant):
                 d.qfrc_applied[:] = 0.0
                 d.xfrc_applied[self._body] = 0.0
                 self._applied = False
-            d.ctrl[:] = cmd
+            self._ctrl[:] = cmd
             mujoco.mj_step(model, d, nstep=k)
         elif not self._spatial:
             self._step_with_generalised_forces(cmd, wext, k)
@@ -323,15 +380,14 @@ class MujocoPlant(Plant):
     def _check_after_steps(self) -> None:
         """Raise :class:`PlantDiverged` on a non-finite state, an escaped platform or a
         MuJoCo warning after which its state cannot be trusted (see the module)."""
-        d = self.data
-        counts = d.warning.number
+        counts = self._warning_number.tolist()
         for w, word in FATAL_WARNINGS.items():
             if counts[w]:
                 text = next((m for m in reversed(_MESSAGES) if word in m), "")
                 raise PlantDiverged(f"MuJoCo warned {WARNING_NAMES[w]} ({int(counts[w])} times) before "
                                     f"t = {self.time:.6g} s{': ' + text if text else ''}")
-        lengths = d.ten_length if self._length_shift is None else d.ten_length + self._length_shift
-        finite, i, longest = mujoco_state_fault(d.qpos, d.qvel, lengths)
+        lengths = self._ten_length if self._length_shift is None else self._ten_length + self._length_shift
+        finite, i, longest = mujoco_state_fault(self._qpos, self._qvel, lengths)
         if not finite:
             raise PlantDiverged(f"MuJoCo state became NaN or infinite before t = {self.time:.6g} s")
         if not longest <= self.max_cable_length:
@@ -439,5 +495,5 @@ class MujocoPlant(Plant):
 
     def cable_tensions(self):
         mujoco.mj_forward(self.model, self.data)
-        return np.maximum(-self.data.actuator_force.copy() if self.winch_mode == "length"
-                          else self.data.actuator_force.copy(), 0.0)
+        force = self._actuator_force
+        return np.maximum(np.negative(force) if self.winch_mode == "length" else force, 0.0)
