@@ -23,7 +23,7 @@ import numpy as np
 __all__ = [
     "MOTION_2T", "MOTION_1R2T", "MOTION_3T", "MOTION_3R3T", "MOTION_CODES",
     "OPTIMAL", "INFEASIBLE", "SINGULAR", "UNBOUNDED", "SOLVER_ERROR", "BOUND_UNREACHABLE", "HAND_OVER",
-    "WINCH_FORCE", "WINCH_LENGTH", "WINCH_CODES", "TENSION_STEP_LP", "TENSION_STEP_LBSC",
+    "WINCH_FORCE", "WINCH_LENGTH", "WINCH_TORQUE", "WINCH_CODES", "TENSION_STEP_LP", "TENSION_STEP_LBSC",
     "PLANT_OK", "PLANT_NAN", "PLANT_ESCAPED", "RANK_TOL",
     "PULLEY_OK", "PULLEY_ON_AXIS", "PULLEY_INSIDE", "PULLEY_TOL",
     "RobotModel", "robot_model", "kernel_array",
@@ -48,7 +48,8 @@ HAND_OVER = 6          #: kernel only: the compiled route cannot finish; the gen
 # --- winch modes (``cdpr.messages.WINCH_MODES``) ------------------------------------------
 WINCH_FORCE = 0   #: ideal tension source
 WINCH_LENGTH = 1  #: the winch holds a rest length; the cable is a pull-only spring
-WINCH_CODES = {"force": WINCH_FORCE, "length": WINCH_LENGTH}
+WINCH_TORQUE = 2  #: the command is the motor torque; the winch's drum pays the cable (a pull-only spring) out or in
+WINCH_CODES = {"force": WINCH_FORCE, "length": WINCH_LENGTH, "torque": WINCH_TORQUE}
 
 # --- compiled tension steps of the controller (``Method.compiled_step``) -------------------
 TENSION_STEP_LP = 0    #: least-cost tensions, degree of redundancy 1
@@ -91,7 +92,10 @@ class RobotModel(NamedTuple):
     (docs/pulleys.md): ``pulley_radii`` (n,) m (0: a point anchor), ``pulley_axes`` and
     ``pulley_references`` (n, 3) unit vectors (zero rows for point anchors),
     ``length_offsets`` (n,) m (winch to anchor, added to every length); ``has_pulleys``
-    whether any radius is positive.  All float arrays are C-contiguous, float64 and
+    whether any radius is positive; ``winches`` (n, 8) the winch drivetrains, columns
+    ``drum_radius, gear_ratio, inertia, viscous, coulomb, torque_max, speed_max,
+    encoder_counts`` (``cdpr.winches.WINCH_FIELDS``; zero rows: no winch), ``has_winches``
+    whether every cable has one.  All float arrays are C-contiguous, float64 and
     writeable (one compiled specialisation).
     """
 
@@ -111,6 +115,8 @@ class RobotModel(NamedTuple):
     pulley_references: np.ndarray
     length_offsets: np.ndarray
     has_pulleys: bool
+    winches: np.ndarray
+    has_winches: bool
 
 
 def kernel_array(x: Any, ndim: int | None = None) -> np.ndarray:
@@ -155,6 +161,8 @@ def _build(robot: Any) -> RobotModel:
         pulley_references=_lift(robot.pulley_references),
         length_offsets=kernel_array(robot.length_offsets),
         has_pulleys=bool(np.any(robot.pulley_radii > 0.0)),
+        winches=kernel_array(robot.winches),
+        has_winches=bool(np.all(robot.winches[:, 0] > 0.0)),
     )
 
 
@@ -163,7 +171,7 @@ def _content_key(robot: Any) -> tuple:
             robot.cable_stiffness.tobytes(), float(robot.mass), robot.center_of_mass.tobytes(),
             np.asarray(robot.inertia).tobytes(), robot.gravity.tobytes(), robot.tension_min.tobytes(),
             robot.tension_max.tobytes(), robot.pulley_radii.tobytes(), robot.pulley_axes.tobytes(),
-            robot.length_offsets.tobytes())
+            robot.length_offsets.tobytes(), robot.winches.tobytes())
 
 
 def robot_model(robot: Any) -> RobotModel:

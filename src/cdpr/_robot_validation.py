@@ -15,12 +15,27 @@ from ._model import PULLEY_TOL
 from .motion import MOTION_PATTERNS, MotionPattern
 from .motion import motion_of as _motion
 
-__all__ = ["RobotValidationError", "field_label", "home_reach", "validate_robot", "validate_pulleys"]
+__all__ = ["RobotValidationError", "field_label", "home_reach", "validate_robot", "validate_pulleys",
+           "validate_winches", "WINCH_FIELDS"]
+
+#: the fields of a winch, the columns of a robot's ``winches`` (n, 8) array (:mod:`cdpr.winches`)
+WINCH_FIELDS = ("drum_radius", "gear_ratio", "inertia", "viscous", "coulomb", "torque_max", "speed_max",
+                "encoder_counts")
+_WINCH_RULES = {
+    "drum_radius": ("positive", "a positive finite number (m)"),
+    "gear_ratio": ("positive", "a positive finite number (motor turns per drum turn)"),
+    "inertia": ("positive", "a positive finite number (kg m^2, motor side)"),
+    "viscous": ("non-negative", "a finite number >= 0 (N m s/rad, motor side)"),
+    "coulomb": ("non-negative", "a finite number >= 0 (N m, motor side)"),
+    "torque_max": ("positive", "a positive finite number (N m)"),
+    "speed_max": ("positive", "a positive finite number (rad/s, motor side)"),
+    "encoder_counts": ("count", "a whole number >= 1 (counts per motor revolution)"),
+}
 
 #: the array fields of a robot (validated into read-only float arrays)
 _ARRAY_FIELDS = ("anchors", "attachments", "cable_stiffness", "tension_min", "tension_max", "inertia",
                  "center_of_mass", "gravity", "home_pose", "workspace_box", "pulley_radii", "pulley_axes",
-                 "length_offsets")
+                 "length_offsets", "winches")
 
 
 class RobotValidationError(ValueError):
@@ -219,6 +234,40 @@ def validate_pulleys(radii: Any, axes: Any, dim: int, length_offsets: Any, cable
     return rad, ax, off
 
 
+def validate_winches(value: Any, n: int) -> NDArray[np.float64]:
+    """A robot's ``winches``: None (no winches) or an (n, 8) array, columns
+    :data:`WINCH_FIELDS`, a row of zeros for a cable without a winch; checked field by field
+    (``RobotValidationError`` with the path ``("winches", i, field)``, the robot file's
+    ``cables[i].winch.field``):
+
+    * ``drum_radius``, ``gear_ratio``, ``inertia``, ``torque_max``, ``speed_max`` positive
+      and finite; ``viscous``, ``coulomb`` finite and ``>= 0``; ``encoder_counts`` a whole
+      number ``>= 1``;
+    * ``coulomb < torque_max`` (a motor that cannot overcome its own friction never turns).
+    """
+    k = len(WINCH_FIELDS)
+    if value is None:
+        return np.zeros((n, k))
+    what = f"an ({n}, {k}) array: one row per cable ({', '.join(WINCH_FIELDS)}), zeros for no winch"
+    w = _float_array(("winches",), value, what)
+    if w.shape != (n, k):
+        raise RobotValidationError(("winches",), what, f"shape {w.shape}")
+    for i in range(n):
+        if not np.any(w[i] != 0.0) and np.all(np.isfinite(w[i])):
+            continue
+        for j, name in enumerate(WINCH_FIELDS):
+            rule, expected = _WINCH_RULES[name]
+            x = float(w[i, j])
+            ok = math.isfinite(x) and (x > 0 if rule == "positive" else x >= 0 if rule == "non-negative"
+                                       else x >= 1 and x == math.floor(x))
+            if not ok:
+                raise RobotValidationError(("winches", i, name), expected, short_repr(x))
+        if not w[i, 4] < w[i, 5]:
+            raise RobotValidationError(("winches", i, "coulomb"), f"a Coulomb friction below torque_max "
+                                       f"({w[i, 5]:g} N m): the motor could not overcome it", short_repr(float(w[i, 4])))
+    return w
+
+
 def validate_robot(values: Mapping[str, Any]) -> dict[str, Any]:
     """Check every field of a robot and return them normalised (arrays float, read-only).
 
@@ -252,7 +301,11 @@ def validate_robot(values: Mapping[str, Any]) -> dict[str, Any]:
       number or n numbers, finite, >= 0 m (docs/pulleys.md; the fields are named as the
       robot file names them, ``cables[i].pulley.radius`` ...); arrays of zeros for another
       number of cables mean none (so ``dataclasses.replace(robot, anchors=...)`` works on a
-      robot without pulleys).
+      robot without pulleys);
+    * ``winches`` None (no winches) or an (n, 8) array (:func:`validate_winches`,
+      docs/winches.md); a cable with a winch has the tension limit its drive can give:
+      ``tension_max`` becomes ``min(tension_max, torque_max G / r)``, and a ``tension_min``
+      above the drive's limit is refused naming ``cables[i].winch.torque_max``.
 
     Raises :class:`RobotValidationError` (a ``ValueError``) naming the first field that
     breaks a rule, what was expected and the value.
@@ -381,6 +434,9 @@ def validate_robot(values: Mapping[str, Any]) -> dict[str, Any]:
     out["pulley_radii"], out["pulley_axes"], out["length_offsets"] = validate_pulleys(
         np.zeros(n) if radii is None else radii, np.zeros((n, d)) if axes is None else axes, d, offsets, None,
         point_radius=True, count=n, names=("pulley_radii", "pulley_axes", "length_offsets"))
+    winches = _none_when_zeros(values.get("winches"), n)
+    out["winches"] = validate_winches(winches, n)
+    _drive_limits(out)
     if out["home_pose"] is not None:
         _check_home_position(out["home_pose"][:d], out)
 
@@ -388,6 +444,24 @@ def validate_robot(values: Mapping[str, Any]) -> dict[str, Any]:
         if out[key] is not None:
             out[key] = _frozen(out[key])
     return out
+
+
+def _drive_limits(out: dict[str, Any]) -> None:
+    """``tension_max`` lowered to the drives' ``T_max = torque_max G / r`` where a cable has a
+    winch; a ``tension_min`` the drive cannot give is refused (its ``torque_max`` named)."""
+    w = out["winches"]
+    has = w[:, 0] > 0.0
+    if not np.any(has):
+        return
+    drive = np.full(w.shape[0], np.inf)
+    drive[has] = w[has, 5] * w[has, 1] / w[has, 0]
+    lo = out["tension_min"]
+    for i in np.flatnonzero(has):
+        if lo[i] > drive[i]:
+            raise RobotValidationError(
+                ("winches", int(i), "torque_max"), f"a torque that gives the cable's minimum tension {lo[i]:g} N "
+                f"(the drive gives at most torque_max G / r = {drive[i]:.6g} N)", short_repr(float(w[i, 5])))
+    out["tension_max"] = np.minimum(out["tension_max"], drive)
 
 
 def _none_when_zeros(value: Any, n: int) -> Any:

@@ -3,8 +3,10 @@
 Below both :mod:`cdpr.control` and :mod:`cdpr.sim` (each imports this, neither the
 other): the measured state goes from the plant to the controller, the command from the
 controller to the winches.  Winch modes: ``force`` (ideal tension sources, the paper's
-eq. 3 assumption) and ``length`` (the winch holds a rest length; the cable is a pull-only
-spring).  Their integer codes for the kernels are ``cdpr._model.WINCH_CODES``.
+eq. 3 assumption), ``length`` (the winch holds a rest length; the cable is a pull-only
+spring) and ``torque`` (the command is each winch motor's torque; the drum pays the cable,
+the pull-only spring of ``length`` mode, out or in: docs/winches.md).  Their integer codes
+for the kernels are ``cdpr._model.WINCH_CODES``.
 """
 
 from __future__ import annotations
@@ -18,7 +20,7 @@ from ._model import WINCH_CODES, kernel_array
 
 __all__ = ["Command", "MeasuredState", "WINCH_MODES", "check_winch_mode", "winch_code"]
 
-WINCH_MODES = tuple(WINCH_CODES)  # ("force", "length")
+WINCH_MODES = tuple(WINCH_CODES)  # ("force", "length", "torque")
 
 
 def check_winch_mode(mode: str) -> str:
@@ -47,8 +49,10 @@ class MeasuredState:
 
 @dataclass(frozen=True)
 class Command:
-    """What the controller sends: tensions (n,) N and, in ``length`` mode, rest lengths (n,) m."""
+    """What the controller sends: tensions (n,) N and, in ``length`` mode, rest lengths (n,) m;
+    in ``torque`` mode, the motor torques (n,) N m (the tensions are those it wants)."""
 
     tensions: NDArray[np.float64]
     rest_lengths: NDArray[np.float64] | None
     mode: str
+    torques: NDArray[np.float64] | None = None

@@ -17,7 +17,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass, field, fields
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -29,6 +29,7 @@ from ._robot_validation import RobotValidationError, field_label, home_reach, va
 from .motion import MOTION_PATTERNS, MotionPattern
 from .motion import motion_of as _motion
 from .pulleys import STATUS_TEXT, Pulleys, cable_paths, swivel_references
+from .winches import Winch, drive_tension_max, winch_of
 
 __all__ = [
     "MotionPattern",
@@ -225,6 +226,13 @@ class CableRobot:
       where there is no pulley); ``length_offsets`` (n,) m: cable between the winch and the
       anchor, added to every length.  None gives no pulleys and no offsets
       (docs/pulleys.md).
+    * ``winches`` (n, 8): each cable's winch drivetrain, columns
+      :data:`cdpr.winches.WINCH_FIELDS` (drum radius m, gear ratio, motor-side inertia
+      kg m^2, viscous N m s/rad, Coulomb N m, torque limit N m, speed limit rad/s, encoder
+      counts per motor revolution), a row of zeros for a cable without one; None gives
+      none (docs/winches.md).  A cable with a winch has ``tension_max`` at most its drive's
+      ``torque_max G / r``; drives that cannot hold the platform's weight at the home pose
+      are refused.
     * ``revision``: an integer, 0 after construction, increased by every change.
 
     Every value is checked when the robot is built (:func:`validate_robot`; a
@@ -255,6 +263,7 @@ class CableRobot:
     pulley_radii: NDArray[np.float64] = None  # type: ignore[assignment]
     pulley_axes: NDArray[np.float64] = None  # type: ignore[assignment]
     length_offsets: NDArray[np.float64] = None  # type: ignore[assignment]
+    winches: NDArray[np.float64] = None  # type: ignore[assignment]
 
     def __post_init__(self) -> None:
         checked = self._checked(self.__dict__)
@@ -266,6 +275,7 @@ class CableRobot:
         try:
             checked = validate_robot({f: values.get(f) for f in _FIELDS})
             _check_pulleys_at_home(checked)
+            _check_drives_hold_weight(checked)
             return checked
         except RobotValidationError as exc:
             name = values.get("name")
@@ -315,6 +325,15 @@ class CableRobot:
     def has_pulleys(self) -> bool:
         """Whether any cable leaves over a pulley (a positive ``pulley_radii`` entry)."""
         return bool(np.any(self.pulley_radii > 0.0))
+
+    @property
+    def has_winches(self) -> bool:
+        """Whether every cable has a winch drivetrain (the ``torque`` winch mode needs it)."""
+        return bool(np.all(self.winches[:, 0] > 0.0))
+
+    def winch(self, cable: int) -> "Winch | None":
+        """Cable ``cable``'s :class:`~cdpr.winches.Winch`, None without one."""
+        return winch_of(self.winches, cable)
 
     @property
     def pulley_references(self) -> NDArray[np.float64]:
@@ -377,6 +396,76 @@ def _check_pulleys_at_home(values: Mapping[str, Any]) -> None:
         where = "the home_pose" if values["home_pose"] is not None else "the home pose (the anchors' centroid)"
         raise RobotValidationError((f"cables[{i}].pulley",), "a pulley the attachment point does not reach: at "
                                    f"{where} it is {STATUS_TEXT[int(status[0, i])].split(': ', 1)[1]}")
+
+
+def _check_drives_hold_weight(values: Mapping[str, Any]) -> None:
+    """Winch drives whose tension limits (``torque_max G / r``) cannot hold the platform's
+    weight at the home pose, where the tensions without the drives' limits could, are refused naming
+    the winches' ``torque_max`` and the tensions the weight needs (docs/winches.md)."""
+    winches = values["winches"]
+    has = winches[:, 0] > 0.0
+    if not np.any(has) or not np.any(values["gravity"]):
+        return
+    drive = drive_tension_max(winches)
+    n = winches.shape[0]
+    hi = values["tension_max"]
+    if not np.any(drive <= hi):
+        return  # the drives limit no cable
+    mp = values["motion"]
+    home = values["home_pose"]
+    if home is None:
+        home = np.zeros(mp.dof)
+        home[: mp.dim] = values["anchors"].mean(axis=0)
+    p, R, _ = pose_arrays(mp, home)
+    radii = values["pulley_radii"]
+    refs = swivel_references(np.where(radii[:, None] > 0.0, values["pulley_axes"], 1.0))
+    view = _GeometryView(values["anchors"], values["attachments"], mp, bool(np.any(radii > 0.0)),
+                         values["length_offsets"], radii, values["pulley_axes"],
+                         np.where(radii[:, None] > 0.0, refs, 0.0))
+    try:
+        AT = structure_from_geometry(view, geometry_arrays(view, p, R))[0]
+    except ValueError:
+        return  # no geometry at home: refused elsewhere
+    d = mp.dim
+    g = values["gravity"]
+    m = float(values["mass"])
+    rc = R[0] @ values["center_of_mass"]
+    w = np.zeros(mp.dof)
+    w[:d] = -m * g
+    if mp.rot_dof == 1:
+        w[2] = -m * (rc[0] * g[1] - rc[1] * g[0])
+    elif mp.rot_dof == 3:
+        w[3:] = -m * np.cross(rc, g)
+    from scipy.optimize import linprog
+
+    lo = values["tension_min"]
+
+    def feasible(hi: NDArray[np.float64]) -> bool:
+        bounds = [(float(a), None if not np.isfinite(b) else float(b)) for a, b in zip(lo, hi)]
+        res = linprog(np.zeros(n), A_eq=AT, b_eq=w, bounds=bounds, method="highs")
+        return bool(res.status == 0)
+
+    if feasible(hi) or not feasible(np.where(drive <= hi, np.inf, hi)):
+        return
+    i = int(np.flatnonzero(drive <= hi)[0])
+    raise RobotValidationError(
+        ("winches", i, "torque_max"), "winch drives that hold the platform's weight at the home pose: with the "
+        f"tension limits the drives give (torque_max G / r = {np.array2string(drive, precision=4)} N) no tensions "
+        f"balance the weight {m * float(np.linalg.norm(g)):.4g} N there (without the drives' limits they would)",
+        short_repr(float(winches[i, 5])))
+
+
+class _GeometryView(NamedTuple):
+    """The parts of a robot the cable geometry reads, before the robot exists."""
+
+    anchors: NDArray[np.float64]
+    attachments: NDArray[np.float64]
+    motion: MotionPattern
+    has_pulleys: bool
+    length_offsets: NDArray[np.float64]
+    pulley_radii: NDArray[np.float64]
+    pulley_axes: NDArray[np.float64]
+    pulley_references: NDArray[np.float64]
 
 
 _FIELDS: tuple[str, ...] = tuple(f.name for f in fields(CableRobot))

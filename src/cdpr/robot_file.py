@@ -25,8 +25,11 @@ positions the robot is meant to work in, the default grid of a workspace analysi
       upper: [1.0, 1.0]
 
 Optional cable keys: ``name``, ``tension_limits``, ``pulley`` (a swivelling exit pulley,
-docs/pulleys.md) and ``length_offset`` (m >= 0, cable between the winch and the anchor,
-added to every length)::
+docs/pulleys.md), ``length_offset`` (m >= 0, cable between the winch and the anchor,
+added to every length) and ``winch`` (the winch drivetrain, all eight keys, docs/winches.md:
+``drum_radius`` m, ``gear_ratio``, ``inertia`` kg m^2 motor side, ``viscous`` N m s/rad,
+``coulomb`` N m, ``torque_max`` N m, ``speed_max`` rad/s motor side, ``encoder_counts`` per
+motor revolution; the cable's tension limit becomes at most ``torque_max G / r``)::
 
       - anchor: [0.0, 1.0]
         attachment: [-0.05, 0.025]
@@ -49,6 +52,7 @@ import yaml
 
 from ._files import MAX_FILE_BYTES, FileLoadError, atomic_write_text, load_yaml_file, load_yaml_text, short_repr
 from .robot import MOTION_PATTERNS, CableRobot, RobotValidationError, _motion
+from .winches import WINCH_FIELDS, winch_of
 
 __all__ = ["RobotFileError", "ROBOT_ONLY_KEYS", "shown_name", "load_robot", "robot_from_dict", "robot_to_dict",
            "save_robot", "dump_robot"]
@@ -56,8 +60,9 @@ __all__ = ["RobotFileError", "ROBOT_ONLY_KEYS", "shown_name", "load_robot", "rob
 _TOP_KEYS = {"name", "motion", "gravity", "platform", "tension_limits", "cables",
              "description", "notes", "references", "home_pose", "workspace_box"}
 _PLATFORM_KEYS = {"mass", "inertia", "center_of_mass"}
-_CABLE_KEYS = {"anchor", "attachment", "stiffness", "tension_limits", "name", "pulley", "length_offset"}
+_CABLE_KEYS = {"anchor", "attachment", "stiffness", "tension_limits", "name", "pulley", "length_offset", "winch"}
 _PULLEY_KEYS = {"radius", "axis"}
+_WINCH_KEYS = set(WINCH_FIELDS)
 _BOX_KEYS = {"lower", "upper"}
 _NOTHING = object()
 #: keys that a case file has and a robot file never has: a case file given as a robot file
@@ -128,6 +133,10 @@ _TOP_FIELDS = {"name": "name", "motion": "motion", "mass": "platform.mass", "ine
 def _file_field(path: tuple, default_limits: list[bool]) -> str:
     """A :class:`~cdpr.robot.RobotValidationError` path as the robot file's field name."""
     head, *index = path
+    if head == "winches":
+        if not index:
+            return "cables"
+        return f"cables[{index[0]}].winch" + "".join(f".{j}" for j in index[1:])
     if head in ("tension_min", "tension_max", "tension_limits"):
         if not index:
             return "tension_limits"
@@ -189,7 +198,7 @@ def robot_from_dict(data: Any, source: str = "") -> CableRobot:
     if not isinstance(cables, list) or not cables:
         raise ck.fail("cables", "a non-empty list of cables", cables)
     anchors, attachments, ks, tmin, tmax, names, uses_default = [], [], [], [], [], [], []
-    radii, axes, offsets = [], [], []
+    radii, axes, offsets, winches = [], [], [], []
     for i, c in enumerate(cables):
         f = f"cables[{i}]"
         c = ck.mapping(f, c, _CABLE_KEYS, {"anchor", "stiffness"} | (set() if mp.is_point else {"attachment"}))
@@ -218,6 +227,14 @@ def robot_from_dict(data: Any, source: str = "") -> CableRobot:
             radii.append(0.0)
             axes.append([0.0] * d)
         offsets.append(ck.number(f"{f}.length_offset", c["length_offset"]) if "length_offset" in c else 0.0)
+        if "winch" in c:
+            wm = ck.mapping(f"{f}.winch", c["winch"], _WINCH_KEYS, _WINCH_KEYS)
+            winches.append([ck.number(f"{f}.winch.{k}", wm[k]) for k in WINCH_FIELDS])
+            if winches[-1][0] == 0.0:  # a zero row means "no winch" to CableRobot
+                raise ck.fail(f"{f}.winch.drum_radius", "a positive finite number (m; a cable without a winch has "
+                              "no 'winch' key)", winches[-1][0])
+        else:
+            winches.append([0.0] * len(WINCH_FIELDS))
 
     home = ck.vector("home_pose", data["home_pose"], mp.dof) if "home_pose" in data else None
     box = None
@@ -234,7 +251,7 @@ def robot_from_dict(data: Any, source: str = "") -> CableRobot:
             mass=mass, inertia=inertia, center_of_mass=com, gravity=gravity, cable_names=names,
             home_pose=home, description=data.get("description"), notes=notes, references=data.get("references"),
             workspace_box=box, pulley_radii=np.array(radii), pulley_axes=np.array(axes),
-            length_offsets=np.array(offsets),
+            length_offsets=np.array(offsets), winches=np.array(winches),
         )
         return CableRobot(**fields)
     except RobotValidationError as exc:
@@ -308,6 +325,9 @@ def robot_to_dict(robot: CableRobot) -> dict[str, Any]:
             c["pulley"] = {"radius": float(robot.pulley_radii[i]), "axis": _plain(robot.pulley_axes[i])}
         if robot.length_offsets[i] != 0:
             c["length_offset"] = float(robot.length_offsets[i])
+        winch = winch_of(robot.winches, i)
+        if winch is not None:
+            c["winch"] = winch.as_dict()
         cables.append(c)
     out["cables"] = cables
     if robot.home_pose is not None:

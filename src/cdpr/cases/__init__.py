@@ -276,8 +276,24 @@ def case_from_dict(data: Any, source: str = "", base: Path | None = None) -> Cas
         field_name = "plant.step" if "plant steps" in str(exc) else "duration"
         raise CaseFileError(f"{source}: field '{field_name}': {exc}") from None
     mode = plant.get("winch_mode", "force")
-    if mode not in ("force", "length"):
-        raise fail("plant.winch_mode", "force or length", mode)
+    if mode not in ("force", "length", "torque"):
+        raise fail("plant.winch_mode", "force, length or torque", mode)
+    if mode == "torque":
+        for which, r in (("robot", robot), ("plant.robot", plant_robot)):
+            if r is not None and not r.has_winches:
+                i = int(np.flatnonzero(~(r.winches[:, 0] > 0.0))[0])
+                raise fail("plant.winch_mode", f"force or length: torque winches need a winch on every cable, and "
+                           f"the {which} {r.name!r} has none on cable {i} (a robot file's cables[{i}].winch, "
+                           "docs/winches.md)", mode)
+        if kind == "mujoco":
+            raise fail("plant.winch_mode", "force or length for the MuJoCo plant (it has no torque winches yet: "
+                       "docs/winches.md)", mode)
+        from ..sim.plant import check_torque_mode
+
+        try:
+            check_torque_mode(plant_robot if plant_robot is not None else robot, step)
+        except ValueError as exc:
+            raise fail("plant.step", str(exc), step) from None
     ctrl = section("controller", _CTRL_KEYS)
     gains = {}
     for g in ("kp", "kd"):

@@ -21,7 +21,7 @@ from .._kinematics_kernels import (
     rotation_log,
     structure,
 )
-from .._linalg import copy_segment, mat3_abt, matvec, sym_eig_extremes
+from .._linalg import copy_segment, mat3, mat3_abt, matvec, sym_eig_extremes
 from .._model import (
     CERT_OK,
     HAND_OVER,
@@ -33,6 +33,7 @@ from .._model import (
     TENSION_STEP_LP,
     UNBOUNDED,
 )
+from ..winches import COULOMB_SPEED_FRACTION
 from .._stiffness_kernels import derivative_blocks, stiffness_matrix
 from ..tensions._lbsc_kernels import lbsc_1d
 from ..tensions._problem_kernels import (
@@ -164,3 +165,69 @@ def control_step_1d(model, params, x, v, xd, vd, ad, prevN, prevT):
         return HAND_OVER, t, N, 0.0, 0.0, t
     lo_e, hi_e = sym_eig_extremes(stiffness_matrix(AT, D, model.stiffness, t))
     return OPTIMAL, t, N, lo_e, hi_e, cable_lengths_at(model, xd)
+
+
+#: s: the time step of the central differences of the cable lengths along the commanded
+#: motion (torque mode, :func:`winch_torques`)
+FEEDFORWARD_STEP = 1e-4
+
+
+@njit(cache=True)
+def cable_rates(model, x, v, a, h):
+    """Cable lengths' rates ``l'`` (n,) m/s and ``l''`` (n,) m/s^2 of a platform at pose x
+    with twist v and acceleration a (m,): central differences over the poses
+    ``X(+-h) = X +- v h + a h^2 / 2`` (rotations: ``R(+-h) = expm(skew(+-omega h + alpha h^2
+    / 2)) R``), exact to O(h^2)."""
+    idx = model.idx
+    m = idx.shape[0]
+    R = rotation_from_coords(model.motion, x)
+    p = position_from_coords(model.motion, x)
+    L0 = cable_geometry(model, p, R)[2]
+    out = []
+    for sgn in (-1.0, 1.0):
+        d6 = np.zeros(6)
+        for j in range(m):
+            d6[idx[j]] = sgn * v[j] * h + 0.5 * a[j] * h * h
+        ps = np.empty(3)
+        for k in range(3):
+            ps[k] = p[k] + d6[k]
+        x6 = np.zeros(6)
+        x6[3], x6[4], x6[5] = d6[3], d6[4], d6[5]
+        Rs = mat3(rotation_from_coords(MOTION_3R3T, x6), R)
+        out.append(cable_geometry(model, ps, Rs)[2])
+    Lm, Lp = out[0], out[1]
+    n = L0.shape[0]
+    rate = np.empty(n)
+    acc = np.empty(n)
+    for i in range(n):
+        rate[i] = (Lp[i] - Lm[i]) / (2.0 * h)
+        acc[i] = (Lp[i] - 2.0 * L0[i] + Lm[i]) / (h * h)
+    return rate, acc
+
+
+@njit(cache=True)
+def winch_torques(model, kp, kd, x, v, xd, vd, ad, t):
+    """Torque mode: the motor torques (n,) N m for the cable tensions t (n,) N at the
+    measured pose x and twist v, reference (xd, vd, ad), gains kp, kd (m,):
+
+    ``tau_i = (r_i / G_i) t_i + J_i alpha_i + b_i omega_i + tau_c,i tanh(omega_i / omega_s,i)``
+    with ``omega_i = -(G_i / r_i) l_i'`` and ``alpha_i = -(G_i / r_i) l_i''`` the motor speed
+    and acceleration that follow the cable lengths' rates along the commanded motion (the
+    measured twist and the commanded acceleration ``a = Xdd_d + Kd (Xd_d - Xd) + Kp e`` of
+    the feedback-linearising step, :func:`cable_rates`): the torque that holds the tension,
+    plus the feed-forward of the drum's inertia and friction (docs/winches.md)."""
+    m = x.shape[0]
+    e = pose_error(model.motion, xd, x)
+    a = np.empty(m)
+    for j in range(m):
+        a[j] = ad[j] + kd[j] * (vd[j] - v[j]) + kp[j] * e[j]
+    rate, acc = cable_rates(model, x, v, a, FEEDFORWARD_STEP)
+    n = t.shape[0]
+    tau = np.empty(n)
+    W = model.winches
+    for i in range(n):
+        r, G, J, b, tc, wmax = W[i, 0], W[i, 1], W[i, 2], W[i, 3], W[i, 4], W[i, 6]
+        omega = -(G / r) * rate[i]
+        alpha = -(G / r) * acc[i]
+        tau[i] = r / G * t[i] + J * alpha + b * omega + tc * np.tanh(omega / (COULOMB_SPEED_FRACTION * wmax))
+    return tau

@@ -29,6 +29,7 @@ def sub_robot(robot: CableRobot, keep: NDArray[np.intp], what: str) -> CableRobo
         tension_max=robot.tension_max[keep], cable_names=[names[i] for i in keep],
         pulley_radii=robot.pulley_radii[keep], pulley_axes=robot.pulley_axes[keep],
         length_offsets=robot.length_offsets[keep],
+        winches=None,  # the drives' limits are in tension_max already; the tension methods need no more
         home_pose=None)  # the cables left may not reach the full robot's home: the controller needs none
 
 
@@ -62,12 +63,16 @@ class CableLoss:
 
     def failed_tensions(self, pose: NDArray[np.float64]) -> NDArray[np.float64]:
         """Tensions (n,) N of the failed cables at ``pose`` (zero elsewhere): broken 0, locked
-        at their held tension (force) or their spring tension at the held rest length (length)."""
+        at their held tension (force), their spring tension at the held rest length (length)
+        or the tension their held motor torque holds (torque)."""
         t = np.zeros(self.robot.n_cables)
         if len(self.locked):
             held = np.array([self.failed[i][1] for i in self.locked])
             if self.winch_mode == "force":
                 t[self.locked] = held
+            elif self.winch_mode == "torque":  # the held motor torque, statically: T = tau G / r
+                w = self.robot.winches[self.locked]
+                t[self.locked] = np.maximum(held * w[:, 1] / w[:, 0], 0.0)
             else:
                 L = cable_lengths(self.robot, pose)[self.locked]
                 t[self.locked] = np.maximum(self.robot.cable_stiffness[self.locked] * (L - held), 0.0)

@@ -11,7 +11,18 @@ The wrench is turned into tensions by any method of :func:`cdpr.distribute_tensi
 (LBSC included), with a :class:`~cdpr.tensions.NullSpaceTracker` carried between steps.
 Winch modes: ``force`` commands the tensions (ideal tension sources, the paper's
 assumption); ``length`` commands rest lengths ``l0_i = l_i(X_d) - t_i / k_i`` so that the
-cables' elasticity pulls the platform back to the reference.
+cables' elasticity pulls the platform back to the reference; ``torque`` commands each winch
+motor's torque (docs/winches.md)::
+
+    tau_i = (r_i / G_i) t_i + J_i alpha_i + b_i omega_i + tau_c,i tanh(omega_i / omega_s,i)
+    omega_i = -(G_i / r_i) l_i',  alpha_i = -(G_i / r_i) l_i''
+
+the torque that holds the tension t_i plus the feed-forward of the drum's inertia and of
+its friction at the motor speed and acceleration that follow the cable's length along the
+commanded motion: the measured twist and the commanded acceleration ``a`` of eq. (5)
+(the rest length's rates ``l0' = l' - t'/k`` taken as the length's: the tension-rate term
+is left out).  The rates are central differences along the motion
+(:func:`~cdpr.control._step_kernels.winch_torques`, one kernel for both loops).
 """
 
 from __future__ import annotations
@@ -36,7 +47,6 @@ from .trajectories import Trajectory
 
 __all__ = ["MeasuredState", "Command", "FeedbackLinearizationController", "StepLog", "pose_error", "pose_errors",
            "WINCH_MODES"]
-
 
 def pose_error(motion: str, reference: ArrayLike, pose: ArrayLike) -> NDArray[np.float64]:
     """``e = X_d - X`` (m,) with angles wrapped (1R2T) and rotations as the rotation vector
@@ -122,6 +132,10 @@ class FeedbackLinearizationController:
         if tension_method not in METHODS:
             raise ValueError(f"unknown tension method {tension_method!r}; known: {', '.join(METHODS)}")
         check_winch_mode(winch_mode)
+        if winch_mode == "torque" and not robot.has_winches:
+            i = int(np.flatnonzero(~(robot.winches[:, 0] > 0.0))[0])
+            raise ValueError(f"torque winch mode needs a winch on every cable; robot {robot.name!r} cable {i} "
+                             f"({robot.cable_names[i]!r}) has none (docs/winches.md)")
         if trajectory.motion.name != robot.motion.name:
             raise ValueError(f"trajectory is {trajectory.motion.name} but the robot is {robot.motion.name}")
         self.robot = robot
@@ -254,7 +268,19 @@ class FeedbackLinearizationController:
         rest = None
         if self.winch_mode == "length":
             rest = (cable_lengths_at(model, xd) if lengths is None else lengths) - tens / model.stiffness
+        if self.winch_mode == "torque":
+            return Command(tens, None, "torque", self.motor_torques(state, ref, tens))
         return Command(tens, rest, self.winch_mode)
+
+    def motor_torques(self, state: MeasuredState, reference, tensions: ArrayLike) -> NDArray[np.float64]:
+        """Torque mode: the motor torques (n,) N m for the cable ``tensions`` (n,) N at the
+        measured ``state`` and the ``reference`` (pose, twist, acceleration): the torque that
+        holds them plus the feed-forward of the winches' inertia and friction (module
+        docstring; :func:`~cdpr.control._step_kernels.winch_torques`)."""
+        xd, vd, ad = reference
+        return _step_kernels.winch_torques(robot_model(self.robot), self.kp, self.kd, state.pose, state.twist,
+                                           kernel_array(xd), kernel_array(vd), kernel_array(ad),
+                                           kernel_array(tensions))
 
     def _step_after_loss(self, t: float, state: MeasuredState, ref, loss: CableLoss) -> Command:
         """:meth:`step` once cables have failed: the commanded cables produce the wrench less
@@ -291,4 +317,9 @@ class FeedbackLinearizationController:
             rest = cable_lengths_at(model, xd) - tens / model.stiffness
             for i, (kind, held) in loss.failed.items():
                 rest[i] = held if kind == "winch_lock" else np.inf
+        if self.winch_mode == "torque":
+            torques = self.motor_torques(state, ref, tens)
+            for i, (kind, held) in loss.failed.items():
+                torques[i] = held if kind == "winch_lock" else 0.0
+            return Command(tens, None, "torque", torques)
         return Command(tens, rest, self.winch_mode)

@@ -15,8 +15,8 @@ from numba import typeof, types
 
 from .._address import MAT, TENSOR3, VEC, AddressCalls
 from .._linalg import copy_segment
-from .._model import OPTIMAL, PLANT_ESCAPED, PLANT_NAN, PLANT_OK, WINCH_FORCE
-from ..control._step_kernels import control_step_1d
+from .._model import OPTIMAL, PLANT_ESCAPED, PLANT_NAN, PLANT_OK, WINCH_FORCE, WINCH_TORQUE
+from ..control._step_kernels import control_step_1d, winch_torques
 from ._plant_kernels import advance_checked, state_coords, state_tensions
 
 
@@ -38,7 +38,10 @@ def _closed_loop_1d(step, advance, model, params, mode, h, max_len, y0, k0, k1, 
     ``mode`` the winch code, ``h`` the plant step s, ``max_len`` the longest physically
     possible cable m; ``y0`` the plant state, ``refs`` (steps, 3, m) reference pose, twist
     and acceleration per step, ``wext`` (k1 - k0, substeps, 3, m) the disturbance at the RK
-    stages of steps k0 .. k1-1, ``prevN`` (n, 1) the last null-space basis, ``cmd0`` (n,) the held command.
+    stages of steps k0 .. k1-1, ``prevN`` (n, 1) the last null-space basis, ``cmd0`` the held
+    command as the plant's kernels take it ((n,); torque mode (2n,): the motor torques, then
+    the rest lengths at motor angle 0; the torques are
+    :func:`~cdpr.control._step_kernels.winch_torques` of the step's tensions).
     Returns (next step, state, basis, held command, step code, plant code): the step code
     is ``OPTIMAL`` when the steps ran, else the controller step's code at ``next step``
     (the general path must do that step); the plant code ``PLANT_OK``, ``PLANT_NAN`` or
@@ -69,6 +72,10 @@ def _closed_loop_1d(step, advance, model, params, mode, h, max_len, y0, k0, k1, 
         log.lam_max[s] = hi
         if mode == WINCH_FORCE:
             cmd = t.copy()
+        elif mode == WINCH_TORQUE:  # the torque that holds t, plus the feed-forward (controller.motor_torques)
+            tau = winch_torques(model, params.kp, params.kd, x, v, refs[s, 0], refs[s, 1], refs[s, 2], t)
+            for i in range(n):
+                cmd[i] = tau[i]
         else:
             for i in range(n):
                 cmd[i] = Ld[i] - t[i] / model.stiffness[i]

@@ -1,7 +1,12 @@
 """Compiled kernels of the own plant: state layout, cable tensions, dynamics, RK4.
 
 Plant state ``y``: pose coordinates then twist for 2T (4), 1R2T (6), 3T (6); for 3R3T
-position (3), unit quaternion (w, x, y, z) and twist (v, omega) in the base frame (13).
+position (3), unit quaternion (w, x, y, z) and twist (v, omega) in the base frame (13)
+(:func:`platform_size`).  In ``torque`` winch mode the n motor angles ``theta`` (rad) and
+then the n motor speeds ``omega`` (rad/s) follow (positive reels cable in,
+docs/winches.md), and the held ``command`` is (2n,): the motor torques N m, then each
+cable's rest length at ``theta = 0`` (m), so that ``l0_i = command[n + i] - (r_i / G_i)
+theta_i``.
 The cable geometry and dynamics are the mechanics kernels (:mod:`cdpr._kinematics_kernels`,
 :mod:`cdpr._dynamics_kernels`), evaluated into work buffers so that the integrator's
 inner loop allocates nothing.
@@ -17,8 +22,9 @@ from numba import njit
 from .._dynamics_kernels import closed_dynamics_into, dynamics_terms_into
 from .._kinematics_kernels import cable_geometry, quat_rotation_into, rotation_log
 from .._linalg import chol_solve, copy_segment, mat3vec
-from .._model import MOTION_1R2T, MOTION_2T, MOTION_3R3T, MOTION_3T, PULLEY_OK, WINCH_FORCE
+from .._model import MOTION_1R2T, MOTION_2T, MOTION_3R3T, MOTION_3T, PULLEY_OK, WINCH_FORCE, WINCH_LENGTH, WINCH_TORQUE
 from .._pulley_kernels import pulley_cable_point
+from ..winches import COULOMB_SPEED_FRACTION, SPEED_BAND_FRACTION
 
 
 class PlantWork(NamedTuple):
@@ -33,6 +39,8 @@ class PlantWork(NamedTuple):
     r: np.ndarray    # (n, 3)
     u: np.ndarray    # (n, 3)
     L: np.ndarray    # (n,)
+    tens: np.ndarray  # (n,) cable tensions
+    rest: np.ndarray  # (n,) rest lengths (torque mode)
 
 
 @njit(cache=True)
@@ -40,7 +48,42 @@ def plant_work(model):
     """Fresh work buffers for the model."""
     m, n = model.idx.shape[0], model.anchors.shape[0]
     return PlantWork(np.empty(3), np.empty((3, 3)), np.empty(6), np.empty(6), np.empty((m, m)), np.empty(m),
-                     np.empty((n, 3)), np.empty((n, 3)), np.empty(n))
+                     np.empty((n, 3)), np.empty((n, 3)), np.empty(n), np.empty(n), np.empty(n))
+
+
+@njit(cache=True)
+def platform_size(motion):
+    """The length of the platform's part of a plant state: 4 (2T), 6 (1R2T, 3T), 13 (3R3T)."""
+    if motion == MOTION_2T:
+        return 4
+    if motion == MOTION_3R3T:
+        return 13
+    return 6
+
+
+@njit(cache=True)
+def winch_rest_lengths_into(model, y, command, rest):
+    """Torque mode: the cables' rest lengths (n,) m from the motor angles of the state,
+    ``l0_i = command[n + i] - (r_i / G_i) theta_i``, written into ``rest``."""
+    n = model.anchors.shape[0]
+    off = platform_size(model.motion)
+    for i in range(n):
+        rest[i] = command[n + i] - model.winches[i, 0] / model.winches[i, 1] * y[off + i]
+
+
+@njit(cache=True)
+def winch_acceleration(wi, tau_cmd, speed, tension):
+    """The motor's angular acceleration rad/s^2 of one winch (``wi`` its row of the model's
+    ``winches``) at motor speed ``speed`` rad/s under the torque command ``tau_cmd`` N m and
+    the cable tension ``tension`` N (:mod:`cdpr.winches`: the saturated, speed-limited motor
+    torque, the load ``(r / G) T``, viscous and smooth Coulomb friction)."""
+    r, G, J, b, tc, tmax, wmax = wi[0], wi[1], wi[2], wi[3], wi[4], wi[5], wi[6]
+    band = SPEED_BAND_FRACTION * wmax
+    hi = tmax * min(max((wmax - speed) / band, -1.0), 1.0)
+    lo = -tmax * min(max((wmax + speed) / band, -1.0), 1.0)
+    tau = min(max(tau_cmd, lo), hi)
+    fric = b * speed + tc * np.tanh(speed / (COULOMB_SPEED_FRACTION * wmax))
+    return (tau - r / G * tension - fric) / J
 
 
 @njit(cache=True)
@@ -101,7 +144,12 @@ def state_lengths(model, y):
 
 @njit(cache=True)
 def state_tensions(model, mode, y, command):
-    """Cable tensions (n,) N at a plant state under the held command (:func:`cable_tensions`)."""
+    """Cable tensions (n,) N at a plant state under the held command (:func:`cable_tensions`;
+    torque mode: the pull-only springs at the rest lengths the winches' angles give)."""
+    if mode == WINCH_TORQUE:
+        rest = np.empty(model.anchors.shape[0])
+        winch_rest_lengths_into(model, y, command, rest)
+        return cable_tensions(WINCH_LENGTH, model.stiffness, state_lengths(model, y), rest)
     return cable_tensions(mode, model.stiffness, state_lengths(model, y), command)
 
 
@@ -122,9 +170,10 @@ def advance_checked(model, mode, command, wext_stages, y0, h):
 
 
 @njit(cache=True)
-def cable_wrench_into(model, mode, command, p, R, w6):
+def cable_wrench_into(model, mode, command, p, R, w6, tens):
     """The cables' wrench on the platform (6,) at the frame (p, R) under the held command,
-    written into w6: ``sum_i t_i (u_i, r_i x u_i)`` with ``t_i`` as :func:`cable_tensions`.
+    written into w6: ``sum_i t_i (u_i, r_i x u_i)`` with ``t_i`` as :func:`cable_tensions`
+    (the tensions written into ``tens`` (n,)); ``mode`` ``WINCH_FORCE`` or ``WINCH_LENGTH``.
 
     The geometry of :func:`cdpr._kinematics_kernels.cable_geometry_into` in one pass, kept
     to scalars: the integrator's inner loop calls this four times a step, and writing the
@@ -159,6 +208,7 @@ def cable_wrench_into(model, mode, command, p, R, w6):
             ti = max(command[i], 0.0)
         else:
             ti = k[i] * max(li - command[i], 0.0)
+        tens[i] = ti
         f0, f1, f2 = u0 * ti, u1 * ti, u2 * ti
         w6[0] += f0
         w6[1] += f1
@@ -173,18 +223,29 @@ def plant_rhs(model, mode, command, wext, y, dy, work):
     """Time derivative ``dy`` of the plant state ``y`` under the held command (rest lengths or
     tensions, by ``mode``) and the external wrench ``wext`` (m,), written into ``dy``:
     ``M Xdd = A^T t + w_ext - (C + g)`` (paper eqs. 2-3); ``work`` a :class:`PlantWork`."""
-    p, R, tw, w6, M, acc, r, u, L = work
-    plant_rhs_into(model, mode, command, wext, y, dy, p, R, tw, w6, M, acc)
+    p, R, tw, w6, M, acc, r, u, L, tens, rest = work
+    plant_rhs_into(model, mode, command, wext, y, dy, p, R, tw, w6, M, acc, tens, rest)
 
 
 @njit(cache=True)
-def plant_rhs_into(model, mode, command, wext, y, dy, p, R, tw, w6, M, acc):
+def plant_rhs_into(model, mode, command, wext, y, dy, p, R, tw, w6, M, acc, tens, rest):
     """:func:`plant_rhs` with the work buffers apart: the integrator's inner loop calls this
-    (unpacking the buffers' tuple at every call costs about a fifth of an RK4 stage)."""
+    (unpacking the buffers' tuple at every call costs about a fifth of an RK4 stage).
+    Torque mode: the winches' angles and speeds too (:func:`winch_acceleration`)."""
     idx = model.idx
     m = idx.shape[0]
     unpack_state(model.motion, y, p, R, tw)
-    cable_wrench_into(model, mode, command, p, R, w6)
+    if mode == WINCH_TORQUE:
+        winch_rest_lengths_into(model, y, command, rest)
+        cable_wrench_into(model, WINCH_LENGTH, rest, p, R, w6, tens)
+        n = model.anchors.shape[0]
+        off = platform_size(model.motion)
+        for i in range(n):
+            speed = y[off + n + i]
+            dy[off + i] = speed
+            dy[off + n + i] = winch_acceleration(model.winches[i], command[i], speed, tens[i])
+    else:
+        cable_wrench_into(model, mode, command, p, R, w6, tens)
     if model.motion == MOTION_3R3T:
         dynamics_terms_into(model, R, tw, M, acc)
     else:
@@ -223,18 +284,18 @@ def rk4_integrate(model, mode, command, wext_stages, y0, h):
     k3 = np.empty(nY)
     k4 = np.empty(nY)
     tmp = np.empty(nY)
-    p, R, tw, w6, M, acc, r, u, L = plant_work(model)
+    p, R, tw, w6, M, acc, r, u, L, tens, rest = plant_work(model)
     for s in range(wext_stages.shape[0]):
-        plant_rhs_into(model, mode, command, wext_stages[s, 0], y, k1, p, R, tw, w6, M, acc)
+        plant_rhs_into(model, mode, command, wext_stages[s, 0], y, k1, p, R, tw, w6, M, acc, tens, rest)
         for j in range(nY):
             tmp[j] = y[j] + 0.5 * h * k1[j]
-        plant_rhs_into(model, mode, command, wext_stages[s, 1], tmp, k2, p, R, tw, w6, M, acc)
+        plant_rhs_into(model, mode, command, wext_stages[s, 1], tmp, k2, p, R, tw, w6, M, acc, tens, rest)
         for j in range(nY):
             tmp[j] = y[j] + 0.5 * h * k2[j]
-        plant_rhs_into(model, mode, command, wext_stages[s, 1], tmp, k3, p, R, tw, w6, M, acc)
+        plant_rhs_into(model, mode, command, wext_stages[s, 1], tmp, k3, p, R, tw, w6, M, acc, tens, rest)
         for j in range(nY):
             tmp[j] = y[j] + h * k3[j]
-        plant_rhs_into(model, mode, command, wext_stages[s, 2], tmp, k4, p, R, tw, w6, M, acc)
+        plant_rhs_into(model, mode, command, wext_stages[s, 2], tmp, k4, p, R, tw, w6, M, acc, tens, rest)
         finite = True
         for j in range(nY):
             y[j] += (h / 6.0) * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j])
@@ -277,15 +338,16 @@ def com_wrench(motion, idx, com, qpos, w):
 
 @njit(cache=True)
 def state_coords(motion, y):
-    """Array-form pose (m,) and twist (m,) of a plant state (3R3T: rotation vector)."""
+    """Array-form pose (m,) and twist (m,) of a plant state (3R3T: rotation vector; the
+    winches' states of torque mode, after the platform's, are not part of them)."""
     if motion == MOTION_3R3T:
         p, R, tw = state_frame(motion, y)
         x = np.empty(6)
         copy_segment(x, 0, y[:3])
         copy_segment(x, 3, rotation_log(R))
         return x, y[7:13].copy()
-    m = y.shape[0] // 2
-    return y[:m].copy(), y[m:].copy()
+    m = platform_size(motion) // 2
+    return y[:m].copy(), y[m:2 * m].copy()
 
 
 @njit(cache=True)

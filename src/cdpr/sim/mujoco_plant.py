@@ -79,6 +79,14 @@ def mujoco_messages() -> list[str]:
     return list(_MESSAGES)
 
 
+def refuse_torque_mode(winch_mode: str) -> None:
+    """The MuJoCo plant has no winch drivetrains yet: ``torque`` mode is refused with a
+    ``ValueError`` that says so (docs/winches.md; the own plant runs it)."""
+    if winch_mode == "torque":
+        raise ValueError("the MuJoCo plant does not run 'torque' winches (no winch drivetrain joints in its MJCF "
+                         "yet, docs/winches.md): use the own plant (plant type 'own') for torque mode")
+
+
 class MujocoPlant(Plant):
     """MuJoCo plant with the same interface as :class:`~cdpr.sim.plant.OwnPlant`."""
 
@@ -87,6 +95,7 @@ class MujocoPlant(Plant):
     def __init__(self, robot: CableRobot, winch_mode: str = "force", step: float = 1e-4,
                  disturbance: Disturbance | None = None) -> None:
         check_winch_mode(winch_mode)
+        refuse_torque_mode(winch_mode)
         _capture_mujoco_warnings()
         self.robot = robot
         self.winch_mode = winch_mode

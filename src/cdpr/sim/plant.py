@@ -8,7 +8,10 @@ out, a :class:`~cdpr.control.Command` in.
 Cable model.  ``force`` mode: each winch is an ideal tension source, ``t_i = max(c_i, 0)``
 (the paper's eq. 3 assumption).  ``length`` mode: the winch holds a rest length ``l0_i``
 and the cable is a pull-only spring, ``t_i = k_i max(l_i - l0_i, 0)``: a slack cable
-pushes nothing and contributes no stiffness.
+pushes nothing and contributes no stiffness.  ``torque`` mode: the command is each winch
+motor's torque; the motor angles and speeds are states of the plant, the drum's rotation
+pays the cable out or in, and the cable is the pull-only spring of ``length`` mode with the
+rest length the drum gives (docs/winches.md; the robot's every cable needs a winch).
 
 Integrator.  Classical Runge-Kutta, order 4, fixed step (``step`` s), with the
 disturbance evaluated at the stage times; for ``3R3T`` the orientation is a unit
@@ -104,6 +107,8 @@ class Plant(ABC):
             raise ValueError(f"plant runs in {self.winch_mode!r} mode but the command is for {command.mode!r}")
         if self.winch_mode == "length" and command.rest_lengths is None:
             raise ValueError("length mode needs rest lengths in the command")
+        if self.winch_mode == "torque" and command.torques is None:
+            raise ValueError("torque mode needs motor torques in the command")
         cmd = self.check_command(command)
         if self.failed_cables:
             cmd = cmd.copy()
@@ -123,7 +128,9 @@ class Plant(ABC):
           cable slack) or within the cable's limits ``[t_min, t_max]`` (to 1e-9 of the limit,
           or of 1 N);
         * ``rest_lengths`` (``length`` mode): every value finite, positive and at most
-          :attr:`max_cable_length`.
+          :attr:`max_cable_length`;
+        * ``torques`` (``torque`` mode, N m): every value finite (the drive saturates it at
+          its ``torque_max``).
 
         The values of a cable that has failed (:meth:`fail_cable`) are not checked: the plant
         replaces them.
@@ -137,6 +144,10 @@ class Plant(ABC):
             return tens
         bounds = self._length_bounds()
         self._refuse_fault(tens, "tensions", "N", bounds[0], bounds[1], 0.0, False)  # finite
+        if self.winch_mode == "torque":
+            torques = self._command_field(command.torques, "torques", n)
+            self._refuse_fault(torques, "torques", "N m", bounds[0], bounds[1], 0.0, False)  # finite
+            return torques
         rest = self._command_field(command.rest_lengths, "rest_lengths", n)
         self._refuse_fault(rest, "rest_lengths", "m", bounds[2], bounds[3], 0.0, False)
         return rest
@@ -199,8 +210,16 @@ def _steps(duration: float, step: float) -> int:
 class OwnPlant(Plant):
     """The project's rigid-body plant (compiled RK4, see the module docstring).
 
-    ``robot``; ``winch_mode`` ``force`` | ``length``; ``step`` s; ``disturbance`` a
-    :class:`~cdpr.sim.disturbance.Disturbance` (default none).
+    ``robot``; ``winch_mode`` ``force`` | ``length`` | ``torque``; ``step`` s;
+    ``disturbance`` a :class:`~cdpr.sim.disturbance.Disturbance` (default none).
+
+    Torque mode (every cable needs a winch, ``ValueError`` otherwise): the state holds the
+    motor angles and speeds (:attr:`winch_state`); :meth:`reset` sets them to rest at angle
+    0 with each cable taut at its minimum tension (:attr:`winch_zero_lengths`, the rest
+    lengths at angle 0, ``l_i - t_min_i / k_i`` at the reset pose).  The held command is the
+    motor torques.  A plant step too long for the winches' fastest first-order dynamics
+    (the smooth Coulomb friction's and the speed limiter's slopes, docs/winches.md) for RK4
+    is refused (``ValueError`` naming the cable).
     """
 
     def __init__(self, robot: CableRobot, winch_mode: str = "force", step: float = 1e-4,
@@ -208,12 +227,15 @@ class OwnPlant(Plant):
         check_winch_mode(winch_mode)
         if not step > 0:
             raise ValueError(f"plant step must be positive; got {step}")
+        if winch_mode == "torque":
+            check_torque_mode(robot, step)
         self.robot = robot
         self.winch_mode = winch_mode
         self.winch_code = winch_code(winch_mode)
         self.step = float(step)
         self.disturbance = disturbance if disturbance is not None else NoDisturbance(robot.dof)
-        self._cmd = np.zeros(robot.n_cables) if winch_mode == "force" else np.full(robot.n_cables, np.inf)
+        self._cmd = np.zeros(robot.n_cables) if winch_mode in ("force", "torque") else np.full(robot.n_cables, np.inf)
+        self._zero_lengths = np.zeros(robot.n_cables)
         self.max_cable_length = self._limit_length()
         self._stage_offsets: np.ndarray | None = None
         self.time = 0.0
@@ -228,12 +250,72 @@ class OwnPlant(Plant):
             self._y = np.concatenate([x[:3], [q[3], q[0], q[1], q[2]], v])
         else:
             self._y = np.concatenate([x, v])
+        if self.winch_mode == "torque":
+            n = self.robot.n_cables
+            self._y = np.concatenate([self._y, np.zeros(2 * n)])
+            self._zero_lengths = self.robot.cable_lengths(x) - self.robot.tension_min / self.robot.cable_stiffness
         self.time = float(time)
+
+    @property
+    def winch_state(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Torque mode: the motor angles (n,) rad and speeds (n,) rad/s (positive reels cable
+        in; copies); assignable as a pair."""
+        self._torque_only("winch_state")
+        off, n = self._y.shape[0] - 2 * self.robot.n_cables, self.robot.n_cables
+        return self._y[off:off + n].copy(), self._y[off + n:].copy()
+
+    @winch_state.setter
+    def winch_state(self, value: tuple[ArrayLike, ArrayLike]) -> None:
+        self._torque_only("winch_state")
+        n = self.robot.n_cables
+        theta, omega = (np.array(v, dtype=float) for v in value)
+        if theta.shape != (n,) or omega.shape != (n,) or not (np.all(np.isfinite(theta))
+                                                              and np.all(np.isfinite(omega))):
+            raise ValueError(f"winch_state must be two arrays of {n} finite numbers (angles rad, speeds rad/s)")
+        off = self._y.shape[0] - 2 * n
+        self._y[off:off + n], self._y[off + n:] = theta, omega
+
+    @property
+    def winch_zero_lengths(self) -> NDArray[np.float64]:
+        """Torque mode: each cable's rest length at motor angle 0, (n,) m; assignable."""
+        self._torque_only("winch_zero_lengths")
+        return self._zero_lengths.copy()
+
+    @winch_zero_lengths.setter
+    def winch_zero_lengths(self, value: ArrayLike) -> None:
+        self._torque_only("winch_zero_lengths")
+        z = np.array(value, dtype=float)
+        if z.shape != (self.robot.n_cables,) or not np.all(np.isfinite(z)):
+            raise ValueError(f"winch_zero_lengths must be {self.robot.n_cables} finite numbers (m)")
+        self._zero_lengths = z
+
+    def rest_lengths(self) -> NDArray[np.float64]:
+        """Torque mode: the cables' rest lengths (n,) m that the winches' angles give now."""
+        theta, _ = self.winch_state
+        w = self.robot.winches
+        return self._zero_lengths - w[:, 0] / w[:, 1] * theta
+
+    def _torque_only(self, what: str) -> None:
+        if self.winch_mode != "torque":
+            raise ValueError(f"{what}: the plant runs {self.winch_mode!r} winches; only torque mode has winch states")
+
+    def kernel_command(self, cmd: NDArray[np.float64]) -> NDArray[np.float64]:
+        """The command as the kernels take it: ``cmd`` itself, or in torque mode the torques
+        then the rest lengths at angle 0 (broken cables: infinite, never taut)."""
+        if self.winch_mode != "torque":
+            return cmd
+        zero = self._zero_lengths
+        broken = [i for i, (kind, _) in self.failed_cables.items() if kind != "winch_lock"]
+        if broken:
+            zero = zero.copy()
+            zero[broken] = np.inf
+        return np.concatenate([cmd, zero])
 
     @property
     def state_vector(self) -> NDArray[np.float64]:
         """The integrator's state (see :mod:`._plant_kernels`): pose coordinates (3R3T:
-        position and unit quaternion w, x, y, z) then twist; assignable."""
+        position and unit quaternion w, x, y, z) then twist (torque mode: then the motor
+        angles and speeds); assignable."""
         return self._y
 
     @state_vector.setter
@@ -245,7 +327,8 @@ class OwnPlant(Plant):
 
     @property
     def held_command(self) -> NDArray[np.float64]:
-        """The command held now: tensions (force mode) or rest lengths (length mode); assignable."""
+        """The command held now: tensions (force mode), rest lengths (length mode) or motor
+        torques (torque mode); assignable."""
         return self._cmd
 
     @held_command.setter
@@ -264,7 +347,7 @@ class OwnPlant(Plant):
         if self.robot.motion.name == "3R3T":
             rv = Rotation.from_quat([y[4], y[5], y[6], y[3]]).as_rotvec()
             return MeasuredState(np.concatenate([y[:3], rv]), y[7:13].copy())
-        return MeasuredState(y[:m].copy(), y[m:].copy())
+        return MeasuredState(y[:m].copy(), y[m:2 * m].copy())
 
     def advance(self, duration, command):
         cmd = self._check_mode(command)
@@ -276,7 +359,8 @@ class OwnPlant(Plant):
             self._stage_offsets = np.stack([ts, ts + 0.5 * h, ts + h], axis=1).reshape(-1)
         wext = self.disturbance.at(t0 + self._stage_offsets).reshape(k, 3, self.robot.dof)
         model = robot_model(self.robot)
-        y, finite, i, longest = _plant_kernels.advance_checked(model, self.winch_code, cmd, wext, self._y, h)
+        y, finite, i, longest = _plant_kernels.advance_checked(model, self.winch_code, self.kernel_command(cmd),
+                                                               wext, self._y, h)
         if not finite:
             raise PlantDiverged(f"own plant state became NaN or infinite between t = {t0:.6g} s and "
                                 f"{t0 + duration:.6g} s")
@@ -288,4 +372,35 @@ class OwnPlant(Plant):
         self.time = t0 + k * h
 
     def cable_tensions(self):
-        return _plant_kernels.state_tensions(robot_model(self.robot), self.winch_code, self._y, self._cmd)
+        return _plant_kernels.state_tensions(robot_model(self.robot), self.winch_code, self._y,
+                                             self.kernel_command(self._cmd))
+
+
+#: the largest ``h lambda`` of the winches' fastest first-order dynamics a plant step may have
+#: (RK4 is stable on the negative real axis up to about 2.785)
+WINCH_STEP_LIMIT = 2.5
+
+
+def check_torque_mode(robot: CableRobot, step: float) -> None:
+    """``ValueError`` unless every cable of ``robot`` has a winch and the plant step ``step``
+    s resolves each winch's fastest first-order dynamics for RK4: ``step * s / J <=``
+    :data:`WINCH_STEP_LIMIT` with ``s`` the largest slope of the torques on the speed (the
+    smooth Coulomb friction's ``tau_c / omega_s``, the speed limiter's ``torque_max /
+    omega_b``, the viscous ``b``) and ``J`` the motor's inertia (docs/winches.md)."""
+    from ..winches import coulomb_speed, speed_band
+
+    missing = np.flatnonzero(~(robot.winches[:, 0] > 0.0))
+    if missing.size:
+        i = int(missing[0])
+        raise ValueError(f"torque winch mode needs a winch on every cable; robot {robot.name!r} cable {i} "
+                         f"({robot.cable_names[i]!r}) has none (a robot file's cables[{i}].winch, docs/winches.md)")
+    w = robot.winches
+    slope = np.maximum.reduce([w[:, 4] / coulomb_speed(w[:, 6]), w[:, 5] / speed_band(w[:, 6]), w[:, 3]])
+    rate = step * slope / w[:, 2]
+    bad = np.flatnonzero(rate > WINCH_STEP_LIMIT)
+    if bad.size:
+        i = int(bad[0])
+        longest = WINCH_STEP_LIMIT * w[i, 2] / slope[i]
+        raise ValueError(f"plant step {step:g} s is too long for the winch of cable {i} ({robot.cable_names[i]!r}): "
+                         f"its friction and speed limiter act within {w[i, 2] / slope[i]:.3g} s (inertia over the "
+                         f"steepest torque slope); a step of at most {longest:.3g} s is needed for RK4")

@@ -383,8 +383,8 @@ def _simulate_compiled(controller, plant: OwnPlant, steps: int, period: float, p
         prev = controller.tracker.last(first_basis)
         knext, y, N, cmd, step_code, plant_code = closed_loop_1d(
             model, params, plant.winch_code, h, plant.max_cable_length, plant.state_vector, k, k1, refs,
-            disturbance_samples(k, k1), log, prev, plant.held_command)
-        plant.state_vector, plant.held_command = y, cmd
+            disturbance_samples(k, k1), log, prev, plant.kernel_command(plant.held_command))
+        plant.state_vector, plant.held_command = y, cmd[:n]
         plant.time = knext * period
         controller.log.extend(status[k:knext], log.lam_min[k:knext], log.lam_max[k:knext])
         if knext > k or step_code != OPTIMAL:
