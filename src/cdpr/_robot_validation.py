@@ -264,7 +264,8 @@ def validate_winches(value: Any, n: int) -> NDArray[np.float64]:
                 raise RobotValidationError(("winches", i, name), expected, short_repr(x))
         if not w[i, 4] < w[i, 5]:
             raise RobotValidationError(("winches", i, "coulomb"), f"a Coulomb friction below torque_max "
-                                       f"({w[i, 5]:g} N m): the motor could not overcome it", short_repr(float(w[i, 4])))
+                                       f"({w[i, 5]:g} N m): the motor could not overcome it",
+                                       short_repr(float(w[i, 4])))
     return w
 
 

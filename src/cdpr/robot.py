@@ -23,6 +23,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.spatial.transform import Rotation
 
+from ._files import short_repr
 from ._geometry import geometry_arrays, lengths_arrays, structure_from_geometry
 from ._model import PULLEY_OK
 from ._robot_validation import RobotValidationError, field_label, home_reach, validate_robot

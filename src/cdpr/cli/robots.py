@@ -76,6 +76,7 @@ def info_cmd(robot: str, pose: str | None, sigma_min: float | None, method: str,
         f"pose:         {np.array2string(x, precision=4)}",
         f"lengths:      {np.array2string(lengths, precision=4)} m",
         *pulleys,
+        *_winch_lines(r),
         f"closure:      {closure}",
         eq.summary(),
     ]
@@ -86,6 +87,28 @@ def info_cmd(robot: str, pose: str | None, sigma_min: float | None, method: str,
     click.echo("\n".join(lines))
     if not eq.success:  # not held, or the LBSC bound not met: a script sees it without reading the text
         sys.exit(1)
+
+
+def _winch_lines(r: Any) -> list[str]:
+    """The ``winches:`` lines of ``cdpr info`` (none for a robot without winches): each
+    drivetrain's drum radius, gear ratio, torque limit and the tension it gives
+    (``torque_max G / r``), the cable speed at the speed limit, the inertia seen along the
+    cable and the cable length per encoder count (docs/winches.md)."""
+    from ..winches import drive_tension_max, length_per_count, reflected_mass
+
+    idx = np.flatnonzero(r.winches[:, 0] > 0.0)
+    if not idx.size:
+        return []
+    tmax, per_count, mass = drive_tension_max(r.winches), length_per_count(r.winches), reflected_mass(r.winches)
+    lines = [f"winches:      {len(idx)} of {r.n_cables} cables on a winch drivetrain (tension_max is the smaller "
+             "of the file's and the drive's):"]
+    for i in idx:
+        w = r.winch(int(i))
+        name = r.cable_names[i] if i < len(r.cable_names) and r.cable_names[i] else f"cable {i + 1}"
+        lines.append(f"  {name}: drum {w.drum_radius:g} m, gear {w.gear_ratio:g}, torque_max {w.torque_max:g} N m "
+                     f"(drive tension_max {tmax[i]:.4g} N), cable speed max {w.speed_max * w.drum_radius / w.gear_ratio:.4g}"
+                     f" m/s, inertia along the cable {mass[i]:.4g} kg, encoder {per_count[i]:.4g} m per count")
+    return lines
 
 
 def _pulley_lines(r: Any, x: Any) -> list[str]:

@@ -25,7 +25,8 @@ def cases_cmd() -> None:
 @click.option("--out", type=click.Path(file_okay=False), default="out", show_default=True,
               help="folder for <case>.csv, <case>.json, <case>.robot.yaml and <case>.png")
 @click.option("--plant", type=click.Choice(["own", "mujoco"]), default=None, help="override the case's plant")
-@click.option("--winch-mode", type=click.Choice(["force", "length"]), default=None, help="override the winch mode")
+@click.option("--winch-mode", type=click.Choice(["force", "length", "torque"]), default=None,
+              help="override the winch mode")
 @click.option("--duration", type=float, default=None, help="override the duration, s")
 @click.option("--quiet", is_flag=True, help="no progress bar")
 @friendly

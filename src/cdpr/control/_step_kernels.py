@@ -33,7 +33,6 @@ from .._model import (
     TENSION_STEP_LP,
     UNBOUNDED,
 )
-from ..winches import COULOMB_SPEED_FRACTION
 from .._stiffness_kernels import derivative_blocks, stiffness_matrix
 from ..tensions._lbsc_kernels import lbsc_1d
 from ..tensions._problem_kernels import (
@@ -46,6 +45,7 @@ from ..tensions._problem_kernels import (
     pick_alpha,
     step_limits,
 )
+from ..winches import COULOMB_SPEED_FRACTION
 
 
 class StepParams(NamedTuple):

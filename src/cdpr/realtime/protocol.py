@@ -51,7 +51,8 @@ MAX_DATAGRAM = 96 + 16 * 6 + 16 * 255
 #: text bytes in a REFUSE datagram (UTF-8, NUL padded)
 REFUSE_TEXT_BYTES = 64
 
-_WINCH_NAMES = {code: name for name, code in WINCH_CODES.items()}
+#: the winch modes this protocol version carries (torque commands have no field in it yet)
+_WINCH_NAMES = {code: name for name, code in WINCH_CODES.items() if name in ("force", "length")}
 
 
 class Kind(IntEnum):

@@ -67,13 +67,23 @@ def plant_spec(spec: str, *, plant: str | None = None, step: float | None = None
     return PlantSpec(robot.name, robot, robot.home(), plant or "own", step or 1e-4, winch_mode or "force", None)
 
 
+def refuse_torque_winches(winch_mode: str) -> None:
+    """The two-process path carries tensions and rest lengths only: ``torque`` winches are
+    refused with a ``ValueError`` that says so (docs/winches.md)."""
+    if winch_mode == "torque":
+        raise ValueError("the two-process (UDP) path does not carry torque winch commands yet (docs/protocol.md, "
+                         "docs/winches.md): run torque mode in one process (cdpr simulate)")
+
+
 def make_served_plant(spec: PlantSpec) -> Plant:
-    """The plant of ``spec``."""
+    """The plant of ``spec`` (``torque`` winches refused: :func:`refuse_torque_winches`)."""
+    refuse_torque_winches(spec.winch_mode)
     return make_plant(spec.plant, spec.robot, spec.winch_mode, spec.step, spec.disturbance)
 
 
 def case_controller(case: Case, winch_mode: str | None = None) -> FeedbackLinearizationController:
     """The case's controller (gains, tension method and options, compensation)."""
+    refuse_torque_winches(winch_mode or case.winch_mode)
     return FeedbackLinearizationController(case.robot, case.trajectory, case.kp, case.kd,
                                            tension_method=case.tension_method, tension_options=case.tension_options,
                                            winch_mode=winch_mode or case.winch_mode, compensate=case.compensate,
