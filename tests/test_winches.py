@@ -17,7 +17,6 @@ import numpy as np
 import pytest
 import yaml
 from click.testing import CliRunner
-from conftest import random_pose, random_robot
 
 import cdpr
 from cdpr import workspace as ws
@@ -29,8 +28,9 @@ from cdpr.control._step_kernels import cable_rates
 from cdpr.messages import Command
 from cdpr.robot import RobotValidationError
 from cdpr.robot_file import RobotFileError, dump_robot, load_robot, robot_from_dict, robot_to_dict
-from cdpr.sim import simulate
+from cdpr.sim import make_plant, simulate
 from cdpr.sim._plant_kernels import winch_acceleration
+from cdpr.sim.disturbance import SinusoidDisturbance
 from cdpr.sim.plant import OwnPlant
 from cdpr.winches import (
     WINCH_FIELDS,
@@ -40,6 +40,7 @@ from cdpr.winches import (
     length_per_count,
     motor_torque,
 )
+from conftest import random_pose, random_robot
 
 WINCH = {"drum_radius": 0.025, "gear_ratio": 10.0, "inertia": 2.0e-6, "viscous": 4.0e-5, "coulomb": 0.004,
          "torque_max": 0.3, "speed_max": 628.0, "encoder_counts": 4096}
@@ -289,13 +290,11 @@ def test_torque_mode_refusals():
         FeedbackLinearizationController(plain, traj, 100.0, 20.0, winch_mode="torque")
     with pytest.raises(ValueError, match=r"plant step 0.001 s is too long for the winch of cable 0"):
         OwnPlant(winch_robot(), "torque", 1e-3)
-    with pytest.raises(ValueError, match=r"MuJoCo plant does not run 'torque' winches"):
-        from cdpr.sim.mujoco_plant import MujocoPlant
-
-        MujocoPlant(winch_robot(), "torque")
+    with pytest.raises(ValueError, match=r"needs a winch on every cable"):
+        make_plant("mujoco", plain, "torque")
     data = yaml.safe_load(cdpr.cases.case_path("tracking_torque").read_text())
-    data["plant"]["type"] = "mujoco"
-    with pytest.raises(CaseFileError, match=r"plant\.winch_mode.*MuJoCo"):
+    data["plant"]["step"] = 0.001
+    with pytest.raises(CaseFileError, match=r"plant\.step.*too long for the winch"):
         case_from_dict(data, "t.yaml")
     data = yaml.safe_load(cdpr.cases.case_path("tracking").read_text())
     data["plant"]["winch_mode"] = "torque"
@@ -304,6 +303,40 @@ def test_torque_mode_refusals():
     plant = OwnPlant(winch_robot(), "torque")
     with pytest.raises(ValueError, match=r"command field 'torques', cable 2"):
         plant.advance(1e-3, torque_command(winch_robot(), [0.0, 0.0, np.nan, 0.0]))
+
+
+def test_own_plant_and_mujoco_agree_in_torque_mode():
+    """The MuJoCo construction (a reel per cable on a slide joint, its tendon through the
+    reel's site, a tendon spring with a dead band, the motor and friction from the
+    passive-force callback) integrates the own plant's equations: on one recorded torque
+    sequence (0.3 s of the tracking_torque case, the platform moving 4 cm) the poses agree to
+    1e-12 m, the tensions to 1e-9 N and the motor speeds to 1e-9 rad/s.  With a disturbance
+    MuJoCo holds it over each step (the own plant evaluates it at the RK stages): a
+    first-order difference, below 5e-5 m at the 0.1 ms step."""
+    case = load_case("tracking_torque")
+    r = case.robot
+    ctl = FeedbackLinearizationController(r, case.trajectory, case.kp, case.kd, winch_mode="torque")
+    rec = OwnPlant(r, "torque", 1e-4)
+    rec.reset(case.initial_pose)
+    cmds = []
+    for k in range(300):
+        cmds.append(ctl.step(k * 1e-3, rec.state()))
+        rec.advance(1e-3, cmds[-1])
+    amp = np.array([0.0, 5.0, 0.0])
+    for dist, tol in ((None, 1e-12), (SinusoidDisturbance(amp, 2.0, 0.0, 10.0), 5e-5)):
+        plants = [make_plant(kind, r, "torque", 1e-4, dist) for kind in ("own", "mujoco")]
+        for p in plants:
+            p.reset(case.initial_pose)
+        worst = 0.0
+        for c in cmds:
+            for p in plants:
+                p.advance(1e-3, c)
+            worst = max(worst, float(np.abs(plants[0].state().pose - plants[1].state().pose).max()))
+            if dist is None:
+                np.testing.assert_allclose(plants[0].cable_tensions(), plants[1].cable_tensions(), atol=1e-9)
+                np.testing.assert_allclose(plants[0].winch_state[1], plants[1].winch_state[1], atol=1e-9)
+        assert worst < tol, worst
+        assert np.abs(plants[0].state().pose - case.initial_pose).max() > 0.03  # it moved
 
 
 # --- the controller's feed-forward -----------------------------------------------------------

@@ -285,9 +285,6 @@ def case_from_dict(data: Any, source: str = "", base: Path | None = None) -> Cas
                 raise fail("plant.winch_mode", f"force or length: torque winches need a winch on every cable, and "
                            f"the {which} {r.name!r} has none on cable {i} (a robot file's cables[{i}].winch, "
                            "docs/winches.md)", mode)
-        if kind == "mujoco":
-            raise fail("plant.winch_mode", "force or length for the MuJoCo plant (it has no torque winches yet: "
-                       "docs/winches.md)", mode)
         from ..sim.plant import check_torque_mode
 
         try:

@@ -19,7 +19,8 @@ notes:
     torque and the plant integrates the motors' angles and speeds, the drum paying the elastic
     cable out or in. With ideal force sources ('force') this case is the paper's eq. (3)
     model; the difference between the two runs is what the drivetrain costs (docs/winches.md
-    gives the numbers measured).
+    gives the numbers measured). 'type: mujoco' runs the MuJoCo construction of the drives
+    instead (a reel per cable coupled to its tendon), which agrees with the own plant.
   robot: >
     paper_planar_winches: paper_planar with a winch drivetrain on every cable (its notes give
     the values and why).

@@ -105,9 +105,10 @@ def _winch_lines(r: Any) -> list[str]:
     for i in idx:
         w = r.winch(int(i))
         name = r.cable_names[i] if i < len(r.cable_names) and r.cable_names[i] else f"cable {i + 1}"
+        speed = w.speed_max * w.drum_radius / w.gear_ratio
         lines.append(f"  {name}: drum {w.drum_radius:g} m, gear {w.gear_ratio:g}, torque_max {w.torque_max:g} N m "
-                     f"(drive tension_max {tmax[i]:.4g} N), cable speed max {w.speed_max * w.drum_radius / w.gear_ratio:.4g}"
-                     f" m/s, inertia along the cable {mass[i]:.4g} kg, encoder {per_count[i]:.4g} m per count")
+                     f"(drive tension_max {tmax[i]:.4g} N), cable speed max {speed:.4g} m/s, inertia along the "
+                     f"cable {mass[i]:.4g} kg, encoder {per_count[i]:.4g} m per count")
     return lines
 
 

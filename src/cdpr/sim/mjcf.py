@@ -12,6 +12,9 @@ actuator:
   ``k_i (l0_i - l_i)`` clamped to pulls, i.e. a pull-only elastic cable with rest length
   ``l0_i = ctrl``.
 
+``torque`` mode (docs/winches.md) is :func:`torque_winch_mjcf` applied to the text of
+either: a reel per cable on a slide joint, coupled to the cable's tendon.
+
 Contacts are disabled (cables do not collide here), and so are the constraint solver and
 the passive springs and dampers (the model has no contacts, joint limits, equality
 constraints, springs or dampers: MuJoCo only skips their work), the integrator is RK4, and geoms are
@@ -30,7 +33,7 @@ from scipy.spatial.transform import Rotation
 from .._spatial import lift_inertia, lift_vectors
 from ..robot import CableRobot
 
-__all__ = ["robot_to_mjcf", "home_qpos", "BIG_FORCE"]
+__all__ = ["robot_to_mjcf", "home_qpos", "BIG_FORCE", "torque_winch_mjcf", "reel_offset", "TORQUE_WINCH_MARK"]
 
 BIG_FORCE = 1e9
 
@@ -131,3 +134,80 @@ def home_qpos(robot: CableRobot) -> np.ndarray:
 def home_qpos_text(robot: CableRobot) -> str:
     """:func:`home_qpos` as MJCF text, to full double precision."""
     return " ".join(repr(float(v)) for v in home_qpos(robot))
+
+
+# --- torque winches (docs/winches.md): a reel per cable, coupled to its tendon ----------------
+
+#: the first number of the ``cdpr_winches`` custom numeric: marks a model with torque winches
+TORQUE_WINCH_MARK = 2121.0
+
+
+def reel_offset(robot: CableRobot) -> float:
+    """m: how far from its anchor each reel's site starts (the segment the reel's travel
+    lengthens; far longer than any cable the reel pays out: ten times the frame's span)."""
+    a = lift_vectors(robot.anchors)
+    span = float(np.max(np.linalg.norm(a[:, None] - a[None], axis=-1))) if len(a) > 1 else 1.0
+    return 10.0 * (span + 1.0)
+
+
+def torque_winch_mjcf(robot: CableRobot, xml: str) -> str:
+    """The MJCF text ``xml`` of :func:`robot_to_mjcf` (any winch mode) turned into the
+    torque-winch construction (docs/winches.md):
+
+    * per cable i a body ``winch{i}`` with a slide joint ``reel{i}`` along a fixed unit vector
+      ``e`` (+z) whose coordinate is the cable reeled in, ``q = (r / G) theta`` m, its mass the
+      winch's inertia along the cable ``J (G / r)^2`` (gravity compensated), its damping the
+      viscous friction along the cable ``b (G / r)^2``; the body starts :func:`reel_offset`
+      ``d0`` from the anchor along ``e``, with a site ``drum{i}``;
+    * the cable's spatial tendon starts at ``drum{i}``, then its path as before (from the
+      anchor): its length is ``l + d0 + q`` exactly; a tendon spring of the cable's stiffness
+      with the dead band ``springlength="0 U"`` makes it the pull-only cable, ``U`` set by
+      the plant at reset (``tendon_lengthspring``);
+    * no actuators: the motor torque (command in ``userdata``), its saturation and speed
+      limiter and the smooth Coulomb friction are generalised forces on the reels, from the
+      plant's passive-force callback (:mod:`.mujoco_plant`); the winch parameters are the
+      custom numeric ``cdpr_winches``: ``[TORQUE_WINCH_MARK, n, first reel dof, n x 8]``.
+
+    Passive springs and dampers are enabled (the platform's joints have none)."""
+    import xml.etree.ElementTree as ET
+
+    n = robot.n_cables
+    root = ET.fromstring(xml)
+    flag = root.find("option/flag")
+    if flag is not None:
+        flag.set("spring", "enable")
+        flag.set("damper", "enable")
+    ET.SubElement(root, "size", nuserdata=str(n))
+    platform_dofs = 6 if robot.motion.name == "3R3T" else robot.dof
+    custom = ET.SubElement(root, "custom")
+    data = [TORQUE_WINCH_MARK, float(n), float(platform_dofs)] + [float(v) for v in robot.winches.reshape(-1)]
+    ET.SubElement(custom, "numeric", name="cdpr_winches", size=str(len(data)), data=_v(data))
+    world = root.find("worldbody")
+    tendon = root.find("tendon")
+    assert world is not None and tendon is not None  # robot_to_mjcf writes both
+    anchors = lift_vectors(robot.anchors)
+    d0 = reel_offset(robot)
+    e = np.array([0.0, 0.0, 1.0])
+    w = robot.winches
+    for i in range(n):
+        ratio = w[i, 1] / w[i, 0]
+        mass = w[i, 2] * ratio ** 2
+        body = ET.SubElement(world, "body", name=f"winch{i}", pos=_v(anchors[i] + d0 * e), gravcomp="1")
+        ET.SubElement(body, "joint", name=f"reel{i}", type="slide", axis=_v(e), damping=f"{w[i, 3] * ratio ** 2:.12g}",
+                      armature="0")
+        ET.SubElement(body, "inertial", pos="0 0 0", mass=f"{mass:.12g}", diaginertia=_v([mass * 1e-4] * 3))
+        ET.SubElement(body, "site", name=f"drum{i}", pos="0 0 0", size="0.001")
+    for i, spatial in enumerate(tendon.findall("spatial")):
+        first = spatial[0] if len(spatial) else None
+        if first is None or first.get("site") != f"anchor{i}":
+            raise ValueError(f"torque winches: the tendon of cable {i} does not start at its anchor site")
+        spatial.insert(0, ET.Element("site", site=f"drum{i}"))
+        spatial.set("stiffness", f"{robot.cable_stiffness[i]:.12g}")
+        spatial.set("springlength", f"0 {BIG_FORCE:.6g}")
+    actuator = root.find("actuator")
+    if actuator is not None:
+        root.remove(actuator)
+    key = root.find("keyframe/key")
+    if key is not None:
+        key.set("qpos", key.get("qpos", "") + " 0" * n)
+    return ET.tostring(root, encoding="unicode")

@@ -15,6 +15,12 @@ only through its actuators (``ctrl``) and applied forces, read only through ``qp
   ``r_c = R c``, step by step (it depends on the rotation); the free joint's angular
   velocity is in the body frame and is converted.
 
+``torque`` winches (docs/winches.md): a reel per cable on a slide joint coupled to its tendon
+(:func:`.mjcf.torque_winch_mjcf`), the motor's saturated, speed-limited torque and the smooth
+Coulomb friction as generalised forces on the reels from a passive-force callback
+(:func:`_reel_forces`, installed for the plant's own steps); such a plant steps with one
+Python call per MuJoCo step when there is a disturbance.
+
 Commands are checked before they are applied (:meth:`~cdpr.sim.plant.Plant.check_command`).
 MuJoCo's own warnings (its ``mjData.warning`` counters: a NaN or huge control, position,
 velocity or acceleration, which MuJoCo answers by resetting the simulation) are read after
@@ -36,10 +42,11 @@ from scipy.spatial.transform import Rotation
 from .._model import robot_model
 from ..messages import MeasuredState, check_winch_mode
 from ..robot import CableRobot
+from ..winches import coulomb_speed, motor_torque
 from ._plant_kernels import com_wrench, mujoco_state_fault
 from .disturbance import Disturbance, NoDisturbance
-from .mjcf import robot_to_mjcf
-from .plant import Plant, PlantDiverged, _steps
+from .mjcf import TORQUE_WINCH_MARK, reel_offset, robot_to_mjcf, torque_winch_mjcf
+from .plant import Plant, PlantDiverged, _steps, check_torque_mode
 
 __all__ = ["MujocoPlant", "mujoco_messages"]
 
@@ -79,12 +86,42 @@ def mujoco_messages() -> list[str]:
     return list(_MESSAGES)
 
 
-def refuse_torque_mode(winch_mode: str) -> None:
-    """The MuJoCo plant has no winch drivetrains yet: ``torque`` mode is refused with a
-    ``ValueError`` that says so (docs/winches.md; the own plant runs it)."""
-    if winch_mode == "torque":
-        raise ValueError("the MuJoCo plant does not run 'torque' winches (no winch drivetrain joints in its MJCF "
-                         "yet, docs/winches.md): use the own plant (plant type 'own') for torque mode")
+def _reel_forces(m, d) -> None:
+    """MuJoCo's passive-force callback for torque winches (docs/winches.md): on each reel
+    (slide joint, coordinate ``q = (r / G) theta``) the generalised force
+    ``(G / r) (tau_m(tau_cmd, omega) - tau_c tanh(omega / omega_s))`` with
+    ``omega = (G / r) q'`` and the torque command ``tau_cmd`` in ``userdata``
+    (:func:`cdpr.winches.motor_torque`); the viscous friction is the reels' joint damping.
+    A model without the ``cdpr_winches`` numeric is left alone."""
+    if m.nnumeric != 1 or m.numeric_data[0] != TORQUE_WINCH_MARK:
+        return
+    data = m.numeric_data
+    n, first = int(data[1]), int(data[2])
+    w = data[3:3 + 8 * n].reshape(n, 8)
+    ratio = w[:, 1] / w[:, 0]
+    omega = ratio * d.qvel[first:first + n]
+    tau = motor_torque(d.userdata[:n], omega, w[:, 5], w[:, 6]) - w[:, 4] * np.tanh(omega / coulomb_speed(w[:, 6]))
+    d.qfrc_passive[first:first + n] += ratio * tau
+
+
+class _Reels:
+    """The torque winches of a MuJoCo model: addresses and the pull-only springs' rest points."""
+
+    def __init__(self, robot: CableRobot, model) -> None:
+        n = robot.n_cables
+        self.n = n
+        self.qpos0 = model.nq - n      # the reels' coordinates come after the platform's
+        self.dof0 = model.nv - n
+        self.offset = reel_offset(robot)
+        self.stiffness = robot.cable_stiffness.copy()
+        self.rest = np.full(n, 1e9)    # tendon length at which each cable is taut (m), set at reset
+
+    def cable_lengths(self, d) -> np.ndarray:
+        """The cables' lengths (n,) m: the tendons' less the reels' segment ``d0 + q``."""
+        return d.ten_length[: self.n] - self.offset - d.qpos[self.qpos0:self.qpos0 + self.n]
+
+    def tensions(self, d) -> np.ndarray:
+        return self.stiffness * np.maximum(d.ten_length[: self.n] - self.rest, 0.0)
 
 
 class MujocoPlant(Plant):
@@ -95,14 +132,19 @@ class MujocoPlant(Plant):
     def __init__(self, robot: CableRobot, winch_mode: str = "force", step: float = 1e-4,
                  disturbance: Disturbance | None = None) -> None:
         check_winch_mode(winch_mode)
-        refuse_torque_mode(winch_mode)
+        if winch_mode == "torque":
+            check_torque_mode(robot, step)
         _capture_mujoco_warnings()
         self.robot = robot
         self.winch_mode = winch_mode
         self.step = float(step)
         self.disturbance = disturbance if disturbance is not None else NoDisturbance(robot.dof)
-        self.xml = robot_to_mjcf(robot, winch_mode, step)
+        torque = winch_mode == "torque"
+        self.xml = robot_to_mjcf(robot, "force" if torque else winch_mode, step)
+        if torque:
+            self.xml = torque_winch_mjcf(robot, self.xml)
         self.model = mujoco.MjModel.from_xml_string(self.xml)
+        self._reels = _Reels(robot, self.model) if torque else None
         self.data = mujoco.MjData(self.model)
         self._body = self.model.body("platform").id
         self.max_cable_length = self._limit_length()
@@ -130,14 +172,19 @@ class MujocoPlant(Plant):
         if self._spatial:
             R = Rotation.from_rotvec(x[3:])
             q = R.as_quat()
-            d.qpos[:] = np.concatenate([x[:3], [q[3], q[0], q[1], q[2]]])
-            d.qvel[:] = np.concatenate([v[:3], R.as_matrix().T @ v[3:]])
+            d.qpos[:7] = np.concatenate([x[:3], [q[3], q[0], q[1], q[2]]])
+            d.qvel[:6] = np.concatenate([v[:3], R.as_matrix().T @ v[3:]])
         else:
-            d.qpos[:] = x
-            d.qvel[:] = v
+            d.qpos[:m] = x
+            d.qvel[:m] = v
         if self.winch_mode == "length":
             d.ctrl[:] = 1e6
         mujoco.mj_forward(self.model, d)
+        if self._reels is not None:  # reels at 0, at rest; every cable taut at its minimum tension
+            reels = self._reels
+            reels.rest = d.ten_length[: reels.n] - self.robot.tension_min / self.robot.cable_stiffness
+            self.model.tendon_lengthspring[: reels.n, 1] = reels.rest
+            mujoco.mj_forward(self.model, d)
         self.time = float(time)
 
     @property
@@ -148,7 +195,18 @@ class MujocoPlant(Plant):
         return {WARNING_NAMES[i]: int(c) for i, c in enumerate(counts) if c and i in WARNING_NAMES}
 
     def _held_value(self, cable: int) -> float:
-        return float(self.data.ctrl[cable])
+        return float(self.data.userdata[cable] if self._reels is not None else self.data.ctrl[cable])
+
+    @property
+    def winch_state(self) -> tuple[np.ndarray, np.ndarray]:
+        """Torque mode: the motor angles (n,) rad and speeds (n,) rad/s, ``theta = (G / r) q``
+        of the reels' coordinates (as :attr:`cdpr.sim.plant.OwnPlant.winch_state`)."""
+        if self._reels is None:
+            raise ValueError(f"winch_state: the plant runs {self.winch_mode!r} winches; only torque mode has them")
+        i, n = self._reels.qpos0, self._reels.n
+        ratio = self.robot.winches[:, 1] / self.robot.winches[:, 0]
+        j = self._reels.dof0
+        return ratio * self.data.qpos[i:i + n], ratio * self.data.qvel[j:j + n]
 
     def state(self):
         d = self.data
@@ -157,7 +215,8 @@ class MujocoPlant(Plant):
             R = Rotation.from_quat([q[4], q[5], q[6], q[3]])
             return MeasuredState(np.concatenate([q[:3], R.as_rotvec()]),
                                  np.concatenate([d.qvel[:3], R.as_matrix() @ d.qvel[3:6]]))
-        return MeasuredState(d.qpos.copy(), d.qvel.copy())
+        m = self.robot.dof
+        return MeasuredState(d.qpos[:m].copy(), d.qvel[:m].copy())
 
     #: control periods whose disturbance is evaluated in one call (see :meth:`_disturbance_over`)
     DISTURBANCE_BLOCK = 100
@@ -190,6 +249,9 @@ class MujocoPlant(Plant):
         k = _steps(duration, self.step)
         d, model = self.data, self.model
         wext = self._disturbance_over(k)
+        if self._reels is not None:
+            self._advance_reels(cmd, wext, k)
+            return
         if wext is None:
             if self._applied:
                 d.qfrc_applied[:] = 0.0
@@ -206,6 +268,39 @@ class MujocoPlant(Plant):
             for s in range(k):
                 d.xfrc_applied[body] = com_wrench(rm.motion, rm.idx, rm.com, d.qpos, wext[s])
                 mujoco.mj_step(model, d)
+        self.time += k * self.step
+        self._check_after_steps()
+
+    def _advance_reels(self, cmd: np.ndarray, wext: np.ndarray | None, k: int) -> None:
+        """Torque mode: k MuJoCo steps with the motor torques ``cmd`` (n,) held in ``userdata``
+        and the reels' forces from the passive-force callback, installed for these steps only
+        (it is global to the process; the one there before is put back).  A broken cable's
+        spring is moved out of reach."""
+        d, model, reels = self.data, self.model, self._reels
+        assert reels is not None
+        d.userdata[: reels.n] = cmd
+        rest = reels.rest.copy()
+        for i, (kind, _) in self.failed_cables.items():
+            if kind != "winch_lock":
+                rest[i] = 1e9
+        model.tendon_lengthspring[: reels.n, 1] = rest
+        before = mujoco.get_mjcb_passive()
+        mujoco.set_mjcb_passive(_reel_forces)
+        try:
+            if wext is None:
+                d.qfrc_applied[:] = 0.0
+                d.xfrc_applied[self._body] = 0.0
+                mujoco.mj_step(model, d, nstep=k)
+            else:
+                rm, body, m = robot_model(self.robot), self._body, self.robot.dof
+                for s in range(k):
+                    if self._spatial:
+                        d.xfrc_applied[body] = com_wrench(rm.motion, rm.idx, rm.com, d.qpos[:7].copy(), wext[s])
+                    else:
+                        d.qfrc_applied[:m] = wext[s]
+                    mujoco.mj_step(model, d)
+        finally:
+            mujoco.set_mjcb_passive(before)
         self.time += k * self.step
         self._check_after_steps()
 
@@ -240,7 +335,8 @@ class MujocoPlant(Plant):
                 text = next((m for m in reversed(_MESSAGES) if word in m), "")
                 raise PlantDiverged(f"MuJoCo warned {WARNING_NAMES[w]} ({int(counts[w])} times) before "
                                     f"t = {self.time:.6g} s{': ' + text if text else ''}")
-        finite, i, longest = mujoco_state_fault(d.qpos, d.qvel, d.ten_length)
+        lengths = d.ten_length if self._reels is None else self._reels.cable_lengths(d)
+        finite, i, longest = mujoco_state_fault(d.qpos, d.qvel, lengths)
         if not finite:
             raise PlantDiverged(f"MuJoCo state became NaN or infinite before t = {self.time:.6g} s")
         if not longest <= self.max_cable_length:
@@ -249,5 +345,7 @@ class MujocoPlant(Plant):
 
     def cable_tensions(self):
         mujoco.mj_forward(self.model, self.data)
+        if self._reels is not None:
+            return self._reels.tensions(self.data)
         return np.maximum(-self.data.actuator_force.copy() if self.winch_mode == "length"
                           else self.data.actuator_force.copy(), 0.0)
