@@ -339,6 +339,51 @@ def test_own_plant_and_mujoco_agree_in_torque_mode():
         assert np.abs(plants[0].state().pose - case.initial_pose).max() > 0.03  # it moved
 
 
+@pytest.mark.parametrize("motion", ["2T", "1R2T", "3T", "3R3T"])
+def test_torque_mode_plant_rhs_is_the_definition(motion):
+    """The compiled right-hand side in torque mode, on seeded random robots with random
+    winches: the platform's acceleration is ``cdpr.forward_dynamics`` under the pull-only
+    springs at the rest lengths ``l0(0) - (r / G) theta``, the motors' acceleration the
+    documented equation (:mod:`cdpr.winches`)."""
+    from scipy.spatial.transform import Rotation
+
+    from cdpr.sim import _plant_kernels as pk
+
+    rng = np.random.default_rng(2121)
+    for _ in range(3):
+        base = random_robot(rng, motion)
+        n = base.n_cables
+        W = np.column_stack([rng.uniform(0.01, 0.05, n), rng.uniform(1, 20, n), rng.uniform(1e-6, 1e-4, n),
+                             rng.uniform(0, 1e-4, n), rng.uniform(0, 0.01, n), rng.uniform(1.0, 5.0, n),
+                             rng.uniform(100, 1000, n), rng.integers(100, 5000, n).astype(float)])
+        r = dataclasses.replace(base, winches=W, gravity=np.zeros(base.motion.dim))
+        model = robot_model(r)
+        x, v = random_pose(rng, r), rng.normal(size=r.dof) * 0.3
+        theta, omega = rng.normal(size=n), rng.normal(size=n) * 50
+        L = r.cable_lengths(x)
+        zero = L + W[:, 0] / W[:, 1] * theta - rng.uniform(-1e-3, 4e-3, n)  # some cables slack, some taut
+        tau = rng.uniform(-1, 1, n) * W[:, 5] * 1.5
+        if motion == "3R3T":
+            q = Rotation.from_rotvec(x[3:]).as_quat()
+            y = kernel_array(np.r_[x[:3], q[3], q[:3], v, theta, omega])
+        else:
+            y = kernel_array(np.r_[x, v, theta, omega])
+        cmd = kernel_array(np.r_[tau, zero])
+        wext = kernel_array(rng.normal(size=r.dof))
+        dy = np.empty_like(y)
+        pk.plant_rhs(model, 2, cmd, wext, y, dy, pk.plant_work(model))
+        rest = zero - W[:, 0] / W[:, 1] * theta
+        t = r.cable_stiffness * np.maximum(L - rest, 0.0)
+        np.testing.assert_allclose(pk.state_tensions(model, 2, y, cmd), t, rtol=1e-12, atol=1e-9)
+        acc = cdpr.forward_dynamics(r, x, v, r.structure_matrix(x) @ t + wext)
+        off = y.shape[0] - 2 * n
+        np.testing.assert_allclose(dy[off - r.dof:off], acc, rtol=1e-9, atol=1e-9)
+        np.testing.assert_allclose(dy[off:off + n], omega, rtol=0, atol=0)
+        alpha = (motor_torque(tau, omega, W[:, 5], W[:, 6]) - W[:, 0] / W[:, 1] * t
+                 - friction_torque(omega, W[:, 3], W[:, 4], W[:, 6])) / W[:, 2]
+        np.testing.assert_allclose(dy[off + n:], alpha, rtol=1e-10, atol=1e-6)
+
+
 # --- the controller's feed-forward -----------------------------------------------------------
 
 @pytest.mark.parametrize("motion", ["2T", "1R2T", "3T", "3R3T"])
