@@ -139,8 +139,10 @@ def _pulley_lines(r: Any, x: Any) -> list[str]:
 
 @main.command("export-mjcf")
 @click.argument("robot")
-@click.option("--mode", "winch_mode", type=click.Choice(["force", "length"]), default="force", show_default=True,
-              help="actuators: tension motors (force) or rest-length position servos (length)")
+@click.option("--mode", "winch_mode", type=click.Choice(["force", "length", "torque"]), default="force",
+              show_default=True, help="actuators: tension motors (force), rest-length position servos (length) or "
+              "a reel per cable coupled to its tendon (torque: the motor forces come from cdpr's plant, "
+              "docs/winches.md)")
 @click.option("--step", type=float, default=1e-4, show_default=True, help="MuJoCo time step, s")
 @click.option("--out", type=click.Path(dir_okay=False), default=None,
               help="output file, in an existing folder (default ROBOT name .xml)")

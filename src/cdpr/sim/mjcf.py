@@ -43,9 +43,14 @@ def _v(x) -> str:
 
 
 def robot_to_mjcf(robot: CableRobot, winch_mode: str = "force", timestep: float = 1e-4) -> str:
-    """The MJCF text of ``robot`` with actuators for ``winch_mode`` and plant ``timestep`` s."""
+    """The MJCF text of ``robot`` with actuators for ``winch_mode`` and plant ``timestep`` s
+    (``torque``: :func:`torque_winch_mjcf` of the ``force`` text; every cable needs a winch)."""
+    if winch_mode == "torque":
+        if not robot.has_winches:
+            raise ValueError(f"torque winches: robot {robot.name!r} has a cable without a winch (docs/winches.md)")
+        return torque_winch_mjcf(robot, robot_to_mjcf(robot, "force", timestep))
     if winch_mode not in ("force", "length"):
-        raise ValueError(f"winch_mode must be 'force' or 'length'; got {winch_mode!r}")
+        raise ValueError(f"winch_mode must be 'force', 'length' or 'torque'; got {winch_mode!r}")
     mp = robot.motion
     anchors = lift_vectors(robot.anchors)
     attach = lift_vectors(robot.attachments)

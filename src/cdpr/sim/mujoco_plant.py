@@ -45,7 +45,7 @@ from ..robot import CableRobot
 from ..winches import coulomb_speed, motor_torque
 from ._plant_kernels import com_wrench, mujoco_state_fault
 from .disturbance import Disturbance, NoDisturbance
-from .mjcf import TORQUE_WINCH_MARK, reel_offset, robot_to_mjcf, torque_winch_mjcf
+from .mjcf import TORQUE_WINCH_MARK, reel_offset, robot_to_mjcf
 from .plant import Plant, PlantDiverged, _steps, check_torque_mode
 
 __all__ = ["MujocoPlant", "mujoco_messages"]
@@ -139,12 +139,9 @@ class MujocoPlant(Plant):
         self.winch_mode = winch_mode
         self.step = float(step)
         self.disturbance = disturbance if disturbance is not None else NoDisturbance(robot.dof)
-        torque = winch_mode == "torque"
-        self.xml = robot_to_mjcf(robot, "force" if torque else winch_mode, step)
-        if torque:
-            self.xml = torque_winch_mjcf(robot, self.xml)
+        self.xml = robot_to_mjcf(robot, winch_mode, step)
         self.model = mujoco.MjModel.from_xml_string(self.xml)
-        self._reels = _Reels(robot, self.model) if torque else None
+        self._reels = _Reels(robot, self.model) if winch_mode == "torque" else None
         self.data = mujoco.MjData(self.model)
         self._body = self.model.body("platform").id
         self.max_cable_length = self._limit_length()
