@@ -6,7 +6,7 @@ control (LBSC) and co-simulation.  Conventions: ``docs/conventions.md``.
 
 from __future__ import annotations
 
-from . import models
+from . import models, winches
 from .caspr import CasprError, list_cable_sets, load_caspr
 from .dynamics import coriolis, forward_dynamics, gravity_term, inverse_dynamics, mass_matrix
 from .kinematics import (
@@ -45,5 +45,5 @@ __all__ = [
     "dump_robot", "forward_dynamics", "forward_kinematics", "gravity_term", "inverse_dynamics",
     "inverse_kinematics", "jacobian", "load_robot", "mass_matrix", "models", "robot_from_dict",
     "robot_to_dict", "rotation_weights", "save_robot", "stiffness", "structure_matrix",
-    "structure_matrix_derivative", "symmetric_eigenvalues", "unit_vectors", "wrench_closure",
+    "structure_matrix_derivative", "symmetric_eigenvalues", "unit_vectors", "winches", "wrench_closure",
 ]
