@@ -70,15 +70,17 @@ def field_label(path: tuple) -> str:
 
 def _float_array(path: tuple, value: Any, what: str) -> NDArray[np.float64]:
     """``value`` as a new float array; bools, strings, None and ragged lists are refused."""
-    err = RobotValidationError(path, what, short_repr(value))
+    def err() -> RobotValidationError:  # made when needed: showing the value costs more than the check
+        return RobotValidationError(path, what, short_repr(value))
+
     if value is None or isinstance(value, (str, bytes)):
-        raise err
+        raise err()
     try:
         a = np.asarray(value)
     except (TypeError, ValueError):
-        raise err from None
+        raise err() from None
     if a.dtype.kind not in "iuf":
-        raise err
+        raise err()
     return np.array(a, dtype=float)
 
 
