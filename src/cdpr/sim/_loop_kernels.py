@@ -11,13 +11,13 @@ from __future__ import annotations
 from typing import NamedTuple
 
 import numpy as np
-from numba import typeof, types
+from numba import njit, typeof, types
 
 from .._address import MAT, TENSOR3, VEC, AddressCalls
 from .._linalg import copy_segment
-from .._model import OPTIMAL, PLANT_ESCAPED, PLANT_NAN, PLANT_OK, WINCH_FORCE
+from .._model import OPTIMAL, PLANT_ESCAPED, PLANT_NAN, PLANT_OK, WINCH_FORCE, WINCH_TORQUE
 from ..control._estimation_kernels import estimate_step, move_pose
-from ..control._step_kernels import control_step_1d
+from ..control._step_kernels import control_step_1d, winch_torques
 from ._plant_kernels import advance_checked, state_coords, state_tensions
 from ._sensor_kernels import encoder_counts_at
 
@@ -43,17 +43,42 @@ class EstimateLog(NamedTuple):
     codes: np.ndarray
 
 
+@njit(cache=True)
+def held_command(model, params, mode, x, v, ref, t, Ld, cmd):
+    """The command the plant holds after a controller step that gave tensions ``t`` (n,) N and
+    the rest lengths' base ``Ld`` (n,) m at the pose ``x`` and twist ``v`` the controller knows
+    (``ref`` (3, m) the reference's pose, twist, acceleration): ``force`` the tensions;
+    ``length`` the rest lengths ``Ld - t / k``; ``torque`` the motor torques that hold ``t``
+    plus the feed-forward (:func:`~cdpr.control._step_kernels.winch_torques`) in the first n
+    entries of ``cmd``, the rest left as they are.  Returns the new command array."""
+    n = t.shape[0]
+    if mode == WINCH_FORCE:
+        return t.copy()
+    out = cmd.copy()
+    if mode == WINCH_TORQUE:
+        tau = winch_torques(model, params.kp, params.kd, x, v, ref[0], ref[1], ref[2], t)
+        for i in range(n):
+            out[i] = tau[i]
+    else:
+        for i in range(n):
+            out[i] = Ld[i] - t[i] / model.stiffness[i]
+    return out
+
+
 def _closed_loop_1d(step, advance, model, params, mode, h, max_len, y0, k0, k1, refs, wext, log, prevN, cmd0):
     """Control steps k0 .. k1-1 of the controller (r = 1 compiled step) and the own plant.
 
     ``mode`` the winch code, ``h`` the plant step s, ``max_len`` the longest physically
     possible cable m; ``y0`` the plant state, ``refs`` (steps, 3, m) reference pose, twist
     and acceleration per step, ``wext`` (k1 - k0, substeps, 3, m) the disturbance at the RK
-    stages of steps k0 .. k1-1, ``prevN`` (n, 1) the last null-space basis, ``cmd0`` (n,) the held command.
+    stages of steps k0 .. k1-1, ``prevN`` (n, 1) the last null-space basis, ``cmd0`` the held
+    command as the plant's kernels take it ((n,); torque mode (2n,): the motor torques, then
+    the rest lengths at motor angle 0; the torques are
+    :func:`~cdpr.control._step_kernels.winch_torques` of the step's tensions).
     Returns (next step, state, basis, held command, step code, plant code): the step code
     is ``OPTIMAL`` when the steps ran, else the controller step's code at ``next step``
     (the general path must do that step); the plant code ``PLANT_OK``, ``PLANT_NAN`` or
-    ``PLANT_ESCAPED`` (the step before ``next step`` ended there).  ``step`` and
+    ``PLANT_ESCAPED`` (the step before ``next step`` ended there).
     The previous commanded tensions the step takes (tie-break, tension-step bound) are the
     log's row before step s (NaN at step 0: the controller, reset at the start of a run, has
     none).  ``step`` and
@@ -78,11 +103,7 @@ def _closed_loop_1d(step, advance, model, params, mode, h, max_len, y0, k0, k1, 
         copy_segment(log.commanded[s], 0, t)
         log.lam_min[s] = lo
         log.lam_max[s] = hi
-        if mode == WINCH_FORCE:
-            cmd = t.copy()
-        else:
-            for i in range(n):
-                cmd[i] = Ld[i] - t[i] / model.stiffness[i]
+        cmd = held_command(model, params, mode, x, v, refs[s], t, Ld, cmd)
         y, finite, _, longest = advance(model, mode, cmd, wext[s - k0], y, h)
         if not finite:
             return s + 1, y, N, cmd, OPTIMAL, PLANT_NAN
@@ -150,11 +171,7 @@ def _closed_loop_encoders_1d(step, advance, estimate, model, params, eparams, es
         copy_segment(log.commanded[s], 0, t)
         log.lam_min[s] = lo
         log.lam_max[s] = hi
-        if mode == WINCH_FORCE:
-            cmd = t.copy()
-        else:
-            for i in range(n):
-                cmd[i] = Ld[i] - t[i] / model.stiffness[i]
+        cmd = held_command(model, params, mode, estate.pose, estate.twist, refs[s], t, Ld, cmd)
         y, finite, _, longest = advance(model, mode, cmd, wext[s - k0], y, h)
         if not finite:
             return s + 1, y, N, cmd, OPTIMAL, PLANT_NAN

@@ -23,6 +23,12 @@ attachment point crosses the axis.  Poses the MJCF's pulleys do not represent ar
 ``ValueError`` at :meth:`reset`, :class:`~cdpr.sim.plant.PlantDiverged` naming the cable in
 a run.
 
+``torque`` winches (docs/winches.md): a reel per cable on a slide joint coupled to its tendon
+(:func:`.mjcf.torque_winch_mjcf`; not over pulleys: refused), the motor's saturated, speed-limited torque and the smooth
+Coulomb friction as generalised forces on the reels from a passive-force callback
+(:func:`_reel_forces`, installed for the plant's own steps); such a plant steps with one
+Python call per MuJoCo step when there is a disturbance.
+
 Commands are checked before they are applied (:meth:`~cdpr.sim.plant.Plant.check_command`).
 MuJoCo's own warnings (its ``mjData.warning`` counters: a NaN or huge control, position,
 velocity or acceleration, which MuJoCo answers by resetting the simulation) are read after
@@ -56,10 +62,20 @@ from .._spatial import lift_vectors
 from ..messages import Command, MeasuredState, check_winch_mode
 from ..pulleys import geometry_of, robot_pulleys
 from ..robot import CableRobot, pose_arrays
+from ..winches import coulomb_speed, motor_torque
 from ._plant_kernels import com_wrench, mujoco_state_fault
 from .disturbance import Disturbance, NoDisturbance
-from .mjcf import GUIDE, PLANAR_WRAP_MAX, mjcf_pulleys, planar_wheel, pulley_joint_state, robot_to_mjcf
-from .plant import Plant, PlantDiverged, _steps
+from .mjcf import (
+    GUIDE,
+    PLANAR_WRAP_MAX,
+    TORQUE_WINCH_MARK,
+    mjcf_pulleys,
+    planar_wheel,
+    pulley_joint_state,
+    reel_offset,
+    robot_to_mjcf,
+)
+from .plant import Plant, PlantDiverged, _steps, check_torque_mode
 
 __all__ = ["MujocoPlant", "mujoco_messages"]
 
@@ -107,6 +123,44 @@ def mujoco_messages() -> list[str]:
     return list(_MESSAGES)
 
 
+def _reel_forces(m, d) -> None:
+    """MuJoCo's passive-force callback for torque winches (docs/winches.md): on each reel
+    (slide joint, coordinate ``q = (r / G) theta``) the generalised force
+    ``(G / r) (tau_m(tau_cmd, omega) - tau_c tanh(omega / omega_s))`` with
+    ``omega = (G / r) q'`` and the torque command ``tau_cmd`` in ``userdata``
+    (:func:`cdpr.winches.motor_torque`); the viscous friction is the reels' joint damping.
+    A model without the ``cdpr_winches`` numeric is left alone."""
+    if m.nnumeric != 1 or m.numeric_data[0] != TORQUE_WINCH_MARK:
+        return
+    data = m.numeric_data
+    n, first = int(data[1]), int(data[2])
+    w = data[3:3 + 8 * n].reshape(n, 8)
+    ratio = w[:, 1] / w[:, 0]
+    omega = ratio * d.qvel[first:first + n]
+    tau = motor_torque(d.userdata[:n], omega, w[:, 5], w[:, 6]) - w[:, 4] * np.tanh(omega / coulomb_speed(w[:, 6]))
+    d.qfrc_passive[first:first + n] += ratio * tau
+
+
+class _Reels:
+    """The torque winches of a MuJoCo model: addresses and the pull-only springs' rest points."""
+
+    def __init__(self, robot: CableRobot, model) -> None:
+        n = robot.n_cables
+        self.n = n
+        self.qpos0 = model.nq - n      # the reels' coordinates come after the platform's
+        self.dof0 = model.nv - n
+        self.offset = reel_offset(robot)
+        self.stiffness = robot.cable_stiffness.copy()
+        self.rest = np.full(n, 1e9)    # tendon length at which each cable is taut (m), set at reset
+
+    def cable_lengths(self, d) -> np.ndarray:
+        """The cables' lengths (n,) m: the tendons' less the reels' segment ``d0 + q``."""
+        return d.ten_length[: self.n] - self.offset - d.qpos[self.qpos0:self.qpos0 + self.n]
+
+    def tensions(self, d) -> np.ndarray:
+        return self.stiffness * np.maximum(d.ten_length[: self.n] - self.rest, 0.0)
+
+
 class MujocoPlant(Plant):
     """MuJoCo plant with the same interface as :class:`~cdpr.sim.plant.OwnPlant`."""
 
@@ -115,6 +169,8 @@ class MujocoPlant(Plant):
     def __init__(self, robot: CableRobot, winch_mode: str = "force", step: float = 1e-4,
                  disturbance: Disturbance | None = None) -> None:
         check_winch_mode(winch_mode)
+        if winch_mode == "torque":
+            check_torque_mode(robot, step)
         _capture_mujoco_warnings()
         self.robot = robot
         self.winch_mode = winch_mode
@@ -122,6 +178,7 @@ class MujocoPlant(Plant):
         self.disturbance = disturbance if disturbance is not None else NoDisturbance(robot.dof)
         self.xml = robot_to_mjcf(robot, winch_mode, step)
         self.model = mujoco.MjModel.from_xml_string(self.xml)
+        self._reels = _Reels(robot, self.model) if winch_mode == "torque" else None
         self.data = mujoco.MjData(self.model)
         self._body = self.model.body("platform").id
         self.max_cable_length = self._limit_length()
@@ -176,10 +233,16 @@ class MujocoPlant(Plant):
         else:
             d.qpos[:nq] = x
             d.qvel[:m] = v
-        d.qpos[nq:], d.qvel[m:] = hinges
+        hq, hv = hinges  # the pulleys' hinges follow the platform's coordinates (torque reels: no pulleys)
+        d.qpos[nq:nq + len(hq)], d.qvel[m:m + len(hv)] = hq, hv
         if self.winch_mode == "length":
             d.ctrl[:] = 1e6
         mujoco.mj_forward(self.model, d)
+        if self._reels is not None:  # reels at 0, at rest; every cable taut at its minimum tension
+            reels = self._reels
+            reels.rest = d.ten_length[: reels.n] - self.robot.tension_min / self.robot.cable_stiffness
+            self.model.tendon_lengthspring[: reels.n, 1] = reels.rest
+            mujoco.mj_forward(self.model, d)
         self.time = float(time)
 
     @property
@@ -190,7 +253,18 @@ class MujocoPlant(Plant):
         return {WARNING_NAMES[i]: int(c) for i, c in enumerate(counts) if c and i in WARNING_NAMES}
 
     def _held_value(self, cable: int) -> float:
-        return float(self.data.ctrl[cable])
+        return float(self.data.userdata[cable] if self._reels is not None else self.data.ctrl[cable])
+
+    @property
+    def winch_state(self) -> tuple[np.ndarray, np.ndarray]:
+        """Torque mode: the motor angles (n,) rad and speeds (n,) rad/s, ``theta = (G / r) q``
+        of the reels' coordinates (as :attr:`cdpr.sim.plant.OwnPlant.winch_state`)."""
+        if self._reels is None:
+            raise ValueError(f"winch_state: the plant runs {self.winch_mode!r} winches; only torque mode has them")
+        i, n = self._reels.qpos0, self._reels.n
+        ratio = self.robot.winches[:, 1] / self.robot.winches[:, 0]
+        j = self._reels.dof0
+        return ratio * self.data.qpos[i:i + n], ratio * self.data.qvel[j:j + n]
 
     def state(self):
         d = self.data
@@ -240,6 +314,9 @@ class MujocoPlant(Plant):
             period = self._period = (duration, self.step, _steps(duration, self.step))
         k = period[2]
         wext = self._disturbance_over(k)
+        if self._reels is not None:
+            self._advance_reels(cmd, wext, k)
+            return
         if self._wheel_flip_ahead(k):  # step by step, a wheel flipped where its B crosses the axis
             start = self.time
             for s in range(k):
@@ -356,6 +433,39 @@ class MujocoPlant(Plant):
                 return True
         return False
 
+    def _advance_reels(self, cmd: np.ndarray, wext: np.ndarray | None, k: int) -> None:
+        """Torque mode: k MuJoCo steps with the motor torques ``cmd`` (n,) held in ``userdata``
+        and the reels' forces from the passive-force callback, installed for these steps only
+        (it is global to the process; the one there before is put back).  A broken cable's
+        spring is moved out of reach."""
+        d, model, reels = self.data, self.model, self._reels
+        assert reels is not None
+        d.userdata[: reels.n] = cmd
+        rest = reels.rest.copy()
+        for i, (kind, _) in self.failed_cables.items():
+            if kind != "winch_lock":
+                rest[i] = 1e9
+        model.tendon_lengthspring[: reels.n, 1] = rest
+        before = mujoco.get_mjcb_passive()
+        mujoco.set_mjcb_passive(_reel_forces)
+        try:
+            if wext is None:
+                d.qfrc_applied[:] = 0.0
+                d.xfrc_applied[self._body] = 0.0
+                mujoco.mj_step(model, d, nstep=k)
+            else:
+                rm, body, m = robot_model(self.robot), self._body, self.robot.dof
+                for s in range(k):
+                    if self._spatial:
+                        d.xfrc_applied[body] = com_wrench(rm.motion, rm.idx, rm.com, d.qpos[:7].copy(), wext[s])
+                    else:
+                        d.qfrc_applied[:m] = wext[s]
+                    mujoco.mj_step(model, d)
+        finally:
+            mujoco.set_mjcb_passive(before)
+        self.time += k * self.step
+        self._check_after_steps()
+
     def _step_with_generalised_forces(self, cmd: np.ndarray, wext: np.ndarray, k: int) -> None:
         """k MuJoCo steps in one call: the commands ``cmd`` (nu,) held, the disturbance
         ``wext`` (k, m) as the generalised forces of each step (see the module)."""
@@ -386,7 +496,10 @@ class MujocoPlant(Plant):
                 text = next((m for m in reversed(_MESSAGES) if word in m), "")
                 raise PlantDiverged(f"MuJoCo warned {WARNING_NAMES[w]} ({int(counts[w])} times) before "
                                     f"t = {self.time:.6g} s{': ' + text if text else ''}")
-        lengths = self._ten_length if self._length_shift is None else self._ten_length + self._length_shift
+        if self._reels is not None:
+            lengths = self._reels.cable_lengths(self.data)
+        else:
+            lengths = self._ten_length if self._length_shift is None else self._ten_length + self._length_shift
         finite, i, longest = mujoco_state_fault(self._qpos, self._qvel, lengths)
         if not finite:
             raise PlantDiverged(f"MuJoCo state became NaN or infinite before t = {self.time:.6g} s")
@@ -495,5 +608,7 @@ class MujocoPlant(Plant):
 
     def cable_tensions(self):
         mujoco.mj_forward(self.model, self.data)
+        if self._reels is not None:
+            return self._reels.tensions(self.data)
         force = self._actuator_force
         return np.maximum(np.negative(force) if self.winch_mode == "length" else force, 0.0)

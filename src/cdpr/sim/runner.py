@@ -477,7 +477,7 @@ def _simulate_compiled(controller, plant: OwnPlant, steps: int, period: float, p
         if sense is None:
             knext, y, N, cmd, step_code, plant_code = closed_loop_1d(
                 model, params, plant.winch_code, h, plant.max_cable_length, plant.state_vector, k, k1, refs,
-                disturbance_samples(k, k1), log, prev, plant.held_command)
+                disturbance_samples(k, k1), log, prev, plant.kernel_command(plant.held_command))
         else:
             sensor, estimator = sense.sensor, sense.estimator
             lat = sensor.latency_steps
@@ -489,9 +489,9 @@ def _simulate_compiled(controller, plant: OwnPlant, steps: int, period: float, p
                 model, params, estimator.params, estimator.state, sensor.home_lengths, sensor.resolution,
                 plant.winch_code, h, plant.max_cable_length, plant.state_vector, k, k1, refs,
                 disturbance_samples(k, k1), log, elog, sensor.length_noise(k, k1), pnoise,
-                sensor.measurement_every, prev, plant.held_command)
+                sensor.measurement_every, prev, plant.kernel_command(plant.held_command))
             estimator.codes.extend(int(c) for c in elog.codes[k:knext + (1 if step_code != OPTIMAL else 0)])
-        plant.state_vector, plant.held_command = y, cmd
+        plant.state_vector, plant.held_command = y, cmd[:n]
         plant.time = knext * period
         controller.log.extend(status[k:knext], log.lam_min[k:knext], log.lam_max[k:knext])
         if knext > k or step_code != OPTIMAL:
