@@ -462,3 +462,21 @@ def test_the_estimator_takes_whole_counts_only():
             est.estimate(bad)
     est.estimate(np.array([0.0, 2.0, -1.0, 0.0]))  # whole numbers as floats are counts
     assert est.codes == [OPTIMAL]
+
+
+def test_the_resolution_comes_from_the_winches_when_not_given():
+    """A robot whose winches all have one encoder resolution (paper_planar_winches: 2 pi r /
+    (G counts)) gives sensing its length_resolution; without winches it is required, by field."""
+    from cdpr.cases import CaseFileError, case_from_dict, case_path
+
+    data = yaml.safe_load(case_path("tracking_torque").read_text())
+    data["sensing"] = {"type": "encoders"}
+    case = case_from_dict(data, "torque.yaml")
+    w = case.robot.winches[0]
+    assert case.sensing.length_resolution == pytest.approx(2 * np.pi * w[0] / (w[1] * w[7]), rel=1e-15)
+    data["sensing"] = {"type": "encoders", "length_resolution": 1e-5}
+    assert case_from_dict(data, "torque.yaml").sensing.length_resolution == 1e-5
+    plain = yaml.safe_load(case_path("tracking_lbsc").read_text())
+    plain["sensing"] = {"type": "encoders"}
+    with pytest.raises(CaseFileError, match=r"plain.yaml: field 'sensing.length_resolution': expected a value"):
+        case_from_dict(plain, "plain.yaml")

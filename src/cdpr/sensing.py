@@ -163,11 +163,14 @@ def _mapping(where: str, value: Any, keys: set[str]) -> Mapping:
     return value
 
 
-def sensing_from_dict(spec: Any, dof: int, control_period: float, where: str = "sensing") -> EncoderSensing | None:
+def sensing_from_dict(spec: Any, dof: int, control_period: float, where: str = "sensing",
+                      winch_resolution: float | None = None) -> EncoderSensing | None:
     """The case file's ``sensing`` field checked: None or ``pose`` gives None (the true pose);
     ``{type: encoders, length_resolution: m, ...}`` an :class:`EncoderSensing`.  ``dof`` the
     robot's coordinates (m), ``control_period`` s (a pose measurement's rate may not exceed the
-    control rate, nor its latency be negative).  A bad value is a
+    control rate, nor its latency be negative).  ``winch_resolution`` (m per count): the
+    robot's winches' (every cable's winch the same, :func:`cdpr.winches.length_per_count`),
+    taken where ``length_resolution`` is not given.  A bad value is a
     :class:`~cdpr._files.FieldError` naming ``where.field``."""
     if spec is None or spec == "pose":
         return None
@@ -183,8 +186,13 @@ def sensing_from_dict(spec: Any, dof: int, control_period: float, where: str = "
     if kind not in SENSING_TYPES:
         raise FieldError(f"{where}.type", " or ".join(SENSING_TYPES), kind)
     if "length_resolution" not in spec:
-        raise FieldError(f"{where}.length_resolution", "a value (required key is missing): m of cable per count")
-    res = number_field(f"{where}.length_resolution", spec["length_resolution"], positive=True, unit=" (m per count)")
+        if winch_resolution is None:
+            raise FieldError(f"{where}.length_resolution", "a value (required key is missing, as the robot's cables "
+                             "have no winches with one encoder resolution): m of cable per count")
+        res = float(winch_resolution)
+    else:
+        res = number_field(f"{where}.length_resolution", spec["length_resolution"], positive=True,
+                           unit=" (m per count)")
     noise = number_field(f"{where}.length_noise", spec.get("length_noise", 0.0), minimum=0.0, unit=" (m)")
     vf = _mapping(f"{where}.velocity_filter", spec.get("velocity_filter", {}), _FILTER_KEYS)
     vtype = vf.get("type", "lowpass")

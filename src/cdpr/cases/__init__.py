@@ -365,8 +365,12 @@ def _sensing(spec: Any, robot: CableRobot, plant_robot: CableRobot | None, perio
     """``sensing``: :func:`cdpr.sensing.sensing_from_dict`, and a calibration pose where every
     cable of the controller's robot and of the plant's has its geometry; :class:`CaseFileError`
     naming the field."""
+    from ..winches import length_per_count
+
+    per_count = length_per_count((plant_robot if plant_robot is not None else robot).winches)  # the plant's encoders
+    same = bool(np.all(np.isfinite(per_count)) and np.ptp(per_count) <= 1e-12 * per_count.max())
     try:
-        sensing = sensing_from_dict(spec, robot.dof, period)
+        sensing = sensing_from_dict(spec, robot.dof, period, winch_resolution=float(per_count[0]) if same else None)
     except ValueError as exc:
         raise CaseFileError(f"{source}: {exc}") from None
     if sensing is not None:
