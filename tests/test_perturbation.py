@@ -49,6 +49,23 @@ def test_adding_a_perturbation_leaves_the_others_draws_alone():
     assert a.mass == robot.mass and b.mass != robot.mass
 
 
+def test_winch_friction_is_perturbed_alone():
+    """winch_friction: the viscous and Coulomb friction of each winch by log-normal factors of
+    the standard deviation given (500 draws, 8 factors each); the rest of the drivetrain and the
+    other draws unchanged; a robot without winches keeps its zero rows."""
+    robot = cdpr.models.load("paper_planar_winches")
+    draws = [perturb_robot(robot, {"winch_friction": 0.2, "mass": 0.1}, sample_rng(2, k)) for k in range(500)]
+    logs = np.log(np.array([r.winches[:, 3:5] / robot.winches[:, 3:5] for r in draws]))
+    assert np.std(logs) == pytest.approx(0.2, rel=0.05) and abs(np.mean(logs)) < 0.02
+    for r in draws[:10]:
+        np.testing.assert_array_equal(np.delete(r.winches, [3, 4], axis=1), np.delete(robot.winches, [3, 4], axis=1))
+    alone = perturb_robot(robot, {"mass": 0.1}, sample_rng(2, 0))
+    assert alone.mass == draws[0].mass
+    np.testing.assert_array_equal(alone.winches, robot.winches)
+    plain = perturb_robot(cdpr.models.load("paper_planar"), {"winch_friction": 0.2}, sample_rng(2, 0))
+    assert not np.any(plain.winches)
+
+
 @pytest.mark.parametrize("motion", ["2T", "1R2T", "3T", "3R3T"])
 def test_every_motion_pattern_and_pulleys(motion):
     rng = np.random.default_rng(3)

@@ -9,6 +9,7 @@ A perturbation is a mapping of what to perturb to how much, as a case file's
     mass: 0.10            # relative: the platform's mass
     inertia: 0.10         # relative: the platform's inertia (every entry by one factor)
     pulley_radii: 0.05    # relative: each pulley's radius
+    winch_friction: 0.20  # relative: each winch's viscous and Coulomb friction (two factors)
 
 ``xi`` standard normal.  Positions get additive normal errors; positive quantities a
 multiplicative log-normal factor ``exp(sigma xi)`` (positive whatever the draw, ``1 + sigma
@@ -31,7 +32,7 @@ __all__ = ["PERTURBATION_KEYS", "check_perturbation", "perturb_robot", "sample_r
 
 #: what a perturbation may name, and its unit
 PERTURBATION_KEYS = {"anchors": "m", "attachments": "m", "stiffness": "relative", "mass": "relative",
-                     "inertia": "relative", "pulley_radii": "relative"}
+                     "inertia": "relative", "pulley_radii": "relative", "winch_friction": "relative"}
 
 
 def check_perturbation(spec: Any, where: str = "plant.perturb") -> dict[str, float]:
@@ -57,7 +58,7 @@ def sample_rng(seed: int, sample: int) -> np.random.Generator:
 def perturb_robot(robot: CableRobot, spec: Mapping[str, float], rng: np.random.Generator) -> CableRobot:
     """``robot`` with the perturbations of ``spec`` (checked by :func:`check_perturbation`)
     drawn from ``rng``, named ``"<name> (perturbed)"``.  The draws are taken in a fixed order
-    (anchors, attachments, stiffness, mass, inertia, pulley radii), each whether its standard
+    (anchors, attachments, stiffness, mass, inertia, pulley radii, winch friction), each whether its standard
     deviation is zero or not, so that adding one perturbation does not change the others'
     draws.  Point masses keep their attachments at the origin; the inertia keeps its
     symmetry (one factor for the matrix).  A perturbed robot that breaks a rule of
@@ -71,6 +72,7 @@ def perturb_robot(robot: CableRobot, spec: Mapping[str, float], rng: np.random.G
     xi_m = rng.standard_normal()
     xi_i = rng.standard_normal()
     xi_r = rng.standard_normal(n)
+    xi_f = rng.standard_normal((n, 2))
     changes: dict[str, Any] = {"name": f"{robot.name} (perturbed)"}
     changes["anchors"] = robot.anchors + s.get("anchors", 0.0) * xi_a
     if not robot.motion.is_point:
@@ -81,4 +83,8 @@ def perturb_robot(robot: CableRobot, spec: Mapping[str, float], rng: np.random.G
         inertia = robot.inertia * np.exp(s.get("inertia", 0.0) * xi_i)
         changes["inertia"] = float(inertia[0, 0]) if robot.motion.rot_dof == 1 else inertia
     changes["pulley_radii"] = robot.pulley_radii * np.exp(s.get("pulley_radii", 0.0) * xi_r)
+    if np.any(robot.winches[:, 0] > 0.0):  # viscous (column 3) and Coulomb (column 4) friction, docs/winches.md
+        winches = robot.winches.copy()
+        winches[:, 3:5] *= np.exp(s.get("winch_friction", 0.0) * xi_f)
+        changes["winches"] = winches
     return dataclasses.replace(robot, **changes)
