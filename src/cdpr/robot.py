@@ -381,12 +381,7 @@ def _check_pulleys_at_home(values: Mapping[str, Any]) -> None:
     radii = values["pulley_radii"]
     if not np.any(radii > 0.0):
         return
-    mp = values["motion"]
-    home = values["home_pose"]
-    if home is None:
-        home = np.zeros(mp.dof)
-        home[: mp.dim] = values["anchors"].mean(axis=0)
-    p, R, _ = pose_arrays(mp, home)
+    p, R = _home_frame(values)
     B = p[:, None, :] + np.einsum("kij,nj->kni", R, values["attachments"])
     axes = values["pulley_axes"]
     refs = swivel_references(np.where(radii[:, None] > 0.0, axes, 1.0))
@@ -397,6 +392,18 @@ def _check_pulleys_at_home(values: Mapping[str, Any]) -> None:
         where = "the home_pose" if values["home_pose"] is not None else "the home pose (the anchors' centroid)"
         raise RobotValidationError((f"cables[{i}].pulley",), "a pulley the attachment point does not reach: at "
                                    f"{where} it is {STATUS_TEXT[int(status[0, i])].split(': ', 1)[1]}")
+
+
+def _home_frame(values: Mapping[str, Any]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """The platform's position (1, d) and rotation (1, d, d) at the robot's home pose (the
+    anchors' centroid, unrotated, where it gives none)."""
+    mp = values["motion"]
+    home = values["home_pose"]
+    if home is None:
+        home = np.zeros(mp.dof)
+        home[: mp.dim] = values["anchors"].mean(axis=0)
+    p, R, _ = pose_arrays(mp, home)
+    return p, R
 
 
 def _check_drives_hold_weight(values: Mapping[str, Any]) -> None:
@@ -413,11 +420,7 @@ def _check_drives_hold_weight(values: Mapping[str, Any]) -> None:
     if not np.any(drive <= hi):
         return  # the drives limit no cable
     mp = values["motion"]
-    home = values["home_pose"]
-    if home is None:
-        home = np.zeros(mp.dof)
-        home[: mp.dim] = values["anchors"].mean(axis=0)
-    p, R, _ = pose_arrays(mp, home)
+    p, R = _home_frame(values)
     radii = values["pulley_radii"]
     refs = swivel_references(np.where(radii[:, None] > 0.0, values["pulley_axes"], 1.0))
     view = _GeometryView(values["anchors"], values["attachments"], mp, bool(np.any(radii > 0.0)),
