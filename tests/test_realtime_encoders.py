@@ -260,8 +260,11 @@ def test_the_plant_sends_the_quantised_lengths_of_its_true_pose_and_keeps_the_tr
             state = _receive(sock, "encoders")
             assert isinstance(state, P.EncoderState), state
             states.append(state)
-        for _ in range(3):
-            sock.send(P.encode(P.Bye(seq + 1, time.monotonic(), 0, 3, 4)))
+        for _ in range(3):  # a BYE may be lost; once one arrives the plant ends and its port is closed
+            try:
+                sock.send(P.encode(P.Bye(seq + 1, time.monotonic(), 0, 3, 4)))
+            except ConnectionRefusedError:
+                break
     finally:
         sock.close()
     rec = served.finish()
