@@ -106,7 +106,8 @@ def plot_errors(sweeps: Mapping[str, SweepResult], title: str = "") -> Any:
     return fig
 
 
-def _mm(v: float | None) -> str:
+def mm_or_dash(v: float | None) -> str:
+    """A length in m as millimetres (3 digits), ``-`` for None."""
     return "-" if v is None else f"{v * 1e3:.3g} mm"
 
 
@@ -130,8 +131,9 @@ def errors_section(a: Callable[[str], None], metrics: Mapping[str, Any]) -> None
         s = c["summary"]
         pe, ch, lam = s["max_error_m"], s["error_change_m"], s["plant_min_stiffness_eig"]
         slack = s["slack_fraction"]["q50"]
-        a(f"| `{name}` | {s['completed']} of {s['runs']} | {_mm(pe['q05'])} / {_mm(pe['q50'])} / {_mm(pe['q95'])} "
-          f"| {_mm(ch['q05'])} / {_mm(ch['q50'])} / {_mm(ch['q95'])} | {_fraction(slack)} "
+        a(f"| `{name}` | {s['completed']} of {s['runs']} "
+          f"| {mm_or_dash(pe['q05'])} / {mm_or_dash(pe['q50'])} / {mm_or_dash(pe['q95'])} "
+          f"| {mm_or_dash(ch['q05'])} / {mm_or_dash(ch['q50'])} / {mm_or_dash(ch['q95'])} | {_fraction(slack)} "
           f"| {_number(lam['q05'])} / {_number(lam['q50'])} |")
     a("")
     for label, st in metrics.get("studies", {}).items():
@@ -140,10 +142,12 @@ def errors_section(a: Callable[[str], None], metrics: Mapping[str, Any]) -> None
             a(f"- **{label}**: no plant on which both runs completed.")
             continue
         a(f"- **{label}** ({st['paired_samples']} plants on which both runs completed): with LBSC the peak error "
-          f"changes by {_mm(pe['median'])} in the median (5-95 %: {_mm(pe['q05'])} to {_mm(pe['q95'])}) and is "
+          f"changes by {mm_or_dash(pe['median'])} in the median (5-95 %: {mm_or_dash(pe['q05'])} to "
+          f"{mm_or_dash(pe['q95'])}) and is "
           f"the smaller on {pe['lbsc_smaller']:.0%} of the plants; the change of the error within the window "
-          f"(what the disturbance adds to the offset the model errors leave) by {_mm(ch['median'])} "
-          f"({_mm(ch['q05'])} to {_mm(ch['q95'])}), the smaller on {ch['lbsc_smaller']:.0%} of the plants.")
+          f"(what the disturbance adds to the offset the model errors leave) by {mm_or_dash(ch['median'])} "
+          f"({mm_or_dash(ch['q05'])} to {mm_or_dash(ch['q95'])}), the smaller on {ch['lbsc_smaller']:.0%} of the "
+          "plants.")
     a("")
 
 

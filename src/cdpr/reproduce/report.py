@@ -9,7 +9,7 @@ import numpy as np
 
 from .._metrics import bound_verdict, percent
 from ..cases import Case
-from .errors import errors_section
+from .errors import errors_section, mm_or_dash
 from .metrics import comparable, window_label
 from .planning import planning_section
 from .pulleys import pulley_section
@@ -147,13 +147,10 @@ def summary_lines(metrics: dict[str, Any]) -> list[str]:
         if ch["count"]:
             base, lbsc = (errors["cases"][n]["summary"]["error_change_m"]["q50"] for n in st["cases"])
             lines.append(f"  model errors ({label}, {st['paired_samples']} plants): the error changes within the "
-                         f"window by {_mm_text(base)} without LBSC, {_mm_text(lbsc)} with it (medians); LBSC's is "
+                         f"window by {mm_or_dash(base)} without LBSC, {mm_or_dash(lbsc)} with it (medians); LBSC's is "
                          f"the smaller on {ch['lbsc_smaller']:.0%} of the plants")
     return lines
 
-
-def _mm_text(v: float | None) -> str:
-    return "-" if v is None else f"{v * 1e3:.3g} mm"
 
 
 def _plan_bound(sigma: float | None) -> str:
