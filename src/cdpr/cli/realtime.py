@@ -36,8 +36,8 @@ def _seconds(name: str, value: float | None, *, zero: bool = False) -> None:
 @click.option("--bind", "host", default="127.0.0.1", show_default=True,
               help="address to listen on (loopback unless told otherwise)")
 @click.option("--step", type=float, default=None, help="plant step, s (default: the case's, or 1e-4)")
-@click.option("--winch-mode", type=click.Choice(["force", "length"]), default=None,
-              help="winch mode (default: the case's, or force)")
+@click.option("--winch-mode", type=click.Choice(["force", "length", "torque"]), default=None,
+              help="winch mode (default: the case's, or force); torque needs a winch on every cable")
 @click.option("--timeout", type=float, default=0.1, show_default=True,
               help="controller silence (no acceptable command), s, before the safe command; "
                    "a session's control period must be shorter")
@@ -110,10 +110,13 @@ def serve_plant_cmd(spec: str, plant: str | None, port: int, host: str, step: fl
 @click.option("--timeout", type=float, default=0.1, show_default=True, help="plant silence, s, before stopping")
 @click.option("--connect-timeout", type=float, default=10.0, show_default=True,
               help="wait this long for the plant to answer, s")
+@click.option("--winch-mode", type=click.Choice(["force", "length", "torque"]), default=None,
+              help="winch mode the controller commands (default: the case's; the plant's must be the same)")
 @_realtime_options
 @friendly
 def control_cmd(case: str, url: str, rate: float | None, duration: float | None, out: str, timeout: float,
-                connect_timeout: float, spin_us: float, realtime: bool, cpu: int | None) -> None:
+                connect_timeout: float, winch_mode: str | None, spin_us: float, realtime: bool,
+                cpu: int | None) -> None:
     """Run the controller of CASE at a fixed wall-clock rate against a plant server; the log
     is a SimulationResult (with the timing summary in its metadata) and the timing record."""
     from ..cases import load_case
@@ -132,7 +135,8 @@ def control_cmd(case: str, url: str, rate: float | None, duration: float | None,
     config = ControllerConfig(control_period=period, duration=dur, timeout=timeout, connect_timeout=connect_timeout,
                               spin=spin_us * 1e-6, realtime=realtime,
                               cpu=auto_cpu("controller") if cpu is None else cpu)
-    meta = {"case": c.name, "title": c.title, "plant": url, "winch_mode": c.winch_mode,
+    controller = case_controller(c, winch_mode)
+    meta = {"case": c.name, "title": c.title, "plant": url, "winch_mode": controller.winch_mode,
             "tension_method": c.tension_method, "control_period": period, "plant_step": c.plant_step,
             "metrics_window": list(c.metrics_window)}
     if "sigma_min" in c.tension_options:
@@ -141,7 +145,7 @@ def control_cmd(case: str, url: str, rate: float | None, duration: float | None,
         meta["max_tension_step"] = float(c.max_tension_step)
     if c.plant_robot_spec is not None:
         meta["plant_robot"] = c.plant_robot_spec
-    client = ControllerClient(case_controller(c), address, config, metadata=meta,
+    client = ControllerClient(controller, address, config, metadata=meta,
                               say=lambda line: click.echo(f"cdpr control: {line}", err=True),
                               plant_robot=c.plant_robot, sensing=c.sensing)
     run = client.run()

@@ -42,6 +42,15 @@ twist is the difference over them).  A pose measurement is fused at the step it 
 the truth across processes; the plant server keeps it in its record — and its metadata say
 so (``realtime.pose``) with the estimator's record (``estimation``).
 
+Torque winches.  A controller in ``torque`` mode (docs/winches.md) asks for a torque session
+(a version-4 HELLO) and sends the motor torques its step computes (the version-4 COMMAND: the
+tensions it wants and the torques, ``(r/G) t`` plus the drives' inertia and friction
+feed-forward), as the in-process runner hands them to the plant.  It steps from the state of
+its sensing, as in the other modes: the motors' angles and speeds are not in the states (the
+controller does not use them; the plant's record keeps them).  A plant that speaks only
+versions 2 and 3 drops a version-4 HELLO unanswered (as malformed): the connect timeout's
+message then says that a torque session needs a plant that speaks version 4.
+
 Trust nothing that arrives (``docs/protocol.md``).  A state with a non-finite number is
 malformed (:func:`~.protocol.decode`).  A state is refused (counted ``refused``, by reason
 in the log's metadata, and dropped, its flags too) when its sequence number jumps more than
@@ -75,6 +84,9 @@ from ..sim.result import SimulationResult
 from ..sim.runner import distinct_plant_robot, step_ranges
 from .link import Counters, SequenceTracker, is_loopback, jump_window
 from .protocol import (
+    ENCODER_VERSION,
+    POSE_VERSION,
+    TORQUE_VERSION,
     AnyState,
     Bye,
     ByeReason,
@@ -282,7 +294,9 @@ class ControllerClient:
             est = EncoderEstimator(c.robot, self.sensing, self.config.control_period)
             est.estimate(np.zeros(self.n, dtype=np.int64), x if self.sensing.pose_measurement else None)
             est.estimate(np.zeros(self.n, dtype=np.int64), None, periods=2)
-        encode(CommandMessage(1, 0.0, 0, 0, 0.0, c.winch_mode, 0, np.zeros(self.n), np.zeros(self.n)))
+        torque = c.winch_mode == "torque"
+        encode(CommandMessage(1, 0.0, 0, 0, 0.0, c.winch_mode, 0, np.zeros(self.n), np.full(self.n, math.nan),
+                              np.zeros(self.n) if torque else None))
 
     # --- datagrams -----------------------------------------------------------------------
     def _send(self, data: bytes) -> None:
@@ -467,7 +481,10 @@ class ControllerClient:
             if self.refused is not None:
                 raise PlantRefused(f"the plant at {where} refused the session: {self.refused.text}")
             if self.ready is None and clock() >= give_up:
-                raise PlantUnreachable(f"no answer from a plant at {where} within {cfg.connect_timeout:g} s")
+                why = "" if self.ctl.winch_mode != "torque" else (
+                    f" (a torque-winch session opens with a protocol version-{TORQUE_VERSION} HELLO: a plant that "
+                    f"speaks only versions {POSE_VERSION} and {ENCODER_VERSION} drops it unanswered)")
+                raise PlantUnreachable(f"no answer from a plant at {where} within {cfg.connect_timeout:g} s{why}")
         ready, t_ready = self.ready
         cmd0 = self._command(ready, 0, t_ready, cycle=-1)
         self.cmd0_sent_at = clock()
@@ -491,7 +508,7 @@ class ControllerClient:
         rest = cmd.rest_lengths if cmd.rest_lengths is not None else np.full(self.n, math.nan)
         now = clock()
         return encode(CommandMessage(seq, now, for_step, state.seq, now - arrived, cmd.mode,
-                                     int(log.status[before]), cmd.tensions, rest))
+                                     int(log.status[before]), cmd.tensions, rest, cmd.torques))
 
     def _loop(self, pump: DatagramPump) -> tuple[bool, str]:
         cfg = self.config

@@ -29,10 +29,20 @@ sends :class:`~.protocol.EncoderState` datagrams: the counts of an
 ``sensing.seed``: the in-process runner's numbers) and the tensions; the true pose never
 leaves the plant, which keeps it per tick in its record (``pose``, ``twist``).
 
+Torque winches.  A plant in ``torque`` mode (docs/winches.md) accepts only a HELLO that asks
+for torque winches in protocol version 4 (a torque HELLO of an older version is refused,
+``VERSION``: that peer's COMMAND cannot carry torques; a force or length HELLO is refused,
+``WINCH_MODE``) and applies the motor torques of the version-4 COMMAND (the drives saturate
+them at their ``torque_max``; a command asking for more is applied, and counted in the record's
+``torque_saturated``).  Its states are those of its sensing (the true pose, or the encoder
+counts): the motors' angles and speeds do not leave the plant, which keeps them per tick in its
+record (``motor_angles``, ``motor_speeds``).
+
 Faults.  No command for ``timeout`` s: the plant applies its safe command (``hold``: the
-last command — rest lengths in ``length`` mode, tensions in ``force`` mode; or a named
-safe tension, in ``length`` mode as rest lengths ``l_i(X) - t / k_i`` at the pose where
-it engages), says so on stderr, sets the SAFE flag in every later state and ignores the
+last command — rest lengths in ``length`` mode, tensions in ``force`` mode, motor torques in
+``torque`` mode; or a named safe tension, in ``length`` mode as rest lengths
+``l_i(X) - t / k_i`` at the pose where it engages, in ``torque`` mode as the motor torques
+``(r_i / G_i) t`` that hold it statically), says so on stderr, sets the SAFE flag in every later state and ignores the
 controller from then on (latched); it ends the session ``safe_hold`` s later.  A plant
 that diverges sends one state with DIVERGED and ENDED and ends.  A malformed datagram is
 counted and dropped.  A BYE from the peer ends the session.
@@ -71,11 +81,16 @@ from ..sim.plant import Plant, PlantDiverged
 from ..sim.sensors import EncoderSensor
 from .link import Counters, SequenceTracker, jump_window
 from .protocol import (
+    HEADER_SIZE,
+    MAGIC,
+    TORQUE_VERSION,
+    VERSIONS,
     AnyState,
     Bye,
     CommandMessage,
     EncoderState,
     Hello,
+    Kind,
     Refuse,
     RefuseReason,
     State,
@@ -149,7 +164,11 @@ class PlantRecord:
     command), ``events``: lines said on stderr; ``counters``: the final link counters;
     ``reasons``: the malformed and refused datagrams by reason; ``sensing``: ``pose`` or
     ``encoders``; under encoder sensing, per tick, the true ``pose`` and ``twist`` (m,) (the
-    controller only gets the counts, so the truth is kept here) and ``counts`` (n,) sent.
+    controller only gets the counts, so the truth is kept here) and ``counts`` (n,) sent;
+    ``winch_mode``; in ``torque`` mode, per tick, the ``motor_angles`` (n,) rad and
+    ``motor_speeds`` (n,) rad/s (positive reeling in; the states do not carry them) and
+    ``torques`` (n,) N m applied from that tick on, and ``torque_saturated``: the accepted
+    commands with a torque beyond its motor's ``torque_max`` (applied saturated).
     """
 
     outcome: str = "no session"
@@ -173,6 +192,11 @@ class PlantRecord:
     pose: list[list[float]] = field(default_factory=list)
     twist: list[list[float]] = field(default_factory=list)
     counts: list[list[int]] = field(default_factory=list)
+    winch_mode: str = ""
+    motor_angles: list[list[float]] = field(default_factory=list)
+    motor_speeds: list[list[float]] = field(default_factory=list)
+    torques: list[list[float]] = field(default_factory=list)
+    torque_saturated: int = 0
 
     def as_dict(self) -> dict:
         """A JSON-ready dict (per-tick lists included)."""
@@ -181,13 +205,18 @@ class PlantRecord:
 
 def safe_command(plant: Plant, held: Command, safe_tension: float | None) -> Command:
     """The safe command: ``held`` (hold it) or ``safe_tension`` N on every cable (in
-    ``length`` mode as rest lengths ``l_i(X) - t / k_i`` at the plant's current pose)."""
+    ``length`` mode as rest lengths ``l_i(X) - t / k_i`` at the plant's current pose; in
+    ``torque`` mode as the motor torques ``(r_i / G_i) t`` that hold it statically: 0, the
+    motors off, for 0 N)."""
     if safe_tension is None:
         return held
     robot = plant.robot
     tens = np.full(robot.n_cables, float(safe_tension))
     if plant.winch_mode == "force":
         return Command(tens, None, "force")
+    if plant.winch_mode == "torque":
+        w = np.asarray(robot.winches, dtype=float)
+        return Command(tens, None, "torque", tens * w[:, 0] / w[:, 1])
     model = robot_model(robot)
     rest = cable_lengths_at(model, plant.state().pose) - tens / model.stiffness
     return Command(tens, rest, "length")
@@ -208,6 +237,7 @@ class PlantServer:
         if sensing is not None and not isinstance(sensing, EncoderSensing):
             raise TypeError(f"sensing must be an EncoderSensing or None; got {type(sensing).__name__}")
         self.plant = plant
+        self.torque_mode = plant.winch_mode == "torque"
         self.sensing = sensing
         self.sensing_name = "pose" if sensing is None else "encoders"
         self.sensor: EncoderSensor | None = None
@@ -221,6 +251,8 @@ class PlantServer:
         self.m, self.n = robot.dof, robot.n_cables
         self._model = robot_model(robot)
         lo, hi = self._model.tension_min, self._model.tension_max
+        self._torque_max = np.asarray(robot.winches, dtype=float)[:, 5].tolist() \
+            if plant.winch_mode == "torque" else []
         self._tension_lo = (lo - TENSION_TOLERANCE * np.maximum(1.0, np.abs(lo))).tolist()  # (lists: checked
         self._tension_hi = (hi + TENSION_TOLERANCE * np.maximum(1.0, np.abs(hi))).tolist()  # faster than arrays)
         st = config.safe_tension
@@ -260,6 +292,8 @@ class PlantServer:
         n = self.n
         if self.plant.winch_mode == "length":  # slack, as the plants start
             return Command(np.zeros(n), cable_lengths_at(self._model, self.initial_pose) + 1.0, "length")
+        if self.plant.winch_mode == "torque":  # the motors off
+            return Command(np.zeros(n), None, "torque", np.zeros(n))
         return Command(np.zeros(n), None, "force")
 
     def _reset_session(self) -> None:
@@ -305,6 +339,10 @@ class PlantServer:
         if (msg.m, msg.n) != (self.m, self.n):
             self._refuse(addr, RefuseReason.DIMENSIONS, f"plant has m={self.m}, n={self.n}; HELLO m={msg.m}, n={msg.n}")
             return False
+        if msg.winch_mode == "torque" and msg.version is not None and msg.version < TORQUE_VERSION:
+            self._refuse(addr, RefuseReason.VERSION, f"torque winches need protocol v{TORQUE_VERSION}; "
+                                                     f"HELLO is v{msg.version}")
+            return False
         if msg.winch_mode != plant.winch_mode:
             self._refuse(addr, RefuseReason.WINCH_MODE, f"plant winches are {plant.winch_mode}, not {msg.winch_mode}")
             return False
@@ -334,6 +372,7 @@ class PlantServer:
             self.sensor = EncoderSensor(plant.robot, self.sensing, self.period, self.sensing.seed)
             self.measurement = None
         self.record.sensing = self.sensing_name
+        self.record.winch_mode = plant.winch_mode
         st = plant.state()
         ready = self._state_message(0, 0, StateFlag.READY, st, plant.cable_tensions())
         self.ready_bytes = encode(ready)
@@ -347,6 +386,8 @@ class PlantServer:
         c = self.counters
         msg = c.decode_from(data, addr, self.peer, self.m, self.n)
         if msg is None:
+            if self.peer is None:
+                self._unknown_version_hello(data, addr)
             return False
         if self.peer is None:
             if isinstance(msg, Hello):
@@ -392,12 +433,25 @@ class PlantServer:
                 self._event(f"refused a command: {text} (not applied; counted; said once per reason)")
             return False
         self.last_command_at = t  # only an acceptable command is a sign of life
+        if msg.torques is not None:
+            self._count_saturation(msg)
         if self.started and msg.for_step <= self.k:
             c.late += 1
         # a newer command for a step at or before a pending one's is chosen wherever that one would be
         self.pending = [p for p in self.pending if p.for_step < msg.for_step]
         self.pending.append(msg)
         return not self.started and msg.for_step == 0
+
+    def _unknown_version_hello(self, data: bytes, addr: tuple[str, int]) -> None:
+        """Answer a HELLO of a protocol version this plant does not speak (counted malformed
+        already) with a REFUSE that names the versions it speaks, so that a newer controller
+        hears why instead of waiting for its connect timeout."""
+        if len(data) < HEADER_SIZE or data[:4] != MAGIC or data[6] != Kind.HELLO:
+            return
+        version = int.from_bytes(data[4:6], "little")
+        if version not in VERSIONS:
+            self._refuse(addr, RefuseReason.VERSION, f"HELLO of protocol v{version}; this plant speaks v"
+                                                     + ", v".join(map(str, VERSIONS)))
 
     def _command_problem(self, msg: CommandMessage) -> tuple[str, str] | None:
         """Why ``msg`` (finite, in sequence) cannot be applied, as (reason, text); None if it can."""
@@ -415,6 +469,14 @@ class PlantServer:
                     return "rest_length", (f"rest length {v:.6g} m of cable {i} is outside (0, {longest:.4g}] m, "
                                            "what a cable here can have")
         return None
+
+    def _count_saturation(self, msg: CommandMessage) -> None:
+        """Torque mode: count an accepted command that asks a motor for more than its
+        ``torque_max`` (the drive saturates it; not refused: the controller's feed-forward of
+        inertia and friction may ask for more than the limit on top of a tension at it)."""
+        assert msg.torques is not None
+        if any(abs(v) > hi for v, hi in zip(msg.torques.tolist(), self._torque_max)):
+            self.record.torque_saturated += 1
 
     def _remember_sent(self, seq: int, t: float) -> None:
         i = seq % _RING
@@ -506,7 +568,8 @@ class PlantServer:
                 self.pending = keep
                 if chosen is not None:
                     rest = chosen.rest_lengths if plant.winch_mode == "length" else None
-                    self.held, self.held_seq = Command(chosen.tensions, rest, chosen.winch_mode), chosen.seq
+                    self.held = Command(chosen.tensions, rest, chosen.winch_mode, chosen.torques)
+                    self.held_seq = chosen.seq
             ending = self.bye or now >= safe_until
             flags = StateFlag.RUNNING | (StateFlag.SAFE if self.safe else 0) | (StateFlag.ENDED if ending else 0)
             st = plant.state()
@@ -517,6 +580,12 @@ class PlantServer:
                 rec.pose.append(st.pose.tolist())
                 rec.twist.append(st.twist.tolist())
                 rec.counts.append(out.counts.tolist())
+            if self.torque_mode:  # nor do the motors' angles and speeds: a drive reports its encoder
+                angles, speeds = plant.winch_state  # type: ignore[attr-defined]
+                rec.motor_angles.append(angles.tolist())
+                rec.motor_speeds.append(speeds.tolist())
+                assert self.held is not None and self.held.torques is not None
+                rec.torques.append(self.held.torques.tolist())
             rec.steps.append(k)
             rec.wall.append(now - t0)
             rec.lateness.append(now - scheduled)
@@ -552,8 +621,9 @@ class PlantServer:
             self.held_seq = 0
         self.safe = True
         self.pending = []
-        what = ("holding the last rest lengths" if plant.winch_mode == "length" else "holding the last tensions") \
-            if cfg.safe_tension is None else f"{cfg.safe_tension:g} N on every cable"
+        held_what = {"length": "rest lengths", "torque": "motor torques"}.get(plant.winch_mode, "tensions")
+        what = f"holding the last {held_what}" if cfg.safe_tension is None else \
+            f"{cfg.safe_tension:g} N on every cable" + (" (the motor torques that hold it)" if self.torque_mode else "")
         silent = now - self.last_command_at
         self.record.safe = {
             "timeout": cfg.timeout, "last_command": self.last_command_at, "previous_tick": previous_tick,
@@ -580,4 +650,5 @@ class PlantServer:
 
 def _command_dict(cmd: Command) -> dict:
     return {"mode": cmd.mode, "tensions": [float(v) for v in cmd.tensions],
-            "rest_lengths": None if cmd.rest_lengths is None else [float(v) for v in cmd.rest_lengths]}
+            "rest_lengths": None if cmd.rest_lengths is None else [float(v) for v in cmd.rest_lengths],
+            "torques": None if cmd.torques is None else [float(v) for v in cmd.torques]}

@@ -20,8 +20,14 @@ every layout of a session with ``pose`` sensing (the plant's true pose in :class
 byte for byte what version 2 always was), 3 for the two layouts of ``encoders`` sensing: a
 HELLO that asks for it (:class:`Hello` with ``sensing="encoders"``) and the STATE that
 carries the encoder counts and the latest pose measurement instead of the true pose
-(:class:`EncoderState`).  COMMAND, BYE and REFUSE are the same in both (sent as version 2).
-:func:`decode` accepts both versions (:data:`VERSIONS`).
+(:class:`EncoderState`), 4 for the two layouts of ``torque`` winches: a HELLO that asks for
+them (winch mode code 2, either sensing) and the COMMAND that carries the motor torques
+instead of the rest lengths (:class:`CommandMessage` with ``winch_mode="torque"``).  The
+STATE of a torque session is the STATE of its sensing (version 2 or 3: the drives report what
+they report in the other modes); BYE and REFUSE are the same in every version (sent as
+version 2).  :func:`decode` accepts every version of :data:`VERSIONS` for the kinds it
+defines (:data:`KIND_VERSIONS`); a torque HELLO of an older version is decoded (so that the
+plant can refuse it, ``RefuseReason.VERSION``), a torque COMMAND of an older version is not.
 
 :func:`decode` refuses anything that is not exactly such a record with a
 :class:`ProtocolError` whose ``reason`` is one of :data:`MALFORMED_REASONS` (a receiver
@@ -32,7 +38,7 @@ from __future__ import annotations
 
 import math
 import struct
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, field, fields
 from enum import IntEnum
 from functools import lru_cache
 from typing import Union
@@ -47,19 +53,23 @@ __all__ = [
     "MALFORMED_REASONS", "ProtocolError", "LinkCounters", "Hello", "State", "EncoderState", "CommandMessage", "Bye",
     "Refuse", "Message", "AnyState", "encode", "decode", "header_dtype", "hello_dtype", "state_dtype",
     "encoder_state_dtype", "command_dtype", "bye_dtype", "refuse_dtype", "message_size", "COUNTER_MAX",
-    "VERSIONS", "POSE_VERSION", "ENCODER_VERSION", "SENSING_CODES",
+    "VERSIONS", "POSE_VERSION", "ENCODER_VERSION", "TORQUE_VERSION", "SENSING_CODES", "KIND_VERSIONS",
+    "torque_command_dtype", "hello_version",
 ]
 
 MAGIC = b"CDPR"
-#: the protocol's current version (3: encoder sensing, the HELLO's ``sensing`` word and the
-#: encoder STATE; 2: STATE carries the ``refused`` counter, every number must be finite)
-VERSION = 3
+#: the protocol's current version (4: torque winches, the torque HELLO and COMMAND; 3: encoder
+#: sensing, the HELLO's ``sensing`` word and the encoder STATE; 2: STATE carries the ``refused``
+#: counter, every number must be finite)
+VERSION = 4
 #: the version of the layouts of a pose-sensing session (and of COMMAND, BYE, REFUSE always)
 POSE_VERSION = 2
 #: the version of the layouts that encoder sensing added: its HELLO and its STATE
 ENCODER_VERSION = 3
+#: the version of the layouts that torque winches added: their HELLO and their COMMAND
+TORQUE_VERSION = 4
 #: the versions :func:`decode` accepts; a datagram of another version is malformed
-VERSIONS = (POSE_VERSION, ENCODER_VERSION)
+VERSIONS = (POSE_VERSION, ENCODER_VERSION, TORQUE_VERSION)
 #: the HELLO's ``sensing`` word: what the STATE carries (a version-2 HELLO always means ``pose``)
 SENSING_CODES = {"pose": 0, "encoders": 1}
 HEADER_SIZE = 24
@@ -68,8 +78,8 @@ MAX_DATAGRAM = 104 + 16 * 6 + 16 * 255
 #: text bytes in a REFUSE datagram (UTF-8, NUL padded)
 REFUSE_TEXT_BYTES = 64
 
-#: the winch modes this protocol version carries (torque commands have no field in it yet)
-_WINCH_NAMES = {code: name for name, code in WINCH_CODES.items() if name in ("force", "length")}
+#: the winch modes the protocol carries (torque commands in version 4 only)
+_WINCH_NAMES = {code: name for name, code in WINCH_CODES.items()}
 
 
 class Kind(IntEnum):
@@ -108,6 +118,7 @@ class RefuseReason(IntEnum):
     PERIOD = 4         #: the control period is not a whole number of plant steps
     PERIOD_RANGE = 5   #: the control period is outside the plant's bounds (too short, too long)
     SENSING = 6        #: the HELLO's sensing is not the plant's (pose against encoders)
+    VERSION = 7        #: the HELLO's version cannot carry what it asks for (torque below 4) or is unknown here
 
 
 #: reasons :class:`ProtocolError` gives for a datagram a receiver must count and drop
@@ -165,10 +176,20 @@ def encoder_state_dtype(m: int, n: int) -> np.dtype:
 
 @lru_cache(maxsize=64)
 def command_dtype(n: int) -> np.dtype:
-    """COMMAND for ``n`` cables: ``48 + 16 n`` bytes."""
+    """COMMAND for ``n`` cables (versions 2 and 3: ``force`` and ``length`` winches): ``48 + 16 n`` bytes."""
     return np.dtype(_HEADER_FIELDS + [
         ("for_step", "<u4"), ("state_seq", "<u4"), ("hold", "<f8"), ("winch_mode", "<u4"), ("status", "<u4"),
         ("tensions", "<f8", (n,)), ("rest_lengths", "<f8", (n,))])
+
+
+@lru_cache(maxsize=64)
+def torque_command_dtype(n: int) -> np.dtype:
+    """COMMAND of a ``torque`` session (version 4) for ``n`` cables: the first 48 bytes of the
+    other COMMAND, then the tensions the controller wants (n,) N and the motor torques (n,)
+    N m in place of the rest lengths: ``48 + 16 n`` bytes."""
+    return np.dtype(_HEADER_FIELDS + [
+        ("for_step", "<u4"), ("state_seq", "<u4"), ("hold", "<f8"), ("winch_mode", "<u4"), ("status", "<u4"),
+        ("tensions", "<f8", (n,)), ("torques", "<f8", (n,))])
 
 
 def bye_dtype() -> np.dtype:
@@ -181,22 +202,39 @@ def refuse_dtype() -> np.dtype:
     return np.dtype(_HEADER_FIELDS + [("reason", "<u4"), ("reserved", "<u4"), ("text", f"S{REFUSE_TEXT_BYTES}")])
 
 
+#: the versions in which each kind is defined (a STATE of version 4 does not exist: a torque
+#: session's STATE is its sensing's, version 2 or 3)
+KIND_VERSIONS = {Kind.HELLO: VERSIONS, Kind.STATE: (POSE_VERSION, ENCODER_VERSION), Kind.COMMAND: VERSIONS,
+                 Kind.BYE: VERSIONS, Kind.REFUSE: VERSIONS}
+
+
 def _dtype(kind: int, m: int, n: int, version: int = POSE_VERSION) -> np.dtype:
     if kind == Kind.HELLO:
         return hello_dtype()
     if kind == Kind.STATE:
         return encoder_state_dtype(m, n) if version == ENCODER_VERSION else state_dtype(m, n)
     if kind == Kind.COMMAND:
-        return command_dtype(n)
+        return torque_command_dtype(n) if version == TORQUE_VERSION else command_dtype(n)
     if kind == Kind.BYE:
         return bye_dtype()
     return refuse_dtype()
 
 
-def message_size(kind: Kind | int, m: int = 0, n: int = 0, sensing: str = "pose") -> int:
+def message_size(kind: Kind | int, m: int = 0, n: int = 0, sensing: str = "pose", winch_mode: str = "force") -> int:
     """Bytes of a datagram of ``kind`` for ``m`` coordinates and ``n`` cables in a session of
-    ``sensing`` (``pose`` | ``encoders``: only the STATE differs)."""
+    ``sensing`` (``pose`` | ``encoders``: only the STATE differs) and ``winch_mode`` (the
+    torque COMMAND has the size of the others)."""
+    if int(kind) == Kind.COMMAND:
+        return int(_dtype(int(kind), m, n, TORQUE_VERSION if winch_mode == "torque" else POSE_VERSION).itemsize)
     return int(_dtype(int(kind), m, n, _sensing_version(sensing)).itemsize)
+
+
+def hello_version(winch_mode: str, sensing: str) -> int:
+    """The version of the HELLO that asks for ``winch_mode`` and ``sensing``: the lowest that
+    defines both (4 for ``torque``, 3 for ``encoders``, else 2)."""
+    if winch_mode not in WINCH_CODES:
+        raise ValueError(f"winch_mode must be one of {sorted(WINCH_CODES)}; got {winch_mode!r}")
+    return TORQUE_VERSION if winch_mode == "torque" else _sensing_version(sensing)
 
 
 def _sensing_version(sensing: str) -> int:
@@ -238,8 +276,12 @@ class LinkCounters:
 class Hello:
     """Controller -> plant: open a session for a robot of ``m`` coordinates and ``n`` cables,
     at ``control_period`` s, with winches in ``winch_mode`` (``force`` | ``length``), whose
-    states carry what ``sensing`` says (``pose``: the true pose, :class:`State`, version 2;
-    ``encoders``: the encoder counts, :class:`EncoderState`, version 3)."""
+    states carry what ``sensing`` says (``pose``: the true pose, :class:`State`;
+    ``encoders``: the encoder counts, :class:`EncoderState`).
+
+    ``version``: the datagram's (decoded) or the one to write (None: :func:`hello_version`,
+    the lowest that defines what it asks for: 2, 3 with encoders, 4 with torque winches); not
+    compared (two HELLOs that ask for the same are equal)."""
 
     seq: int
     stamp: float
@@ -248,6 +290,7 @@ class Hello:
     control_period: float
     winch_mode: str
     sensing: str = "pose"
+    version: int | None = field(default=None, compare=False)
 
 
 @dataclass(frozen=True)
@@ -323,7 +366,10 @@ class CommandMessage:
     ``state_seq``: the STATE it answers; ``hold``: s between the controller receiving that
     state and sending this (its own clock); ``winch_mode``; ``status``: the controller's
     tension-solver status for this step (0 optimal, see ``cdpr.tensions.Status``);
-    ``tensions`` (n,) N; ``rest_lengths`` (n,) m in ``length`` mode (NaN in ``force`` mode).
+    ``tensions`` (n,) N; ``rest_lengths`` (n,) m in ``length`` mode (NaN in ``force`` and
+    ``torque`` mode); ``torques`` (n,) N m, the motor torques, in ``torque`` mode (version 4;
+    None in the other modes).  In ``torque`` mode ``tensions`` are those the controller wants
+    (its log's ``commanded``), the torques what the drives apply.
     """
 
     seq: int
@@ -335,6 +381,7 @@ class CommandMessage:
     status: int
     tensions: NDArray[np.float64]
     rest_lengths: NDArray[np.float64]
+    torques: NDArray[np.float64] | None = None
 
 
 @dataclass(frozen=True)
@@ -459,12 +506,21 @@ def encode(msg: Message) -> bytes:
         return _pack(Kind.STATE, m, n, msg.seq, msg.stamp, f, ENCODER_VERSION)
     if isinstance(msg, CommandMessage):
         n = len(msg.tensions)
-        return _pack(Kind.COMMAND, 0, n, msg.seq, msg.stamp, {
-            "for_step": _u32(msg.for_step, "for_step"), "state_seq": _u32(msg.state_seq, "state_seq"),
-            "hold": float(msg.hold), "winch_mode": WINCH_CODES[msg.winch_mode], "status": _u32(msg.status, "status"),
-            "tensions": msg.tensions, "rest_lengths": msg.rest_lengths})
+        head = {"for_step": _u32(msg.for_step, "for_step"), "state_seq": _u32(msg.state_seq, "state_seq"),
+                "hold": float(msg.hold), "winch_mode": WINCH_CODES[msg.winch_mode],
+                "status": _u32(msg.status, "status"), "tensions": msg.tensions}
+        if msg.winch_mode == "torque":
+            if msg.torques is None:
+                raise ValueError("a torque-mode COMMAND needs its motor torques (torques)")
+            return _pack(Kind.COMMAND, 0, n, msg.seq, msg.stamp, {**head, "torques": msg.torques}, TORQUE_VERSION)
+        if msg.torques is not None:
+            raise ValueError(f"torques are carried in torque mode only; this COMMAND is for {msg.winch_mode} winches")
+        return _pack(Kind.COMMAND, 0, n, msg.seq, msg.stamp, {**head, "rest_lengths": msg.rest_lengths})
     if isinstance(msg, Hello):
-        version = _sensing_version(msg.sensing)
+        version = hello_version(msg.winch_mode, msg.sensing) if msg.version is None else int(msg.version)
+        if version not in VERSIONS:
+            raise ValueError(f"HELLO version {version}: this side writes {', '.join(map(str, VERSIONS))}")
+        _sensing_version(msg.sensing)
         return _pack(Kind.HELLO, msg.m, msg.n, msg.seq, msg.stamp, {
             "control_period": float(msg.control_period), "winch_mode": WINCH_CODES[msg.winch_mode],
             "sensing": SENSING_CODES[msg.sensing]}, version)
@@ -488,9 +544,12 @@ def decode(data: bytes | bytearray | memoryview, m: int | None = None, n: int | 
     Every number a message carries must be finite (reason ``value`` otherwise): the stamp,
     a STATE's time, pose, twist, lengths and tensions (its ``echo_rtt`` may be NaN: none
     measured), an encoder STATE's time and tensions and its measurement when it carries one
-    (``measured`` must be 0 or 1), a COMMAND's hold and tensions, and its rest lengths in
-    ``length`` mode (in ``force`` mode they are not used and may be NaN); a HELLO's period
-    must be positive and (version 3) its sensing code known.  Whether a value is in range
+    (``measured`` must be 0 or 1), a COMMAND's hold and tensions, its rest lengths in
+    ``length`` mode (in ``force`` mode they are not used and may be NaN) and its torques in
+    ``torque`` mode (version 4; a torque COMMAND of another version, or a version-4 COMMAND
+    of another winch mode, is malformed too: reason ``value``); a HELLO's period must be
+    positive and (version 3 and 4) its sensing code known.  A kind of a version that does not
+    define it (a STATE of version 4) is malformed (reason ``version``).  Whether a value is in range
     for the session (an encoder count, say) is the receiver's to check.
 
     ``m``, ``n``: the session's dimensions; a STATE or COMMAND for other dimensions is
@@ -506,9 +565,12 @@ def decode(data: bytes | bytearray | memoryview, m: int | None = None, n: int | 
         raise ProtocolError("magic", f"magic {magic!r} is not {MAGIC!r}")
     if version not in VERSIONS:
         raise ProtocolError("version", f"protocol version {version}; this side speaks "
-                            f"{' and '.join(map(str, VERSIONS))}")
+                            f"{', '.join(map(str, VERSIONS))}")
     if kind not in Kind._value2member_map_:
         raise ProtocolError("kind", f"unknown message kind {kind}")
+    if version not in KIND_VERSIONS[Kind(kind)]:
+        raise ProtocolError("version", f"{Kind(kind).name} of version {version}: it is defined in versions "
+                            f"{', '.join(map(str, KIND_VERSIONS[Kind(kind)]))} only")
     layout, names = _layout(kind, hm, hn, version)
     if length != len(buf) or len(buf) != layout.size:
         raise ProtocolError("length", f"{Kind(kind).name} of {len(buf)} bytes (header says {length}); "
@@ -557,8 +619,16 @@ def decode(data: bytes | bytearray | memoryview, m: int | None = None, n: int | 
                      r["tensions"])
     if kind == Kind.COMMAND:
         winch = _winch(r["winch_mode"])
+        if (winch == "torque") != (version == TORQUE_VERSION):
+            raise ProtocolError("value", f"COMMAND of version {version} for {winch} winches: a torque COMMAND is "
+                                f"version {TORQUE_VERSION} (its layout carries the motor torques), the others "
+                                f"version {POSE_VERSION} or {ENCODER_VERSION}")
         _finite(kind, "hold", (r["hold"],))
         _finite(kind, "tensions", raw["tensions"])
+        if winch == "torque":
+            _finite(kind, "torques", raw["torques"])
+            return CommandMessage(seq, stamp, r["for_step"], r["state_seq"], r["hold"], winch, r["status"],
+                                  r["tensions"], np.full(hn, math.nan), r["torques"])
         if winch == "length":  # (in force mode the rest lengths are not used: NaN by convention)
             _finite(kind, "rest_lengths", raw["rest_lengths"])
         return CommandMessage(seq, stamp, r["for_step"], r["state_seq"], r["hold"], winch,
@@ -567,12 +637,13 @@ def decode(data: bytes | bytearray | memoryview, m: int | None = None, n: int | 
         period = r["control_period"]
         if not (math.isfinite(period) and period > 0):
             raise ProtocolError("value", f"HELLO with control period {period!r} s; expected a positive number")
-        sensing_code = r["sensing"] if version == ENCODER_VERSION else 0  # (version 2: a reserved word)
+        sensing_code = r["sensing"] if version >= ENCODER_VERSION else 0  # (version 2: a reserved word)
         names_ = [k for k, v in SENSING_CODES.items() if v == sensing_code]
         if not names_:
             raise ProtocolError("value", f"HELLO with sensing code {sensing_code} (known: "
                                 f"{', '.join(f'{v} {k}' for k, v in SENSING_CODES.items())})")
-        return Hello(seq, stamp, hm, hn, period, _winch(r["winch_mode"]), names_[0])
+        # (a torque HELLO of version 2 or 3 is decoded: the plant refuses it, saying why)
+        return Hello(seq, stamp, hm, hn, period, _winch(r["winch_mode"]), names_[0], version)
     if kind == Kind.BYE:
         return Bye(seq, stamp, r["reason"], hm, hn)
     text = r["text"].rstrip(b"\0").decode("utf-8", "replace")

@@ -50,7 +50,12 @@ def plant_spec(spec: str, *, plant: str | None = None, step: float | None = None
     """A case (file or shipped name: its robot -- its ``plant.robot`` when it gives the plant a
     robot of its own --, start pose, plant, step, winch mode, disturbance and sensing) or a
     robot (file or model name: home pose, own plant, 0.1 ms, force winches, no disturbance,
-    the true pose); ``plant``, ``step`` (s) and ``winch_mode`` override."""
+    the true pose); ``plant``, ``step`` (s) and ``winch_mode`` (``force`` | ``length`` |
+    ``torque``) override."""
+    from ..messages import check_winch_mode
+
+    if winch_mode is not None:
+        check_winch_mode(winch_mode)
     from .. import models
     from ..cases import list_cases
     from ..robot_file import load_robot
@@ -70,25 +75,18 @@ def plant_spec(spec: str, *, plant: str | None = None, step: float | None = None
     return PlantSpec(robot.name, robot, robot.home(), plant or "own", step or 1e-4, winch_mode or "force", None)
 
 
-def refuse_torque_winches(winch_mode: str) -> None:
-    """The two-process path carries tensions and rest lengths only: ``torque`` winches are
-    refused with a ``ValueError`` that says so (docs/winches.md)."""
-    if winch_mode == "torque":
-        raise ValueError("the two-process (UDP) path does not carry torque winch commands yet (docs/protocol.md, "
-                         "docs/winches.md): run torque mode in one process (cdpr simulate)")
-
-
 def make_served_plant(spec: PlantSpec) -> Plant:
-    """The plant of ``spec`` (``torque`` winches refused: :func:`refuse_torque_winches`)."""
-    refuse_torque_winches(spec.winch_mode)
+    """The plant of ``spec``, in any winch mode the plant takes (``torque`` needs a winch on every
+    cable, a plant step short enough for the drives, and on MuJoCo a robot without pulleys: a
+    ``ValueError`` from the plant says which)."""
     return make_plant(spec.plant, spec.robot, spec.winch_mode, spec.step, spec.disturbance)
 
 
 def case_controller(case: Case, winch_mode: str | None = None) -> FeedbackLinearizationController:
     """The case's controller (gains, tension method and options, compensation).  Under the
     case's encoder sensing it steps from the estimate a :class:`~.controller_client.ControllerClient`
-    given ``sensing=case.sensing`` makes of the plant's counts (docs/protocol.md)."""
-    refuse_torque_winches(winch_mode or case.winch_mode)
+    given ``sensing=case.sensing`` makes of the plant's counts (docs/protocol.md).  In ``torque``
+    mode its commands carry the motor torques (protocol version 4)."""
     return FeedbackLinearizationController(case.robot, case.trajectory, case.kp, case.kd,
                                            tension_method=case.tension_method, tension_options=case.tension_options,
                                            winch_mode=winch_mode or case.winch_mode, compensate=case.compensate,
