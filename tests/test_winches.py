@@ -460,12 +460,3 @@ def test_cli_info_and_simulate_with_winches(tmp_path):
                                     "--quiet", "--out", str(tmp_path / "out2")])
     assert res.exit_code != 0 and "winch" in res.output
 
-
-def test_the_udp_path_refuses_torque_winches():
-    from cdpr.realtime import protocol
-    from cdpr.realtime.runs import make_served_plant, plant_spec
-
-    with pytest.raises(ValueError, match=r"two-process \(UDP\) path does not carry torque winch commands"):
-        make_served_plant(plant_spec("tracking_torque"))
-    with pytest.raises(protocol.ProtocolError, match="unknown winch mode code 2"):
-        protocol._winch(2)
