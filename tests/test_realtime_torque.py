@@ -298,8 +298,10 @@ def valid_answer(peer: Peer):
     return lambda s: [peer.command(s, valid=True)]
 
 
-def test_a_torque_session_applies_the_torques_and_keeps_the_motors_in_its_record():
-    served = Served()
+@pytest.mark.parametrize("plant", ["own", "mujoco"])
+def test_a_torque_session_applies_the_torques_and_keeps_the_motors_in_its_record(plant):
+    """Both plants serve torque winches (MuJoCo: the reel construction of docs/winches.md)."""
+    served = Served(plant)
     peer = Peer(served.address)
     try:
         state = start(peer)
@@ -317,8 +319,7 @@ def test_a_torque_session_applies_the_torques_and_keeps_the_motors_in_its_record
     ticks = len(rec.steps)
     assert len(rec.motor_angles) == len(rec.motor_speeds) == len(rec.torques) == ticks > 20
     assert rec.torques[-1] == pytest.approx((RATIO * TENSION).tolist(), abs=0)
-    # the record's motor angles are the plant's (the last tick's: the state it sent)
-    angles, speeds = served.plant.inner.winch_state  # type: ignore[attr-defined]
+    # the motors turned (the held 20 N pulls the cables in against the drives' start at 1 N)
     assert np.all(np.isfinite(rec.motor_angles)) and np.any(np.array(rec.motor_angles) != 0)
 
 
