@@ -107,7 +107,7 @@ def _doc_tables() -> dict[str, list[tuple[str, str, str]]]:
     tables: dict[str, list[tuple[str, str, str]]] = {}
     current = None
     for line in DOC.read_text(encoding="utf-8").splitlines():
-        head = re.match(r"## (Header|HELLO|STATE|ENCODER STATE|COMMAND|BYE|REFUSE)\b", line)
+        head = re.match(r"## (Header|HELLO|STATE|ENCODER STATE|COMMAND|TORQUE COMMAND|BYE|REFUSE)\b", line)
         if head:
             current = head.group(1)
             tables[current] = []
@@ -135,7 +135,8 @@ def test_documented_tables_are_the_dtypes(m, n):
     tables = _doc_tables()
     dtypes = {"Header": P.header_dtype(), "HELLO": P.hello_dtype(), "STATE": P.state_dtype(m, n),
               "ENCODER STATE": P.encoder_state_dtype(m, n),
-              "COMMAND": P.command_dtype(n), "BYE": P.bye_dtype(), "REFUSE": P.refuse_dtype()}
+              "COMMAND": P.command_dtype(n), "TORQUE COMMAND": P.torque_command_dtype(n), "BYE": P.bye_dtype(),
+              "REFUSE": P.refuse_dtype()}
     for kind, dt in dtypes.items():
         rows = tables[kind]
         documented = {}
@@ -157,6 +158,13 @@ def test_worked_example_in_the_document():
     data = P.encode(msg)
     assert data[:16] == h("43 44 50 52 02 00 03 00 04 00 70 00 07 00 00 00")
     assert data[16:48] == h(F[0.5] + "03 00 00 00 06 00 00 00" + F[1e-4] + "01 00 00 00 00 00 00 00")
+    # the same for torque winches, 0.25 N m on every motor (version 4)
+    torque = P.encode(P.CommandMessage(7, 0.5, 3, 6, 1e-4, "torque", 0, np.array([1.0, 2.0, 3.0, 4.0]),
+                                       np.full(4, math.nan), np.full(4, 0.25)))
+    assert torque[:16] == h("43 44 50 52 04 00 03 00 04 00 70 00 07 00 00 00")
+    assert torque[16:48] == h(F[0.5] + "03 00 00 00 06 00 00 00" + F[1e-4] + "02 00 00 00 00 00 00 00")
+    assert torque[48:80] == data[48:80] and torque[80:] == h(F[0.25] * 4)
+    assert "`43 44 50 52 04 00 03 00 04 00 70 00 07 00 00 00`" in text and "`02 00 00 00 00 00 00 00`" in text
 
 
 @pytest.mark.parametrize("data,reason", [

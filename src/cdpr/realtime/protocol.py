@@ -275,7 +275,7 @@ class LinkCounters:
 @dataclass(frozen=True)
 class Hello:
     """Controller -> plant: open a session for a robot of ``m`` coordinates and ``n`` cables,
-    at ``control_period`` s, with winches in ``winch_mode`` (``force`` | ``length``), whose
+    at ``control_period`` s, with winches in ``winch_mode`` (``force`` | ``length`` | ``torque``), whose
     states carry what ``sensing`` says (``pose``: the true pose, :class:`State`;
     ``encoders``: the encoder counts, :class:`EncoderState`).
 
