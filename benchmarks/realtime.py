@@ -1,10 +1,13 @@
 """Benchmark of the two-process loop: 10 s at 1 kHz, controller and plant over loopback UDP.
 
-Run: ``python benchmarks/realtime.py [--seconds 10] [--plant own|mujoco] [--no-realtime]``.
+Run: ``python benchmarks/realtime.py [--seconds 10] [--plant own|mujoco] [--winch-mode length|torque]
+[--no-realtime]``.
 
 Starts ``cdpr serve-plant`` and ``cdpr control`` as two processes (SCHED_FIFO and CPU
 pinning when allowed, unless ``--no-realtime``) on the paper's planar robot with LBSC,
-length winches and the paper's disturbance, on a 5 cm circle so that the run can last
+length winches (``--winch-mode torque``: the robot with its winch drivetrains,
+paper_planar_winches, in torque mode, the commands carrying the motor torques: protocol
+version 4) and the paper's disturbance, on a 5 cm circle so that the run can last
 10 s, and prints what the controller recorded: period error, compute time, round trip
 (median, p99, max) and deadline misses, with the plant's counters, the load average
 before the run and what each process said about its scheduling. Goals (the issue's):
@@ -26,11 +29,11 @@ from pathlib import Path
 
 CASE = """name: realtime_bench
 title: Real-time benchmark (paper's robot, LBSC, disturbance, circle)
-robot: paper_planar
+robot: %(robot)s
 trajectory: {type: circle, center: [0.5, 0.5, 0.0], radius: 0.05, period: 5.0, axes: [0, 1]}
 duration: %(seconds)s
 control_period: 0.001
-plant: {type: %(plant)s, step: 0.0001, winch_mode: length}
+plant: {type: %(plant)s, step: 0.0001, winch_mode: %(winch_mode)s}
 controller:
   kp: [100.0, 100.0, 100.0]
   kd: [20.0, 20.0, 20.0]
@@ -49,6 +52,8 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seconds", type=float, default=10.0)
     ap.add_argument("--plant", choices=["own", "mujoco"], default="own")
+    ap.add_argument("--winch-mode", choices=["length", "torque"], default="length",
+                    help="torque: paper_planar_winches, motor torques in the commands")
     ap.add_argument("--no-realtime", action="store_true", help="normal scheduling for both processes")
     ap.add_argument("--spin-us", type=float, default=150.0)
     args = ap.parse_args()
@@ -56,7 +61,9 @@ def main() -> None:
     spin = ["--spin-us", str(args.spin_us)]
     with tempfile.TemporaryDirectory() as tmp:
         case = Path(tmp) / "realtime_bench.yaml"
-        case.write_text(CASE % {"seconds": args.seconds, "plant": args.plant})
+        robot = "paper_planar_winches" if args.winch_mode == "torque" else "paper_planar"
+        case.write_text(CASE % {"seconds": args.seconds, "plant": args.plant, "robot": robot,
+                                "winch_mode": args.winch_mode})
         load = os.getloadavg()
         plant = cdpr("serve-plant", str(case), "--port", "0", "--wait", "300", "--out", tmp, *rt, *spin)
         assert plant.stdout is not None
@@ -82,7 +89,8 @@ def main() -> None:
         meta = json.loads((Path(tmp) / "realtime_bench.json").read_text())["metadata"]["realtime"]
     t = meta["timing"]
     pe, cp, rtt = t["period_error_us"], t["compute_us"], t["rtt_us"]
-    print(f"two processes on loopback, {args.seconds:g} s at 1 kHz, {args.plant} plant, LBSC, length winches; "
+    print(f"two processes on loopback, {args.seconds:g} s at 1 kHz, {args.plant} plant, LBSC, {args.winch_mode} "
+          f"winches; "
           f"{os.cpu_count()} CPUs, load average before the run {load[0]:.2f} (1 min), "
           f"controller process {wall:.1f} s wall")
     print("scheduling: controller: " + "; ".join(meta["scheduling"]))
