@@ -42,8 +42,8 @@ Faults.  No command for ``timeout`` s: the plant applies its safe command (``hol
 last command — rest lengths in ``length`` mode, tensions in ``force`` mode, motor torques in
 ``torque`` mode; or a named safe tension, in ``length`` mode as rest lengths
 ``l_i(X) - t / k_i`` at the pose where it engages, in ``torque`` mode as the motor torques
-``(r_i / G_i) t`` that hold it statically), says so on stderr, sets the SAFE flag in every later state and ignores the
-controller from then on (latched); it ends the session ``safe_hold`` s later.  A plant
+``(r_i / G_i) t`` that hold it statically), says so on stderr, sets the SAFE flag in every
+later state and ignores the controller from then on (latched); it ends the session ``safe_hold`` s later.  A plant
 that diverges sends one state with DIVERGED and ENDED and ends.  A malformed datagram is
 counted and dropped.  A BYE from the peer ends the session.
 
