@@ -467,3 +467,66 @@ def test_commanded_minimum_leaves_out_a_broken_cable():
     res.commanded[4:, 1] = 0.0
     res.metadata["events"] = [{"time": float(res.time[4]), "cable": 1, "kind": "cable_break"}]
     assert case_metrics(res, (0.0, float(res.time[-1])))["min_commanded_tension_n"] == 12.0
+
+
+# --- issue 21: the torque winches' log (docs/winches.md, "In the log") ---------------------------
+def winch_result(k: int = 6) -> SimulationResult:
+    """:func:`small_result` with a winch log (motor angles, speeds, commanded and applied torques)."""
+    import dataclasses
+
+    rng = np.random.default_rng(21)
+    n = 4
+    return dataclasses.replace(small_result(k), winch_angle=rng.normal(size=(k, n)) * 10,
+                               winch_speed=rng.normal(size=(k, n)) * 50, winch_torque=rng.normal(size=(k, n)) * 0.1,
+                               winch_torque_applied=rng.normal(size=(k, n)) * 0.1)
+
+
+def test_a_torque_runs_winch_log_round_trips(tmp_path):
+    res = run_case(load_case("tracking_torque"), duration=0.05)
+    assert res.has_winch_log and res.winch_angle.shape == (50, 4)
+    res.save(tmp_path)
+    back = SimulationResult.load(tmp_path)
+    assert back.has_winch_log
+    for f in ("winch_angle", "winch_speed", "winch_torque", "winch_torque_applied", "pose", "actual"):
+        assert np.array_equal(getattr(back, f), getattr(res, f)), f
+    assert json.loads((tmp_path / "tracking_torque.json").read_text())["winches"] is True
+    header = (tmp_path / "tracking_torque.csv").read_text().splitlines()[0].split(",")
+    assert header[-16:] == ([f"theta{i}" for i in range(1, 5)] + [f"omega{i}" for i in range(1, 5)]
+                            + [f"tau{i}" for i in range(1, 5)] + [f"tau{i}_applied" for i in range(1, 5)])
+    # a run of another winch mode has no winch log, and its file says so
+    force = run_case(load_case("tracking_torque"), duration=0.02, winch_mode="force")
+    assert not force.has_winch_log and force.winch_torque is None
+    force.save(tmp_path / "f")
+    assert not SimulationResult.load(tmp_path / "f").has_winch_log
+
+
+@pytest.mark.parametrize("column", ["theta1", "omega3", "tau2", "tau4_applied"])
+@pytest.mark.parametrize("value", ["nan", "inf", "x"])
+def test_a_malformed_winch_column_is_refused_by_name(tmp_path, column, value):
+    winch_result().save(tmp_path, "run")
+    set_cell(tmp_path, "run", 2, column, value)
+    with pytest.raises(ValueError, match=f"run.csv: data row 2, column '{column}'"):
+        SimulationResult.load(tmp_path, "run")
+
+
+def test_the_winches_field_is_checked(tmp_path):
+    winch_result().save(tmp_path, "run")
+    for value, match in (("yes", r"run\.json: field 'winches': expected true or false"),
+                         (1, r"run\.json: field 'winches': expected true or false"),
+                         (False, r"run\.csv: the columns .*unexpected \['theta1'")):
+        rewrite(tmp_path, "run", meta_change=lambda m, v=value: m.update(winches=v))
+        with pytest.raises(ValueError, match=match):
+            SimulationResult.load(tmp_path, "run")
+    # a result without the winch log whose file claims one: the columns are missing
+    small_result().save(tmp_path / "p", "run")
+    rewrite(tmp_path / "p", "run", meta_change=lambda m: m.update(winches=True))
+    with pytest.raises(ValueError, match=r"run\.csv: the columns .*missing \['theta1'"):
+        SimulationResult.load(tmp_path / "p", "run")
+    # saving refuses a winch log of the wrong shape or one with an array left out
+    import dataclasses
+
+    bad = dataclasses.replace(winch_result(), winch_speed=np.zeros((6, 3)))
+    with pytest.raises(ValueError, match="winches' arrays"):
+        bad.save(tmp_path / "q", "run")
+    with pytest.raises(ValueError, match="winches' arrays"):
+        dataclasses.replace(winch_result(), winch_torque_applied=None).save(tmp_path / "q", "run")

@@ -469,3 +469,96 @@ def test_the_udp_path_refuses_torque_winches():
         make_served_plant(plant_spec("tracking_torque"))
     with pytest.raises(protocol.ProtocolError, match="unknown winch mode code 2"):
         protocol._winch(2)
+
+
+# --- the winches in the log (docs/winches.md, "In the log") ------------------------------------
+
+@pytest.fixture(scope="module")
+def limited_run():
+    """tracking_torque on drives the run pushes to their limits: torque_max 0.02 N m (8 N of
+    tension) and speed_max 60 rad/s (the case asks for up to 115 rad/s), inertia 5e-6 kg m^2
+    (so that the 0.1 ms plant step resolves the steeper friction and limiter slopes)."""
+    case = load_case("tracking_torque")
+    r = winch_robot(speed_max=60.0, torque_max=0.02, inertia=5e-6)
+    ctrl = FeedbackLinearizationController(r, case.trajectory, case.kp, case.kd, winch_mode="torque")
+    plant = OwnPlant(r, "torque", case.plant_step)
+    return r, simulate(ctrl, plant, 1.0, case.control_period, initial_pose=case.initial_pose)
+
+
+def test_logged_torques_never_exceed_torque_max_and_speeds_stay_within_the_band(limited_run):
+    """The applied torque is the command saturated at torque_max (the command exceeds it on
+    some steps) and derated by the speed limiter; the speed goes past speed_max by at most the
+    limiter's band (docs/winches.md: beyond the limit the drive brakes with up to torque_max,
+    a load weaker than that cannot drive it further)."""
+    from cdpr.winches import SPEED_BAND_FRACTION
+
+    r, res = limited_run
+    assert res.completed, res.message
+    tmax, wmax = r.winches[0, 5], r.winches[0, 6]
+    assert np.all(np.abs(res.winch_torque_applied) <= tmax * (1 + 1e-12))
+    band = SPEED_BAND_FRACTION * wmax
+    speed = np.abs(res.winch_speed)
+    over = np.abs(res.winch_torque) > tmax
+    saturated = over & (speed < wmax - band)  # below the limiter's band: the command clipped at torque_max
+    assert saturated.sum() >= 20  # the saturation was exercised (measured: 35 cable-steps)
+    np.testing.assert_array_equal(res.winch_torque_applied[saturated], np.sign(res.winch_torque[saturated]) * tmax)
+    assert speed.max() <= wmax + band, speed.max()
+    assert speed.max() > wmax - band  # the limiter was reached
+    free = (speed < wmax - band) & ~over  # far from the limits the drive gives the command
+    np.testing.assert_array_equal(res.winch_torque_applied[free], res.winch_torque[free])
+    derated = (speed > wmax - band) & (np.sign(res.winch_speed) == np.sign(res.winch_torque))
+    assert np.any(np.abs(res.winch_torque_applied[derated]) < np.abs(res.winch_torque[derated]))
+
+
+def test_the_logged_winch_state_is_the_plants(limited_run):
+    """Against the plant's definitions: the actual tensions of every step follow from the logged
+    motor angles (rest length ``l(x0) - t_min / k - (r / G) theta``, pull-only spring), and the
+    angle's increments are the integral of the logged speed (trapezoid, 1 ms steps)."""
+    r, res = limited_run
+    w = r.winches
+    zero = r.cable_lengths(res.pose[0]) - r.tension_min / r.cable_stiffness
+    rest = zero[None, :] - (w[:, 0] / w[:, 1])[None, :] * res.winch_angle
+    t = r.cable_stiffness * np.maximum(r.cable_lengths(res.pose) - rest, 0.0)
+    np.testing.assert_allclose(res.actual, t, rtol=0, atol=1e-9)
+    np.testing.assert_array_equal(res.winch_angle[0], 0.0)
+    dt = np.diff(res.time)[:, None]
+    trapezoid = 0.5 * dt * (res.winch_speed[1:] + res.winch_speed[:-1])
+    scale = np.abs(np.diff(res.winch_angle, axis=0)).max()
+    assert np.abs(np.diff(res.winch_angle, axis=0) - trapezoid).max() < 0.05 * scale
+
+
+def test_both_plants_and_both_loops_log_the_winches_alike():
+    """The compiled loop, the step-by-step loop and MuJoCo (step by step) give the same winch log
+    on 0.2 s of tracking_torque (the loops bit for bit where the compiled and the Python loop run
+    the same kernels, MuJoCo to its agreement with the own plant)."""
+    case = load_case("tracking_torque")
+    runs = []
+    for kind, compiled in (("own", True), ("own", False), ("mujoco", False)):
+        ctrl = FeedbackLinearizationController(case.robot, case.trajectory, case.kp, case.kd, winch_mode="torque")
+        plant = make_plant(kind, case.robot, "torque", case.plant_step)
+        runs.append(simulate(ctrl, plant, 0.2, case.control_period, initial_pose=case.initial_pose,
+                             compiled=compiled))
+    fields = ("winch_angle", "winch_speed", "winch_torque", "winch_torque_applied")
+    for f in fields:
+        np.testing.assert_allclose(getattr(runs[0], f), getattr(runs[1], f), rtol=1e-9, atol=1e-9, err_msg=f)
+        np.testing.assert_allclose(getattr(runs[0], f), getattr(runs[2], f), rtol=0, atol=1e-6, err_msg=f)
+    assert np.abs(runs[2].winch_speed).max() > 10.0  # the motors turned
+
+
+def test_plot_winches_draws_the_drives_and_refuses_a_run_without_them(limited_run, tmp_path):
+    import matplotlib.pyplot as plt
+
+    from cdpr.plotting import save_png
+
+    r, res = limited_run
+    fig = res.plot_winches(title="limited drives")
+    assert len(fig.axes) == 3  # r.winches are known: torques, speeds, cable paid out
+    assert any("torque_max 0.02" in t.get_text() for t in fig.axes[0].get_legend().get_texts())
+    save_png(fig, tmp_path / "w.png")
+    assert (tmp_path / "w.png").stat().st_size > 10_000
+    bare = dataclasses.replace(res, robot=None, plant_robot=None)
+    fig = bare.plot_winches()
+    assert len(fig.axes) == 2  # without the drivetrains: no limits, no cable paid out
+    plt.close(fig)
+    with pytest.raises(ValueError, match="no winch log"):
+        dataclasses.replace(res, winch_angle=None).plot_winches()

@@ -5,6 +5,8 @@ error the reproduction compares, in mm) and the orientation error (rad) on separ
 commanded and actual (plant) cable tensions side by side, and the eigenvalue extremes of
 ``sym(K)`` with the LBSC bound.  The disturbance window is shaded on every time axis.
 :func:`plot_sweep` draws the LBSC bound sweep with the paper's two peak errors marked.
+:func:`plot_winches` draws a ``torque`` winch run's drives: commanded and applied motor
+torques against ``torque_max``, motor speeds against ``speed_max`` and the cable paid out.
 A run is read through :class:`cdpr._run_log.RunLog` (a :class:`cdpr.sim.SimulationResult`
 is one): this module imports nothing of ``sim``, so that ``SimulationResult.plot`` calls it
 with no import circle.
@@ -26,7 +28,7 @@ if TYPE_CHECKING:
 
     from ._run_log import RunLog
 
-__all__ = ["plot_result", "plot_sweep", "save_png"]
+__all__ = ["plot_result", "plot_sweep", "plot_winches", "save_png"]
 
 
 def save_png(fig: "Figure", path: Any, dpi: int = 110) -> None:
@@ -240,6 +242,80 @@ def plot_result(
         ax.set_ylabel(f"eigenvalue of sym(K) [{unit}]")
         ax.set_title(f"{letters['eig']} stiffness eigenvalues of sym(K)" + ("" if unit == "N/m" else ", unweighted"))
         ax.legend(fontsize=8, loc="best")
+    if title:
+        fig.suptitle(title)
+    return fig
+
+
+def plot_winches(res: Any, title: str | None = None, winches: Any = None) -> "Figure":
+    """The drives of a ``torque`` winch run (docs/winches.md, "In the log"): (a) the motor
+    torque each controller step commanded (dashed) and the one the drive applied (solid, after
+    saturation and the speed limiter), N m, with ``+-torque_max``; (b) the motor speeds rad/s
+    with ``+-speed_max`` and the speed limiter's band below it; (c) the cable each drum paid
+    out since the start, ``-(r / G) theta`` mm.  ``res`` a result with the winch log
+    (:attr:`cdpr.sim.SimulationResult.winch_angle` ...; ``ValueError`` without one);
+    ``winches`` (n, 8) the drivetrains (default: the result's plant robot's, else its robot's;
+    without any, the limits and (c) are left out)."""
+    from .winches import speed_band
+
+    if getattr(res, "winch_angle", None) is None:
+        raise ValueError("the result has no winch log: only a torque winch run has one (docs/winches.md)")
+    if len(res.time) == 0:
+        raise ValueError("the result has no steps: nothing to plot")
+    if winches is None:
+        robot = getattr(res, "plant_robot", None) or getattr(res, "robot", None)
+        winches = None if robot is None else robot.winches
+    w = None if winches is None else np.asarray(winches, dtype=float)
+    t = np.asarray(res.time)
+    n = res.winch_angle.shape[1]
+    fig, axes = plt.subplots(1, 3 if w is not None else 2, figsize=(14.5 if w is not None else 10.5, 4.2),
+                             constrained_layout=True)
+    ax = axes[0]
+    for i in range(n):
+        ax.plot(t, res.winch_torque_applied[:, i], color=f"C{i % 10}", lw=1.1, label=f"tau{i + 1} applied")
+        ax.plot(t, res.winch_torque[:, i], color=f"C{i % 10}", lw=0.8, ls="--", label=f"tau{i + 1} commanded")
+    if w is not None:
+        top = max(float(np.max(np.abs(res.winch_torque_applied))), float(np.max(np.abs(res.winch_torque))))
+        for lim in np.unique(w[:, 5]):
+            if top > 0.3 * lim:  # the limits where the torques come near them (else they flatten the curves)
+                ax.axhline(lim, color="k", lw=1.0, ls=":", label=f"torque_max {lim:g} N m")
+                ax.axhline(-lim, color="k", lw=1.0, ls=":", label="_nolegend_")
+            else:
+                ax.plot([], [], " ", label=f"torque_max {lim:g} N m (off scale)")
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("motor torque [N m]")
+    ax.set_title("(a) motor torques, commanded and applied")
+    _headroom(ax, 0.5)
+    ax.legend(fontsize=7, ncol=2, loc="upper right")
+    ax = axes[1]
+    for i in range(n):
+        ax.plot(t, res.winch_speed[:, i], color=f"C{i % 10}", lw=1.0, label=f"omega{i + 1}")
+    if w is not None:
+        top = float(np.max(np.abs(res.winch_speed))) if res.winch_speed.size else 0.0
+        for lim, band in zip(np.unique(w[:, 6]), speed_band(np.unique(w[:, 6]))):
+            if top > 0.3 * lim:  # the limits where the speeds come near them (else they flatten the curves)
+                ax.axhspan(lim - band, lim, color="0.85", lw=0, zorder=0, label=f"limiter band below {lim:g} rad/s")
+                ax.axhspan(-lim, -lim + band, color="0.85", lw=0, zorder=0, label="_nolegend_")
+                ax.axhline(lim, color="k", lw=1.0, ls=":", label=f"speed_max {lim:g} rad/s")
+                ax.axhline(-lim, color="k", lw=1.0, ls=":", label="_nolegend_")
+            else:
+                ax.plot([], [], " ", label=f"speed_max {lim:g} rad/s (off scale)")
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("motor speed [rad/s] (+ reels in)")
+    ax.set_title("(b) motor speeds")
+    _headroom(ax, 0.4)
+    ax.legend(fontsize=7, ncol=2, loc="upper right")
+    if w is not None:
+        ax = axes[2]
+        paid = -(w[:, 0] / w[:, 1])[None, :] * (res.winch_angle - res.winch_angle[:1])
+        for i in range(n):
+            ax.plot(t, paid[:, i] * 1e3, color=f"C{i % 10}", lw=1.0, label=f"cable {i + 1}")
+        ax.axhline(0.0, color="0.5", lw=0.5, zorder=1)
+        ax.set_xlabel("t [s]")
+        ax.set_ylabel("paid out since the start [mm]")
+        ax.set_title("(c) cable paid out by the drums, -(r/G) theta")
+        _headroom(ax, 0.3)
+        ax.legend(fontsize=7, ncol=2, loc="upper right")
     if title:
         fig.suptitle(title)
     return fig

@@ -18,13 +18,16 @@ from .._linalg import copy_segment
 from .._model import OPTIMAL, PLANT_ESCAPED, PLANT_NAN, PLANT_OK, WINCH_FORCE, WINCH_TORQUE
 from ..control._estimation_kernels import estimate_step, move_pose
 from ..control._step_kernels import control_step_1d, winch_torques
-from ._plant_kernels import advance_checked, state_coords, state_tensions
+from ._plant_kernels import advance_checked, platform_size, state_coords, state_tensions
 from ._sensor_kernels import encoder_counts_at
 
 
 class LoopLog(NamedTuple):
     """Per-step log arrays filled in place: ``poses``, ``twists`` (steps, m); ``commanded``,
-    ``actual`` tensions (steps, n) N; ``lam_min``, ``lam_max`` of sym K (steps,)."""
+    ``actual`` tensions (steps, n) N; ``lam_min``, ``lam_max`` of sym K (steps,); torque mode
+    (:func:`log_winches`): the motors' ``winch_angle`` rad and ``winch_speed`` rad/s at the
+    step's start and the commanded ``winch_torque`` N m (steps, n) (other modes: (0, n), not
+    written)."""
 
     poses: np.ndarray
     twists: np.ndarray
@@ -32,6 +35,9 @@ class LoopLog(NamedTuple):
     actual: np.ndarray
     lam_min: np.ndarray
     lam_max: np.ndarray
+    winch_angle: np.ndarray
+    winch_speed: np.ndarray
+    winch_torque: np.ndarray
 
 
 class EstimateLog(NamedTuple):
@@ -63,6 +69,21 @@ def held_command(model, params, mode, x, v, ref, t, Ld, cmd):
         for i in range(n):
             out[i] = Ld[i] - t[i] / model.stiffness[i]
     return out
+
+
+@njit(cache=True)
+def log_winches(model, mode, log, s, y, cmd):
+    """Torque mode: the motors' angles and speeds of the state ``y`` (the start of step ``s``)
+    and the commanded torques (the first n entries of ``cmd``) into row ``s`` of the log's
+    winch arrays; nothing in the other modes."""
+    if mode != WINCH_TORQUE:
+        return
+    n = model.anchors.shape[0]
+    off = platform_size(model.motion)
+    for i in range(n):
+        log.winch_angle[s, i] = y[off + i]
+        log.winch_speed[s, i] = y[off + n + i]
+        log.winch_torque[s, i] = cmd[i]
 
 
 def _closed_loop_1d(step, advance, model, params, mode, h, max_len, y0, k0, k1, refs, wext, log, prevN, cmd0):
@@ -104,6 +125,7 @@ def _closed_loop_1d(step, advance, model, params, mode, h, max_len, y0, k0, k1, 
         log.lam_min[s] = lo
         log.lam_max[s] = hi
         cmd = held_command(model, params, mode, x, v, refs[s], t, Ld, cmd)
+        log_winches(model, mode, log, s, y, cmd)
         y, finite, _, longest = advance(model, mode, cmd, wext[s - k0], y, h)
         if not finite:
             return s + 1, y, N, cmd, OPTIMAL, PLANT_NAN
@@ -172,6 +194,7 @@ def _closed_loop_encoders_1d(step, advance, estimate, model, params, eparams, es
         log.lam_min[s] = lo
         log.lam_max[s] = hi
         cmd = held_command(model, params, mode, estate.pose, estate.twist, refs[s], t, Ld, cmd)
+        log_winches(model, mode, log, s, y, cmd)
         y, finite, _, longest = advance(model, mode, cmd, wext[s - k0], y, h)
         if not finite:
             return s + 1, y, N, cmd, OPTIMAL, PLANT_NAN

@@ -5,7 +5,9 @@ manifest of the CSV: SHA-256, rows, columns) and, when the result knows its robo
 ``<name>.robot.yaml`` (the robot file, its SHA-256 in the manifest too) and, when the plant
 ran a robot of its own (a case's ``plant.robot``), ``<name>.plant-robot.yaml`` (likewise).
 A run under encoder sensing (docs/sensing.md) has the estimate's columns after the others
-(``<c>_est``, ``v_<c>_est``, ``fk_status``) and ``"estimated": true`` in the JSON.
+(``<c>_est``, ``v_<c>_est``, ``fk_status``) and ``"estimated": true`` in the JSON; a run of
+``torque`` winches (docs/winches.md) the winches' columns after those (``theta<i>``,
+``omega<i>``, ``tau<i>``, ``tau<i>_applied``) and ``"winches": true``.
 The robot files are written first, then the CSV and the JSON are written in full to temporary
 files and renamed into place together; :meth:`SimulationResult.load` checks the set whole.
 
@@ -124,6 +126,22 @@ class SimulationResult:
     estimated_pose: NDArray[np.float64] | None = None
     estimated_twist: NDArray[np.float64] | None = None
     estimation_status: NDArray[np.int64] | None = None
+    #: in ``torque`` winch mode (docs/winches.md, "In the log"): each motor's angle (k, n) rad and
+    #: speed (k, n) rad/s at the start of the step (motor side, positive reeling in; the angle is 0
+    #: where the plant was reset), the motor torque the controller commanded at the step (k, n)
+    #: N m, and the torque the drive applied at the step's start (k, n) N m: the command the plant
+    #: held (a locked winch's kept torque, 0 for a broken cable) saturated at ``torque_max`` and
+    #: derated by the speed limiter at that speed (:func:`cdpr.winches.motor_torque`); None in the
+    #: other modes
+    winch_angle: NDArray[np.float64] | None = None
+    winch_speed: NDArray[np.float64] | None = None
+    winch_torque: NDArray[np.float64] | None = None
+    winch_torque_applied: NDArray[np.float64] | None = None
+
+    @property
+    def has_winch_log(self) -> bool:
+        """Whether the log holds the winches' states (a ``torque`` winch run: :attr:`winch_angle`)."""
+        return self.winch_angle is not None
 
     @property
     def coordinate_names(self) -> list[str]:
@@ -198,7 +216,7 @@ class SimulationResult:
 
     # --- files -----------------------------------------------------------------
     def _columns(self) -> tuple[list[str], NDArray]:
-        cols = _column_names(self.motion, len(self.cable_names), self.estimated)
+        cols = _column_names(self.motion, len(self.cable_names), self.estimated, self.has_winch_log)
         parts = [self.time, self.pose, self.reference, self.commanded, self.error, self.twist, self.actual,
                  self.slack.astype(float), self.lam_min, self.lam_max, self.status.astype(float)]
         if self.estimated_pose is not None:
@@ -209,6 +227,14 @@ class SimulationResult:
                 raise ValueError(f"the estimate's arrays must be (k, m), (k, m) and (k,) with k = {k}, m = {m}; got "
                                  f"shapes {[None if a is None else np.shape(a) for a in (pose, twist, codes)]}")
             parts += [pose, twist, np.asarray(codes, dtype=float)]
+        if self.has_winch_log:
+            k, n = len(self.time), len(self.cable_names)
+            arrays = [self.winch_angle, self.winch_speed, self.winch_torque, self.winch_torque_applied]
+            if any(a is None or np.shape(a) != (k, n) for a in arrays):
+                raise ValueError(f"the winches' arrays (winch_angle, winch_speed, winch_torque, winch_torque_applied) "
+                                 f"must all be (k, n) with k = {k}, n = {n}; got shapes "
+                                 f"{[None if a is None else np.shape(a) for a in arrays]}")
+            parts += [np.asarray(a, dtype=float) for a in arrays]
         data = np.column_stack(parts)
         return cols, data
 
@@ -248,6 +274,7 @@ class SimulationResult:
         meta: dict[str, Any] = {
             "format": _FORMAT, "version": _VERSION, "motion": self.motion, "cable_names": list(self.cable_names),
             "completed": bool(self.completed), "message": self.message, "messages": kept, "estimated": self.estimated,
+            "winches": self.has_winch_log,
             "metadata": self.metadata,
             "csv": {"file": f"{name}.csv", "sha256": hashlib.sha256(csv_bytes).hexdigest(),
                     "rows": int(data.shape[0]), "columns": cols}}
@@ -300,7 +327,7 @@ class SimulationResult:
         json_path, csv_path = folder / f"{name}.json", folder / f"{name}.csv"
         meta = _read_meta(json_path)
         manifest = meta["csv"]
-        expected = _column_names(meta["motion"], len(meta["cable_names"]), meta["estimated"])
+        expected = _column_names(meta["motion"], len(meta["cable_names"]), meta["estimated"], meta["winches"])
         data = _read_rows(csv_path, json_path.name, expected, manifest)
         col = {h: i for i, h in enumerate(expected)}
         names = _COORDS[meta["motion"]]
@@ -311,6 +338,9 @@ class SimulationResult:
 
         robot = _read_robot(folder, json_path, meta, "robot") if "robot" in meta else None
         plant_robot = _read_robot(folder, json_path, meta, "plant_robot") if "plant_robot" in meta else None
+        winches: dict[str, Any] = {}
+        if meta["winches"]:
+            winches = {f: pick([c.format(i + 1) for i in range(n)]) for f, c in _WINCH_COLUMNS}
         return cls(
             motion=meta["motion"], cable_names=meta["cable_names"], time=data[:, col["t"]],
             pose=pick(names), reference=pick([f"{c}_ref" for c in names]), error=pick([f"e_{c}" for c in names]),
@@ -324,6 +354,7 @@ class SimulationResult:
             estimated_pose=pick([f"{c}_est" for c in names]) if meta["estimated"] else None,
             estimated_twist=pick([f"v_{c}_est" for c in names]) if meta["estimated"] else None,
             estimation_status=data[:, col["fk_status"]].astype(np.int64) if meta["estimated"] else None,
+            **winches,
         )
 
     def plot(self, title: str | None = None, stiffness: bool = True):
@@ -331,6 +362,14 @@ class SimulationResult:
         from ..plotting import plot_result
 
         return plot_result(self, title=title, stiffness=stiffness)
+
+    def plot_winches(self, title: str | None = None):
+        """A ``torque`` winch run's drives: torques (commanded, applied) against ``torque_max``,
+        speeds against ``speed_max``, cable paid out (:func:`cdpr.plotting.plot_winches`);
+        ``ValueError`` for a run without the winch log."""
+        from ..plotting import plot_winches
+
+        return plot_winches(self, title=title)
 
     def animate(self, path: str | Path, robot: Any = None, **options: Any) -> Any:
         """Write an ``.mp4`` or ``.gif`` animation of the run (:func:`cdpr.animation.animate_result`).
@@ -353,9 +392,16 @@ ROBOT_SUFFIX = ".robot.yaml"
 PLANT_ROBOT_SUFFIX = ".plant-robot.yaml"
 
 
-def _column_names(motion: str, n: int, estimated: bool = False) -> list[str]:
+#: the winches' arrays of a result and their CSV columns (``{}`` the cable's number from 1)
+_WINCH_COLUMNS = (("winch_angle", "theta{}"), ("winch_speed", "omega{}"), ("winch_torque", "tau{}"),
+                  ("winch_torque_applied", "tau{}_applied"))
+
+
+def _column_names(motion: str, n: int, estimated: bool = False, winches: bool = False) -> list[str]:
     """The CSV columns of a result of ``motion`` with ``n`` cables, in order (``estimated``: with
-    the estimate's columns ``<c>_est``, ``v_<c>_est`` and ``fk_status`` at the end)."""
+    the estimate's columns ``<c>_est``, ``v_<c>_est`` and ``fk_status`` at the end; ``winches``:
+    then the torque winches' ``theta<i>`` rad, ``omega<i>`` rad/s, ``tau<i>`` and
+    ``tau<i>_applied`` N m)."""
     names = _COORDS[motion]
     cols = (["t"] + names + [f"{c}_ref" for c in names] + [f"t{i + 1}" for i in range(n)]
             + [f"e_{c}" for c in names] + [f"v_{c}" for c in names]
@@ -363,6 +409,8 @@ def _column_names(motion: str, n: int, estimated: bool = False) -> list[str]:
             + ["lam_min", "lam_max", "status"])
     if estimated:
         cols += [f"{c}_est" for c in names] + [f"v_{c}_est" for c in names] + ["fk_status"]
+    if winches:
+        cols += [c.format(i + 1) for _, c in _WINCH_COLUMNS for i in range(n)]
     return cols
 
 
@@ -459,6 +507,9 @@ def _read_meta(path: Path) -> dict[str, Any]:
     meta.setdefault("estimated", False)  # written since encoder sensing; a file before it has no estimate
     if not isinstance(meta["estimated"], bool):
         raise bad("estimated", "true or false (whether the log holds the controller's estimate)")
+    meta.setdefault("winches", False)  # written since the winch log; a file before it has none
+    if not isinstance(meta["winches"], bool):
+        raise bad("winches", "true or false (whether the log holds the torque winches' states)")
     _check_events(path, meta["metadata"].get("events"), len(names))
     man = meta["csv"]
     if (not isinstance(man, dict) or not isinstance(man.get("sha256"), str)

@@ -34,6 +34,8 @@ _LOG_FIELDS = ("time", "pose", "reference", "error", "twist", "commanded", "actu
                "status")
 #: the per-step arrays of a SimulationResult under encoder sensing (None under pose sensing)
 _ESTIMATE_FIELDS = ("estimated_pose", "estimated_twist", "estimation_status")
+#: the per-step arrays of a SimulationResult in torque winch mode (None in the others)
+_WINCH_FIELDS = ("winch_angle", "winch_speed", "winch_torque", "winch_torque_applied")
 #: control steps the compiled loop runs per call (bounds the memory of its disturbance samples)
 CHUNK_STEPS = 20000
 #: the fewest control steps of a compiled call while progress is shown (a call from Python
@@ -352,8 +354,36 @@ def _joined(parts: list[SimulationResult]) -> SimulationResult:
 
 
 def _log_fields(res: SimulationResult) -> tuple[str, ...]:
-    """The per-step arrays of ``res``: :data:`_LOG_FIELDS`, and the estimate's with one."""
-    return _LOG_FIELDS + (_ESTIMATE_FIELDS if res.estimated_pose is not None else ())
+    """The per-step arrays of ``res``: :data:`_LOG_FIELDS`, the estimate's with one, the winches'
+    in torque mode."""
+    return (_LOG_FIELDS + (_ESTIMATE_FIELDS if res.estimated_pose is not None else ())
+            + (_WINCH_FIELDS if res.has_winch_log else ()))
+
+
+def winch_log(robot: CableRobot, angle, speed, commanded, held) -> dict[str, np.ndarray]:
+    """The winch arrays of a :class:`SimulationResult` (torque mode; each (k, n)): the motors'
+    ``angle`` rad and ``speed`` rad/s at the steps' starts, the ``commanded`` torques N m, and
+    the torques the drives applied there: the ``held`` command (the plant's values: a failed
+    cable's replaced) through the drive's saturation and speed limiter,
+    :func:`cdpr.winches.motor_torque` with the plant ``robot``'s ``torque_max`` and ``speed_max``."""
+    from ..winches import motor_torque
+
+    w = robot.winches
+    n = robot.n_cables
+    a, v, c, h = (np.asarray(x, dtype=float).reshape(-1, n) for x in (angle, speed, commanded, held))
+    return dict(winch_angle=a, winch_speed=v, winch_torque=c,
+                winch_torque_applied=motor_torque(h, v, w[:, 5][None, :], w[:, 6][None, :]))
+
+
+def _held_torques(plant: Plant, torques: np.ndarray) -> np.ndarray:
+    """The motor torques (n,) the plant applies for the commanded ``torques``: a locked winch's
+    kept torque, 0 for a broken cable (:meth:`~cdpr.sim.plant.Plant._check_mode`'s rule)."""
+    if not plant.failed_cables:
+        return torques
+    out = np.array(torques, dtype=float)
+    for i, (kind, held) in plant.failed_cables.items():
+        out[i] = held if kind == "winch_lock" else 0.0
+    return out
 
 
 def _simulate_python(controller, plant: Plant, k0: int, steps: int, control_period: float, noise, delay_steps: int,
@@ -365,7 +395,9 @@ def _simulate_python(controller, plant: Plant, k0: int, steps: int, control_peri
     robot = plant.robot
     m, n = robot.dof, robot.n_cables
     buf: deque[MeasuredState] = deque()
-    names = ("time", "pose", "reference", "twist", "commanded", "actual", "est_pose", "est_twist")
+    names = ("time", "pose", "reference", "twist", "commanded", "actual", "est_pose", "est_twist", "angle", "speed",
+             "torque", "held")
+    torque = plant.winch_mode == "torque"
     cols: dict[str, list] = {k: [] for k in names}
     noisy = bool(np.any(noise))  # asked once, not every period
     completed, message = True, "completed"
@@ -406,6 +438,13 @@ def _simulate_python(controller, plant: Plant, k0: int, steps: int, control_peri
         cols["twist"].append(true.twist)
         cols["commanded"].append(cmd.tensions)
         cols["actual"].append(actual)
+        if torque:
+            assert cmd.torques is not None  # a torque-mode controller's command
+            angle, speed = plant.winch_state  # type: ignore[attr-defined]  # both plants have it in torque mode
+            cols["angle"].append(angle)
+            cols["speed"].append(speed)
+            cols["torque"].append(np.array(cmd.torques, dtype=float))
+            cols["held"].append(_held_torques(plant, np.asarray(cmd.torques, dtype=float)))
         try:
             plant.advance(control_period, cmd)
         except PlantDiverged as exc:
@@ -422,6 +461,9 @@ def _simulate_python(controller, plant: Plant, k0: int, steps: int, control_peri
         est = dict(estimated_pose=np.array(cols["est_pose"]).reshape(count, m),
                    estimated_twist=np.array(cols["est_twist"]).reshape(count, m),
                    estimation_status=np.array(sense.estimator.codes[codes0:codes0 + count], dtype=np.int64))
+    if torque:
+        est.update(winch_log(robot, *(np.array(cols[c]).reshape(count, n) for c in ("angle", "speed", "torque",
+                                                                                      "held"))))
     return SimulationResult(
         motion=robot.motion.name, cable_names=list(robot.cable_names),
         time=np.array(cols["time"]), pose=np.array(cols["pose"]).reshape(count, m),
@@ -458,8 +500,10 @@ def _simulate_compiled(controller, plant: OwnPlant, steps: int, period: float, p
         """The disturbance at every RK stage of steps k0 .. k1-1: (k1 - k0, sub, 3, m)."""
         stage = (times[k0:k1, None, None] + offs[None, :, None] + np.array([0.0, 0.5 * h, h])[None, None, :])
         return np.ascontiguousarray(plant.disturbance.at(stage.reshape(-1)).reshape(k1 - k0, sub, 3, m))
+    torque = plant.winch_mode == "torque"
+    rows = steps if torque else 0  # the winch arrays: torque mode only
     log = LoopLog(np.zeros((steps, m)), np.zeros((steps, m)), np.zeros((steps, n)), np.zeros((steps, n)),
-                  np.zeros(steps), np.zeros(steps))
+                  np.zeros(steps), np.zeros(steps), np.zeros((rows, n)), np.zeros((rows, n)), np.zeros((rows, n)))
     status = np.zeros(steps, dtype=np.int64)
     elog = EstimateLog(np.zeros((steps, m)), np.zeros((steps, m)), np.zeros(steps, dtype=np.int64))
     messages: dict[int, str] = {}
@@ -514,6 +558,9 @@ def _simulate_compiled(controller, plant: OwnPlant, steps: int, period: float, p
             controller.previous_tensions = log.commanded[s - 1].copy() if s else None  # the loop's last command
             seen = st if sense is None else MeasuredState(elog.poses[s], elog.twists[s])  # estimated in the kernel
             cmd_obj = controller.step(float(times[s]), seen, compiled=False)
+            if torque:
+                log.winch_angle[s], log.winch_speed[s] = plant.winch_state
+                log.winch_torque[s] = cmd_obj.torques
             status[s] = controller.log.status[before]
             if before in controller.log.messages:
                 messages[s] = controller.log.messages[before]
@@ -534,6 +581,9 @@ def _simulate_compiled(controller, plant: OwnPlant, steps: int, period: float, p
     est: dict[str, Any] = {}
     if sense is not None:
         est = dict(estimated_pose=elog.poses[sl], estimated_twist=elog.twists[sl], estimation_status=elog.codes[sl])
+    if torque:  # no cable has failed in the compiled part: the plant held the commanded torques
+        est.update(winch_log(robot, log.winch_angle[sl], log.winch_speed[sl], log.winch_torque[sl],
+                             log.winch_torque[sl]))
     return SimulationResult(
         motion=robot.motion.name, cable_names=list(robot.cable_names), time=times[sl], pose=log.poses[sl],
         reference=refs[sl, 0], error=err, twist=log.twists[sl], commanded=log.commanded[sl], actual=log.actual[sl],
