@@ -480,3 +480,119 @@ def test_the_resolution_comes_from_the_winches_when_not_given():
     plain["sensing"] = {"type": "encoders"}
     with pytest.raises(CaseFileError, match=r"plain.yaml: field 'sensing.length_resolution': expected a value"):
         case_from_dict(plain, "plain.yaml")
+
+
+# --- torque winches: the encoders count the drums (docs/sensing.md, "Torque winches") --------------
+
+def test_torque_mode_encoders_count_the_drums_rotation():
+    """A drum's encoder counts the motor's rotation: ``floor(-theta counts / 2 pi + 1/2)`` with the
+    encoders zeroed where the plant was reset (at the calibration pose), whatever the platform's
+    pose (the cable's stretch is not counted); the counts are those of the rest lengths."""
+    from cdpr.sim.plant import OwnPlant
+
+    case = load_case("tracking_torque_drums")
+    r = case.robot
+    sensor = EncoderSensor(r, case.sensing, 1e-3, winch_mode="torque")
+    assert sensor.drums and case.sensing.length_resolution == pytest.approx(2 * np.pi * 0.025 / (10 * 4096), 1e-12)
+    plant = OwnPlant(r, "torque", 1e-4)
+    plant.reset(r.home())
+    rng = np.random.default_rng(3)
+    for _ in range(20):
+        theta = rng.uniform(-200.0, 200.0, r.n_cables)
+        plant.winch_state = (theta, np.zeros(r.n_cables))
+        expected = np.floor(-theta * r.winches[:, 7] / (2 * np.pi) + 0.5).astype(np.int64)
+        for pose in (r.home(), r.home() + rng.normal(size=3) * 0.01):  # the platform's pose does not enter
+            assert np.array_equal(sensor.counts(pose, 0, plant.rest_lengths()), expected)
+    with pytest.raises(ValueError, match="rest lengths are needed"):
+        sensor.counts(r.home(), 0)
+    with pytest.raises(ValueError, match=r"length_resolution 1e-05 m: the torque winches' drum encoders count 3\.83"):
+        EncoderSensor(r, dataclasses.replace(case.sensing, length_resolution=1e-5), 1e-3, winch_mode="torque")
+
+
+def test_the_estimator_adds_the_stretch_of_its_tension_estimate():
+    """From drum counts of the rest lengths ``l(x) - t / k`` and the tensions t (taken as they are:
+    time constant 0), the forward kinematics recovers x to the quantisation's error; without the
+    stretch correction the estimate is off by what ``(t - t_min) / k`` moves the pose."""
+    rng = np.random.default_rng(5)
+    for motion in ("1R2T", "3R3T"):
+        robot = random_robot(rng, motion)
+        sensing = EncoderSensing(1e-9)
+        home_rest = robot.cable_lengths(robot.home()) - robot.tension_min / robot.cable_stiffness
+        est = EncoderEstimator(robot, sensing, 1e-3, "torque", tension_time_constant=0.0)
+        plain = EncoderEstimator(robot, sensing, 1e-3, "torque", stretch_correction=False)
+        assert est.stretch and not plain.stretch
+        x = _near(robot, robot.home(), rng, 0.003)
+        t = rng.uniform(20.0, 60.0, robot.n_cables)
+        rest = robot.cable_lengths(x) - t / robot.cable_stiffness
+        counts = np.floor((rest - home_rest) / 1e-9 + 0.5).astype(np.int64)
+        for _ in range(3):  # from the calibration pose, a few periods (the estimate's guess moves)
+            got = est.estimate(counts, tensions=t).pose
+            off = plain.estimate(counts, tensions=t).pose
+        assert np.abs(pose_error(robot.motion.name, got, x)).max() < 1e-7
+        assert np.abs(pose_error(robot.motion.name, off, x)).max() > 1e-4
+
+
+def test_the_tension_estimate_is_the_low_passed_command():
+    """``tension_time_constant`` tau: the estimate's tension moves toward each command by
+    ``1 - exp(-T / tau)`` of the difference (a first-order low-pass discretised exactly), from
+    the minimum tension; a command that is not finite counts as the minimum tension."""
+    robot = load_case("tracking_torque_drums").robot
+    est = EncoderEstimator(robot, EncoderSensing(3.835e-6), 1e-3, "torque", tension_time_constant=0.05)
+    a = 1.0 - math.exp(-1e-3 / 0.05)
+    want = robot.tension_min.copy()
+    for k in range(40):
+        cmd = np.full(4, 10.0) if k < 30 else np.array([np.nan, 10.0, 10.0, 10.0])
+        est.estimate(np.zeros(4, dtype=np.int64), tensions=cmd)
+        want += a * (np.where(np.isfinite(cmd), cmd, robot.tension_min) - want)
+        np.testing.assert_allclose(est.state.tension, want, rtol=1e-13)
+
+
+@pytest.fixture(scope="module")
+def torque_runs():
+    from cdpr.control import FeedbackLinearizationController
+    from cdpr.sim import make_plant, simulate
+
+    case = load_case("tracking_torque_drums")
+    ctl = FeedbackLinearizationController(case.robot, case.trajectory, case.kp, case.kd, winch_mode="torque")
+    pl = make_plant("own", case.robot, "torque", case.plant_step)
+    plain = simulate(ctl, pl, case.duration, case.control_period, initial_pose=case.initial_pose,
+                     sensing=dataclasses.replace(case.sensing, max_residual=0.05), stretch_correction=False)
+    return run_case(load_case("tracking_torque")), run_case(case), plain
+
+
+def test_drum_encoder_run_of_the_torque_tracking_case(torque_runs):
+    """Measured (docs/sensing.md): tracking_torque with the true pose, peak error 2.31 mm over
+    0.5-1.7 s; with the drums' encoders and the stretch correction 2.47 mm, the estimate within
+    0.05 mm of the truth there (1.9 mm in the start), the paths at most 1.08 mm apart; without
+    the correction (counts taken as changes of the geometric length) the estimate is off by up
+    to 0.26 mm there and 3.4 mm at the start (and the default max_residual of 1 mm rejects it)."""
+    pose, drums, plain = torque_runs
+    assert pose.completed and drums.completed and plain.completed
+    w = pose.window(0.5, 1.7)
+    assert abs(drums.position_error[w].max() - pose.position_error[w].max()) < 0.5e-3
+    assert drums.metadata["estimation"]["fk_failures"] == 0
+    assert drums.metadata["encoder_stretch"] == {"correction": True, "tension_time_constant": pytest.approx(0.05)}
+    err, err_plain = drums.estimation_position_error[w].max(), plain.estimation_position_error[w].max()
+    assert err < 0.1e-3 and err_plain > 3 * err, (err, err_plain)
+    gap = np.linalg.norm(drums.pose[w, :2] - pose.pose[w, :2], axis=1).max()
+    assert gap < 1.5e-3, gap
+    assert drums.has_winch_log and plain.metadata["encoder_stretch"] == {"correction": False}
+
+
+def test_compiled_and_step_by_step_loops_agree_on_drum_encoders():
+    from cdpr.control import FeedbackLinearizationController
+    from cdpr.sim import make_plant, simulate
+
+    case = load_case("tracking_torque_drums")
+    sensing = dataclasses.replace(case.sensing, length_noise=2e-6, seed=4)
+    runs = []
+    for kind, compiled in (("own", True), ("own", False), ("mujoco", False)):
+        ctl = FeedbackLinearizationController(case.robot, case.trajectory, case.kp, case.kd, winch_mode="torque")
+        pl = make_plant(kind, case.robot, "torque", case.plant_step)
+        runs.append(simulate(ctl, pl, 0.3, case.control_period, initial_pose=case.initial_pose, sensing=sensing,
+                             seed=4, compiled=compiled))
+    a, b, mj = runs
+    for f in ("pose", "commanded", "estimated_pose", "estimated_twist", "estimation_status", "winch_angle"):
+        np.testing.assert_allclose(getattr(a, f), getattr(b, f), rtol=1e-9, atol=1e-9, err_msg=f)
+    # MuJoCo's rest lengths are the own plant's: the same counts, so the same run to the plants' agreement
+    np.testing.assert_allclose(a.estimated_pose, mj.estimated_pose, rtol=0, atol=1e-6)

@@ -26,7 +26,11 @@ class EstimatorParams(NamedTuple):
     weight of a new difference; ``period`` s; ``tol`` m, the length residual the
     Levenberg-Marquardt iteration stops at; ``max_iter``; ``max_residual`` m, the largest
     residual an accepted estimate may leave; ``gain`` of the pose measurement's fusion;
-    ``latency`` control periods between a pose measurement's taking and its arrival."""
+    ``latency`` control periods between a pose measurement's taking and its arrival;
+    ``stretch``: the counts are of the cable paid out (torque winches' drums, docs/sensing.md):
+    ``home_lengths`` are then the rest lengths at the calibration and each length adds the
+    stretch ``t_i / k_i`` of the controller's tension estimate, the commanded tensions through a
+    first-order low-pass whose weight of a new command is ``tension_alpha`` (1: the last command)."""
 
     home_lengths: np.ndarray
     resolution: float
@@ -37,6 +41,8 @@ class EstimatorParams(NamedTuple):
     max_residual: float
     gain: float
     latency: int
+    stretch: bool
+    tension_alpha: float
 
 
 class EstimatorState(NamedTuple):
@@ -45,7 +51,8 @@ class EstimatorState(NamedTuple):
     filtered twist, ``fk_pose`` (m,) the last forward-kinematics pose (the next call's guess;
     after a failure, the last one moved on by the twist), ``bias`` (m,) the pose measurement's
     correction (zero without one), ``history`` (latency + 1, m) the last ``fk_pose`` of each
-    period, ``counters`` (int64, 3): steps done, failed steps, Levenberg-Marquardt iterations."""
+    period, ``counters`` (int64, 3): steps done, failed steps, Levenberg-Marquardt iterations;
+    ``tension`` (n,) N the low-passed tension estimate of the stretch correction (``params.stretch``)."""
 
     pose: np.ndarray
     twist: np.ndarray
@@ -53,6 +60,7 @@ class EstimatorState(NamedTuple):
     bias: np.ndarray
     history: np.ndarray
     counters: np.ndarray
+    tension: np.ndarray
 
 
 @njit(cache=True)
@@ -72,11 +80,15 @@ def move_pose(motion, x, d):
 
 
 @njit(cache=True)
-def estimate_step(model, params, state, counts, has_measurement, measurement):
+def estimate_step(model, params, state, counts, has_measurement, measurement, tensions):
     """One control period of the estimator on the controller's ``model``.
 
     ``counts`` (n,) int64, the encoders relative to the calibration: the lengths are
-    ``home_lengths + counts * resolution``; the pose is the forward kinematics of them
+    ``home_lengths + counts * resolution`` (with ``params.stretch``: plus the stretch
+    ``state.tension_i / k_i`` of the tension estimate, first moved toward ``tensions`` (n,) N,
+    the controller's last commanded tensions, by ``tension_alpha`` of the difference, a value
+    that is not finite taken as the cable's minimum tension; otherwise ``tensions`` is not
+    read); the pose is the forward kinematics of them
     (:func:`cdpr._kinematics_kernels.forward_kinematics_at`, one call from the last pose),
     accepted when the call ends ``OPTIMAL`` or at the least-squares pose (``INFEASIBLE``: the
     quantised lengths of a redundant robot have no exact pose) with every residual at most
@@ -97,6 +109,10 @@ def estimate_step(model, params, state, counts, has_measurement, measurement):
     lengths = np.empty(n)
     for i in range(n):
         lengths[i] = params.home_lengths[i] + counts[i] * params.resolution
+        if params.stretch:
+            t = tensions[i] if np.isfinite(tensions[i]) else model.tension_min[i]
+            state.tension[i] += params.tension_alpha * (t - state.tension[i])
+            lengths[i] += state.tension[i] / model.stiffness[i]
     x, status, it, res = forward_kinematics_at(model, lengths, state.fk_pose, params.tol, params.max_iter)
     worst = 0.0
     for i in range(n):

@@ -22,11 +22,37 @@ from ..robot import CableRobot
 from ..sensing import EncoderSensing
 from ._estimation_kernels import EstimatorParams, EstimatorState, estimate_step, move_pose
 
-__all__ = ["EncoderEstimator", "FK_TOLERANCE", "calibration_lengths"]
+__all__ = ["EncoderEstimator", "FK_TOLERANCE", "calibration_lengths", "calibration_rest_lengths",
+           "stretch_time_constant", "STRETCH_MARGIN"]
+
+#: how many times the loop's critical time constant the tension estimate's low-pass gets
+#: (:func:`stretch_time_constant`)
+STRETCH_MARGIN = 2.5
+
+
+def stretch_time_constant(robot: CableRobot, kd: ArrayLike) -> float:
+    """s: the time constant of the low-pass of the commanded tensions whose stretch the
+    estimator adds to the drums' rest lengths (torque winches, docs/sensing.md):
+    :data:`STRETCH_MARGIN` ``m max(Kd) / min(k)``.
+
+    Why: an estimate off by ``dx`` changes the commanded tensions by about ``m Kd dx'`` (the
+    derivative gain acting on the estimated twist), whose stretch ``dt / k`` moves the next
+    estimate again; through a low-pass of time constant ``tau`` the loop's gain at high
+    frequency is ``m Kd / (k tau)``, so ``tau`` must exceed ``m Kd / k`` (0.02 s on the
+    paper's robot: measured unstable at 0.01 s, at the limit at 0.02 s, stable from 0.05 s)."""
+    k = float(np.min(robot.cable_stiffness))
+    return STRETCH_MARGIN * float(robot.mass) * float(np.max(np.asarray(kd, dtype=float))) / k
 
 #: m: the length residual the forward kinematics iterates to (it stops earlier only at the
 #: least-squares pose of lengths no pose has exactly, e.g. quantised ones of a redundant robot)
 FK_TOLERANCE = 1e-12
+
+
+def calibration_rest_lengths(robot: CableRobot, sensing: EncoderSensing, what: str = "robot") -> NDArray[np.float64]:
+    """The rest lengths (n,) m of ``robot``'s cables at the calibration pose with each cable at its
+    minimum tension, ``l(x_cal) - t_min / k``: where a torque winch's drum encoder reads 0 (the
+    homing holds the cables at their minimum tension, as the plants' reset does; docs/sensing.md)."""
+    return calibration_lengths(robot, sensing, what) - robot.tension_min / robot.cable_stiffness
 
 
 def calibration_lengths(robot: CableRobot, sensing: EncoderSensing, what: str = "robot") -> NDArray[np.float64]:
@@ -47,14 +73,23 @@ def calibration_lengths(robot: CableRobot, sensing: EncoderSensing, what: str = 
 class EncoderEstimator:
     """``state = estimator.estimate(counts, measurement)``: see the module docstring.
 
-    ``robot`` the controller's model; ``sensing`` the encoders; ``control_period`` s.  The
-    first estimate starts from the calibration pose (the controller knows where it was
+    ``robot`` the controller's model; ``sensing`` the encoders; ``control_period`` s;
+    ``winch_mode`` the winches': in ``torque`` mode the encoders count the drums, i.e. the cable
+    paid out (the rest length), and with ``stretch_correction`` (default) the lengths the
+    forward kinematics takes are the rest lengths from the counts plus the stretch ``t / k`` of
+    the controller's tension estimate (:meth:`estimate`'s ``tensions``; docs/sensing.md);
+    without it (or in the other modes) the counts are taken as changes of the geometric length
+    (an inextensible cable); ``tension_time_constant`` s the low-pass of the commanded tensions
+    the stretch is taken of (0: the last command itself; :func:`stretch_time_constant` gives a
+    stable one).  The first estimate starts from the calibration pose (the controller knows where it was
     homed, not where the platform starts) with zero twist.  :attr:`codes` (one per step:
     0 when the pose was taken, else the forward kinematics' status), :attr:`failures`,
     :attr:`iterations` (Levenberg-Marquardt iterations, all steps) record the run.
     """
 
-    def __init__(self, robot: CableRobot, sensing: EncoderSensing, control_period: float) -> None:
+    def __init__(self, robot: CableRobot, sensing: EncoderSensing, control_period: float,
+                 winch_mode: str = "force", stretch_correction: bool = True,
+                 tension_time_constant: float = 0.0) -> None:
         if not control_period > 0:
             raise ValueError(f"control_period must be positive; got {control_period}")
         self.robot = robot
@@ -64,10 +99,16 @@ class EncoderEstimator:
         meas = sensing.pose_measurement
         every, latency = meas.steps(control_period) if meas is not None else (0, 0)
         self.measurement_every, self.latency_steps = every, latency
+        self.winch_mode = winch_mode
+        #: whether the lengths add the stretch of the tension estimate (torque winches' drum counts)
+        self.stretch = winch_mode == "torque" and bool(stretch_correction)
+        home = (calibration_rest_lengths if self.stretch else calibration_lengths)(robot, sensing, "controller's robot")
         self.params = EstimatorParams(
-            kernel_array(calibration_lengths(robot, sensing, "controller's robot")), float(sensing.length_resolution),
+            kernel_array(home), float(sensing.length_resolution),
             sensing.velocity_filter.coefficient(control_period), self.control_period, FK_TOLERANCE,
-            int(sensing.max_iterations), float(sensing.max_residual), float(meas.gain) if meas else 0.0, latency)
+            int(sensing.max_iterations), float(sensing.max_residual), float(meas.gain) if meas else 0.0, latency,
+            self.stretch, 1.0 - float(np.exp(-self.control_period / tension_time_constant))
+            if tension_time_constant > 0 else 1.0)
         self.codes: list[int] = []
         self.state = self._fresh_state()
 
@@ -76,7 +117,7 @@ class EncoderEstimator:
         x0 = self.robot.home() if self.sensing.calibration_pose is None else self.sensing.calibration_pose
         x0 = kernel_array(np.asarray(x0, dtype=float))
         return EstimatorState(x0.copy(), np.zeros(m), x0.copy(), np.zeros(m), np.zeros((self.latency_steps + 1, m)),
-                              np.zeros(3, dtype=np.int64))
+                              np.zeros(3, dtype=np.int64), self.model.tension_min.copy())
 
     def reset(self) -> None:
         """Back to the calibration pose, at rest, nothing recorded."""
@@ -93,10 +134,15 @@ class EncoderEstimator:
         """Levenberg-Marquardt iterations over all steps."""
         return int(self.state.counters[2])
 
-    def estimate(self, counts: ArrayLike, measurement: ArrayLike | None = None, periods: int = 1) -> MeasuredState:
+    def estimate(self, counts: ArrayLike, measurement: ArrayLike | None = None, periods: int = 1,
+                 tensions: ArrayLike | None = None) -> MeasuredState:
         """The estimate of one control period from the encoder ``counts`` (n,) (integers) and,
         when one arrives this period, a pose ``measurement`` (m,) array form (taken
         :attr:`latency_steps` periods ago).
+
+        ``tensions`` (n,) N: the controller's estimate of the cables' tensions now (the last
+        commanded ones), read where the counts are of the cable paid out (:attr:`stretch`); None
+        (or a value that is not finite): the minimum tension, where the homing held the cables.
 
         ``periods``: control periods since the previous estimate (1; more when the counts of
         the periods between never came, as across processes when a datagram is lost): the
@@ -122,6 +168,9 @@ class EncoderEstimator:
                 st.history[(st.counters[0] + i - 1) % H] = move_pose(self.model.motion, st.fk_pose, st.twist * (i * T))
             st.counters[0] += p - 1
             params = params._replace(period=p * T, alpha=self.sensing.velocity_filter.coefficient(p * T))
-        code, _ = estimate_step(self.model, params, st, c, measurement is not None, z)
+        tens = self.model.tension_min if tensions is None else kernel_array(tensions)
+        if tens.shape != (self.robot.n_cables,):
+            raise ValueError(f"tensions: expected {self.robot.n_cables} numbers (N); got shape {tens.shape}")
+        code, _ = estimate_step(self.model, params, st, c, measurement is not None, z, tens)
         self.codes.append(int(code))
         return MeasuredState(self.state.pose.copy(), self.state.twist.copy())

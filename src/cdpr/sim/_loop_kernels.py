@@ -18,8 +18,8 @@ from .._linalg import copy_segment
 from .._model import OPTIMAL, PLANT_ESCAPED, PLANT_NAN, PLANT_OK, WINCH_FORCE, WINCH_TORQUE
 from ..control._estimation_kernels import estimate_step, move_pose
 from ..control._step_kernels import control_step_1d, winch_torques
-from ._plant_kernels import advance_checked, platform_size, state_coords, state_tensions
-from ._sensor_kernels import encoder_counts_at
+from ._plant_kernels import advance_checked, platform_size, state_coords, state_tensions, winch_rest_lengths_into
+from ._sensor_kernels import encoder_counts_at, quantised_counts
 
 
 class LoopLog(NamedTuple):
@@ -154,13 +154,16 @@ def _closed_loop_encoders_1d(step, advance, estimate, model, params, eparams, es
     """:func:`_closed_loop_1d` under encoder sensing (docs/sensing.md): at each step the
     plant's encoders are read (:func:`~._sensor_kernels.encoder_counts_at`, ``home`` (n,) m
     the plant's lengths at the calibration pose, ``resolution`` m per count, ``lnoise``
-    (k1 - k0, n) m the length errors of the steps), a pose measurement arrives when one was
+    (k1 - k0, n) m the length errors of the steps; torque mode: the drums', the rest lengths
+    the motor angles give, ``home`` the rest lengths at the calibration), a pose measurement arrives when one was
     taken ``eparams.latency`` steps before (taken every ``every`` steps from step 0, ``every``
     0: none; the true pose is the log's, its error ``pnoise`` (k1 - k0, m) indexed by the
     arrival step), the estimator (``estimate`` =
     :func:`~cdpr.control._estimation_kernels.estimate_step`, by address, on ``estate``) gives
     the pose and twist the controller steps from, logged in ``elog``.  A step handed to the
     general path (step code not ``OPTIMAL``) returns after its estimate: ``elog`` holds it.
+    The estimator's tension estimate (read where ``eparams.stretch``: the counts are of the cable
+    paid out) is the last commanded tensions, the minimum tensions at step 0.
     The model serves plant and controller (the compiled loop runs one robot)."""
     y = y0.copy()
     N = prevN.copy()
@@ -170,17 +173,23 @@ def _closed_loop_encoders_1d(step, advance, estimate, model, params, eparams, es
     none = np.full(n, np.nan)
     z = np.zeros(m)
     L = eparams.latency
+    rest = np.empty(n)
     for s in range(k0, k1):
         x, v = state_coords(model.motion, y)
         copy_segment(log.poses[s], 0, x)
         copy_segment(log.twists[s], 0, v)
         copy_segment(log.actual[s], 0, state_tensions(model, mode, y, cmd))
-        counts = encoder_counts_at(model, x, home, resolution, lnoise[s - k0])
+        if mode == WINCH_TORQUE:  # the drums' encoders: the cable paid out
+            winch_rest_lengths_into(model, y, cmd, rest)
+            counts = quantised_counts(rest, home, resolution, lnoise[s - k0])
+        else:
+            counts = encoder_counts_at(model, x, home, resolution, lnoise[s - k0])
         j = s - L
         has = every > 0 and j >= 0 and j % every == 0
         if has:
             z = move_pose(model.motion, log.poses[j], pnoise[s - k0])
-        ecode, _ = estimate(model, eparams, estate, counts, has, z)
+        tens = log.commanded[s - 1] if s > 0 else model.tension_min  # the tension estimate: the last command
+        ecode, _ = estimate(model, eparams, estate, counts, has, z, tens)
         copy_segment(elog.poses[s], 0, estate.pose)
         copy_segment(elog.twists[s], 0, estate.twist)
         elog.codes[s] = ecode
@@ -205,7 +214,7 @@ def _closed_loop_encoders_1d(step, advance, estimate, model, params, eparams, es
 
 def _estimate_types(model, params, eparams, estate, *_rest):
     """The argument types of the estimator step inside the loop."""
-    return typeof(model), typeof(eparams), typeof(estate), types.int64[::1], types.boolean, VEC
+    return typeof(model), typeof(eparams), typeof(estate), types.int64[::1], types.boolean, VEC, VEC
 
 
 #: :func:`_closed_loop_encoders_1d` with the controller step, the plant's step and the estimator

@@ -152,10 +152,17 @@ class _Reels:
         self.offset = reel_offset(robot)
         self.stiffness = robot.cable_stiffness.copy()
         self.rest = np.full(n, 1e9)    # tendon length at which each cable is taut (m), set at reset
+        # cable length = tendon length - (d0 + q) + shift (the straight part before a pulley, the length offsets)
+        self.shift = robot.length_offsets - mjcf_pulleys(robot).upstream
 
     def cable_lengths(self, d) -> np.ndarray:
-        """The cables' lengths (n,) m: the tendons' less the reels' segment ``d0 + q``."""
-        return d.ten_length[: self.n] - self.offset - d.qpos[self.qpos0:self.qpos0 + self.n]
+        """The cables' lengths (n,) m: the tendons' less the reels' segment ``d0 + q``, plus the shift."""
+        return d.ten_length[: self.n] - self.offset - d.qpos[self.qpos0:self.qpos0 + self.n] + self.shift
+
+    def rest_lengths(self, d) -> np.ndarray:
+        """The cables' rest lengths (n,) m, as the own plant's (the cable is taut beyond them):
+        the tendon springs' ``U`` less the reels' segment, plus the shift."""
+        return self.rest - self.offset - d.qpos[self.qpos0:self.qpos0 + self.n] + self.shift
 
     def tensions(self, d) -> np.ndarray:
         return self.stiffness * np.maximum(d.ten_length[: self.n] - self.rest, 0.0)
@@ -265,6 +272,13 @@ class MujocoPlant(Plant):
         ratio = self.robot.winches[:, 1] / self.robot.winches[:, 0]
         j = self._reels.dof0
         return ratio * self.data.qpos[i:i + n], ratio * self.data.qvel[j:j + n]
+
+    def rest_lengths(self) -> np.ndarray:
+        """Torque mode: the cables' rest lengths (n,) m the reels give now (as
+        :meth:`cdpr.sim.plant.OwnPlant.rest_lengths`: each cable pulls ``k (l - l0)^+``)."""
+        if self._reels is None:
+            raise ValueError(f"rest_lengths: the plant runs {self.winch_mode!r} winches; only torque mode has reels")
+        return self._reels.rest_lengths(self.data)
 
     def state(self):
         d = self.data

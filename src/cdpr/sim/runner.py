@@ -16,7 +16,7 @@ import numpy as np
 
 from .._model import OPTIMAL, PLANT_ESCAPED, PLANT_NAN, robot_model
 from ..control.controller import FeedbackLinearizationController, pose_errors
-from ..control.estimation import EncoderEstimator
+from ..control.estimation import EncoderEstimator, stretch_time_constant
 from ..messages import MeasuredState
 from ..robot import CableRobot
 from ..sensing import EncoderSensing
@@ -150,6 +150,8 @@ def simulate(
     events: Sequence[CableEvent] = (),
     failure_window: float = FAILURE_WINDOW,
     sensing: EncoderSensing | None = None,
+    stretch_correction: bool = True,
+    tension_time_constant: float | None = None,
 ) -> SimulationResult:
     """Run the closed loop for ``duration`` s; returns a :class:`SimulationResult`.
 
@@ -198,7 +200,12 @@ def simulate(
     ``estimation_status``); a step whose forward kinematics failed (the estimate was
     propagated) counts as a failed step of the controller in the run's judgement, and the
     metadata's ``estimation`` say how many there were (``fk_failures``, ``fk_failed_steps``),
-    with the iterations and the estimate's largest error.
+    with the iterations and the estimate's largest error.  In ``torque`` winch mode the encoders
+    count the drums (the cable paid out) and the estimator adds the stretch of its tension
+    estimate, the commanded tensions low-passed with ``tension_time_constant`` s (None:
+    :func:`~cdpr.control.estimation.stretch_time_constant` of the controller's robot and gains;
+    ``stretch_correction=False``: it takes the counts as changes of the geometric length, an
+    inextensible cable; docs/sensing.md).
     """
     if not control_period > 0 or not duration > 0:
         raise ValueError(f"duration and control_period must be positive; got {duration}, {control_period}")
@@ -235,9 +242,17 @@ def simulate(
     noise = np.broadcast_to(np.asarray(noise_std, dtype=float), (2 * m,))
     sense: _Sensing | None = None
     if sensing is not None:
-        sense = _Sensing(EncoderSensor(robot, sensing, control_period, seed),
-                         EncoderEstimator(controller.robot, sensing, control_period))
+        tau = (stretch_time_constant(controller.robot, controller.kd) if tension_time_constant is None
+               else float(tension_time_constant))
+        if not (np.isfinite(tau) and tau >= 0):
+            raise ValueError(f"tension_time_constant must be a number of s >= 0; got {tension_time_constant!r}")
+        sense = _Sensing(EncoderSensor(robot, sensing, control_period, seed, plant.winch_mode),
+                         EncoderEstimator(controller.robot, sensing, control_period, plant.winch_mode,
+                                          stretch_correction, tau))
         meta["sensing"] = sensing.as_dict()
+        if plant.winch_mode == "torque":  # how the drums' counts (the cable paid out) were taken
+            meta["encoder_stretch"] = ({"correction": True, "tension_time_constant": tau} if stretch_correction
+                                       else {"correction": False})
     first = min(at_step[0], steps) if events else steps
     parts = []
     if compiled and controller.compiled and isinstance(plant, OwnPlant) and own_robot is None \
@@ -416,7 +431,9 @@ def _simulate_python(controller, plant: Plant, k0: int, steps: int, control_peri
         meas = true
         if sense is not None:
             sense.sensor.record(k, true.pose)
-            meas = sense.estimator.estimate(sense.sensor.counts(true.pose, k), sense.sensor.arriving(k))
+            rest = plant.rest_lengths() if sense.sensor.drums else None  # type: ignore[attr-defined]
+            meas = sense.estimator.estimate(sense.sensor.counts(true.pose, k, rest), sense.sensor.arriving(k),
+                                            tensions=controller.previous_tensions)
             cols["est_pose"].append(meas.pose)
             cols["est_twist"].append(meas.twist)
         elif noisy:

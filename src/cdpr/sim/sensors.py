@@ -1,8 +1,10 @@
 """The plant's side of encoder sensing (docs/sensing.md): what the drives and a pose sensor report.
 
 :class:`EncoderSensor` reads the plant's true cable lengths (its own robot: pulleys where it
-has them) as encoder counts relative to the home calibration, with seeded Gaussian length
-noise where configured, and takes the optional pose measurements (true pose plus seeded
+has them) as encoder counts relative to the home calibration — for ``torque`` winches the
+cable the drums paid out (the rest lengths the motor angles give: a drum's encoder counts
+its rotation, not the elastic cable's stretch) — with seeded Gaussian length noise where
+configured, and takes the optional pose measurements (true pose plus seeded
 noise, delivered after a latency).  The noise of step k is a function of (seed, k) alone
 (:class:`NoiseStream`), so the compiled loop and the step-by-step loop, and a run split
 between them at a cable event, read the same numbers.
@@ -17,10 +19,10 @@ from numpy.typing import NDArray
 
 from .._model import kernel_array, robot_model
 from ..control._estimation_kernels import move_pose
-from ..control.estimation import calibration_lengths
+from ..control.estimation import calibration_lengths, calibration_rest_lengths
 from ..robot import CableRobot
 from ..sensing import EncoderSensing
-from ._sensor_kernels import encoder_counts_at
+from ._sensor_kernels import encoder_counts_at, quantised_counts
 
 __all__ = ["EncoderSensor", "NoiseStream", "NOISE_BLOCK_STEPS"]
 
@@ -59,13 +61,33 @@ class NoiseStream:
 
 class EncoderSensor:
     """The encoders (and the pose sensor) of the plant's ``robot`` under ``sensing``, at
-    control period ``control_period`` s, seeded ``seed`` (see the module docstring)."""
+    control period ``control_period`` s, seeded ``seed`` (see the module docstring).
 
-    def __init__(self, robot: CableRobot, sensing: EncoderSensing, control_period: float, seed: int = 0) -> None:
+    ``winch_mode`` the plant's: in ``torque`` mode the encoders are the drums' (:meth:`counts`
+    takes the plant's rest lengths), zeroed where each cable is at its minimum tension at the
+    calibration pose (:func:`~cdpr.control.estimation.calibration_rest_lengths`), and the
+    resolution must be the drums' (``2 pi r / (G encoder_counts)`` of every winch of ``robot``,
+    :func:`cdpr.winches.length_per_count`, to 1e-9 relative: ``ValueError`` otherwise)."""
+
+    def __init__(self, robot: CableRobot, sensing: EncoderSensing, control_period: float, seed: int = 0,
+                 winch_mode: str = "force") -> None:
         self.robot, self.sensing = robot, sensing
         self.model = robot_model(robot)
-        self.home_lengths = kernel_array(calibration_lengths(robot, sensing, "plant's robot"))
         self.resolution = float(sensing.length_resolution)
+        self.drums = winch_mode == "torque"
+        if self.drums:
+            from ..winches import length_per_count
+
+            per_count = length_per_count(robot.winches)
+            if not np.all(np.abs(per_count - self.resolution) <= 1e-9 * self.resolution):
+                i = int(np.argmax(~(np.abs(per_count - self.resolution) <= 1e-9 * self.resolution)))
+                raise ValueError(f"sensing.length_resolution {self.resolution:.6g} m: the torque winches' drum "
+                                 f"encoders count {per_count[i]:.6g} m of cable (cable {i} of the plant's robot "
+                                 f"{robot.name!r}: 2 pi drum_radius / (gear_ratio encoder_counts)); leave "
+                                 "length_resolution out to take the drums'")
+            self.home_lengths = kernel_array(calibration_rest_lengths(robot, sensing, "plant's robot"))
+        else:
+            self.home_lengths = kernel_array(calibration_lengths(robot, sensing, "plant's robot"))
         meas = sensing.pose_measurement
         self.measurement_every, self.latency_steps = meas.steps(control_period) if meas is not None else (0, 0)
         self._pose_std = kernel_array(meas.noise) if meas is not None else np.zeros(robot.dof)
@@ -83,10 +105,17 @@ class EncoderSensor:
         """The errors (k1 - k0, m) of the pose measurements taken at steps k0 .. k1-1 (m, rad)."""
         return np.ascontiguousarray(self._pose_noise.rows(k0, k1) * self._pose_std)
 
-    def counts(self, pose: NDArray[np.float64], k: int) -> NDArray[np.int64]:
-        """The encoder counts (n,) at control step ``k`` with the plant at the array-form ``pose``."""
-        return encoder_counts_at(self.model, kernel_array(pose), self.home_lengths, self.resolution,
-                                 kernel_array(self.length_noise(k, k + 1)[0]))
+    def counts(self, pose: NDArray[np.float64], k: int,
+               rest_lengths: NDArray[np.float64] | None = None) -> NDArray[np.int64]:
+        """The encoder counts (n,) at control step ``k`` with the plant at the array-form ``pose``;
+        torque winches (:attr:`drums`): of the plant's ``rest_lengths`` (n,) m (required), the
+        cable the drums paid out."""
+        noise = kernel_array(self.length_noise(k, k + 1)[0])
+        if self.drums:
+            if rest_lengths is None:
+                raise ValueError("torque winches' encoders count the drums: the plant's rest lengths are needed")
+            return quantised_counts(kernel_array(rest_lengths), self.home_lengths, self.resolution, noise)
+        return encoder_counts_at(self.model, kernel_array(pose), self.home_lengths, self.resolution, noise)
 
     def taken(self, k: int) -> bool:
         """Whether a pose measurement is taken at step ``k``."""
