@@ -562,3 +562,60 @@ def test_plot_winches_draws_the_drives_and_refuses_a_run_without_them(limited_ru
     plt.close(fig)
     with pytest.raises(ValueError, match="no winch log"):
         dataclasses.replace(res, winch_angle=None).plot_winches()
+
+
+# --- MuJoCo torque winches over pulleys (docs/winches.md, "Over pulleys") -----------------------
+
+def _pulley_winch_robot(model: str) -> cdpr.CableRobot:
+    base = cdpr.models.load(model)
+    w = dict(WINCH)
+    if model.startswith("ipanema"):  # drives for its 10 kg platform: 3 N m, 1200 N of tension
+        w.update(torque_max=3.0, inertia=2.0e-5)
+    return dataclasses.replace(base, winches=np.tile([w[f] for f in WINCH_FIELDS], (base.n_cables, 1)))
+
+
+@pytest.mark.parametrize("case_name,model,tols", [
+    ("pulleys_tracking_pulleys", "paper_planar_pulleys", (1e-12, 1e-9, 1e-9)),
+    ("pulleys_spatial_pulleys", "ipanema2_pulleys", (5e-6, 0.05, 0.05)),
+], ids=["planar", "spatial"])
+def test_mujoco_torque_winches_over_pulleys_agree_with_the_own_plant(case_name, model, tols):
+    """The reel's segment runs back along the swivel axis from the tendon's upstream site (collinear
+    with the cable's arrival): the tendon's length is the cable's plus ``d0 + q``, so MuJoCo's
+    cable lengths and rest lengths are the own plant's; on one recorded torque sequence (0.3 s of
+    the pulley study's motion, the platform moving 5-8 cm) the plants agree: planar pulleys (a
+    fixed wheel) to rounding (measured 1.5e-15 m, 3.4e-12 N, 5.6e-12 rad/s); spatial ones as in
+    length mode (the swivels' and guides' own dynamics, docs/pulleys.md: measured 1.1e-6 m,
+    0.014 N, 7.8e-3 rad/s, a sequence over which cables go slack and taut again)."""
+    case = load_case(case_name)
+    r = _pulley_winch_robot(model)
+    mj = make_plant("mujoco", r, "torque", 1e-4)
+    rng = np.random.default_rng(11)
+    for _ in range(5):  # the reels' segment adds d0 + q exactly, over every pulley
+        x = case.initial_pose + rng.normal(size=r.dof) * np.r_[[0.02] * r.motion.dim, [0.01] * (r.dof - r.motion.dim)]
+        mj.reset(x)
+        np.testing.assert_allclose(mj._reels.cable_lengths(mj.data), r.cable_lengths(x), rtol=0, atol=1e-9)
+        np.testing.assert_allclose(mj.rest_lengths(), r.cable_lengths(x) - r.tension_min / r.cable_stiffness,
+                                   rtol=0, atol=1e-9)
+    ctl = FeedbackLinearizationController(r, case.trajectory, case.kp, case.kd, tension_method=case.tension_method,
+                                          tension_options=case.tension_options, winch_mode="torque")
+    rec = OwnPlant(r, "torque", 1e-4)
+    rec.reset(case.initial_pose)
+    cmds = []
+    for k in range(300):
+        cmds.append(ctl.step(k * 1e-3, rec.state()))
+        rec.advance(1e-3, cmds[-1])
+    plants = [make_plant(kind, r, "torque", 1e-4) for kind in ("own", "mujoco")]
+    for p in plants:
+        p.reset(case.initial_pose)
+    worst = np.zeros(4)
+    for c in cmds:
+        for p in plants:
+            p.advance(1e-3, c)
+        a, b = plants
+        worst = np.maximum(worst, [np.abs(a.state().pose - b.state().pose).max(),
+                                   np.abs(a.cable_tensions() - b.cable_tensions()).max(),
+                                   np.abs(a.winch_state[1] - b.winch_state[1]).max(),
+                                   np.abs(a.rest_lengths() - b.rest_lengths()).max()])
+    assert worst[0] < tols[0] and worst[1] < tols[1] and worst[2] < tols[2], worst
+    assert worst[3] < max(tols[0], 1e-9) * 10, worst
+    assert np.abs(plants[0].state().pose - case.initial_pose).max() > 0.04  # it moved

@@ -419,13 +419,19 @@ def torque_winch_mjcf(robot: CableRobot, xml: str) -> str:
     """The MJCF text ``xml`` of :func:`robot_to_mjcf` (any winch mode) turned into the
     torque-winch construction (docs/winches.md):
 
-    * per cable i a body ``winch{i}`` with a slide joint ``reel{i}`` along a fixed unit vector
-      ``e`` (+z) whose coordinate is the cable reeled in, ``q = (r / G) theta`` m, its mass the
-      winch's inertia along the cable ``J (G / r)^2`` (gravity compensated), its damping the
-      viscous friction along the cable ``b (G / r)^2``; the body starts :func:`reel_offset`
-      ``d0`` from the anchor along ``e``, with a site ``drum{i}``;
+    * per cable i a body ``winch{i}`` with a slide joint ``reel{i}`` whose coordinate is the
+      cable reeled in, ``q = (r / G) theta`` m, its mass the winch's inertia along the cable
+      ``J (G / r)^2`` (gravity compensated), its damping the viscous friction along the cable
+      ``b (G / r)^2``, with a site ``drum{i}``; the body starts :func:`reel_offset` ``d0`` from
+      where the tendon started, moving away from it as ``q`` grows: a point anchor's reel from
+      the anchor along ``e`` = +z, slide axis ``e``; a pulley cable's (docs/pulleys.md: its
+      tendon starts at the fixed site ``upstream{i}``, ``A - s a``, and arrives along the
+      swivel axis ``a``) from the upstream site back along the axis, at ``A - (s + d0) a``,
+      slide axis ``-a``: its segment is collinear with the cable's arrival and touches no
+      swivel, wheel or guide;
     * the cable's spatial tendon starts at ``drum{i}``, then its path as before (from the
-      anchor): its length is ``l + d0 + q`` exactly; a tendon spring of the cable's stiffness
+      anchor or the upstream site): its length is the other modes' ``+ d0 + q`` exactly (the
+      site moves along the segment's own line); a tendon spring of the cable's stiffness
       with the dead band ``springlength="0 U"`` makes it the pull-only cable, ``U`` set by
       the plant at reset (``tendon_lengthspring``);
     * no actuators: the motor torque (command in ``userdata``), its saturation and speed
@@ -443,29 +449,37 @@ def torque_winch_mjcf(robot: CableRobot, xml: str) -> str:
         flag.set("spring", "enable")
         flag.set("damper", "enable")
     ET.SubElement(root, "size", nuserdata=str(n))
-    platform_dofs = 6 if robot.motion.name == "3R3T" else robot.dof
+    # the reels' dofs come last: after the platform's and the swivelling pulleys' hinges
+    first_reel = (6 if robot.motion.name == "3R3T" else robot.dof) + mjcf_pulleys(robot).n_joints
     custom = ET.SubElement(root, "custom")
-    data = [TORQUE_WINCH_MARK, float(n), float(platform_dofs)] + [float(v) for v in robot.winches.reshape(-1)]
+    data = [TORQUE_WINCH_MARK, float(n), float(first_reel)] + [float(v) for v in robot.winches.reshape(-1)]
     ET.SubElement(custom, "numeric", name="cdpr_winches", size=str(len(data)), data=_v(data))
     world = root.find("worldbody")
     tendon = root.find("tendon")
     assert world is not None and tendon is not None  # robot_to_mjcf writes both
-    anchors = lift_vectors(robot.anchors)
+    anchors, axes = lift_vectors(robot.anchors), lift_vectors(robot.pulley_axes)
+    upstream = mjcf_pulleys(robot).upstream
     d0 = reel_offset(robot)
-    e = np.array([0.0, 0.0, 1.0])
     w = robot.winches
     for i in range(n):
         ratio = w[i, 1] / w[i, 0]
         mass = w[i, 2] * ratio ** 2
-        body = ET.SubElement(world, "body", name=f"winch{i}", pos=_v(anchors[i] + d0 * e), gravcomp="1")
+        if robot.pulley_radii[i] > 0.0:  # back along the swivel axis from the upstream site
+            e = -axes[i] / np.linalg.norm(axes[i])
+            start = anchors[i] - upstream[i] * axes[i] + d0 * e  # the upstream site's position, then d0 on
+        else:
+            e = np.array([0.0, 0.0, 1.0])
+            start = anchors[i] + d0 * e
+        body = ET.SubElement(world, "body", name=f"winch{i}", pos=_v(start), gravcomp="1")
         ET.SubElement(body, "joint", name=f"reel{i}", type="slide", axis=_v(e), damping=f"{w[i, 3] * ratio ** 2:.12g}",
                       armature="0")
         ET.SubElement(body, "inertial", pos="0 0 0", mass=f"{mass:.12g}", diaginertia=_v([mass * 1e-4] * 3))
         ET.SubElement(body, "site", name=f"drum{i}", pos="0 0 0", size="0.001")
     for i, spatial in enumerate(tendon.findall("spatial")):
         first = spatial[0] if len(spatial) else None
-        if first is None or first.get("site") != f"anchor{i}":
-            raise ValueError(f"torque winches: the tendon of cable {i} does not start at its anchor site")
+        start_site = f"upstream{i}" if robot.pulley_radii[i] > 0.0 else f"anchor{i}"
+        if first is None or first.get("site") != start_site:
+            raise ValueError(f"torque winches: the tendon of cable {i} does not start at its site {start_site!r}")
         spatial.insert(0, ET.Element("site", site=f"drum{i}"))
         spatial.set("stiffness", f"{robot.cable_stiffness[i]:.12g}")
         spatial.set("springlength", f"0 {BIG_FORCE:.6g}")

@@ -24,7 +24,8 @@ attachment point crosses the axis.  Poses the MJCF's pulleys do not represent ar
 a run.
 
 ``torque`` winches (docs/winches.md): a reel per cable on a slide joint coupled to its tendon
-(:func:`.mjcf.torque_winch_mjcf`; not over pulleys: refused), the motor's saturated, speed-limited torque and the smooth
+(:func:`.mjcf.torque_winch_mjcf`; over a pulley the reel's segment runs back along the swivel
+axis from the upstream site), the motor's saturated, speed-limited torque and the smooth
 Coulomb friction as generalised forces on the reels from a passive-force callback
 (:func:`_reel_forces`, installed for the plant's own steps); such a plant steps with one
 Python call per MuJoCo step when there is a disturbance.
@@ -240,7 +241,7 @@ class MujocoPlant(Plant):
         else:
             d.qpos[:nq] = x
             d.qvel[:m] = v
-        hq, hv = hinges  # the pulleys' hinges follow the platform's coordinates (torque reels: no pulleys)
+        hq, hv = hinges  # the pulleys' hinges follow the platform's coordinates (torque reels after them)
         d.qpos[nq:nq + len(hq)], d.qvel[m:m + len(hv)] = hq, hv
         if self.winch_mode == "length":
             d.ctrl[:] = 1e6
@@ -371,6 +372,9 @@ class MujocoPlant(Plant):
         """k MuJoCo steps holding the command ``cmd`` (nu,), the disturbance ``wext`` (k, m) or
         none (see the module)."""
         d, model = self.data, self.model
+        if self._reels is not None:  # torque winches: the motors are the callback's (see _advance_reels)
+            self._reel_steps(wext, k)
+            return
         if wext is None:
             if self._applied:
                 d.qfrc_applied[:] = 0.0
@@ -463,22 +467,35 @@ class MujocoPlant(Plant):
         before = mujoco.get_mjcb_passive()
         mujoco.set_mjcb_passive(_reel_forces)
         try:
-            if wext is None:
-                d.qfrc_applied[:] = 0.0
-                d.xfrc_applied[self._body] = 0.0
-                mujoco.mj_step(model, d, nstep=k)
-            else:
-                rm, body, m = robot_model(self.robot), self._body, self.robot.dof
+            if self._wheel_flip_ahead(k):  # step by step, a planar wheel flipped where its B crosses the axis
+                start = self.time
                 for s in range(k):
-                    if self._spatial:
-                        d.xfrc_applied[body] = com_wrench(rm.motion, rm.idx, rm.com, d.qpos[:7].copy(), wext[s])
-                    else:
-                        d.qfrc_applied[:m] = wext[s]
-                    mujoco.mj_step(model, d)
+                    self._step_flipping_wheels(cmd, None if wext is None else wext[s:s + 1])
+                    self.time = start + (s + 1) * self.step
+                    self._check_pulleys()
+            else:
+                self._reel_steps(wext, k)
+                self.time += k * self.step
         finally:
             mujoco.set_mjcb_passive(before)
-        self.time += k * self.step
         self._check_after_steps()
+
+    def _reel_steps(self, wext: np.ndarray | None, k: int) -> None:
+        """Torque mode: k MuJoCo steps under the disturbance ``wext`` (k, m) or none, the motor
+        torques in ``userdata`` and the reels' callback installed (:meth:`_advance_reels`)."""
+        d, model = self.data, self.model
+        if wext is None:
+            d.qfrc_applied[:] = 0.0
+            d.xfrc_applied[self._body] = 0.0
+            mujoco.mj_step(model, d, nstep=k)
+            return
+        rm, body, m = robot_model(self.robot), self._body, self.robot.dof
+        for s in range(k):
+            if self._spatial:
+                d.xfrc_applied[body] = com_wrench(rm.motion, rm.idx, rm.com, d.qpos[:7].copy(), wext[s])
+            else:
+                d.qfrc_applied[:m] = wext[s]
+            mujoco.mj_step(model, d)
 
     def _step_with_generalised_forces(self, cmd: np.ndarray, wext: np.ndarray, k: int) -> None:
         """k MuJoCo steps in one call: the commands ``cmd`` (nu,) held, the disturbance
