@@ -619,3 +619,30 @@ def test_mujoco_torque_winches_over_pulleys_agree_with_the_own_plant(case_name, 
     assert worst[0] < tols[0] and worst[1] < tols[1] and worst[2] < tols[2], worst
     assert worst[3] < max(tols[0], 1e-9) * 10, worst
     assert np.abs(plants[0].state().pose - case.initial_pose).max() > 0.04  # it moved
+
+
+def test_the_winch_log_across_a_cable_event():
+    """The compiled loop runs up to a winch lock, the step-by-step loop after it: one log; the
+    locked winch's applied torque is the torque it kept (0 N m commanded by the controller for
+    a broken cable's winch is what the plant applies too)."""
+    from cdpr.sim import CableEvent
+    from cdpr.winches import motor_torque
+
+    case = load_case("tracking_torque")
+    ctrl = FeedbackLinearizationController(case.robot, case.trajectory, case.kp, case.kd, winch_mode="torque")
+    plant = OwnPlant(case.robot, "torque", case.plant_step)
+    res = simulate(ctrl, plant, 0.2, case.control_period, initial_pose=case.initial_pose,
+                   events=[CableEvent(0.1, 1, "winch_lock", 0.005)])
+    assert res.has_winch_log and res.winch_angle.shape == (200, 4)
+    k = 100  # the lock's step: from here the plant holds cable 1's torque of step 99
+    kept = res.winch_torque[k - 1, 1]
+    w = case.robot.winches
+    np.testing.assert_allclose(res.winch_torque_applied[k:, 1],
+                               motor_torque(kept, res.winch_speed[k:, 1], w[1, 5], w[1, 6]), rtol=0, atol=1e-15)
+    # until the controller is told (5 ms later) it commands another torque than the one applied; then the kept one
+    assert np.abs(res.winch_torque[k:k + 5, 1] - kept).max() > 0
+    np.testing.assert_array_equal(res.winch_torque[k + 5:, 1], kept)
+    others = [0, 2, 3]
+    np.testing.assert_allclose(res.winch_torque_applied[:, others],
+                               motor_torque(res.winch_torque[:, others], res.winch_speed[:, others], w[0, 5], w[0, 6]),
+                               rtol=0, atol=1e-15)
