@@ -460,3 +460,179 @@ def test_cli_info_and_simulate_with_winches(tmp_path):
                                     "--quiet", "--out", str(tmp_path / "out2")])
     assert res.exit_code != 0 and "winch" in res.output
 
+
+# --- the winches in the log (docs/winches.md, "In the log") ------------------------------------
+
+@pytest.fixture(scope="module")
+def limited_run():
+    """tracking_torque on drives the run pushes to their limits: torque_max 0.02 N m (8 N of
+    tension) and speed_max 60 rad/s (the case asks for up to 115 rad/s), inertia 5e-6 kg m^2
+    (so that the 0.1 ms plant step resolves the steeper friction and limiter slopes)."""
+    case = load_case("tracking_torque")
+    r = winch_robot(speed_max=60.0, torque_max=0.02, inertia=5e-6)
+    ctrl = FeedbackLinearizationController(r, case.trajectory, case.kp, case.kd, winch_mode="torque")
+    plant = OwnPlant(r, "torque", case.plant_step)
+    return r, simulate(ctrl, plant, 1.0, case.control_period, initial_pose=case.initial_pose)
+
+
+def test_logged_torques_never_exceed_torque_max_and_speeds_stay_within_the_band(limited_run):
+    """The applied torque is the command saturated at torque_max (the command exceeds it on
+    some steps) and derated by the speed limiter; the speed goes past speed_max by at most the
+    limiter's band (docs/winches.md: beyond the limit the drive brakes with up to torque_max,
+    a load weaker than that cannot drive it further)."""
+    from cdpr.winches import SPEED_BAND_FRACTION
+
+    r, res = limited_run
+    assert res.completed, res.message
+    tmax, wmax = r.winches[0, 5], r.winches[0, 6]
+    assert np.all(np.abs(res.winch_torque_applied) <= tmax * (1 + 1e-12))
+    band = SPEED_BAND_FRACTION * wmax
+    speed = np.abs(res.winch_speed)
+    over = np.abs(res.winch_torque) > tmax
+    saturated = over & (speed < wmax - band)  # below the limiter's band: the command clipped at torque_max
+    assert saturated.sum() >= 20  # the saturation was exercised (measured: 35 cable-steps)
+    np.testing.assert_array_equal(res.winch_torque_applied[saturated], np.sign(res.winch_torque[saturated]) * tmax)
+    assert speed.max() <= wmax + band, speed.max()
+    assert speed.max() > wmax - band  # the limiter was reached
+    free = (speed < wmax - band) & ~over  # far from the limits the drive gives the command
+    np.testing.assert_array_equal(res.winch_torque_applied[free], res.winch_torque[free])
+    derated = (speed > wmax - band) & (np.sign(res.winch_speed) == np.sign(res.winch_torque))
+    assert np.any(np.abs(res.winch_torque_applied[derated]) < np.abs(res.winch_torque[derated]))
+
+
+def test_the_logged_winch_state_is_the_plants(limited_run):
+    """Against the plant's definitions: the actual tensions of every step follow from the logged
+    motor angles (rest length ``l(x0) - t_min / k - (r / G) theta``, pull-only spring), and the
+    angle's increments are the integral of the logged speed (trapezoid, 1 ms steps)."""
+    r, res = limited_run
+    w = r.winches
+    zero = r.cable_lengths(res.pose[0]) - r.tension_min / r.cable_stiffness
+    rest = zero[None, :] - (w[:, 0] / w[:, 1])[None, :] * res.winch_angle
+    t = r.cable_stiffness * np.maximum(r.cable_lengths(res.pose) - rest, 0.0)
+    np.testing.assert_allclose(res.actual, t, rtol=0, atol=1e-9)
+    np.testing.assert_array_equal(res.winch_angle[0], 0.0)
+    dt = np.diff(res.time)[:, None]
+    trapezoid = 0.5 * dt * (res.winch_speed[1:] + res.winch_speed[:-1])
+    scale = np.abs(np.diff(res.winch_angle, axis=0)).max()
+    assert np.abs(np.diff(res.winch_angle, axis=0) - trapezoid).max() < 0.05 * scale
+
+
+def test_both_plants_and_both_loops_log_the_winches_alike():
+    """The compiled loop, the step-by-step loop and MuJoCo (step by step) give the same winch log
+    on 0.2 s of tracking_torque (the loops bit for bit where the compiled and the Python loop run
+    the same kernels, MuJoCo to its agreement with the own plant)."""
+    case = load_case("tracking_torque")
+    runs = []
+    for kind, compiled in (("own", True), ("own", False), ("mujoco", False)):
+        ctrl = FeedbackLinearizationController(case.robot, case.trajectory, case.kp, case.kd, winch_mode="torque")
+        plant = make_plant(kind, case.robot, "torque", case.plant_step)
+        runs.append(simulate(ctrl, plant, 0.2, case.control_period, initial_pose=case.initial_pose,
+                             compiled=compiled))
+    fields = ("winch_angle", "winch_speed", "winch_torque", "winch_torque_applied")
+    for f in fields:
+        np.testing.assert_allclose(getattr(runs[0], f), getattr(runs[1], f), rtol=1e-9, atol=1e-9, err_msg=f)
+        np.testing.assert_allclose(getattr(runs[0], f), getattr(runs[2], f), rtol=0, atol=1e-6, err_msg=f)
+    assert np.abs(runs[2].winch_speed).max() > 10.0  # the motors turned
+
+
+def test_plot_winches_draws_the_drives_and_refuses_a_run_without_them(limited_run, tmp_path):
+    import matplotlib.pyplot as plt
+
+    from cdpr.plotting import save_png
+
+    r, res = limited_run
+    fig = res.plot_winches(title="limited drives")
+    assert len(fig.axes) == 3  # r.winches are known: torques, speeds, cable paid out
+    assert any("torque_max 0.02" in t.get_text() for t in fig.axes[0].get_legend().get_texts())
+    save_png(fig, tmp_path / "w.png")
+    assert (tmp_path / "w.png").stat().st_size > 10_000
+    bare = dataclasses.replace(res, robot=None, plant_robot=None)
+    fig = bare.plot_winches()
+    assert len(fig.axes) == 2  # without the drivetrains: no limits, no cable paid out
+    plt.close(fig)
+    with pytest.raises(ValueError, match="no winch log"):
+        dataclasses.replace(res, winch_angle=None).plot_winches()
+
+
+# --- MuJoCo torque winches over pulleys (docs/winches.md, "Over pulleys") -----------------------
+
+def _pulley_winch_robot(model: str) -> cdpr.CableRobot:
+    base = cdpr.models.load(model)
+    w = dict(WINCH)
+    if model.startswith("ipanema"):  # drives for its 10 kg platform: 3 N m, 1200 N of tension
+        w.update(torque_max=3.0, inertia=2.0e-5)
+    return dataclasses.replace(base, winches=np.tile([w[f] for f in WINCH_FIELDS], (base.n_cables, 1)))
+
+
+@pytest.mark.parametrize("case_name,model,tols", [
+    ("pulleys_tracking_pulleys", "paper_planar_pulleys", (1e-12, 1e-9, 1e-9)),
+    ("pulleys_spatial_pulleys", "ipanema2_pulleys", (5e-6, 0.05, 0.05)),
+], ids=["planar", "spatial"])
+def test_mujoco_torque_winches_over_pulleys_agree_with_the_own_plant(case_name, model, tols):
+    """The reel's segment runs back along the swivel axis from the tendon's upstream site (collinear
+    with the cable's arrival): the tendon's length is the cable's plus ``d0 + q``, so MuJoCo's
+    cable lengths and rest lengths are the own plant's; on one recorded torque sequence (0.3 s of
+    the pulley study's motion, the platform moving 5-8 cm) the plants agree: planar pulleys (a
+    fixed wheel) to rounding (measured 1.5e-15 m, 3.4e-12 N, 5.6e-12 rad/s); spatial ones as in
+    length mode (the swivels' and guides' own dynamics, docs/pulleys.md: measured 1.1e-6 m,
+    0.014 N, 7.8e-3 rad/s, a sequence over which cables go slack and taut again)."""
+    case = load_case(case_name)
+    r = _pulley_winch_robot(model)
+    mj = make_plant("mujoco", r, "torque", 1e-4)
+    rng = np.random.default_rng(11)
+    for _ in range(5):  # the reels' segment adds d0 + q exactly, over every pulley
+        x = case.initial_pose + rng.normal(size=r.dof) * np.r_[[0.02] * r.motion.dim, [0.01] * (r.dof - r.motion.dim)]
+        mj.reset(x)
+        np.testing.assert_allclose(mj._reels.cable_lengths(mj.data), r.cable_lengths(x), rtol=0, atol=1e-9)
+        np.testing.assert_allclose(mj.rest_lengths(), r.cable_lengths(x) - r.tension_min / r.cable_stiffness,
+                                   rtol=0, atol=1e-9)
+    ctl = FeedbackLinearizationController(r, case.trajectory, case.kp, case.kd, tension_method=case.tension_method,
+                                          tension_options=case.tension_options, winch_mode="torque")
+    rec = OwnPlant(r, "torque", 1e-4)
+    rec.reset(case.initial_pose)
+    cmds = []
+    for k in range(300):
+        cmds.append(ctl.step(k * 1e-3, rec.state()))
+        rec.advance(1e-3, cmds[-1])
+    plants = [make_plant(kind, r, "torque", 1e-4) for kind in ("own", "mujoco")]
+    for p in plants:
+        p.reset(case.initial_pose)
+    worst = np.zeros(4)
+    for c in cmds:
+        for p in plants:
+            p.advance(1e-3, c)
+        a, b = plants
+        worst = np.maximum(worst, [np.abs(a.state().pose - b.state().pose).max(),
+                                   np.abs(a.cable_tensions() - b.cable_tensions()).max(),
+                                   np.abs(a.winch_state[1] - b.winch_state[1]).max(),
+                                   np.abs(a.rest_lengths() - b.rest_lengths()).max()])
+    assert worst[0] < tols[0] and worst[1] < tols[1] and worst[2] < tols[2], worst
+    assert worst[3] < max(tols[0], 1e-9) * 10, worst
+    assert np.abs(plants[0].state().pose - case.initial_pose).max() > 0.04  # it moved
+
+
+def test_the_winch_log_across_a_cable_event():
+    """The compiled loop runs up to a winch lock, the step-by-step loop after it: one log; the
+    locked winch's applied torque is the torque it kept (0 N m commanded by the controller for
+    a broken cable's winch is what the plant applies too)."""
+    from cdpr.sim import CableEvent
+    from cdpr.winches import motor_torque
+
+    case = load_case("tracking_torque")
+    ctrl = FeedbackLinearizationController(case.robot, case.trajectory, case.kp, case.kd, winch_mode="torque")
+    plant = OwnPlant(case.robot, "torque", case.plant_step)
+    res = simulate(ctrl, plant, 0.2, case.control_period, initial_pose=case.initial_pose,
+                   events=[CableEvent(0.1, 1, "winch_lock", 0.005)])
+    assert res.has_winch_log and res.winch_angle.shape == (200, 4)
+    k = 100  # the lock's step: from here the plant holds cable 1's torque of step 99
+    kept = res.winch_torque[k - 1, 1]
+    w = case.robot.winches
+    np.testing.assert_allclose(res.winch_torque_applied[k:, 1],
+                               motor_torque(kept, res.winch_speed[k:, 1], w[1, 5], w[1, 6]), rtol=0, atol=1e-15)
+    # until the controller is told (5 ms later) it commands another torque than the one applied; then the kept one
+    assert np.abs(res.winch_torque[k:k + 5, 1] - kept).max() > 0
+    np.testing.assert_array_equal(res.winch_torque[k + 5:, 1], kept)
+    others = [0, 2, 3]
+    np.testing.assert_allclose(res.winch_torque_applied[:, others],
+                               motor_torque(res.winch_torque[:, others], res.winch_speed[:, others], w[0, 5], w[0, 6]),
+                               rtol=0, atol=1e-15)

@@ -242,7 +242,7 @@ class PlantServer:
         self.sensing_name = "pose" if sensing is None else "encoders"
         self.sensor: EncoderSensor | None = None
         if sensing is not None:  # a bad calibration (a cable without geometry there) says so now
-            self.sensor = EncoderSensor(plant.robot, sensing, plant.step, sensing.seed)
+            self.sensor = EncoderSensor(plant.robot, sensing, plant.step, sensing.seed, plant.winch_mode)
         self.config = config
         self.initial_pose = np.asarray(initial_pose, dtype=float)
         self.initial_twist = None if initial_twist is None else np.asarray(initial_twist, dtype=float)
@@ -369,7 +369,7 @@ class PlantServer:
         plant.reset(self.initial_pose, self.initial_twist)
         self.held = self._initial_command()
         if self.sensing is not None:  # a fresh sensor for the session's period (its noise from step 0)
-            self.sensor = EncoderSensor(plant.robot, self.sensing, self.period, self.sensing.seed)
+            self.sensor = EncoderSensor(plant.robot, self.sensing, self.period, self.sensing.seed, plant.winch_mode)
             self.measurement = None
         self.record.sensing = self.sensing_name
         self.record.winch_mode = plant.winch_mode
@@ -492,7 +492,8 @@ class PlantServer:
                          counters, st.pose, st.twist, cable_lengths_at(self._model, st.pose), tensions)
         sensor = self.sensor
         sensor.record(step, st.pose)
-        counts = sensor.counts(st.pose, step)
+        rest = self.plant.rest_lengths() if sensor.drums else None  # type: ignore[attr-defined]
+        counts = sensor.counts(st.pose, step, rest)  # torque winches: the drums' counts (docs/sensing.md)
         arrived = sensor.arriving(step)
         if arrived is not None:
             self.measurement = (step - sensor.latency_steps, arrived)

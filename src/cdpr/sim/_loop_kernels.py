@@ -18,13 +18,16 @@ from .._linalg import copy_segment
 from .._model import OPTIMAL, PLANT_ESCAPED, PLANT_NAN, PLANT_OK, WINCH_FORCE, WINCH_TORQUE
 from ..control._estimation_kernels import estimate_step, move_pose
 from ..control._step_kernels import control_step_1d, winch_torques
-from ._plant_kernels import advance_checked, state_coords, state_tensions
-from ._sensor_kernels import encoder_counts_at
+from ._plant_kernels import advance_checked, platform_size, state_coords, state_tensions, winch_rest_lengths_into
+from ._sensor_kernels import encoder_counts_at, quantised_counts
 
 
 class LoopLog(NamedTuple):
     """Per-step log arrays filled in place: ``poses``, ``twists`` (steps, m); ``commanded``,
-    ``actual`` tensions (steps, n) N; ``lam_min``, ``lam_max`` of sym K (steps,)."""
+    ``actual`` tensions (steps, n) N; ``lam_min``, ``lam_max`` of sym K (steps,); torque mode
+    (:func:`log_winches`): the motors' ``winch_angle`` rad and ``winch_speed`` rad/s at the
+    step's start and the commanded ``winch_torque`` N m (steps, n) (other modes: (0, n), not
+    written)."""
 
     poses: np.ndarray
     twists: np.ndarray
@@ -32,6 +35,9 @@ class LoopLog(NamedTuple):
     actual: np.ndarray
     lam_min: np.ndarray
     lam_max: np.ndarray
+    winch_angle: np.ndarray
+    winch_speed: np.ndarray
+    winch_torque: np.ndarray
 
 
 class EstimateLog(NamedTuple):
@@ -63,6 +69,21 @@ def held_command(model, params, mode, x, v, ref, t, Ld, cmd):
         for i in range(n):
             out[i] = Ld[i] - t[i] / model.stiffness[i]
     return out
+
+
+@njit(cache=True)
+def log_winches(model, mode, log, s, y, cmd):
+    """Torque mode: the motors' angles and speeds of the state ``y`` (the start of step ``s``)
+    and the commanded torques (the first n entries of ``cmd``) into row ``s`` of the log's
+    winch arrays; nothing in the other modes."""
+    if mode != WINCH_TORQUE:
+        return
+    n = model.anchors.shape[0]
+    off = platform_size(model.motion)
+    for i in range(n):
+        log.winch_angle[s, i] = y[off + i]
+        log.winch_speed[s, i] = y[off + n + i]
+        log.winch_torque[s, i] = cmd[i]
 
 
 def _closed_loop_1d(step, advance, model, params, mode, h, max_len, y0, k0, k1, refs, wext, log, prevN, cmd0):
@@ -104,6 +125,7 @@ def _closed_loop_1d(step, advance, model, params, mode, h, max_len, y0, k0, k1, 
         log.lam_min[s] = lo
         log.lam_max[s] = hi
         cmd = held_command(model, params, mode, x, v, refs[s], t, Ld, cmd)
+        log_winches(model, mode, log, s, y, cmd)
         y, finite, _, longest = advance(model, mode, cmd, wext[s - k0], y, h)
         if not finite:
             return s + 1, y, N, cmd, OPTIMAL, PLANT_NAN
@@ -132,13 +154,16 @@ def _closed_loop_encoders_1d(step, advance, estimate, model, params, eparams, es
     """:func:`_closed_loop_1d` under encoder sensing (docs/sensing.md): at each step the
     plant's encoders are read (:func:`~._sensor_kernels.encoder_counts_at`, ``home`` (n,) m
     the plant's lengths at the calibration pose, ``resolution`` m per count, ``lnoise``
-    (k1 - k0, n) m the length errors of the steps), a pose measurement arrives when one was
+    (k1 - k0, n) m the length errors of the steps; torque mode: the drums', the rest lengths
+    the motor angles give, ``home`` the rest lengths at the calibration), a pose measurement arrives when one was
     taken ``eparams.latency`` steps before (taken every ``every`` steps from step 0, ``every``
     0: none; the true pose is the log's, its error ``pnoise`` (k1 - k0, m) indexed by the
     arrival step), the estimator (``estimate`` =
     :func:`~cdpr.control._estimation_kernels.estimate_step`, by address, on ``estate``) gives
     the pose and twist the controller steps from, logged in ``elog``.  A step handed to the
     general path (step code not ``OPTIMAL``) returns after its estimate: ``elog`` holds it.
+    The estimator's tension estimate (read where ``eparams.stretch``: the counts are of the cable
+    paid out) is the last commanded tensions, the minimum tensions at step 0.
     The model serves plant and controller (the compiled loop runs one robot)."""
     y = y0.copy()
     N = prevN.copy()
@@ -148,17 +173,23 @@ def _closed_loop_encoders_1d(step, advance, estimate, model, params, eparams, es
     none = np.full(n, np.nan)
     z = np.zeros(m)
     L = eparams.latency
+    rest = np.empty(n)
     for s in range(k0, k1):
         x, v = state_coords(model.motion, y)
         copy_segment(log.poses[s], 0, x)
         copy_segment(log.twists[s], 0, v)
         copy_segment(log.actual[s], 0, state_tensions(model, mode, y, cmd))
-        counts = encoder_counts_at(model, x, home, resolution, lnoise[s - k0])
+        if mode == WINCH_TORQUE:  # the drums' encoders: the cable paid out
+            winch_rest_lengths_into(model, y, cmd, rest)
+            counts = quantised_counts(rest, home, resolution, lnoise[s - k0])
+        else:
+            counts = encoder_counts_at(model, x, home, resolution, lnoise[s - k0])
         j = s - L
         has = every > 0 and j >= 0 and j % every == 0
         if has:
             z = move_pose(model.motion, log.poses[j], pnoise[s - k0])
-        ecode, _ = estimate(model, eparams, estate, counts, has, z)
+        tens = log.commanded[s - 1] if s > 0 else model.tension_min  # the tension estimate: the last command
+        ecode, _ = estimate(model, eparams, estate, counts, has, z, tens)
         copy_segment(elog.poses[s], 0, estate.pose)
         copy_segment(elog.twists[s], 0, estate.twist)
         elog.codes[s] = ecode
@@ -172,6 +203,7 @@ def _closed_loop_encoders_1d(step, advance, estimate, model, params, eparams, es
         log.lam_min[s] = lo
         log.lam_max[s] = hi
         cmd = held_command(model, params, mode, estate.pose, estate.twist, refs[s], t, Ld, cmd)
+        log_winches(model, mode, log, s, y, cmd)
         y, finite, _, longest = advance(model, mode, cmd, wext[s - k0], y, h)
         if not finite:
             return s + 1, y, N, cmd, OPTIMAL, PLANT_NAN
@@ -182,7 +214,7 @@ def _closed_loop_encoders_1d(step, advance, estimate, model, params, eparams, es
 
 def _estimate_types(model, params, eparams, estate, *_rest):
     """The argument types of the estimator step inside the loop."""
-    return typeof(model), typeof(eparams), typeof(estate), types.int64[::1], types.boolean, VEC
+    return typeof(model), typeof(eparams), typeof(estate), types.int64[::1], types.boolean, VEC, VEC
 
 
 #: :func:`_closed_loop_encoders_1d` with the controller step, the plant's step and the estimator

@@ -24,7 +24,8 @@ attachment point crosses the axis.  Poses the MJCF's pulleys do not represent ar
 a run.
 
 ``torque`` winches (docs/winches.md): a reel per cable on a slide joint coupled to its tendon
-(:func:`.mjcf.torque_winch_mjcf`; not over pulleys: refused), the motor's saturated, speed-limited torque and the smooth
+(:func:`.mjcf.torque_winch_mjcf`; over a pulley the reel's segment runs back along the swivel
+axis from the upstream site), the motor's saturated, speed-limited torque and the smooth
 Coulomb friction as generalised forces on the reels from a passive-force callback
 (:func:`_reel_forces`, installed for the plant's own steps); such a plant steps with one
 Python call per MuJoCo step when there is a disturbance.
@@ -152,10 +153,17 @@ class _Reels:
         self.offset = reel_offset(robot)
         self.stiffness = robot.cable_stiffness.copy()
         self.rest = np.full(n, 1e9)    # tendon length at which each cable is taut (m), set at reset
+        # cable length = tendon length - (d0 + q) + shift (the straight part before a pulley, the length offsets)
+        self.shift = robot.length_offsets - mjcf_pulleys(robot).upstream
 
     def cable_lengths(self, d) -> np.ndarray:
-        """The cables' lengths (n,) m: the tendons' less the reels' segment ``d0 + q``."""
-        return d.ten_length[: self.n] - self.offset - d.qpos[self.qpos0:self.qpos0 + self.n]
+        """The cables' lengths (n,) m: the tendons' less the reels' segment ``d0 + q``, plus the shift."""
+        return d.ten_length[: self.n] - self.offset - d.qpos[self.qpos0:self.qpos0 + self.n] + self.shift
+
+    def rest_lengths(self, d) -> np.ndarray:
+        """The cables' rest lengths (n,) m, as the own plant's (the cable is taut beyond them):
+        the tendon springs' ``U`` less the reels' segment, plus the shift."""
+        return self.rest - self.offset - d.qpos[self.qpos0:self.qpos0 + self.n] + self.shift
 
     def tensions(self, d) -> np.ndarray:
         return self.stiffness * np.maximum(d.ten_length[: self.n] - self.rest, 0.0)
@@ -233,7 +241,7 @@ class MujocoPlant(Plant):
         else:
             d.qpos[:nq] = x
             d.qvel[:m] = v
-        hq, hv = hinges  # the pulleys' hinges follow the platform's coordinates (torque reels: no pulleys)
+        hq, hv = hinges  # the pulleys' hinges follow the platform's coordinates (torque reels after them)
         d.qpos[nq:nq + len(hq)], d.qvel[m:m + len(hv)] = hq, hv
         if self.winch_mode == "length":
             d.ctrl[:] = 1e6
@@ -265,6 +273,13 @@ class MujocoPlant(Plant):
         ratio = self.robot.winches[:, 1] / self.robot.winches[:, 0]
         j = self._reels.dof0
         return ratio * self.data.qpos[i:i + n], ratio * self.data.qvel[j:j + n]
+
+    def rest_lengths(self) -> np.ndarray:
+        """Torque mode: the cables' rest lengths (n,) m the reels give now (as
+        :meth:`cdpr.sim.plant.OwnPlant.rest_lengths`: each cable pulls ``k (l - l0)^+``)."""
+        if self._reels is None:
+            raise ValueError(f"rest_lengths: the plant runs {self.winch_mode!r} winches; only torque mode has reels")
+        return self._reels.rest_lengths(self.data)
 
     def state(self):
         d = self.data
@@ -357,6 +372,9 @@ class MujocoPlant(Plant):
         """k MuJoCo steps holding the command ``cmd`` (nu,), the disturbance ``wext`` (k, m) or
         none (see the module)."""
         d, model = self.data, self.model
+        if self._reels is not None:  # torque winches: the motors are the callback's (see _advance_reels)
+            self._reel_steps(wext, k)
+            return
         if wext is None:
             if self._applied:
                 d.qfrc_applied[:] = 0.0
@@ -449,22 +467,35 @@ class MujocoPlant(Plant):
         before = mujoco.get_mjcb_passive()
         mujoco.set_mjcb_passive(_reel_forces)
         try:
-            if wext is None:
-                d.qfrc_applied[:] = 0.0
-                d.xfrc_applied[self._body] = 0.0
-                mujoco.mj_step(model, d, nstep=k)
-            else:
-                rm, body, m = robot_model(self.robot), self._body, self.robot.dof
+            if self._wheel_flip_ahead(k):  # step by step, a planar wheel flipped where its B crosses the axis
+                start = self.time
                 for s in range(k):
-                    if self._spatial:
-                        d.xfrc_applied[body] = com_wrench(rm.motion, rm.idx, rm.com, d.qpos[:7].copy(), wext[s])
-                    else:
-                        d.qfrc_applied[:m] = wext[s]
-                    mujoco.mj_step(model, d)
+                    self._step_flipping_wheels(cmd, None if wext is None else wext[s:s + 1])
+                    self.time = start + (s + 1) * self.step
+                    self._check_pulleys()
+            else:
+                self._reel_steps(wext, k)
+                self.time += k * self.step
         finally:
             mujoco.set_mjcb_passive(before)
-        self.time += k * self.step
         self._check_after_steps()
+
+    def _reel_steps(self, wext: np.ndarray | None, k: int) -> None:
+        """Torque mode: k MuJoCo steps under the disturbance ``wext`` (k, m) or none, the motor
+        torques in ``userdata`` and the reels' callback installed (:meth:`_advance_reels`)."""
+        d, model = self.data, self.model
+        if wext is None:
+            d.qfrc_applied[:] = 0.0
+            d.xfrc_applied[self._body] = 0.0
+            mujoco.mj_step(model, d, nstep=k)
+            return
+        rm, body, m = robot_model(self.robot), self._body, self.robot.dof
+        for s in range(k):
+            if self._spatial:
+                d.xfrc_applied[body] = com_wrench(rm.motion, rm.idx, rm.com, d.qpos[:7].copy(), wext[s])
+            else:
+                d.qfrc_applied[:m] = wext[s]
+            mujoco.mj_step(model, d)
 
     def _step_with_generalised_forces(self, cmd: np.ndarray, wext: np.ndarray, k: int) -> None:
         """k MuJoCo steps in one call: the commands ``cmd`` (nu,) held, the disturbance
