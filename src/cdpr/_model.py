@@ -95,7 +95,10 @@ class RobotModel(NamedTuple):
     whether any radius is positive; ``winches`` (n, 8) the winch drivetrains, columns
     ``drum_radius, gear_ratio, inertia, viscous, coulomb, torque_max, speed_max,
     encoder_counts`` (``cdpr.winches.WINCH_FIELDS``; zero rows: no winch), ``has_winches``
-    whether every cable has one.  All float arrays are C-contiguous, float64 and
+    whether every cable has one; ``cable_weights`` (n,) N/m the weight per unstrained metre
+    ``mass_per_length |gravity|`` and ``cable_ea`` (n,) N the axial rigidity EA
+    (``CableRobot.axial_rigidity``) of each cable, ``sag`` (n,) bool whether cable i is a
+    catenary (mass > 0; docs/sag.md), ``has_sag`` whether any is.  All float arrays are C-contiguous, float64 and
     writeable (one compiled specialisation).
     """
 
@@ -117,6 +120,10 @@ class RobotModel(NamedTuple):
     has_pulleys: bool
     winches: np.ndarray
     has_winches: bool
+    cable_weights: np.ndarray
+    cable_ea: np.ndarray
+    sag: np.ndarray
+    has_sag: bool
 
 
 def kernel_array(x: Any, ndim: int | None = None) -> np.ndarray:
@@ -163,6 +170,10 @@ def _build(robot: Any) -> RobotModel:
         has_pulleys=bool(np.any(robot.pulley_radii > 0.0)),
         winches=kernel_array(robot.winches),
         has_winches=bool(np.all(robot.winches[:, 0] > 0.0)),
+        cable_weights=kernel_array(robot.cable_weights),
+        cable_ea=kernel_array(robot.axial_rigidity),
+        sag=np.ascontiguousarray(robot.cable_mass_per_length > 0.0),
+        has_sag=bool(np.any(robot.cable_mass_per_length > 0.0)),
     )
 
 
@@ -171,7 +182,9 @@ def _content_key(robot: Any) -> tuple:
             robot.cable_stiffness.tobytes(), float(robot.mass), robot.center_of_mass.tobytes(),
             np.asarray(robot.inertia).tobytes(), robot.gravity.tobytes(), robot.tension_min.tobytes(),
             robot.tension_max.tobytes(), robot.pulley_radii.tobytes(), robot.pulley_axes.tobytes(),
-            robot.length_offsets.tobytes(), robot.winches.tobytes())
+            robot.length_offsets.tobytes(), robot.winches.tobytes(),
+            np.asarray(getattr(robot, "cable_mass_per_length", np.zeros(0))).tobytes(),
+            np.asarray(getattr(robot, "cable_ea", np.zeros(0))).tobytes())
 
 
 def robot_model(robot: Any) -> RobotModel:

@@ -16,7 +16,7 @@ from .motion import MOTION_PATTERNS, MotionPattern
 from .motion import motion_of as _motion
 
 __all__ = ["RobotValidationError", "field_label", "home_reach", "validate_robot", "validate_pulleys",
-           "validate_winches", "WINCH_FIELDS"]
+           "validate_winches", "validate_cable_mass", "WINCH_FIELDS"]
 
 #: the fields of a winch, the columns of a robot's ``winches`` (n, 8) array (:mod:`cdpr.winches`)
 WINCH_FIELDS = ("drum_radius", "gear_ratio", "inertia", "viscous", "coulomb", "torque_max", "speed_max",
@@ -35,7 +35,7 @@ _WINCH_RULES = {
 #: the array fields of a robot (validated into read-only float arrays)
 _ARRAY_FIELDS = ("anchors", "attachments", "cable_stiffness", "tension_min", "tension_max", "inertia",
                  "center_of_mass", "gravity", "home_pose", "workspace_box", "pulley_radii", "pulley_axes",
-                 "length_offsets", "winches")
+                 "length_offsets", "winches", "cable_mass_per_length", "cable_ea")
 
 
 class RobotValidationError(ValueError):
@@ -271,6 +271,38 @@ def validate_winches(value: Any, n: int) -> NDArray[np.float64]:
     return w
 
 
+def validate_cable_mass(mass_per_length: Any, ea: Any, n: int, pulley_radii: NDArray[np.float64],
+                        length_offsets: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """A robot's cable mass and axial rigidity (docs/sag.md): ``(mass_per_length (n,) kg/m,
+    EA (n,) N)``, new float arrays.
+
+    ``mass_per_length`` None (massless cables) or a number or n numbers, finite, ``>= 0``
+    (0: today's massless straight cable); ``ea`` None or a number or n numbers, finite,
+    ``>= 0`` N (0: not given, the cable's ``EA`` is then ``stiffness`` times its length at the
+    home pose, :attr:`cdpr.CableRobot.axial_rigidity`).  A massive cable (mass > 0) over a
+    pulley or with a length offset is refused: sag is modelled on the free span from a point
+    anchor only.  Errors name ``cables[i].mass_per_length`` / ``cables[i].EA``.
+    """
+    mu = np.zeros(n) if mass_per_length is None else _per_cable(
+        ("cable_mass_per_length",), mass_per_length, n, "mass per length (kg/m)")
+    ea_arr = np.zeros(n) if ea is None else _per_cable(("cable_ea",), ea, n, "axial rigidity EA (N)")
+    for i in range(n):
+        if not (math.isfinite(mu[i]) and mu[i] >= 0.0):
+            raise RobotValidationError(("cable_mass_per_length", i), "a finite number >= 0 (kg/m; 0: a massless "
+                                       "cable)", short_repr(float(mu[i])))
+        if not (math.isfinite(ea_arr[i]) and ea_arr[i] >= 0.0):
+            raise RobotValidationError(("cable_ea", i), "a positive finite number (N; 0: not given, EA = stiffness "
+                                       "times the cable's length at the home pose)", short_repr(float(ea_arr[i])))
+        if mu[i] > 0.0 and pulley_radii[i] > 0.0:
+            raise RobotValidationError(("cable_mass_per_length", i), "0 for a cable over a pulley (sagging cables "
+                                       "are modelled from a point anchor only, docs/sag.md)", short_repr(float(mu[i])))
+        if mu[i] > 0.0 and length_offsets[i] != 0.0:
+            raise RobotValidationError(("cable_mass_per_length", i), "0 for a cable with a length_offset (a "
+                                       "sagging cable's unstrained length is that of its free span from the "
+                                       "anchor, docs/sag.md)", short_repr(float(mu[i])))
+    return mu, ea_arr
+
+
 def validate_robot(values: Mapping[str, Any]) -> dict[str, Any]:
     """Check every field of a robot and return them normalised (arrays float, read-only).
 
@@ -308,7 +340,10 @@ def validate_robot(values: Mapping[str, Any]) -> dict[str, Any]:
     * ``winches`` None (no winches) or an (n, 8) array (:func:`validate_winches`,
       docs/winches.md); a cable with a winch has the tension limit its drive can give:
       ``tension_max`` becomes ``min(tension_max, torque_max G / r)``, and a ``tension_min``
-      above the drive's limit is refused naming ``cables[i].winch.torque_max``.
+      above the drive's limit is refused naming ``cables[i].winch.torque_max``;
+    * ``cable_mass_per_length`` None or a number or n numbers, finite, ``>= 0`` kg/m, and
+      ``cable_ea`` None or a number or n numbers, finite, ``>= 0`` N (0: not given), by
+      :func:`validate_cable_mass` (docs/sag.md: no sag over pulleys or with length offsets).
 
     Raises :class:`RobotValidationError` (a ``ValueError``) naming the first field that
     breaks a rule, what was expected and the value.
@@ -439,6 +474,9 @@ def validate_robot(values: Mapping[str, Any]) -> dict[str, Any]:
         point_radius=True, count=n, names=("pulley_radii", "pulley_axes", "length_offsets"))
     winches = _none_when_zeros(values.get("winches"), n)
     out["winches"] = validate_winches(winches, n)
+    out["cable_mass_per_length"], out["cable_ea"] = validate_cable_mass(
+        _none_when_zeros(values.get("cable_mass_per_length"), n), _none_when_zeros(values.get("cable_ea"), n), n,
+        out["pulley_radii"], out["length_offsets"])
     _drive_limits(out)
     if out["home_pose"] is not None:
         _check_home_position(out["home_pose"][:d], out)

@@ -234,6 +234,11 @@ class CableRobot:
       none (docs/winches.md).  A cable with a winch has ``tension_max`` at most its drive's
       ``torque_max G / r``; drives that cannot hold the platform's weight at the home pose
       are refused.
+    * ``cable_mass_per_length`` (n,) kg/m: 0 for today's massless straight cable; a cable
+      with mass is an elastic catenary under the robot's gravity (docs/sag.md; not over a
+      pulley, not with a length offset).  ``cable_ea`` (n,) N: the cable's axial rigidity
+      EA as given, 0 where not given (then ``axial_rigidity`` is ``cable_stiffness`` times
+      the cable's length at the home pose).  None gives zeros.
     * ``revision``: an integer, 0 after construction, increased by every change.
 
     Every value is checked when the robot is built (:func:`validate_robot`; a
@@ -265,6 +270,8 @@ class CableRobot:
     pulley_axes: NDArray[np.float64] = None  # type: ignore[assignment]
     length_offsets: NDArray[np.float64] = None  # type: ignore[assignment]
     winches: NDArray[np.float64] = None  # type: ignore[assignment]
+    cable_mass_per_length: NDArray[np.float64] = None  # type: ignore[assignment]
+    cable_ea: NDArray[np.float64] = None  # type: ignore[assignment]
 
     def __post_init__(self) -> None:
         checked = self._checked(self.__dict__)
@@ -331,6 +338,26 @@ class CableRobot:
     def has_winches(self) -> bool:
         """Whether every cable has a winch drivetrain (the ``torque`` winch mode needs it)."""
         return bool(np.all(self.winches[:, 0] > 0.0))
+
+    @property
+    def has_sag(self) -> bool:
+        """Whether any cable has mass (a positive ``cable_mass_per_length``): an elastic
+        catenary in :mod:`cdpr.statics` and the own plant (docs/sag.md)."""
+        return bool(np.any(self.cable_mass_per_length > 0.0))
+
+    @property
+    def cable_weights(self) -> NDArray[np.float64]:
+        """(n,) N/m: each cable's weight per unstrained metre, ``mass_per_length |gravity|``."""
+        return self.cable_mass_per_length * float(np.linalg.norm(self.gravity))
+
+    @property
+    def axial_rigidity(self) -> NDArray[np.float64]:
+        """(n,) N: each cable's EA, the one given (``cable_ea``) or, where none is, the
+        straight cable's ``cable_stiffness`` times its length at the home pose (docs/sag.md)."""
+        given = self.cable_ea > 0.0
+        if np.all(given):
+            return np.array(self.cable_ea)
+        return np.where(given, self.cable_ea, self.cable_stiffness * self.cable_lengths(self.home()))
 
     def winch(self, cable: int) -> "Winch | None":
         """Cable ``cable``'s :class:`~cdpr.winches.Winch`, None without one."""

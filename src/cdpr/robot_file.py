@@ -37,6 +37,19 @@ motor revolution; the cable's tension limit becomes at most ``torque_max G / r``
         pulley: {radius: 0.03, axis: [0.0, 1.0]}  # m; the way the cable travels arriving at the anchor
         length_offset: 0.5
 
+Optional cable keys for a cable with mass (docs/sag.md): ``mass_per_length`` (kg/m, >= 0;
+a cable with mass is an elastic catenary under the robot's gravity, not over a pulley nor with
+a length offset) and ``EA`` (N, > 0, the axial rigidity).  ``stiffness`` (N/m, the straight
+cable's ``t = k (l - l0)``) may then be left out: it is ``EA`` over the cable's length at the
+home pose.  Given both, both are kept (``stiffness`` for the straight-cable tools, ``EA`` for
+the catenary); a massive cable given ``stiffness`` only has ``EA = stiffness`` times its length at
+the home pose::
+
+      - anchor: [-7.2, -5.4, 5.4]
+        attachment: [0.5, -0.5, 0.0]
+        mass_per_length: 0.011      # kg/m
+        EA: 500000.0                # N
+
 Anything else is refused.
 """
 
@@ -60,7 +73,8 @@ __all__ = ["RobotFileError", "ROBOT_ONLY_KEYS", "shown_name", "load_robot", "rob
 _TOP_KEYS = {"name", "motion", "gravity", "platform", "tension_limits", "cables",
              "description", "notes", "references", "home_pose", "workspace_box"}
 _PLATFORM_KEYS = {"mass", "inertia", "center_of_mass"}
-_CABLE_KEYS = {"anchor", "attachment", "stiffness", "tension_limits", "name", "pulley", "length_offset", "winch"}
+_CABLE_KEYS = {"anchor", "attachment", "stiffness", "tension_limits", "name", "pulley", "length_offset", "winch",
+               "mass_per_length", "EA"}
 _PULLEY_KEYS = {"radius", "axis"}
 _WINCH_KEYS = set(WINCH_FIELDS)
 _BOX_KEYS = {"lower", "upper"}
@@ -124,7 +138,7 @@ def _file_error(source: str, field: str, expected: str, got: str | None) -> Robo
 
 _CABLE_FIELDS = {"anchors": "anchor", "attachments": "attachment", "cable_stiffness": "stiffness",
                  "cable_names": "name", "pulley_radii": "pulley.radius", "pulley_axes": "pulley.axis",
-                 "length_offsets": "length_offset"}
+                 "length_offsets": "length_offset", "cable_mass_per_length": "mass_per_length", "cable_ea": "EA"}
 _TOP_FIELDS = {"name": "name", "motion": "motion", "mass": "platform.mass", "inertia": "platform.inertia",
                "center_of_mass": "platform.center_of_mass", "gravity": "gravity", "home_pose": "home_pose",
                "description": "description", "notes": "notes", "references": "references", "cables": "cables"}
@@ -198,13 +212,23 @@ def robot_from_dict(data: Any, source: str = "") -> CableRobot:
     if not isinstance(cables, list) or not cables:
         raise ck.fail("cables", "a non-empty list of cables", cables)
     anchors, attachments, ks, tmin, tmax, names, uses_default = [], [], [], [], [], [], []
-    radii, axes, offsets, winches = [], [], [], []
+    radii, axes, offsets, winches, masses, eas = [], [], [], [], [], []
     for i, c in enumerate(cables):
         f = f"cables[{i}]"
-        c = ck.mapping(f, c, _CABLE_KEYS, {"anchor", "stiffness"} | (set() if mp.is_point else {"attachment"}))
+        needs_k = not (isinstance(c, dict) and "EA" in c)
+        c = ck.mapping(f, c, _CABLE_KEYS, {"anchor"} | ({"stiffness"} if needs_k else set())
+                       | (set() if mp.is_point else {"attachment"}))
         anchors.append(ck.vector(f"{f}.anchor", c["anchor"], d))
         attachments.append(ck.vector(f"{f}.attachment", c["attachment"], d) if "attachment" in c else [0.0] * d)
-        ks.append(ck.number(f"{f}.stiffness", c["stiffness"]))
+        masses.append(ck.number(f"{f}.mass_per_length", c["mass_per_length"]) if "mass_per_length" in c else 0.0)
+        if "EA" in c:
+            ea = ck.number(f"{f}.EA", c["EA"])
+            if not (np.isfinite(ea) and ea > 0):  # 0 means "not given" to CableRobot; a file says so by leaving it out
+                raise ck.fail(f"{f}.EA", "a positive finite number (N)", ea)
+            eas.append(ea)
+        else:
+            eas.append(0.0)
+        ks.append(ck.number(f"{f}.stiffness", c["stiffness"]) if "stiffness" in c else np.nan)
         if "tension_limits" in c:
             lo, hi = ck.vector(f"{f}.tension_limits", c["tension_limits"], 2)
         elif default_limits is not None:
@@ -252,10 +276,31 @@ def robot_from_dict(data: Any, source: str = "") -> CableRobot:
             home_pose=home, description=data.get("description"), notes=notes, references=data.get("references"),
             workspace_box=box, pulley_radii=np.array(radii), pulley_axes=np.array(axes),
             length_offsets=np.array(offsets), winches=np.array(winches),
+            cable_mass_per_length=np.array(masses), cable_ea=np.array(eas),
         )
+        derived = np.isnan(np.array(ks))  # stiffness left out (EA given): EA over the length at home
+        if np.any(derived):
+            fields["cable_stiffness"] = np.where(derived, 1.0, ks)
+            lengths = CableRobot(**fields).cable_lengths(_home_of(fields, mp))
+            bad = np.flatnonzero(derived & ~(lengths > 0.0))
+            if bad.size:
+                i = int(bad[0])
+                raise ck.fail(f"cables[{i}].stiffness", "a stiffness (N/m): the cable has length 0 at the home "
+                              "pose, so EA over that length gives none")
+            fields["cable_stiffness"] = np.where(derived, np.array(eas) / np.where(derived, lengths, 1.0), ks)
         return CableRobot(**fields)
     except RobotValidationError as exc:
         raise _file_error(source, _file_field(exc.path, uses_default), exc.expected, exc.got) from None
+
+
+def _home_of(fields: dict[str, Any], mp: Any) -> Any:
+    """The home pose (array form) of the robot the fields describe: its ``home_pose``, else
+    the anchors' centroid (as :meth:`CableRobot.home`)."""
+    if fields["home_pose"] is not None:
+        return np.asarray(fields["home_pose"], dtype=float)
+    x = np.zeros(mp.dof)
+    x[: mp.dim] = np.asarray(fields["anchors"], dtype=float).mean(axis=0)
+    return x
 
 
 def shown_name(value: Any, limit: int = 4096) -> str:
@@ -325,6 +370,10 @@ def robot_to_dict(robot: CableRobot) -> dict[str, Any]:
             c["pulley"] = {"radius": float(robot.pulley_radii[i]), "axis": _plain(robot.pulley_axes[i])}
         if robot.length_offsets[i] != 0:
             c["length_offset"] = float(robot.length_offsets[i])
+        if robot.cable_mass_per_length[i] > 0:
+            c["mass_per_length"] = float(robot.cable_mass_per_length[i])
+        if robot.cable_ea[i] > 0:
+            c["EA"] = float(robot.cable_ea[i])
         winch = winch_of(robot.winches, i)
         if winch is not None:
             c["winch"] = winch.as_dict()
