@@ -197,10 +197,13 @@ def solve_catenary(lh, h, L0, w, EA, H0, V0):
         a, b, F11, F12, F22, _, _ = catenary_ends(H, V, L0, w, EA)
         r1, r2 = a - lh, b - h
         res = np.sqrt(r1 * r1 + r2 * r2)
+        polished = False
         for it in range(_MAXIT):
             total += 1
             if res <= tol:
-                return H, V, CAT_OK, total
+                if polished or res <= 1e-4 * tol:
+                    return H, V, CAT_OK, total
+                polished = True  # one more Newton step, kept where it lowers the residual
             det = F11 * F22 - F12 * F12
             if not (det > 0.0) or not np.isfinite(det):
                 break
@@ -210,22 +213,22 @@ def solve_catenary(lh, h, L0, w, EA, H0, V0):
             if H + dH <= 0.0:  # keep H positive: at most a tenfold decrease
                 step = 0.9 * H / (-dH)
             accepted = False
-            for _ in range(60):
+            for _ in range(1 if polished else 60):
                 Hn, Vn = H + step * dH, V + step * dV
                 an, bn, G11, G12, G22, _, _ = catenary_ends(Hn, Vn, L0, w, EA)
                 s1, s2 = an - lh, bn - h
                 rn = np.sqrt(s1 * s1 + s2 * s2)
-                if rn < res or rn <= tol:
+                if rn < res or (rn <= tol and not polished):
                     H, V, r1, r2, res = Hn, Vn, s1, s2, rn
                     F11, F12, F22 = G11, G12, G22
                     accepted = True
                     break
                 step *= 0.5
             if not accepted:
+                if polished:
+                    return H, V, CAT_OK, total
                 break
         if res <= tol:
-            return H, V, CAT_OK, total
-        if res <= 1e3 * tol and attempt == 1:
             return H, V, CAT_OK, total
     return np.nan, np.nan, CAT_NO_CONVERGE, total
 
@@ -300,7 +303,11 @@ def solve_unstrained_length(lh, h, t, w, EA):
         TBn, dn, Hn, Vn, st = _tension_and_slope(lh, h, Ln, w, EA, H, V)
         if st != CAT_OK:
             return np.nan, np.nan, np.nan, CAT_NO_CONVERGE, np.nan
-        if abs(TBn - t) <= tol:
+        # the tension to 1e-12, or to what a few roundings of L0 and of the (polished) geometry
+        # change it by
+        if abs(TBn - t) <= max(tol, abs(dn) * 16e-16 * max(lh + abs(h), Ln)):
+            return Ln, Hn, Vn, CAT_OK, np.nan
+        if Ln == L and abs(TBn - t) <= 1e-9 * scale:  # no further progress in double precision
             return Ln, Hn, Vn, CAT_OK, np.nan
         if TBn < t:
             hi = Ln

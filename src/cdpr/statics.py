@@ -18,6 +18,12 @@ from the pieces that already answer them one by one:
   ``{A^T t : t within the limits}``, positive inside);
 * wrench closure (``cdpr.wrench_closure``): a suspended robot is not wrench-closure, and
   this is what it needs instead.
+
+The cables' statics at given unstrained lengths, one interface for every cable model (the
+straight elastic cable, over pulleys too, and the sagging elastic catenary; docs/sag.md):
+:func:`cable_forces` (n, d), :func:`wrench` (m,), :func:`stiffness` (m, m) ``-d wrench/dX``
+and :func:`unstrained_lengths` (n,) for given tension magnitudes (from
+:mod:`cdpr._cable_statics`, which the tension methods may import).
 """
 
 from __future__ import annotations
@@ -27,14 +33,17 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ._cable_statics import CableStatics, cable_forces, cable_statics, stiffness, unstrained_lengths, wrench
 from ._files import short_repr
 from .dynamics import gravity_term
 from .kinematics import WrenchClosureResult, structure_matrix, wrench_closure
 from .robot import CableRobot, Pose, pose_arrays, pose_coordinates
-from .stiffness import StiffnessResult, stiffness
+from .stiffness import StiffnessResult
+from .stiffness import stiffness as _tension_stiffness
 from .tensions import METHODS, Status, TensionResult, distribute_tensions, lbsc
 
-__all__ = ["EquilibriumReport", "HoldingTensions", "static_equilibrium", "EQUILIBRIUM_METHODS"]
+__all__ = ["EquilibriumReport", "HoldingTensions", "static_equilibrium", "EQUILIBRIUM_METHODS",
+           "cable_forces", "wrench", "stiffness", "unstrained_lengths", "cable_statics", "CableStatics"]
 
 #: tension methods that take no option beyond the limits and so can hold a load on their own
 EQUILIBRIUM_METHODS = ("lp", "qp", "closed-form", "improved-closed-form", "pinv")
@@ -246,7 +255,7 @@ def _hold(robot: CableRobot, pose: NDArray[np.float64], w: NDArray[np.float64], 
         return HoldingTensions(label, result, None, None)
     residual = float(np.linalg.norm(structure_matrix(robot, pose) @ t - w))
     tie = _tie_break(robot, pose, w, result) if tie_breaks and result.success else ""
-    return HoldingTensions(label, result, stiffness(robot, pose, t), residual, tie)
+    return HoldingTensions(label, result, _tension_stiffness(robot, pose, t), residual, tie)
 
 
 def _tie_break(robot: CableRobot, x: NDArray[np.float64], w: NDArray[np.float64], result: TensionResult) -> str:

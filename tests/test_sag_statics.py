@@ -1,0 +1,158 @@
+"""cdpr.statics at given unstrained lengths, every cable model: the straight elastic cable
+(structure_matrix @ t, cdpr.stiffness), over pulleys, and the sagging catenary (stiffness
+against finite differences of the wrench; the weightless limit)."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+import cdpr
+from cdpr import statics
+from cdpr.robot import CableRobot, perturb_pose
+from conftest import MOTIONS, fd_stiffness_at_rest, random_pose, random_robot, robot_cases
+
+
+def fd_wrench_stiffness(robot: CableRobot, x: np.ndarray, L0: np.ndarray, h: float = 1e-6) -> np.ndarray:
+    """-d statics.wrench / dX (m, m) by central differences at fixed unstrained lengths."""
+    m = robot.dof
+    fd = np.empty((m, m))
+    for j in range(m):
+        e = np.zeros(m)
+        e[j] = h
+        fd[:, j] = -(statics.wrench(robot, perturb_pose(robot.motion, x, e), L0)
+                     - statics.wrench(robot, perturb_pose(robot.motion, x, -e), L0)) / (2 * h)
+    return fd
+
+
+def sag_robot(rng: np.random.Generator, motion: str, *, all_cables: bool = True) -> CableRobot:
+    """A random robot whose cables (all, or all but one) weigh about 2 N/m, EA 1e4-1e5 N."""
+    r = random_robot(rng, motion)
+    n = r.n_cables
+    g = float(np.linalg.norm(r.gravity))
+    mu = np.full(n, rng.uniform(1.5, 2.5) / g)
+    if not all_cables:
+        mu[rng.integers(n)] = 0.0
+    return dataclasses.replace(r, name=r.name + "-sag", cable_mass_per_length=mu,
+                               cable_ea=rng.uniform(1e4, 1e5, n))
+
+
+STRAIGHT = robot_cases(seed=31, count=24) + robot_cases(seed=32, count=12, pulleys=True)
+
+
+@pytest.mark.parametrize("robot,x", STRAIGHT, ids=[f"{r.name}-{i}" for i, (r, _) in enumerate(STRAIGHT)])
+def test_straight_cables_are_the_elastic_law(robot, x):
+    rng = np.random.default_rng(7)
+    L = robot.cable_lengths(x)
+    L0 = L - rng.uniform(0.001, 0.05, robot.n_cables)
+    slack = rng.integers(robot.n_cables)
+    L0[slack] = L[slack] + 0.01  # one slack cable
+    t = robot.cable_stiffness * np.maximum(L - L0, 0.0)
+    np.testing.assert_allclose(statics.wrench(robot, x, L0), robot.structure_matrix(x) @ t, rtol=1e-13, atol=1e-12)
+    F = statics.cable_forces(robot, x, L0)
+    np.testing.assert_array_equal(F[slack], 0.0)
+    np.testing.assert_allclose(np.linalg.norm(F, axis=1), t, rtol=1e-13, atol=1e-12)
+    K = statics.stiffness(robot, x, L0)
+    fd = fd_stiffness_at_rest(robot, x, L0)
+    np.testing.assert_allclose(K, fd, atol=1e-6 * np.abs(fd).max())
+    taut = np.ones(robot.n_cables)
+    taut[slack] = 0.0
+    ref = cdpr.stiffness(robot, x, t, cable_stiffness=robot.cable_stiffness * taut).K
+    np.testing.assert_allclose(K, ref, rtol=1e-12, atol=1e-10 * np.abs(ref).max())
+    # the inverse: these tensions at these lengths
+    t_all = rng.uniform(1.0, 100.0, robot.n_cables)
+    L0_t = statics.unstrained_lengths(robot, x, t_all)
+    np.testing.assert_allclose(np.linalg.norm(statics.cable_forces(robot, x, L0_t), axis=1), t_all, rtol=1e-10)
+
+
+SAG = []
+_rng = np.random.default_rng(41)
+for _k in range(24):
+    _r = sag_robot(_rng, MOTIONS[_k % 4], all_cables=_k % 3 != 0)
+    SAG.append((_r, random_pose(_rng, _r), _rng.uniform(10.0, 80.0, _r.n_cables)))
+
+
+@pytest.mark.parametrize("robot,x,t", SAG, ids=[f"{r.motion.name}-{i}" for i, (r, _, _) in enumerate(SAG)])
+def test_sag_tensions_wrench_and_stiffness(robot, x, t):
+    L0 = statics.unstrained_lengths(robot, x, t)
+    st = statics.cable_statics(robot, x, L0, with_stiffness=True)
+    np.testing.assert_allclose(st.tensions, t, rtol=1e-9)
+    np.testing.assert_allclose(np.linalg.norm(st.forces, axis=1), t, rtol=1e-9)
+    # the wrench is the sum of the forces and their moments about the reference point
+    p, R, _ = cdpr.robot.pose_arrays(robot, x)
+    r = (R[0] @ robot.attachments.T).T
+    f = st.forces.sum(axis=0)
+    if robot.motion.dim == 2:
+        mom = np.sum(r[:, 0] * st.forces[:, 1] - r[:, 1] * st.forces[:, 0])
+        expected = np.r_[f, mom] if robot.motion.name == "1R2T" else f
+    else:
+        mom = np.cross(r, st.forces).sum(axis=0)
+        expected = np.r_[f, mom] if robot.motion.name == "3R3T" else f
+    np.testing.assert_allclose(st.wrench, expected, rtol=1e-12, atol=1e-10)
+    fd = fd_wrench_stiffness(robot, x, L0)
+    np.testing.assert_allclose(st.K, fd, atol=2e-6 * np.abs(fd).max())
+    # a sagging cable is softer than its straight elastic counterpart at the same tensions
+    sag = robot.cable_mass_per_length > 0
+    u_chord = -robot.jacobian(x)[:, : robot.motion.dim]
+    along = np.einsum("nd,nd->n", st.forces, u_chord) / t
+    assert np.all(along[sag] < 1.0) and np.all(along[sag] > 0.9)  # not along the chord
+
+
+def test_weightless_limit_is_the_straight_robot():
+    rng = np.random.default_rng(3)
+    for motion in MOTIONS:
+        base = random_robot(rng, motion)
+        x = random_pose(rng, base)
+        n = base.n_cables
+        L = base.cable_lengths(x)
+        L0 = L * (1.0 - rng.uniform(0.002, 0.02, n))
+        EA = rng.uniform(1e4, 1e5, n)
+        straight = dataclasses.replace(base, cable_stiffness=EA / L0)  # k = EA / L0
+        w_ref = statics.wrench(straight, x, L0)
+        K_ref = statics.stiffness(straight, x, L0)
+        g = float(np.linalg.norm(base.gravity))
+        prev = np.inf
+        for w in (1e-2, 1e-4, 1e-6):
+            light = dataclasses.replace(base, cable_mass_per_length=np.full(n, w / g), cable_ea=EA)
+            err = np.abs(statics.wrench(light, x, L0) - w_ref).max()
+            assert err <= 10 * w * L.max() + 1e-9 * np.abs(w_ref).max()
+            assert err < prev
+            prev = err
+            K = statics.stiffness(light, x, L0)
+            np.testing.assert_allclose(K, K_ref, atol=max(1e-3, 1e3 * w) * np.abs(K_ref).max())
+        zero_g = dataclasses.replace(base, gravity=np.zeros(base.motion.dim), cable_mass_per_length=np.full(n, 0.1),
+                                     cable_ea=EA)
+        np.testing.assert_allclose(statics.wrench(zero_g, x, L0), w_ref, rtol=1e-10, atol=1e-9)
+        np.testing.assert_allclose(statics.stiffness(zero_g, x, L0), K_ref, rtol=1e-9, atol=1e-8 * np.abs(K_ref).max())
+
+
+def test_vertical_cable_stiffness_matches_finite_differences():
+    # a 3T point mass hanging straight below cable 0's anchor
+    robot = CableRobot(name="hang", motion=cdpr.robot.MOTION_PATTERNS["3T"],
+                       anchors=np.array([[0.0, 0.0, 2.0], [1.5, 0.0, 2.0], [-1.0, 1.2, 2.0], [-1.0, -1.3, 2.0]]),
+                       attachments=None, cable_stiffness=np.full(4, 5e3), tension_min=1.0, tension_max=1e3, mass=2.0,
+                       inertia=None, center_of_mass=None, gravity=np.array([0.0, 0.0, -9.81]),
+                       cable_mass_per_length=0.2, cable_ea=2e4)
+    x = np.array([0.0, 0.0, 0.5])
+    L0 = statics.unstrained_lengths(robot, x, np.array([30.0, 10.0, 10.0, 10.0]))
+    K = statics.stiffness(robot, x, L0)
+    fd = fd_wrench_stiffness(robot, x, L0, h=1e-5)
+    np.testing.assert_allclose(K, fd, atol=1e-5 * np.abs(fd).max())
+
+
+def test_bad_input_named():
+    robot, x, t = SAG[1]
+    with pytest.raises(ValueError, match="unstrained_lengths"):
+        statics.wrench(robot, x, np.ones(robot.n_cables + 1))
+    L0 = statics.unstrained_lengths(robot, x, t)
+    L0[0] = -1.0
+    with pytest.raises(ValueError, match=r"unstrained_lengths\[0\]: a sagging cable"):
+        statics.wrench(robot, x, L0)
+    with pytest.raises(ValueError, match="tensions"):
+        statics.unstrained_lengths(robot, x, -t)
+    with pytest.raises(ValueError, match=r"tensions\[0\].*its own weight gives at least"):
+        statics.unstrained_lengths(robot, x, np.r_[1e-3, t[1:]])
+    with pytest.raises(ValueError, match="one pose"):
+        statics.wrench(robot, np.stack([x, x]), L0)
