@@ -161,12 +161,14 @@ def stiffness(robot: CableRobot, pose: Pose | ArrayLike, unstrained_lengths: Arr
     return K
 
 
-def unstrained_lengths(robot: CableRobot, pose: Pose | ArrayLike, tensions: ArrayLike) -> NDArray[np.float64]:
+def unstrained_lengths(robot: CableRobot, pose: Pose | ArrayLike, tensions: ArrayLike, *,
+                       at_least: bool = False) -> NDArray[np.float64]:
     """(n,) m: the unstrained lengths whose cables pull on the platform with ``tensions``
     (n,) N (magnitudes, >= 0) at their attachment points.  Straight cable: ``l - t / k``;
     sagging cable: the taut-branch catenary length (:func:`cdpr.catenary.unstrained_length`).
     A tension a sagging cable cannot give there (below the least its weight allows) raises
-    ``ValueError`` naming the cable and that least tension."""
+    ``ValueError`` naming the cable and that least tension; with ``at_least`` that cable gets
+    the length of its least tension instead (to 1e-9 of it)."""
     p, R = _single_pose(robot, pose)
     try:
         t = np.array(tensions, dtype=np.float64)
@@ -188,6 +190,9 @@ def unstrained_lengths(robot: CableRobot, pose: Pose | ArrayLike, tensions: Arra
         lh, h, _ = cable_plane(model.anchors[i], B, up)
         L0, _, _, st, tmin = solve_unstrained_length(lh, h, float(t[i]), float(model.cable_weights[i]),
                                                      float(model.cable_ea[i]))
+        if st == CAT_BELOW_MIN and at_least:
+            L0, _, _, st, _ = solve_unstrained_length(lh, h, float(tmin) * (1.0 + 1e-9), float(model.cable_weights[i]),
+                                                      float(model.cable_ea[i]))
         if st == CAT_BELOW_MIN:
             raise ValueError(f"tensions[{i}]: cable {i} ({robot.cable_names[i]}) cannot pull with {t[i]:g} N at this "
                              f"pose: its own weight gives at least {tmin:.6g} N at the attachment point")

@@ -98,7 +98,10 @@ class RobotModel(NamedTuple):
     whether every cable has one; ``cable_weights`` (n,) N/m the weight per unstrained metre
     ``mass_per_length |gravity|`` and ``cable_ea`` (n,) N the axial rigidity EA
     (``CableRobot.axial_rigidity``) of each cable, ``sag`` (n,) bool whether cable i is a
-    catenary (mass > 0; docs/sag.md), ``has_sag`` whether any is.  All float arrays are C-contiguous, float64 and
+    catenary (mass > 0; docs/sag.md), ``has_sag`` whether any is; ``sag_state`` (n, 3) the
+    last end forces ``H, V`` (N) and anchor tension (N) the plant's kernels solved for each
+    sagging cable: a warm start only (it changes where the Newton solve starts, not its
+    answer beyond the solve's tolerance), written by the kernels.  All float arrays are C-contiguous, float64 and
     writeable (one compiled specialisation).
     """
 
@@ -124,6 +127,7 @@ class RobotModel(NamedTuple):
     cable_ea: np.ndarray
     sag: np.ndarray
     has_sag: bool
+    sag_state: np.ndarray
 
 
 def kernel_array(x: Any, ndim: int | None = None) -> np.ndarray:
@@ -174,6 +178,7 @@ def _build(robot: Any) -> RobotModel:
         cable_ea=kernel_array(robot.axial_rigidity),
         sag=np.ascontiguousarray(robot.cable_mass_per_length > 0.0),
         has_sag=bool(np.any(robot.cable_mass_per_length > 0.0)),
+        sag_state=np.concatenate([np.full((robot.n_cables, 1), -1.0), np.zeros((robot.n_cables, 2))], axis=1),
     )
 
 

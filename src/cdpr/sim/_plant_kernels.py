@@ -19,6 +19,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
+from .._catenary_kernels import CAT_OK, CAT_SLACK, solve_catenary, up_direction
 from .._dynamics_kernels import closed_dynamics_into, dynamics_terms_into
 from .._kinematics_kernels import cable_geometry, quat_rotation_into, rotation_log
 from .._linalg import chol_solve, copy_segment, mat3vec
@@ -145,7 +146,19 @@ def state_lengths(model, y):
 @njit(cache=True)
 def state_tensions(model, mode, y, command):
     """Cable tensions (n,) N at a plant state under the held command (:func:`cable_tensions`;
-    torque mode: the pull-only springs at the rest lengths the winches' angles give)."""
+    torque mode: the pull-only springs at the rest lengths the winches' angles give; a
+    sagging cable: its catenary's tension at the attachment point, :func:`sag_force`)."""
+    if model.has_sag:
+        n = model.anchors.shape[0]
+        p, R, tw = state_frame(model.motion, y)
+        w6, tens = np.empty(6), np.empty(n)
+        if mode == WINCH_TORQUE:
+            rest = np.empty(n)
+            winch_rest_lengths_into(model, y, command, rest)
+            cable_wrench_into(model, WINCH_LENGTH, rest, p, R, w6, tens)
+        else:
+            cable_wrench_into(model, mode, command, p, R, w6, tens)
+        return tens
     if mode == WINCH_TORQUE:
         rest = np.empty(model.anchors.shape[0])
         winch_rest_lengths_into(model, y, command, rest)
@@ -174,6 +187,9 @@ def cable_wrench_into(model, mode, command, p, R, w6, tens):
     """The cables' wrench on the platform (6,) at the frame (p, R) under the held command,
     written into w6: ``sum_i t_i (u_i, r_i x u_i)`` with ``t_i`` as :func:`cable_tensions`
     (the tensions written into ``tens`` (n,)); ``mode`` ``WINCH_FORCE`` or ``WINCH_LENGTH``.
+    In ``WINCH_LENGTH`` a sagging cable (``model.sag``) pulls with its catenary's end force
+    at the unstrained length the command gives (:func:`sag_force`; ``tens`` its tension at
+    the attachment point).
 
     The geometry of :func:`cdpr._kinematics_kernels.cable_geometry_into` in one pass, kept
     to scalars: the integrator's inner loop calls this four times a step, and writing the
@@ -187,11 +203,24 @@ def cable_wrench_into(model, mode, command, p, R, w6, tens):
     for j in range(6):
         w6[j] = 0.0
     p0, p1, p2 = p[0], p[1], p[2]
+    sagging = model.has_sag and mode != WINCH_FORCE
+    if sagging:
+        up = up_direction(model)
     for i in range(anchors.shape[0]):
         b0, b1, b2 = attachments[i, 0], attachments[i, 1], attachments[i, 2]
         r0 = R[0, 0] * b0 + R[0, 1] * b1 + R[0, 2] * b2
         r1 = R[1, 0] * b0 + R[1, 1] * b1 + R[1, 2] * b2
         r2 = R[2, 0] * b0 + R[2, 1] * b1 + R[2, 2] * b2
+        if sagging and model.sag[i]:
+            ti, f0, f1, f2 = sag_force(model, i, command[i], p0 + r0, p1 + r1, p2 + r2, up)
+            tens[i] = ti
+            w6[0] += f0
+            w6[1] += f1
+            w6[2] += f2
+            w6[3] += r1 * f2 - r2 * f1
+            w6[4] += r2 * f0 - r0 * f2
+            w6[5] += r0 * f1 - r1 * f0
+            continue
         if radii[i] > 0.0:
             _, _, _, _, _, _, _, _, _, li, u0, u1, u2, code = pulley_cable_point(
                 i, anchors, model.pulley_axes, model.pulley_references, radii, offsets, p0 + r0, p1 + r1, p2 + r2)
@@ -219,6 +248,38 @@ def cable_wrench_into(model, mode, command, p, R, w6, tens):
 
 
 @njit(cache=True)
+def sag_force(model, i, L0, B0, B1, B2, up):
+    """Sagging cable i's tension at the attachment point B (N) and force on the platform
+    (3 floats, N, base frame) for the unstrained length ``L0`` (m): the elastic catenary
+    (:func:`cdpr._catenary_kernels.solve_catenary`), warm-started from and written back to
+    ``model.sag_state[i]`` (H, V, anchor tension).  A rest length that is not finite (a
+    broken cable, or no command yet) pulls nothing; a solve that fails gives NaN (the plant
+    reports a state that is not finite)."""
+    st_i = model.sag_state[i]
+    if not np.isfinite(L0):
+        st_i[0], st_i[1], st_i[2] = -1.0, 0.0, 0.0
+        return 0.0, 0.0, 0.0, 0.0
+    A = model.anchors[i]
+    d0, d1, d2 = A[0] - B0, A[1] - B1, A[2] - B2
+    h = d0 * up[0] + d1 * up[1] + d2 * up[2]
+    e0, e1, e2 = d0 - h * up[0], d1 - h * up[1], d2 - h * up[2]
+    lh = np.sqrt(e0 * e0 + e1 * e1 + e2 * e2)
+    if lh > 0.0:
+        e0, e1, e2 = e0 / lh, e1 / lh, e2 / lh
+    w = model.cable_weights[i]
+    H, V, st, _ = solve_catenary(lh, h, L0, w, model.cable_ea[i], st_i[0], st_i[1])
+    if st != CAT_OK:
+        if st == CAT_SLACK:  # weightless and slack
+            st_i[0], st_i[1], st_i[2] = -1.0, 0.0, 0.0
+            return 0.0, 0.0, 0.0, 0.0
+        st_i[0] = -1.0
+        return np.nan, np.nan, np.nan, np.nan
+    VW = V + w * L0
+    st_i[0], st_i[1], st_i[2] = H, V, np.sqrt(H * H + VW * VW)
+    return np.sqrt(H * H + V * V), H * e0 + V * up[0], H * e1 + V * up[1], H * e2 + V * up[2]
+
+
+@njit(cache=True)
 def plant_rhs(model, mode, command, wext, y, dy, work):
     """Time derivative ``dy`` of the plant state ``y`` under the held command (rest lengths or
     tensions, by ``mode``) and the external wrench ``wext`` (m,), written into ``dy``:
@@ -243,7 +304,9 @@ def plant_rhs_into(model, mode, command, wext, y, dy, p, R, tw, w6, M, acc, tens
         for i in range(n):
             speed = y[off + n + i]
             dy[off + i] = speed
-            dy[off + n + i] = winch_acceleration(model.winches[i], command[i], speed, tens[i])
+            # the drum carries the tension at the anchor: a sagging cable's is T_A, not T_B
+            load = model.sag_state[i, 2] if model.has_sag and model.sag[i] else tens[i]
+            dy[off + n + i] = winch_acceleration(model.winches[i], command[i], speed, load)
     else:
         cable_wrench_into(model, mode, command, p, R, w6, tens)
     if model.motion == MOTION_3R3T:

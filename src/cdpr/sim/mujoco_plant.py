@@ -169,6 +169,9 @@ class MujocoPlant(Plant):
     def __init__(self, robot: CableRobot, winch_mode: str = "force", step: float = 1e-4,
                  disturbance: Disturbance | None = None) -> None:
         check_winch_mode(winch_mode)
+        if robot.has_sag:
+            raise ValueError(f"the MuJoCo plant's tendons are massless and straight; robot {robot.name!r} has sagging "
+                             "cables (mass_per_length > 0): run it on the own plant (docs/sag.md)")
         if winch_mode == "torque":
             check_torque_mode(robot, step)
         _capture_mujoco_warnings()

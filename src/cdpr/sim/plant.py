@@ -13,6 +13,12 @@ motor's torque; the motor angles and speeds are states of the plant, the drum's 
 pays the cable out or in, and the cable is the pull-only spring of ``length`` mode with the
 rest length the drum gives (docs/winches.md; the robot's every cable needs a winch).
 
+Sagging cables (``mass_per_length > 0``, docs/sag.md), in ``length`` and ``torque`` mode: the
+rest length is the cable's unstrained length and the cable a quasi-static elastic catenary,
+its end force solved in compiled code at every stage from the current geometry, warm-started
+from the previous solve; the cable's own inertia is neglected; the winch (torque mode) carries
+the tension at the anchor.  ``force`` mode is refused for them.
+
 Integrator.  Classical Runge-Kutta, order 4, fixed step (``step`` s), with the
 disturbance evaluated at the stage times; for ``3R3T`` the orientation is a unit
 quaternion (renormalised each step) and angular velocity is in the base frame.  Step
@@ -27,6 +33,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.spatial.transform import Rotation
 
+from .._cable_statics import unstrained_lengths
 from .._files import short_repr
 from .._model import kernel_array, robot_model
 from ..messages import Command, MeasuredState, check_winch_mode, winch_code
@@ -216,7 +223,8 @@ class OwnPlant(Plant):
     Torque mode (every cable needs a winch, ``ValueError`` otherwise): the state holds the
     motor angles and speeds (:attr:`winch_state`); :meth:`reset` sets them to rest at angle
     0 with each cable taut at its minimum tension (:attr:`winch_zero_lengths`, the rest
-    lengths at angle 0, ``l_i - t_min_i / k_i`` at the reset pose).  The held command is the
+    lengths at angle 0, ``l_i - t_min_i / k_i`` at the reset pose; a sagging cable's unstrained
+    length at ``t_min_i``, or at the least tension its weight allows there if that is more).  The held command is the
     motor torques.  A plant step too long for the winches' fastest first-order dynamics
     (the smooth Coulomb friction's and the speed limiter's slopes, docs/winches.md) for RK4
     is refused (``ValueError`` naming the cable).
@@ -229,6 +237,9 @@ class OwnPlant(Plant):
             raise ValueError(f"plant step must be positive; got {step}")
         if winch_mode == "torque":
             check_torque_mode(robot, step)
+        if winch_mode == "force" and robot.has_sag:
+            raise ValueError(f"robot {robot.name!r} has sagging cables: the own plant runs them in 'length' or "
+                             "'torque' winch mode (the winch gives the unstrained length; docs/sag.md), not 'force'")
         self.robot = robot
         self.winch_mode = winch_mode
         self.winch_code = winch_code(winch_mode)
@@ -253,7 +264,9 @@ class OwnPlant(Plant):
         if self.winch_mode == "torque":
             n = self.robot.n_cables
             self._y = np.concatenate([self._y, np.zeros(2 * n)])
-            self._zero_lengths = self.robot.cable_lengths(x) - self.robot.tension_min / self.robot.cable_stiffness
+            self._zero_lengths = unstrained_lengths(self.robot, x, self.robot.tension_min, at_least=True) \
+                if self.robot.has_sag \
+                else self.robot.cable_lengths(x) - self.robot.tension_min / self.robot.cable_stiffness
         self.time = float(time)
 
     @property
