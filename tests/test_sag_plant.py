@@ -136,3 +136,28 @@ def test_refusals_and_a_cable_without_command():
         MujocoPlant(robot, "length")
     plant = OwnPlant(robot, "length")  # no command yet: infinite rest lengths, nothing pulls
     np.testing.assert_array_equal(plant.cable_tensions(), 0.0)
+
+
+def test_cogiro_sag_holds_at_home_and_is_softer_than_straight():
+    """The zoo's sagging CoGiRo (3R3T): unstrained lengths that hold the platform at home by
+    statics.wrench (six of eight solved for by fsolve) hold it in the plant too; its stiffness is
+    below the straight cables' at the same tensions (lp's tensions, some at the 100 N limit)."""
+    robot = cdpr.models.load("cogiro_sag")
+    x = robot.home()
+    g = gravity_term(robot, x)
+    t = cdpr.distribute_tensions(robot, x, g, method="lp").tensions
+    L0 = statics.unstrained_lengths(robot, x, t)
+
+    def residual(L: np.ndarray) -> np.ndarray:
+        return statics.wrench(robot, x, np.r_[L, L0[6:]]) - g
+
+    L0 = np.r_[fsolve(residual, L0[:6], xtol=1e-13), L0[6:]]
+    assert np.abs(statics.wrench(robot, x, L0) - g).max() < 1e-8
+    plant = OwnPlant(robot, "length", step=1e-3)
+    plant.reset(x)
+    plant.advance(0.5, Command(np.zeros(8), L0, "length"))
+    assert np.abs(plant.state().pose - x).max() < 1e-9
+    st = statics.cable_statics(robot, x, L0, with_stiffness=True)
+    sag_min = np.linalg.eigvalsh(0.5 * (st.K + st.K.T))[0]
+    straight_min = cdpr.stiffness(robot, x, st.tensions).min_eigenvalue
+    assert sag_min < 0.995 * straight_min  # about 1.7 % softer
