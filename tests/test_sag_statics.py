@@ -140,6 +140,11 @@ def test_vertical_cable_stiffness_matches_finite_differences():
     K = statics.stiffness(robot, x, L0)
     fd = fd_wrench_stiffness(robot, x, L0, h=1e-5)
     np.testing.assert_allclose(K, fd, atol=1e-5 * np.abs(fd).max())
+    dF = statics.cable_statics(robot, x, L0).length_derivatives[0]
+    step = 1e-7 * L0[0]
+    fd0 = (statics.cable_forces(robot, x, L0 + [step, 0, 0, 0])[0]
+           - statics.cable_forces(robot, x, L0 - [step, 0, 0, 0])[0]) / (2 * step)
+    np.testing.assert_allclose(dF, fd0, rtol=1e-5, atol=1e-6 * np.abs(fd0).max())
 
 
 def test_bad_input_named():
@@ -156,3 +161,23 @@ def test_bad_input_named():
         statics.unstrained_lengths(robot, x, np.r_[1e-3, t[1:]])
     with pytest.raises(ValueError, match="one pose"):
         statics.wrench(robot, np.stack([x, x]), L0)
+
+
+@pytest.mark.parametrize("case", list(range(12)))
+def test_force_length_derivatives_match_finite_differences(case):
+    robot, x, t = SAG[case]
+    L0 = statics.unstrained_lengths(robot, x, t)
+    if case % 2:  # a straight robot of the same geometry, one cable slack
+        robot = dataclasses.replace(robot, cable_mass_per_length=None, cable_ea=None)
+        L0 = robot.cable_lengths(x) - t / robot.cable_stiffness
+        L0[0] = robot.cable_lengths(x)[0] + 0.01
+    st = statics.cable_statics(robot, x, L0)
+    for i in range(robot.n_cables):
+        step = 1e-7 * L0[i]
+        plus, minus = L0.copy(), L0.copy()
+        plus[i] += step
+        minus[i] -= step
+        fd = (statics.cable_forces(robot, x, plus)[i] - statics.cable_forces(robot, x, minus)[i]) / (2 * step)
+        np.testing.assert_allclose(st.length_derivatives[i], fd, rtol=1e-5, atol=1e-6 * np.abs(fd).max() + 1e-9)
+    if case % 2:
+        np.testing.assert_array_equal(st.length_derivatives[0], 0.0)

@@ -42,13 +42,15 @@ class CableStatics(NamedTuple):
     platform at the attachment points (base frame); ``tensions`` (n,) N their magnitudes;
     ``wrench`` (m,) in ``structure_matrix``'s coordinates; ``K`` (m, m) ``-d wrench/dX`` (None
     unless asked for); ``end_forces`` (n, 2) N, ``(H, V)`` of each sagging cable (NaN for
-    straight ones)."""
+    straight ones); ``length_derivatives`` (n, d) N/m, ``d forces_i / d L0_i`` at the pose
+    (straight taut: ``-k u``; slack: 0; sagging: from the catenary's flexibility)."""
 
     forces: NDArray[np.float64]
     tensions: NDArray[np.float64]
     wrench: NDArray[np.float64]
     K: NDArray[np.float64] | None
     end_forces: NDArray[np.float64]
+    length_derivatives: NDArray[np.float64]
 
 
 def _single_pose(robot: CableRobot, pose: Pose | ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
@@ -102,7 +104,9 @@ def cable_statics(robot: CableRobot, pose: Pose | ArrayLike, unstrained_lengths:
     t = np.where(straight, robot.cable_stiffness * np.maximum(L - L0, 0.0), 0.0)
     AT = structure_matrix(robot, x)
     w = AT @ t
-    forces = t[:, None] * unit_vectors(robot, x)
+    u = unit_vectors(robot, x)
+    forces = t[:, None] * u
+    dforces = np.where((straight & (L > L0))[:, None], -robot.cable_stiffness[:, None] * u, 0.0)
     K = None
     if with_stiffness:
         taut = straight & (L > L0)
@@ -113,10 +117,11 @@ def cable_statics(robot: CableRobot, pose: Pose | ArrayLike, unstrained_lengths:
         model = robot_model(robot)
         p3, R3 = _lift3(p, R)
         F3 = np.zeros((n, 3))
+        dF3 = np.zeros((n, 3))
         w6 = np.zeros(6)
         K6 = np.zeros((6, 6))
         HV[sag] = -1.0  # cold start
-        status = _sag_status(model, p3, R3, kernel_array(L0), HV, F3, w6, K6, with_stiffness)
+        status = _sag_status(model, p3, R3, kernel_array(L0), HV, F3, dF3, w6, K6, with_stiffness)
         if status != CAT_OK:
             failed = np.flatnonzero(sag & ~np.isfinite(HV[:, 0]))
             bad = int(failed[0]) if failed.size else int(np.flatnonzero(sag)[0])
@@ -125,15 +130,16 @@ def cable_statics(robot: CableRobot, pose: Pose | ArrayLike, unstrained_lengths:
         idx = model.idx
         w = w + w6[idx]
         forces[sag] = F3[sag, :d]
+        dforces[sag] = dF3[sag, :d]
         t = np.where(sag, np.linalg.norm(F3, axis=1), t)
         if K is not None:
             K = K + K6[np.ix_(idx, idx)]
     HV[straight] = np.nan
-    return CableStatics(forces, t, w, K, HV)
+    return CableStatics(forces, t, w, K, HV, dforces)
 
 
-def _sag_status(model, p3, R3, L0, HV, F3, w6, K6, with_stiffness: bool) -> int:
-    st = sag_wrench_stiffness(model, p3, R3, L0, HV, F3, w6, K6, with_stiffness)
+def _sag_status(model, p3, R3, L0, HV, F3, dF3, w6, K6, with_stiffness: bool) -> int:
+    st = sag_wrench_stiffness(model, p3, R3, L0, HV, F3, dF3, w6, K6, with_stiffness)
     return CAT_OK if st in (CAT_OK, CAT_SLACK) else int(st)
 
 

@@ -376,11 +376,13 @@ def cable_plane(A, B, up):
 
 
 @njit(cache=True)
-def sag_cable_into(model, i, B, L0, up, HV, F, C):
+def sag_cable_into(model, i, B, L0, up, HV, F, C, dF):
     """Cable i as an elastic catenary from its attachment point B (3,) (base frame) to its
     anchor, unstrained length L0 (m): writes the force on the platform into ``F`` (3,) N,
-    ``C`` (3, 3) N/m with ``dF/dB = -C`` (at fixed L0), and the end forces into ``HV`` (2,)
-    (read first as the warm start).  Returns the ``CAT_*`` status.
+    ``C`` (3, 3) N/m with ``dF/dB = -C`` (at fixed L0), ``dF`` (3,) N/m the force's
+    derivative in L0 at fixed B (``E d(H, V)/dL0``, ``d(H, V)/dL0 = -G d(lh, h)/dL0``), and
+    the end forces into ``HV`` (2,) (read first as the warm start).  Returns the ``CAT_*``
+    status.
 
     ``C = E G E^T + (H / lh) Q``: G the inverse flexibility in the plane ``E = [e_h, up]``
     and ``Q = I - e_h e_h^T - up up^T`` the plane's rotation about the vertical through A
@@ -393,6 +395,7 @@ def sag_cable_into(model, i, B, L0, up, HV, F, C):
     H, V, st, _ = solve_catenary(lh, h, L0, w, EA, HV[0], HV[1])
     F[:] = 0.0
     C[:, :] = 0.0
+    dF[:] = 0.0
     if st == CAT_SLACK:
         HV[0], HV[1] = 0.0, 0.0
         return st
@@ -400,6 +403,7 @@ def sag_cable_into(model, i, B, L0, up, HV, F, C):
         HV[0], HV[1] = np.nan, np.nan
         F[:] = np.nan
         C[:, :] = np.nan
+        dF[:] = np.nan
         return st
     HV[0], HV[1] = H, V
     for a in range(3):
@@ -413,16 +417,25 @@ def sag_cable_into(model, i, B, L0, up, HV, F, C):
             for b in range(3):
                 ub = (lh * e[b] + h * up[b]) / c
                 C[a, b] = (k - T / c) * ua * ub + (T / c) * (1.0 if a == b else 0.0)
+            dF[a] = -EA * c / (L0 * L0) * ua  # dT/dL0 along u
         return st
-    _, _, F11, F12, F22, _, _ = catenary_ends(H, V, L0, w, EA)
+    _, _, F11, F12, F22, lh_L0, h_L0 = catenary_ends(H, V, L0, w, EA)
     if lh == 0.0:
         lat = 1.0 / F11 if np.isfinite(F11) and F11 > 0.0 else 0.0
+        W = w * L0
+        dh_dV = L0 / EA if (V >= 0.0 or V <= -W) else L0 / EA + 2.0 / w
+        dV = -((V + W) / EA + (1.0 if V + W >= 0.0 else -1.0)) / dh_dV
         for a in range(3):
+            dF[a] = dV * up[a]
             for b in range(3):
                 C[a, b] = lat * ((1.0 if a == b else 0.0) - up[a] * up[b]) + up[a] * up[b] / F22
         return st
     det = F11 * F22 - F12 * F12
     G11, G12, G22 = F22 / det, -F12 / det, F11 / det
+    dH = -(G11 * lh_L0 + G12 * h_L0)
+    dV = -(G12 * lh_L0 + G22 * h_L0)
+    for a in range(3):
+        dF[a] = dH * e[a] + dV * up[a]
     lat = H / lh
     for a in range(3):
         for b in range(3):
@@ -432,11 +445,12 @@ def sag_cable_into(model, i, B, L0, up, HV, F, C):
 
 
 @njit(cache=True)
-def sag_wrench_stiffness(model, p, R, L0, HV, F, w6, K6, with_stiffness):
+def sag_wrench_stiffness(model, p, R, L0, HV, F, dF, w6, K6, with_stiffness):
     """The sagging cables' (``model.sag``) part of the wrench and stiffness at the frame
     (p (3,), R (3, 3)): forces ``F`` (n, 3) N written for those cables (others untouched),
     their wrench added into ``w6`` (6,) ``(f, m about p)``, and with ``with_stiffness``
-    their ``K = -dw/dX`` added into ``K6`` (6, 6) (spatial coordinates ``(dp, dtheta)``):
+    their ``K = -dw/dX`` added into ``K6`` (6, 6) (spatial coordinates ``(dp, dtheta)``), and
+    each force's derivative in its unstrained length into ``dF`` (n, 3) N/m:
 
         K_ff = C,  K_ft = -C [r]x,  K_tf = [r]x C,  K_tt = -[F]x [r]x - [r]x C [r]x
 
@@ -448,6 +462,7 @@ def sag_wrench_stiffness(model, p, R, L0, HV, F, w6, K6, with_stiffness):
     r = np.empty(3)
     C = np.empty((3, 3))
     Fi = np.empty(3)
+    dFi = np.empty(3)
     worst = CAT_OK
     for i in range(n):
         if not model.sag[i]:
@@ -456,11 +471,12 @@ def sag_wrench_stiffness(model, p, R, L0, HV, F, w6, K6, with_stiffness):
             r[a] = R[a, 0] * model.attachments[i, 0] + R[a, 1] * model.attachments[i, 1] \
                 + R[a, 2] * model.attachments[i, 2]
             B[a] = p[a] + r[a]
-        st = sag_cable_into(model, i, B, L0[i], up, HV[i], Fi, C)
+        st = sag_cable_into(model, i, B, L0[i], up, HV[i], Fi, C, dFi)
         if st != CAT_OK and st != CAT_SLACK:
             worst = st
         for a in range(3):
             F[i, a] = Fi[a]
+            dF[i, a] = dFi[a]
             w6[a] += Fi[a]
         w6[3] += r[1] * Fi[2] - r[2] * Fi[1]
         w6[4] += r[2] * Fi[0] - r[0] * Fi[2]

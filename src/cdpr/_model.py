@@ -97,7 +97,8 @@ class RobotModel(NamedTuple):
     encoder_counts`` (``cdpr.winches.WINCH_FIELDS``; zero rows: no winch), ``has_winches``
     whether every cable has one; ``cable_weights`` (n,) N/m the weight per unstrained metre
     ``mass_per_length |gravity|`` and ``cable_ea`` (n,) N the axial rigidity EA
-    (``CableRobot.axial_rigidity``) of each cable, ``sag`` (n,) bool whether cable i is a
+    (``CableRobot.axial_rigidity``; on a robot without sagging cables, where no kernel reads
+    it, the given ``cable_ea``, 0 where none), ``sag`` (n,) bool whether cable i is a
     catenary (mass > 0; docs/sag.md), ``has_sag`` whether any is; ``sag_state`` (n, 3) the
     last end forces ``H, V`` (N) and anchor tension (N) the plant's kernels solved for each
     sagging cable: a warm start only (it changes where the Newton solve starts, not its
@@ -175,7 +176,7 @@ def _build(robot: Any) -> RobotModel:
         winches=kernel_array(robot.winches),
         has_winches=bool(np.all(robot.winches[:, 0] > 0.0)),
         cable_weights=kernel_array(robot.cable_weights),
-        cable_ea=kernel_array(robot.axial_rigidity),
+        cable_ea=kernel_array(robot.axial_rigidity if robot.has_sag else robot.cable_ea),
         sag=np.ascontiguousarray(robot.cable_mass_per_length > 0.0),
         has_sag=bool(np.any(robot.cable_mass_per_length > 0.0)),
         sag_state=np.concatenate([np.full((robot.n_cables, 1), -1.0), np.zeros((robot.n_cables, 2))], axis=1),
