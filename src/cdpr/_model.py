@@ -95,7 +95,14 @@ class RobotModel(NamedTuple):
     whether any radius is positive; ``winches`` (n, 8) the winch drivetrains, columns
     ``drum_radius, gear_ratio, inertia, viscous, coulomb, torque_max, speed_max,
     encoder_counts`` (``cdpr.winches.WINCH_FIELDS``; zero rows: no winch), ``has_winches``
-    whether every cable has one.  All float arrays are C-contiguous, float64 and
+    whether every cable has one; ``cable_weights`` (n,) N/m the weight per unstrained metre
+    ``mass_per_length |gravity|`` and ``cable_ea`` (n,) N the axial rigidity EA
+    (``CableRobot.axial_rigidity``; on a robot without sagging cables, where no kernel reads
+    it, the given ``cable_ea``, 0 where none), ``sag`` (n,) bool whether cable i is a
+    catenary (mass > 0; docs/sag.md), ``has_sag`` whether any is; ``sag_state`` (n, 3) the
+    last end forces ``H, V`` (N) and anchor tension (N) the plant's kernels solved for each
+    sagging cable: a warm start only (it changes where the Newton solve starts, not its
+    answer beyond the solve's tolerance), written by the kernels.  All float arrays are C-contiguous, float64 and
     writeable (one compiled specialisation).
     """
 
@@ -117,6 +124,11 @@ class RobotModel(NamedTuple):
     has_pulleys: bool
     winches: np.ndarray
     has_winches: bool
+    cable_weights: np.ndarray
+    cable_ea: np.ndarray
+    sag: np.ndarray
+    has_sag: bool
+    sag_state: np.ndarray
 
 
 def kernel_array(x: Any, ndim: int | None = None) -> np.ndarray:
@@ -163,6 +175,11 @@ def _build(robot: Any) -> RobotModel:
         has_pulleys=bool(np.any(robot.pulley_radii > 0.0)),
         winches=kernel_array(robot.winches),
         has_winches=bool(np.all(robot.winches[:, 0] > 0.0)),
+        cable_weights=kernel_array(robot.cable_weights),
+        cable_ea=kernel_array(robot.axial_rigidity if robot.has_sag else robot.cable_ea),
+        sag=np.ascontiguousarray(robot.cable_mass_per_length > 0.0),
+        has_sag=bool(np.any(robot.cable_mass_per_length > 0.0)),
+        sag_state=np.concatenate([np.full((robot.n_cables, 1), -1.0), np.zeros((robot.n_cables, 2))], axis=1),
     )
 
 
@@ -171,7 +188,9 @@ def _content_key(robot: Any) -> tuple:
             robot.cable_stiffness.tobytes(), float(robot.mass), robot.center_of_mass.tobytes(),
             np.asarray(robot.inertia).tobytes(), robot.gravity.tobytes(), robot.tension_min.tobytes(),
             robot.tension_max.tobytes(), robot.pulley_radii.tobytes(), robot.pulley_axes.tobytes(),
-            robot.length_offsets.tobytes(), robot.winches.tobytes())
+            robot.length_offsets.tobytes(), robot.winches.tobytes(),
+            np.asarray(getattr(robot, "cable_mass_per_length", np.zeros(0))).tobytes(),
+            np.asarray(getattr(robot, "cable_ea", np.zeros(0))).tobytes())
 
 
 def robot_model(robot: Any) -> RobotModel:
