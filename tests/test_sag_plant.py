@@ -161,3 +161,29 @@ def test_cogiro_sag_holds_at_home_and_is_softer_than_straight():
     sag_min = np.linalg.eigvalsh(0.5 * (st.K + st.K.T))[0]
     straight_min = cdpr.stiffness(robot, x, st.tensions).min_eigenvalue
     assert sag_min < 0.995 * straight_min  # about 1.7 % softer
+
+
+def test_straight_controller_on_a_sagging_plant_runs_and_misses_the_sag():
+    """A case on CoGiRo whose plant is cogiro_sag (the controller's model has straight cables):
+    the compiled run completes, and the straight controller, which commands l - t/k, holds the
+    platform worse than on the straight plant (0.96 mm against 0.04 mm at the end when measured)."""
+    import copy
+
+    from cdpr.cases import case_from_dict, run_case
+
+    base = {
+        "name": "cg", "robot": "cogiro",
+        "trajectory": {"type": "line", "start": [0.0, 0.0, 2.0, 0.0, 0.0, 0.0], "velocity": [0.1, 0, 0, 0, 0, 0]},
+        "initial_pose": [0.0, 0.0, 2.0, 0.0, 0.0, 0.0], "duration": 0.5, "control_period": 0.001,
+        "plant": {"type": "own", "step": 0.0001, "winch_mode": "length"},
+        "controller": {"kp": 100.0, "kd": 20.0, "tension_method": "qp"},
+    }
+    final = {}
+    for plant_robot in (None, "cogiro_sag"):
+        d = copy.deepcopy(base)
+        if plant_robot:
+            d["plant"]["robot"] = plant_robot
+        r = run_case(case_from_dict(d, "cg.yaml"))
+        assert r.completed
+        final[plant_robot] = float(r.position_error[-1])
+    assert final["cogiro_sag"] > 5 * final[None]

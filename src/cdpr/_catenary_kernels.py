@@ -130,8 +130,10 @@ def vertical_forces(h, L0, w, EA):
 
 @njit(cache=True)
 def _guess(lh, h, L0, w, EA):
-    """A cold initial guess (H, V): the better (smaller end-point residual) of the straight
-    elastic cable with half its weight at B and Peyrot & Goulois's (1979) inextensible guess."""
+    """A cold initial guess (H, V): the best (smallest end-point residual) of the straight
+    elastic cable with half its weight at B, Peyrot & Goulois's (1979) inextensible guess and,
+    for a nearly vertical cable (span below 5 % of the chord), the vertical cable's V with H
+    from its lateral flexibility (``H = lh / F11``)."""
     W = w * L0
     c = np.sqrt(lh * lh + h * h)
     # Peyrot & Goulois: lambda from the inextensible sag, 0.2 when taut
@@ -156,7 +158,16 @@ def _guess(lh, h, L0, w, EA):
             a, b, _, _, _, _, _ = catenary_ends(H2, V2, L0, w, EA)
             r = (a - lh) ** 2 + (b - h) ** 2
             if not (r >= best):
-                best_H, best_V = H2, V2
+                best, best_H, best_V = r, H2, V2
+    if lh < 0.05 * c:  # nearly vertical: the vertical cable's V, H from its lateral flexibility
+        V3 = vertical_forces(h, L0, w, EA)
+        _, _, F11v, _, _, _, _ = catenary_ends(0.0, V3, L0, w, EA)
+        H3 = lh / F11v if np.isfinite(F11v) and F11v > 0.0 else lh * w
+        if H3 > 0.0 and np.isfinite(V3):
+            a, b, _, _, _, _, _ = catenary_ends(H3, V3, L0, w, EA)
+            r = (a - lh) ** 2 + (b - h) ** 2
+            if not (r >= best):
+                best, best_H, best_V = r, H3, V3
     if not (best_H > 0.0 and np.isfinite(best_H) and np.isfinite(best_V)):
         best_H, best_V = max(W, EA * 1e-9, 1e-9), -0.5 * W
     return best_H, best_V
