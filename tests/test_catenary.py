@@ -216,3 +216,17 @@ def test_bad_input_refused():
         catenary.solve(1.0, 1.0, 1.0, 1.0, 0.0)
     with pytest.raises(ValueError, match="w"):
         catenary.solve(1.0, 1.0, 1.0, float("nan"), 1e5)
+
+
+def test_nearly_free_anchor_end_converges_by_the_nested_fallback():
+    # a cable hanging from B down to an anchor 6 m below that it barely reaches: the anchor end
+    # at nearly zero tension, where Newton creeps on the kink of T_A (docs/sag.md)
+    lh, h, w, EA = 0.0035818209122517055, -6.009519509130357, 1.4525597831042866e-4, 3662.4842604839628
+    L0 = float(np.hypot(lh, h))
+    sol = catenary.solve(lh, h, L0, w, EA)
+    assert sol.status == CAT_OK and sol.H > 0
+    e = catenary.ends(sol.H, sol.V, L0, w, EA)
+    assert abs(e.span - lh) <= 1e-12 * L0 and abs(e.rise - h) <= 1e-12 * L0
+    assert catenary.solve(lh, h, L0, w, EA).anchor_tension(L0, w) < 0.1 * w * L0  # nearly free at A
+    L, Hh, Vv, st, tmin = solve_unstrained_length(lh, h, 1.19e-4, w, EA)
+    assert st == CAT_BELOW_MIN and tmin > 1.19e-4

@@ -148,12 +148,19 @@ def test_rk4_order_by_step_halving():
 @pytest.mark.parametrize("kind", ["own", "mujoco"])
 def test_every_model_runs_closed_loop_on_both_plants(name, kind):
     robot = cdpr.models.load(name)
+    winch = "force"
+    if robot.has_sag:  # sagging cables: the own plant in length (or torque) mode only (docs/sag.md)
+        with pytest.raises(ValueError, match="sagging"):
+            make_plant(kind, robot, "force", 1e-4)
+        if kind == "mujoco":
+            return
+        winch = "length"
     x0 = robot.home()
     end = x0.copy()
     end[: robot.motion.dim] += 0.02
     traj = QuinticTrajectory(robot.motion, x0, end, 0.2)
-    ctl = FeedbackLinearizationController(robot, traj, kp=100, kd=20, tension_method="lp")
-    res = simulate(ctl, make_plant(kind, robot, "force", 1e-4), 0.3, 1e-3)
+    ctl = FeedbackLinearizationController(robot, traj, kp=100, kd=20, tension_method="lp", winch_mode=winch)
+    res = simulate(ctl, make_plant(kind, robot, winch, 1e-4), 0.3, 1e-3)
     assert res.completed, res.message
     assert res.solver_failures == 0, res.messages
     assert res.position_error.max() < 2e-3

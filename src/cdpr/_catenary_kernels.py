@@ -241,7 +241,97 @@ def solve_catenary(lh, h, L0, w, EA, H0, V0):
                 break
         if res <= tol:
             return H, V, CAT_OK, total
+    # Newton failed (an end at nearly zero tension, where T_A or T_B has its kink): the nested
+    # monotone solve, then Newton's polish from there
+    H, V, ok, n_eval = _solve_nested(lh, h, L0, w, EA)
+    total += n_eval
+    if ok:
+        a, b, F11, F12, F22, _, _ = catenary_ends(H, V, L0, w, EA)
+        r1, r2 = a - lh, b - h
+        res = np.sqrt(r1 * r1 + r2 * r2)
+        det = F11 * F22 - F12 * F12
+        if det > 0.0 and np.isfinite(det):
+            Hn = H - (F22 * r1 - F12 * r2) / det
+            Vn = V - (-F12 * r1 + F11 * r2) / det
+            if Hn > 0.0:
+                an, bn, _, _, _, _, _ = catenary_ends(Hn, Vn, L0, w, EA)
+                if np.sqrt((an - lh) ** 2 + (bn - h) ** 2) < res:
+                    H, V = Hn, Vn
+                    res = np.sqrt((an - lh) ** 2 + (bn - h) ** 2)
+        if res <= tol:
+            return H, V, CAT_OK, total
     return np.nan, np.nan, CAT_NO_CONVERGE, total
+
+
+@njit(cache=True)
+def _rise_root(H, h, L0, w, EA):
+    """V with ``h(H, V) = h`` at fixed H (h strictly increasing in V, ``dh/dV = F22 > 0``):
+    bracket by doubling, then bisection to the last bit.  Returns (V, evaluations)."""
+    W = w * L0
+    s = max(W, 1e-12 * EA, 1e-300)
+    lo, hi = -W - s, s
+    n = 0
+    for _ in range(2100):
+        n += 1
+        if catenary_ends(H, lo, L0, w, EA)[1] <= h:
+            break
+        lo = -W - 2.0 * (-W - lo) - s
+    for _ in range(2100):
+        n += 1
+        if catenary_ends(H, hi, L0, w, EA)[1] >= h:
+            break
+        hi = 2.0 * hi + s
+    for _ in range(2200):
+        mid = 0.5 * (lo + hi)
+        if not (lo < mid < hi):
+            break
+        n += 1
+        if catenary_ends(H, mid, L0, w, EA)[1] < h:
+            lo = mid
+        else:
+            hi = mid
+    return 0.5 * (lo + hi), n
+
+
+@njit(cache=True)
+def _solve_nested(lh, h, L0, w, EA):
+    """The end forces by two nested monotone bisections, globally convergent: the rise fixes V
+    at each H (:func:`_rise_root`), and along that curve the span ``lh(H, V(H))`` increases
+    with H (its slope is ``det F / F22 > 0``) from 0 at H = 0.  Bisection on log H.  Returns
+    (H, V, ok, evaluations)."""
+    n = 0
+    W = w * L0
+    Hhi = max(W, 1e-12 * EA, 1e-300)
+    V, k = _rise_root(Hhi, h, L0, w, EA)
+    n += k
+    for _ in range(2100):
+        if catenary_ends(Hhi, V, L0, w, EA)[0] >= lh:
+            break
+        Hhi *= 2.0
+        V, k = _rise_root(Hhi, h, L0, w, EA)
+        n += k
+    Hlo = Hhi
+    for _ in range(2100):
+        Hlo *= 0.5
+        V, k = _rise_root(Hlo, h, L0, w, EA)
+        n += k
+        if catenary_ends(Hlo, V, L0, w, EA)[0] < lh:
+            break
+    if not (catenary_ends(Hhi, _rise_root(Hhi, h, L0, w, EA)[0], L0, w, EA)[0] >= lh > 0.0):
+        return np.nan, np.nan, False, n
+    for _ in range(200):
+        mid = np.sqrt(Hlo * Hhi)
+        if not (Hlo < mid < Hhi):
+            break
+        V, k = _rise_root(mid, h, L0, w, EA)
+        n += k
+        if catenary_ends(mid, V, L0, w, EA)[0] < lh:
+            Hlo = mid
+        else:
+            Hhi = mid
+    H = np.sqrt(Hlo * Hhi)
+    V, k = _rise_root(H, h, L0, w, EA)
+    return H, V, True, n + k
 
 
 @njit(cache=True)
