@@ -181,3 +181,10 @@ def test_force_length_derivatives_match_finite_differences(case):
         np.testing.assert_allclose(st.length_derivatives[i], fd, rtol=1e-5, atol=1e-6 * np.abs(fd).max() + 1e-9)
     if case % 2:
         np.testing.assert_array_equal(st.length_derivatives[0], 0.0)
+
+
+def test_static_equilibrium_says_its_tensions_are_straight_cables_for_a_sagging_robot():
+    sag = cdpr.static_equilibrium(cdpr.models.load("cogiro_sag"))
+    assert sag.sagging_cables and "the straight-cable model's" in sag.summary()
+    plain = cdpr.static_equilibrium(cdpr.models.load("cogiro"))
+    assert not plain.sagging_cables and "cables have mass" not in plain.summary()

@@ -136,6 +136,8 @@ class EquilibriumReport:
     capacity_margin_note: str
     closure: WrenchClosureResult
     external_wrench: NDArray[np.float64] | None = None
+    #: the robot has cables with mass: the tensions and stiffness here are the straight-cable model's
+    sagging_cables: bool = False
 
     @property
     def zero_load(self) -> bool:
@@ -232,6 +234,10 @@ class EquilibriumReport:
             lines.append(f"  {h.label} tensions: {_vec(h.tensions)} N (sum {float(np.sum(h.tensions)):.4g} N, "
                          f"residual {h.residual:.2g}{_tie(h)}){ok}")
             lines.append(f"  {h.label} stiffness: eigenvalues of sym(K) {_vec(h.eigenvalues)} ({k_unit})")
+        if self.sagging_cables:
+            lines.append("  note: the robot's cables have mass; the tensions and stiffness above are the straight-"
+                         "cable model's (the sag-aware ones: cdpr.statics.cable_statics at "
+                         "cdpr.statics.unstrained_lengths; docs/sag.md)")
         return "\n".join(lines)
 
     def __str__(self) -> str:
@@ -407,5 +413,5 @@ def static_equilibrium(
         robot_name=robot.name, motion=robot.motion.name, pose=x, wrench=w,
         gravity=bool(np.any(np.asarray(robot.gravity) != 0.0)), method=method, least_cost=least, lbsc=held_lbsc,
         sigma_min=sigma_min, feasible=feasible, capacity_margin=margin, capacity_margin_note=note,
-        closure=wrench_closure(robot, x), external_wrench=external,
+        closure=wrench_closure(robot, x), external_wrench=external, sagging_cables=robot.has_sag,
     )
