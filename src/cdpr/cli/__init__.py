@@ -2,11 +2,11 @@
 
 Every command reports bad input as one line on stderr and exits with status 2; no
 traceback reaches the user.  The group and its helpers are in :mod:`._base`; the commands
-by subject in :mod:`.robots`, :mod:`.runs`, :mod:`.views`, :mod:`.planning` and :mod:`.realtime` (importing
-them registers them on the group).
+by subject in :mod:`.robots`, :mod:`.runs`, :mod:`.views`, :mod:`.planning`, :mod:`.calibration` and
+:mod:`.realtime` (importing them registers them on the group).
 """
 
-from . import planning, realtime, robots, runs, sweep, views  # noqa: F401  (registers the commands)
+from . import calibration, planning, realtime, robots, runs, sweep, views  # noqa: F401  (registers the commands)
 from ._base import CliError, friendly, main, resolve_robot
 
 __all__ = ["main", "CliError", "friendly", "resolve_robot"]
