@@ -44,11 +44,18 @@ def candidate_poses(robot: CableRobot, count: int = 400, *, seed: int = 0, max_r
         if bb.shape != (2, mp.dim) or not np.all(np.isfinite(bb)) or np.any(bb[1] < bb[0]):
             raise ValueError(f"box: expected (2, {mp.dim}) finite numbers, the lower and the upper corner (m)")
         lo, hi = bb[0], bb[1]
-    X = np.zeros((4 * count, mp.dof))
-    X[:, : mp.dim] = rng.uniform(lo, hi, (4 * count, mp.dim))
-    if mp.dof > mp.dim:
-        X[:, mp.dim:] = rng.uniform(-max_rotation, max_rotation, (4 * count, mp.dof - mp.dim))
-    return feasible_poses(robot, X)[:count]
+    kept: list[NDArray[np.float64]] = []
+    found = 0
+    for _ in range(25):  # batches until there are enough (a small workspace in a large box keeps few)
+        X = np.zeros((4 * count, mp.dof))
+        X[:, : mp.dim] = rng.uniform(lo, hi, (4 * count, mp.dim))
+        if mp.dof > mp.dim:
+            X[:, mp.dim:] = rng.uniform(-max_rotation, max_rotation, (4 * count, mp.dof - mp.dim))
+        kept.append(feasible_poses(robot, X))
+        found += kept[-1].shape[0]
+        if found >= count:
+            break
+    return np.concatenate(kept)[:count]
 
 
 def feasible_poses(robot: CableRobot, X: NDArray[np.float64]) -> NDArray[np.float64]:

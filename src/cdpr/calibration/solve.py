@@ -149,8 +149,9 @@ class Problem:
     poses_unknown: bool
     length_std: float
     scale: NDArray[np.float64]  # (k,) the geometric columns' scale (1 for m, 1/L for angles)
-    poses: NDArray[np.float64]  # (P, m) the current poses (warm start of the inner solve)
+    poses: NDArray[np.float64]  # (P, m) the poses of the best geometry so far (the inner solve's start)
     pose_iterations: int = 0
+    best_cost: float = np.inf
 
     @property
     def P(self) -> int:
@@ -217,10 +218,14 @@ class Problem:
         g, daxis = geometry_at(self.layout, self.start, zg)
         X = self.poses
         if self.poses_unknown:
+            # from the poses of the best geometry so far (a rejected trial step's poses, which may have
+            # jumped to another local solution, are not a start)
             X = self.solve_poses(g, X)
-            self.poses = X
         rd = readings(self.robot, g, X)
         r = self._residuals(rd, X).ravel()
+        cost = float(r @ r)
+        if self.poses_unknown and cost <= self.best_cost:
+            self.best_cost, self.poses = cost, X
         if not jac:
             return r, None, g, X
         Jg = geometry_jacobian(self.robot, self.layout, rd, daxis, g) / self.length_std
@@ -364,6 +369,7 @@ def calibrate(robot: CableRobot, measurements: Measurements, parameters: Any = (
             est = max(float(np.sqrt(np.sum(r_len ** 2) / max(1.0, dof * P * n / equations))), 1e-15)
             converged = abs(est - problem.length_std) <= 1e-3 * problem.length_std
             problem.length_std = est
+            problem.best_cost = np.inf
             if converged:
                 break
     z = z_of(eta)
@@ -527,6 +533,27 @@ def _null_families(problem: Problem, z: NDArray[np.float64], X: NDArray[np.float
              "attachments keep the initial ones' centroid and orientation",
              [(f"translation along {names[j]}", vector(attach=np.tile(np.eye(d)[j], (n, 1)))) for j in range(d)]
              + [(f"rotation about {names[j]}", vector(attach=turn(np.eye(3)[j], g.attachments))) for j in rot_axes]))
+    offs = {b.cable: b for b in layout.of("offset")}
+    if d == 2 and np.any(g.radii > 0.0) and not layout.of("axis") and len(offs) == n:
+        # the frame turned with the axes held: each wheel's centre turns with it, the cable meets the wheel at
+        # another point and the offsets take up the change of wrap (the wheel-centre turn below, undone)
+        from ..robot import pose_arrays
+
+        p0, R0, _ = pose_arrays(mp, X[:1])
+        B0 = p0[0] + g.attachments @ R0[0].T
+        centres = g.anchors.copy()
+        for i in np.flatnonzero(g.radii > 0.0):
+            perp = np.array([-g.axes[i][1], g.axes[i][0]])
+            centres[i] += g.radii[i] * (perp if perp @ (B0[i] - g.anchors[i]) >= 0 else -perp)
+        v = vector(anchor=turn(np.eye(3)[2], centres))
+        if v is not None:
+            cols = np.zeros((layout.size, n))
+            for i, b in offs.items():
+                cols[b.start, i] = 1.0
+            hv, hc = Hs @ (v / problem.scale), Hs @ cols
+            v = v - cols @ np.linalg.lstsq(hc, hv, rcond=None)[0]
+            families[0][2].append(("rotation about z with the pulley axes held (each wheel's centre turns with the "
+                                   "frame, the cable meets the wheel elsewhere, the offsets take up the wrap)", v))
     for title, why, members in families:
         null = [(label, v) for label, v in members if v is not None and is_null(v)]
         if null:
@@ -537,7 +564,6 @@ def _null_families(problem: Problem, z: NDArray[np.float64], X: NDArray[np.float
 
         p0, R0, _ = pose_arrays(mp, X[:1])
         B0 = p0[0] + g.attachments @ R0[0].T
-        offs = {b.cable: b for b in layout.of("offset")}
         for i in np.flatnonzero(g.radii > 0.0):
             a = g.axes[i]
             perp = np.array([-a[1], a[0]])
