@@ -192,7 +192,7 @@ def _resolution(robot: CableRobot, encoder_counts: Any, length_resolution: Any) 
         raise ValueError(f"encoder_counts: robot {robot.name!r} has no winch on every cable (a winch's drum and gear "
                          "give the length per count); give length_resolution (m per count) instead")
     if encoder_counts is True:
-        return length_per_count(robot)
+        return length_per_count(robot.winches)
     c = np.broadcast_to(np.asarray(encoder_counts, dtype=float), (n,))
     if not np.all(np.isfinite(c)) or np.any(c <= 0):
         raise ValueError(f"encoder_counts: expected positive numbers (counts per motor revolution); got "

@@ -55,6 +55,10 @@ RANK_RTOL = 1e-9
 #: the weight of the pose coordinates in the gauge (the geometric unknowns have 1): the gauge
 #: holds the geometry's unidentifiable combinations, the poses follow
 POSE_GAUGE_WEIGHT = 1e-3
+#: m, the scale of the (scaled) unknowns' changes given to MINPACK: its first trust region is
+#: 100 times it (10 cm); from a zero start MINPACK's default would be 100 m, a step that can
+#: leave the basin of a geometry a few millimetres off
+X_SCALE = 1e-3
 #: the standard deviation the first solve assumes where ``length_std`` is to be estimated, m
 _PROVISIONAL_STD = 1e-4
 
@@ -259,20 +263,27 @@ def _initial_poses(robot: CableRobot, lengths: NDArray[np.float64], offsets: NDA
         guesses[:, mp.dim:] = rng.uniform(-0.5, 0.5, (starts, mp.dof - mp.dim))
     X = np.empty((lengths.shape[0], robot.dof))
     recent: list[NDArray[np.float64]] = []
+    home = robot.home()
     for k, row in enumerate(lengths):
-        best, best_cost = robot.home(), np.inf
-        for j, guess in enumerate([robot.home(), *recent, *guesses]):
+        found: list[tuple[float, NDArray[np.float64]]] = []
+        for j, guess in enumerate([home, *recent, *guesses]):
             try:
                 fk = forward_kinematics(robot, row - offsets, guess, max_nfev=100)
             except ValueError:
                 continue
-            c = float(np.sum(fk.residual ** 2)) if np.all(np.isfinite(fk.residual)) else np.inf
-            if c < best_cost and np.all(np.isfinite(fk.pose)):
-                best, best_cost = fk.pose, c
-            if j > len(recent) and best_cost <= 1e-24:
+            if np.all(np.isfinite(fk.residual)) and np.all(np.isfinite(fk.pose)):
+                found.append((float(np.sum(fk.residual ** 2)), fk.pose))
+            if j > len(recent) and found and min(c for c, _ in found) <= 1e-24:
                 break
-        X[k] = best
-        recent = [best, *recent[:2]]
+        if not found:
+            X[k] = home
+            continue
+        # of the solutions that fit about as well as the best (a symmetric platform turned over fits
+        # readings that are a little off nearly as well), the least turned from the home orientation
+        least = min(c for c, _ in found)
+        near = [x for c, x in found if c <= 4.0 * least + 1e-24]
+        X[k] = min(near, key=lambda x: float(np.linalg.norm(x[robot.motion.dim:] - home[robot.motion.dim:])))
+        recent = [X[k], *recent[:2]]
     return X
 
 
@@ -357,12 +368,15 @@ def calibrate(robot: CableRobot, measurements: Measurements, parameters: Any = (
     nfev = njev = 0
     sol = None
     for _ in range(3 if (length_std is None and prior) else 1):
-        if Q.shape[1]:
-            sol = least_squares(fun, eta, jac=jac, method="lm", xtol=1e-13, ftol=1e-14, gtol=1e-14,
-                                max_nfev=max_iterations)
-            eta = sol.x
-            nfev += int(sol.nfev)
-            njev += int(sol.njev or 0)
+        for _restart in range(4):
+            if Q.shape[1]:
+                sol = least_squares(fun, eta, jac=jac, method="lm", xtol=1e-13, ftol=1e-14, gtol=1e-14, x_scale=X_SCALE,
+                                    max_nfev=max_iterations)
+                eta = sol.x
+                nfev += int(sol.nfev)
+                njev += int(sol.njev or 0)
+            if not (problem.poses_unknown and _reseat_poses(problem, z_of(eta))):
+                break
         if length_std is None:
             r_len = problem.evaluate(z_of(eta), jac=False)[0].reshape(P, -1)[:, :n] * problem.length_std
             dof = max(1, equations - unknowns + null0.shape[1])
@@ -385,8 +399,8 @@ def calibrate(robot: CableRobot, measurements: Measurements, parameters: Any = (
     Cg = scale[:, None] * (Q @ Cq @ Q.T) * scale[None, :]
     nullity = int(null0.shape[1] + extra_null.shape[1])
     rank = int(layout.size - nullity)
-    sv = np.linalg.svd(Hs, compute_uv=False) if Hs.size else np.zeros(0)
-    sv = np.concatenate([sv, np.zeros(max(0, layout.size - sv.size))])
+    sv0 = np.asarray(np.linalg.svd(Hs, compute_uv=False) if Hs.size else np.zeros(0), dtype=np.float64)
+    sv: NDArray[np.float64] = np.concatenate([sv0, np.zeros(max(0, layout.size - sv0.size))])
     described = _null_families(problem, z, X, g, Hs, np.hstack([null0, extra_null]))
     estimates, std = _tables(robot, layout, g, z, Cg, start)
     calibrated = dataclasses.replace(robot, anchors=g.anchors, attachments=g.attachments,
@@ -403,6 +417,34 @@ def calibrate(robot: CableRobot, measurements: Measurements, parameters: Any = (
     return CalibrationResult(calibrated, g.offsets.copy(), X.copy(), estimates, std, rd.values - measurements.lengths,
                              sv, described, float(problem.length_std), rank, nullity, njev, nfev, success, msg,
                              layout.coordinate_labels(robot.motion.dim), Cg)
+
+
+def _reseat_poses(problem: Problem, zg: NDArray[np.float64]) -> bool:
+    """A pose may sit at another local solution of its forward kinematics (its start came
+    from a geometry and offsets that were off, and a flipped platform fitted those readings
+    better): every pose whose residual is above rounding is solved again from many starts at
+    the current geometry and offsets; True where one found a pose with under half its cost
+    (the fit is then run again from there)."""
+    g, _ = geometry_at(problem.layout, problem.start, zg)
+    X = problem.poses
+    r = problem._residuals(readings(problem.robot, g, X), X)
+    cost = np.sum(r * r, axis=1)
+    worst = np.flatnonzero(cost > 1e-20)
+    if worst.size == 0:
+        return False
+    robot = dataclasses.replace(problem.robot, anchors=g.anchors, attachments=g.attachments, pulley_radii=g.radii,
+                                pulley_axes=np.where(g.radii[:, None] > 0, g.axes, 0.0))
+    fresh = _initial_poses(robot, problem.lengths[worst], g.offsets, starts=48, seed=int(worst[0]))
+    X2 = X.copy()
+    X2[worst] = fresh
+    X2 = problem.solve_poses(g, X2)
+    r2 = problem._residuals(readings(problem.robot, g, X2), X2)
+    better = np.sum(r2 * r2, axis=1) < 0.5 * cost - 1e-20
+    if not np.any(better[worst]):
+        return False
+    problem.poses = np.where(better[:, None], X2, X)
+    problem.best_cost = np.inf
+    return True
 
 
 def _poses_needed(k: int, n: int, m: int, known: bool, prior: bool) -> int:
@@ -542,8 +584,9 @@ def _null_families(problem: Problem, z: NDArray[np.float64], X: NDArray[np.float
         p0, R0, _ = pose_arrays(mp, X[:1])
         B0 = p0[0] + g.attachments @ R0[0].T
         centres = g.anchors.copy()
-        for i in np.flatnonzero(g.radii > 0.0):
-            perp = np.array([-g.axes[i][1], g.axes[i][0]])
+        for c in np.flatnonzero(g.radii > 0.0):
+            perp = np.array([-g.axes[c][1], g.axes[c][0]])
+            i = int(c)
             centres[i] += g.radii[i] * (perp if perp @ (B0[i] - g.anchors[i]) >= 0 else -perp)
         v = vector(anchor=turn(np.eye(3)[2], centres))
         if v is not None:
@@ -564,7 +607,7 @@ def _null_families(problem: Problem, z: NDArray[np.float64], X: NDArray[np.float
 
         p0, R0, _ = pose_arrays(mp, X[:1])
         B0 = p0[0] + g.attachments @ R0[0].T
-        for i in np.flatnonzero(g.radii > 0.0):
+        for i in (int(c) for c in np.flatnonzero(g.radii > 0.0)):
             a = g.axes[i]
             perp = np.array([-a[1], a[0]])
             e = perp if perp @ (B0[i] - g.anchors[i]) >= 0 else -perp
@@ -593,8 +636,8 @@ def _null_families(problem: Problem, z: NDArray[np.float64], X: NDArray[np.float
         rest = N - Fq @ (Fq.T @ N)
         R = np.linalg.svd(rest, full_matrices=False)[0][:, :max(left, 0)] if left > 0 else N[:, :0]
     labels = layout.coordinate_labels(d)
-    for c in range(max(left, 0)):
-        v = R[:, c] * problem.scale
+    for which in range(max(left, 0)):
+        v = R[:, which] * problem.scale
         v = v / np.max(np.abs(v))
         top = [t for t in np.argsort(-np.abs(v))[:4] if abs(v[t]) > 0.05]
         terms = ", ".join(f"{v[t]:+.2f} {labels[t]}" for t in top)

@@ -9,6 +9,7 @@ import numpy as np
 
 from .._metrics import bound_verdict, percent
 from ..cases import Case
+from .calibration import calibration_section
 from .errors import errors_section, mm_or_dash
 from .metrics import comparable, window_label
 from .planning import planning_section
@@ -174,7 +175,8 @@ def report_text(metrics: dict, cases: dict[str, Case], bounds: list[float]) -> s
       "(winches hold rest lengths, the cables' elasticity acts). Every run is also repeated with ideal "
       "force sources (`force` mode, the paper's eq. 3 assumption). Figures: `fig6.png` ... `fig9.png` "
       "(`fig9.gif`: the LBSC disturbance run animated), "
-      "`sweep.png`, `workspace.png`, `spatial_lbsc.png`, `point_mass_lbsc.png`, `cable_break.png`, `pulleys.png`; "
+      "`sweep.png`, `workspace.png`, `spatial_lbsc.png`, `point_mass_lbsc.png`, `cable_break.png`, `pulleys.png`, "
+      "`calibration.png`; "
       "data: `<case>.csv`, `metrics.json`. "
       f"Runs: {length_note}.\n")
     if not full:
@@ -347,6 +349,8 @@ def report_text(metrics: dict, cases: dict[str, Case], bounds: list[float]) -> s
         planning_section(a, metrics["planning"])
     if metrics.get("errors"):
         errors_section(a, metrics["errors"])
+    if metrics.get("calibration"):
+        calibration_section(a, metrics["calibration"])
     ws = metrics.get("workspace")
     if ws:
         a("## Where the bound can be held: the stiffness-feasible workspace\n")

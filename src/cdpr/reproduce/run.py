@@ -31,6 +31,7 @@ from .._files import atomic_write_files, atomic_write_text
 from .._progress import StepProgress, step_counter
 from ..cases import Case, load_case, run_case, run_length
 from ..robot_file import save_robot
+from .calibration import calibration_study, plot_calibration
 from .errors import ERROR_CASES, ERROR_SAMPLES, ERROR_SEED, error_metrics, plot_errors
 from .metrics import case_metrics, comparable, rotation_share
 from .planning import PLANNED_CASES, planning_metrics, plot_planning
@@ -501,6 +502,10 @@ def reproduce_paper(
         save_png(plot_planning(planned_runs, title="Time-optimal motion along a path, with and without a stiffness "
                                                    "bound, followed with LBSC"), out / "planning.png")
         _error_study(error_rows, cases, metrics, out)
+        metrics["calibration"], calibration_runs = calibration_study(duration)  # in process: about 30 s
+        save_png(plot_calibration(metrics["calibration"], calibration_runs, title="Calibrating IPAnema 2's anchors "
+                                  "(plant: anchors off by millimetres), then tracking with each model"),
+                 out / "calibration.png")
         for mode in ("force_mode", "length_mode"):
             if mode in metrics:
                 metrics[mode] = {n: metrics[mode][n] for n in PAPER_CASES}
