@@ -438,3 +438,62 @@ def test_suggest_poses_refuses_too_few_candidates():
     robot = _robot(rng, "2T")
     with pytest.raises(ValueError, match="wrench-feasible"):
         suggest_poses(robot, ["anchors"], 5, candidates=_poses(rng, robot, 3))
+
+
+# --- the command line -----------------------------------------------------------------
+
+def _cli(*args):
+    from click.testing import CliRunner
+
+    from cdpr.cli import main
+
+    return CliRunner().invoke(main, list(args), catch_exceptions=False)
+
+
+def test_cli_calibrate_writes_the_robot_the_report_and_the_plot(tmp_path):
+    import json
+
+    import cdpr
+
+    rng = np.random.default_rng(31)
+    nominal = _robot(rng, "1R2T", extra=2)
+    plant = _perturbed(rng, nominal, attachments=0.0)
+    offsets = rng.normal(0, 0.01, nominal.n_cables)
+    X = _poses(rng, nominal, 25)
+    meas = simulate_measurements(plant, X, offsets=offsets)
+    robot_file = tmp_path / "robot.yaml"
+    cdpr.save_robot(nominal, robot_file)
+    csv = tmp_path / "campaign.csv"
+    csv.write_text(measurements_csv(meas, "1R2T"))
+    out = tmp_path / "calibrated.yaml"
+    r = _cli("calibrate", str(robot_file), str(csv), "--identify", "anchors,offsets", "--out", str(out))
+    assert r.exit_code == 0, r.output
+    assert "anchors (m):" in r.output and "std" in r.output
+    back = cdpr.load_robot(out)
+    assert np.max(np.abs(back.anchors - plant.anchors)) < 1e-8
+    report = json.loads((tmp_path / "calibrated.calibration.json").read_text())
+    assert report["success"] and report["unidentifiable"] == []
+    assert np.max(np.abs(np.array(report["offsets_m"]) - offsets)) < 1e-8
+    assert (tmp_path / "calibrated.residuals.png").stat().st_size > 10_000
+    # without the poses: self-calibration, the frame's placement reported
+    csv.write_text(measurements_csv(Measurements(meas.lengths), "1R2T"))
+    r = _cli("calibrate", str(robot_file), str(csv), "--out", str(out))
+    assert r.exit_code == 0, r.output
+    assert "not identifiable: the base frame's placement" in r.output
+
+
+def test_cli_calibrate_bad_input_is_one_line(tmp_path):
+    csv = tmp_path / "bad.csv"
+    csv.write_text("l1,l2,l3\n1,2,3\n")
+    from click.testing import CliRunner
+
+    from cdpr.cli import main
+
+    r = CliRunner().invoke(main, ["calibrate", "paper_planar", str(csv), "--out", str(tmp_path / "c.yaml")])
+    assert r.exit_code == 2
+    assert r.output.strip().startswith("cdpr: error:") and "bad.csv" in r.output and "'l4' is missing" in r.output
+    assert "Traceback" not in r.output
+    csv.write_text("l1,l2,l3,l4\n1,2,3,4\n")
+    r = CliRunner().invoke(main, ["calibrate", "paper_planar", str(csv), "--identify", "wheels",
+                                  "--out", str(tmp_path / "c.yaml")])
+    assert r.exit_code == 2 and "'wheels' is not a parameter" in r.output and "Traceback" not in r.output
