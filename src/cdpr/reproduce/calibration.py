@@ -43,6 +43,7 @@ def calibration_study(duration: float | None = None) -> tuple[dict[str, Any], di
     iterations and residual; per model (``nominal``, ``calibrated``) the tracking run's
     :func:`~.metrics.case_metrics`.  ``runs``: what :func:`plot_calibration` draws.
     ``duration`` shortens the runs (s; the case's otherwise)."""
+    from .._metrics import measured_window
     from ..calibration import calibrate, candidate_poses, observability, simulate_measurements, suggest_poses
     from ..cases import load_case, run_case
     from .metrics import case_metrics
@@ -76,8 +77,10 @@ def calibration_study(duration: float | None = None) -> tuple[dict[str, Any], di
         "anchor_error_before_rms_m": float(np.sqrt(np.mean(before ** 2))),
         "anchor_error_after_max_m": float(after.max()), "anchor_error_after_rms_m": float(np.sqrt(np.mean(after ** 2))),
         "anchor_std_max_m": float(np.nanmax(res.std["anchors"])),
-        "anchor_errors_within_3std": bool(np.all(np.abs(calibrated.anchors - plant.anchors)
-                                                 <= 3 * res.std["anchors"])),
+        # the errors in units of their reported standard deviations: about 1 where the std are right
+        "anchor_error_rms_in_std": float(np.sqrt(np.mean(((calibrated.anchors - plant.anchors)
+                                                          / res.std["anchors"]) ** 2))),
+        "anchor_error_max_in_std": float(np.max(np.abs(calibrated.anchors - plant.anchors) / res.std["anchors"])),
         "offset_error_max_m": float(np.max(np.abs(res.offsets - offsets))),
         "calibration_success": res.success, "calibration_message": res.message,
         "calibration_iterations": res.iterations, "unidentifiable": list(res.unidentifiable),
@@ -89,6 +92,8 @@ def calibration_study(duration: float | None = None) -> tuple[dict[str, Any], di
         sim = run_case(c, duration=duration)
         m = case_metrics(sim, c.metrics_window)
         metrics["runs"][label] = {k: m[k] for k in ("max_error_m", "rms_error_m", "final_error_m") if k in m}
+        metrics["runs"][label]["full_window"] = bool(measured_window(sim, c.metrics_window)[3])
+        metrics["runs"][label]["window_s"] = [float(v) for v in c.metrics_window]
         runs[label] = sim
     return metrics, runs
 
@@ -146,13 +151,16 @@ def calibration_section(a: Callable[[str], None], m: Mapping[str, Any]) -> None:
     a(f"| anchor error, RMS | {mm * m['anchor_error_before_rms_m']:.3g} mm | "
       f"{mm * m['anchor_error_after_rms_m']:.3g} mm |")
     nom, cal = m["runs"]["nominal"], m["runs"]["calibrated"]
-    a(f"| tracking `{m['case']}`: peak position error | {mm * nom['max_error_m']:.3g} mm | "
-      f"{mm * cal['max_error_m']:.3g} mm |")
+    window = nom.get("window_s", [0.0, 0.0])
+    short = "" if nom.get("full_window", True) else " (shortened runs: the window is not reached)"
+    a(f"| tracking `{m['case']}`: peak position error, {window[0]:g}-{window[1]:g} s{short} | "
+      f"{mm * nom['max_error_m']:.3g} mm | {mm * cal['max_error_m']:.3g} mm |")
     if "rms_error_m" in nom and "rms_error_m" in cal:
         a(f"| tracking: RMS position error | {mm * nom['rms_error_m']:.3g} mm | {mm * cal['rms_error_m']:.3g} mm |")
     a("")
-    within = "every anchor coordinate's error is within 3 reported standard deviations" \
-        if m["anchor_errors_within_3std"] else "some anchor coordinate's error exceeds 3 reported standard deviations"
+    within = (f"the anchors' errors in units of their reported standard deviations have RMS "
+              f"{m['anchor_error_rms_in_std']:.2g} (about 1 where the deviations are right) and largest "
+              f"{m['anchor_error_max_in_std']:.2g}")
     a(f"The offsets are recovered to {1e6 * m['offset_error_max_m']:.3g} um; {within}. "
       + ("Everything asked for is identifiable: the measured poses fix the frame."
          if not m["unidentifiable"] else "Not identifiable: " + "; ".join(m["unidentifiable"]) + ".") + "\n")
