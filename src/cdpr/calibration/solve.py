@@ -342,7 +342,7 @@ def calibrate(robot: CableRobot, measurements: Measurements, parameters: Any = (
     _, H0, _, _ = problem.evaluate(z0)
     assert H0 is not None
     Hs0 = H0 * scale
-    _, s0, Vt = np.linalg.svd(Hs0, full_matrices=True)
+    _, s0, Vt = np.linalg.svd(Hs0, full_matrices=Hs0.shape[0] < Hs0.shape[1])  # every right singular vector
     s_pad = np.zeros(layout.size)
     s_pad[: s0.size] = s0
     smax = float(s0[0]) if s0.size else 0.0
