@@ -1,25 +1,26 @@
 """The calibration itself: :func:`calibrate` and :class:`CalibrationResult`.
 
 Nonlinear least squares (``scipy.optimize.least_squares``, MINPACK's Levenberg-Marquardt,
-``method="lm"``) over the geometric unknowns, the encoder offsets and, where no external
-measurement gives them, the poses (self-calibration), with the analytic Jacobian of
-:mod:`._model`.  Why that solver: the problem is dense and small (a few hundred unknowns),
-MINPACK's trust region handles the poorly scaled start and needs no bounds; the analytic
-Jacobian makes each iteration one evaluation (``benchmarks/calibration.py`` measures it
-against finite differences).
+``method="lm"``) over the geometric unknowns and the encoder offsets, with the analytic
+Jacobian of :mod:`._model`; where no external measurement gives the poses they are
+unknowns too (self-calibration), eliminated by variable projection: at each geometry every
+pose is solved on its own, and the geometry's Jacobian is Kaufman's projection of the
+geometric columns off the pose columns (:func:`eliminate_poses`).  Why that solver: after
+the elimination the problem is dense and small (tens of unknowns), needs no bounds, and
+MINPACK's trust region copes with the start (``benchmarks/calibration.py`` measures it
+against finite differences on the joint problem).
 
-Identifiability (docs/calibration.md): the columns of the Jacobian are scaled to metres
-(angles times the robot's size L, the RMS distance of its anchors from their centroid) and
-the residuals divided by their standard deviations; the singular value decomposition of
-that Jacobian at the initial guess gives its null space N0 (singular values at most
-:data:`RANK_RTOL` times the largest): the parameter combinations the readings cannot
-determine.  They are fixed by the gauge ``N0^T W (y - y0) = 0`` (y the scaled unknowns, y0
-the initial guess, W weighting the geometric unknowns 1 and the pose coordinates
-:data:`POSE_GAUGE_WEIGHT`): the combinations keep the initial robot's values (the base
-frame's placement, for one, stays the nominal anchors' centroid and mean orientation), and
-the least-squares problem is solved on the subspace that satisfies it.  Every null direction
-is described in words (:func:`_null_families`); the standard deviations are those of the
-estimate in that gauge, ``sigma^2 Q (Q^T J^T J Q)^-1 Q^T``, Q the gauge's subspace.
+Identifiability (docs/calibration.md): the residuals are divided by their standard
+deviation and the columns scaled to metres (angles times the robot's size L, the RMS
+distance of its anchors from their centroid); the singular value decomposition of that
+pose-eliminated Jacobian at the initial guess gives its null space N0 (singular values at
+most :data:`RANK_RTOL` times the largest): the parameter combinations the readings cannot
+determine.  They are fixed by the gauge ``N0^T (y - y0) = 0`` (y the scaled geometric
+unknowns, y0 the initial guess): they keep the initial robot's values (the base frame's
+placement, for one, stays the nominal anchors' centroid and orientation), and the problem is
+solved on the subspace that satisfies it.  Every null direction is described in words
+(:func:`_null_families`); the standard deviations are those of the estimate in that gauge,
+``Q (Q^T H^T H Q)^+ Q^T`` (H weighted by 1 / length_std), Q the gauge's subspace.
 """
 
 from __future__ import annotations
@@ -48,13 +49,10 @@ from ._model import (
 )
 from .measurements import Measurements
 
-__all__ = ["CalibrationResult", "calibrate", "RANK_RTOL", "POSE_GAUGE_WEIGHT", "characteristic_length", "Problem"]
+__all__ = ["CalibrationResult", "calibrate", "RANK_RTOL", "X_SCALE", "characteristic_length", "Problem"]
 
 #: a singular value at most this fraction of the largest is a null direction
 RANK_RTOL = 1e-9
-#: the weight of the pose coordinates in the gauge (the geometric unknowns have 1): the gauge
-#: holds the geometry's unidentifiable combinations, the poses follow
-POSE_GAUGE_WEIGHT = 1e-3
 #: m, the scale of the (scaled) unknowns' changes given to MINPACK: its first trust region is
 #: 100 times it (10 cm); from a zero start MINPACK's default would be 100 m, a step that can
 #: leave the basin of a geometry a few millimetres off
