@@ -19,8 +19,18 @@ method                    problem
 Options common to all methods: ``tension_min``, ``tension_max`` (default: the robot's),
 ``tracker`` (a :class:`NullSpaceTracker` keeping N continuous along a trajectory),
 ``previous`` (n,) N (the previous tensions: where the optimum is not unique, the one closest
-to them is returned; without them the least-norm optimum) and ``max_tension_step`` N (keep
-every tension within it of ``previous``; see :mod:`._continuity`).
+to them is returned; without them the least-norm optimum), ``max_tension_step`` N (keep
+every tension within it of ``previous``; see :mod:`._continuity`) and ``sag_ratio`` (for
+sagging cables: raise each cable's minimum tension to the least whose sag, the catenary's
+largest distance from its chord, is at most ``sag_ratio`` times the chord; no effect on a
+robot without cable mass).
+
+Sagging cables.  On a robot with massive cables (``robot.has_sag``) every method but
+``stiffness-equality`` (refused: the stiffness is not affine in the tensions) runs by
+sequential linearisation of the exact sag wrench from the straight-cable answer
+(:mod:`._sag`; docs/sag.md, "Tension distribution with sag"); ``tensions`` are the tension
+magnitudes at the attachment points and the result also carries ``unstrained_lengths`` and
+``forces``.  The compiled routes serve massless robots only.
 
 Compiled routes.  A method may register a *direct route* (:class:`DirectRoute`: the whole
 request from an array-form pose in one compiled call, for the requests its ``serves``
@@ -61,6 +71,7 @@ from ._method import CompiledStep, DirectRoute, Method
 from ._problem import TensionProblem, build_problem, check_pose_coords, check_wrench_fast
 from ._quadratic import solve_qp
 from ._result import Status, TensionResult
+from ._sag import check_sag_ratio, solve_sag
 from .nullspace import NullSpaceTracker, null_space_basis
 
 __all__ = [
@@ -71,7 +82,7 @@ __all__ = [
 
 
 METHODS: dict[str, Method] = {}
-_COMMON = ("tension_min", "tension_max", "tracker", "previous", "max_tension_step")
+_COMMON = ("tension_min", "tension_max", "tracker", "previous", "max_tension_step", "sag_ratio")
 _ACCEPTED: dict[str, frozenset[str]] = {}  # each method's options and the common ones (checked on every call)
 
 
@@ -130,8 +141,13 @@ def distribute_tensions(
         allowed = ", ".join(spec.options + _COMMON)
         raise ValueError(f"unknown option {unknown[0]!r} for method {method!r} (accepted: {allowed})")
     if is_batch(robot, pose):
-        return distribute_batch(robot, pose, wrench, spec, direct, options,
+        return distribute_batch(robot, pose, wrench, spec, direct and not robot.has_sag, options,
                                 lambda x, w: distribute_tensions(robot, x, w, method, direct=direct, **options))
+    if robot.has_sag:
+        return solve_sag(robot, pose, wrench, method, spec.solve, options)
+    if "sag_ratio" in options:  # no cable sags: checked, and without effect
+        options = dict(options)
+        check_sag_ratio(options.pop("sag_ratio"))
     route = spec.direct
     if direct and route is not None and not isinstance(pose, Pose) and route.serves(robot, options):
         done = route.solve(robot, check_pose_coords(robot, pose), check_wrench_fast(robot, wrench), **options)

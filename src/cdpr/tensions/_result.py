@@ -65,7 +65,12 @@ class TensionResult:
     * ``min_eigenvalue``: smallest eigenvalue of the (weighted) symmetric stiffness
       at the returned tensions, where the method involves stiffness.
     * ``wrench_residual``: ``|A^T t - w|`` at the returned tensions, N.
-    * ``iterations``: solver iterations (or cables fixed, for the closed forms).
+    * ``iterations``: solver iterations (or cables fixed, for the closed forms; the
+      linearisations for a robot with sagging cables).
+    * ``unstrained_lengths`` (n,) m and ``forces`` (n, d) N (base frame, on the platform at
+      the attachment points): for a robot with sagging cables only (``robot.has_sag``;
+      None otherwise), the lengths whose cables pull with ``tensions`` and the forces they
+      exert, ``statics.wrench(robot, pose, unstrained_lengths)`` the wrench (docs/sag.md).
     """
 
     tensions: NDArray[np.float64] | None
@@ -80,6 +85,8 @@ class TensionResult:
     wrench_residual: float | None = None
     iterations: int = 0
     extra: dict = field(default_factory=dict)
+    unstrained_lengths: NDArray[np.float64] | None = None
+    forces: NDArray[np.float64] | None = None
 
     def __repr__(self) -> str:
         t = None if self.tensions is None else np.array2string(self.tensions, precision=4)
