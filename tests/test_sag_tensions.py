@@ -356,3 +356,65 @@ def test_chord_sag_kernel_against_the_shape():
         t = sag_ratio_tension(lh, h, wgt, EA, 0.02, 0.0)
         L, H, V = catenary.unstrained_length(lh, h, t, wgt, EA)
         assert chord_sag(lh, h, L, wgt, EA, H, V) == pytest.approx(0.02 * c, rel=1e-6)
+
+
+def test_workspace_with_sag_is_the_sag_methods_pose_by_pose():
+    import warnings
+
+    from cdpr import workspace as ws
+
+    robot, x, _, _ = sag_case(0, "1R2T", 4)
+    rng = np.random.default_rng(11)
+    X = np.array([x] + [x + rng.uniform(-0.25, 0.25, 3) * np.array([1, 1, 0.5]) for _ in range(11)])
+    lp = distribute_tensions(robot, x, gravity_term(robot, x), "lp")
+    sigma = 3.0 * _lam(robot, x, lp.tensions)
+    weak = dataclasses.replace(robot, tension_max=np.full(4, 80.0))  # some poses out of reach
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", RuntimeWarning)  # every pose settles here
+        res = ws.evaluate(weak, X, ["wrench-closure", "wrench-feasible"])
+        stiff_res = ws.evaluate(robot, X, [f"stiffness-feasible:{sigma}"], metrics=["lbsc-cost"])
+    assert "sag" in res.parameters["wrench-feasible"]["method"]
+    assert "sag" in stiff_res.parameters["stiffness-feasible"]["method"]
+    feasible = res.masks["wrench-feasible"]
+    stiff = stiff_res.masks["stiffness-feasible"]
+    assert 0 < feasible.sum() < len(X) and 0 < stiff.sum() < len(X)
+    for q, xq in enumerate(X):
+        w = gravity_term(robot, xq)
+        one = distribute_tensions(weak, xq, w, "lp")
+        assert feasible[q] == one.success
+        if one.success:  # certified by the definition: the exact sag wrench
+            assert np.linalg.norm(exact_wrench(weak, xq, one.tensions) - w) < 1e-7 * max(1, np.linalg.norm(w))
+        else:  # no tensions within the limits give it: a generic solver gets no closer
+            lo = one.extra["tension_min"]
+            best = np.inf
+            for t0 in (one.tensions, np.full(4, 40.0), np.full(4, 79.0)):
+                out = minimize(lambda t: float(np.sum((exact_wrench(weak, xq, t) - w) ** 2)), np.clip(t0, lo, 80.0),
+                               method="L-BFGS-B", bounds=list(zip(lo, np.full(4, 80.0))))
+                best = min(best, float(np.sqrt(out.fun)))
+            assert best > 1e-4
+        st = distribute_tensions(robot, xq, w, "lbsc", sigma_min=sigma)
+        assert stiff[q] == st.success
+        if st.success:
+            K = statics.stiffness(robot, xq, st.unstrained_lengths)
+            assert np.linalg.eigvalsh(0.5 * (K + K.T))[0] >= sigma * (1 - 1e-6)
+            assert stiff_res.metrics["lbsc-cost"][q] == pytest.approx(st.tensions.sum(), rel=1e-12)
+        else:
+            assert np.isnan(stiff_res.metrics["lbsc-cost"][q])
+    # what assumes straight cables is refused, saying so
+    refused = (("interference-free", None), ("wrench-feasible", "capacity-margin"),
+               ("wrench-feasible", "condition-number"), (f"stiffness-feasible:{sigma}", "max-min-eigenvalue"))
+    for cond, metric in refused:
+        with pytest.raises(ValueError, match="sagging cables"):
+            ws.evaluate(robot, X, [cond], metrics=[metric] if metric else None)
+
+
+def test_workspace_says_where_the_sag_method_did_not_settle(monkeypatch):
+    import cdpr.tensions._sag as sag
+    from cdpr import workspace as ws
+
+    robot, x, _, _ = sag_case(0, "1R2T", 4)
+    monkeypatch.setattr(sag, "MAX_ITERATIONS", 1)
+    monkeypatch.setattr(sag, "FALLBACK_AFTER", 99)
+    with pytest.warns(RuntimeWarning, match="did not settle"):
+        res = ws.evaluate(robot, np.array([x]), ["wrench-feasible"])
+    assert not res.masks["wrench-feasible"][0]

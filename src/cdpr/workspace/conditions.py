@@ -17,6 +17,11 @@ files and the command line use:
 Metrics (one float per pose): ``condition-number``, ``capacity-margin``,
 ``max-min-eigenvalue``, ``lbsc-cost``.
 
+A robot with sagging cables (``robot.has_sag``, docs/sag.md) evaluates ``wrench-closure``
+(of the chords: the limit of high tensions, where the cables straighten), ``wrench-feasible``
+and ``stiffness-feasible`` (the sag-aware tension methods, pose by pose) and ``lbsc-cost``;
+the others assume straight cables and are refused for it.
+
 Every condition and metric takes the robot's pulleys (docs/pulleys.md) through the
 compiled robot model: the structure matrix and the stiffness of the free segments, the
 exit points for interference.  A pose where a cable has no free segment (an attachment
@@ -372,6 +377,8 @@ class Spec:
             out["stiffness-feasible"] = {"sigma_min": None if np.isnan(self.sigma) else self.sigma,
                                          "wrench": self.stiffness_offset.tolist(), "gravity": self.stiffness_gravity,
                                          "weights": self.stiffness_weights.tolist()}
+            if "stiffness-feasible" in methods:
+                out["stiffness-feasible"]["method"] = methods["stiffness-feasible"]
         return out
 
 
@@ -417,6 +424,31 @@ def _as_box(V: NDArray[np.float64]) -> tuple[bool, NDArray[np.float64], NDArray[
     return all(tuple(c) in rows for c in corners), np.ascontiguousarray(centre), np.ascontiguousarray(half)
 
 
+#: how the conditions are decided on a robot with sagging cables (docs/sag.md, "Workspace with sag")
+SAG_FEASIBLE = ("sag: each required-wrench vertex by the sag-aware lp (sequential linearisation of the exact "
+                "catenary wrench, one pose at a time); the vertices only: with sag the reachable wrench set is "
+                "not a polytope, so the vertices do not certify their hull")
+SAG_STIFFNESS = "sag: the sag-aware lbsc (sequential linearisation, local), one pose at a time"
+#: what a robot with sagging cables evaluates (the others assume straight cables)
+SAG_CONDITIONS = ("wrench-closure", "wrench-feasible", "stiffness-feasible")
+SAG_METRICS = ("lbsc-cost",)
+
+
+def _check_sag(robot: Any, names: list[str], mets: tuple[str, ...]) -> None:
+    """Refuse, saying why, the conditions and metrics that assume straight cables on a
+    robot with sagging cables."""
+    for n in names:
+        if n not in SAG_CONDITIONS:
+            raise ValueError(f"condition {n!r} is not available for a robot with sagging cables (its cables are "
+                             f"catenaries, not the straight segments it checks); available: "
+                             f"{', '.join(SAG_CONDITIONS)}")
+    for n in mets:
+        if n not in SAG_METRICS:
+            raise ValueError(f"metric {n!r} is not available for a robot with sagging cables (it is defined on the "
+                             f"straight cables' structure matrix and stiffness pencil); available: "
+                             f"{', '.join(SAG_METRICS)}")
+
+
 def make_spec(robot: Any, conditions: Any, metrics: Any) -> Spec:
     """Resolve and check conditions (objects or names) and metric names against ``robot``.
 
@@ -439,6 +471,8 @@ def make_spec(robot: Any, conditions: Any, metrics: Any) -> Spec:
         raise ValueError("conditions, metrics: nothing to evaluate; give at least one condition or metric")
     for c in conds:
         c.check(robot)
+    if getattr(robot, "has_sag", False):
+        _check_sag(robot, names, mets)
     by = {c.name: c for c in conds}
     m = robot.dof
     wf = by.get("wrench-feasible", WrenchFeasible())
@@ -469,13 +503,16 @@ def make_spec(robot: Any, conditions: Any, metrics: Any) -> Spec:
     vertex = want_closure and vertices_fit and (
         not facets_fit or math.comb(n, r) * r ** 3 <= math.comb(n, m - 1) * m ** 3)
     closure_lp = want_closure and not vertex and not facets_fit
+    sag = bool(getattr(robot, "has_sag", False))
     if want_closure:
         methods.append(("wrench-closure", "exact: null-space vertices" if vertex else
                         beyond.format("", facets + vertices) if closure_lp else "exact: facet normals"))
     feasible_lp = "wrench-feasible" in names and not facets_fit
     if "wrench-feasible" in names:
-        methods.append(("wrench-feasible", beyond.format(" and required-wrench vertex", facets) if feasible_lp
-                        else "exact: facet normals"))
+        methods.append(("wrench-feasible", SAG_FEASIBLE if sag else beyond.format(" and required-wrench vertex", facets)
+                        if feasible_lp else "exact: facet normals"))
+    if sag and "stiffness-feasible" in names:
+        methods.append(("stiffness-feasible", SAG_STIFFNESS))
     need_facets = (want_closure and not vertex and not closure_lp) or \
         ("wrench-feasible" in names and not feasible_lp) or "capacity-margin" in mets
     combos = _combinations(n, m - 1) if need_facets else np.zeros((0, m - 1), dtype=np.int64)

@@ -138,8 +138,60 @@ def _max_lam_conic(robot: Any, x: NDArray, w: NDArray, weights: NDArray) -> floa
     return np.nan
 
 
+def _evaluate_sag(robot: Any, X: NDArray[np.float64], spec: Spec, masks: dict, metrics: dict, times: dict) -> None:
+    """wrench-feasible, stiffness-feasible and lbsc-cost of a robot with sagging cables, pose
+    by pose by the sag-aware tension methods (docs/sag.md, "Workspace with sag"): a pose is
+    in only where the method certifies it (success); a pose where the linearisation does not
+    settle (``SOLVER_ERROR``) is out, and their count is a ``RuntimeWarning``."""
+    import warnings
+
+    from ..tensions import Status, distribute_tensions, lbsc
+
+    N, n = X.shape[0], robot.n_cables
+    unsettled = {"wrench-feasible": 0, "stiffness-feasible": 0}
+    if "wrench-feasible" in spec.conditions:
+        t0 = time.perf_counter()
+        ok = np.zeros(N, dtype=np.bool_)
+        for q in range(N):
+            base = _required_wrench(robot, X[q], np.zeros(robot.dof), spec.feasible_gravity)
+            ok[q] = True
+            for v in spec.feasible_wrenches:
+                res = distribute_tensions(robot, X[q], base + v, "lp")
+                if not res.success:
+                    ok[q] = False
+                    unsettled["wrench-feasible"] += int(res.status == Status.SOLVER_ERROR)
+                    break
+        masks["wrench-feasible"] = ok
+        times["wrench-feasible"] = time.perf_counter() - t0
+    if "stiffness-feasible" in spec.conditions or "lbsc-cost" in spec.metrics:
+        t0 = time.perf_counter()
+        ok = np.zeros(N, dtype=np.bool_)
+        cost = np.full(N, np.nan)
+        for q in range(N):
+            w = _required_wrench(robot, X[q], spec.stiffness_offset, spec.stiffness_gravity)
+            res = lbsc(robot, X[q], w, sigma_min=spec.sigma, weights=spec.stiffness_weights, cost=np.ones(n))
+            ok[q] = bool(res.success)
+            if res.success:
+                cost[q] = float(np.sum(res.tensions))
+            unsettled["stiffness-feasible"] += int(res.status == Status.SOLVER_ERROR)
+        dt = time.perf_counter() - t0
+        if "stiffness-feasible" in spec.conditions:
+            masks["stiffness-feasible"] = ok
+            times["stiffness-feasible"] = dt
+        if "lbsc-cost" in spec.metrics:
+            metrics["lbsc-cost"] = cost
+            times["lbsc-cost"] = dt
+    for name, count in unsettled.items():
+        if count:
+            warnings.warn(f"{name}: at {count} of {N} poses the sag-aware tension method did not settle (status "
+                          "solver_error); those poses are counted outside the workspace", RuntimeWarning,
+                          stacklevel=3)
+
+
 def evaluate_poses(robot: Any, X: NDArray[np.float64], spec: Spec) -> tuple[dict, dict, dict]:
-    """Masks, metrics and times (s per name) at the array-form poses X (N, m)."""
+    """Masks, metrics and times (s per name) at the array-form poses X (N, m).  A robot with
+    sagging cables: wrench closure of the chords by the kernels, the rest by
+    :func:`_evaluate_sag`."""
     model = robot_model(robot)
     N = X.shape[0]
     X = np.ascontiguousarray(X, dtype=np.float64)
@@ -147,7 +199,12 @@ def evaluate_poses(robot: Any, X: NDArray[np.float64], spec: Spec) -> tuple[dict
     metrics: dict[str, NDArray] = {}
     times: dict[str, float] = {}
     need_margin = ("wrench-feasible" in spec.conditions and not spec.feasible_lp) or "capacity-margin" in spec.metrics
-    need_stiff = "stiffness-feasible" in spec.conditions or {"lbsc-cost", "max-min-eigenvalue"} & set(spec.metrics)
+    need_stiff = "stiffness-feasible" in spec.conditions or \
+        bool({"lbsc-cost", "max-min-eigenvalue"} & set(spec.metrics))
+    sag = bool(robot.has_sag)
+    if sag:
+        _evaluate_sag(robot, X, spec, masks, metrics, times)
+        need_margin = need_stiff = False
     tol = 1e-9 * max(1.0, float(np.sum(np.where(np.isfinite(model.tension_max), model.tension_max, 0.0))))
     if "wrench-closure" in spec.conditions:
         t0 = time.perf_counter()
@@ -183,7 +240,7 @@ def evaluate_poses(robot: Any, X: NDArray[np.float64], spec: Spec) -> tuple[dict
             times["wrench-feasible"] = time.perf_counter() - t1
         if margin is not None:
             metrics["capacity-margin"] = margin
-    if "wrench-feasible" in spec.conditions and spec.feasible_lp:
+    if "wrench-feasible" in spec.conditions and spec.feasible_lp and not sag:
         t0 = time.perf_counter()
         ok = np.empty(N, dtype=np.bool_)
         _run(feasible_lp_batch, model, X, (spec.feasible_wrenches, spec.feasible_gravity, tol), (ok,))
