@@ -203,8 +203,8 @@ def test_lbsc_against_a_brute_force_scan_of_the_solution_curve(seed, motion, n):
             if t is not None and _lam(robot, x, t) >= sigma - 1e-9 and np.all(t >= lo - 1e-9):
                 best = min(best, float(t.sum()))
     cost = float(res.tensions.sum())
-    assert cost <= best * (1 + 1e-6), (cost, best)
-    assert cost >= best * (1 - 1e-4), (cost, best)  # the brute force's resolution: no lower point was missed
+    # equal to 1e-8 (measured: 1e-10 or better): no lower point on the curve was missed
+    assert abs(cost / best - 1.0) <= 1e-8, (cost, best)
 
 
 @pytest.mark.parametrize("seed,motion,n", [(0, "3R3T", 8), (6, "3R3T", 8), (0, "3T", 5)])
