@@ -23,6 +23,18 @@ commanded motion: the measured twist and the commanded acceleration ``a`` of eq.
 (the rest length's rates ``l0' = l' - t'/k`` taken as the length's: the tension-rate term
 is left out).  The rates are central differences along the motion
 (:func:`~cdpr.control._step_kernels.winch_torques`, one kernel for both loops).
+
+Sagging cables (a robot with ``has_sag``, docs/sag.md, "The controller with sag"): the
+tensions come from the sag-aware :func:`cdpr.distribute_tensions` at the measured pose (the
+tension magnitudes at the attachment points, whose catenary forces make the wrench); in
+``length`` mode the rest lengths commanded are the unstrained lengths whose cables pull with
+those tensions at the reference pose, :func:`cdpr.statics.unstrained_lengths` (``l - t/k``
+on straight cables; a tension below the least a cable's weight allows there gets the length
+of that least tension); in ``torque`` mode the holding torque carries each sagging cable's
+tension at its anchor (the cable's weight between the two ends).  The logged stiffness
+eigenvalues are those of :func:`cdpr.statics.stiffness` at the measured pose and the
+tension method's unstrained lengths.  Such a robot never takes the compiled step (its
+kernels assume straight cables): ``compiled`` is False.
 """
 
 from __future__ import annotations
@@ -33,6 +45,9 @@ from typing import Any, Mapping
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from .._cable_statics import cable_statics
+from .._cable_statics import stiffness as sag_stiffness
+from .._cable_statics import unstrained_lengths as sag_unstrained_lengths
 from .._dynamics_kernels import task_dynamics
 from .._kinematics_kernels import cable_lengths_at
 from .._model import MOTION_CODES, OPTIMAL, kernel_array, robot_model
@@ -122,7 +137,8 @@ class FeedbackLinearizationController:
     Compiled step: when the registry says the method has a compiled step serving this
     robot and these options (``lp`` and ``lbsc`` at degree of redundancy 1) and
     compensation is on, :meth:`step` runs it in one call (``compiled`` says whether it
-    does); any step it cannot finish is redone on the general path.
+    does); any step it cannot finish is redone on the general path.  A robot with sagging
+    cables (``robot.has_sag``) never takes it (see the module docstring).
     """
 
     def __init__(self, robot: CableRobot, trajectory: Trajectory, kp: ArrayLike, kd: ArrayLike, *,
@@ -157,7 +173,9 @@ class FeedbackLinearizationController:
         self.log = StepLog()
         self.last_reference: NDArray[np.float64] | None = None
         step = METHODS[tension_method].compiled_step
-        self._compiled_serves = bool(compensate and step is not None and step.serves(robot, self.tension_options))
+        # the compiled step's kernels (and the fused loop's) assume straight cables: never for sag
+        self._compiled_serves = bool(compensate and step is not None and not robot.has_sag
+                                     and step.serves(robot, self.tension_options))
         self.compiled = self._compiled_serves
         self.loss: CableLoss | None = None  # failed cables, once told of one (lose_cable)
         self._params: StepParams | None = None
@@ -259,18 +277,67 @@ class FeedbackLinearizationController:
                                       **self._continuity(None), **self.tension_options)
             tens = res.tensions if res.tensions is not None else self._last
             tens = kernel_array(np.clip(tens, model.tension_min, model.tension_max))
-            lo, hi = stiffness_extremes_at(model, state.pose, tens)
+            if self.robot.has_sag:
+                lo, hi = self._sag_stiffness_extremes(state.pose, tens, res.unstrained_lengths
+                                                      if res.success else None)
+            else:
+                lo, hi = stiffness_extremes_at(model, state.pose, tens)
             met = res.success or (res.tensions is not None and res.wrench_residual is not None
                                   and res.wrench_residual <= 1e-6 * max(1.0, float(np.linalg.norm(w))))
             self.log.record(res.status, lo, hi, None if res.success else res.message, wrench_met=met)
         self._last = tens
         self.previous_tensions = tens
         rest = None
+        if self.robot.has_sag:
+            return self._sag_command(state, ref, tens)
         if self.winch_mode == "length":
             rest = (cable_lengths_at(model, xd) if lengths is None else lengths) - tens / model.stiffness
         if self.winch_mode == "torque":
             return Command(tens, None, "torque", self.motor_torques(state, ref, tens))
         return Command(tens, rest, self.winch_mode)
+
+    def _sag_stiffness_extremes(self, pose: NDArray, tensions: NDArray,
+                                unstrained: NDArray | None) -> tuple[float, float]:
+        """Sagging cables: the extreme eigenvalues of sym(K) of :func:`cdpr.statics.stiffness` at
+        ``pose`` and the unstrained lengths (the tension method's, else those of ``tensions``
+        there); NaN where the catenaries cannot be solved."""
+        try:
+            L0 = (sag_unstrained_lengths(self.robot, pose, tensions, at_least=True) if unstrained is None
+                  else unstrained)
+            K = sag_stiffness(self.robot, pose, L0)
+        except ValueError:
+            return np.nan, np.nan
+        lam = np.linalg.eigvalsh(0.5 * (K + K.T))
+        return float(lam[0]), float(lam[-1])
+
+    def sag_rest_lengths(self, reference_pose: ArrayLike, tensions: ArrayLike) -> NDArray[np.float64]:
+        """The rest lengths (n,) m commanded in ``length`` mode on a robot with sagging cables:
+        the unstrained lengths whose cables pull with ``tensions`` (n,) N at their attachment
+        points at ``reference_pose`` (:func:`cdpr.statics.unstrained_lengths`; a tension below
+        the least a cable's weight allows there: the length of that least tension)."""
+        return sag_unstrained_lengths(self.robot, kernel_array(reference_pose), kernel_array(tensions), at_least=True)
+
+    def _sag_command(self, state: MeasuredState, ref, tens: NDArray) -> Command:
+        """The command of a robot with sagging cables (module docstring)."""
+        xd = ref[0]
+        if self.winch_mode == "length":
+            return Command(tens, self.sag_rest_lengths(xd, tens), "length")
+        if self.winch_mode == "torque":
+            return Command(tens, None, "torque", self.motor_torques(state, ref, self.anchor_tensions(xd, tens)))
+        return Command(tens, None, self.winch_mode)
+
+    def anchor_tensions(self, pose: ArrayLike, tensions: ArrayLike) -> NDArray[np.float64]:
+        """The tensions (n,) N at the anchors (the winch's end) of cables pulling with ``tensions``
+        (n,) N at their attachments at ``pose``: a sagging cable's ``sqrt(H^2 + (V + W)^2)``
+        (W = w L0 its weight, docs/sag.md), a straight cable's its tension."""
+        t = kernel_array(tensions)
+        L0 = self.sag_rest_lengths(pose, t)
+        HV = cable_statics(self.robot, kernel_array(pose), L0).end_forces
+        out = t.copy()
+        sag = self.robot.cable_mass_per_length > 0.0
+        W = robot_model(self.robot).cable_weights * L0
+        out[sag] = np.hypot(HV[sag, 0], HV[sag, 1] + W[sag])
+        return out
 
     def motor_torques(self, state: MeasuredState, reference, tensions: ArrayLike) -> NDArray[np.float64]:
         """Torque mode: the motor torques (n,) N m for the cable ``tensions`` (n,) N at the
@@ -314,7 +381,11 @@ class FeedbackLinearizationController:
         self.previous_tensions = tens
         rest = None
         if self.winch_mode == "length":
-            rest = cable_lengths_at(model, xd) - tens / model.stiffness
+            if self.robot.has_sag:  # the failed cables' entries are replaced below
+                safe = np.where(np.isin(np.arange(len(tens)), list(loss.failed)), self.robot.tension_min, tens)
+                rest = self.sag_rest_lengths(xd, safe)
+            else:
+                rest = cable_lengths_at(model, xd) - tens / model.stiffness
             for i, (kind, held) in loss.failed.items():
                 rest[i] = held if kind == "winch_lock" else np.inf
         if self.winch_mode == "torque":

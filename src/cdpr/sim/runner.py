@@ -176,8 +176,8 @@ def simulate(
 
     With the own plant of the controller's robot, no noise or delay, and a controller whose
     tension step has a compiled form (``lp`` or ``lbsc`` at degree of redundancy 1), the loop
-    runs compiled (one robot model serves both in it; a plant robot of its own runs the
-    step-by-step loop)
+    runs compiled (one robot model serves both in it; a plant robot of its own, or a robot with
+    sagging cables, runs the step-by-step loop)
     (``compiled=False`` forces the step-by-step Python loop; both give the same log).
     A step the compiled tension solver cannot finish (infeasible, singular) is done by the
     general path, with its message and safe command.
@@ -255,8 +255,9 @@ def simulate(
                                        else {"correction": False})
     first = min(at_step[0], steps) if events else steps
     parts = []
+    # the fused loop's controller step assumes straight cables: never for a robot with sag
     if compiled and controller.compiled and isinstance(plant, OwnPlant) and own_robot is None \
-            and not np.any(noise) and delay_steps == 0 and first > 0:
+            and not robot.has_sag and not np.any(noise) and delay_steps == 0 and first > 0:
         # the compiled loop up to the first cable event; the Python loop does the rest
         parts.append(_simulate_compiled(controller, plant, first, control_period, progress, meta, steps, sense))
         k0 = first
@@ -502,6 +503,9 @@ def _simulate_compiled(controller, plant: OwnPlant, steps: int, period: float, p
     docstring); ``total`` the run's steps (for ``progress``); ``sense`` encoder sensing (the
     kernel :data:`~._loop_kernels.closed_loop_encoders_1d`)."""
     robot = plant.robot
+    if robot.has_sag:
+        raise ValueError(f"robot {robot.name!r} has sagging cables: the compiled loop's controller step assumes "
+                         "straight cables (the step-by-step loop runs it)")
     m, n = robot.dof, robot.n_cables
     sub = int(round(period / plant.step))
     if sub < 1 or abs(sub * plant.step - period) > 1e-9 * period:
