@@ -449,7 +449,7 @@ def _sag_block(geo: _SagPose, kernel, model, L0: NDArray) -> NDArray:
     w6 = np.zeros(6)
     K6 = np.zeros((6, 6))
     L = np.where(geo.sag, L0, 1.0)
-    kernel(model, geo.problem0.p, geo.problem0.R, kernel_array(L), HV, F3, w6, K6, True)
+    kernel(model, geo.problem0.p, geo.problem0.R, kernel_array(L), HV, F3, np.zeros((n, 3)), w6, K6, True)
     return K6[np.ix_(geo.idx, geo.idx)]
 
 
