@@ -13,6 +13,7 @@ from .errors import errors_section, mm_or_dash
 from .metrics import comparable, window_label
 from .planning import planning_section
 from .pulleys import pulley_section
+from .sag import sag_section
 
 __all__ = ["summary_lines", "report_text", "percent"]
 
@@ -347,6 +348,8 @@ def report_text(metrics: dict, cases: dict[str, Case], bounds: list[float]) -> s
         planning_section(a, metrics["planning"])
     if metrics.get("errors"):
         errors_section(a, metrics["errors"])
+    if metrics.get("sag"):
+        sag_section(a, metrics["sag"])
     ws = metrics.get("workspace")
     if ws:
         a("## Where the bound can be held: the stiffness-feasible workspace\n")

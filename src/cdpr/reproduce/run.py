@@ -36,6 +36,7 @@ from .metrics import case_metrics, comparable, rotation_share
 from .planning import PLANNED_CASES, planning_metrics, plot_planning
 from .pulleys import PULLEY_CASES, plot_pulleys, pulley_metrics, pulley_section
 from .report import report_text
+from .sag import SAG_CASES, plot_sag, sag_case_metrics, sag_studies
 
 __all__ = ["PAPER_CASES", "EXTRA_CASES", "PULLEY_CASES", "DEFAULT_SWEEP", "Job", "JobSchedule", "check_reproduction",
            "reproduce_paper", "reproduce_pulleys", "reproduction_jobs", "run_jobs", "default_jobs", "paper_trajectory"]
@@ -152,7 +153,7 @@ def check_reproduction(duration: float | None = None, sweep_bounds: Sequence[flo
     (see :func:`cdpr.cases.check_duration`) or a sweep bound that is not a finite number.
     """
     cases = {n: load_case(n) for n in (PAPER_CASES + EXTRA_CASES + PULLEY_CASES + PLANNED_CASES + ERROR_CASES
-                                       if names is None else names)}
+                                       + SAG_CASES if names is None else names)}
     for n, c in cases.items():
         try:
             run_length(c, duration, what)
@@ -198,6 +199,8 @@ def reproduction_jobs(cases: dict[str, Case], bounds: Sequence[float], plant: st
         add(n, n)  # drawn together once all are in (pulleys.png)
     for n in [n for n in PLANNED_CASES if n in cases]:
         add(n, n)  # drawn together once all are in (planning.png)
+    for n in [n for n in SAG_CASES if n in cases]:
+        add(n, n)  # drawn together with the sag studies once all are in (sag.png)
     for n in [n for n in ERROR_CASES if n in cases]:
         for k in range(ERROR_SAMPLES):  # one perturbed plant each (errors.png once all are in)
             add(f"{n} sample {k}", n, sample=k)
@@ -432,6 +435,7 @@ def reproduce_paper(
         pulley_runs: dict[str, tuple[Any, Case]] = {}
         planned_runs: dict[str, tuple[Any, Case]] = {}
         error_rows: dict[str, dict[int, dict[str, Any]]] = {n: {} for n in ERROR_CASES if n in cases}
+        sag_runs: dict[str, Any] = {}
 
         def draw_sweep() -> None:  # once the sweep's runs and the paper's Fig. 9 case are in
             from ..plotting import plot_sweep, save_png
@@ -477,6 +481,10 @@ def reproduce_paper(
                 pulley_runs[job.key] = (res, c)
             elif job.sample is not None:
                 error_rows[job.case][job.sample] = res
+            elif job.key in SAG_CASES:
+                res.save(out, job.key)
+                metrics.setdefault("sag", {"cases": {}})["cases"][job.key] = sag_case_metrics(res, c)
+                sag_runs[job.key] = res
             elif job.key in PLANNED_CASES:
                 res.save(out, job.key)
                 metrics["planning"][job.key] = planning_metrics(res, c)
@@ -501,6 +509,7 @@ def reproduce_paper(
         save_png(plot_planning(planned_runs, title="Time-optimal motion along a path, with and without a stiffness "
                                                    "bound, followed with LBSC"), out / "planning.png")
         _error_study(error_rows, cases, metrics, out)
+        _sag_study(sag_runs, metrics, out)
         for mode in ("force_mode", "length_mode"):
             if mode in metrics:
                 metrics[mode] = {n: metrics[mode][n] for n in PAPER_CASES}
@@ -530,6 +539,22 @@ def _error_study(rows: dict[str, dict[int, dict[str, Any]]], cases: dict[str, Ca
     atomic_write_files({out / f"{n}.sweep.csv": s.csv_text() for n, s in sweeps.items()})
     save_png(plot_errors(sweeps, title="The paper's disturbance case on perturbed plants, without and with LBSC"),
              out / "errors.png")
+
+
+def _sag_study(runs: dict[str, Any], metrics: dict[str, Any], out: Path) -> None:
+    """The sag studies (:mod:`.sag`): (a) from the runs of its cases, (b) and (c) computed here
+    (:func:`.sag.sag_studies`, a few seconds); ``metrics["sag"]`` and ``sag.png``."""
+    if not runs:
+        return
+    from ..plotting import save_png
+
+    sag = metrics.setdefault("sag", {"cases": {}})
+    sag["cases"] = {n: sag["cases"][n] for n in SAG_CASES if n in sag["cases"]}
+    sag["studies"] = sag_studies()
+    save_png(plot_sag({n: runs[n] for n in SAG_CASES if n in runs}, sag["studies"],
+                      title="Sagging cables on CoGiRo's geometry: the stiffness LBSC believes and the robot has (b), "
+                            "the straight and the sag-aware controller (a), the stiffness-feasible workspace (c)"),
+             out / "sag.png")
 
 
 def _draw_pulleys(runs: dict[str, tuple[Any, Case]], out: Path) -> None:
