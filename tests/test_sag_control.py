@@ -5,6 +5,8 @@ pose on the sagging plant where the straight-cable controller cannot."""
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -119,3 +121,112 @@ def test_torque_mode_holds_with_the_anchor_tensions():
     # h = (V L0 + W L0 / 2) / EA + (T_A - T_B) / w: the strain term is below T L0 / EA
     assert np.all(np.abs(TA - t - w * rise) <= w * L0 * (TA / 2e5) * 1.01)
     assert np.all(TA - t > 0.9 * w * rise)
+
+
+# --- the reproduction's sag studies (cdpr.reproduce.sag) ---------------------------------------------------------
+def _fd_lam_min(robot: CableRobot, x: np.ndarray, L0: np.ndarray, h: float = 1e-6) -> float:
+    """lambda_min(sym K) of K = -d wrench / dX by central differences of statics.wrench (3T: X the position)."""
+    K = np.empty((3, 3))
+    for j in range(3):
+        d = np.zeros(3)
+        d[j] = h
+        K[:, j] = -(statics.wrench(robot, x + d, L0) - statics.wrench(robot, x - d, L0)) / (2 * h)
+    return float(np.linalg.eigvalsh(0.5 * (K + K.T))[0])
+
+
+def test_stiffness_study_numbers_are_their_definitions():
+    """(b) on the hanging robot: 'believed' is the straight LBSC's own lambda_min (>= the bound),
+    'actual' the sagging robot's at the straight controller's lengths by finite differences of
+    statics.wrench, 'weightless' the straight elastic cables k = EA / L0 at those lengths, and
+    the sag-aware LBSC's lambda_min meets the bound where it succeeds."""
+    from cdpr.reproduce.sag import stiffness_study
+
+    sag = hanging_robot(0.5)
+    straight = dataclasses.replace(sag, cable_mass_per_length=np.zeros(4))
+    poses = np.array([[4.0, 3.5, 2.0], [5.0, 4.0, 2.5]])
+    sigma = 800.0
+    st = stiffness_study(sag, straight, sigma, poses)
+    for k, x in enumerate(poses):
+        w = gravity_term(sag, x)
+        res = cdpr.distribute_tensions(straight, x, w, method="lbsc", sigma_min=sigma)
+        assert res.success and st["straight_status"][k] == "optimal"
+        L0 = straight.cable_lengths(x) - res.tensions / straight.cable_stiffness
+        assert st["believed"][k] == pytest.approx(res.min_eigenvalue, rel=1e-6) and st["believed"][k] >= sigma - 1e-6
+        assert st["actual"][k] == pytest.approx(_fd_lam_min(sag, x, L0), rel=1e-5)
+        ks = sag.axial_rigidity / L0  # the weightless cables: straight springs of EA / L0
+        elastic = dataclasses.replace(straight, cable_stiffness=ks)
+        assert st["weightless"][k] == pytest.approx(_fd_lam_min(elastic, x, L0), rel=1e-5)
+        assert st["actual"][k] < st["weightless"][k]  # the sag softens
+        assert st["wrench_error_n"][k] == pytest.approx(np.abs(statics.wrench(sag, x, L0) - w).max(), rel=1e-9)
+        if st["aware_status"][k] == "optimal":
+            assert st["aware_lam_min"][k] >= sigma * (1 - 1e-6)
+
+
+def test_workspace_study_masks_are_the_sag_methods_answers():
+    from cdpr.reproduce.sag import workspace_study
+
+    sag = hanging_robot(0.5)
+    straight = dataclasses.replace(sag, cable_mass_per_length=np.zeros(4))
+    poses = np.array([[5.0, 4.0, 2.0], [1.0, 1.0, 4.5], [8.5, 1.5, 1.0]])
+    st = workspace_study(sag, straight, 800.0, poses)
+    assert st["total"] == 3 and st["sag_count"] == sum(st["sag"]) and st["straight_count"] == sum(st["straight"])
+    for k, x in enumerate(poses):
+        w = gravity_term(sag, x)
+        aware = cdpr.distribute_tensions(sag, x, w, method="lbsc", sigma_min=800.0)
+        plain = cdpr.distribute_tensions(straight, x, w, method="lbsc", sigma_min=800.0)
+        assert st["sag"][k] == aware.success and st["straight"][k] == plain.success
+
+
+def test_sag_cases_pair_the_controllers_on_one_plant():
+    from cdpr.cases import load_case
+    from cdpr.reproduce.run import check_reproduction, kernel_family, reproduction_jobs
+    from cdpr.reproduce.sag import SAG_CASES, SAG_PAIRS
+
+    for robot, (s_name, a_name) in SAG_PAIRS.items():
+        s, a = load_case(s_name), load_case(a_name)
+        assert a.robot.name == robot and a.robot.has_sag and a.plant_robot is None
+        assert s.robot.name == f"{robot}_straight" and not s.robot.has_sag and s.real_robot.name == robot
+        np.testing.assert_array_equal(s.robot.cable_stiffness, a.robot.cable_stiffness)
+        np.testing.assert_array_equal(s.robot.anchors, a.robot.anchors)
+        assert (s.duration, s.control_period, s.trajectory_spec) == (a.duration, a.control_period, a.trajectory_spec)
+        assert kernel_family(s) == "plant robot" and kernel_family(a) == "python loop"
+    cases = check_reproduction(names=SAG_CASES)
+    assert [j.case for j in reproduction_jobs(cases, [], None, None) if j.case] == SAG_CASES
+
+
+def test_sag_study_hook_writes_its_figure_and_metrics(tmp_path, monkeypatch):
+    """run.py's hook on short runs of the cases, the studies on two poses each: metrics['sag']
+    holds the cases in order and the studies; sag.png is a PNG; the report's section states
+    the numbers of the metrics."""
+    import cdpr.reproduce.run as run
+    from cdpr.cases import load_case, run_case
+    from cdpr.reproduce import sag as sagmod
+
+    small = {"cogiro_steel": sagmod.SAG_ROBOTS["cogiro_steel"]}
+    monkeypatch.setattr(run, "sag_studies", lambda: sagmod.sag_studies(sagmod.line_poses(2), sagmod.grid_poses(2, 1),
+                                                                       small))
+    metrics: dict = {"sag": {"cases": {}}}
+    runs = {}
+    for name in reversed(sagmod.SAG_CASES):
+        c = load_case(name)
+        res = run_case(c, duration=0.05, progress=None)
+        runs[name] = res
+        metrics["sag"]["cases"][name] = m = sagmod.sag_case_metrics(res, c)
+        e = np.linalg.norm(res.error[:, :3], axis=1)
+        assert m["max_error_m"] == e.max() and m["final_error_m"] == e[-1]
+        assert m["held_error_m"] == e[-1]  # a run shorter than the window: its last step
+        assert m["max_tension_error_n"] == np.abs(res.actual[1:] - res.commanded[1:]).max()
+    run._sag_study(runs, metrics, tmp_path)
+    assert list(metrics["sag"]["cases"]) == sagmod.SAG_CASES
+    assert (tmp_path / "sag.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    st = metrics["sag"]["studies"]["cogiro_steel"]
+    assert len(st["stiffness"]["believed"]) == 2 and st["workspace"]["total"] == 2
+    lines: list[str] = []
+    sagmod.sag_section(lines.append, metrics["sag"])
+    text = "\n".join(lines)
+    assert "## Beyond the paper: sagging cables" in text and "`sag.png`" in text
+    m = metrics["sag"]["cases"]["sag_steel_straight"]
+    assert f"{m['held_error_m'] * 1e3:.3g} mm" in text
+    assert f"{st['stiffness']['believed'][0]:.5g}" in text
+    ws = st["workspace"]
+    assert f"{ws['straight_count']} poses for the straight model, {ws['sag_count']} with sag" in text

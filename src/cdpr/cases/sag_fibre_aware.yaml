@@ -20,7 +20,10 @@ notes:
     sag_fibre_aware differ only in the controller's model.
   controller_model: "cogiro_sag itself: the sag-aware tension distribution (qp by sequential linearisation of the catenaries' wrench) and the catenary's unstrained lengths of those tensions at the reference."
   trajectory: "A 2 m point-to-point line along x through the home pose at z = 2 m, rest to rest in 2 s (quintic), then 1 s held; the metrics window 2.5-3 s is the held pose."
-  gains: "Kp = 100 1/s^2, Kd = 20 1/s on every coordinate (critically damped for the ideal force model), as the other cases."
+  gains: >
+    Kp = 100 1/s^2, Kd = 20 1/s on every coordinate, critically damped for the ideal force model, as the
+    other cases; with these length winches the cables' elasticity adds stiffness the controller does not
+    model, so the transient overshoots.
   control_period: >
     10 ms (100 Hz), longer than the other cases' 1 ms: the sag-aware tension distribution is a
     Python sequential linearisation (about 20-50 ms per step), and the reproduction's time is

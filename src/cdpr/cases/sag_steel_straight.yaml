@@ -20,7 +20,10 @@ notes:
     sag_steel_aware differ only in the controller's model.
   controller_model: "cogiro_steel_straight: the same geometry, platform, limits and EA as the plant's robot, its cables massless and straight (stiffness EA over the home length); it commands l(X_d) - t/k and believes its tensions act along the chords."
   trajectory: "A 2 m point-to-point line along x through the home pose at z = 2 m, rest to rest in 2 s (quintic), then 1 s held; the metrics window 2.5-3 s is the held pose."
-  gains: "Kp = 100 1/s^2, Kd = 20 1/s on every coordinate (critically damped for the ideal force model), as the other cases."
+  gains: >
+    Kp = 100 1/s^2, Kd = 20 1/s on every coordinate, critically damped for the ideal force model, as the
+    other cases; with these length winches the cables' elasticity adds stiffness the controller does not
+    model, so the transient overshoots.
   control_period: >
     10 ms (100 Hz), longer than the other cases' 1 ms: the sag-aware tension distribution is a
     Python sequential linearisation (about 20-50 ms per step), and the reproduction's time is
