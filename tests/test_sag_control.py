@@ -175,6 +175,7 @@ def test_workspace_study_masks_are_the_sag_methods_answers():
         aware = cdpr.distribute_tensions(sag, x, w, method="lbsc", sigma_min=800.0)
         plain = cdpr.distribute_tensions(straight, x, w, method="lbsc", sigma_min=800.0)
         assert st["sag"][k] == aware.success and st["straight"][k] == plain.success
+    assert st["weightless_count"] == sum(st["weightless"])
 
 
 def test_sag_cases_pair_the_controllers_on_one_plant():

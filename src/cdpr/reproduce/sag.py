@@ -134,8 +134,10 @@ def stiffness_study(robot: CableRobot, straight: CableRobot, sigma: float, poses
 
 def workspace_study(robot: CableRobot, straight: CableRobot, sigma: float, poses: np.ndarray) -> dict[str, Any]:
     """(c) ``stiffness-feasible:sigma`` (the gravity load, :func:`cdpr.workspace.evaluate`) at
-    ``poses`` on the straight twin and on the sagging robot: the masks (lists of bools), their
-    counts, and the warnings the sag-aware evaluation gave (poses where it did not settle)."""
+    ``poses`` on the straight twin, on the sagging robot and on its cables without weight
+    (:func:`weightless`: EA / L0 springs, the sag-free reference of the fixed-k convention): the
+    masks (lists of bools), their counts, and the warnings the sag-aware evaluations gave
+    (poses where they did not settle)."""
     from ..workspace import evaluate
 
     cond = f"stiffness-feasible:{sigma:g}"
@@ -144,9 +146,11 @@ def workspace_study(robot: CableRobot, straight: CableRobot, sigma: float, poses
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         sag_mask = evaluate(robot, X, [cond]).masks["stiffness-feasible"]
+        free_mask = evaluate(weightless(robot), X, [cond]).masks["stiffness-feasible"]
     return {"sigma_min": float(sigma), "poses": X.tolist(), "straight": [bool(v) for v in straight_mask],
-            "sag": [bool(v) for v in sag_mask], "straight_count": int(np.sum(straight_mask)),
-            "sag_count": int(np.sum(sag_mask)), "total": int(len(X)),
+            "sag": [bool(v) for v in sag_mask], "weightless": [bool(v) for v in free_mask],
+            "straight_count": int(np.sum(straight_mask)), "sag_count": int(np.sum(sag_mask)),
+            "weightless_count": int(np.sum(free_mask)), "total": int(len(X)),
             "warnings": [str(c.message) for c in caught]}
 
 
@@ -221,6 +225,9 @@ def plot_sag(runs: Mapping[str, SimulationResult], studies: Mapping[str, Any], t
                    label=f"straight model: {ws['straight_count']} of {ws['total']}")
         ax.scatter(P[:, 0], P[:, 1], s=50, c=np.where(g_in, "C3", "white"), edgecolors="C3", marker="s",
                    label=f"with sag: {ws['sag_count']} of {ws['total']}")
+        f_in = np.array(ws["weightless"])
+        ax.scatter(P[:, 0] + 0.45, P[:, 1], s=30, c=np.where(f_in, "C2", "white"), edgecolors="C2", marker="D",
+                   label=f"weightless EA/L0: {ws['weightless_count']} of {ws['total']}")
         ax.set_title(f"(c) {name}: stiffness-feasible at {ws['sigma_min'] / 1e3:g} kN/m, z = 2 m\n"
                      "(filled: feasible)", fontsize=9)
         ax.set_xlabel("x (m)")
@@ -307,9 +314,10 @@ def sag_section(a: Callable[[str], None], metrics: Mapping[str, Any]) -> None:
         met = sum(1 for v in b["aware_lam_min"] if v is not None and v >= b["sigma_min"] * (1 - 1e-6))
         a(f"- At the straight controller's lengths the sagging robot has {lo:.3g}-{hi:.3g} times the stiffness "
           f"LBSC believes; the same cables without weight {wlo:.3g}-{whi:.3g} times (the straight model's fixed "
-          "k = EA / l_home against EA / L0 at the pose): the difference between the two is the sag. The wrench "
-          "errors are mostly that fixed k away from home (compare the weightless column). The sag-aware LBSC "
-          f"meets the bound at {met} of {len(b['poses'])} poses.")
+          "k = EA / l_home against EA / L0 at the pose): the difference between the two is the sag. Of the "
+          "wrench error the weightless column is that fixed k's share, the rest the sag's. The sag-aware LBSC "
+          f"meets the bound at {met} of {len(b['poses'])} poses (the others: their status).")
         a(f"- **(c)** stiffness-feasible at {c['sigma_min']:g} N/m on a {c['total']}-pose grid at z = 2 m: "
-          f"{c['straight_count']} poses for the straight model, {c['sag_count']} with sag"
+          f"{c['straight_count']} poses for the straight model, {c['sag_count']} with sag, "
+          f"{c['weightless_count']} for the same cables without weight (EA / L0)"
           + (f" ({len(c['warnings'])} warnings: {'; '.join(c['warnings'])})" if c["warnings"] else "") + ".\n")
