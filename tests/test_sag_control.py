@@ -231,3 +231,19 @@ def test_sag_study_hook_writes_its_figure_and_metrics(tmp_path, monkeypatch):
     assert f"{st['stiffness']['believed'][0]:.5g}" in text
     ws = st["workspace"]
     assert f"{ws['straight_count']} poses for the straight model, {ws['sag_count']} with sag" in text
+
+
+def test_a_reproduction_shortened_below_the_sag_cases_period_runs_one_step_of_them():
+    from cdpr.reproduce.run import check_reproduction, reproduction_jobs, sag_duration
+    from cdpr.reproduce.sag import SAG_CASES
+
+    cases = check_reproduction(0.001, names=["tracking"] + SAG_CASES)  # one period of the paper's cases
+    jobs = {j.case: j for j in reproduction_jobs(cases, [], None, 0.001) if j.case}
+    assert jobs["tracking"].steps == 1
+    for n in SAG_CASES:
+        assert jobs[n].steps == 1 and jobs[n].duration == cases[n].control_period == 0.01
+    assert sag_duration(cases[SAG_CASES[0]], None) is None and sag_duration(cases[SAG_CASES[0]], 0.3) == 0.3
+    for bad in (0.0, float("inf"), -1.0):
+        assert sag_duration(cases[SAG_CASES[0]], bad) == bad or np.isnan(bad)
+        with pytest.raises(ValueError):
+            check_reproduction(bad, names=SAG_CASES)

@@ -139,6 +139,17 @@ def compile_ahead(group: str) -> None:
         derivative_blocks.compile((model, VEC, MAT, MAT, VEC))  # (model, p, r, u, L)
 
 
+def sag_duration(case: Case, duration: float | None) -> float | None:
+    """The duration (s) a sag study's case runs for a reproduction shortened to ``duration``: at
+    least its control period (10 ms, longer than the other cases': a duration of one of their
+    periods runs one step of it too); None and what :func:`cdpr.cases.run_length` refuses pass
+    through unchanged."""
+    if isinstance(duration, (int, float)) and not isinstance(duration, bool) and math.isfinite(duration) \
+            and 0 < duration < case.control_period:
+        return float(case.control_period)
+    return duration
+
+
 def default_jobs() -> int:
     """Worker processes for the command line: the machine's cores, at most 8."""
     return max(1, min(8, os.cpu_count() or 1))
@@ -156,7 +167,7 @@ def check_reproduction(duration: float | None = None, sweep_bounds: Sequence[flo
                                        + SAG_CASES if names is None else names)}
     for n, c in cases.items():
         try:
-            run_length(c, duration, what)
+            run_length(c, sag_duration(c, duration) if n in SAG_CASES else duration, what)
         except ValueError as exc:
             raise ValueError(f"{exc} (case {n})") from None
     for b in sweep_bounds or []:
@@ -182,7 +193,7 @@ def reproduction_jobs(cases: dict[str, Case], bounds: Sequence[float], plant: st
 
     def add(key: str, name: str, **kw: Any) -> None:
         c = cases[name]
-        dur, steps = run_length(c, duration)
+        dur, steps = run_length(c, sag_duration(c, duration) if name in SAG_CASES else duration)
         jobs.append(Job(key, name, dur, steps, kernel_family(c), plant=plant, **kw))
 
     for n in [n for n in PAPER_CASES if n in cases]:
