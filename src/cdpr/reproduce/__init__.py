@@ -4,9 +4,11 @@
 rejection, without and with LBSC) in their winch mode (``length``) and again with ideal
 force sources, the spatial and point-mass case studies, and a sweep of the LBSC bound in
 both winch modes, and the pulley studies (what an unmodelled pulley costs: the same plant
-with exit pulleys under three controller models); it writes ``fig6.png`` ... ``fig9.png``,
+with exit pulleys under three controller models) and the sag studies (:mod:`.sag`: the
+straight and the sag-aware controller on a sagging plant, the stiffness LBSC believes against
+the sagging robot's, the workspace with sag); it writes ``fig6.png`` ... ``fig9.png``,
 ``fig9.gif``, ``metrics.json``, ``<case>.csv`` (+ ``.json``), ``robot.yaml``, ``sweep.png``,
-``sweep.json``, ``pulleys.png`` and ``report.md`` into ``out``.  ``reproduce_pulleys(out)``
+``sweep.json``, ``pulleys.png``, ``sag.png`` and ``report.md`` into ``out``.  ``reproduce_pulleys(out)``
 runs the pulley studies alone.  Every file is written to a temporary name and renamed.
 
 The modules: :mod:`.run` (the runs as jobs, in this process or in worker processes),

@@ -13,7 +13,7 @@ from .errors import errors_section, mm_or_dash
 from .metrics import comparable, window_label
 from .planning import planning_section
 from .pulleys import pulley_section
-from .sag import sag_section
+from .sag import SAG_PAIRS, sag_section
 
 __all__ = ["summary_lines", "report_text", "percent"]
 
@@ -150,6 +150,13 @@ def summary_lines(metrics: dict[str, Any]) -> list[str]:
             lines.append(f"  model errors ({label}, {st['paired_samples']} plants): the error changes within the "
                          f"window by {mm_or_dash(base)} without LBSC, {mm_or_dash(lbsc)} with it (medians); LBSC's is "
                          f"the smaller on {ch['lbsc_smaller']:.0%} of the plants")
+    sag = (metrics.get("sag") or {}).get("cases") or {}
+    for robot, (s_name, a_name) in SAG_PAIRS.items():
+        s_m, a_m = sag.get(s_name), sag.get(a_name)
+        if s_m and a_m:
+            lines.append(f"  sag ({robot}): held error {s_m['held_error_m'] * 1e3:.3g} mm and tension error "
+                         f"{s_m['held_tension_error_n']:.3g} N with the straight controller, "
+                         f"{a_m['held_error_m'] * 1e3:.2g} mm and {a_m['held_tension_error_n']:.2g} N sag-aware")
     return lines
 
 
