@@ -106,9 +106,9 @@ def test_sag_aware_controller_holds_a_static_pose_on_the_sagging_plant():
     assert pos > 5e-4 and tension > 10.0
 
 
-def test_torque_mode_holds_with_the_anchor_tensions():
-    """Torque mode on a sagging robot: the holding torque carries the anchor tension, which
-    exceeds the attachment's by the weight of the rise (T_A - T_B = w h up to the strain)."""
+def test_anchor_tensions_exceed_the_attachments_by_the_weight_of_the_rise():
+    """The tensions torque mode's holding torque carries on a sagging robot: the anchor's, which
+    exceed the attachment's by the weight of the rise (T_A - T_B = w h up to the strain term)."""
     robot = hanging_robot()
     x = np.array([4.0, 3.5, 2.0])
     c = FeedbackLinearizationController(robot, still(robot, x), 100.0, 20.0, tension_method="qp",
