@@ -99,7 +99,9 @@ def test_sagging_plant_converges_with_the_step():
     e1 = np.abs(finals[2e-3] - ref).max()
     e2 = np.abs(finals[1e-3] - ref).max()
     e3 = np.abs(finals[5e-4] - ref).max()
-    assert e1 > 1e-9  # it moved
+    d = robot.motion.dim
+    assert np.abs(ref[:d] - X_REST[:d]).max() > 1e-3  # it moved (measured 18 mm)
+    assert e3 > 1e-13  # the differences are the step's, above rounding (measured e1 4.7e-10, e3 1.7e-12)
     assert e1 / e2 > 10 and e2 / e3 > 10  # fourth order (16 with a converged reference)
 
 
