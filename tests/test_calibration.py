@@ -158,12 +158,10 @@ def test_self_calibration_recovers_what_the_readings_determine(motion):
     """Poses unknown (no external reference): the frame's placement is reported, not fitted
     (the anchors keep the nominal centroid), and everything else is the plant's to 1e-8 m:
     the anchors up to that rigid motion, the offsets, the attachments up to the platform
-    frame's placement.  Self-calibration can stop at a local minimum (docs/calibration.md:
-    see there how often, for spatial rigid bodies with 8-9 cables); then the
-    residuals show it, never a silent wrong geometry, and most robots reach the truth."""
+    frame's placement.  Every robot reaches the truth: a fit that stops above the noise floor
+    (a pose started on the wrong forward-kinematics branch) is restarted (docs/calibration.md)."""
     rng = np.random.default_rng(200 + MOTIONS.index(motion))
     d = 2 if motion in ("2T", "1R2T") else 3
-    reached = 0
     for _ in range(3):
         nominal = _robot(rng, motion, extra=int(rng.integers(2, 4)))
         plant = _perturbed(rng, nominal)
@@ -178,9 +176,6 @@ def test_self_calibration_recovers_what_the_readings_determine(motion):
         assert (not nominal.motion.is_point) == any(u.startswith("the platform frame's") for u in res.unidentifiable)
         # the gauge: the placement stays the nominal one (centroid)
         assert np.allclose(res.robot.anchors.mean(axis=0), nominal.anchors.mean(axis=0), atol=1e-10)
-        if np.sqrt(np.mean(res.residuals ** 2)) > 1e-6:  # a local minimum, and it shows
-            continue
-        reached += 1
         assert np.max(np.abs(res.residuals)) < 1e-10
         R, t = _procrustes(res.robot.anchors, plant.anchors)
         assert np.max(np.abs(res.robot.anchors @ R.T + t - plant.anchors)) < 1e-8
@@ -188,7 +183,6 @@ def test_self_calibration_recovers_what_the_readings_determine(motion):
         if not nominal.motion.is_point:
             Rb, tb = _procrustes(res.robot.attachments, plant.attachments)
             assert np.max(np.abs(res.robot.attachments @ Rb.T + tb - plant.attachments)) < 1e-8
-    assert reached >= 2
 
 
 @pytest.mark.parametrize("motion", ["1R2T", "3R3T"])

@@ -57,6 +57,9 @@ RANK_RTOL = 1e-9
 #: 100 times it (10 cm); from a zero start MINPACK's default would be 100 m, a step that can
 #: leave the basin of a geometry a few millimetres off
 X_SCALE = 1e-3
+#: without ``length_std``, a self-calibration whose RMS residual is over this fraction of the robot's
+#: size is taken for a possible local minimum and restarted (noise-free readings fit to ~1e-16 L)
+_LOCAL_MINIMUM_RTOL = 1e-9
 #: the standard deviation the first solve assumes where ``length_std`` is to be estimated, m
 _PROVISIONAL_STD = 1e-4
 
@@ -240,11 +243,16 @@ class Problem:
 
 
 def _initial_poses(robot: CableRobot, lengths: NDArray[np.float64], offsets: NDArray[np.float64], *,
-                   starts: int = 24, seed: int = 0) -> NDArray[np.float64]:
+                   starts: int = 24, seed: int = 0,
+                   alternatives: list[list[tuple[float, NDArray[np.float64]]]] | None = None,
+                   ambiguous_cost: float = 100.0) -> NDArray[np.float64]:
     """Poses by forward kinematics of the initial robot on the readings less the initial
     offsets: per pose the best (least residual) of the solutions from the home pose, the
     previous poses' solutions and ``starts`` random poses of the robot's default box
-    (forward kinematics of a redundant robot has more than one local solution)."""
+    (forward kinematics of a redundant robot has more than one local solution).  Where
+    ``alternatives`` is a list, each pose's distinct solutions (cost, pose) that fit within
+    ``ambiguous_cost`` times the best are appended to it (one list per pose; a pose with
+    more than one is *ambiguous*: the initial geometry cannot tell which branch is true)."""
     from ..kinematics import forward_kinematics
     from ..workspace import default_box
 
@@ -275,6 +283,8 @@ def _initial_poses(robot: CableRobot, lengths: NDArray[np.float64], offsets: NDA
                 break
         if not found:
             X[k] = home
+            if alternatives is not None:
+                alternatives.append([])
             continue
         # of the solutions that fit about as well as the best (a symmetric platform turned over fits
         # readings that are a little off nearly as well), the least turned from the home orientation
@@ -282,6 +292,12 @@ def _initial_poses(robot: CableRobot, lengths: NDArray[np.float64], offsets: NDA
         near = [x for c, x in found if c <= 4.0 * least + 1e-24]
         X[k] = min(near, key=lambda x: float(np.linalg.norm(x[robot.motion.dim:] - home[robot.motion.dim:])))
         recent = [X[k], *recent[:2]]
+        if alternatives is not None:
+            distinct: list[tuple[float, NDArray[np.float64]]] = []
+            for c, x in sorted(found, key=lambda cx: cx[0]):
+                if c <= ambiguous_cost * least + 1e-24 and all(np.max(np.abs(x - y)) > 0.05 for _, y in distinct):
+                    distinct.append((c, x))
+            alternatives.append(distinct)
     return X
 
 
@@ -327,12 +343,13 @@ def calibrate(robot: CableRobot, measurements: Measurements, parameters: Any = (
     scale = np.ones(layout.size)
     for b in layout.of("axis"):
         scale[b.start: b.start + b.size] = 1.0 / L
+    alternatives: list[list[tuple[float, NDArray[np.float64]]]] = []
     if known:
         X0 = np.array(measurements.poses, dtype=float)
     elif measurements.poses is not None:
         X0 = np.array(measurements.poses, dtype=float)
     else:
-        X0 = _initial_poses(robot, measurements.lengths, o0)
+        X0 = _initial_poses(robot, measurements.lengths, o0, alternatives=alternatives)
     problem = Problem(robot, layout, start, np.asarray(measurements.lengths), measurements.poses,
                       measurements.pose_std, not known, length_std or _PROVISIONAL_STD, scale, X0)
     z0 = initial_vector(layout, start)
@@ -354,36 +371,66 @@ def calibrate(robot: CableRobot, measurements: Measurements, parameters: Any = (
     def z_of(eta: NDArray[np.float64]) -> NDArray[np.float64]:
         return z0 + scale * (Q @ eta)
 
-    def fun(eta: NDArray[np.float64]) -> NDArray[np.float64]:
-        return problem.evaluate(z_of(eta), jac=False)[0]
+    counts = {"nfev": 0, "njev": 0}
 
-    def jac(eta: NDArray[np.float64]) -> NDArray[np.float64]:
-        H = problem.evaluate(z_of(eta))[1]
-        assert H is not None
-        return (H * scale) @ Q
+    def fit(prob: Problem, eta: NDArray[np.float64], limit: int = max_iterations, reseat: bool = True
+            ) -> tuple[NDArray[np.float64], Any]:
+        """Levenberg-Marquardt on ``prob`` from eta (at most ``limit`` evaluations), poses re-seated
+        and the fit repeated where one improved (``reseat``)."""
+        def fun(e: NDArray[np.float64]) -> NDArray[np.float64]:
+            return prob.evaluate(z_of(e), jac=False)[0]
 
-    eta = np.zeros(Q.shape[1])
-    nfev = njev = 0
-    sol = None
-    for _ in range(3 if (length_std is None and prior) else 1):
+        def jac(e: NDArray[np.float64]) -> NDArray[np.float64]:
+            H = prob.evaluate(z_of(e))[1]
+            assert H is not None
+            return (H * scale) @ Q
+
+        sol = None
         for _restart in range(4):
             if Q.shape[1]:
                 sol = least_squares(fun, eta, jac=jac, method="lm", xtol=1e-13, ftol=1e-14, gtol=1e-14, x_scale=X_SCALE,
-                                    max_nfev=max_iterations)
+                                    max_nfev=limit)
                 eta = sol.x
-                nfev += int(sol.nfev)
-                njev += int(sol.njev or 0)
-            if not (problem.poses_unknown and _reseat_poses(problem, z_of(eta))):
+                counts["nfev"] += int(sol.nfev)
+                counts["njev"] += int(sol.njev or 0)
+            if not (reseat and prob.poses_unknown and _reseat_poses(prob, z_of(eta))):
                 break
-        if length_std is None:
-            r_len = problem.evaluate(z_of(eta), jac=False)[0].reshape(P, -1)[:, :n] * problem.length_std
-            dof = max(1, equations - unknowns + null0.shape[1])
-            est = max(float(np.sqrt(np.sum(r_len ** 2) / max(1.0, dof * P * n / equations))), 1e-15)
-            converged = abs(est - problem.length_std) <= 1e-3 * problem.length_std
-            problem.length_std = est
-            problem.best_cost = np.inf
-            if converged:
-                break
+        return eta, sol
+
+    def estimate_std(eta: NDArray[np.float64]) -> bool:
+        """The readings' standard deviation from the residuals at eta (set on the problem); True where it
+        changed by under 0.1 %."""
+        r_len = problem.evaluate(z_of(eta), jac=False)[0].reshape(P, -1)[:, :n] * problem.length_std
+        dof = max(1, equations - unknowns + null0.shape[1])
+        est = max(float(np.sqrt(np.sum(r_len ** 2) / max(1.0, dof * P * n / equations))), 1e-15)
+        converged = abs(est - problem.length_std) <= 1e-3 * problem.length_std
+        problem.length_std = est
+        problem.best_cost = np.inf
+        return converged
+
+    eta = np.zeros(Q.shape[1])
+    sol = None
+    for _ in range(3 if (length_std is None and prior) else 1):
+        eta, sol = fit(problem, eta)
+        if length_std is None and estimate_std(eta):
+            break
+    restarted = False
+    if problem.poses_unknown and measurements.poses is None and Q.shape[1] and alternatives:
+        # a local minimum? (residuals far above the noise floor): fit again from the poses whose
+        # forward kinematics is unambiguous, then put the ambiguous ones on their best branch there
+        floor = 3.0 * length_std if length_std is not None else _LOCAL_MINIMUM_RTOL * L
+        if _rms_lengths(problem, z_of(eta)) > floor:
+            found = _restart_from_unambiguous(problem, alternatives, X0, z_of, eta, fit, m, Q.shape[1])
+            if found is None or _rms_lengths(found[0], z_of(found[1])) > floor:
+                base = found if found is not None else (problem, eta, sol)
+                flipped = _restart_by_flipping(base[0], alternatives, z_of, base[1], fit)
+                found = flipped if flipped is not None else found
+            if found is not None:
+                problem, eta, sol = found
+                restarted = True
+                if length_std is None:
+                    estimate_std(eta)
+    nfev, njev = counts["nfev"], counts["njev"]
     z = z_of(eta)
     r, H, g, X = problem.evaluate(z)
     assert H is not None
@@ -406,6 +453,9 @@ def calibrate(robot: CableRobot, measurements: Measurements, parameters: Any = (
     rd = readings(robot, g, X)
     success = sol is None or bool(sol.success)
     msg = "converged" if success else f"not converged: {sol.message if sol is not None else ''}"
+    if restarted:
+        msg += ("; restarted (the first fit stopped above the noise floor: a pose had started on another branch of "
+                "its forward kinematics)")
     rms = float(np.sqrt(np.mean((rd.values - measurements.lengths) ** 2)))
     if success and length_std is not None and rms > 3.0 * length_std:
         success = False
@@ -415,6 +465,124 @@ def calibrate(robot: CableRobot, measurements: Measurements, parameters: Any = (
     return CalibrationResult(calibrated, g.offsets.copy(), X.copy(), estimates, std, rd.values - measurements.lengths,
                              sv, described, float(problem.length_std), rank, nullity, njev, nfev, success, msg,
                              layout.coordinate_labels(robot.motion.dim), Cg)
+
+
+def _rms_lengths(problem: Problem, zg: NDArray[np.float64]) -> float:
+    """The RMS of the readings' residuals (m) at the geometry zg and the problem's poses."""
+    g, _ = geometry_at(problem.layout, problem.start, zg)
+    X = problem.poses
+    return float(np.sqrt(np.mean((readings(problem.robot, g, X).values - problem.lengths) ** 2)))
+
+
+def _restart_from_unambiguous(problem: Problem, alternatives: list[list[tuple[float, NDArray[np.float64]]]],
+                              X0: NDArray[np.float64], z_of: Any, eta: NDArray[np.float64], fit: Any, m: int,
+                              free: int) -> tuple[Problem, NDArray[np.float64], Any] | None:
+    """The restart of a self-calibration that stopped above its noise floor.  The usual cause
+    is a pose whose forward kinematics at the initial geometry has more than one branch that
+    fits (a platform turned over): started on the wrong one, the geometry bends to fit it.
+    So: fit the geometry from the initial guess on the unambiguous poses alone (where they
+    give enough equations, ``free`` unknowns, n - m per pose), then solve each ambiguous pose
+    at that geometry from each of its branches (and its current pose), keep the best, and fit
+    all poses from there.  Returns the new problem, eta and solver result where that fits
+    better than the current one, else None."""
+    n = problem.robot.n_cables
+    ambiguous = np.array([len(a) > 1 for a in alternatives])
+    if not np.any(ambiguous):
+        return None
+    # too few unambiguous poses: take in the ambiguous ones whose best branch fits the most
+    # clearly better than the next (cost ratio), until there are a quarter more equations than unknowns
+    ratio = np.array([a[1][0] / max(a[0][0], 1e-300) if len(a) > 1 else np.inf for a in alternatives])
+    for k in np.argsort(-ratio):
+        if np.sum(~ambiguous) * (n - m) >= 1.25 * free:
+            break
+        ambiguous[k] = False
+    keep = np.flatnonzero(~ambiguous)
+    if not np.any(ambiguous) or keep.size * (n - m) < free + (n - m):
+        return None
+    current = float(np.sum(problem.evaluate(z_of(eta), jac=False)[0] ** 2))
+    sub = dataclasses.replace(problem, lengths=problem.lengths[keep], poses=X0[keep].copy(), best_cost=np.inf,
+                              measured_poses=None)
+    eta_s, _ = fit(sub, np.zeros_like(eta))
+    g, _ = geometry_at(problem.layout, problem.start, z_of(eta_s))
+    rows: list[int] = []
+    cands: list[NDArray[np.float64]] = []
+    for k in np.flatnonzero(ambiguous):
+        for x in [*(x for _, x in alternatives[k]), problem.poses[k], X0[k]]:
+            rows.append(int(k))
+            cands.append(x)
+    trial = dataclasses.replace(problem, lengths=problem.lengths[rows], poses=np.array(cands), best_cost=np.inf,
+                                measured_poses=None)
+    Xc = trial.solve_poses(g, trial.poses)
+    cost = np.sum(trial._residuals(readings(problem.robot, g, Xc), Xc) ** 2, axis=1)
+    X = problem.poses.copy()
+    X[keep] = sub.poses
+    rows_a = np.array(rows)
+    for k in np.flatnonzero(ambiguous):
+        mine = np.flatnonzero(rows_a == k)
+        X[k] = Xc[mine[int(np.argmin(cost[mine]))]]
+    again = dataclasses.replace(problem, poses=X, best_cost=np.inf)
+    eta2, sol2 = fit(again, eta_s)
+    if float(np.sum(again.evaluate(z_of(eta2), jac=False)[0] ** 2)) >= current:
+        return None
+    return again, eta2, sol2
+
+
+def _restart_by_flipping(problem: Problem, alternatives: list[list[tuple[float, NDArray[np.float64]]]],
+                         z_of: Any, eta: NDArray[np.float64], fit: Any, tries: int = 10, trial_evaluations: int = 40
+                         ) -> tuple[Problem, NDArray[np.float64], Any] | None:
+    """The second restart: one pose at a time put on another of its forward-kinematics branches
+    (the ones that cost the least more at the current geometry first, ``tries`` of them), the
+    geometry refitted briefly (``trial_evaluations``) from the current one; the first that
+    more than halves the cost is fitted in full (and the search repeated from there while
+    it keeps improving).  Returns the new problem, eta and solver result, or None."""
+    current = float(np.sum(problem.evaluate(z_of(eta), jac=False)[0] ** 2))
+    best: tuple[Problem, NDArray[np.float64], Any] | None = None
+    for _round in range(3):
+        g, _ = geometry_at(problem.layout, problem.start, z_of(eta))
+        # the branches found at the initial geometry, and those at this one (many starts)
+        here: list[list[tuple[float, NDArray[np.float64]]]] = []
+        robot = dataclasses.replace(problem.robot, anchors=g.anchors, attachments=g.attachments, pulley_radii=g.radii,
+                                    pulley_axes=np.where(g.radii[:, None] > 0, g.axes, 0.0))
+        _initial_poses(robot, problem.lengths, g.offsets, starts=48, seed=1, alternatives=here,
+                       ambiguous_cost=1e4)
+        rows: list[int] = []
+        cands: list[NDArray[np.float64]] = []
+        for k, alts in enumerate(alternatives):
+            for _, x in [*alts, *here[k]]:
+                if np.max(np.abs(x - problem.poses[k])) > 0.05:
+                    rows.append(k)
+                    cands.append(x)
+        if not rows:
+            return best
+        trial = dataclasses.replace(problem, lengths=problem.lengths[rows], poses=np.array(cands), best_cost=np.inf,
+                                    measured_poses=None)
+        Xc = trial.solve_poses(g, trial.poses)
+        cost = np.sum(trial._residuals(readings(problem.robot, g, Xc), Xc) ** 2, axis=1)
+        X = problem.poses
+        own = np.sum(problem._residuals(readings(problem.robot, g, X), X) ** 2, axis=1)
+        # a branch that, solved at this geometry, came back to the pose it was on is no alternative
+        other = np.max(np.abs(Xc - X[rows]), axis=1) > 0.05
+        order = [j for j in np.argsort(cost - own[rows]) if other[j]]
+        improved = None
+        for j in order[:tries]:
+            k = rows[j]
+            Xt = X.copy()
+            Xt[k] = Xc[j]
+            attempt = dataclasses.replace(problem, poses=Xt, best_cost=np.inf)
+            eta_t, _ = fit(attempt, eta, limit=trial_evaluations, reseat=False)
+            c = float(np.sum(attempt.evaluate(z_of(eta_t), jac=False)[0] ** 2))
+            if c < 0.5 * current:
+                eta_f, sol_f = fit(attempt, eta_t)
+                improved = (attempt, eta_f, sol_f)
+                current = float(np.sum(attempt.evaluate(z_of(eta_f), jac=False)[0] ** 2))
+                break
+        if improved is None:
+            return best
+        best = improved
+        problem, eta = improved[0], improved[1]
+        if current <= 1e-20 * problem.P:
+            return best
+    return best
 
 
 def _reseat_poses(problem: Problem, zg: NDArray[np.float64]) -> bool:
