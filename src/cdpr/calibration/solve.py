@@ -483,8 +483,8 @@ def _restart_from_unambiguous(problem: Problem, alternatives: list[list[tuple[fl
     So: fit the geometry from the initial guess on the unambiguous poses alone (where they
     give enough equations, ``free`` unknowns, n - m per pose), then solve each ambiguous pose
     at that geometry from each of its branches (and its current pose), keep the best, and fit
-    all poses from there.  Returns the new problem, eta and solver result where that fits
-    better than the current one, else None."""
+    all poses from there.  Returns the new problem, eta and solver result where that has
+    under half the current cost, else None."""
     n = problem.robot.n_cables
     ambiguous = np.array([len(a) > 1 for a in alternatives])
     if not np.any(ambiguous):
@@ -522,7 +522,7 @@ def _restart_from_unambiguous(problem: Problem, alternatives: list[list[tuple[fl
         X[k] = Xc[mine[int(np.argmin(cost[mine]))]]
     again = dataclasses.replace(problem, poses=X, best_cost=np.inf)
     eta2, sol2 = fit(again, eta_s)
-    if float(np.sum(again.evaluate(z_of(eta2), jac=False)[0] ** 2)) >= current:
+    if float(np.sum(again.evaluate(z_of(eta2), jac=False)[0] ** 2)) >= 0.5 * current:
         return None
     return again, eta2, sol2
 
