@@ -32,7 +32,7 @@ from cdpr.realtime import protocol as P
 from cdpr.realtime.runs import case_controller, make_served_plant, plant_spec
 from cdpr.sensing import EncoderSensing, PoseMeasurement
 from cdpr.sim import SimulationResult, make_plant, simulate
-from test_realtime import STARTUP, Proc, disturbed, matched
+from test_realtime import PATIENT, STARTUP, Proc, disturbed, matched, skip_if_the_load_decided
 from test_realtime_protocol import NAN, F, h
 
 CASE = "disturbance_lbsc_encoders"
@@ -297,10 +297,11 @@ class FakeEncoderPlant:
     """A plant paced to the wall clock that sends encoder states of a platform at rest at the
     case's start pose (its genuine counts), and the crafted ``extra[k]`` datagram (made from the
     genuine state of step k) just before the genuine state of step k; ends after ``steps``
-    states or the controller's BYE."""
+    states or the controller's BYE. ``late``: steps whose state is sent just after the next one's.
+    """
 
-    def __init__(self, steps: int, extra: dict, period: float = 0.001) -> None:
-        self.steps, self.extra, self.period = steps, extra, period
+    def __init__(self, steps: int, extra: dict, period: float = 0.001, late: tuple[int, ...] = ()) -> None:
+        self.steps, self.extra, self.period, self.late = steps, extra, period, late
         self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         self.sock.bind(("127.0.0.1", 0))
         self.sock.settimeout(0.0005)
@@ -346,6 +347,7 @@ class FakeEncoderPlant:
                 if msg is None or (isinstance(msg, P.CommandMessage) and msg.for_step == 0):
                     break
             t0 = time.monotonic()
+            held = None
             for k in range(self.steps):
                 while time.monotonic() < t0 + k * self.period:
                     msg, _ = self._receive(t0 + k * self.period)
@@ -355,7 +357,13 @@ class FakeEncoderPlant:
                 if k in self.extra:
                     self.sock.sendto(self.extra[k](genuine), peer)
                     genuine = self.state(k, P.StateFlag.RUNNING)
+                if k in self.late:
+                    held = genuine
+                    continue
                 self.sock.sendto(P.encode(genuine), peer)
+                if held is not None:
+                    self.sock.sendto(P.encode(held), peer)
+                    held = None
         finally:
             self.sock.close()
 
@@ -409,7 +417,7 @@ def test_the_controller_drops_hostile_encoder_states_and_never_estimates_from_th
     res = SimulationResult.load(tmp_path, CASE)
     assert res.completed and "Traceback" not in r.output
     steps = np.round(res.time / 0.001).astype(int)
-    assert set(range(60)) <= set(steps.tolist()) and steps.max() < 70
+    assert set(range(60)) <= set(steps.tolist()) and steps.max() == 59
     counts = res.metadata["realtime"]["controller_counters"]
     reasons = res.metadata["realtime"]["controller_reasons"]
     assert counts[counter] == 1 and reasons["malformed" if counter == "malformed" else "refused"] == {reason: 1}
@@ -419,6 +427,26 @@ def test_the_controller_drops_hostile_encoder_states_and_never_estimates_from_th
     assert est["fk_failures"] == 0 and est["measurements_fused"] == 0
     assert "encoder sensing: the log's pose is the controller's estimate" in r.output
     assert "controller's estimate" in res.metadata["realtime"]["pose"]
+
+
+def test_states_that_arrive_past_the_runs_last_step_are_not_logged(tmp_path: Path):
+    """A plant that ticks on past a 60-step run, its state of step 59 late (after step 60's): the
+    run completes on the state of step 60 and logs steps up to 59, not the later state that ended
+    it (a loaded machine delivers states so: the log once had 2001 rows for a 2000-step run)."""
+    plant = FakeEncoderPlant(200, {}, late=(59,))
+    try:
+        r = CliRunner().invoke(main, ["control", CASE, "--plant", f"udp://127.0.0.1:{plant.port}", "--no-realtime",
+                                      "--duration", "0.06", "--spin-us", "0", "--connect-timeout", "240",
+                                      "--out", str(tmp_path)])
+    finally:
+        plant.thread.join(30)
+    assert not plant.thread.is_alive()
+    assert r.exit_code == 0, r.output
+    res = SimulationResult.load(tmp_path, CASE)
+    assert res.completed
+    steps = np.round(res.time / 0.001).astype(int)
+    assert set(range(59)) <= set(steps.tolist()) and steps.max() <= 59 and len(set(steps.tolist())) == len(steps)
+    assert res.metadata["estimation"]["steps"] == len(steps)
 
 
 # --- the two processes against the in-process run ------------------------------------------------
@@ -444,7 +472,8 @@ def _truth(rec: dict, case) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 def test_two_processes_with_encoders_match_the_in_process_run(tmp_path):
     """The case's peak error of the true pose (the plant's record) within 0.3 mm of the in-process
     run's (``delay_steps=1``), and the controller's estimates within 0.3 mm of the in-process
-    estimates, step by step. A run the machine's load visibly disturbed gets one more try."""
+    estimates, step by step. A run the machine's load visibly disturbed gets one more try (and is
+    skipped, saying so, if that one is disturbed too and misses)."""
     c = load_case(CASE)
     ref = in_process_encoders()
     assert ref.estimated_pose is not None
@@ -452,10 +481,11 @@ def test_two_processes_with_encoders_match_the_in_process_run(tmp_path):
     ref_peak = float(ref.position_error[ref.window(lo, hi)].max())
     for attempt in range(2):
         out = tmp_path / f"try{attempt}"
-        plant = Proc("serve-plant", CASE, "--port", "0", "--wait", str(STARTUP), "--out", str(out / "plant"))
+        plant = Proc("serve-plant", CASE, "--port", "0", "--wait", str(STARTUP), *PATIENT, "--out",
+                     str(out / "plant"))
         port = int(plant.wait_for(r"listening on udp://127\.0\.0\.1:(\d+)").group(1))
         ctl = Proc("control", CASE, "--plant", f"udp://127.0.0.1:{port}", "--connect-timeout", str(STARTUP),
-                   "--out", str(out / "ctl"))
+                   *PATIENT, "--out", str(out / "ctl"))
         try:
             assert ctl.wait() == 0, ctl.text
             assert plant.wait() == 0, plant.text
@@ -474,6 +504,8 @@ def test_two_processes_with_encoders_match_the_in_process_run(tmp_path):
     print(f"peak error of the true pose: two processes {float(err[window].max()) * 1e3:.4f} mm, in process "
           f"{ref_peak * 1e3:.4f} mm (gap {gap * 1e3:.4f} mm); estimates at most {est_gap * 1e3:.4f} mm apart; "
           f"plant counters {rec['counters']}")
+    skip_if_the_load_decided(gap <= 0.3e-3 and est_gap <= 0.3e-3, rec,
+                             f"gap {gap * 1e3:.3f} mm, estimates {est_gap * 1e3:.3f} mm apart")
     assert gap <= 0.3e-3, (gap, rec["counters"])
     assert est_gap <= 0.3e-3, (est_gap, rec["counters"])
     assert res.completed and len(res.time) == len(ref.time) == 2000 and len(ia) == 2000

@@ -72,10 +72,11 @@ class Served:
     """A :class:`PlantServer` of the paper's robot in a thread; :meth:`finish` joins it."""
 
     def __init__(self, plant: str = "own", mode: str = "length", *, timeout: float = 2.0,
-                 safe_hold: float = 0.05, wait: float = 20.0) -> None:
+                 safe_hold: float = 0.05, wait: float = 20.0, lockstep: bool = False) -> None:
         self.plant = RecordingPlant(make_plant(plant, ROBOT, mode, STEP))
         self.lines: list[str] = []
-        config = PlantServerConfig(port=0, timeout=timeout, safe_hold=safe_hold, wait=wait, realtime=False)
+        config = PlantServerConfig(port=0, timeout=timeout, safe_hold=safe_hold, wait=wait, realtime=False,
+                                   lockstep=lockstep)
         self.server = PlantServer(self.plant, config, POSE, say=self.lines.append)
         self.address = self.server.address
         self.record = None
@@ -639,7 +640,7 @@ def test_the_controller_drops_impossible_states_and_keeps_its_log(tmp_path: Path
     res = SimulationResult.load(tmp_path, CASE)
     assert res.completed and "Traceback" not in r.output
     steps = np.round(res.time / 0.001).astype(int)
-    assert set(range(60)) <= set(steps.tolist()) and steps.max() < 70  # every state of the run, no other
+    assert set(range(60)) <= set(steps.tolist()) and steps.max() == 59  # every state of the run, no other
     assert np.all(np.isfinite(res.time)) and np.all(np.isfinite(res.pose)) and np.all(np.diff(res.time) > 0)
     counts = res.metadata["realtime"]["controller_counters"]
     reasons = res.metadata["realtime"]["controller_reasons"]

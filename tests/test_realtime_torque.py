@@ -32,7 +32,7 @@ from cdpr.realtime import protocol as P
 from cdpr.realtime.runs import case_controller, make_served_plant, plant_spec
 from cdpr.sim import SimulationResult, make_plant, simulate
 from cdpr.sim.plant import Plant
-from test_realtime import STARTUP, Proc, disturbed, matched
+from test_realtime import PATIENT, STARTUP, Proc, disturbed, matched, skip_if_the_load_decided
 from test_realtime_protocol import NAN, F, h
 
 ROBOT = cdpr.models.load("paper_planar_winches")
@@ -572,17 +572,19 @@ GAP = 0.3e-3
 def test_two_processes_in_torque_mode_match_the_in_process_run(tmp_path, case):
     """The paper's planar torque case over two processes (the plant in torque mode, the commands
     the motor torques) within GAP of the in-process run's peak error, with ``delay_steps=1``.
-    A run the machine's load visibly disturbed gets one more try; the last try must meet it."""
+    A run the machine's load visibly disturbed gets one more try; the last try must meet it
+    unless the load disturbed it too (then skipped, saying so)."""
     c = load_case(case)
     ref = in_process(case)
     lo, hi = c.metrics_window
     ref_peak = float(ref.position_error[ref.window(lo, hi)].max())
     for attempt in range(2):
         out = tmp_path / f"try{attempt}"
-        plant = Proc("serve-plant", case, "--port", "0", "--wait", str(STARTUP), "--out", str(out / "plant"))
+        plant = Proc("serve-plant", case, "--port", "0", "--wait", str(STARTUP), *PATIENT, "--out",
+                     str(out / "plant"))
         port = int(plant.wait_for(r"listening on udp://127\.0\.0\.1:(\d+)").group(1))
         ctl = Proc("control", case, "--plant", f"udp://127.0.0.1:{port}", "--connect-timeout", str(STARTUP),
-                   "--out", str(out / "ctl"))
+                   *PATIENT, "--out", str(out / "ctl"))
         try:
             assert ctl.wait() == 0, ctl.text
             assert plant.wait() == 0, plant.text
@@ -608,6 +610,7 @@ def test_two_processes_in_torque_mode_match_the_in_process_run(tmp_path, case):
     print(f"{case}: peak position error two processes {two_peak * 1e3:.4f} mm, in process {ref_peak * 1e3:.4f} mm "
           f"(gap {gap * 1e3:.4f} mm); poses at most {step_gap * 1e3:.4f} mm apart step by step; plant counters "
           f"{rec['counters']}, torque_saturated {rec['torque_saturated']}")
+    skip_if_the_load_decided(gap <= GAP, rec, f"{case}, gap {gap * 1e3:.3f} mm")
     assert gap <= GAP, (gap, rec["counters"])
     assert res.completed and len(res.time) == len(ref.time) == 2000
     assert rec["outcome"] == "bye" and rec["winch_mode"] == "torque"

@@ -47,13 +47,17 @@ def _seconds(name: str, value: float | None, *, zero: bool = False) -> None:
               help="apply the safe command this long, s, then end the session")
 @click.option("--wait", type=float, default=60.0, show_default=True, help="wait this long for a controller, s")
 @click.option("--out", type=click.Path(file_okay=False), default=None, help="folder for the plant's record plant.json")
+@click.option("--lockstep", is_flag=True, default=False,
+              help="step on each command instead of the wall clock: the plant waits for the controller (at most "
+                   "--timeout), and the run is the in-process one with a one-period delay, whatever the load")
 @_realtime_options
 @friendly
 def serve_plant_cmd(spec: str, plant: str | None, port: int, host: str, step: float | None, winch_mode: str | None,
                     timeout: float, safe_tension: float | None, safe_hold: float, wait: float, out: str | None,
-                    spin_us: float, realtime: bool, cpu: int | None) -> None:
+                    lockstep: bool, spin_us: float, realtime: bool, cpu: int | None) -> None:
     """Serve the plant of CASE (or of ROBOT, at its home pose) to one controller over UDP,
-    paced to the wall clock; prints 'listening on udp://HOST:PORT' when ready."""
+    paced to the wall clock (or, with --lockstep, to the controller's commands); prints
+    'listening on udp://HOST:PORT' when ready."""
     import ipaddress
 
     from ..realtime import PlantServer, PlantServerConfig
@@ -76,12 +80,13 @@ def serve_plant_cmd(spec: str, plant: str | None, port: int, host: str, step: fl
     ps = plant_spec(spec, plant=plant, step=step, winch_mode=winch_mode)
     config = PlantServerConfig(host=host, port=port, timeout=timeout, safe_tension=safe_tension,
                                safe_hold=safe_hold, wait=wait, spin=spin_us * 1e-6, realtime=realtime,
-                               cpu=auto_cpu("plant") if cpu is None else cpu)
+                               cpu=auto_cpu("plant") if cpu is None else cpu, lockstep=lockstep)
     server = PlantServer(make_served_plant(ps), config, ps.initial_pose, sensing=ps.sensing)
     try:
         h, p = server.address
         click.echo(f"listening on udp://{h}:{p} ({ps.name}, {ps.plant} plant, {ps.winch_mode} winches, "
-                   f"step {ps.step:g} s, {'encoder counts' if ps.sensing else 'true pose'} in its states)")
+                   f"step {ps.step:g} s, {'encoder counts' if ps.sensing else 'true pose'} in its states"
+                   f"{', lockstep' if lockstep else ''})")
         sys.stdout.flush()
         record = server.serve()
     finally:
@@ -94,8 +99,9 @@ def serve_plant_cmd(spec: str, plant: str | None, port: int, host: str, step: fl
     click.echo(f"  commands received {c.get('received', 0)}, lost {c.get('lost', 0)}, duplicated "
                f"{c.get('duplicated', 0)}, out of order {c.get('out_of_order', 0)}, late {c.get('late', 0)}, "
                f"malformed {c.get('malformed', 0)}, refused {c.get('refused', 0)}, foreign {c.get('foreign', 0)}; "
-               f"plant overruns "
-               f"{c.get('overruns', 0)} of {len(record.steps)} ticks")
+               + (f"lockstep: the clock slipped {record.slipped * 1e3:.1f} ms in all, waiting for commands"
+                  if lockstep else
+                  f"plant overruns {c.get('overruns', 0)} of {len(record.steps)} ticks"))
     if record.outcome != "bye":
         sys.exit(1)
 
@@ -175,6 +181,9 @@ def control_cmd(case: str, url: str, rate: float | None, duration: float | None,
     if c.max_tension_step is not None and len(sent) > 1:
         lines.append(f"  tension step bound {c.max_tension_step:g} N per control period: largest commanded step "
                      f"{float(np.abs(np.diff(sent, axis=0)).max()):.4g} N")
+    if client.lockstep:
+        lines.append("  the plant steps in lockstep (its clock slips while it waits for a command): the run is the "
+                     "in-process one with a one-period delay; the timing below is the pace it kept")
     lines += ["  " + ln for ln in summary_lines(run.timing.summary())]
     for who, cnt in (("states (controller)", run.counters), ("commands (plant)", run.plant_counters)):
         lines.append(f"  {who}: received {cnt['received']}, lost {cnt['lost']}, duplicated {cnt['duplicated']}, "

@@ -147,6 +147,11 @@ class ControllerConfig:
         if not 0 < self.late_limit < 1:
             raise ValueError(f"late_limit must be between 0 and 1 period; got {self.late_limit!r}")
 
+    @property
+    def steps(self) -> int:
+        """The plant steps the run logs, 0 to ``steps - 1`` (the in-process runner's count)."""
+        return max(1, int(round(self.duration / self.control_period)))
+
 
 @dataclass
 class RealtimeRun:
@@ -274,6 +279,7 @@ class ControllerClient:
         self.rows: dict[int, AnyState] = {}
         self.newest: tuple[AnyState, float] | None = None
         self.ready: tuple[AnyState, float] | None = None
+        self.lockstep = False            # the plant steps on each command (its READY says so)
         self.refused: Refuse | None = None
         self.plant_bye = False
         self.stop_flags = 0
@@ -347,6 +353,7 @@ class ControllerClient:
                     return False
                 self.to_estimate[0] = msg
             self.ready = (msg, t)
+            self.lockstep = msg.has(StateFlag.LOCKSTEP)
             return True
         verdict = self.state_seq.observe(msg.seq)
         if verdict == "duplicate":
@@ -436,9 +443,21 @@ class ControllerClient:
                 else:  # it arrived in a state that was lost: its period has passed
                     self.applied_measurement = msg.measurement_step
                     self.measurements_missed += 1
-            state = est.estimate(msg.counts, z, periods=periods, tensions=self.ctl.previous_tensions)
+            state = est.estimate(msg.counts, z, periods=periods, tensions=self._tensions_before(s))
             self.estimates[s] = _Estimate(state.pose, state.twist, est.codes[-1])
             self.estimated_step = s
+
+    def _tensions_before(self, step: int) -> np.ndarray | None:
+        """The commanded tensions the plant applied over the period before its state of ``step``
+        (what stretched the cables to it, as the in-process runner hands them to the estimator):
+        those of the command its state of ``step - 1`` says it applied; without that state, the
+        controller's last command (None before the first)."""
+        before = self.rows.get(step - 1)
+        if before is not None:
+            sent = self.sent.get(before.applied_seq)
+            if sent is not None:
+                return sent.tensions
+        return self.ctl.previous_tensions
 
     def _measured(self, state: AnyState) -> MeasuredState:
         """What the controller steps from at ``state``: its pose and twist, or the estimate."""
@@ -522,7 +541,7 @@ class ControllerClient:
     def _loop(self, pump: DatagramPump) -> tuple[bool, str]:
         cfg = self.config
         T = cfg.control_period
-        steps = max(1, int(round(cfg.duration / T)))
+        steps = cfg.steps
         assert self.newest is not None
         first, arrived = self.newest
         self.c0 = c0 = arrived - first.step * T
@@ -531,7 +550,10 @@ class ControllerClient:
         while True:
             d = c0 + j * T
             if self.newest[0].step <= self.answered:
-                pump.wait_until(d + cfg.late_limit * T, cfg.spin + cfg.late_limit * T)
+                if self.lockstep:  # the plant waits for this command: no slots, the schedule is its states'
+                    pump.wait_until(self.newest[1] + cfg.timeout + 1e-3, cfg.spin)
+                else:
+                    pump.wait_until(d + cfg.late_limit * T, cfg.spin + cfg.late_limit * T)
             start = clock()
             if self.stop_flags:
                 return False, self._plant_stopped_message()
@@ -539,7 +561,8 @@ class ControllerClient:
                 return False, f"the plant at {where} ended the session (BYE) after plant step {self.answered}"
             state, arrived = self.newest
             if state.step <= self.answered:  # nothing new in this slot: no command (the plant holds the last)
-                self.timing.add(-1, d, math.nan, math.nan, True)
+                if not self.lockstep:
+                    self.timing.add(-1, d, math.nan, math.nan, True)
                 if start - arrived > cfg.timeout:
                     return False, (f"no state from the plant at {where} for {(start - arrived) * 1e3:.0f} ms "
                                    f"(timeout {cfg.timeout * 1e3:g} ms) after plant time {state.time:.4f} s: "
@@ -548,7 +571,8 @@ class ControllerClient:
                 continue  # plant that ticks on sends one; one that stopped ends the run on the timeout)
             s = state.step
             err = arrived - (c0 + s * T)  # track the plant's clock, at most 10 us per cycle: a late
-            c0 += max(-10e-6, min(10e-6, 0.02 * err))  # state moves it little, a lasting offset is followed
+            c0 += max(-10e-6, min(10e-6, 0.02 * err)) if not self.lockstep else err  # state moves it little,
+            # a lasting offset is followed (a lockstep plant's clock slips whenever it waits: followed at once)
             self.c0 = c0
             d = c0 + s * T
             self.answered = s
@@ -580,11 +604,12 @@ class ControllerClient:
     def _result(self, completed: bool, message: str, scheduling: list[str]) -> SimulationResult:
         robot = self.ctl.robot
         m, n = self.m, self.n
+        last = self.config.steps - 1  # states of later steps (a plant that ticked on) are not the run's
         if self.estimator is not None:  # the states not answered (the last, say) are estimated too
-            self._estimate_through(max(self.to_estimate, default=-1))
-            order = sorted(s for s in self.rows if s in self.estimates)
+            self._estimate_through(min(last, max(self.to_estimate, default=-1)))
+            order = sorted(s for s in self.rows if s <= last and s in self.estimates)
         else:
-            order = sorted(self.rows)
+            order = sorted(s for s in self.rows if s <= last)
         k = len(order)
         states = [self.rows[s] for s in order]
         time = np.array([s.time for s in states], dtype=float)
@@ -617,7 +642,7 @@ class ControllerClient:
             "scheduling": scheduling, "timing": summary, "controller_counters": self.counters.snapshot(
                 self.state_seq).as_dict(), "plant_counters": self.plant_counters.as_dict(),
             "controller_reasons": self.counters.reasons(self.state_seq), "one_period_delay": True,
-            "sensing": self.sensing_name,
+            "sensing": self.sensing_name, "lockstep": self.lockstep,
             "pose": "the plant's (true) pose" if self.estimator is None else (
                 "the controller's estimate from the encoder counts: the controller does not know the true pose "
                 "across processes (the plant server's record keeps it per tick: plant.json 'pose', 'twist')")}

@@ -125,7 +125,11 @@ class PlantServerConfig:
     command; ``safe_tension`` N (None: hold the last command); ``safe_hold``: how long
     the safe command is applied before the session ends; ``wait``: how long to wait for
     a HELLO (and then for the first command); ``spin``: the spinning part of each wait;
-    ``realtime``, ``cpu``, ``priority``: see :func:`~.timing.setup_realtime`.
+    ``realtime``, ``cpu``, ``priority``: see :func:`~.timing.setup_realtime`; ``lockstep``:
+    a tick also waits for its command (at most ``timeout``), and the wall-clock schedule
+    slips by that wait: the plant is never ahead of the wall clock and never steps without
+    the command for the step, so the run is the in-process runner's ``delay_steps=1``
+    exactly, whatever the machine's load (real time where the machine keeps up).
     """
 
     host: str = "127.0.0.1"
@@ -138,6 +142,7 @@ class PlantServerConfig:
     realtime: bool = True
     cpu: int | None = None
     priority: int = 20
+    lockstep: bool = False
 
     def __post_init__(self) -> None:
         for name in ("timeout", "safe_hold", "wait"):
@@ -168,7 +173,10 @@ class PlantRecord:
     ``winch_mode``; in ``torque`` mode, per tick, the ``motor_angles`` (n,) rad and
     ``motor_speeds`` (n,) rad/s (positive reeling in; the states do not carry them) and
     ``torques`` (n,) N m applied from that tick on, and ``torque_saturated``: the accepted
-    commands with a torque beyond its motor's ``torque_max`` (applied saturated).
+    commands with a torque beyond its motor's ``torque_max`` (applied saturated); ``lockstep``:
+    whether each tick waited for its command (``lateness`` then includes that wait; the
+    schedule slips by it, so it does not make the ticks after it late), ``slipped``: by how
+    much in all, s.
     """
 
     outcome: str = "no session"
@@ -197,6 +205,8 @@ class PlantRecord:
     motor_speeds: list[list[float]] = field(default_factory=list)
     torques: list[list[float]] = field(default_factory=list)
     torque_saturated: int = 0
+    lockstep: bool = False
+    slipped: float = 0.0
 
     def as_dict(self) -> dict:
         """A JSON-ready dict (per-tick lists included)."""
@@ -274,6 +284,10 @@ class PlantServer:
         self._reset_session()
 
     # --- setup -------------------------------------------------------------------------
+    @property
+    def _lockstep_flag(self) -> int:
+        return int(StateFlag.LOCKSTEP) if self.config.lockstep else 0
+
     def _warm_up(self) -> None:
         """Compile (or load) every kernel a tick uses before the clock can start."""
         p = self.plant
@@ -374,7 +388,7 @@ class PlantServer:
         self.record.sensing = self.sensing_name
         self.record.winch_mode = plant.winch_mode
         st = plant.state()
-        ready = self._state_message(0, 0, StateFlag.READY, st, plant.cable_tensions())
+        ready = self._state_message(0, 0, StateFlag.READY | self._lockstep_flag, st, plant.cable_tensions())
         self.ready_bytes = encode(ready)
         self._remember_sent(ready.seq, clock())
         self._send(self.ready_bytes)
@@ -435,11 +449,13 @@ class PlantServer:
         self.last_command_at = t  # only an acceptable command is a sign of life
         if msg.torques is not None:
             self._count_saturation(msg)
-        if self.started and msg.for_step <= self.k:
-            c.late += 1
+        if self.started and (msg.for_step < self.k if self.config.lockstep else msg.for_step <= self.k):
+            c.late += 1  # (a lockstep tick waits for the command of its own step: that one is on time)
         # a newer command for a step at or before a pending one's is chosen wherever that one would be
         self.pending = [p for p in self.pending if p.for_step < msg.for_step]
         self.pending.append(msg)
+        if self.config.lockstep and self.started:
+            return msg.for_step >= self.k  # the command the plant waits for
         return not self.started and msg.for_step == 0
 
     def _unknown_version_hello(self, data: bytes, addr: tuple[str, int]) -> None:
@@ -545,15 +561,20 @@ class PlantServer:
         cfg, rec, plant = self.config, self.record, self.plant
         T = self.period
         self.started = True
+        rec.lockstep = lockstep = cfg.lockstep
         t0 = clock()
         k = 0
         safe_until = math.inf
         while True:
             scheduled = t0 + k * T
+            self.k = k
+            if lockstep and k > 0 and not self._await_command(pump, k):
+                slipped = max(t0, clock() - k * T)  # the schedule slips by the wait for the command
+                rec.slipped += slipped - t0
+                t0 = slipped
             now = clock()
             pump.drain()
-            self.k = k
-            if now - scheduled > T:
+            if now - max(scheduled, t0 + k * T) > T:
                 self.counters.overruns += 1
             if not self.safe and now - self.last_command_at > cfg.timeout:
                 self._engage_safe(now, rec.wall[-1] + t0 if rec.wall else t0)
@@ -572,7 +593,8 @@ class PlantServer:
                     self.held = Command(chosen.tensions, rest, chosen.winch_mode, chosen.torques)
                     self.held_seq = chosen.seq
             ending = self.bye or now >= safe_until
-            flags = StateFlag.RUNNING | (StateFlag.SAFE if self.safe else 0) | (StateFlag.ENDED if ending else 0)
+            flags = StateFlag.RUNNING | self._lockstep_flag | (StateFlag.SAFE if self.safe else 0) | \
+                (StateFlag.ENDED if ending else 0)
             st = plant.state()
             out = self._state_message(k, self.held_seq, flags, st, plant.cable_tensions())
             self._remember_sent(out.seq, clock())
@@ -612,6 +634,22 @@ class PlantServer:
                 return self._finish()
             k += 1
             pump.wait_until(t0 + k * T, cfg.spin, stop_early=False)
+
+    def _await_command(self, pump: DatagramPump, k: int) -> bool:
+        """Lockstep: serve the socket until the command for step ``k`` (or a later one) has
+        come, or a BYE, or the controller has been silent for the timeout (the tick then
+        engages the safe command); True if there was nothing to wait for."""
+        def ready() -> bool:
+            return self.safe or self.bye or any(p.for_step >= k for p in self.pending)
+
+        if ready():
+            return True
+        while not ready():
+            deadline = self.last_command_at + self.config.timeout
+            if clock() >= deadline:
+                break
+            pump.wait_until(deadline, 0.0)
+        return False
 
     def _engage_safe(self, now: float, previous_tick: float) -> None:
         cfg, plant = self.config, self.plant

@@ -100,6 +100,7 @@ class StateFlag(IntEnum):
     SAFE = 4       #: the controller went silent: the plant applies its safe command (latched)
     DIVERGED = 8   #: the plant diverged; the session ends
     ENDED = 16     #: the plant ends the session (after BYE, or after its safe hold)
+    LOCKSTEP = 32  #: the plant steps on each command: its clock slips while it waits for one
 
 
 class ByeReason(IntEnum):
