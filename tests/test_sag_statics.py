@@ -183,8 +183,55 @@ def test_force_length_derivatives_match_finite_differences(case):
         np.testing.assert_array_equal(st.length_derivatives[0], 0.0)
 
 
-def test_static_equilibrium_says_its_tensions_are_straight_cables_for_a_sagging_robot():
-    sag = cdpr.static_equilibrium(cdpr.models.load("cogiro_sag"))
-    assert sag.sagging_cables and "the straight-cable model's" in sag.summary()
+@pytest.mark.parametrize("name, sigma", [("cogiro_sag", 30000.0), ("cogiro_steel", 30000.0)])
+def test_static_equilibrium_of_a_sagging_robot_is_the_catenarys(name, sigma):
+    """The report's residual and stiffness are the catenary's at the tensions' unstrained
+    lengths: the residual recomputed from statics.wrench, the stiffness against central
+    differences of that wrench at fixed lengths, LBSC's bound met in it; the straight model's
+    stiffness at the same tensions is another (the sag softens the robot)."""
+    robot = cdpr.models.load(name)
+    x = robot.home()
+    rep = cdpr.static_equilibrium(robot, x, sigma_min=sigma)
+    assert rep.success and rep.sagging_cables
+    w = cdpr.gravity_term(robot, x)
+    for h in (rep.least_cost, rep.lbsc):
+        assert h is not None and h.result.unstrained_lengths is not None
+        L0 = h.result.unstrained_lengths
+        assert h.residual == pytest.approx(float(np.linalg.norm(statics.wrench(robot, x, L0) - w)), abs=1e-12)
+        assert h.residual < 1e-6 * float(np.linalg.norm(w))
+        fd = fd_wrench_stiffness(robot, x, L0, h=1e-6)
+        np.testing.assert_allclose(h.stiffness_matrix, fd, rtol=1e-4, atol=1e-5 * np.abs(fd).max())
+        np.testing.assert_allclose(h.eigenvalues, np.linalg.eigvalsh(0.5 * (fd + fd.T)), rtol=1e-4,
+                                   atol=1e-5 * np.abs(fd).max())
+    assert rep.lbsc is not None and rep.lbsc.eigenvalues[0] >= sigma * (1 - 1e-6)
+    straight = cdpr.stiffness(robot, x, rep.least_cost.tensions)
+    assert rep.least_cost.eigenvalues[0] < straight.eigenvalues[0]
+    text = rep.summary()
+    assert "unstrained lengths" in text and "elastic catenaries" in text and "straight-cable model" not in text
     plain = cdpr.static_equilibrium(cdpr.models.load("cogiro"))
-    assert not plain.sagging_cables and "cables have mass" not in plain.summary()
+    assert not plain.sagging_cables and "catenar" not in plain.summary()
+    assert plain.least_cost.result.unstrained_lengths is None and "unstrained" not in plain.summary()
+
+
+def test_cli_info_and_export_of_a_sagging_robot(tmp_path):
+    from click.testing import CliRunner
+
+    from cdpr.cli import main
+
+    r = CliRunner().invoke(main, ["info", "cogiro_steel", "--tension", "300"])
+    assert r.exit_code == 0, r.output
+    robot = cdpr.models.load("cogiro_steel")
+    assert "sag:          8 of 8 cables with mass" in r.output
+    assert f"{robot.cable_mass_per_length[0]:.4g} kg/m" in r.output and "EA 2.9e+06 N (given)" in r.output
+    K = statics.stiffness(robot, robot.home(), statics.unstrained_lengths(robot, robot.home(), np.full(8, 300.0)))
+    low = np.linalg.eigvalsh(0.5 * (K + K.T))[0]
+    line = next(ln for ln in r.output.splitlines() if ln.startswith("stiffness at 300 N"))
+    assert "catenaries" in line and f"{low:.4f}"[:6] in line
+    plain = CliRunner().invoke(main, ["info", "cogiro"])
+    assert plain.exit_code == 0 and "sag:" not in plain.output
+    out = tmp_path / "steel.xml"
+    r = CliRunner().invoke(main, ["export-mjcf", "cogiro_steel", "--out", str(out)])
+    assert r.exit_code == 0 and out.exists()
+    assert "warning: 8 of 8 cables of cogiro_steel have mass" in r.output and "does not sag" in r.output
+    r = CliRunner().invoke(main, ["export-mjcf", "cogiro", "--out", str(tmp_path / "plain.xml")])
+    assert r.exit_code == 0 and "warning" not in r.output

@@ -136,7 +136,8 @@ class EquilibriumReport:
     capacity_margin_note: str
     closure: WrenchClosureResult
     external_wrench: NDArray[np.float64] | None = None
-    #: the robot has cables with mass: the tensions and stiffness here are the straight-cable model's
+    #: the robot has cables with mass: the tensions are the magnitudes at the attachments, the
+    #: residual and stiffness the catenary's at the tensions' unstrained lengths (docs/sag.md)
     sagging_cables: bool = False
 
     @property
@@ -233,11 +234,13 @@ class EquilibriumReport:
             ok = "" if h.success else f" [{h.status.name}: the best effort, see above]"
             lines.append(f"  {h.label} tensions: {_vec(h.tensions)} N (sum {float(np.sum(h.tensions)):.4g} N, "
                          f"residual {h.residual:.2g}{_tie(h)}){ok}")
+            if h.result.unstrained_lengths is not None:
+                lines.append(f"  {h.label} unstrained lengths: {_vec(h.result.unstrained_lengths)} m")
             lines.append(f"  {h.label} stiffness: eigenvalues of sym(K) {_vec(h.eigenvalues)} ({k_unit})")
         if self.sagging_cables:
-            lines.append("  note: the robot's cables have mass; the tensions and stiffness above are the straight-"
-                         "cable model's (the sag-aware ones: cdpr.statics.cable_statics at "
-                         "cdpr.statics.unstrained_lengths; docs/sag.md)")
+            lines.append("  sagging cables (elastic catenaries, docs/sag.md): the tensions are at the attachments, the "
+                         "residual and the stiffness K = -dw/dX the catenary's at the unstrained lengths; wrench "
+                         "closure is the chords'")
         return "\n".join(lines)
 
     def __str__(self) -> str:
@@ -255,10 +258,21 @@ def _vec(a: ArrayLike | None) -> str:
 def _hold(robot: CableRobot, pose: NDArray[np.float64], w: NDArray[np.float64], label: str,
           result: TensionResult, tie_breaks: bool) -> HoldingTensions:
     """The tensions of ``result`` with their stiffness, residual and (for the least-cost
-    methods, ``tie_breaks``) how a tie between equal optima was broken."""
+    methods, ``tie_breaks``) how a tie between equal optima was broken.  On a robot with
+    sagging cables the residual and the stiffness are the catenary's, at the result's
+    unstrained lengths (:func:`wrench`, :func:`stiffness`; the split of K into elastic and
+    tension parts is not defined there: NaN), and no tie-break is measured."""
     t = result.tensions
     if t is None:
         return HoldingTensions(label, result, None, None)
+    if robot.has_sag:
+        L0 = result.unstrained_lengths
+        if L0 is None or not np.all(np.isfinite(L0)):
+            return HoldingTensions(label, result, None, None)
+        K = stiffness(robot, pose, L0)
+        undefined = np.full_like(K, np.nan)
+        return HoldingTensions(label, result, StiffnessResult(K, undefined, undefined),
+                               float(np.linalg.norm(wrench(robot, pose, L0) - w)))
     residual = float(np.linalg.norm(structure_matrix(robot, pose) @ t - w))
     tie = _tie_break(robot, pose, w, result) if tie_breaks and result.success else ""
     return HoldingTensions(label, result, _tension_stiffness(robot, pose, t), residual, tie)

@@ -45,7 +45,6 @@ def info_cmd(robot: str, pose: str | None, sigma_min: float | None, method: str,
     Exit status 0 when the cables hold the load at the pose (and meet the --lbsc bound), 1
     when they do not (the whole report is printed first), 2 for bad input."""
     from ..statics import static_equilibrium
-    from ..stiffness import stiffness
 
     if tension is not None and not (np.isfinite(tension) and tension >= 0):
         raise CliError(f"--tension {tension:g} N: expected a finite tension >= 0 N (cables only pull)")
@@ -57,7 +56,7 @@ def info_cmd(robot: str, pose: str | None, sigma_min: float | None, method: str,
     try:
         lengths = r.cable_lengths(x)
         eq = static_equilibrium(r, x, sigma_min=sigma_min, method=method)
-        uniform = None if tension is None else stiffness(r, x, np.full(r.n_cables, tension))
+        uniform = None if tension is None else _uniform_stiffness(r, x, tension)
         pulleys = _pulley_lines(r, x)
     except ValueError as exc:
         if pose is None:
@@ -77,16 +76,52 @@ def info_cmd(robot: str, pose: str | None, sigma_min: float | None, method: str,
         f"lengths:      {np.array2string(lengths, precision=4)} m",
         *pulleys,
         *_winch_lines(r),
+        *_sag_lines(r, lengths),
         f"closure:      {closure}",
         eq.summary(),
     ]
     if uniform is not None:
-        lines.append(f"stiffness at {tension:g} N per cable (not an equilibrium unless it holds the load): "
-                     f"eigenvalues of sym(K) {np.array2string(uniform.eigenvalues, precision=4)} "
+        lines.append(f"stiffness at {tension:g} N per cable (not an equilibrium unless it holds the load"
+                     f"{'; at the attachments, the catenaries at their unstrained lengths' if r.has_sag else ''}): "
+                     f"eigenvalues of sym(K) {np.array2string(uniform, precision=4)} "
                      f"({'N/m' if r.motion.is_point else 'N/m, N m/rad'})")
     click.echo("\n".join(lines))
     if not eq.success:  # not held, or the LBSC bound not met: a script sees it without reading the text
         sys.exit(1)
+
+
+def _uniform_stiffness(r: Any, x: Any, tension: float) -> Any:
+    """Eigenvalues of sym(K) (m,) with ``tension`` N in every cable: the straight cables'
+    stiffness (``cdpr.stiffness``), or on a robot with sagging cables the catenaries' at the
+    unstrained lengths that pull with it at the attachments (``cdpr.statics``)."""
+    t = np.full(r.n_cables, float(tension))
+    if not r.has_sag:
+        from ..stiffness import stiffness
+
+        return stiffness(r, x, t).eigenvalues
+    from .. import statics
+
+    K = statics.stiffness(r, x, statics.unstrained_lengths(r, x, t))
+    return np.linalg.eigvalsh(0.5 * (K + K.T))
+
+
+def _sag_lines(r: Any, lengths: Any) -> list[str]:
+    """The ``sag:`` lines of ``cdpr info`` (none for a robot of massless cables): each massive
+    cable's mass per metre, weight per metre under the robot's gravity, axial rigidity EA (and
+    whether it is given or ``stiffness`` x the length at the home pose) and its whole weight at
+    the chord length of the pose (docs/sag.md)."""
+    if not r.has_sag:
+        return []
+    idx = np.flatnonzero(r.cable_mass_per_length > 0.0)
+    weight = r.cable_weights
+    lines = [f"sag:          {len(idx)} of {r.n_cables} cables with mass, elastic catenaries under gravity "
+             "(docs/sag.md):"]
+    for i in idx:
+        name = r.cable_names[i] if i < len(r.cable_names) and r.cable_names[i] else f"cable {i + 1}"
+        given = "given" if r.cable_ea[i] > 0.0 else "stiffness x home length"
+        lines.append(f"  {name}: {r.cable_mass_per_length[i]:.4g} kg/m ({weight[i]:.4g} N/m), EA "
+                     f"{r.axial_rigidity[i]:.4g} N ({given}), weight {weight[i] * lengths[i]:.4g} N over the chord")
+    return lines
 
 
 def _winch_lines(r: Any) -> list[str]:
@@ -148,7 +183,8 @@ def _pulley_lines(r: Any, x: Any) -> list[str]:
               help="output file, in an existing folder (default ROBOT name .xml)")
 @friendly
 def export_mjcf_cmd(robot: str, winch_mode: str, step: float, out: str | None) -> None:
-    """Write the MuJoCo model (MJCF) of ROBOT, ready for MuJoCo's viewer."""
+    """Write the MuJoCo model (MJCF) of ROBOT, ready for MuJoCo's viewer (straight tendons: a
+    robot with sagging cables gets a warning that its model does not sag)."""
     import mujoco
 
     from .._files import atomic_write_text
@@ -163,6 +199,11 @@ def export_mjcf_cmd(robot: str, winch_mode: str, step: float, out: str | None) -
     atomic_write_text(path, xml)
     click.echo(f"wrote {path} ({r.n_cables} tendons, {winch_mode} actuators); "
                f"view with: python -m mujoco.viewer --mjcf={path}")
+    if r.has_sag:  # said after the file is written, on stderr: the model is still the robot's, less the sag
+        massive = int(np.count_nonzero(r.cable_mass_per_length > 0.0))
+        click.echo(f"warning: {massive} of {r.n_cables} cables of {r.name} have mass; the MJCF's tendons are "
+                   "straight massless springs (MuJoCo has no catenary tendon), so the model does not sag: "
+                   "the own plant simulates it (docs/sag.md)", err=True)
 
 
 @main.command("import-caspr")
