@@ -107,6 +107,25 @@ def control(tmp: Path, port: int, *extra: str) -> Proc:
                 "--connect-timeout", str(STARTUP), "--out", str(tmp / "ctl"))
 
 
+def two_processes(out: Path, case: str, plant_args: tuple[str, ...] = (), control_args: tuple[str, ...] = ()
+                  ) -> tuple[SimulationResult, dict, Proc, Proc]:
+    """``cdpr serve-plant CASE`` and ``cdpr control CASE`` against it (any free port, the
+    product's default scheduling, the extra arguments given), both run to their end with exit
+    status 0; returns the controller's log, the plant's record and both processes (their text)."""
+    plant = Proc("serve-plant", case, *plant_args, "--port", "0", "--wait", str(STARTUP), "--out", str(out / "plant"))
+    port = int(plant.wait_for(r"listening on udp://127\.0\.0\.1:(\d+)").group(1))
+    ctl = Proc("control", case, *control_args, "--plant", f"udp://127.0.0.1:{port}", "--connect-timeout",
+               str(STARTUP), "--out", str(out / "ctl"))
+    try:
+        assert ctl.wait() == 0, ctl.text
+        assert plant.wait() == 0, plant.text
+    finally:
+        ctl.kill()
+        plant.kill()
+    res = SimulationResult.load(out / "ctl", case)
+    return res, json.loads((out / "plant" / "plant.json").read_text()), plant, ctl
+
+
 def in_process(plant: str, duration: float | None = None) -> SimulationResult:
     c = load_case(CASE)
     ctl = FeedbackLinearizationController(c.robot, c.trajectory, c.kp, c.kd, tension_method=c.tension_method,
@@ -154,21 +173,9 @@ def test_two_processes_match_the_in_process_run(tmp_path, plant_kind):
     c = load_case(CASE)
     for attempt in range(2):
         out = tmp_path / f"try{attempt}"
-        plant = Proc("serve-plant", CASE, "--plant", plant_kind, "--port", "0", "--wait", str(STARTUP), *PATIENT,
-                     "--out", str(out / "plant"))
-        port = int(plant.wait_for(r"listening on udp://127\.0\.0\.1:(\d+)").group(1))
-        ctl = Proc("control", CASE, "--plant", f"udp://127.0.0.1:{port}", "--connect-timeout", str(STARTUP),
-                   *PATIENT, "--out", str(out / "ctl"))
-        try:
-            assert ctl.wait() == 0, ctl.text
-            assert plant.wait() == 0, plant.text
-        finally:
-            ctl.kill()
-            plant.kill()
+        res, rec, plant, ctl = two_processes(out, CASE, ("--plant", plant_kind, *PATIENT), PATIENT)
         # the summary says what was measured of the bound, as `cdpr simulate` does
         assert "LBSC bound 50 (at the commanded tensions): held on" in ctl.text, ctl.text
-        res = SimulationResult.load(out / "ctl", CASE)
-        rec = json.loads((out / "plant" / "plant.json").read_text())
         gap = abs(peak(res, *c.metrics_window) - peak(ref, *c.metrics_window))
         if gap <= 0.3e-3 or not disturbed(rec) or attempt == 1:
             break

@@ -32,7 +32,8 @@ from cdpr.realtime import protocol as P
 from cdpr.realtime.runs import case_controller, make_served_plant, plant_spec
 from cdpr.sensing import EncoderSensing, PoseMeasurement
 from cdpr.sim import SimulationResult, make_plant, simulate
-from test_realtime import PATIENT, STARTUP, Proc, disturbed, matched, skip_if_the_load_decided
+from test_realtime import PATIENT, STARTUP, Proc, disturbed, matched, skip_if_the_load_decided, two_processes
+from test_realtime_hostile import control_against
 from test_realtime_protocol import NAN, F, h
 
 CASE = "disturbance_lbsc_encoders"
@@ -405,16 +406,8 @@ HOSTILE = {  # what it is: (how it is made, the counter, the reason)
 def test_the_controller_drops_hostile_encoder_states_and_never_estimates_from_them(tmp_path: Path, what):
     make, counter, reason = HOSTILE[what]
     plant = FakeEncoderPlant(200, {10: make})
-    try:
-        r = CliRunner().invoke(main, ["control", CASE, "--plant", f"udp://127.0.0.1:{plant.port}", "--no-realtime",
-                                      "--duration", "0.06", "--spin-us", "0", "--connect-timeout", "240",
-                                      "--out", str(tmp_path)])
-    finally:
-        plant.thread.join(30)
-    assert not plant.thread.is_alive()
-    assert r.exit_code == 0, r.output
+    r, res = control_against(plant, CASE, tmp_path)
     assert plant.hello is not None and plant.hello.sensing == "encoders"
-    res = SimulationResult.load(tmp_path, CASE)
     assert res.completed and "Traceback" not in r.output
     steps = np.round(res.time / 0.001).astype(int)
     assert set(range(60)) <= set(steps.tolist()) and steps.max() == 59
@@ -433,16 +426,7 @@ def test_states_that_arrive_past_the_runs_last_step_are_not_logged(tmp_path: Pat
     """A plant that ticks on past a 60-step run, its state of step 59 late (after step 60's): the
     run completes on the state of step 60 and logs steps up to 59, not the later state that ended
     it (a loaded machine delivers states so: the log once had 2001 rows for a 2000-step run)."""
-    plant = FakeEncoderPlant(200, {}, late=(59,))
-    try:
-        r = CliRunner().invoke(main, ["control", CASE, "--plant", f"udp://127.0.0.1:{plant.port}", "--no-realtime",
-                                      "--duration", "0.06", "--spin-us", "0", "--connect-timeout", "240",
-                                      "--out", str(tmp_path)])
-    finally:
-        plant.thread.join(30)
-    assert not plant.thread.is_alive()
-    assert r.exit_code == 0, r.output
-    res = SimulationResult.load(tmp_path, CASE)
+    _, res = control_against(FakeEncoderPlant(200, {}, late=(59,)), CASE, tmp_path)
     assert res.completed
     steps = np.round(res.time / 0.001).astype(int)
     assert set(range(59)) <= set(steps.tolist()) and steps.max() <= 59 and len(set(steps.tolist())) == len(steps)
@@ -480,20 +464,7 @@ def test_two_processes_with_encoders_match_the_in_process_run(tmp_path):
     lo, hi = c.metrics_window
     ref_peak = float(ref.position_error[ref.window(lo, hi)].max())
     for attempt in range(2):
-        out = tmp_path / f"try{attempt}"
-        plant = Proc("serve-plant", CASE, "--port", "0", "--wait", str(STARTUP), *PATIENT, "--out",
-                     str(out / "plant"))
-        port = int(plant.wait_for(r"listening on udp://127\.0\.0\.1:(\d+)").group(1))
-        ctl = Proc("control", CASE, "--plant", f"udp://127.0.0.1:{port}", "--connect-timeout", str(STARTUP),
-                   *PATIENT, "--out", str(out / "ctl"))
-        try:
-            assert ctl.wait() == 0, ctl.text
-            assert plant.wait() == 0, plant.text
-        finally:
-            ctl.kill()
-            plant.kill()
-        res = SimulationResult.load(out / "ctl", CASE)
-        rec = json.loads((out / "plant" / "plant.json").read_text())
+        res, rec, plant, ctl = two_processes(tmp_path / f"try{attempt}", CASE, PATIENT, PATIENT)
         t, true_pose, err = _truth(rec, c)
         window = (t >= lo - 1e-9) & (t <= hi + 1e-9)
         gap = abs(float(err[window].max()) - ref_peak)

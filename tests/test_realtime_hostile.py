@@ -608,6 +608,20 @@ class FakePlant:
             self.sock.close()
 
 
+def control_against(plant, case: str, out: Path):
+    """``cdpr control CASE`` (0.06 s, 60 steps) against a fake plant's thread, which must end by
+    itself; returns the CLI's result and the controller's log (its exit status must be 0)."""
+    try:
+        r = CliRunner().invoke(main, ["control", case, "--plant", f"udp://127.0.0.1:{plant.port}", "--no-realtime",
+                                      "--duration", "0.06", "--spin-us", "0", "--connect-timeout", "240",
+                                      "--out", str(out)])
+    finally:
+        plant.thread.join(30)
+    assert not plant.thread.is_alive()
+    assert r.exit_code == 0, r.output
+    return r, SimulationResult.load(out, case)
+
+
 def _replace(st: P.State, seq: int, **changes) -> P.State:
     fields = dict(st.__dict__, seq=seq, **changes)
     return P.State(**fields)
@@ -628,16 +642,7 @@ def test_the_controller_drops_impossible_states_and_keeps_its_log(tmp_path: Path
     "Array must not contain infs or NaNs", a state for step 2^32 - 2 as "completed" with 11
     of 60 states, and a NaN time was written into a "completed" log."""
     make, counter, reason = HOSTILE_STATES[what]
-    plant = FakePlant(200, {10: make})
-    try:
-        r = CliRunner().invoke(main, ["control", CASE, "--plant", f"udp://127.0.0.1:{plant.port}", "--no-realtime",
-                                      "--duration", "0.06", "--spin-us", "0", "--connect-timeout", "240",
-                                      "--out", str(tmp_path)])
-    finally:
-        plant.thread.join(30)
-    assert not plant.thread.is_alive()
-    assert r.exit_code == 0, r.output
-    res = SimulationResult.load(tmp_path, CASE)
+    r, res = control_against(FakePlant(200, {10: make}), CASE, tmp_path)
     assert res.completed and "Traceback" not in r.output
     steps = np.round(res.time / 0.001).astype(int)
     assert set(range(60)) <= set(steps.tolist()) and steps.max() == 59  # every state of the run, no other

@@ -9,7 +9,6 @@ the end); everything stays on 127.0.0.1.
 
 from __future__ import annotations
 
-import json
 import time
 from pathlib import Path
 
@@ -20,7 +19,7 @@ from cdpr.cases import load_case
 from cdpr.control import FeedbackLinearizationController
 from cdpr.realtime import protocol as P
 from cdpr.sim import SimulationResult, make_plant, simulate
-from test_realtime import STARTUP, Proc, matched
+from test_realtime import Proc, matched, two_processes
 from test_realtime_hostile import Peer, Served, drive, start, valid_answer
 
 #: s: how long either side waits for the other in these runs (a loaded machine may stall a
@@ -38,19 +37,8 @@ def in_process(case: str, plant: str | None = None) -> SimulationResult:
 
 
 def lockstep_run(out: Path, case: str, *plant_args: str) -> tuple[SimulationResult, dict, Proc, Proc]:
-    plant = Proc("serve-plant", case, *plant_args, "--lockstep", "--no-realtime", "--port", "0", "--timeout",
-                 PATIENCE, "--wait", str(STARTUP), "--out", str(out / "plant"))
-    port = int(plant.wait_for(r"listening on udp://127\.0\.0\.1:(\d+).*lockstep").group(1))
-    ctl = Proc("control", case, "--plant", f"udp://127.0.0.1:{port}", "--no-realtime", "--timeout", PATIENCE,
-               "--connect-timeout", str(STARTUP), "--out", str(out / "ctl"))
-    try:
-        assert ctl.wait() == 0, ctl.text
-        assert plant.wait() == 0, plant.text
-    finally:
-        ctl.kill()
-        plant.kill()
-    res = SimulationResult.load(out / "ctl", case)
-    return res, json.loads((out / "plant" / "plant.json").read_text()), plant, ctl
+    patient = ("--no-realtime", "--timeout", PATIENCE)
+    return two_processes(out, case, (*plant_args, "--lockstep", *patient), patient)
 
 
 @pytest.mark.parametrize("case, plant", [("disturbance_lbsc", "own"), ("disturbance_lbsc", "mujoco"),

@@ -11,7 +11,6 @@ timeout and every subprocess killed at the end of its test.  Nothing asserts a t
 
 from __future__ import annotations
 
-import json
 import math
 import socket
 import threading
@@ -32,7 +31,7 @@ from cdpr.realtime import protocol as P
 from cdpr.realtime.runs import case_controller, make_served_plant, plant_spec
 from cdpr.sim import SimulationResult, make_plant, simulate
 from cdpr.sim.plant import Plant
-from test_realtime import PATIENT, STARTUP, Proc, disturbed, matched, skip_if_the_load_decided
+from test_realtime import PATIENT, STARTUP, Proc, disturbed, matched, skip_if_the_load_decided, two_processes
 from test_realtime_protocol import NAN, F, h
 
 ROBOT = cdpr.models.load("paper_planar_winches")
@@ -579,20 +578,7 @@ def test_two_processes_in_torque_mode_match_the_in_process_run(tmp_path, case):
     lo, hi = c.metrics_window
     ref_peak = float(ref.position_error[ref.window(lo, hi)].max())
     for attempt in range(2):
-        out = tmp_path / f"try{attempt}"
-        plant = Proc("serve-plant", case, "--port", "0", "--wait", str(STARTUP), *PATIENT, "--out",
-                     str(out / "plant"))
-        port = int(plant.wait_for(r"listening on udp://127\.0\.0\.1:(\d+)").group(1))
-        ctl = Proc("control", case, "--plant", f"udp://127.0.0.1:{port}", "--connect-timeout", str(STARTUP),
-                   *PATIENT, "--out", str(out / "ctl"))
-        try:
-            assert ctl.wait() == 0, ctl.text
-            assert plant.wait() == 0, plant.text
-        finally:
-            ctl.kill()
-            plant.kill()
-        res = SimulationResult.load(out / "ctl", case)
-        rec = json.loads((out / "plant" / "plant.json").read_text())
+        res, rec, plant, ctl = two_processes(tmp_path / f"try{attempt}", case, PATIENT, PATIENT)
         if c.sensing is None:
             two_peak = float(res.position_error[res.window(lo, hi)].max())
             ia, ib = matched(res, ref)

@@ -389,7 +389,11 @@ class FeedbackLinearizationController:
             for i, (kind, held) in loss.failed.items():
                 rest[i] = held if kind == "winch_lock" else np.inf
         if self.winch_mode == "torque":
-            torques = self.motor_torques(state, ref, tens)
+            held_at_winch = tens
+            if self.robot.has_sag:  # a sagging cable's winch holds its anchor tension (failed cables: replaced)
+                safe = np.where(np.isin(np.arange(len(tens)), list(loss.failed)), self.robot.tension_min, tens)
+                held_at_winch = self.anchor_tensions(xd, safe)
+            torques = self.motor_torques(state, ref, held_at_winch)
             for i, (kind, held) in loss.failed.items():
                 torques[i] = held if kind == "winch_lock" else 0.0
             return Command(tens, None, "torque", torques)
