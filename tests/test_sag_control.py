@@ -247,3 +247,58 @@ def test_a_reproduction_shortened_below_the_sag_cases_period_runs_one_step_of_th
         assert sag_duration(cases[SAG_CASES[0]], bad) == bad or np.isnan(bad)
         with pytest.raises(ValueError):
             check_reproduction(bad, names=SAG_CASES)
+
+
+def test_after_a_cable_breaks_torque_mode_still_holds_each_sagging_cables_anchor_tension():
+    """Torque winches on the hanging robot, one cable broken: the motors still commanded hold,
+    at rest on the reference, (r / G) times the anchor tension of their cable (which exceeds the
+    commanded attachment tension by about the weight of the rise, as before the failure), and the
+    broken cable's motor is off."""
+    robot = winch_robot()
+    x = np.array([4.0, 3.5, 2.0])
+    c = FeedbackLinearizationController(robot, still(robot, x), 100.0, 20.0, tension_method="qp",
+                                        winch_mode="torque")
+    at_rest = MeasuredState(x, np.zeros(3))
+    before = c.step(0.0, at_rest)
+    c.lose_cable(0, "cable_break", 0.0)
+    cmd = c.step(0.01, at_rest)
+    assert cmd.torques is not None and before.torques is not None
+    assert cmd.torques[0] == 0.0
+    r, G = robot.winches[0, 0], robot.winches[0, 1]
+    rise = robot.anchors[:, 2] - x[2]
+    w = robot.cable_mass_per_length * 9.81
+    for command in (before, cmd):
+        held = command.torques * G / r  # the tension each drum holds
+        live = slice(1, 4) if command is cmd else slice(0, 4)
+        L0 = c.sag_rest_lengths(x, np.maximum(command.tensions, robot.tension_min))
+        excess = held[live] - command.tensions[live]
+        # T_A - T_B = w h up to the strain term (below T L0 / EA): not the attachment tension
+        assert np.all(np.abs(excess - w[live] * rise[live]) <= w[live] * L0[live] * held[live] / 2e5 * 1.01), excess
+        assert np.all(excess > 0.9 * w[live] * rise[live])
+
+
+def winch_robot(mass_per_length: float = 0.5) -> CableRobot:
+    """The hanging robot on torque winches (drum 5 cm, gear 20, 50 N m: 20 kN of drive)."""
+    winch = [0.05, 20.0, 1e-4, 1e-3, 0.0, 50.0, 300.0, 4096.0]  # r m, G, J, b, tau_c, tau_max, omega_max, counts
+    return dataclasses.replace(hanging_robot(mass_per_length), winches=np.tile(winch, (4, 1)))
+
+
+def test_torque_winches_on_sagging_cables_hold_and_a_length_mode_robot_survives_a_break():
+    """Closed loop on the sagging own plant: torque winches bring the platform from 10 mm off
+    back to its reference (the plant starts with its cables holding the weight, docs/sag.md);
+    in length mode a cable breaking at 0.3 s leaves the three others holding it."""
+    from cdpr.sim.events import CableEvent
+
+    x = np.array([4.0, 3.5, 2.0])
+    robot = winch_robot()
+    c = FeedbackLinearizationController(robot, still(robot, x), 25.0, 10.0, tension_method="qp", winch_mode="torque")
+    res = simulate(c, OwnPlant(robot, "torque", 5e-5), 1.0, 0.001, initial_pose=x + np.array([0.01, 0.0, 0.0]))
+    err = np.linalg.norm(res.pose - x, axis=1)
+    assert res.completed and err[-1] < 1e-3 and err.max() < 0.0105, (err[-1], err.max())
+    sagging = hanging_robot()
+    c = FeedbackLinearizationController(sagging, still(sagging, x), 100.0, 20.0, tension_method="qp",
+                                        winch_mode="length")
+    res = simulate(c, OwnPlant(sagging, "length", 1e-4), 0.6, 0.01, initial_pose=x,
+                   events=[CableEvent(0.3, 2, "cable_break")])
+    assert res.completed and np.abs(res.pose - x).max() < 1e-5
+    assert np.all(res.commanded[-1][[0, 1, 3]] > robot.tension_min[[0, 1, 3]]) and res.actual[-1][2] == 0.0

@@ -29,6 +29,7 @@ def sub_robot(robot: CableRobot, keep: NDArray[np.intp], what: str) -> CableRobo
         tension_max=robot.tension_max[keep], cable_names=[names[i] for i in keep],
         pulley_radii=robot.pulley_radii[keep], pulley_axes=robot.pulley_axes[keep],
         length_offsets=robot.length_offsets[keep],
+        cable_mass_per_length=robot.cable_mass_per_length[keep], cable_ea=robot.cable_ea[keep],
         # the drives' limits are in tension_max already; the tension methods need no more
         winches=None,  # type: ignore[arg-type]
         home_pose=None)  # the cables left may not reach the full robot's home: the controller needs none

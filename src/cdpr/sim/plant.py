@@ -214,6 +214,21 @@ def _steps(duration: float, step: float) -> int:
     return k
 
 
+def _holding_tensions(robot: CableRobot, pose: NDArray[np.float64]) -> NDArray[np.float64]:
+    """The tensions (n,) N at the attachments with which a sagging robot's torque-mode plant
+    starts (its drums' angle 0): the ``qp`` tensions that hold the platform's weight at rest at
+    ``pose`` (the cables wound in until they carry it, as a real robot is started), or the
+    least tensions where the pose cannot be held.  Starting a sagging cable at its least
+    tension would leave it metres too long: the platform would fall until the drums took it in."""
+    from ..dynamics import gravity_term
+    from ..tensions import distribute_tensions
+
+    res = distribute_tensions(robot, pose, gravity_term(robot, pose), method="qp")
+    if res.success and res.tensions is not None:
+        return np.maximum(res.tensions, robot.tension_min)
+    return np.array(robot.tension_min, dtype=float)
+
+
 class OwnPlant(Plant):
     """The project's rigid-body plant (compiled RK4, see the module docstring).
 
@@ -264,7 +279,7 @@ class OwnPlant(Plant):
         if self.winch_mode == "torque":
             n = self.robot.n_cables
             self._y = np.concatenate([self._y, np.zeros(2 * n)])
-            self._zero_lengths = unstrained_lengths(self.robot, x, self.robot.tension_min, at_least=True) \
+            self._zero_lengths = unstrained_lengths(self.robot, x, _holding_tensions(self.robot, x), at_least=True) \
                 if self.robot.has_sag \
                 else self.robot.cable_lengths(x) - self.robot.tension_min / self.robot.cable_stiffness
         self.time = float(time)
