@@ -12,6 +12,8 @@ the twist and is counted.  The work is done by the kernel
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
@@ -100,6 +102,8 @@ class EncoderEstimator:
         every, latency = meas.steps(control_period) if meas is not None else (0, 0)
         self.measurement_every, self.latency_steps = every, latency
         self.winch_mode = winch_mode
+        #: s: the low-pass of the commanded tensions whose stretch is added (0: the last command)
+        self.tension_time_constant = float(tension_time_constant)
         #: whether the lengths add the stretch of the tension estimate (torque winches' drum counts)
         self.stretch = winch_mode == "torque" and bool(stretch_correction)
         home = (calibration_rest_lengths if self.stretch else calibration_lengths)(robot, sensing, "controller's robot")
@@ -111,6 +115,22 @@ class EncoderEstimator:
             if tension_time_constant > 0 else 1.0)
         self.codes: list[int] = []
         self.state = self._fresh_state()
+
+    @classmethod
+    def for_controller(cls, controller: Any, sensing: EncoderSensing, control_period: float, *,
+                       stretch_correction: bool = True,
+                       tension_time_constant: float | None = None) -> EncoderEstimator:
+        """The estimator a controller (a :class:`~cdpr.control.FeedbackLinearizationController`)
+        steps from, on its robot and winch mode, as :func:`~cdpr.sim.simulate` and the realtime
+        controller client both make it: under ``torque`` winches the counts are the drums' and
+        the lengths add the stretch of the commanded tensions low-passed with
+        ``tension_time_constant`` s (default :func:`stretch_time_constant` of the controller's
+        robot and ``kd``; ``ValueError`` unless a number >= 0)."""
+        tau = (stretch_time_constant(controller.robot, controller.kd) if tension_time_constant is None
+               else float(tension_time_constant))
+        if not (np.isfinite(tau) and tau >= 0):
+            raise ValueError(f"tension_time_constant must be a number of s >= 0; got {tension_time_constant!r}")
+        return cls(controller.robot, sensing, control_period, controller.winch_mode, stretch_correction, tau)
 
     def _fresh_state(self) -> EstimatorState:
         m = self.robot.dof

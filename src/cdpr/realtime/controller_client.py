@@ -77,7 +77,7 @@ from typing import Any, Callable
 import numpy as np
 
 from ..control.controller import FeedbackLinearizationController, pose_error
-from ..control.estimation import EncoderEstimator, stretch_time_constant
+from ..control.estimation import EncoderEstimator
 from ..messages import MeasuredState
 from ..sensing import EncoderSensing
 from ..sim.result import SimulationResult
@@ -202,14 +202,6 @@ class _Sent:
 
 
 
-def _estimator(controller: FeedbackLinearizationController, robot: Any, sensing: EncoderSensing,
-               control_period: float) -> EncoderEstimator:
-    """The estimator of a session, as :func:`~cdpr.sim.simulate` makes it: under ``torque``
-    winches the counts are the drums' (the cable paid out) and the lengths add the stretch of
-    the low-passed commanded tensions (docs/sensing.md, "Torque winches")."""
-    return EncoderEstimator(robot, sensing, control_period, controller.winch_mode, True,
-                            stretch_time_constant(robot, controller.kd))
-
 class ControllerClient:
     """Runs ``controller`` against the plant server at ``address`` (IPv4, port).
 
@@ -231,7 +223,7 @@ class ControllerClient:
         self.sensing_name = "pose" if sensing is None else "encoders"
         robot0 = controller.robot
         if sensing is not None:
-            est = _estimator(controller, robot0, sensing, config.control_period)
+            est = EncoderEstimator.for_controller(controller, sensing, config.control_period)
             home = est.params.home_lengths
             longest = longest_cable(robot0)
             res = self._resolution = float(sensing.length_resolution)
@@ -262,7 +254,7 @@ class ControllerClient:
 
     def _reset_session(self) -> None:
         self.estimator = None if self.sensing is None else \
-            _estimator(self.ctl, self.ctl.robot, self.sensing, self.config.control_period)
+            EncoderEstimator.for_controller(self.ctl, self.sensing, self.config.control_period)
         self.estimates: dict[int, _Estimate] = {}
         self.to_estimate: dict[int, EncoderState] = {}
         self.estimated_step = -1
@@ -306,7 +298,7 @@ class ControllerClient:
         x, v, _ = c.trajectory.evaluate(0.0)
         c.step(0.0, MeasuredState(x, np.zeros_like(v)))
         if self.sensing is not None:
-            est = _estimator(c, c.robot, self.sensing, self.config.control_period)
+            est = EncoderEstimator.for_controller(c, self.sensing, self.config.control_period)
             est.estimate(np.zeros(self.n, dtype=np.int64), x if self.sensing.pose_measurement else None)
             est.estimate(np.zeros(self.n, dtype=np.int64), None, periods=2)
         torque = c.winch_mode == "torque"

@@ -508,8 +508,7 @@ class PlantServer:
                          counters, st.pose, st.twist, cable_lengths_at(self._model, st.pose), tensions)
         sensor = self.sensor
         sensor.record(step, st.pose)
-        rest = self.plant.rest_lengths() if sensor.drums else None  # type: ignore[attr-defined]
-        counts = sensor.counts(st.pose, step, rest)  # torque winches: the drums' counts (docs/sensing.md)
+        counts = sensor.read(self.plant, st.pose, step)  # torque winches: the drums' counts (docs/sensing.md)
         arrived = sensor.arriving(step)
         if arrived is not None:
             self.measurement = (step - sensor.latency_steps, arrived)

@@ -16,7 +16,7 @@ import numpy as np
 
 from .._model import OPTIMAL, PLANT_ESCAPED, PLANT_NAN, robot_model
 from ..control.controller import FeedbackLinearizationController, pose_errors
-from ..control.estimation import EncoderEstimator, stretch_time_constant
+from ..control.estimation import EncoderEstimator
 from ..messages import MeasuredState
 from ..robot import CableRobot
 from ..sensing import EncoderSensing
@@ -242,13 +242,11 @@ def simulate(
     noise = np.broadcast_to(np.asarray(noise_std, dtype=float), (2 * m,))
     sense: _Sensing | None = None
     if sensing is not None:
-        tau = (stretch_time_constant(controller.robot, controller.kd) if tension_time_constant is None
-               else float(tension_time_constant))
-        if not (np.isfinite(tau) and tau >= 0):
-            raise ValueError(f"tension_time_constant must be a number of s >= 0; got {tension_time_constant!r}")
-        sense = _Sensing(EncoderSensor(robot, sensing, control_period, seed, plant.winch_mode),
-                         EncoderEstimator(controller.robot, sensing, control_period, plant.winch_mode,
-                                          stretch_correction, tau))
+        estimator = EncoderEstimator.for_controller(controller, sensing, control_period,
+                                                    stretch_correction=stretch_correction,
+                                                    tension_time_constant=tension_time_constant)
+        tau = estimator.tension_time_constant
+        sense = _Sensing(EncoderSensor(robot, sensing, control_period, seed, plant.winch_mode), estimator)
         meta["sensing"] = sensing.as_dict()
         if plant.winch_mode == "torque":  # how the drums' counts (the cable paid out) were taken
             meta["encoder_stretch"] = ({"correction": True, "tension_time_constant": tau} if stretch_correction
@@ -432,8 +430,7 @@ def _simulate_python(controller, plant: Plant, k0: int, steps: int, control_peri
         meas = true
         if sense is not None:
             sense.sensor.record(k, true.pose)
-            rest = plant.rest_lengths() if sense.sensor.drums else None  # type: ignore[attr-defined]
-            meas = sense.estimator.estimate(sense.sensor.counts(true.pose, k, rest), sense.sensor.arriving(k),
+            meas = sense.estimator.estimate(sense.sensor.read(plant, true.pose, k), sense.sensor.arriving(k),
                                             tensions=controller.previous_tensions)
             cols["est_pose"].append(meas.pose)
             cols["est_twist"].append(meas.twist)

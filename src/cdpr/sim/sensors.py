@@ -13,6 +13,7 @@ between them at a cable event, read the same numbers.
 from __future__ import annotations
 
 from collections import deque
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -116,6 +117,11 @@ class EncoderSensor:
                 raise ValueError("torque winches' encoders count the drums: the plant's rest lengths are needed")
             return quantised_counts(kernel_array(rest_lengths), self.home_lengths, self.resolution, noise)
         return encoder_counts_at(self.model, kernel_array(pose), self.home_lengths, self.resolution, noise)
+
+    def read(self, plant: Any, pose: NDArray[np.float64], k: int) -> NDArray[np.int64]:
+        """:meth:`counts` of ``plant`` at step ``k``, its platform at ``pose``: torque winches'
+        encoders count its drums (``plant.rest_lengths()``), the others the geometry of ``pose``."""
+        return self.counts(pose, k, plant.rest_lengths() if self.drums else None)
 
     def taken(self, k: int) -> bool:
         """Whether a pose measurement is taken at step ``k``."""
