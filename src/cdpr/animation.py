@@ -7,7 +7,10 @@ grey and dashed), the reference path and the path travelled so far, with the tim
 the position error written in a corner.  A cable over a swivelling pulley (docs/pulleys.md)
 is drawn from its anchor along the wheel to the exit point and on to the platform, the
 wheel (a thin dark circle, swivelled to the pose) and its swivel axis (behind the anchor)
-with it.  ``.mp4`` is encoded by the ffmpeg binary that
+with it.  A sagging cable (docs/sag.md) is drawn as the elastic catenary that pulls on the
+platform with the tension shown at the pose shown (:func:`cdpr.viewer.scene.sag_lengths`;
+the run's plant robot's cables where it is the sagging twin of the robot drawn), a massless
+one as the chord.  ``.mp4`` is encoded by the ffmpeg binary that
 the ``imageio-ffmpeg`` package ships (``pip install -e '.[viewer]'``); ``.gif`` by Pillow.
 The figure is drawn once and each frame draws only what moves over a copy of it.
 
@@ -154,6 +157,7 @@ def animate_result(result: "RunLog", path: str | Path, robot: "CableRobot | None
 
     from ._files import atomic_path
     from ._run_log import robot_of
+    from .viewer import scene
     from .viewer.scene import COLORMAP, cable_polylines, frame_edges, platform_box, pose_transform, pulley_drawing
 
     path = Path(path)
@@ -170,6 +174,8 @@ def animate_result(result: "RunLog", path: str | Path, robot: "CableRobot | None
         raise ValueError(f"size {width}x{height}: an .mp4 needs even numbers of pixels")
     writer = _writer(path, fps)
     robot = robot_of(result, robot)
+    # whose cables hang (mass, EA): the run's plant robot where it is the sagging twin of the one drawn
+    hung = scene.hanging_robot(robot, getattr(result, "plant_robot", None))
     times, idx = frame_times(result, fps, speed)
     if tensions == "actual" and len(result.time) > 1:
         # the plant's tensions of the first step are those before any command (zero): show the second
@@ -277,9 +283,12 @@ def animate_result(result: "RunLog", path: str | Path, robot: "CableRobot | None
         k = int(idx[frame])
         x = np.asarray(result.pose[k], dtype=float)
         drawn = pulley_drawing(robot, x)
-        lines = [c[:, :d] for c in cable_polylines(robot, x, drawn)]
         t = T[k]
         sl = slack_all[k]
+        if hung.has_sag:  # each sagging cable as the catenary that pulls with the tension shown
+            lines = [c[:, :d] for c in cable_polylines(hung, x, drawn, scene.sag_lengths(hung, x, t, sl))]
+        else:
+            lines = [c[:, :d] for c in cable_polylines(robot, x, drawn)]
         colors = [(_SLACK if sl[i] else cmap(norm(t[i]))[:3]) for i in range(robot.n_cables)]
         styles: list[Any] = [(0, (3, 3)) if sl[i] else "solid" for i in range(robot.n_cables)]
         if box is not None:

@@ -4,11 +4,14 @@ Everything here is in the base frame, lifted to 3-D (planar robots lie in the pl
 ``z = 0``), so one drawing serves every motion pattern:
 
 * :func:`cable_segments`: each cable's free segment, from its platform attachment to its
-  anchor, or to the exit point of its pulley; :func:`pulley_drawing`: the pulleys' wheels,
+  anchor, or to the exit point of its pulley (the chord); :func:`cable_shapes` the free
+  parts as drawn, a sagging cable's as its catenary (:func:`catenary_polyline`, from the
+  unstrained lengths :func:`sag_lengths` finds for its tensions); :func:`pulley_drawing`: the pulleys' wheels,
   the cable wrapped on them (from the anchor to the exit point) and their swivel axes
   (docs/pulleys.md); :func:`wrap_segments` the wrapped parts as segments;
 * :func:`tension_colors`: a colour per cable on a colour map between the tension limits,
-  slack cables grey; :func:`dash_segments` splits slack cables into dashes;
+  slack cables grey; :func:`dash_segments` splits slack cables into dashes
+  (:func:`dash_polylines` along a polyline);
 * :func:`stiffness_ellipsoid`: the ellipsoid of ``sym(K)`` at the platform with its
   smallest axis and the LBSC bound (see the function for what is drawn for each pattern);
 * :func:`frame_edges`, :func:`platform_box`, :func:`pose_transform`, :func:`path_points`;
@@ -16,7 +19,10 @@ Everything here is in the base frame, lifted to 3-D (planar robots lie in the pl
 
 A cable over a pulley is drawn as the issue's model has it: from the anchor A along the
 wheel by the wrap angle to the exit point C, then straight to the attachment point B; a
-cable without a pulley straight from its anchor to B.
+cable without a pulley straight from its anchor to B.  A cable with mass (docs/sag.md) is
+drawn as the elastic catenary it hangs in (:data:`SAG_POINTS` points from B to A) where its
+unstrained length at the frame is known; a massless cable stays the chord, exactly as
+before (a robot without sag is drawn byte for byte as it was).
 
 The server (:mod:`cdpr.viewer.server`) only sends these arrays to the browser.
 """
@@ -29,7 +35,10 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.spatial.transform import Rotation
 
+from .._catenary_kernels import CAT_BELOW_MIN, CAT_OK, solve_unstrained_length
 from .._spatial import lift_rotations, lift_vectors
+from ..catenary import shape as catenary_shape
+from ..catenary import solve as solve_catenary
 from ..dynamics import gravity_term
 from ..kinematics import cable_geometry
 from ..pulleys import geometry_of, robot_pulleys
@@ -43,6 +52,7 @@ __all__ = [
     "srgb_to_linear", "static_wrench", "stiffness_ellipsoid", "tension_colors", "vertex_colors", "workspace_points",
     "HOLDS_COLOR", "FAILS_COLOR", "PulleyDrawing", "pulley_drawing", "wrap_segments", "cable_polylines",
     "WHEEL_POINTS", "ARC_POINTS_PER_TURN", "AXIS_RADII", "wheel_segments",
+    "SAG_POINTS", "cable_shapes", "catenary_polyline", "dash_polylines", "hanging_robot", "sag_lengths",
 ]
 
 #: matplotlib colour map of the tensions, from the lower limit (dark blue) to the upper (dark red)
@@ -218,19 +228,148 @@ def cable_segments(robot: CableRobot, pose: Pose | ArrayLike,
     return np.stack([start, end], axis=1)
 
 
-def cable_polylines(robot: CableRobot, pose: Pose | ArrayLike,
-                    pulleys: PulleyDrawing | None = None) -> list[NDArray[np.float64]]:
+def cable_polylines(robot: CableRobot, pose: Pose | ArrayLike, pulleys: PulleyDrawing | None = None,
+                    unstrained_lengths: ArrayLike | None = None) -> list[NDArray[np.float64]]:
     """Each cable as one polyline (P_i, 3), m, from its attachment point B to its anchor A:
     ``[B, A]``, or over a pulley ``[B, C, ..., A]`` (the free segment, then the wrap arc
-    from the exit point back to the anchor).  ``pulleys`` and errors as
-    :func:`cable_segments`."""
+    from the exit point back to the anchor).  ``unstrained_lengths`` (n,) m, for a robot
+    with sagging cables: each sagging cable with a finite length is its catenary
+    (:func:`cable_shapes`; NaN, a straight cable, or None: the chord).  ``pulleys`` and
+    errors as :func:`cable_segments`."""
     if robot.has_pulleys and pulleys is None:
         pulleys = pulley_drawing(robot, pose)
     segs = cable_segments(robot, pose, pulleys)
-    lines = [s.copy() for s in segs]
+    if unstrained_lengths is not None and robot.has_sag:
+        lines = cable_shapes(robot, pose, unstrained_lengths, segs)
+    else:
+        lines = [s.copy() for s in segs]
     if pulleys is not None:
         for k, i in enumerate(pulleys.cables):
             lines[int(i)] = np.concatenate([segs[i, :1], pulleys.arcs[k][::-1]])
+    return lines
+
+
+#: points of a sagging cable's drawn catenary, its ends included (24 segments, one point at
+#: the middle of the unstrained length): a chord of a parabola of sag f over 1/24 of the
+#: span departs from it by f / 24^2 = 0.17 % of f, below a pixel for any sag a picture shows
+SAG_POINTS = 25
+
+
+def _sag_frame(robot: CableRobot, pose: Pose | ArrayLike
+               ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """``(B (n, 3), A (n, 3), up (3,))``: attachment points and anchors lifted to 3-D and the
+    unit vector against gravity (docs/sag.md: the catenary's vertical)."""
+    B = lift_vectors(_attachment_points(robot, pose))
+    A = lift_vectors(np.asarray(robot.anchors, dtype=np.float64))
+    g = np.zeros(3) if robot.gravity is None else lift_vectors(np.asarray(robot.gravity, dtype=np.float64))
+    norm = float(np.linalg.norm(g))
+    up = -g / norm if norm > 0 else np.array([0.0, 1.0, 0.0] if robot.motion.dim == 2 else [0.0, 0.0, 1.0])
+    return B, A, up
+
+
+def _span(A: NDArray[np.float64], B: NDArray[np.float64], up: NDArray[np.float64]
+          ) -> tuple[float, float, NDArray[np.float64]]:
+    """``(lh, h, e_h)``: the horizontal span (m) from B to A, the rise of A above B (m) and
+    the horizontal unit vector from B toward A (zero for a vertical cable)."""
+    d = A - B
+    h = float(d @ up)
+    e = d - h * up
+    lh = float(np.linalg.norm(e))
+    return lh, h, (e / lh if lh > 0 else np.zeros(3))
+
+
+def catenary_polyline(anchor: ArrayLike, attachment: ArrayLike, up: ArrayLike, unstrained_length: float,
+                      weight: float, EA: float, points: int = SAG_POINTS) -> NDArray[np.float64]:
+    """The elastic catenary (docs/sag.md) from the attachment point B (first row) to the anchor
+    A (last row) as ``points`` (>= 2) points (points, 3), m: the points at equal steps of the
+    unstrained coordinate s, ``B + x(s) e_h + z(s) up`` with ``x, z`` of
+    :func:`cdpr.catenary.shape` at the end forces :func:`cdpr.catenary.solve` finds for the
+    span and rise of A from B.  ``anchor``, ``attachment`` (3,) m, ``up`` (3,) the unit vector
+    against gravity, ``unstrained_length`` L0 (m, > 0), ``weight`` w (N per unstrained m),
+    ``EA`` (N).  The first and last rows are B and A exactly (the solve's end lands on A to its
+    tolerance, 1e-12 of the span).  ``ValueError`` where the catenary cannot be solved."""
+    A = np.asarray(anchor, dtype=np.float64)
+    B = np.asarray(attachment, dtype=np.float64)
+    u = np.asarray(up, dtype=np.float64)
+    if int(points) < 2:
+        raise ValueError(f"points {points!r}: a polyline needs at least 2")
+    lh, h, e = _span(A, B, u)
+    sol = solve_catenary(lh, h, float(unstrained_length), float(weight), float(EA))
+    if not (sol.success and np.isfinite(sol.H) and np.isfinite(sol.V)):
+        raise ValueError(f"the catenary of unstrained length {unstrained_length:g} m over span {lh:g} m, rise "
+                         f"{h:g} m could not be solved (status {sol.status})")
+    sxz = catenary_shape(sol.H, sol.V, float(unstrained_length), float(weight), float(EA), int(points))
+    out = B[None, :] + sxz[:, 1:2] * e[None, :] + sxz[:, 2:3] * u[None, :]
+    out[0], out[-1] = B, A
+    return np.asarray(out, dtype=np.float64)
+
+
+def sag_lengths(robot: CableRobot, pose: Pose | ArrayLike, tensions: ArrayLike | None,
+                slack: ArrayLike | None = None) -> NDArray[np.float64]:
+    """The unstrained lengths (n,) m a drawing gives the sagging cables from their tension
+    magnitudes at the attachment points (N, as the tension methods return them and as a
+    simulation logs the plant's): each sagging cable's taut-branch length
+    (:func:`cdpr.statics.unstrained_lengths`'s), the catenary that pulls on the platform with
+    that tension at ``pose``; a tension below the least its weight allows there: the length
+    of that least tension (the most a catenary of that span can sag on its taut branch).
+    NaN (drawn as the chord) for a straight cable, a slack one (``slack``, default
+    :func:`is_slack`: no tension, no length to draw: a plant's cable with no rest length, a
+    broken one), a tension that is not finite, or one whose length cannot be found;
+    ``tensions`` None: all NaN.
+
+    A simulation does not log its rest lengths: from a run's tensions this is the plant's
+    own catenary wherever its cable is on the taut branch (every taut cable; a cable paid
+    out so far that its tension rises again as it hangs lower would be drawn on the taut
+    branch of that tension, sagging less than it does)."""
+    n = robot.n_cables
+    out = np.full(n, np.nan)
+    if tensions is None or not robot.has_sag:
+        return out
+    t = np.asarray(tensions, dtype=np.float64)
+    finite = np.isfinite(t)
+    sl = is_slack(robot, np.where(finite, t, 0.0)) if slack is None else np.asarray(slack, dtype=bool)
+    sl = sl | ~finite
+    B, A, up = _sag_frame(robot, pose)
+    w, EA = robot.cable_weights, robot.axial_rigidity
+    for i in np.flatnonzero((robot.cable_mass_per_length > 0.0) & (w > 0.0) & ~sl):
+        lh, h, _ = _span(A[i], B[i], up)
+        L0, _, _, st, tmin = solve_unstrained_length(lh, h, float(t[i]), float(w[i]), float(EA[i]))
+        if st == CAT_BELOW_MIN and np.isfinite(tmin):
+            L0, _, _, st, _ = solve_unstrained_length(lh, h, float(tmin) * (1.0 + 1e-9), float(w[i]), float(EA[i]))
+        if st == CAT_OK and np.isfinite(L0) and L0 > 0:
+            out[i] = L0
+    return out
+
+
+def cable_shapes(robot: CableRobot, pose: Pose | ArrayLike, unstrained_lengths: ArrayLike | None,
+                 segments: NDArray[np.float64] | None = None, points: int = SAG_POINTS
+                 ) -> list[NDArray[np.float64]]:
+    """Each cable's free part as drawn, a polyline (P_i, 3), m, from its attachment point B to
+    its anchor (or its pulley's exit point): a sagging cable (``mass_per_length > 0`` and a
+    weight) with a finite positive length in ``unstrained_lengths`` (n,) m is its catenary
+    (:func:`catenary_polyline`, ``points`` points); every other cable (massless, a NaN
+    length, or ``unstrained_lengths`` None) its chord ``[B, A]`` (2 points, the rows of
+    :func:`cable_segments`, which ``segments`` gives when the caller has them).  A catenary
+    that cannot be solved is drawn as the chord."""
+    segs = cable_segments(robot, pose) if segments is None else segments
+    lines = [s.copy() for s in segs]
+    if unstrained_lengths is None or not robot.has_sag:
+        return lines
+    L0 = np.asarray(unstrained_lengths, dtype=np.float64)
+    if L0.shape != (robot.n_cables,):
+        raise ValueError(f"unstrained_lengths: expected {robot.n_cables} lengths (m), one per cable; got shape "
+                         f"{L0.shape}")
+    B, A, up = _sag_frame(robot, pose)
+    w, EA = robot.cable_weights, robot.axial_rigidity
+    for i in np.flatnonzero(robot.cable_mass_per_length > 0.0):
+        if not (w[i] > 0.0 and np.isfinite(L0[i]) and L0[i] > 0.0):
+            continue
+        try:
+            line = catenary_polyline(A[i], B[i], up, float(L0[i]), float(w[i]), float(EA[i]), points)
+        except ValueError:
+            continue
+        line[0], line[-1] = segs[i, 0], segs[i, 1]
+        lines[int(i)] = line
     return lines
 
 
@@ -283,6 +422,41 @@ def dash_segments(segments: ArrayLike, colors: ArrayLike, dashed: ArrayLike, das
                           axis=1)
         out_s.append(pieces)
         out_c.append(np.tile(c, (k, 2, 1)))
+    return np.concatenate(out_s), np.concatenate(out_c).astype(np.uint8)
+
+
+def dash_polylines(lines: list[NDArray[np.float64]] | tuple[NDArray[np.float64], ...], colors: ArrayLike,
+                   dashed: ArrayLike, dash: float) -> tuple[NDArray[np.float64], NDArray[np.uint8]]:
+    """Polylines (each (P_i, 3), m) as segments (k, 2, 3) and their colours (k, 2, 3): the
+    consecutive points of each, the ``dashed`` ones cut into dashes along their length
+    (``colors`` (n, 3) uint8, one per polyline).  A dashed polyline of length ``L`` gets
+    ``k = max(1, int(L / (2 dash)))`` dashes of length ``L / (2k - 1)`` with gaps of that
+    length, measured along it (a 2-point polyline is dashed as :func:`dash_segments` dashes
+    its segment)."""
+    col = np.asarray(colors, dtype=np.uint8)
+    dashed = np.asarray(dashed, dtype=bool)
+    out_s: list[NDArray[np.float64]] = []
+    out_c: list[NDArray[np.uint8]] = []
+    for line, c, d in zip(lines, col, dashed):
+        pts = np.asarray(line, dtype=np.float64)
+        if not d:
+            out_s.append(np.stack([pts[:-1], pts[1:]], axis=1))
+            out_c.append(np.tile(c, (len(pts) - 1, 2, 1)))
+            continue
+        arc = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(pts, axis=0), axis=1))])
+        total = float(arc[-1])
+        k = max(1, int(total / (2 * dash)))
+        piece = total / (2 * k - 1)
+
+        def at(s: float) -> NDArray[np.float64]:
+            return np.array([np.interp(s, arc, pts[:, j]) for j in range(3)])
+
+        for j in range(k):
+            a, b = 2 * j * piece, min((2 * j + 1) * piece, total)
+            inner = pts[(arc > a) & (arc < b)]
+            chain = np.vstack([at(a)[None], inner, at(b)[None]])
+            out_s.append(np.stack([chain[:-1], chain[1:]], axis=1))
+            out_c.append(np.tile(c, (len(chain) - 1, 2, 1)))
     return np.concatenate(out_s), np.concatenate(out_c).astype(np.uint8)
 
 
@@ -532,9 +706,13 @@ def workspace_points(robot: CableRobot, positions: ArrayLike, values: ArrayLike,
 
 @dataclass(frozen=True)
 class RobotScene:
-    """Everything drawn for one pose: the cables' free segments (n, 2, 3) and their colours
-    (n, 3), which are slack (n,), the platform's position (3,) and quaternion (4,), the
-    ellipsoid, and the pulleys (their wheels and the cables wrapped on them; None without)."""
+    """Everything drawn for one pose: the cables' free segments (n, 2, 3) (the chords) and
+    their colours (n, 3), which are slack (n,), the platform's position (3,) and quaternion
+    (4,), the ellipsoid, and the pulleys (their wheels and the cables wrapped on them; None
+    without).  For a robot with sagging cables (``robot.has_sag``): ``shapes``, each cable's
+    free part as drawn (:func:`cable_shapes`: a sagging cable's catenary, the others' chord),
+    and ``unstrained_lengths`` (n,) m those catenaries were drawn with (NaN: drawn as the
+    chord); both None for a robot without sag, which is drawn by its chords."""
 
     cables: NDArray[np.float64]
     colors: NDArray[np.uint8]
@@ -543,10 +721,26 @@ class RobotScene:
     wxyz: NDArray[np.float64]
     ellipsoid: Ellipsoid | None
     pulleys: PulleyDrawing | None = None
+    shapes: tuple[NDArray[np.float64], ...] | None = None
+    unstrained_lengths: NDArray[np.float64] | None = None
+
+
+def hanging_robot(robot: CableRobot, plant_robot: CableRobot | None) -> CableRobot:
+    """The robot whose cables a run's drawing hangs (their mass and EA): a run's plant robot
+    (``SimulationResult.plant_robot``, the real robot a controller's straight twin drove)
+    where it has sagging cables and the very anchors and attachment points of ``robot`` (the
+    one drawn), else ``robot``."""
+    if (plant_robot is None or not plant_robot.has_sag or plant_robot.n_cables != robot.n_cables
+            or plant_robot.motion.name != robot.motion.name):
+        return robot
+    same = (np.array_equal(plant_robot.anchors, robot.anchors)
+            and np.array_equal(plant_robot.attachments, robot.attachments))
+    return plant_robot if same else robot
 
 
 def robot_scene(robot: CableRobot, pose: Pose | ArrayLike, tensions: ArrayLike | None, *, scale: float,
-                slack: ArrayLike | None = None, sigma_min: float | None = None) -> RobotScene:
+                slack: ArrayLike | None = None, sigma_min: float | None = None,
+                unstrained_lengths: ArrayLike | None = None, cable_robot: CableRobot | None = None) -> RobotScene:
     """The scene at ``pose`` with ``tensions`` (None: no solution, cables grey, no ellipsoid).
 
     ``slack`` (n,) overrides :func:`is_slack` (a simulation's plant knows which cables went
@@ -554,14 +748,32 @@ def robot_scene(robot: CableRobot, pose: Pose | ArrayLike, tensions: ArrayLike |
     library's ``sym(K)`` (:func:`cdpr.stiffness`, every cable taut, as ``cdpr info`` and the
     tension methods count it) unless the plant said which cables were slack (``slack``
     given), whose stiffness it then leaves out.
+
+    A robot with sagging cables draws each as its catenary (``shapes``): of
+    ``unstrained_lengths`` (n,) m when given (a tension method's
+    ``TensionResult.unstrained_lengths``; NaN: the chord), else of the lengths
+    :func:`sag_lengths` finds for ``tensions`` at ``pose`` (none without tensions: chords).
+    ``cable_robot``: the robot whose cables' mass and EA hang them (:func:`hanging_robot`:
+    a run's plant robot), default ``robot``.
     """
+    hung = robot if cable_robot is None else cable_robot
     pulleys = pulley_drawing(robot, pose)
     segs = cable_segments(robot, pose, pulleys)
     position, wxyz = pose_transform(robot, pose)
+    shapes: tuple[NDArray[np.float64], ...] | None = None
+    lengths: NDArray[np.float64] | None = None
     if tensions is None:
         sl = np.ones(robot.n_cables, dtype=bool)
-        return RobotScene(segs, tension_colors(robot, None), sl, position, wxyz, None, pulleys)
+        if hung.has_sag:
+            lengths = (np.full(robot.n_cables, np.nan) if unstrained_lengths is None
+                       else np.array(unstrained_lengths, dtype=np.float64))
+            shapes = tuple(cable_shapes(hung, pose, lengths, segs))
+        return RobotScene(segs, tension_colors(robot, None), sl, position, wxyz, None, pulleys, shapes, lengths)
     t = np.asarray(tensions, dtype=float)
     sl = is_slack(robot, t) if slack is None else np.asarray(slack, dtype=bool)
     ell = stiffness_ellipsoid(robot, pose, t, scale, sigma_min, slack=None if slack is None else sl)
-    return RobotScene(segs, tension_colors(robot, t, sl), sl, position, wxyz, ell, pulleys)
+    if hung.has_sag:
+        lengths = (sag_lengths(hung, pose, t, sl) if unstrained_lengths is None
+                   else np.array(unstrained_lengths, dtype=np.float64))
+        shapes = tuple(cable_shapes(hung, pose, lengths, segs))
+    return RobotScene(segs, tension_colors(robot, t, sl), sl, position, wxyz, ell, pulleys, shapes, lengths)

@@ -2,7 +2,8 @@
 
 :class:`Viewer` draws a :class:`~cdpr.viewer.sources.ViewSource`: the frame, anchors,
 platform, cables coloured by tension (slack ones grey and dashed), the pulleys' wheels
-swivelled to the pose with the cable wrapped on them (docs/pulleys.md), the stiffness
+swivelled to the pose with the cable wrapped on them (docs/pulleys.md), a sagging cable as
+its catenary (docs/sag.md, docs/viewer.md: sent as the polyline's segments), the stiffness
 ellipsoid of ``sym(K)`` with its smallest axis and the LBSC bound (a sphere drawn as
 three great circles), and beside the scene a colour bar and a table of the tensions.
 
@@ -181,6 +182,8 @@ class Viewer:
         self._lock = threading.RLock()
         self._closed = threading.Event()
         self._size = sc.frame_size(self.robot)
+        #: whose cables hang in the drawing: a run's plant robot with sagging cables (its real robot)
+        self._hung = sc.hanging_robot(self.robot, getattr(source.result, "plant_robot", None))
         with contextlib.redirect_stdout(sys.stdout if verbose else io.StringIO()):  # viser's banner
             self.server = viser.ViserServer(host=host, port=port, verbose=verbose, label="cdpr viewer")
         if port and self.server.get_port() != port:  # viser moves on to the next port when one is taken
@@ -428,6 +431,7 @@ class Viewer:
             t0 = time.perf_counter()
             x = self.pose()
             slack = None
+            lengths = None
             extra = ""
             if self.result_mode:
                 res = self.source.result
@@ -445,9 +449,12 @@ class Viewer:
             else:
                 t = self._solve(x)
                 self.tension_label = f"the tensions of {self.method.value} for the static wrench"
+                if t is not None and self.solution is not None:
+                    lengths = self.solution.unstrained_lengths  # a sagging robot's: the method's own
             try:
                 state = sc.robot_scene(self.robot, x, t, scale=self._scale, slack=slack,
-                                       sigma_min=self.sigma_min() or None)
+                                       sigma_min=self.sigma_min() or None, unstrained_lengths=lengths,
+                                       cable_robot=self._hung)
             except ValueError as exc:
                 self._message = str(exc).splitlines()[0]
                 self._status_md.content = f"**{html.escape(self._message)}**"
@@ -462,7 +469,10 @@ class Viewer:
             return dt
 
     def _draw(self, state: sc.RobotScene) -> None:
-        segs, cols = sc.dash_segments(state.cables, state.colors, state.slack, self._cable_dash)
+        if state.shapes is None:  # straight cables: their chords
+            segs, cols = sc.dash_segments(state.cables, state.colors, state.slack, self._cable_dash)
+        else:  # a robot with sagging cables: each cable's polyline (a catenary's, or a chord's 2 points)
+            segs, cols = sc.dash_polylines(state.shapes, state.colors, state.slack, self._cable_dash)
         self._cables.points = segs.astype(np.float32)
         self._cables.colors = sc.vertex_colors(cols)
         if state.pulleys is not None and self._wheels is not None:
