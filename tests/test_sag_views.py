@@ -383,3 +383,16 @@ def test_the_viewer_plays_a_sagging_run(steel_run, tmp_path):
         assert all(len(line) == sc.SAG_POINTS for line in state.shapes)
     finally:
         v.close()
+
+
+def test_the_sliders_reach_cogiros_home_below_its_nearly_level_anchors():
+    """CoGiRo's anchors differ in height by 3 cm over a 19 m frame: that side is flat, opened
+    downward, so the home pose (z = 2 m) is within the sliders and the viewer starts there."""
+    from cdpr.viewer.server import slider_box
+
+    for name in ("cogiro", "cogiro_steel"):
+        r = cdpr.models.load(name)
+        lo, hi = slider_box(r)
+        assert lo[2] < r.home()[2] < hi[2] == r.anchors[:, 2].max()
+        np.testing.assert_allclose(lo[2], r.anchors[:, 2].min() - 0.5 * sc.frame_size(r))
+        np.testing.assert_allclose(lo[:2], r.anchors[:, :2].min(axis=0))

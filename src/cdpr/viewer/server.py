@@ -71,12 +71,17 @@ def check_port_free(host: str, port: int) -> None:
             raise ValueError(f"cannot listen on {host}:{port} ({exc.strerror or exc})") from None
 
 
+#: a side of the anchors' box thinner than this fraction of the frame's size is flat (:func:`slider_box`)
+FLAT_FRACTION = 0.01
+
+
 def slider_box(robot: CableRobot) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """The range (lower, upper corner, m) of the position sliders: the robot's
     ``workspace_box``, else the anchors' bounding box; a side of the anchors' box that is
-    flat (all anchors at one height) is opened by half the frame's size, along gravity only
-    when gravity acts along it (a suspended robot hangs below its anchors).  Along gravity,
-    the range never goes above the highest anchor."""
+    flat (all anchors at one height, to 1 % of the frame's size: CoGiRo's differ by 3 cm over
+    a 19 m frame) is opened by half the frame's size, along gravity only when gravity acts
+    along it (a suspended robot hangs below its anchors).  Along gravity, the range never
+    goes above the highest anchor."""
     a = robot.anchors
     size = sc.frame_size(robot)
     g = np.zeros(robot.motion.dim) if robot.gravity is None else np.asarray(robot.gravity, dtype=float)
@@ -84,7 +89,7 @@ def slider_box(robot: CableRobot) -> tuple[NDArray[np.float64], NDArray[np.float
         lo, hi = (np.array(v, dtype=float) for v in robot.workspace_box)
     else:
         lo, hi = a.min(axis=0).astype(float), a.max(axis=0).astype(float)
-        for i in np.flatnonzero(hi - lo < 1e-9):
+        for i in np.flatnonzero(hi - lo < FLAT_FRACTION * size):
             lo[i] -= 0.5 * size if g[i] <= 0 else 0.0
             hi[i] += 0.5 * size if g[i] >= 0 else 0.0
     down, up = g < 0, g > 0  # gravity along -axis: the anchors are the top; along +axis: the bottom
