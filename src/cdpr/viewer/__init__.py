@@ -3,8 +3,8 @@
 ``cdpr view ROBOT|MODEL|CASE|RESULT_DIR`` serves it; ``pip install -e '.[viewer]'``
 brings viser.  The parts:
 
-* :mod:`cdpr.viewer.scene`: what is drawn, pure NumPy (cable segments, the pulleys' wheels
-  and the cable wrapped on them, colours by
+* :mod:`cdpr.viewer.scene`: what is drawn, pure NumPy (cable segments, a sagging cable's
+  catenary, the pulleys' wheels and the cable wrapped on them, colours by
   tension, the stiffness ellipsoid of ``sym(K)`` and the LBSC bound); no server;
 * :mod:`cdpr.viewer.sources`: what the command is pointed at (robot, model, case, result);
 * :mod:`cdpr.viewer.server`: :class:`Viewer`, the viser scene and its controls;
