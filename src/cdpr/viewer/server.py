@@ -2,7 +2,8 @@
 
 :class:`Viewer` draws a :class:`~cdpr.viewer.sources.ViewSource`: the frame, anchors,
 platform, cables coloured by tension (slack ones grey and dashed), the pulleys' wheels
-swivelled to the pose with the cable wrapped on them (docs/pulleys.md), the stiffness
+swivelled to the pose with the cable wrapped on them (docs/pulleys.md), a sagging cable as
+its catenary (docs/sag.md, docs/viewer.md: sent as the polyline's segments), the stiffness
 ellipsoid of ``sym(K)`` with its smallest axis and the LBSC bound (a sphere drawn as
 three great circles), and beside the scene a colour bar and a table of the tensions.
 
@@ -70,12 +71,17 @@ def check_port_free(host: str, port: int) -> None:
             raise ValueError(f"cannot listen on {host}:{port} ({exc.strerror or exc})") from None
 
 
+#: a side of the anchors' box thinner than this fraction of the frame's size is flat (:func:`slider_box`)
+FLAT_FRACTION = 0.01
+
+
 def slider_box(robot: CableRobot) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """The range (lower, upper corner, m) of the position sliders: the robot's
     ``workspace_box``, else the anchors' bounding box; a side of the anchors' box that is
-    flat (all anchors at one height) is opened by half the frame's size, along gravity only
-    when gravity acts along it (a suspended robot hangs below its anchors).  Along gravity,
-    the range never goes above the highest anchor."""
+    flat (all anchors at one height, to 1 % of the frame's size: CoGiRo's differ by 3 cm over
+    a 19 m frame) is opened by half the frame's size, along gravity only when gravity acts
+    along it (a suspended robot hangs below its anchors).  Along gravity, the range never
+    goes above the highest anchor."""
     a = robot.anchors
     size = sc.frame_size(robot)
     g = np.zeros(robot.motion.dim) if robot.gravity is None else np.asarray(robot.gravity, dtype=float)
@@ -83,7 +89,7 @@ def slider_box(robot: CableRobot) -> tuple[NDArray[np.float64], NDArray[np.float
         lo, hi = (np.array(v, dtype=float) for v in robot.workspace_box)
     else:
         lo, hi = a.min(axis=0).astype(float), a.max(axis=0).astype(float)
-        for i in np.flatnonzero(hi - lo < 1e-9):
+        for i in np.flatnonzero(hi - lo < FLAT_FRACTION * size):
             lo[i] -= 0.5 * size if g[i] <= 0 else 0.0
             hi[i] += 0.5 * size if g[i] >= 0 else 0.0
     down, up = g < 0, g > 0  # gravity along -axis: the anchors are the top; along +axis: the bottom
@@ -181,6 +187,8 @@ class Viewer:
         self._lock = threading.RLock()
         self._closed = threading.Event()
         self._size = sc.frame_size(self.robot)
+        #: whose cables hang in the drawing: a run's plant robot with sagging cables (its real robot)
+        self._hung = sc.hanging_robot(self.robot, getattr(source.result, "plant_robot", None))
         with contextlib.redirect_stdout(sys.stdout if verbose else io.StringIO()):  # viser's banner
             self.server = viser.ViserServer(host=host, port=port, verbose=verbose, label="cdpr viewer")
         if port and self.server.get_port() != port:  # viser moves on to the next port when one is taken
@@ -428,6 +436,7 @@ class Viewer:
             t0 = time.perf_counter()
             x = self.pose()
             slack = None
+            lengths = None
             extra = ""
             if self.result_mode:
                 res = self.source.result
@@ -445,9 +454,12 @@ class Viewer:
             else:
                 t = self._solve(x)
                 self.tension_label = f"the tensions of {self.method.value} for the static wrench"
+                if t is not None and self.solution is not None:
+                    lengths = self.solution.unstrained_lengths  # a sagging robot's: the method's own
             try:
                 state = sc.robot_scene(self.robot, x, t, scale=self._scale, slack=slack,
-                                       sigma_min=self.sigma_min() or None)
+                                       sigma_min=self.sigma_min() or None, unstrained_lengths=lengths,
+                                       cable_robot=self._hung)
             except ValueError as exc:
                 self._message = str(exc).splitlines()[0]
                 self._status_md.content = f"**{html.escape(self._message)}**"
@@ -462,7 +474,10 @@ class Viewer:
             return dt
 
     def _draw(self, state: sc.RobotScene) -> None:
-        segs, cols = sc.dash_segments(state.cables, state.colors, state.slack, self._cable_dash)
+        if state.shapes is None:  # straight cables: their chords
+            segs, cols = sc.dash_segments(state.cables, state.colors, state.slack, self._cable_dash)
+        else:  # a robot with sagging cables: each cable's polyline (a catenary's, or a chord's 2 points)
+            segs, cols = sc.dash_polylines(state.shapes, state.colors, state.slack, self._cable_dash)
         self._cables.points = segs.astype(np.float32)
         self._cables.colors = sc.vertex_colors(cols)
         if state.pulleys is not None and self._wheels is not None:
