@@ -6,13 +6,16 @@ from __future__ import annotations
 
 import math
 
+import mujoco
 import numpy as np
 import pytest
 
 import cdpr
-from cdpr.messages import Command
+from cdpr.messages import Command, MeasuredState
 from cdpr.sim import SinusoidDisturbance, make_plant
 from cdpr.sim.plant import Plant
+from cdpr.winches import coulomb_speed, motor_torque
+from conftest import random_pose, random_robot
 
 POSE = np.array([0.5, 0.5, 0.0])
 
@@ -105,3 +108,73 @@ def test_disturbance_block_after_a_reset_and_a_jump():
     np.testing.assert_array_equal(again, run(make_plant("mujoco", robot, "length", 1e-4, dist), 30))
     later = run(used, 20, t0=0.0573)
     np.testing.assert_array_equal(later, run(make_plant("mujoco", robot, "length", 1e-4, dist), 20, t0=0.0573))
+
+
+@pytest.mark.parametrize("motion", ["2T", "1R2T", "3T"])
+@pytest.mark.parametrize("mode", ["force", "length"])
+def test_a_period_without_disturbance_is_its_steps_one_by_one(motion, mode):
+    """A period without a disturbance is one ``mj_step`` call with ``nstep``: on seeded robots it
+    moves the platform exactly as one Python call per MuJoCo step with the command in ``ctrl``
+    does (a cable broken halfway: slack from then on), and the plant's state and tensions are
+    MuJoCo's, as fresh float64 arrays of the kind ``MeasuredState`` makes."""
+    rng = np.random.default_rng(221)
+    robot = random_robot(rng, motion, cdpr.robot.MOTION_PATTERNS[motion].dof + 2)
+    x0 = random_pose(rng, robot)
+    plant = make_plant("mujoco", robot, mode, 1e-4)
+    ref = make_plant("mujoco", robot, mode, 1e-4)  # stepped here, one Python call per step
+    plant.reset(x0)
+    ref.reset(x0)
+    t = rng.uniform(robot.tension_min + 5.0, robot.tension_min + 20.0)
+    lengths = robot.cable_lengths(x0)
+    values = t if mode == "force" else lengths - t / robot.cable_stiffness
+    command = Command(t, None if mode == "force" else values, mode)
+    ref_ctrl = values.copy()
+    dof = robot.dof
+    for k in range(40):
+        if k == 20:
+            plant.fail_cable(0, "cable_break")
+            ref_ctrl[0] = 0.0 if mode == "force" else plant.slack_rest_length
+        state = plant.state()
+        assert type(state) is MeasuredState
+        for got, want in ((state.pose, ref.data.qpos[:dof]), (state.twist, ref.data.qvel[:dof])):
+            assert got.dtype == np.float64 and got.flags.c_contiguous and got.flags.writeable
+            assert not np.shares_memory(got, plant.data.qpos) and not np.shares_memory(got, plant.data.qvel)
+            np.testing.assert_allclose(got, want, rtol=0, atol=1e-12)
+        mujoco.mj_forward(ref.model, ref.data)
+        force = ref.data.actuator_force
+        want = np.maximum(-force if mode == "length" else force, 0.0)
+        np.testing.assert_allclose(plant.cable_tensions(), want, rtol=0, atol=1e-9)
+        plant.advance(1e-3, command)
+        ref.data.ctrl[:] = ref_ctrl
+        for _ in range(10):
+            mujoco.mj_step(ref.model, ref.data)
+    assert np.abs(plant.state().pose - x0).max() > 1e-4  # the platform moved
+    np.testing.assert_allclose(plant.state().pose, ref.data.qpos[:dof], rtol=0, atol=1e-12)
+    np.testing.assert_allclose(plant.state().twist, ref.data.qvel[:dof], rtol=0, atol=1e-12)
+    np.testing.assert_allclose(plant.cable_tensions()[0], 0.0, atol=0)  # the broken cable
+
+
+def test_reel_forces_are_the_winch_definitions():
+    """The torque winches' passive-force callback (one compiled call) adds to ``qfrc_passive``
+    ``(G / r) (motor_torque(tau, omega) - tau_c tanh(omega / omega_s))`` on each reel, the
+    definitions of cdpr.winches, at random torque commands and reel speeds (saturated and
+    speed-limited ones among them), and leaves the other coordinates alone."""
+    robot = cdpr.models.load("paper_planar_winches")
+    plant = make_plant("mujoco", robot, "torque", 1e-4)
+    plant.reset(POSE)
+    m, d = plant.model, plant.data
+    n, first = robot.n_cables, m.nv - robot.n_cables
+    r, G, tc, tmax, wmax = (robot.winches[:, j] for j in (0, 1, 4, 5, 6))
+    rng = np.random.default_rng(2222)
+    for _ in range(50):
+        omega = rng.uniform(-1.3, 1.3, n) * wmax  # beyond the speed limit too
+        d.qvel[first:] = omega * r / G
+        d.userdata[:n] = rng.uniform(-1.5, 1.5, n) * tmax  # saturated too
+        before = rng.normal(size=m.nv)
+        d.qfrc_passive[:] = before
+        cdpr.sim.mujoco_plant._reel_forces(m, d)
+        speed = G / r * d.qvel[first:]
+        want = G / r * (motor_torque(d.userdata[:n], speed, tmax, wmax) - tc * np.tanh(speed / coulomb_speed(wmax)))
+        np.testing.assert_array_equal(d.qfrc_passive[:first], before[:first])
+        np.testing.assert_allclose(d.qfrc_passive[first:] - before[first:], want, rtol=1e-12,
+                                   atol=1e-12 * float(np.max(G / r * tmax)))

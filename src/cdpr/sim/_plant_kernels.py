@@ -446,3 +446,24 @@ def mujoco_state_fault(qpos, qvel, lengths):
             if not np.isfinite(longest):
                 break
     return finite, i_max, longest
+
+
+@njit(cache=True)
+def mujoco_reel_forces_into(numeric, torques, qvel, qfrc_passive):
+    """The MuJoCo plant's torque winches (docs/winches.md): add to ``qfrc_passive`` the
+    generalised force ``(G / r) (tau_m(tau_cmd, omega) - tau_c tanh(omega / omega_s))`` on
+    each reel (slide joint, ``omega = (G / r) q'``, ``q'`` in ``qvel``; the torque command
+    ``tau_cmd`` N m in ``torques``), as :func:`cdpr.winches.motor_torque` and
+    :func:`cdpr.winches.coulomb_speed` give them.  ``numeric``: the model's ``cdpr_winches``
+    numeric ``[mark, n, first reel dof, n x (r, G, J, b, tau_c, tau_max, omega_max, counts)]``."""
+    n, first = int(numeric[1]), int(numeric[2])
+    for i in range(n):
+        row = 3 + 8 * i
+        r, G, tc, tmax, wmax = numeric[row], numeric[row + 1], numeric[row + 4], numeric[row + 5], numeric[row + 6]
+        ratio = G / r
+        omega = ratio * qvel[first + i]
+        band = SPEED_BAND_FRACTION * wmax
+        hi = tmax * min(max((wmax - omega) / band, -1.0), 1.0)
+        lo = -tmax * min(max((wmax + omega) / band, -1.0), 1.0)
+        tau = min(max(torques[i], lo), hi) - tc * np.tanh(omega / (COULOMB_SPEED_FRACTION * wmax))
+        qfrc_passive[first + i] += ratio * tau

@@ -51,6 +51,7 @@ from __future__ import annotations
 
 import collections
 import math
+import operator
 import threading
 from typing import TypeGuard
 
@@ -63,8 +64,7 @@ from .._spatial import lift_vectors
 from ..messages import Command, MeasuredState, check_winch_mode
 from ..pulleys import geometry_of, robot_pulleys
 from ..robot import CableRobot, pose_arrays
-from ..winches import coulomb_speed, motor_torque
-from ._plant_kernels import com_wrench, mujoco_state_fault
+from ._plant_kernels import com_wrench, mujoco_reel_forces_into, mujoco_state_fault
 from .disturbance import Disturbance, NoDisturbance
 from .mjcf import (
     GUIDE,
@@ -94,6 +94,20 @@ except ImportError:  # pragma: no cover - older MuJoCo: the same forces, one Pyt
 
 #: the smallest rest length a command may have (m; as Plant.check_command: positive)
 _TINY = float(np.finfo(float).tiny)
+#: the indices of :data:`FATAL_WARNINGS` in ``mjData.warning`` (read every control period)
+_BADQPOS, _BADQVEL, _BADQACC, _BADCTRL = FATAL_WARNINGS
+_le = operator.le
+
+
+def _state_of(pose: np.ndarray, twist: np.ndarray) -> MeasuredState:
+    """The :class:`~cdpr.messages.MeasuredState` of ``pose`` and ``twist``, two fresh
+    C-contiguous, writeable float64 arrays (copies of ``mjData``'s), without the conversions
+    of its ``__post_init__``, which would return such arrays as they are (a third of the
+    plant's Python time per control period went into them)."""
+    state = object.__new__(MeasuredState)
+    object.__setattr__(state, "pose", pose)
+    object.__setattr__(state, "twist", twist)
+    return state
 
 def _plain(values: object, n: int) -> TypeGuard[np.ndarray]:
     """Whether ``values`` is a float64 array of shape (n,) (a command field the plant takes as it is)."""
@@ -129,17 +143,13 @@ def _reel_forces(m, d) -> None:
     (slide joint, coordinate ``q = (r / G) theta``) the generalised force
     ``(G / r) (tau_m(tau_cmd, omega) - tau_c tanh(omega / omega_s))`` with
     ``omega = (G / r) q'`` and the torque command ``tau_cmd`` in ``userdata``
-    (:func:`cdpr.winches.motor_torque`); the viscous friction is the reels' joint damping.
-    A model without the ``cdpr_winches`` numeric is left alone."""
+    (:func:`cdpr.winches.motor_torque`; one compiled call,
+    :func:`~._plant_kernels.mujoco_reel_forces_into`); the viscous friction is the reels'
+    joint damping.  MuJoCo calls it at each of RK4's four stages of a step.  A model without
+    the ``cdpr_winches`` numeric is left alone."""
     if m.nnumeric != 1 or m.numeric_data[0] != TORQUE_WINCH_MARK:
         return
-    data = m.numeric_data
-    n, first = int(data[1]), int(data[2])
-    w = data[3:3 + 8 * n].reshape(n, 8)
-    ratio = w[:, 1] / w[:, 0]
-    omega = ratio * d.qvel[first:first + n]
-    tau = motor_torque(d.userdata[:n], omega, w[:, 5], w[:, 6]) - w[:, 4] * np.tanh(omega / coulomb_speed(w[:, 6]))
-    d.qfrc_passive[first:first + n] += ratio * tau
+    mujoco_reel_forces_into(m.numeric_data, d.userdata, d.qvel, d.qfrc_passive)
 
 
 class _Reels:
@@ -216,6 +226,12 @@ class MujocoPlant(Plant):
         d = self.data
         self._qpos, self._qvel, self._ctrl, self._actuator_force = d.qpos, d.qvel, d.ctrl, d.actuator_force
         self._ten_length, self._warning_number = d.ten_length, d.warning.number
+        self._pose_view, self._twist_view = d.qpos[:self._nq], d.qvel[:robot.dof]  # planar and point robots' state
+        self._models, self._datas = [self.model], [d]  # rollout's arguments
+        self._control_cmd = self._control_wext = self._control[0]  # views of _control: commands, disturbance
+        # a planar wheel may flip in a period (see _wheel_flip_ahead)
+        self._planar_wheels = self._pulley_limits is not None and not self._pulleys.swivelling
+        self._bounds: tuple = (None, [], [])  # force mode: (robot model, tension_min, tension_max as lists)
         self._period: tuple[float, float, int] = (math.nan, math.nan, 0)  # (duration s, step s, steps)
         self._block_next = 0
         if winch_mode == "length":
@@ -291,8 +307,7 @@ class MujocoPlant(Plant):
             R = Rotation.from_quat([q[4], q[5], q[6], q[3]])
             return MeasuredState(np.concatenate([q[:3], R.as_rotvec()]),
                                  np.concatenate([d.qvel[:3], R.as_matrix() @ d.qvel[3:6]]))
-        m = self._nq
-        return MeasuredState(self._qpos[:m].copy(), self._qvel[:m].copy())
+        return _state_of(self._pose_view.copy(), self._twist_view.copy())
 
     #: control periods whose disturbance is evaluated in one call (see :meth:`_disturbance_over`)
     DISTURBANCE_BLOCK = 100
@@ -335,7 +350,7 @@ class MujocoPlant(Plant):
         if self._reels is not None:
             self._advance_reels(cmd, wext, k)
             return
-        if self._wheel_flip_ahead(k):  # step by step, a wheel flipped where its B crosses the axis
+        if self._planar_wheels and self._wheel_flip_ahead(k):  # step by step, a wheel flipped at B's crossing
             start = self.time
             for s in range(k):
                 self._step_flipping_wheels(cmd, None if wext is None else wext[s:s + 1])
@@ -356,19 +371,24 @@ class MujocoPlant(Plant):
         of 0 (a winch off) or within the check's tolerance of a limit included, takes the full
         check, which refuses a bad one with its message."""
         n = self.robot.n_cables
-        if not self.failed_cables and command.mode == self.winch_mode and _plain(command.tensions, n):
+        if not self.__dict__.get("_failed") and command.mode == self.winch_mode and _plain(command.tensions, n):
             if self.winch_mode == "force":
                 model = robot_model(self.robot)
+                bounds = self._bounds
+                if bounds[0] is not model:
+                    bounds = self._bounds = (model, model.tension_min.tolist(), model.tension_max.tolist())
                 tens = command.tensions
-                if all(lo <= v <= hi for v, lo, hi in zip(tens.tolist(), model.tension_min.tolist(),
-                                                           model.tension_max.tolist())):
+                values = tens.tolist()
+                if all(map(_le, bounds[1], values)) and all(map(_le, values, bounds[2])):  # a NaN fails both
                     return tens
             else:
                 rest = command.rest_lengths
-                longest = self.max_cable_length
-                if (_plain(rest, n) and all(-math.inf < v < math.inf for v in command.tensions.tolist())
-                        and all(_TINY <= v <= longest for v in rest.tolist())):
-                    return rest
+                # finite sums: no NaN or infinity among the values (a sum that overflows takes the full check)
+                if _plain(rest, n):
+                    values = rest.tolist()
+                    if (math.isfinite(sum(command.tensions.tolist())) and math.isfinite(sum(values))
+                            and min(values) >= _TINY and max(values) <= self.max_cable_length):
+                        return rest
         return self._check_mode(command)
 
     def _run_steps(self, cmd: np.ndarray, wext: np.ndarray | None, k: int) -> None:
@@ -507,8 +527,11 @@ class MujocoPlant(Plant):
         control = self._control
         if control.shape[1] != k:
             control = self._control = np.zeros((1, k, model.nu + model.nv))
-        control[0, :, :model.nu] = cmd
-        control[0, :, model.nu:model.nu + wext.shape[1]] = wext  # the platform's; the pulleys' hinges get none
+            # the platform's generalised forces; the pulleys' hinges get none
+            nu = model.nu
+            self._control_cmd, self._control_wext = control[0, :, :nu], control[0, :, nu:nu + wext.shape[1]]
+        self._control_cmd[...] = cmd
+        self._control_wext[...] = wext
         self._applied = True
         if self._rollout is None:  # pragma: no cover - older MuJoCo
             d.ctrl[:] = cmd
@@ -518,18 +541,19 @@ class MujocoPlant(Plant):
             return
         mujoco.mj_getState(model, d, self._state0[0], self._state_spec)
         # skip_checks: the arrays are made here in the shapes rollout takes; it leaves d at the last step
-        self._rollout.rollout([model], [d], self._state0, control, control_spec=self._control_spec,
+        self._rollout.rollout(self._models, self._datas, self._state0, control, control_spec=self._control_spec,
                               skip_checks=True, nstep=k)
 
     def _check_after_steps(self) -> None:
         """Raise :class:`PlantDiverged` on a non-finite state, an escaped platform or a
         MuJoCo warning after which its state cannot be trusted (see the module)."""
         counts = self._warning_number.tolist()
-        for w, word in FATAL_WARNINGS.items():
-            if counts[w]:
-                text = next((m for m in reversed(_MESSAGES) if word in m), "")
-                raise PlantDiverged(f"MuJoCo warned {WARNING_NAMES[w]} ({int(counts[w])} times) before "
-                                    f"t = {self.time:.6g} s{': ' + text if text else ''}")
+        if counts[_BADQPOS] or counts[_BADQVEL] or counts[_BADQACC] or counts[_BADCTRL]:
+            for w, word in FATAL_WARNINGS.items():
+                if counts[w]:
+                    text = next((m for m in reversed(_MESSAGES) if word in m), "")
+                    raise PlantDiverged(f"MuJoCo warned {WARNING_NAMES[w]} ({int(counts[w])} times) before "
+                                        f"t = {self.time:.6g} s{': ' + text if text else ''}")
         if self._reels is not None:
             lengths = self._reels.cable_lengths(self.data)
         else:
@@ -644,5 +668,7 @@ class MujocoPlant(Plant):
         mujoco.mj_forward(self.model, self.data)
         if self._reels is not None:
             return self._reels.tensions(self.data)
-        force = self._actuator_force
-        return np.maximum(np.negative(force) if self.winch_mode == "length" else force, 0.0)
+        if self.winch_mode == "length":  # the actuators push: the tension is the negative force
+            tensions = np.negative(self._actuator_force)
+            return np.maximum(tensions, 0.0, out=tensions)
+        return np.maximum(self._actuator_force, 0.0)
