@@ -12,7 +12,7 @@ import pytest
 
 import cdpr
 from cdpr.messages import Command, MeasuredState
-from cdpr.sim import SinusoidDisturbance, make_plant
+from cdpr.sim import PlantDiverged, SinusoidDisturbance, make_plant
 from cdpr.sim.plant import Plant
 from cdpr.winches import coulomb_speed, motor_torque
 from conftest import random_pose, random_robot
@@ -178,3 +178,27 @@ def test_reel_forces_are_the_winch_definitions():
         np.testing.assert_array_equal(d.qfrc_passive[:first], before[:first])
         np.testing.assert_allclose(d.qfrc_passive[first:] - before[first:], want, rtol=1e-12,
                                    atol=1e-12 * float(np.max(G / r * tmax)))
+
+
+def test_state_check_after_the_steps_finds_each_fault():
+    """The check after a period's steps (a sum over the state for the fault-free case, the
+    compiled check otherwise) refuses a NaN or infinite state and an escaped platform with
+    their messages, and passes a finite state whose sum overflows (huge speeds are finite)."""
+    robot = cdpr.models.load("paper_planar")
+    plant = make_plant("mujoco", robot, "length", 1e-4)
+    plant.reset(POSE)
+    plant._check_after_steps()  # at rest at the home pose: nothing wrong
+    for value in (math.nan, math.inf, -math.inf):
+        for array in ("qpos", "qvel"):
+            plant.reset(POSE)
+            getattr(plant.data, array)[1] = value
+            with pytest.raises(PlantDiverged, match="NaN or infinite"):
+                plant._check_after_steps()
+    plant.reset(POSE)
+    plant.data.qvel[:2] = 1.7e308  # finite; their sum is not
+    plant._check_after_steps()
+    plant.reset(POSE)
+    plant.data.qpos[0] = 0.5 + 2.0 * plant.max_cable_length  # far away: the tendons are longer than possible
+    mujoco.mj_forward(plant.model, plant.data)
+    with pytest.raises(PlantDiverged, match=r"cable \d is .* longer than physically possible"):
+        plant._check_after_steps()

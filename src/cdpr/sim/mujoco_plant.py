@@ -27,8 +27,9 @@ a run.
 (:func:`.mjcf.torque_winch_mjcf`; over a pulley the reel's segment runs back along the swivel
 axis from the upstream site), the motor's saturated, speed-limited torque and the smooth
 Coulomb friction as generalised forces on the reels from a passive-force callback
-(:func:`_reel_forces`, installed for the plant's own steps); such a plant steps with one
-Python call per MuJoCo step when there is a disturbance.
+(:func:`_reel_forces`, one compiled call, installed for the plant's own steps; MuJoCo calls it
+at each of RK4's four stages); such a plant steps with one Python call per MuJoCo step when
+there is a disturbance.
 
 Commands are checked before they are applied (:meth:`~cdpr.sim.plant.Plant.check_command`).
 MuJoCo's own warnings (its ``mjData.warning`` counters: a NaN or huge control, position,
@@ -38,13 +39,15 @@ naming the warning; the others are counted in :attr:`MujocoPlant.warnings`.  MuJ
 warning text goes to this module's handler (:func:`mujoco_messages`), never to the
 ``MUJOCO_LOG.TXT`` file MuJoCo writes in the working directory by default.
 
-The Python around MuJoCo's call each control period is kept short (issue 18 item 22): views
-of ``mjData``'s arrays made once, the steps of the period length remembered, the disturbance
-block's next period taken without a search when the clock is where it should be, and a plain
-command (float64 arrays, every value strictly within its bounds, no failed cable) checked by
-comparisons in Python; anything else takes the full check of
-:meth:`~cdpr.sim.plant.Plant.check_command`, which gives the same values or refuses the command
-with its message (tests/test_mujoco_period.py).  The results are those of the long way, bit for bit.
+The Python around MuJoCo's call each control period is kept short (issue 18 item 22,
+docs/mujoco.md): views of ``mjData``'s arrays made once, the state's copies made into a
+:class:`~cdpr.messages.MeasuredState` without its conversions, the steps of the period length
+remembered, the disturbance block's next period taken without a search when the clock is where
+it should be, and a plain command (float64 arrays, every value strictly within its bounds, no
+failed cable) checked by sums, ``min`` and ``max`` over Python lists; anything else takes the
+full check of :meth:`~cdpr.sim.plant.Plant.check_command`, which gives the same values or
+refuses the command with its message (tests/test_mujoco_period.py).  The results are those of
+the long way, bit for bit.
 """
 
 from __future__ import annotations
@@ -558,12 +561,18 @@ class MujocoPlant(Plant):
             lengths = self._reels.cable_lengths(self.data)
         else:
             lengths = self._ten_length if self._length_shift is None else self._ten_length + self._length_shift
-        finite, i, longest = mujoco_state_fault(self._qpos, self._qvel, lengths)
-        if not finite:
-            raise PlantDiverged(f"MuJoCo state became NaN or infinite before t = {self.time:.6g} s")
-        if not longest <= self.max_cable_length:
-            raise PlantDiverged(f"cable {i} is {longest:.3g} m long at t = {self.time:.6g} s, longer than "
-                                f"physically possible here ({self.max_cable_length:.3g} m): the platform has escaped")
+        # a finite sum: every value finite (a NaN or an infinity makes the sum so) and max() exact; a fault, or a
+        # sum that overflowed, takes the compiled check, which says what is wrong
+        values = lengths.tolist()
+        if not (math.isfinite(sum(self._qpos.tolist()) + sum(self._qvel.tolist()) + sum(values))
+                and max(values) <= self.max_cable_length):
+            finite, i, longest = mujoco_state_fault(self._qpos, self._qvel, lengths)
+            if not finite:
+                raise PlantDiverged(f"MuJoCo state became NaN or infinite before t = {self.time:.6g} s")
+            if not longest <= self.max_cable_length:
+                raise PlantDiverged(f"cable {i} is {longest:.3g} m long at t = {self.time:.6g} s, longer than "
+                                    f"physically possible here ({self.max_cable_length:.3g} m): the platform has "
+                                    "escaped")
         if self._pulley_limits is not None:
             self._check_pulleys()
 
