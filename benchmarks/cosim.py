@@ -12,7 +12,7 @@ step, length winches) against real time, the baseline a hardware-in-the-loop set
 beat: on the own plant with the compiled loop (the default), on the own plant with the
 step-by-step Python loop, and on MuJoCo.  For the Python loops it splits the time between
 the controller, the plant and the runner.  Goals: 20x real time on the own plant, 10x on
-MuJoCo.
+MuJoCo.  The MuJoCo plant alone, against MuJoCo's own stepping: ``benchmarks/mujoco_plant.py``.
 """
 
 from __future__ import annotations
