@@ -234,6 +234,7 @@ class MujocoPlant(Plant):
         self._control_cmd = self._control_wext = self._control[0]  # views of _control: commands, disturbance
         # a planar wheel may flip in a period (see _wheel_flip_ahead)
         self._planar_wheels = self._pulley_limits is not None and not self._pulleys.swivelling
+        self._n_cables = robot.n_cables  # the MJCF is built for them
         self._bounds: tuple = (None, [], [])  # force mode: (robot model, tension_min, tension_max as lists)
         self._period: tuple[float, float, int] = (math.nan, math.nan, 0)  # (duration s, step s, steps)
         self._block_next = 0
@@ -373,7 +374,7 @@ class MujocoPlant(Plant):
         in Python (a NaN fails every comparison), is taken as it is.  Any other command, a tension
         of 0 (a winch off) or within the check's tolerance of a limit included, takes the full
         check, which refuses a bad one with its message."""
-        n = self.robot.n_cables
+        n = self._n_cables
         if not self.__dict__.get("_failed") and command.mode == self.winch_mode and _plain(command.tensions, n):
             if self.winch_mode == "force":
                 model = robot_model(self.robot)
