@@ -105,12 +105,13 @@ _le = operator.le
 def _state_of(pose: np.ndarray, twist: np.ndarray) -> MeasuredState:
     """The :class:`~cdpr.messages.MeasuredState` of ``pose`` and ``twist``, two fresh
     C-contiguous, writeable float64 arrays (copies of ``mjData``'s), without the conversions
-    of its ``__post_init__``, which would return such arrays as they are (a third of the
-    plant's Python time per control period went into them)."""
+    of its ``__post_init__``, which would return such arrays as they are (they cost about 7 us
+    of the 50-odd us of Python a control period had on the development machine)."""
     state = object.__new__(MeasuredState)
     object.__setattr__(state, "pose", pose)
     object.__setattr__(state, "twist", twist)
     return state
+
 
 def _plain(values: object, n: int) -> TypeGuard[np.ndarray]:
     """Whether ``values`` is a float64 array of shape (n,) (a command field the plant takes as it is)."""
@@ -371,7 +372,8 @@ class MujocoPlant(Plant):
         failed cable, a command of the plant's mode whose tensions (and rest lengths) are float64
         arrays (n,), each value strictly within its bounds (``force``: the cable's ``[t_min,
         t_max]``; ``length``: finite tensions, rest lengths in ``[tiny, max_cable_length]``), compared
-        in Python (a NaN fails every comparison), is taken as it is.  Any other command, a tension
+        in Python (a NaN fails every comparison; length mode: finite sums of the values, then their
+        ``min`` and ``max``), is taken as it is.  Any other command, a tension
         of 0 (a winch off) or within the check's tolerance of a limit included, takes the full
         check, which refuses a bad one with its message."""
         n = self._n_cables
