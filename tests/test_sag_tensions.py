@@ -330,14 +330,33 @@ def test_not_converged_is_a_status(monkeypatch):
 
 
 def test_a_batch_is_each_pose_alone():
-    robot, x, w, _ = sag_case(0, "1R2T", 4)
-    X = np.array([x, x + 0.01, x - 0.01])
+    robot, x, w, straight = sag_case(0, "1R2T", 4)
+    X = np.array([x, x + 0.01, x - 0.01, x + np.array([0.25, -0.25, 0.0])])
     W = np.array([gravity_term(robot, xi) for xi in X])
-    batch = distribute_tensions(robot, X, W, "lp")
-    for k in range(3):
-        one = distribute_tensions(robot, X[k], W[k], "lp")
-        assert batch.status[k] == int(one.status)
-        np.testing.assert_allclose(batch.tensions[k], one.tensions, rtol=1e-12)
+    weak = dataclasses.replace(robot, tension_max=np.full(4, 80.0))  # some poses out of reach
+    for rob, method, opts in ((robot, "lp", {}), (weak, "lp", {}), (robot, "lbsc", {"sigma_min": 1.0})):
+        batch = distribute_tensions(rob, X, W, method, **opts)
+        assert batch.unstrained_lengths.shape == (4, 4) and batch.forces.shape == (4, 4, 2)
+        for k in range(4):
+            one = distribute_tensions(rob, X[k], W[k], method, **opts)
+            assert batch.status[k] == int(one.status)
+            if one.tensions is None:
+                assert np.all(np.isnan(batch.tensions[k]))
+                assert np.all(np.isnan(batch.unstrained_lengths[k])) and np.all(np.isnan(batch.forces[k]))
+                continue
+            np.testing.assert_allclose(batch.tensions[k], one.tensions, rtol=1e-12)
+            np.testing.assert_allclose(batch.unstrained_lengths[k], one.unstrained_lengths, rtol=1e-12)
+            np.testing.assert_allclose(batch.forces[k], one.forces, rtol=1e-12, atol=1e-12)
+            # the lengths are the statics' own: they give the forces and, on success, the wrench
+            st = statics.cable_statics(rob, X[k], batch.unstrained_lengths[k])
+            np.testing.assert_allclose(st.forces, batch.forces[k], rtol=1e-9, atol=1e-9)
+            if batch.success[k]:
+                assert np.linalg.norm(st.wrench - W[k]) <= wrench_tol(W[k], st.forces, batch.tensions[k])
+    statuses = distribute_tensions(weak, X, W, "lp").status
+    assert np.any(statuses != int(Status.OPTIMAL)) and np.any(statuses == int(Status.OPTIMAL))
+    # a robot without cable mass: no sag fields, as its one-pose result
+    plain = distribute_tensions(straight, X, W, "lp")
+    assert plain.unstrained_lengths is None and plain.forces is None
 
 
 def test_chord_sag_kernel_against_the_shape():

@@ -32,6 +32,11 @@ class TensionBatchResult:
     * ``success`` (N,) bool; ``status`` (N,) the :class:`Status` codes; ``messages`` N strings.
     * ``min_eigenvalue`` (N,): smallest eigenvalue of the (weighted) symmetric stiffness where
       the method computes it, else NaN; ``wrench_residual`` (N,) ``|A^T t - w|`` (NaN: no tensions).
+    * ``unstrained_lengths`` (N, n) m and ``forces`` (N, n, d) N (base frame, on the platform at
+      the attachments) on a robot with sagging cables (docs/sag.md): each pose's
+      ``TensionResult.unstrained_lengths`` and ``forces``, i.e. those of its answer or best-effort
+      tensions, NaN where the pose has no tensions (as ``tensions``); None on a robot without
+      cable mass, as the one-pose result.
     """
 
     method: str
@@ -41,6 +46,8 @@ class TensionBatchResult:
     messages: list[str]
     min_eigenvalue: NDArray[np.float64]
     wrench_residual: NDArray[np.float64]
+    unstrained_lengths: NDArray[np.float64] | None = None
+    forces: NDArray[np.float64] | None = None
 
     def __len__(self) -> int:
         return len(self.messages)
@@ -113,6 +120,9 @@ def distribute_batch(robot: CableRobot, pose: Any, wrench: ArrayLike, spec: Meth
     res = np.full(k, np.nan)
     codes = np.full(k, _model.HAND_OVER, dtype=np.int64)
     messages = [""] * k
+    sag = robot.has_sag
+    L0 = np.full((k, n), np.nan) if sag else None
+    F = np.full((k, n, robot.motion.dim), np.nan) if sag else None
     route = spec.direct
     if direct and X is not None and route is not None and route.batch is not None and route.serves(robot, options):
         route.batch(robot, X, W, T, lam, res, codes, **options)
@@ -125,4 +135,8 @@ def distribute_batch(robot: CableRobot, pose: Any, wrench: ArrayLike, spec: Meth
         lam[i] = np.nan if r.min_eigenvalue is None else r.min_eigenvalue
         res[i] = np.nan if r.wrench_residual is None else r.wrench_residual
         messages[i] = r.message
-    return TensionBatchResult(spec.name, T, codes == _model.OPTIMAL, codes.astype(np.int8), messages, lam, res)
+        if L0 is not None and F is not None and r.unstrained_lengths is not None and r.forces is not None:
+            L0[i] = r.unstrained_lengths
+            F[i] = r.forces
+    return TensionBatchResult(spec.name, T, codes == _model.OPTIMAL, codes.astype(np.int8), messages, lam, res,
+                              unstrained_lengths=L0, forces=F)
