@@ -16,6 +16,14 @@ call from the pose and the wrench to the tensions (``lp``, ``qp``, ``lbsc`` with
 half-way between the smallest eigenvalue of the sag stiffness at the sag lp tensions of the
 first pose and the largest the sag LBSC reaches there, for both runs); the ratio sag / straight is
 printed, with the median number of linearisations and how many poses each run certified.
+
+Then ``lbsc`` near the edge of reach on the zoo's ``cogiro_sag`` (its fibre rope as published
+in the zoo; docs/sag.md, "LBSC with sag"): seeded poses home + U(-0.3, 0.3) m, rotations
+U(-0.1, 0.1) rad, the gravity load, bound 30 kN/m (about a quarter of the poses cannot meet
+it), where the linearisation alone does not always settle and the SLSQP fallback takes over:
+the statuses, how many of each are certified (a success: the bound in statics.stiffness and
+the wrench; an INFEASIBLE: the wrench, its lambda_min below the bound), and the CPU time per
+pose (median, mean, largest) by status.
 """
 
 from __future__ import annotations
@@ -98,6 +106,41 @@ def main() -> None:
             its = statistics.median(r.iterations for r in results)
             print(f"{method:8s} {1e3 * t_s:10.3f}ms {1e3 * t_g:10.3f}ms {t_g / t_s:7.1f} {its:15.1f} "
                   f"{ok:4d}/{len(items):d}")
+    edge_of_reach(10 if args.quick else 30)
+
+
+def edge_of_reach(count: int) -> None:
+    """The ``lbsc`` sweep near the edge of reach on cogiro_sag (module doc)."""
+    robot = cdpr.models.load("cogiro_sag")
+    sigma = 3.0e4
+    home = robot.home()
+    distribute_tensions(robot, home, gravity_term(robot, home), "lbsc", sigma_min=sigma)  # compile
+    distribute_tensions(robot, home, gravity_term(robot, home), "lbsc", sigma_min=1e9)
+    rng = np.random.default_rng(0)
+    rows: dict[str, list[tuple[float, bool, bool]]] = {}
+    for _ in range(count):
+        x = home.copy()
+        x[:3] += rng.uniform(-0.3, 0.3, 3)
+        x[3:] += rng.uniform(-0.1, 0.1, 3)
+        w = gravity_term(robot, x)
+        t0 = time.process_time()
+        r = distribute_tensions(robot, x, w, "lbsc", sigma_min=sigma)
+        dt = time.process_time() - t0
+        certified = False
+        fallback = "SLSQP" in r.message
+        if r.unstrained_lengths is not None:
+            st = statics.cable_statics(robot, x, r.unstrained_lengths, with_stiffness=True)
+            lam = float(np.linalg.eigvalsh(0.5 * (st.K + st.K.T))[0])
+            met = np.linalg.norm(st.wrench - w) < 1e-7 * max(1.0, float(np.linalg.norm(w)))
+            certified = bool(met and (lam >= sigma * (1 - 1e-6) if r.success else lam < sigma))
+        rows.setdefault(r.status.name, []).append((dt, certified, fallback))
+    print(f"\ncogiro_sag lbsc near the edge of reach: {count} poses, sigma_min {sigma:g} N/m (CPU time per pose)")
+    print(f"{'status':12s} {'poses':>5s} {'certified':>9s} {'by SLSQP':>8s} {'median':>9s} {'mean':>9s} "
+          f"{'largest':>9s}")
+    for name, got in rows.items():
+        ts = [g[0] for g in got]
+        print(f"{name:12s} {len(got):5d} {sum(g[1] for g in got):9d} {sum(g[2] for g in got):8d} "
+              f"{1e3 * statistics.median(ts):7.0f}ms {1e3 * statistics.fmean(ts):7.0f}ms {1e3 * max(ts):7.0f}ms")
 
 
 if __name__ == "__main__":

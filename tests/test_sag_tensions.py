@@ -154,15 +154,9 @@ def _lam(robot, x, t):
 R1 = [(0, "1R2T", 4), (2, "1R2T", 4), (0, "2T", 3), (2, "2T", 3)]
 
 
-@pytest.mark.parametrize("seed,motion,n", R1, ids=[f"{m}-{n}-{s}" for s, m, n in R1])
-def test_lbsc_against_a_brute_force_scan_of_the_solution_curve(seed, motion, n):
-    robot, x, w, _ = sag_case(seed, motion, n)
-    lp = distribute_tensions(robot, x, w, "lp")
-    assert lp.success
-    lo = lp.extra["tension_min"]
-    hi = np.minimum(robot.tension_max, 400.0)
-    j = int(np.argmax(np.abs(lp.null_space[:, 0])))
-    # the curve by one tension, the others by Newton: (t, cost, lambda_min) along it
+def _scan_curve(robot, x, w, lp, lo, hi, j):
+    """The exact sag solution curve (redundancy 1) scanned by tension j (241 points between its
+    limits), the others by Newton: [(t, cost, lambda_min)] of the points within the limits."""
     pts = []
     prev = lp.tensions.copy()
     for tj in np.linspace(lo[j], hi[j], 241):
@@ -172,17 +166,12 @@ def test_lbsc_against_a_brute_force_scan_of_the_solution_curve(seed, motion, n):
         prev = t
         if np.all(t >= lo - 1e-9) and np.all(t <= hi + 1e-9):
             pts.append((t, float(t.sum()), _lam(robot, x, t)))
-    assert len(pts) > 20
-    lams = np.array([p[2] for p in pts])
-    lam_lp = _lam(robot, x, lp.tensions)
-    sigma = lam_lp + 0.5 * (lams.max() - lam_lp)  # active at the optimum, reachable
-    res = distribute_tensions(robot, x, w, "lbsc", sigma_min=sigma, tension_max=hi)
-    assert res.success, res.message
-    # the bound holds in statics.stiffness at the result's own unstrained lengths
-    K = statics.stiffness(robot, x, res.unstrained_lengths)
-    assert np.linalg.eigvalsh(0.5 * (K + K.T))[0] >= sigma - 1e-6 * max(1.0, abs(sigma))
-    assert np.linalg.norm(statics.wrench(robot, x, res.unstrained_lengths) - w) < 1e-7 * max(1.0, np.linalg.norm(w))
-    # brute force: the least cost meeting the bound on the grid, refined between grid points
+    return pts
+
+
+def _brute_force_best(robot, x, w, pts, sigma, j, lo, hi):
+    """The least cost meeting the bound on the scanned curve, refined by bisection on the
+    bound between the grid points where it changes."""
     ok = [p for p in pts if p[2] >= sigma]
     assert ok
     best = min(p[1] for p in ok)
@@ -202,9 +191,58 @@ def test_lbsc_against_a_brute_force_scan_of_the_solution_curve(seed, motion, n):
             t = _curve(robot, x, w, j, tb if pts[a][2] < sigma else ta, pts[a][0], lo, hi)
             if t is not None and _lam(robot, x, t) >= sigma - 1e-9 and np.all(t >= lo - 1e-9):
                 best = min(best, float(t.sum()))
+    return best
+
+
+def _assert_lbsc_certified(robot, x, w, res, sigma):
+    """The bound in statics.stiffness and the wrench in statics.wrench at the result's lengths."""
+    K = statics.stiffness(robot, x, res.unstrained_lengths)
+    assert np.linalg.eigvalsh(0.5 * (K + K.T))[0] >= sigma - 1e-6 * max(1.0, abs(sigma))
+    assert np.linalg.norm(statics.wrench(robot, x, res.unstrained_lengths) - w) < 1e-7 * max(1.0, np.linalg.norm(w))
+
+
+@pytest.mark.parametrize("seed,motion,n", R1, ids=[f"{m}-{n}-{s}" for s, m, n in R1])
+def test_lbsc_against_a_brute_force_scan_of_the_solution_curve(seed, motion, n, monkeypatch):
+    import cdpr.tensions._sag as sag
+
+    robot, x, w, _ = sag_case(seed, motion, n)
+    lp = distribute_tensions(robot, x, w, "lp")
+    assert lp.success
+    lo = lp.extra["tension_min"]
+    hi = np.minimum(robot.tension_max, 400.0)
+    j = int(np.argmax(np.abs(lp.null_space[:, 0])))
+    # the curve by one tension, the others by Newton: (t, cost, lambda_min) along it
+    pts = _scan_curve(robot, x, w, lp, lo, hi, j)
+    assert len(pts) > 20
+    lams = np.array([p[2] for p in pts])
+    lam_lp = _lam(robot, x, lp.tensions)
+    sigma = lam_lp + 0.5 * (lams.max() - lam_lp)  # active at the optimum, reachable
+    best = _brute_force_best(robot, x, w, pts, sigma, j, lo, hi)
+    res = distribute_tensions(robot, x, w, "lbsc", sigma_min=sigma, tension_max=hi)
+    assert res.success, res.message
+    _assert_lbsc_certified(robot, x, w, res, sigma)
     cost = float(res.tensions.sum())
     # equal to 1e-8 (measured: 1e-10 or better): no lower point on the curve was missed
     assert abs(cost / best - 1.0) <= 1e-8, (cost, best)
+    # the nonlinear fallback (SciPy SLSQP on the exact equations and bound) from the first
+    # linearisation's iterate: the same optimum, to 1e-7 (measured: 1e-9 or better)
+    monkeypatch.setattr(sag, "FALLBACK_AFTER", 1)
+    forced = distribute_tensions(robot, x, w, "lbsc", sigma_min=sigma, tension_max=hi)
+    assert forced.success, forced.message
+    assert "SLSQP" in forced.message
+    _assert_lbsc_certified(robot, x, w, forced, sigma)
+    assert abs(float(forced.tensions.sum()) / best - 1.0) <= 1e-7, (forced.tensions.sum(), best)
+    monkeypatch.undo()
+    # a bound above the curve's largest lambda_min: INFEASIBLE, with the tensions of largest
+    # lambda_min (certified, and the scan's largest to 1e-6: no higher point was missed)
+    above = lams.max() + 0.05 * (lams.max() - lam_lp)
+    out = distribute_tensions(robot, x, w, "lbsc", sigma_min=above, tension_max=hi)
+    assert out.status == Status.INFEASIBLE and not out.success, out.message
+    lam_out = _lam(robot, x, out.tensions)
+    assert out.min_eigenvalue == pytest.approx(lam_out, rel=1e-9, abs=1e-9)
+    assert np.linalg.norm(statics.wrench(robot, x, out.unstrained_lengths) - w) < 1e-7 * max(1.0, np.linalg.norm(w))
+    assert np.all(out.tensions >= lo - 1e-9) and np.all(out.tensions <= hi + 1e-9)
+    assert lams.max() * (1 - 1e-6) <= lam_out < above, (lam_out, lams.max())
 
 
 @pytest.mark.parametrize("seed,motion,n", [(0, "3R3T", 8), (6, "3R3T", 8), (0, "3T", 5)])
@@ -225,6 +263,42 @@ def test_lbsc_bound_met_in_the_sag_stiffness(seed, motion, n):
     # the straight LBSC's belief: its tensions on the sagging robot miss the wrench
     ts = distribute_tensions(straight, x, w, "lbsc", sigma_min=lam_lp).tensions
     assert np.linalg.norm(exact_wrench(robot, x, np.maximum(ts, lp.extra["tension_min"])) - w) > 1e-3
+
+
+def test_lbsc_resolves_every_pose_near_the_fibre_robots_home():
+    """cogiro_sag (3R3T, 8 cables, r = 2), 100 seeded poses near home (position +-0.3 m,
+    rotations +-0.1 rad), the gravity load, a bound near the edge of reach (30 kN/m: about a
+    quarter of the poses cannot meet it): every pose a certified success or a certified
+    INFEASIBLE (before the nonlinear fallback: 2 of 30 such poses were SOLVER_ERROR)."""
+    import cdpr
+
+    robot = cdpr.models.load("cogiro_sag")
+    sigma = 3.0e4
+    rng = np.random.default_rng(1)
+    counts = {Status.OPTIMAL: 0, Status.INFEASIBLE: 0}
+    for _ in range(100):
+        x = robot.home()
+        x[:3] += rng.uniform(-0.3, 0.3, 3)
+        x[3:] += rng.uniform(-0.1, 0.1, 3)
+        w = gravity_term(robot, x)
+        res = distribute_tensions(robot, x, w, "lbsc", sigma_min=sigma)
+        assert res.status in counts, res.message
+        counts[res.status] += 1
+        # either way: tensions within the limits used whose exact sag wrench is the request, and
+        # min_eigenvalue the exact stiffness' at their lengths
+        lo = res.extra["tension_min"]
+        assert np.all(res.tensions >= lo - 1e-9) and np.all(res.tensions <= robot.tension_max + 1e-9)
+        st = statics.cable_statics(robot, x, res.unstrained_lengths, with_stiffness=True)
+        assert np.linalg.norm(st.wrench - w) <= wrench_tol(w, st.forces, res.tensions)
+        lam = float(np.linalg.eigvalsh(0.5 * (st.K + st.K.T))[0])
+        assert res.min_eigenvalue == pytest.approx(lam, rel=1e-9)
+        if res.success:
+            assert lam >= sigma * (1 - 1e-6)
+        else:  # the largest lambda_min found is below the bound, and above the lp tensions'
+            assert lam < sigma and "unreachable" in res.message
+            lp = distribute_tensions(robot, x, w, "lp")
+            assert lam >= _lam(robot, x, lp.tensions)
+    assert counts[Status.OPTIMAL] > 50 and counts[Status.INFEASIBLE] > 10, counts
 
 
 @pytest.mark.parametrize("method", ["lp", "qp", "lbsc", "closed-form", "improved-closed-form"])

@@ -212,7 +212,8 @@ def _raised_note(robot: CableRobot, raised: NDArray, tleast: NDArray, tsag: NDAr
 def _iterate(geo: _SagPose, start: TensionProblem, method: str, first: TensionResult,
              linear: Callable[[TensionProblem, NDArray, NDArray], TensionResult], tracker: Any, note: str,
              bound: float | None = None, weights: NDArray | None = None, local: str = "",
-             fallback: Callable[[NDArray], NDArray | None] | None = None) -> TensionResult:
+             fallback: Callable[[NDArray], NDArray | None] | None = None,
+             max_iterations: int | None = None) -> TensionResult:
     """The sequential linearisation from the straight-cable answer ``first`` (module doc):
     ``linear(P, t_k, L0_k)`` solves the method's problem linearised at t_k (P: the wrench
     linearised there).  A full step that does not lower the merit (the exact wrench residual
@@ -223,7 +224,9 @@ def _iterate(geo: _SagPose, start: TensionProblem, method: str, first: TensionRe
     request is out of reach: that status.  Where the iteration does not settle in
     ``FALLBACK_AFTER`` linearisations (an optimum inside a curved part of the solution set,
     not at a vertex: every linearisation's vertex overshoots it), ``fallback(t)`` (SciPy
-    SLSQP on the exact equations, :func:`_slsqp`) finishes from the last tensions."""
+    SLSQP on the exact equations, :func:`_slsqp`) finishes from the last tensions.
+    ``max_iterations`` (default ``MAX_ITERATIONS``) caps the linearisations; a result that did
+    not converge carries the iterate of least merit in ``extra["best_tensions"]``."""
     res = first
     if res.tensions is None:
         return _result(start, method, res, res.status, res.message + note, geo, None, 0, {})
@@ -236,6 +239,8 @@ def _iterate(geo: _SagPose, start: TensionProblem, method: str, first: TensionRe
     state = geo.state(t)
     out_of_reach = 0
     wn = max(1.0, float(np.linalg.norm(w)))
+    kmax = MAX_ITERATIONS if max_iterations is None else max_iterations
+    best_t, best_phi = t, np.inf
 
     def merit(tt: NDArray, st: tuple) -> float:
         """The exact wrench residual relative to the wrench, plus (with a bound) the bound's
@@ -248,7 +253,7 @@ def _iterate(geo: _SagPose, start: TensionProblem, method: str, first: TensionRe
             value += max(0.0, bound - float(sym_eigvals(kernel_array(S))[0])) / max(1.0, abs(bound))
         return value
 
-    for k in range(1, MAX_ITERATIONS + 1):
+    for k in range(1, kmax + 1):
         L0, U, D, W, st, tl = state
         if np.any(st != CAT_OK):
             return _catenary_failure(geo, start, method, t, st, tl, k)
@@ -284,6 +289,8 @@ def _iterate(geo: _SagPose, start: TensionProblem, method: str, first: TensionRe
         lam = 1.0
         new = geo.state(full)
         phi_k = merit(t, state)
+        if phi_k < best_phi:
+            best_t, best_phi = t, phi_k
         tol = 1e-9
         while lam > 1.0 / 64.0 and phi_k > tol and not (np.all(new[4] == CAT_OK) and
                                                          merit(t + lam * (full - t), new) < phi_k):
@@ -294,10 +301,15 @@ def _iterate(geo: _SagPose, start: TensionProblem, method: str, first: TensionRe
     extra = {"steps": history}
     if not converged:
         status = Status.SOLVER_ERROR if res.status == Status.OPTIMAL else res.status
-        msg = (f"not converged: the sag linearisation did not settle in {MAX_ITERATIONS} iterations (last tension "
+        phi = merit(t, state)
+        if phi < best_phi:
+            best_t, best_phi = t, phi
+        msg = (f"not converged: the sag linearisation did not settle in {kmax} iterations (last tension "
                f"step {history[-1]:.3g} N); the last linearised problem: {res.message}")
-        return _result(P, method, res, status, msg + note, geo, t, MAX_ITERATIONS, extra, converged=False,
-                       bound=bound, weights=weights)
+        out = _result(P, method, res, status, msg + note, geo, t, kmax, extra, converged=False,
+                      bound=bound, weights=weights)
+        out.extra["best_tensions"] = best_t
+        return out
     return _result(P, method, res, res.status, f"{res.message} (sag: {len(history)} linearisations{local}){note}",
                    geo, t, len(history), extra, tracker=tracker, bound=bound, weights=weights)
 
@@ -337,7 +349,15 @@ def _slsqp(geo: _SagPose, start: TensionProblem, objective: Callable[[NDArray], 
                            options={"ftol": 1e-14, "maxiter": 500})
         except (ValueError, FloatingPointError):
             return None
-    t = np.clip(out.x, lo, hi)
+    return _polish(geo, start, np.clip(out.x, lo, hi))
+
+
+def _polish(geo: _SagPose, start: TensionProblem, t: NDArray) -> NDArray | None:
+    """Newton steps (least squares) on the exact wrench equation over the cables off their
+    limits, from t (n,) within them: the tensions whose wrench meets 1e-10 of the request,
+    or None where that is not reached in 20 steps."""
+    lo, hi = start.tmin, start.tmax
+    w = start.wrench
     span = np.where(np.isfinite(hi), hi - lo, np.abs(t) + 1.0)
     free = (t > lo + 1e-9 * np.maximum(span, 1.0)) & (t < hi - 1e-9 * np.maximum(span, 1.0))
     for _ in range(20):
@@ -473,9 +493,216 @@ def _solve_sag_lbsc(geo: _SagPose, start: TensionProblem, options: dict[str, Any
         return _linear_lbsc(P, sigma, S0, Sk, c)
 
     out = _iterate(geo, start, "lbsc", first, linear, tracker, note, bound=sigma, weights=weights,
-                   local="; a KKT point of the linearised problem, local")
-    if out.status == Status.INFEASIBLE and out.min_eigenvalue is not None and "stiffness bound" in out.message:
-        out.message = _unreachable_message(sigma, out.min_eigenvalue) + f" (sag: a local maximiser){note}"
+                   local="; a KKT point of the linearised problem, local", max_iterations=FALLBACK_AFTER)
+    if out.success or out.tensions is None:
+        return out
+    settled = "best_tensions" not in out.extra
+    if settled and not (out.status == Status.INFEASIBLE and "stiffness bound" in out.message):
+        return out  # out of reach for the wrench (the limits), not for the bound: as lp says it
+    return _lbsc_nonlinear(geo, start, out, sigma, weights, c, tracker, note)
+
+
+def _wrench_tol(geo: _SagPose, t: NDArray) -> float:
+    """The certificate's wrench tolerance at tensions t (module doc)."""
+    U = geo.state(t)[1]
+    return 1e-8 * max(1.0, float(np.linalg.norm(geo.problem0.wrench))) * max(1.0, float(np.linalg.norm(U)))
+
+
+#: relative margin above sigma_min that the nonlinear LBSC asks of SLSQP, so that the wrench polish after
+#: it (a change of the tensions of about 1e-10) keeps the bound
+SLSQP_BOUND_MARGIN = 1e-8
+#: SLSQP's tolerance on the scaled objective's change (the least cost; the largest lambda_min over
+#: max(1, |sigma|), whose maximum is often where eigenvalues meet, not smooth: a looser one), and
+#: its most iterations (nonlinear LBSC)
+SLSQP_FTOL = 1e-12
+SLSQP_FTOL_MAX_LAMBDA = 1e-9
+SLSQP_MAXITER = 100
+
+
+class _BoundState:
+    """The exact sag problem's values at tensions t, cached for SciPy: the wrench W (m,) and
+    ``D = dW/dt`` (m, n), the eigenvalues (m,) and eigenvectors of ``S = Wt sym(K) Wt``
+    (``Wt`` the weights, K the sag stiffness at ``L0(t)``) and their derivatives in t (m, n):
+    ``d lambda_j / dt_i = v_j^T S_i v_j`` (``S_i`` from ``dK/dt_i`` of :func:`_stiffness_state`),
+    exact where ``lambda_j`` is simple; every eigenvalue is a constraint, so that two that cross
+    are both held (the smallest alone is not differentiable there)."""
+
+    def __init__(self, geo: _SagPose, start: TensionProblem, weights: NDArray) -> None:
+        self.geo = geo
+        self.lo, self.hi = start.tmin, start.tmax
+        self.wab = weights[:, None] * weights[None, :]
+        self.key = b""
+        self.value: tuple[NDArray, NDArray, NDArray, NDArray] | None = None
+        self.evaluations = 0
+
+    def __call__(self, t: NDArray) -> tuple[NDArray, NDArray, NDArray, NDArray]:
+        tt = np.clip(np.asarray(t, dtype=float), self.lo, self.hi)
+        key = tt.tobytes()
+        if key != self.key or self.value is None:
+            L0, _, D, W, st, _ = self.geo.state(tt)
+            if np.any(st != CAT_OK):
+                raise FloatingPointError("no catenary at these tensions")
+            K, G = _stiffness_state(self.geo, tt, L0)
+            S = self.wab * 0.5 * (K + K.T)
+            lam, V = np.linalg.eigh(S)
+            Si = self.wab[None] * 0.5 * (G + np.transpose(G, (0, 2, 1)))
+            dlam = np.einsum("aj,iab,bj->ji", V, Si, V)
+            self.key, self.value = key, (W, D, lam, dlam)
+            self.evaluations += 1
+        return self.value
+
+
+def _slsqp_lbsc(geo: _SagPose, start: TensionProblem, ev: _BoundState, sigma: float, c: NDArray,
+                t0: NDArray) -> NDArray | None:
+    """The least cost ``c @ t`` over the exact sag equations by SciPy's SLSQP from t0:
+    ``W(t) = w``, every eigenvalue of ``Wt sym(K(t)) Wt`` at least ``sigma (1 + margin)``
+    (:class:`_BoundState`), the limits; then the wrench polish (:func:`_polish`). The
+    variables are the tensions over ``max(1 N, |t0|_inf)``, the cost over ``|c t0|``, the
+    wrench over ``max(1, |w|)``, the eigenvalues over ``max(1, |sigma|)``. None where SLSQP
+    does not report convergence or the polish does not meet the wrench; the caller certifies
+    the rest."""
+    from scipy.optimize import minimize
+
+    lo, hi = start.tmin, start.tmax
+    w = start.wrench
+    wn = max(1.0, float(np.linalg.norm(w)))
+    sn = max(1.0, abs(sigma))
+    target = sigma + SLSQP_BOUND_MARGIN * sn
+    t0 = np.clip(t0, lo, hi)
+    ts = max(1.0, float(np.max(np.abs(t0))))
+    cn = max(1e-12, abs(float(c @ t0)))
+    bounds = [(a / ts, b / ts if np.isfinite(b) else None) for a, b in zip(lo, hi)]
+    cons = [{"type": "eq", "fun": lambda y: (ev(ts * y)[0] - w) / wn, "jac": lambda y: ev(ts * y)[1] * (ts / wn)},
+            {"type": "ineq", "fun": lambda y: (ev(ts * y)[2] - target) / sn,
+             "jac": lambda y: ev(ts * y)[3] * (ts / sn)}]
+    g = c * (ts / cn)
+    with np.errstate(all="ignore"):
+        try:
+            out = minimize(lambda y: float(g @ y), t0 / ts, jac=lambda y: g, method="SLSQP", bounds=bounds,
+                           constraints=cons, options={"ftol": SLSQP_FTOL, "maxiter": SLSQP_MAXITER})
+        except (ValueError, FloatingPointError, np.linalg.LinAlgError):
+            return None
+    if not (out.success and np.all(np.isfinite(out.x))):
+        return None
+    return _polish(geo, start, np.clip(ts * out.x, lo, hi))
+
+
+def _slsqp_max_lambda(geo: _SagPose, start: TensionProblem, ev: _BoundState, sigma: float,
+                      t0: NDArray) -> NDArray | None:
+    """The tensions that maximise ``lambda_min(Wt sym(K(t)) Wt)`` over the exact sag equations
+    and the limits by SciPy's SLSQP from t0 (variables (t, s), scaled as in
+    :func:`_slsqp_lbsc`: maximise s with every eigenvalue at least s), wrench polished; None
+    where SLSQP does not report convergence or the polish fails. s is capped just above
+    ``sigma``: beyond, the bound is reachable and more is not needed."""
+    from scipy.optimize import minimize
+
+    lo, hi = start.tmin, start.tmax
+    n = lo.shape[0]
+    w = start.wrench
+    wn = max(1.0, float(np.linalg.norm(w)))
+    sn = max(1.0, abs(sigma))
+    t0 = np.clip(t0, lo, hi)
+    ts = max(1.0, float(np.max(np.abs(t0))))
+    s0 = float(ev(t0)[2][0]) / sn
+    cap = (sigma + 10.0 * SLSQP_BOUND_MARGIN * sn) / sn
+    bounds = [(a / ts, b / ts if np.isfinite(b) else None) for a, b in zip(lo, hi)] + [(None, cap)]
+    e = np.zeros(n + 1)
+    e[n] = 1.0
+
+    def eig_jac(z):
+        d = ev(ts * z[:n])[3] * (ts / sn)
+        return np.hstack([d, -np.ones((d.shape[0], 1))])
+
+    cons = [{"type": "eq", "fun": lambda z: (ev(ts * z[:n])[0] - w) / wn,
+             "jac": lambda z: np.hstack([ev(ts * z[:n])[1] * (ts / wn), np.zeros((w.shape[0], 1))])},
+            {"type": "ineq", "fun": lambda z: ev(ts * z[:n])[2] / sn - z[n], "jac": eig_jac}]
+    with np.errstate(all="ignore"):
+        try:
+            out = minimize(lambda z: -z[n], np.r_[t0 / ts, min(s0, cap)], jac=lambda z: -e, method="SLSQP",
+                           bounds=bounds, constraints=cons,
+                           options={"ftol": SLSQP_FTOL_MAX_LAMBDA, "maxiter": SLSQP_MAXITER})
+        except (ValueError, FloatingPointError, np.linalg.LinAlgError):
+            return None
+    if not (out.success and np.all(np.isfinite(out.x))):
+        return None
+    return _polish(geo, start, np.clip(ts * out.x[:n], lo, hi))
+
+
+def _lbsc_nonlinear(geo: _SagPose, start: TensionProblem, lin: TensionResult, sigma: float, weights: NDArray,
+                    c: NDArray, tracker: Any, note: str) -> TensionResult:
+    """Where the linearisation did not settle in ``FALLBACK_AFTER`` steps, or settled on the
+    bound out of reach: the nonlinear problem by SciPy's SLSQP on the exact equations.
+
+    1. Not settled: the least cost from the iterate of least merit (:func:`_slsqp_lbsc`).
+    2. Otherwise (or where 1 fails): the largest ``lambda_min`` from there
+       (:func:`_slsqp_max_lambda`). Below the bound: ``INFEASIBLE`` with those tensions, the
+       maximiser's ``lambda_min`` certified in the exact stiffness (a local maximum). At or above
+       it: the least cost from the maximiser, a point that meets the bound.
+    Every success is certified by :func:`_result` as the linearisation's; what is left
+    unresolved is ``SOLVER_ERROR``."""
+    ev = _BoundState(geo, start, weights)
+    settled = "best_tensions" not in lin.extra
+    t_best = np.asarray(lin.extra.pop("best_tensions", lin.tensions))
+    why = ("the linearisation settled on the bound out of reach" if settled else
+           f"the linearisation did not settle in {FALLBACK_AFTER} steps")
+    extra = dict(lin.extra)
+
+    def finish(t: NDArray, status: Status, message: str) -> TensionResult:
+        out = _result(start, "lbsc", None, status, message + note, geo, t, lin.iterations, dict(extra),
+                      tracker=tracker, bound=sigma, weights=weights)
+        out.extra["evaluations"] = ev.evaluations
+        return out
+
+    tried: list[TensionResult] = []
+    if not settled:
+        found = _slsqp_lbsc(geo, start, ev, sigma, c, t_best)
+        if found is not None:
+            out = finish(found, Status.OPTIMAL, f"optimal (sag: {why}; SciPy SLSQP on the exact sag equations and "
+                         "stiffness bound finished from its best iterate, a KKT point, local)")
+            if out.success:
+                return out
+            tried.append(out)
+    top = _slsqp_max_lambda(geo, start, ev, sigma, t_best)
+    if top is None:
+        return _unresolved(geo, start, lin, tried, sigma, why, note)
+    lam_top = float(ev(top)[2][0])
+    if lam_top < sigma - BOUND_TOL * max(1.0, abs(sigma)):
+        out = finish(top, Status.INFEASIBLE, "")
+        lam = out.min_eigenvalue if out.min_eigenvalue is not None else lam_top
+        if out.status == Status.INFEASIBLE and out.wrench_residual is not None and \
+                out.wrench_residual <= _wrench_tol(geo, top):
+            out.message = (_unreachable_message(sigma, lam) + f" (sag: {why}; SciPy SLSQP maximising lambda_min on "
+                           f"the exact sag equations from there: a local maximum){note}")
+            return out
+        return _unresolved(geo, start, lin, tried, sigma, why, note)
+    found = _slsqp_lbsc(geo, start, ev, sigma, c, top)
+    if found is not None:
+        out = finish(found, Status.OPTIMAL, f"optimal (sag: {why}; SciPy SLSQP on the exact sag equations and "
+                     "stiffness bound finished from the tensions of largest lambda_min, which meet the bound: a KKT "
+                     "point, local)")
+        if out.success:
+            return out
+        tried.append(out)
+    return _unresolved(geo, start, lin, tried, sigma, why, note)
+
+
+def _unresolved(geo: _SagPose, start: TensionProblem, lin: TensionResult, tried: list[TensionResult], sigma: float,
+                why: str, note: str) -> TensionResult:
+    """``SOLVER_ERROR``: neither the linearisation nor SLSQP gave a certified answer; except where
+    the linearisation settled on the bound out of reach and SLSQP could not confirm it: that
+    ``INFEASIBLE``, saying it is the linearisation's alone (as before the fallback)."""
+    if not tried and lin.status == Status.INFEASIBLE and lin.min_eigenvalue is not None:
+        lin.message = (_unreachable_message(sigma, lin.min_eigenvalue) + " (sag: a local maximiser of the "
+                       "linearised problems; SciPy SLSQP maximising lambda_min on the exact equations did not "
+                       f"converge to confirm it){note}")
+        return lin
+    out = tried[-1] if tried else lin
+    out.status = Status.SOLVER_ERROR
+    out.success = False
+    out.message = (f"not converged: {why}, and SciPy SLSQP on the exact sag equations gave neither tensions that "
+                   f"meet the bound {sigma:.6g} nor a maximum of lambda_min below it; {lin.message}")
+    if note and not out.message.endswith(note):
+        out.message += note
     return out
 
 
