@@ -22,7 +22,10 @@ local: a fixed point, not a certified global optimum.
 **LBSC** adds the stiffness linearised in t: ``K(t) ~ K(t_k) + sum_i dK/dt_i (t_i - t_k,i)``
 (``dK/dt_i`` of a sagging cable by a central difference of its own stiffness block in its
 tension; of a straight cable ``-d a_i/dX``, exact), solved each iteration as the affine LBSC
-(exact pencil for r = 1, the conic / barrier LBSC for r >= 2).
+(exact pencil for r = 1, the conic / barrier LBSC for r >= 2), for at most ``FALLBACK_AFTER``
+linearisations; where they do not settle, or keep the bound out of reach, SciPy SLSQP on the
+exact equations and bound: the least cost, or the largest ``lambda_min`` that verifies an
+``INFEASIBLE`` (:func:`_lbsc_nonlinear`; docs/sag.md, "LBSC with sag").
 
 Every answer is certified on the exact model: the unstrained lengths ``L0(t)`` are solved
 per cable, and ``statics.wrench(robot, pose, L0)`` must be the requested wrench to
@@ -520,9 +523,10 @@ SLSQP_MAXITER = 100
 
 
 class _BoundState:
-    """The exact sag problem's values at tensions t, cached for SciPy: the wrench W (m,) and
-    ``D = dW/dt`` (m, n), the eigenvalues (m,) and eigenvectors of ``S = Wt sym(K) Wt``
-    (``Wt`` the weights, K the sag stiffness at ``L0(t)``) and their derivatives in t (m, n):
+    """The exact sag problem's values at tensions t (n,), cached for SciPy: ``(W, D, lam,
+    dlam)``, the wrench W (m,), ``D = dW/dt`` (m, n), the eigenvalues lam (m,) ascending of
+    ``S = Wt sym(K) Wt`` (``Wt`` the weights, K the sag stiffness at ``L0(t)``) and their
+    derivatives in t, dlam (m, n):
     ``d lambda_j / dt_i = v_j^T S_i v_j`` (``S_i`` from ``dK/dt_i`` of :func:`_stiffness_state`),
     exact where ``lambda_j`` is simple; every eigenvalue is a constraint, so that two that cross
     are both held (the smallest alone is not differentiable there)."""
