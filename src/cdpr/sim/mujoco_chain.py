@@ -77,8 +77,13 @@ __all__ = ["MujocoChainPlant", "DEFAULT_SEGMENTS", "DRAG_TIME", "CHAIN_STEP", "c
 DEFAULT_SEGMENTS = 10
 #: s: a node's mass over its drag (joint damping): the chain's swinging decays as exp(-t / (2 DRAG_TIME))
 DRAG_TIME = 2.0
+#: the damping ratio of the chain's fastest axial mode (stiffness-proportional: ``omega / omega_max``
+#: times that on a slower one); the segments' damping ``b = AXIAL_ZETA sqrt(EA mu)`` N s/m
+AXIAL_ZETA = 0.5
 #: the most the fastest chain mode turns its phase by in one RK4 step, rad (stable to 2.8)
 CHAIN_STEP = 1.0
+#: the shortest unstrained length a chain is given, m
+_TINY_LENGTH = 1e-6
 #: a segment's rest length that is never reached (a broken cable's segment at the platform), m
 _NEVER = 1e9
 
@@ -143,8 +148,23 @@ class ChainCables:
         self.dofs = np.array([[model.jnt_dofadr[model.body_jntadr[b]] + a for b in row for a in range(dofs_per_node)]
                               for row in self.nodes], dtype=np.int64).reshape(c, (N - 1) * dofs_per_node)
         self.dofs_per_node = dofs_per_node
+        # the motors that cancel the damper's pull on the segments' mean rate of change (see set_rates)
+        self.rate_actuators = np.array([[model.actuator(f"chain{i}_seg{j}_rate").id for j in range(N)]
+                                        for i in self.cables], dtype=np.int64).reshape(c, N) \
+            if model.nu and f"chain{int(self.cables[0])}_seg0_rate" in [model.actuator(a).name for a in range(model.nu)] \
+            else None
         self.L0 = np.full(c, np.nan)
         self.broken = np.zeros(c, dtype=bool)
+
+    def set_rates(self, model, data, rate: NDArray[np.float64]) -> None:
+        """The damper acts on each segment's rate of change of length, not on its rate of
+        strain: with the winch paying out at ``rate`` (c,) m/s (the command's mean over the
+        control period) it would resist the cable's following; the segment's motor adds back
+        ``b rate / N`` so that the damping is ``-b (dl/dt - dL_seg/dt)``."""
+        if self.rate_actuators is None:
+            return
+        b = model.tendon_damping[self.tendons]  # (c, N); 0 on a broken chain's first segment
+        data.ctrl[self.rate_actuators] = b * (np.asarray(rate, dtype=float) / self.segments)[:, None]
 
     def omega_max(self, L0: NDArray[np.float64]) -> float:
         """rad/s: the chains' highest axial frequency bound ``2 (N / L0) sqrt(EA / mu)`` at ``L0`` (c,)."""
@@ -166,7 +186,7 @@ class ChainCables:
         model.tendon_lengthspring[self.tendons, 0] = 0.0
         model.tendon_lengthspring[self.tendons, 1] = seg[:, None]
         model.tendon_stiffness[self.tendons] = k[:, None]
-        model.tendon_damping[self.tendons] = (0.5 * np.sqrt(self.EA * self.mu))[:, None]
+        model.tendon_damping[self.tendons] = (AXIAL_ZETA * np.sqrt(self.EA * self.mu))[:, None]
         if np.any(brk):
             model.tendon_lengthspring[self.tendons[brk, 0], 1] = _NEVER
             model.tendon_stiffness[self.tendons[brk, 0]] = 0.0
@@ -243,9 +263,11 @@ def _add_chains(root: ET.Element, robot: CableRobot, cables: NDArray[np.int64], 
         for j in range(N):
             sp = ET.SubElement(tendon, "spatial", name=f"chain{i}_seg{j}", width=f"{0.5 * size:.6g}",
                                rgba="0.1 0.1 0.1 1", stiffness=_f([EA[i] / seg]),
-                               damping=_f([0.5 * math.sqrt(EA[i] * mu[i])]), springlength=f"0 {seg!r}")
+                               damping=_f([AXIAL_ZETA * math.sqrt(EA[i] * mu[i])]), springlength=f"0 {seg!r}")
             ET.SubElement(sp, "site", site=points[j])
             ET.SubElement(sp, "site", site=points[j + 1])
+            ET.SubElement(actuator, "motor", name=f"chain{i}_seg{j}_rate", tendon=f"chain{i}_seg{j}", gear="1",
+                          ctrllimited="false")
 
 
 def hanging_chain_mjcf(anchor: ArrayLike, attachment: ArrayLike, L0: float, mass_per_length: float, EA: float,
@@ -277,7 +299,7 @@ def hanging_chain_mjcf(anchor: ArrayLike, attachment: ArrayLike, L0: float, mass
     points = ["attach0"] + [f"chain0_node{k}" for k in range(1, N)] + ["anchor0"]
     for j in range(N):
         lines += [f'    <spatial name="chain0_seg{j}" stiffness="{EA / seg!r}" '
-                  f'damping="{0.5 * math.sqrt(EA * mass_per_length)!r}" springlength="0 {seg!r}">',
+                  f'damping="{AXIAL_ZETA * math.sqrt(EA * mass_per_length)!r}" springlength="0 {seg!r}">',
                   f'      <site site="{points[j]}"/><site site="{points[j + 1]}"/>', "    </spatial>"]
     lines += ["  </tendon>", "</mujoco>", ""]
     return "\n".join(lines)
@@ -391,17 +413,21 @@ class MujocoChainPlant(Plant):
             self.substeps = sub
             self.model.opt.timestep = self.step / sub
 
-    def _apply_lengths(self, cmd: NDArray[np.float64]) -> None:
-        """The command's rest lengths (n,) m on the chains and the straight cables' actuators."""
+    def _target_lengths(self, cmd: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
+        """The chains' unstrained lengths (c,) m the command ``cmd`` (n,) asks for, and which
+        chains are broken (their rest keeps its last length; the segment at B goes slack)."""
         broken = np.array([self.failed_cables.get(int(i), ("", 0.0))[0] == "cable_break" for i in self._sag],
                           dtype=bool)
         L0 = cmd[self._sag].copy()
-        if np.any(broken):  # the rest of a broken chain keeps its last length (set_lengths skips its first segment)
+        if np.any(broken):
             L0[broken] = self.chains.L0[broken]
+        return L0, broken
+
+    def _apply_lengths(self, L0: NDArray[np.float64], broken: NDArray[np.bool_], rate: NDArray[np.float64]) -> None:
+        """The chains' unstrained lengths ``L0`` (c,) m, paid out at ``rate`` (c,) m/s."""
         self.chains.set_lengths(self.model, L0, broken)
+        self.chains.set_rates(self.model, self.data, rate)
         self._set_substeps(L0)
-        for i, a in self._actuators.items():
-            self.data.ctrl[a] = cmd[i]
 
     # --- Plant interface ----------------------------------------------------------------------
 
@@ -432,7 +458,10 @@ class MujocoChainPlant(Plant):
         self._cmd[self._sag] = L0
         self._cmd[self._straight] = self.slack_rest_length
         self.chains.L0 = np.full(len(self._sag), np.nan)  # force the update
-        self._apply_lengths(self._cmd)
+        self._apply_lengths(L0, np.zeros(len(L0), dtype=bool), np.zeros(len(L0)))
+        self._last_target = L0.copy()
+        for i, a in self._actuators.items():
+            d.ctrl[a] = self._cmd[i]
         mujoco.mj_forward(model, d)
         self.time = float(time)
 
@@ -455,21 +484,39 @@ class MujocoChainPlant(Plant):
         return {WARNING_NAMES[i]: int(c) for i, c in enumerate(self.data.warning.number) if c and i in WARNING_NAMES}
 
     def advance(self, duration: float, command: Command) -> None:
+        """Integrate ``duration`` s.  Each sagging cable's unstrained length moves at the constant
+        rate of the command's change ``delta = L0_k - L0_(k-1)`` over the period, centred on the
+        command: ``L0_k + (t / T - 1/2) delta`` at the plant steps' ends (a winch moves; the
+        command's jump held at once would ring the chain's axial modes, a ramp that ends at the
+        command would lag it by half a period and was measured to make the sag-aware loop on
+        cogiro_steel ring at hold); the period's mean is the command, and the length jumps only
+        by the change of ``delta / 2`` at the periods' boundaries.  The straight cables' rest
+        lengths are held (as in :class:`~.mujoco_plant.MujocoPlant`)."""
         cmd = self._check_mode(command)
         k = _steps(duration, self.step)
-        self._apply_lengths(cmd)
+        target, broken = self._target_lengths(cmd)
+        delta = target - self._last_target  # the winch's travel over the period
+        delta[broken] = 0.0
+        rate = delta / (k * self.step)
+        self._last_target = target
+        for i, a in self._actuators.items():
+            self.data.ctrl[a] = cmd[i]
         self._cmd = cmd
         model, d = self.model, self.data
-        total = k * self.substeps
-        h = model.opt.timestep
-        if isinstance(self.disturbance, NoDisturbance):
+        constant = isinstance(self.disturbance, NoDisturbance)
+        if constant:
             d.qfrc_applied[:] = 0.0
             d.xfrc_applied[:] = 0.0
-            mujoco.mj_step(model, d, nstep=total)
-        else:
-            w = self.disturbance.at(self.time + h * np.arange(total)).reshape(total, self.robot.dof)
-            rm, body, m = robot_model(self.robot), self._body, self.robot.dof
-            for s in range(total):
+        rm, body, m = robot_model(self.robot), self._body, self.robot.dof
+        for j in range(1, k + 1):
+            self._apply_lengths(np.maximum(target + (j / k - 0.5) * delta, _TINY_LENGTH), broken, rate)
+            h, sub = model.opt.timestep, self.substeps
+            if constant:
+                mujoco.mj_step(model, d, nstep=sub)
+                continue
+            t0 = self.time + (j - 1) * self.step
+            w = self.disturbance.at(t0 + h * np.arange(sub)).reshape(sub, m)
+            for s in range(sub):
                 if self._spatial:
                     d.xfrc_applied[body] = com_wrench(rm.motion, rm.idx, rm.com, d.qpos[:7].copy(), w[s])
                 else:
