@@ -64,3 +64,110 @@ def test_a_hanging_chain_settles_on_the_elastic_catenary(stretch):
     np.testing.assert_allclose(at_a[0], f_a, atol=0.01 * np.linalg.norm(f_a))
     # and the chain is not the straight cable: the sag is there (> 2 cm at the taut span)
     assert sag > 0.02
+
+
+def qp_hold(robot, x):
+    res = cdpr.distribute_tensions(robot, x, gravity_term(robot, x), method="qp")
+    assert res.success
+    return res.tensions, res.unstrained_lengths
+
+
+def test_cogiro_steel_holds_at_home_with_the_qp_lengths():
+    """cogiro_steel at home, the rest lengths statics.unstrained_lengths gives for the qp
+    tensions that hold its weight, 1 s: the platform stays within 0.2 mm and 0.2 mrad (measured
+    about 0.07 mm: the chains start on the catenary, a few 1e-3 of the sag off their own
+    equilibrium), the tensions at the attachments are the qp ones to 2 % (measured 1 %)."""
+    robot = cdpr.models.load("cogiro_steel")
+    x = robot.home()
+    t, L0 = qp_hold(robot, x)
+    plant = make_plant("mujoco", robot, "length", 5e-4)
+    assert isinstance(plant, MujocoChainPlant) and plant.substeps >= 1
+    np.testing.assert_allclose(plant.rest_lengths(), L0, rtol=1e-12)  # held from the reset on
+    cmd = Command(t, L0, "length")
+    drift = 0.0
+    for _ in range(20):
+        plant.advance(0.05, cmd)
+        drift = max(drift, float(np.abs(plant.state().pose[:3] - x[:3]).max()))
+        assert np.abs(plant.state().pose[3:] - x[3:]).max() < 2e-4
+    assert drift < 2e-4
+    np.testing.assert_allclose(plant.cable_tensions(), t, rtol=0.02)
+    # the anchors carry the cables' weight besides: T_A > T_B by about w times the rise
+    assert np.all(plant.anchor_tensions() > plant.cable_tensions())
+    # a broken cable pulls nothing at once; its chain stays on its anchor (within its length of it)
+    plant.fail_cable(0, "cable_break")
+    plant.advance(0.05, cmd)
+    assert plant.cable_tensions()[0] == 0.0
+    reach = np.linalg.norm(plant.node_positions()[0] - robot.anchors[0], axis=1)
+    assert np.all(reach < 1.01 * L0[0]) and np.abs(plant.state().pose[:3] - x[:3]).max() < 0.05
+
+
+def _tracking(case, plant):
+    res = run_case(case, plant=plant)
+    assert res.completed, res.message
+    err = np.abs(res.position_error)
+    return float(err.max()), float(np.sqrt(np.mean(err ** 2))), float(err[res.window(*case.metrics_window)].max())
+
+
+def test_closed_loop_on_the_chains_as_on_the_own_plant():
+    """sag_steel_aware shortened to its 2 s motion (the 2 m line), sag-aware controller: on the
+    chain plant the run completes and the tracking errors are of the own plant's size (measured
+    on the full 3 s case: max 8.8 mm against 12.0 mm, rms 4.6 mm against 6.0 mm; the chain
+    plant's winch moves through the period, centred on the command, where the own plant holds
+    it, hence a little less lag)."""
+    case = load_case("sag_steel_aware")
+    short = dataclasses.replace(case, duration=2.0, metrics_window=(1.5, 2.0))
+    own = _tracking(short, "own")
+    chain = _tracking(short, "mujoco")
+    assert 0.5 < chain[0] / own[0] < 2.0 and 0.5 < chain[1] / own[1] < 2.0, (own, chain)
+
+
+def test_the_straight_controller_shows_the_sag_on_the_chains():
+    """Holding cogiro_steel's start pose of the sag cases (x = -1 m, z = 2 m) for 1 s: the
+    straight-cable controller (cogiro_steel_straight, l - t/k) on the chain plant misses it by
+    millimetres as on the own plant (within 30 % of it), the sag-aware one by the chains'
+    discretisation only (below 0.2 mm)."""
+    from cdpr.control import FeedbackLinearizationController
+    from cdpr.control.trajectories import LinearTrajectory
+    from cdpr.sim import simulate
+
+    sag, straight = cdpr.models.load("cogiro_steel"), cdpr.models.load("cogiro_steel_straight")
+    x = np.array([-1.0, 0.0, 2.0, 0.0, 0.0, 0.0])
+    out = {}
+    for ctl_robot, kind in ((straight, "own"), (straight, "mujoco"), (sag, "mujoco")):
+        ctl = FeedbackLinearizationController(ctl_robot, LinearTrajectory(sag.motion, x, np.zeros(6)), 100.0, 20.0,
+                                              tension_method="qp", winch_mode="length")
+        res = simulate(ctl, make_plant(kind, sag, "length", 5e-4), 1.0, 0.01, initial_pose=x)
+        assert res.completed, res.message
+        out[ctl_robot.name, kind] = float(np.linalg.norm(res.error[-1, :3]))
+    own, chain = out["cogiro_steel_straight", "own"], out["cogiro_steel_straight", "mujoco"]
+    assert own > 1e-3 and abs(chain / own - 1.0) < 0.3, out
+    assert out["cogiro_steel", "mujoco"] < 2e-4, out
+
+
+def test_refusals_name_what(tmp_path):
+    sag = cdpr.models.load("cogiro_steel")
+    with pytest.raises(ValueError, match="'length' winches only.*'force'"):
+        MujocoChainPlant(sag, "force")
+    with pytest.raises(ValueError, match="'length' winches only.*'torque'"):
+        make_plant("mujoco", sag, "torque", 5e-4)
+    with pytest.raises(ValueError, match="no cable with mass"):
+        MujocoChainPlant(cdpr.models.load("cogiro_steel_straight"), "length")
+    for bad in (1, 2.5, True, "10"):
+        with pytest.raises(ValueError, match="segments"):
+            MujocoChainPlant(sag, "length", 5e-4, segments=bad)  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match="drag_time"):
+        MujocoChainPlant(sag, "length", 5e-4, drag_time=0.0)
+    with pytest.raises(ValueError, match="plant step"):
+        MujocoChainPlant(sag, "length", -1.0)
+    plant = MujocoChainPlant(sag, "length", 5e-4)
+    t, L0 = qp_hold(sag, sag.home())
+    with pytest.raises(ValueError, match="rest_lengths.*cable 2"):
+        plant.advance(0.01, Command(t, np.where(np.arange(8) == 2, -1.0, L0), "length"))
+    with pytest.raises(ValueError, match="whole number of plant steps"):
+        plant.advance(0.0102, Command(t, L0, "length"))
+    # a case file may name the MuJoCo plant for a sagging robot
+    text = (load_case.__globals__["case_path"]("sag_steel_aware")).read_text()
+    f = tmp_path / "chain.yaml"
+    f.write_text(text.replace("plant: {type: own,", "plant: {type: mujoco,"))
+    case = load_case(f)
+    assert case.plant == "mujoco"

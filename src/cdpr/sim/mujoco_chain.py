@@ -193,7 +193,7 @@ class ChainCables:
             model.tendon_damping[self.tendons[brk, 0]] = 0.0
         m_node = self.mu * seg
         model.body_mass[self.nodes] = m_node[:, None]
-        model.body_mass[self.halves] = 0.5 * m_node
+        model.body_mass[self.halves] = np.where(brk, 0.0, 0.5 * m_node)  # a broken cable's end falls away
         model.dof_damping[self.dofs] = (m_node / self.drag_time)[:, None]
         self.L0 = L0.copy()
         self.broken = brk.copy()
@@ -217,7 +217,7 @@ class ChainCables:
         u_first = d_first / np.maximum(np.linalg.norm(d_first, axis=1), 1e-300)[:, None]
         u_last = d_last / np.maximum(np.linalg.norm(d_last, axis=1), 1e-300)[:, None]
         half = 0.5 * self.mu * self.L0 / self.segments
-        at_b = T[:, :1] * u_first + half[:, None] * self.gravity
+        at_b = T[:, :1] * u_first + model.body_mass[self.halves][:, None] * self.gravity
         at_a = T[:, -1:] * u_last - half[:, None] * self.gravity
         return at_b, at_a
 
