@@ -19,7 +19,6 @@ from cdpr.control import Command
 from cdpr.dynamics import gravity_term
 from cdpr.sim import make_plant
 from cdpr.sim.mujoco_chain import ChainCables, MujocoChainPlant, hanging_chain_mjcf
-from cdpr.sim.plant import OwnPlant
 
 G = np.array([0.0, 0.0, -9.81])
 

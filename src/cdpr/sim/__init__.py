@@ -8,10 +8,9 @@ from .result import SimulationResult
 from .runner import simulate
 
 __all__ = [
-    "CableEvent", "EVENT_KINDS", "ConstantDisturbance", "Disturbance", "MujocoChainPlant", "MujocoPlant", "NoDisturbance",
-    "OwnPlant",
-    "Plant", "PlantDiverged", "SimulationResult", "SinusoidDisturbance", "disturbance_from_dict", "make_plant",
-    "robot_to_mjcf", "simulate",
+    "CableEvent", "EVENT_KINDS", "ConstantDisturbance", "Disturbance", "MujocoChainPlant", "MujocoPlant",
+    "NoDisturbance", "OwnPlant", "Plant", "PlantDiverged", "SimulationResult", "SinusoidDisturbance",
+    "disturbance_from_dict", "make_plant", "robot_to_mjcf", "simulate",
 ]
 
 

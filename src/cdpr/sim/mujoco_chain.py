@@ -149,10 +149,10 @@ class ChainCables:
                               for row in self.nodes], dtype=np.int64).reshape(c, (N - 1) * dofs_per_node)
         self.dofs_per_node = dofs_per_node
         # the motors that cancel the damper's pull on the segments' mean rate of change (see set_rates)
+        names = {model.actuator(a).name for a in range(model.nu)}
         self.rate_actuators = np.array([[model.actuator(f"chain{i}_seg{j}_rate").id for j in range(N)]
                                         for i in self.cables], dtype=np.int64).reshape(c, N) \
-            if model.nu and f"chain{int(self.cables[0])}_seg0_rate" in [model.actuator(a).name for a in range(model.nu)] \
-            else None
+            if c and f"chain{int(self.cables[0])}_seg0_rate" in names else None
         self.L0 = np.full(c, np.nan)
         self.broken = np.zeros(c, dtype=bool)
 
