@@ -170,3 +170,45 @@ def test_refusals_name_what(tmp_path):
     f.write_text(text.replace("plant: {type: own,", "plant: {type: mujoco,"))
     case = load_case(f)
     assert case.plant == "mujoco"
+
+
+def planar_mixed_robot():
+    """A 10 kg planar (1R2T) platform under four cables from the top of a 6 x 4 m frame, gravity
+    along -y in the plane; cables 0 and 2 of 0.3 kg/m (EA 1e5 N), 1 and 3 massless (3e4 N/m)."""
+    from cdpr.robot import MOTION_PATTERNS, CableRobot
+
+    return CableRobot(name="planar-mixed", motion=MOTION_PATTERNS["1R2T"],
+                      anchors=np.array([[0.0, 4.0], [6.0, 4.0], [6.0, 3.0], [0.0, 3.0]]),
+                      attachments=np.array([[-0.2, 0.1], [0.2, 0.1], [0.2, -0.1], [-0.2, -0.1]]),
+                      cable_stiffness=np.full(4, 3e4), tension_min=5.0, tension_max=2e3, mass=10.0,
+                      inertia=np.array([[0.2]]), center_of_mass=np.zeros(2), gravity=np.array([0.0, -9.81]),
+                      cable_mass_per_length=np.array([0.3, 0.0, 0.3, 0.0]), cable_ea=np.array([1e5, 0, 1e5, 0]))
+
+
+def test_a_planar_robot_mixing_chains_and_straight_cables_holds_and_feels_a_push():
+    """Planar, two chains (2-slide nodes in the plane) and two straight tendons: at the qp
+    lengths the platform stays within 0.5 mm over 0.5 s and the tensions are the qp ones to 3 %
+    (measured 2.2 %: these cables sag deeply, 40-50 N on 0.3 kg/m, and the chains, started on the
+    catenary, still swing); a constant 20 N push along +x moves it along +x."""
+    robot = planar_mixed_robot()
+    x = np.array([3.0, 1.5, 0.0])
+    t, L0 = qp_hold(robot, x)
+    plant = make_plant("mujoco", robot, "length", 2e-4)
+    assert isinstance(plant, MujocoChainPlant)
+    plant.reset(x)
+    assert plant.node_positions().shape == (2, 9, 3) and np.all(plant.node_positions()[..., 2] == 0.0)
+    cmd = Command(t, L0, "length")
+    for _ in range(50):
+        plant.advance(0.01, cmd)
+    assert np.abs(plant.state().pose - x).max() < 5e-4
+    np.testing.assert_allclose(plant.cable_tensions(), t, rtol=0.03)
+    from cdpr.sim import ConstantDisturbance
+
+    pushed = MujocoChainPlant(robot, "length", 2e-4, ConstantDisturbance(np.array([20.0, 0.0, 0.0])))
+    pushed.reset(x)
+    for _ in range(5):
+        pushed.advance(0.01, cmd)
+    plant.reset(x)
+    for _ in range(5):
+        plant.advance(0.01, cmd)
+    assert pushed.state().pose[0] - plant.state().pose[0] > 1e-5

@@ -21,17 +21,19 @@ platform's attachment site B and the fixed anchor site A:
   2 (N / L0) sqrt(EA / mu)`` the chain's highest axial frequency), a damping ratio of 0.5 on
   that fastest mode, ``omega / (2 omega_max)`` on slower ones (under 1 % on the platform's
   10-30 Hz modes on CoGiRo); a damper does nothing at rest, so the static shape is the
-  springs' alone;
+  springs' alone.  MuJoCo's damper acts on the segment's rate of change of length: a motor on
+  each segment adds back ``b dL_seg/dt`` so that it damps the strain rate;
 * a light drag on each node, joint damping ``m_node / drag_time`` (``drag_time`` s, default
   :data:`DRAG_TIME`): it damps the chain's slow transverse swinging (which the axial damping
   does not touch) with the time constant ``2 drag_time``; again nothing at rest.
 
-``length`` winches only: each control period the command's rest lengths are the chains'
-unstrained lengths ``L0``: the segments' rest lengths ``L0 / N`` and stiffnesses, the nodes'
-masses and drags and the welded half masses are set from them (``model.tendon_lengthspring``,
-``tendon_stiffness``, ``body_mass``, ``dof_damping`` at run time): a winch that pays cable out
-stretches the chain's material uniformly (the lumped form of new cable entering at the anchor;
-fine while ``L0`` changes slowly against the chain's axial waves).  ``force`` winches are
+``length`` winches only: the command's rest lengths are the chains' unstrained lengths ``L0``:
+the segments' rest lengths ``L0 / N`` and stiffnesses, the nodes' masses and drags and the
+welded half masses are set from them (``model.tendon_lengthspring``, ``tendon_stiffness``,
+``body_mass``, ``dof_damping`` at run time) at every plant step, the length moving over the
+control period at the command's rate centred on the command (:meth:`MujocoChainPlant.advance`):
+a winch that pays cable out stretches the chain's material uniformly (the lumped form of new
+cable entering at the anchor; fine while ``L0`` changes slowly against the chain's axial waves).  ``force`` winches are
 refused (as the own plant refuses them with sag) and so are ``torque`` winches (not done).
 Cables without mass in the same robot stay the MuJoCo plant's straight tendons with their
 pull-only length actuators.  Robots with pulleys or length offsets cannot have sagging cables
