@@ -193,7 +193,8 @@ class MujocoPlant(Plant):
         check_winch_mode(winch_mode)
         if robot.has_sag:
             raise ValueError(f"the MuJoCo plant's tendons are massless and straight; robot {robot.name!r} has sagging "
-                             "cables (mass_per_length > 0): run it on the own plant (docs/sag.md)")
+                             "cables (mass_per_length > 0): run it on the own plant or on MujocoChainPlant, its "
+                             "cables lumped-mass chains (make_plant('mujoco', ...) builds that one; docs/sag.md)")
         if winch_mode == "torque":
             check_torque_mode(robot, step)
         _capture_mujoco_warnings()

@@ -347,11 +347,15 @@ def step_ranges(steps: Sequence[int], count: int) -> list[list[int]]:
 
 def plant_name(plant: Plant) -> str:
     """Which plant it is: ``own`` (:class:`~cdpr.sim.plant.OwnPlant`), ``mujoco``
-    (:class:`~cdpr.sim.mujoco_plant.MujocoPlant`), else the class's name."""
+    (:class:`~cdpr.sim.mujoco_plant.MujocoPlant`), ``mujoco-chain``
+    (:class:`~cdpr.sim.mujoco_chain.MujocoChainPlant`: MuJoCo with lumped-mass sagging
+    cables, what ``make_plant("mujoco", ...)`` builds for a sagging robot), else the class's name."""
     if isinstance(plant, OwnPlant):
         return "own"
-    name = type(plant).__name__
-    return "mujoco" if name == "MujocoPlant" and type(plant).__module__.endswith("mujoco_plant") else name
+    name, module = type(plant).__name__, type(plant).__module__
+    if name == "MujocoPlant" and module.endswith("mujoco_plant"):
+        return "mujoco"
+    return "mujoco-chain" if name == "MujocoChainPlant" and module.endswith("mujoco_chain") else name
 
 
 def late_event_warning(late: Sequence[CableEvent], end: float, names: Sequence[str] | None = None) -> str:
