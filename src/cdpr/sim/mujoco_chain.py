@@ -68,7 +68,7 @@ from ..robot import CableRobot, pose_arrays
 from ._plant_kernels import com_wrench, mujoco_state_fault
 from .disturbance import Disturbance, NoDisturbance
 from .mjcf import home_qpos, robot_to_mjcf
-from .mujoco_plant import FATAL_WARNINGS, WARNING_NAMES, _capture_mujoco_warnings, mujoco_messages
+from .mujoco_plant import FATAL_WARNINGS, WARNING_NAMES, _capture_mujoco_warnings, mujoco_messages, spatial_state
 from .plant import Plant, PlantDiverged, _steps
 
 __all__ = ["MujocoChainPlant", "DEFAULT_SEGMENTS", "DRAG_TIME", "CHAIN_STEP", "chain_nodes", "hanging_chain_mjcf",
@@ -470,10 +470,7 @@ class MujocoChainPlant(Plant):
     def state(self):
         d = self.data
         if self._spatial:
-            q = d.qpos
-            R = Rotation.from_quat([q[4], q[5], q[6], q[3]])
-            return MeasuredState(np.concatenate([q[:3], R.as_rotvec()]),
-                                 np.concatenate([d.qvel[:3], R.as_matrix() @ d.qvel[3:6]]))
+            return spatial_state(d)
         m = self._nq
         return MeasuredState(d.qpos[:m].copy(), d.qvel[:m].copy())
 

@@ -113,6 +113,16 @@ def _state_of(pose: np.ndarray, twist: np.ndarray) -> MeasuredState:
     return state
 
 
+def spatial_state(d) -> MeasuredState:
+    """A 3R3T platform's state from ``mjData`` ``d`` (its free joint first): the position and
+    the rotation vector of the quaternion, the linear velocity and the angular velocity in the
+    base frame (MuJoCo's free joint gives it in the body frame)."""
+    q = d.qpos
+    R = Rotation.from_quat([q[4], q[5], q[6], q[3]])
+    return MeasuredState(np.concatenate([q[:3], R.as_rotvec()]),
+                         np.concatenate([d.qvel[:3], R.as_matrix() @ d.qvel[3:6]]))
+
+
 def _plain(values: object, n: int) -> TypeGuard[np.ndarray]:
     """Whether ``values`` is a float64 array of shape (n,) (a command field the plant takes as it is)."""
     return type(values) is np.ndarray and values.dtype == np.float64 and values.shape == (n,)
@@ -307,12 +317,8 @@ class MujocoPlant(Plant):
         return self._reels.rest_lengths(self.data)
 
     def state(self):
-        d = self.data
         if self._spatial:
-            q = d.qpos
-            R = Rotation.from_quat([q[4], q[5], q[6], q[3]])
-            return MeasuredState(np.concatenate([q[:3], R.as_rotvec()]),
-                                 np.concatenate([d.qvel[:3], R.as_matrix() @ d.qvel[3:6]]))
+            return spatial_state(self.data)
         return _state_of(self._pose_view.copy(), self._twist_view.copy())
 
     #: control periods whose disturbance is evaluated in one call (see :meth:`_disturbance_over`)
