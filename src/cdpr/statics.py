@@ -23,7 +23,8 @@ The cables' statics at given unstrained lengths, one interface for every cable m
 straight elastic cable, over pulleys too, and the sagging elastic catenary; docs/sag.md):
 :func:`cable_forces` (n, d), :func:`wrench` (m,), :func:`stiffness` (m, m) ``-d wrench/dX``
 and :func:`unstrained_lengths` (n,) for given tension magnitudes (from
-:mod:`cdpr._cable_statics`, which the tension methods may import).
+:mod:`cdpr._cable_statics`, which the tension methods may import); the forward statics,
+:func:`resting_pose`: where given unstrained lengths hold the platform at rest.
 """
 
 from __future__ import annotations
@@ -35,6 +36,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from ._cable_statics import CableStatics, cable_forces, cable_statics, stiffness, unstrained_lengths, wrench
 from ._files import short_repr
+from ._forward_statics import RestingPose, resting_pose
 from .dynamics import gravity_term
 from .kinematics import WrenchClosureResult, structure_matrix, wrench_closure
 from .robot import CableRobot, Pose, pose_arrays, pose_coordinates
@@ -43,7 +45,8 @@ from .stiffness import stiffness as _tension_stiffness
 from .tensions import METHODS, Status, TensionResult, distribute_tensions, lbsc
 
 __all__ = ["EquilibriumReport", "HoldingTensions", "static_equilibrium", "EQUILIBRIUM_METHODS",
-           "cable_forces", "wrench", "stiffness", "unstrained_lengths", "cable_statics", "CableStatics"]
+           "cable_forces", "wrench", "stiffness", "unstrained_lengths", "cable_statics", "CableStatics",
+           "resting_pose", "RestingPose"]
 
 #: tension methods that take no option beyond the limits and so can hold a load on their own
 EQUILIBRIUM_METHODS = ("lp", "qp", "closed-form", "improved-closed-form", "pinv")
